@@ -1,0 +1,116 @@
+//! numpy ↔ Rust. Any array-like is accepted; float64 arrays of any layout take the
+//! fast path without a Python-level conversion.
+
+use super::errors::invalid;
+use numpy::ndarray::{ArrayD, IxDyn};
+use numpy::{IntoPyArray, PyArrayDyn, PyReadonlyArrayDyn, PyUntypedArrayMethods};
+use pyo3::prelude::*;
+
+/// Reads any array-like of floats into an owned ndarray (float64).
+fn as_f64<'py>(obj: &Bound<'py, PyAny>, key: &str) -> PyResult<PyReadonlyArrayDyn<'py, f64>> {
+    if let Ok(a) = obj.extract::<PyReadonlyArrayDyn<'py, f64>>() {
+        return Ok(a);
+    }
+    let np = obj.py().import("numpy")?;
+    let conv = np
+        .call_method1("asarray", (obj, "float64"))
+        .map_err(|e| invalid(key, format!("must be an array of numbers ({e})")))?;
+    conv.extract::<PyReadonlyArrayDyn<'py, f64>>().map_err(|e| invalid(key, e))
+}
+
+fn shape_str(s: &[usize]) -> String {
+    let inner: Vec<String> = s.iter().map(|d| d.to_string()).collect();
+    if inner.len() == 1 {
+        format!("({},)", inner[0])
+    } else {
+        format!("({})", inner.join(", "))
+    }
+}
+
+fn check_finite(key: &str, v: &[f64]) -> PyResult<()> {
+    if let Some(i) = v.iter().position(|x| !x.is_finite()) {
+        return Err(invalid(key, format!("must be finite, got {} at flat index {i}", v[i])));
+    }
+    Ok(())
+}
+
+/// An (N, 2) array of finite floats, as points.
+pub(crate) fn points(obj: &Bound<'_, PyAny>, key: &str) -> PyResult<Vec<[f64; 2]>> {
+    let a = as_f64(obj, key)?;
+    let shape = a.shape().to_vec();
+    if shape.len() != 2 || shape[1] != 2 {
+        return Err(invalid(key, format!("must be an (N, 2) array, got shape {}", shape_str(&shape))));
+    }
+    let v = a.as_array();
+    let mut out = Vec::with_capacity(shape[0]);
+    for row in v.outer_iter() {
+        let p = [row[0], row[1]];
+        if !(p[0].is_finite() && p[1].is_finite()) {
+            return Err(invalid(key, format!("must be finite, got [{}, {}] in row {}", p[0], p[1], out.len())));
+        }
+        out.push(p);
+    }
+    Ok(out)
+}
+
+/// Structure-of-arrays form of an (N, 2) array.
+pub(crate) fn points_soa(obj: &Bound<'_, PyAny>, key: &str) -> PyResult<(Vec<f64>, Vec<f64>)> {
+    let a = as_f64(obj, key)?;
+    let shape = a.shape().to_vec();
+    if shape.len() != 2 || shape[1] != 2 {
+        return Err(invalid(key, format!("must be an (N, 2) array, got shape {}", shape_str(&shape))));
+    }
+    let v = a.as_array();
+    let n = shape[0];
+    let mut xs = Vec::with_capacity(n);
+    let mut ys = Vec::with_capacity(n);
+    for row in v.outer_iter() {
+        xs.push(row[0]);
+        ys.push(row[1]);
+    }
+    check_finite(key, &xs)?;
+    check_finite(key, &ys)?;
+    Ok((xs, ys))
+}
+
+/// A square (N, N) matrix, row-major.
+pub(crate) fn square(obj: &Bound<'_, PyAny>, key: &str) -> PyResult<(usize, Vec<f64>)> {
+    let a = as_f64(obj, key)?;
+    let shape = a.shape().to_vec();
+    if shape.len() != 2 || shape[0] != shape[1] {
+        return Err(invalid(key, format!("must be a square (N, N) array, got shape {}", shape_str(&shape))));
+    }
+    let v: Vec<f64> = a.as_array().iter().copied().collect();
+    check_finite(key, &v)?;
+    Ok((shape[0], v))
+}
+
+/// A 1-D array of finite floats of length `n` (any length if `None`).
+pub(crate) fn vector(obj: &Bound<'_, PyAny>, key: &str, n: Option<usize>) -> PyResult<Vec<f64>> {
+    let a = as_f64(obj, key)?;
+    let shape = a.shape().to_vec();
+    if shape.len() != 1 || n.is_some_and(|n| n != shape[0]) {
+        let want = n.map(|n| format!("({n},)")).unwrap_or_else(|| "(M,)".into());
+        return Err(invalid(key, format!("must have shape {want}, got shape {}", shape_str(&shape))));
+    }
+    let v: Vec<f64> = a.as_array().iter().copied().collect();
+    check_finite(key, &v)?;
+    Ok(v)
+}
+
+/// A pair of finite floats.
+pub(crate) fn pair(obj: &Bound<'_, PyAny>, key: &str) -> PyResult<[f64; 2]> {
+    let v = vector(obj, key, Some(2))?;
+    Ok([v[0], v[1]])
+}
+
+/// A row-major flat vector as a numpy array of `shape`.
+pub(crate) fn to_numpy<'py>(py: Python<'py>, v: Vec<f64>, shape: &[usize]) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    let a = ArrayD::from_shape_vec(IxDyn(shape), v).map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))?;
+    Ok(a.into_pyarray(py))
+}
+
+/// Points as an (M, 2) numpy array.
+pub(crate) fn points_to_numpy<'py>(py: Python<'py>, p: &[[f64; 2]]) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    to_numpy(py, p.iter().flat_map(|q| [q[0], q[1]]).collect(), &[p.len(), 2])
+}

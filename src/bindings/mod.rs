@@ -1,0 +1,21 @@
+//! The PyO3 bindings, `swarmsmc._core`. Conversion only: numpy in, plain Rust calls
+//! with the GIL released, numpy out. Errors map onto two named exceptions.
+
+use pyo3::prelude::*;
+
+mod convert;
+mod errors;
+mod potential;
+mod shapes;
+mod sim;
+
+/// The native core of swarmsmc.
+#[pymodule]
+fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    errors::register(m)?;
+    potential::register(m)?;
+    shapes::register(m)?;
+    sim::register(m)?;
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    Ok(())
+}

@@ -1,0 +1,185 @@
+//! `SwarmPotential` (eqs. 6, 7) and the obstacle potential field (eq. 33).
+
+use super::convert::{points, points_soa, square, to_numpy, vector};
+use super::errors::{invalid, IntoPy};
+use super::shapes::extract_shapes;
+use crate::potential::{Khatib, ObstacleField, Repulsion, SwarmPotential};
+use numpy::PyArrayDyn;
+use pyo3::prelude::*;
+
+/// Gazi's swarm potential of eq. (6).
+#[pyclass(name = "SwarmPotential", module = "swarmsmc", frozen, from_py_object)]
+#[derive(Clone)]
+pub(crate) struct PySwarmPotential {
+    pub(crate) inner: SwarmPotential,
+}
+
+#[pymethods]
+impl PySwarmPotential {
+    #[new]
+    #[pyo3(signature = (c1 = 0.01, c2 = 20.0, c3 = 1e4))]
+    fn new(c1: f64, c2: f64, c3: f64) -> PyResult<Self> {
+        Ok(Self { inner: SwarmPotential::new(c1, c2, c3).py_err()? })
+    }
+
+    /// Solves eq. (7) for c2 so that pairs settle at `delta`.
+    #[staticmethod]
+    #[pyo3(signature = (delta, c1 = 0.01, c3 = 1e4))]
+    fn with_spacing(delta: f64, c1: f64, c3: f64) -> PyResult<Self> {
+        Ok(Self { inner: SwarmPotential::with_spacing(delta, c1, c3).py_err()? })
+    }
+
+    /// A formation with per-pair spacings `D` (N×N, symmetric).
+    #[staticmethod]
+    #[pyo3(signature = (D, c1 = 0.01, c3 = 1e4))]
+    #[allow(non_snake_case)]
+    fn formation(D: &Bound<'_, PyAny>, c1: f64, c3: f64) -> PyResult<Self> {
+        let (n, d) = square(D, "D")?;
+        Ok(Self { inner: SwarmPotential::formation(&d, n, c1, c3).py_err()? })
+    }
+
+    #[getter]
+    fn c1(&self) -> f64 {
+        self.inner.c1
+    }
+
+    #[getter]
+    fn c3(&self) -> f64 {
+        self.inner.c3
+    }
+
+    /// The uniform c2, or None for a formation.
+    #[getter]
+    fn c2(&self) -> Option<f64> {
+        match self.inner.repulsion {
+            Repulsion::Uniform(c) => Some(c),
+            Repulsion::Pairwise { .. } => None,
+        }
+    }
+
+    /// The (N, N) c2_ij matrix of a formation, or None.
+    #[getter]
+    fn c2_matrix<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyArrayDyn<f64>>>> {
+        match &self.inner.repulsion {
+            Repulsion::Uniform(_) => Ok(None),
+            Repulsion::Pairwise { n, c2 } => Ok(Some(to_numpy(py, c2.clone(), &[*n, *n])?)),
+        }
+    }
+
+    /// Eq. (7): sqrt(c3·ln(c2/c1)); None for a formation.
+    #[getter]
+    fn equilibrium_distance(&self) -> Option<f64> {
+        self.inner.equilibrium_distance()
+    }
+
+    /// ∇J: row i is ∇_{x_i} J. X is (N, 2).
+    #[allow(non_snake_case)]
+    fn gradient<'py>(&self, py: Python<'py>, X: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let (xs, ys) = points_soa(X, "X")?;
+        self.inner.check_count(xs.len()).py_err()?;
+        let n = xs.len();
+        let work = || {
+            let (gx, gy) = self.inner.gradient(&xs, &ys);
+            let mut out = Vec::with_capacity(2 * n);
+            for i in 0..n {
+                out.push(gx[i]);
+                out.push(gy[i]);
+            }
+            out
+        };
+        // Releasing the GIL costs more than the whole gradient for small swarms.
+        let out = if n >= 64 { py.detach(work) } else { work() };
+        to_numpy(py, out, &[n, 2])
+    }
+
+    /// J(x) of eq. (1).
+    #[allow(non_snake_case)]
+    fn energy(&self, py: Python<'_>, X: &Bound<'_, PyAny>) -> PyResult<f64> {
+        let (xs, ys) = points_soa(X, "X")?;
+        self.inner.check_count(xs.len()).py_err()?;
+        Ok(if xs.len() >= 64 { py.detach(|| self.inner.energy(&xs, &ys)) } else { self.inner.energy(&xs, &ys) })
+    }
+
+    /// The exact d/dt ∇J for positions X moving with velocities V (NOTES.md).
+    #[allow(non_snake_case)]
+    fn gradient_rate<'py>(&self, py: Python<'py>, X: &Bound<'py, PyAny>, V: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let (xs, ys) = points_soa(X, "X")?;
+        let (vx, vy) = points_soa(V, "V")?;
+        if vx.len() != xs.len() {
+            return Err(invalid("V", format!("must have the shape of X, ({}, 2), got ({}, 2)", xs.len(), vx.len())));
+        }
+        self.inner.check_count(xs.len()).py_err()?;
+        let n = xs.len();
+        let (mut ox, mut oy) = (vec![0.0; n], vec![0.0; n]);
+        py.detach(|| self.inner.gradient_rate_into(&xs, &ys, &vx, &vy, &mut ox, &mut oy));
+        to_numpy(py, ox.iter().zip(&oy).flat_map(|(a, b)| [*a, *b]).collect(), &[n, 2])
+    }
+
+    fn __repr__(&self) -> String {
+        match &self.inner.repulsion {
+            Repulsion::Uniform(c2) => format!("SwarmPotential(c1={}, c2={}, c3={})", self.inner.c1, c2, self.inner.c3),
+            Repulsion::Pairwise { n, .. } => format!("SwarmPotential.formation(<{n}×{n}>, c1={}, c3={})", self.inner.c1, self.inner.c3),
+        }
+    }
+}
+
+/// Builds an obstacle field from shapes with one η and ρ0 (or one per shape).
+pub(crate) fn field_from(obstacles: &Bound<'_, PyAny>, eta: &Bound<'_, PyAny>, influence: &Bound<'_, PyAny>) -> PyResult<ObstacleField> {
+    let shapes = extract_shapes(obstacles)?;
+    let m = shapes.len();
+    let per = |obj: &Bound<'_, PyAny>, key: &str| -> PyResult<Vec<f64>> {
+        if let Ok(v) = obj.extract::<f64>() {
+            Ok(vec![v; m])
+        } else {
+            vector(obj, key, Some(m))
+        }
+    };
+    let etas = per(eta, "eta")?;
+    let rhos = per(influence, "influence")?;
+    let params = etas.iter().zip(&rhos).map(|(&e, &r)| Khatib::new(e, r)).collect::<crate::Result<Vec<_>>>().py_err()?;
+    Ok(ObstacleField::new(shapes, params))
+}
+
+/// Default η and ρ0 (SPEC.md `[obstacle_defaults]`) where not given.
+pub(crate) fn field_with_defaults<'py>(
+    py: Python<'py>,
+    obstacles: &Bound<'py, PyAny>,
+    eta: Option<&Bound<'py, PyAny>>,
+    influence: Option<&Bound<'py, PyAny>>,
+) -> PyResult<ObstacleField> {
+    let eta_d = 1e9f64.into_pyobject(py)?.into_any();
+    let rho_d = 400.0f64.into_pyobject(py)?.into_any();
+    field_from(obstacles, eta.unwrap_or(&eta_d), influence.unwrap_or(&rho_d))
+}
+
+/// J_obs and ∇J_obs of eq. (33) at points P (M, 2): returns (energy (M,), gradient (M, 2)).
+#[pyfunction]
+#[pyo3(signature = (P, obstacles, eta = None, influence = None))]
+#[allow(non_snake_case)]
+fn obstacle_potential<'py>(
+    py: Python<'py>,
+    P: &Bound<'py, PyAny>,
+    obstacles: &Bound<'py, PyAny>,
+    eta: Option<&Bound<'py, PyAny>>,
+    influence: Option<&Bound<'py, PyAny>>,
+) -> PyResult<(Bound<'py, PyArrayDyn<f64>>, Bound<'py, PyArrayDyn<f64>>)> {
+    let pts = points(P, "P")?;
+    let field = field_with_defaults(py, obstacles, eta, influence)?;
+    let (e, g) = py.detach(|| {
+        let mut e = Vec::with_capacity(pts.len());
+        let mut g = Vec::with_capacity(2 * pts.len());
+        for p in &pts {
+            let mut gg = [0.0, 0.0];
+            e.push(field.accumulate(*p, &mut gg, |_, _| {}));
+            g.extend_from_slice(&gg);
+        }
+        (e, g)
+    });
+    Ok((to_numpy(py, e, &[pts.len()])?, to_numpy(py, g, &[pts.len(), 2])?))
+}
+
+pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<PySwarmPotential>()?;
+    m.add_function(wrap_pyfunction!(obstacle_potential, m)?)?;
+    Ok(())
+}

@@ -1,0 +1,7 @@
+//! Vehicle models: the 2-D point mass of eq. (10) and the kinematic swarm of eq. (9).
+
+pub use self::integrator::Integrator;
+pub use self::point_mass::{Limits, PointMass, Uncertainty};
+
+mod integrator;
+mod point_mass;

@@ -1,0 +1,162 @@
+//! The point-mass UAV of eq. (10):
+//! `ẋ = V·cos ψ, ẏ = V·sin ψ, V̇ = u1 − f1, ψ̇ = (u2 − f2)/V`.
+
+use super::Integrator;
+
+/// The hard limits of §5.2.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Limits {
+    /// Lowest speed, ft/s.
+    pub v_min: f64,
+    /// Highest speed, ft/s.
+    pub v_max: f64,
+    /// |u1| limit, ft/s².
+    pub u1_max: f64,
+    /// |u2| limit, ft/s².
+    pub u2_max: f64,
+}
+
+impl Limits {
+    /// Saturates a control to the box `|u1| ≤ u1_max`, `|u2| ≤ u2_max`.
+    #[inline]
+    pub fn saturate(&self, u: [f64; 2]) -> [f64; 2] {
+        [u[0].clamp(-self.u1_max, self.u1_max), u[1].clamp(-self.u2_max, self.u2_max)]
+    }
+}
+
+/// The bounded uncertainty of eq. (11): `f_k(t) = A_k·sin(ω_k·t + phase_k)`.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Uncertainty {
+    /// Amplitudes `[A1, A2]`, ft/s².
+    pub amplitude: [f64; 2],
+    /// Angular frequencies, rad/s.
+    pub omega: [f64; 2],
+}
+
+impl Uncertainty {
+    /// `f(t)` for a UAV with phases `phase`.
+    #[inline]
+    pub fn at(&self, t: f64, phase: [f64; 2]) -> [f64; 2] {
+        [
+            self.amplitude[0] * (self.omega[0] * t + phase[0]).sin(),
+            self.amplitude[1] * (self.omega[1] * t + phase[1]).sin(),
+        ]
+    }
+
+    /// f̄ of eq. (11): a bound on ‖f‖.
+    pub fn bound(&self) -> f64 {
+        self.amplitude[0].hypot(self.amplitude[1])
+    }
+}
+
+/// One UAV's state `(x, y, V, ψ)`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PointMass {
+    /// Position, ft.
+    pub x: f64,
+    /// Position, ft.
+    pub y: f64,
+    /// Speed, ft/s.
+    pub v: f64,
+    /// Heading, rad.
+    pub psi: f64,
+}
+
+impl PointMass {
+    /// Inertial velocity `V·(cos ψ, sin ψ)`.
+    #[inline]
+    pub fn velocity(&self) -> [f64; 2] {
+        let (s, c) = self.psi.sin_cos();
+        [self.v * c, self.v * s]
+    }
+
+    #[inline]
+    fn deriv(&self, u: [f64; 2], f: [f64; 2], lim: &Limits) -> [f64; 4] {
+        let (s, c) = self.psi.sin_cos();
+        let mut vd = u[0] - f[0];
+        // The speed range is a hard limit: at a bound, V does not move further out.
+        if (self.v >= lim.v_max && vd > 0.0) || (self.v <= lim.v_min && vd < 0.0) {
+            vd = 0.0;
+        }
+        [self.v * c, self.v * s, vd, (u[1] - f[1]) / self.v.max(lim.v_min).max(1e-9)]
+    }
+
+    #[inline]
+    fn add(&self, d: [f64; 4], h: f64) -> PointMass {
+        PointMass { x: self.x + h * d[0], y: self.y + h * d[1], v: self.v + h * d[2], psi: self.psi + h * d[3] }
+    }
+
+    /// Advances one step of `dt` with the control `u` held (zero-order hold) and the
+    /// uncertainty evaluated at each stage's time. V is clamped to the range after the
+    /// step, and ψ is wrapped to (−π, π].
+    pub fn step(
+        &mut self,
+        u: [f64; 2],
+        t: f64,
+        dt: f64,
+        lim: &Limits,
+        unc: &Uncertainty,
+        phase: [f64; 2],
+        integ: Integrator,
+    ) {
+        let next = match integ {
+            Integrator::Euler => self.add(self.deriv(u, unc.at(t, phase), lim), dt),
+            Integrator::Rk4 => {
+                let fm = unc.at(t + 0.5 * dt, phase);
+                let k1 = self.deriv(u, unc.at(t, phase), lim);
+                let k2 = self.add(k1, 0.5 * dt).deriv(u, fm, lim);
+                let k3 = self.add(k2, 0.5 * dt).deriv(u, fm, lim);
+                let k4 = self.add(k3, dt).deriv(u, unc.at(t + dt, phase), lim);
+                let mut d = [0.0; 4];
+                for i in 0..4 {
+                    d[i] = (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]) / 6.0;
+                }
+                self.add(d, dt)
+            }
+        };
+        *self = next;
+        self.v = self.v.clamp(lim.v_min, lim.v_max);
+        let pi = std::f64::consts::PI;
+        if self.psi > pi || self.psi <= -pi {
+            self.psi = (self.psi + pi).rem_euclid(2.0 * pi) - pi;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const LIM: Limits = Limits { v_min: 100.0, v_max: 300.0, u1_max: 48.0, u2_max: 96.0 };
+
+    #[test]
+    fn constant_turn_rate_traces_the_analytic_circle() {
+        // u2 = V²/R gives a circle of radius R; RK4 with dt = 0.01 should be near-exact.
+        let (v, r) = (200.0, 1000.0);
+        let mut s = PointMass { x: 0.0, y: 0.0, v, psi: 0.0 };
+        let unc = Uncertainty::default();
+        let n = 1000;
+        let dt = 0.01;
+        for k in 0..n {
+            s.step([0.0, v * v / r], k as f64 * dt, dt, &LIM, &unc, [0.0; 2], Integrator::Rk4);
+        }
+        let t = n as f64 * dt;
+        let th = v * t / r;
+        let (ex, ey) = (r * th.sin(), r * (1.0 - th.cos()));
+        assert!((s.x - ex).abs() < 1e-6 && (s.y - ey).abs() < 1e-6, "{} {} vs {ex} {ey}", s.x, s.y);
+    }
+
+    #[test]
+    fn speed_never_leaves_its_range() {
+        let mut s = PointMass { x: 0.0, y: 0.0, v: 290.0, psi: 0.0 };
+        let unc = Uncertainty { amplitude: [0.1, 0.1], omega: [0.2, 0.2] };
+        for k in 0..1000 {
+            s.step([48.0, 0.0], k as f64 * 0.01, 0.01, &LIM, &unc, [0.0; 2], Integrator::Rk4);
+            assert!(s.v <= 300.0);
+        }
+        for k in 0..1000 {
+            s.step([-48.0, 0.0], k as f64 * 0.01, 0.01, &LIM, &unc, [0.0; 2], Integrator::Euler);
+            assert!(s.v >= 100.0);
+        }
+    }
+}

@@ -1,0 +1,201 @@
+//! A reference path: a polyline whose corners are rounded into circular arcs, so that
+//! the tangent is continuous and the curvature bounded (NOTES.md, "Reference trajectory").
+
+use crate::error::{positive, Error, Result};
+use crate::obstacles::P2;
+
+#[derive(Debug, Clone, Copy)]
+enum Seg {
+    Line { a: P2, dir: P2 },
+    Arc { c: P2, r: f64, phi0: f64, sign: f64 },
+}
+
+/// Where the path is at an arc length.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PathPoint {
+    /// Position, ft.
+    pub p: P2,
+    /// Unit tangent.
+    pub t: P2,
+    /// Curvature vector `κ·n̂` (points to the centre of turn), 1/ft.
+    pub kn: P2,
+}
+
+/// A polyline with each corner replaced by an arc of radius `turn_radius`, tangent to
+/// both legs. Where two corners are too close for the full radius, the arc shrinks to
+/// use at most half of each leg.
+#[derive(Debug, Clone)]
+pub struct RoundedPath {
+    segs: Vec<Seg>,
+    /// Cumulative arc length at the start of each segment, plus the total.
+    cum: Vec<f64>,
+    /// The smallest arc radius actually used (infinite without arcs).
+    pub min_radius: f64,
+}
+
+fn unit(a: P2, b: P2) -> (P2, f64) {
+    let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+    let l = dx.hypot(dy);
+    ([dx / l, dy / l], l)
+}
+
+impl RoundedPath {
+    /// Builds the path from at least two waypoints.
+    pub fn new(waypoints: &[P2], turn_radius: f64) -> Result<Self> {
+        positive("turn_radius", turn_radius)?;
+        let mut w: Vec<P2> = Vec::with_capacity(waypoints.len());
+        for (i, &p) in waypoints.iter().enumerate() {
+            crate::obstacles::check_point(&format!("waypoints[{i}]"), p)?;
+            if w.last() != Some(&p) {
+                w.push(p);
+            }
+        }
+        if w.len() < 2 {
+            return Err(Error::invalid("waypoints", "need at least two distinct points"));
+        }
+        let m = w.len();
+        let legs: Vec<(P2, f64)> = (0..m - 1).map(|i| unit(w[i], w[i + 1])).collect();
+        // Tangent length at each interior corner.
+        let mut tl = vec![0.0; m];
+        let mut rad = vec![0.0; m];
+        let mut theta = vec![0.0; m];
+        let mut sgn = vec![0.0; m];
+        for i in 1..m - 1 {
+            let (d0, _) = legs[i - 1];
+            let (d1, _) = legs[i];
+            let cr = d0[0] * d1[1] - d0[1] * d1[0];
+            let dt = (d0[0] * d1[0] + d0[1] * d1[1]).clamp(-1.0, 1.0);
+            let th = cr.atan2(dt).abs();
+            if th < 1e-9 {
+                continue;
+            }
+            theta[i] = th;
+            sgn[i] = cr.signum();
+            let half = (th / 2.0).tan();
+            let l = (turn_radius * half).min(0.5 * legs[i - 1].1).min(0.5 * legs[i].1);
+            tl[i] = l;
+            rad[i] = l / half;
+        }
+        let mut segs = Vec::new();
+        let mut min_radius = f64::INFINITY;
+        let mut cursor = w[0];
+        for i in 0..m - 1 {
+            let (d, _) = legs[i];
+            let end = [w[i + 1][0] - tl[i + 1] * d[0], w[i + 1][1] - tl[i + 1] * d[1]];
+            if (end[0] - cursor[0]).hypot(end[1] - cursor[1]) > 0.0 {
+                segs.push((Seg::Line { a: cursor, dir: d }, (end[0] - cursor[0]).hypot(end[1] - cursor[1])));
+            }
+            cursor = end;
+            let j = i + 1;
+            if j < m - 1 && theta[j] > 0.0 && rad[j] > 0.0 {
+                let r = rad[j];
+                let s = sgn[j];
+                // Centre on the inside of the turn, one radius from the tangent point.
+                let nrm = [-d[1] * s, d[0] * s];
+                let c = [cursor[0] + r * nrm[0], cursor[1] + r * nrm[1]];
+                let phi0 = (cursor[1] - c[1]).atan2(cursor[0] - c[0]);
+                segs.push((Seg::Arc { c, r, phi0, sign: s }, r * theta[j]));
+                min_radius = min_radius.min(r);
+                let (d1, _) = legs[j];
+                cursor = [w[j][0] + tl[j] * d1[0], w[j][1] + tl[j] * d1[1]];
+            }
+        }
+        let mut cum = Vec::with_capacity(segs.len() + 1);
+        let mut acc = 0.0;
+        let mut out = Vec::with_capacity(segs.len());
+        for (s, l) in segs {
+            cum.push(acc);
+            acc += l;
+            out.push(s);
+        }
+        cum.push(acc);
+        Ok(Self { segs: out, cum, min_radius })
+    }
+
+    /// Total arc length, ft.
+    pub fn length(&self) -> f64 {
+        *self.cum.last().unwrap_or(&0.0)
+    }
+
+    fn seg_index(&self, s: f64) -> usize {
+        let k = self.cum.partition_point(|&c| c <= s);
+        k.saturating_sub(1).min(self.segs.len() - 1)
+    }
+
+    /// Position, tangent and curvature vector at arc length `s` (clamped to the path).
+    pub fn eval(&self, s: f64) -> PathPoint {
+        let s = s.clamp(0.0, self.length());
+        let k = self.seg_index(s);
+        let u = s - self.cum[k];
+        match self.segs[k] {
+            Seg::Line { a, dir } => PathPoint { p: [a[0] + u * dir[0], a[1] + u * dir[1]], t: dir, kn: [0.0, 0.0] },
+            Seg::Arc { c, r, phi0, sign } => {
+                let phi = phi0 + sign * u / r;
+                let (sn, cs) = phi.sin_cos();
+                let p = [c[0] + r * cs, c[1] + r * sn];
+                PathPoint { p, t: [-sign * sn, sign * cs], kn: [-cs / r, -sn / r] }
+            }
+        }
+    }
+
+    /// The arc length of the path point nearest to `q`.
+    pub fn nearest(&self, q: P2) -> f64 {
+        let mut best = (f64::INFINITY, 0.0);
+        for (k, seg) in self.segs.iter().enumerate() {
+            let len = self.cum[k + 1] - self.cum[k];
+            let u = match *seg {
+                Seg::Line { a, dir } => ((q[0] - a[0]) * dir[0] + (q[1] - a[1]) * dir[1]).clamp(0.0, len),
+                Seg::Arc { c, r, phi0, sign } => {
+                    let phi = (q[1] - c[1]).atan2(q[0] - c[0]);
+                    let mut d = sign * (phi - phi0);
+                    d = d.rem_euclid(std::f64::consts::TAU);
+                    let u = d * r;
+                    if u <= len {
+                        u
+                    } else {
+                        // Past the arc's end: whichever end is nearer.
+                        let pe = self.eval(self.cum[k] + len).p;
+                        let ps = self.eval(self.cum[k]).p;
+                        if (pe[0] - q[0]).hypot(pe[1] - q[1]) < (ps[0] - q[0]).hypot(ps[1] - q[1]) { len } else { 0.0 }
+                    }
+                }
+            };
+            let p = self.eval(self.cum[k] + u).p;
+            let d = (p[0] - q[0]).hypot(p[1] - q[1]);
+            if d < best.0 {
+                best = (d, self.cum[k] + u);
+            }
+        }
+        best.1
+    }
+
+    /// Points along the path every `spacing` ft, ending at the path's end.
+    pub fn sample(&self, spacing: f64) -> Vec<P2> {
+        let l = self.length();
+        let n = ((l / spacing.max(1e-9)).ceil() as usize).clamp(1, 10_000_000);
+        (0..=n).map(|i| self.eval(l * i as f64 / n as f64).p).collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn right_angle_corner_becomes_a_quarter_arc() {
+        let p = RoundedPath::new(&[[0.0, 0.0], [1000.0, 0.0], [1000.0, 1000.0]], 200.0).unwrap();
+        let quarter = std::f64::consts::FRAC_PI_2 * 200.0;
+        assert!((p.length() - (800.0 + quarter + 800.0)).abs() < 1e-9);
+        let mid = p.eval(800.0 + quarter / 2.0);
+        let c = [800.0, 200.0];
+        assert!(((mid.p[0] - c[0]).hypot(mid.p[1] - c[1]) - 200.0).abs() < 1e-9);
+        assert!((mid.kn[0].hypot(mid.kn[1]) - 1.0 / 200.0).abs() < 1e-12);
+        // Tangent is continuous at both ends of the arc.
+        let a = p.eval(800.0 - 1e-9).t;
+        let b = p.eval(800.0 + 1e-9).t;
+        assert!((a[0] - b[0]).abs() < 1e-6 && (a[1] - b[1]).abs() < 1e-6);
+        let e = p.eval(p.length()).p;
+        assert!((e[0] - 1000.0).abs() < 1e-9 && (e[1] - 1000.0).abs() < 1e-9);
+        assert!((p.nearest([900.0, 100.0]) - (800.0 + quarter / 2.0)).abs() < 1e-6);
+    }
+}

@@ -1,0 +1,129 @@
+//! The SGC command of eq. (9).
+
+use super::RoundedPath;
+use crate::obstacles::P2;
+
+/// What the swarm is told: where the SGC should be, and the velocity and acceleration
+/// commands `ẋ_cmd`, `ẍ_cmd`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Command {
+    /// Where the SGC is told to be, ft.
+    pub p_ref: P2,
+    /// `ẋ_cmd`, ft/s.
+    pub v: P2,
+    /// `ẍ_cmd`, ft/s².
+    pub a: P2,
+}
+
+/// How `ẋ_cmd` is formed.
+#[derive(Debug, Clone)]
+pub enum Guidance {
+    /// A constant `ẋ_cmd` (Fig. 4; kinematic runs). The reference moves with it from `origin`.
+    Constant {
+        /// ẋ_cmd, ft/s.
+        v: P2,
+        /// The SGC at t = 0.
+        origin: P2,
+    },
+    /// Forage toward a goal: `ẋ_cmd = sat_speed(k·(goal − x_SGC))` (Fig. 6).
+    Goal {
+        /// The goal, ft.
+        goal: P2,
+        /// Speed limit, ft/s.
+        speed: f64,
+        /// Gain k, 1/s.
+        gain: f64,
+    },
+    /// Track a path: a virtual target moves along it at `speed`;
+    /// `ẋ_cmd = v·t̂ + k·(p_ref − x_SGC)` and `ẍ_cmd = v²·κ·n̂ + k·(v·t̂ − ẋ_SGC)`, its
+    /// exact derivative. After the end, the target waits there.
+    Path {
+        /// The rounded reference path.
+        path: RoundedPath,
+        /// Speed of the virtual target, ft/s.
+        speed: f64,
+        /// Gain k, 1/s.
+        gain: f64,
+    },
+}
+
+impl Guidance {
+    /// The command at time `t` for an SGC at `x` moving with `v`.
+    pub fn command(&self, t: f64, x: P2, v: P2) -> Command {
+        match self {
+            Guidance::Constant { v: c, origin } => Command { p_ref: [origin[0] + c[0] * t, origin[1] + c[1] * t], v: *c, a: [0.0, 0.0] },
+            Guidance::Goal { goal, speed, gain } => {
+                let e = [goal[0] - x[0], goal[1] - x[1]];
+                let raw = [gain * e[0], gain * e[1]];
+                let m = raw[0].hypot(raw[1]);
+                if m <= *speed {
+                    Command { p_ref: *goal, v: raw, a: [-gain * v[0], -gain * v[1]] }
+                } else {
+                    // v = speed·ê; its derivative is speed·(I − ê·êᵀ)·ė/‖e‖ with ė = −ẋ_SGC.
+                    let l = e[0].hypot(e[1]);
+                    let u = [e[0] / l, e[1] / l];
+                    let ed = [-v[0], -v[1]];
+                    let dot = u[0] * ed[0] + u[1] * ed[1];
+                    let k = speed / l;
+                    Command {
+                        p_ref: *goal,
+                        v: [speed * u[0], speed * u[1]],
+                        a: [k * (ed[0] - dot * u[0]), k * (ed[1] - dot * u[1])],
+                    }
+                }
+            }
+            Guidance::Path { path, speed, gain } => {
+                let s = speed * t;
+                let moving = s < path.length();
+                let pp = path.eval(s);
+                let (vf, af) = if moving {
+                    ([speed * pp.t[0], speed * pp.t[1]], [speed * speed * pp.kn[0], speed * speed * pp.kn[1]])
+                } else {
+                    ([0.0, 0.0], [0.0, 0.0])
+                };
+                Command {
+                    p_ref: pp.p,
+                    v: [vf[0] + gain * (pp.p[0] - x[0]), vf[1] + gain * (pp.p[1] - x[1])],
+                    a: [af[0] + gain * (vf[0] - v[0]), af[1] + gain * (vf[1] - v[1])],
+                }
+            }
+        }
+    }
+
+    /// The unit direction of travel near `q`, for the ort frame of eq. (34).
+    pub fn tangent_near(&self, q: P2, x_sgc: P2) -> P2 {
+        let norm = |a: P2| {
+            let l = a[0].hypot(a[1]);
+            if l > 0.0 { [a[0] / l, a[1] / l] } else { [1.0, 0.0] }
+        };
+        match self {
+            Guidance::Constant { v, .. } => norm(*v),
+            Guidance::Goal { goal, .. } => norm([goal[0] - x_sgc[0], goal[1] - x_sgc[1]]),
+            Guidance::Path { path, .. } => path.eval(path.nearest(q)).t,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn path_command_derivative_matches_finite_difference() {
+        let path = RoundedPath::new(&[[0.0, 0.0], [2000.0, 0.0], [2000.0, 2000.0]], 500.0).unwrap();
+        let g = Guidance::Path { path, speed: 200.0, gain: 0.1 };
+        // An SGC moving on a straight line; compare d/dt of ẋ_cmd with ẍ_cmd.
+        let x = |t: f64| [30.0 + 190.0 * t, -20.0 + 15.0 * t];
+        let v = [190.0, 15.0];
+        for t in [2.0, 9.0, 11.0, 30.0] {
+            let h = 1e-5;
+            let cp = g.command(t + h, x(t + h), v);
+            let cm = g.command(t - h, x(t - h), v);
+            let c = g.command(t, x(t), v);
+            for k in 0..2 {
+                let fd = (cp.v[k] - cm.v[k]) / (2.0 * h);
+                assert!((fd - c.a[k]).abs() < 1e-4, "t={t} k={k}: {fd} vs {}", c.a[k]);
+            }
+        }
+    }
+}

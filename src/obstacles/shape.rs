@@ -1,0 +1,87 @@
+//! The closed set of obstacle shapes and what a query returns.
+
+use super::{Circle, Ellipse, Polygon, P2};
+
+/// The answer to a point query.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Projection {
+    /// The nearest point of the obstacle's boundary.
+    pub closest: P2,
+    /// ρ of eq. (32): the distance to the obstacle, 0 on or inside it.
+    pub distance: f64,
+    /// Whether the query point is on or inside the obstacle.
+    pub inside: bool,
+    /// The outward unit normal at `closest`: the direction in which the obstacle
+    /// pushes a UAV at the query point (always finite, even inside).
+    pub normal: P2,
+}
+
+/// One obstacle: a circle, a simple polygon or an ellipse.
+#[derive(Debug, Clone)]
+pub enum Shape {
+    /// A disc (parry `Ball`).
+    Circle(Circle),
+    /// A simple polygon, split into convex parts when concave.
+    Polygon(Polygon),
+    /// An ellipse.
+    Ellipse(Ellipse),
+}
+
+impl Shape {
+    /// Exact nearest boundary point, distance and outward normal for `p`.
+    pub fn project(&self, p: P2) -> Projection {
+        match self {
+            Shape::Circle(s) => s.project(p),
+            Shape::Polygon(s) => s.project(p),
+            Shape::Ellipse(s) => s.project(p),
+        }
+    }
+
+    /// ρ: distance from `p` to the shape, 0 on or inside.
+    pub fn distance(&self, p: P2) -> f64 {
+        match self {
+            Shape::Circle(s) => s.distance(p),
+            Shape::Polygon(s) => s.distance(p),
+            Shape::Ellipse(_) => self.project(p).distance,
+        }
+    }
+
+    /// Whether `p` is on or inside the shape.
+    pub fn contains(&self, p: P2) -> bool {
+        match self {
+            Shape::Circle(s) => s.contains(p),
+            Shape::Polygon(s) => s.contains(p),
+            Shape::Ellipse(s) => s.contains(p),
+        }
+    }
+
+    /// Axis-aligned bounding box `(min, max)`.
+    pub fn aabb(&self) -> (P2, P2) {
+        match self {
+            Shape::Circle(s) => s.aabb(),
+            Shape::Polygon(s) => s.aabb(),
+            Shape::Ellipse(s) => s.aabb(),
+        }
+    }
+
+    /// A reference centre: the circle's or ellipse's centre, the polygon's area centroid.
+    pub fn center(&self) -> P2 {
+        match self {
+            Shape::Circle(s) => s.center,
+            Shape::Polygon(s) => s.centroid(),
+            Shape::Ellipse(s) => s.center,
+        }
+    }
+
+    /// r_max of eq. (36): the largest distance from [`Shape::center`] to a point of the shape.
+    pub fn r_max(&self) -> f64 {
+        match self {
+            Shape::Circle(s) => s.radius,
+            Shape::Polygon(s) => {
+                let c = s.centroid();
+                s.vertices().iter().map(|v| (v[0] - c[0]).hypot(v[1] - c[1])).fold(0.0, f64::max)
+            }
+            Shape::Ellipse(s) => s.semi_axes[0].max(s.semi_axes[1]),
+        }
+    }
+}

@@ -1,0 +1,429 @@
+//! Gazi's swarm potential, eq. (6):
+//! `J_ij = c1/2·‖x_i − x_j‖² + c2_ij·c3/2·exp(−‖x_i − x_j‖²/c3)`.
+
+use crate::error::{finite, positive, Error, Result};
+
+/// Lower clamp on the exponent `−r²/c3`. `exp(−500) ≈ 7e−218`, so clamping changes
+/// nothing a double can resolve next to the attraction term, and it keeps `exp`
+/// off its slow underflow path.
+pub const EXP_CLAMP: f64 = -500.0;
+
+/// The repulsion magnitude `c2`: one value for every pair, or one per pair (a formation).
+#[derive(Debug, Clone, PartialEq)]
+pub enum Repulsion {
+    /// The same `c2` for every pair; eq. (7) gives the spacing.
+    Uniform(f64),
+    /// A symmetric N×N matrix of `c2_ij = c1·exp(δ_ij²/c3)`, row-major. The diagonal is unused.
+    Pairwise {
+        /// Number of agents.
+        n: usize,
+        /// Row-major N×N `c2_ij`.
+        c2: Vec<f64>,
+    },
+}
+
+/// The swarm potential of eq. (6) with attraction `c1`, repulsion `c2` and range `c3`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SwarmPotential {
+    /// Attraction gain c1, 1/s.
+    pub c1: f64,
+    /// Repulsion range c3, ft².
+    pub c3: f64,
+    /// Repulsion magnitude c2, uniform or per pair.
+    pub repulsion: Repulsion,
+}
+
+impl SwarmPotential {
+    /// A potential with one `c2` for every pair.
+    pub fn new(c1: f64, c2: f64, c3: f64) -> Result<Self> {
+        positive("c1", c1)?;
+        positive("c2", c2)?;
+        positive("c3", c3)?;
+        Ok(Self { c1, c3, repulsion: Repulsion::Uniform(c2) })
+    }
+
+    /// Solves eq. (7) for `c2`: `c2 = c1·exp(δ²/c3)`, so that pairs settle at `delta`.
+    pub fn with_spacing(delta: f64, c1: f64, c3: f64) -> Result<Self> {
+        positive("delta", delta)?;
+        positive("c1", c1)?;
+        positive("c3", c3)?;
+        let c2 = c1 * (delta * delta / c3).exp();
+        if !c2.is_finite() {
+            return Err(Error::invalid(
+                "delta",
+                format!("δ²/c3 = {} is too large: c2 = c1·exp(δ²/c3) overflows", delta * delta / c3),
+            ));
+        }
+        Self::new(c1, c2, c3)
+    }
+
+    /// A formation: each pair gets its own spacing δ_ij, through `c2_ij = c1·exp(δ_ij²/c3)`
+    /// (NOTES.md, Fig. 4b). `d` is the row-major N×N matrix of δ_ij; it must be
+    /// symmetric with positive off-diagonal entries.
+    pub fn formation(d: &[f64], n: usize, c1: f64, c3: f64) -> Result<Self> {
+        positive("c1", c1)?;
+        positive("c3", c3)?;
+        if d.len() != n * n {
+            return Err(Error::invalid("D", format!("must be N×N, got {} entries for N = {n}", d.len())));
+        }
+        let mut c2 = vec![0.0; n * n];
+        for i in 0..n {
+            for j in 0..n {
+                let v = d[i * n + j];
+                finite(&format!("D[{i}][{j}]"), v)?;
+                if i == j {
+                    continue;
+                }
+                if v <= 0.0 {
+                    return Err(Error::invalid(format!("D[{i}][{j}]"), format!("must be > 0, got {v}")));
+                }
+                let w = d[j * n + i];
+                if (v - w).abs() > 1e-9 * v.abs().max(w.abs()) {
+                    return Err(Error::invalid(
+                        format!("D[{i}][{j}]"),
+                        format!("must be symmetric: D[{i}][{j}] = {v} but D[{j}][{i}] = {w}"),
+                    ));
+                }
+                let c = c1 * (v * v / c3).exp();
+                if !c.is_finite() {
+                    return Err(Error::invalid(format!("D[{i}][{j}]"), format!("δ = {v} is too large for c3 = {c3}")));
+                }
+                c2[i * n + j] = c;
+            }
+        }
+        // Make it exactly symmetric, so that Σ_i ∇_i J = 0 holds to round-off (Theorem 1).
+        for i in 0..n {
+            for j in (i + 1)..n {
+                let c = 0.5 * (c2[i * n + j] + c2[j * n + i]);
+                c2[i * n + j] = c;
+                c2[j * n + i] = c;
+            }
+        }
+        Ok(Self { c1, c3, repulsion: Repulsion::Pairwise { n, c2 } })
+    }
+
+    /// Eq. (7): `δ = sqrt(c3·ln(c2/c1))`, the distance at which a pair is in equilibrium.
+    /// `None` for a formation (each pair has its own), or when `c2 ≤ c1` (no repulsion zone).
+    pub fn equilibrium_distance(&self) -> Option<f64> {
+        match self.repulsion {
+            Repulsion::Uniform(c2) if c2 > self.c1 => Some((self.c3 * (c2 / self.c1).ln()).sqrt()),
+            _ => None,
+        }
+    }
+
+    /// Checks that the potential can act on `n` agents.
+    pub fn check_count(&self, n: usize) -> Result<()> {
+        match self.repulsion {
+            Repulsion::Pairwise { n: m, .. } if m != n => Err(Error::invalid(
+                "X",
+                format!("the formation is for {m} agents, got {n} positions"),
+            )),
+            _ => Ok(()),
+        }
+    }
+
+    /// The potential restricted to the agents in `ids` (for a swarm that lost members).
+    pub fn subset(&self, ids: &[usize]) -> SwarmPotential {
+        match &self.repulsion {
+            Repulsion::Uniform(_) => self.clone(),
+            Repulsion::Pairwise { n, c2 } => {
+                let m = ids.len();
+                let mut s = vec![0.0; m * m];
+                for (a, &i) in ids.iter().enumerate() {
+                    for (b, &j) in ids.iter().enumerate() {
+                        s[a * m + b] = c2[i * n + j];
+                    }
+                }
+                SwarmPotential { c1: self.c1, c3: self.c3, repulsion: Repulsion::Pairwise { n: m, c2: s } }
+            }
+        }
+    }
+
+    #[inline(always)]
+    fn c2_row<'a>(&'a self, i: usize) -> C2Row<'a> {
+        match &self.repulsion {
+            Repulsion::Uniform(c) => C2Row::Uniform(*c),
+            Repulsion::Pairwise { n, c2 } => C2Row::Row(&c2[i * n..(i + 1) * n]),
+        }
+    }
+
+    /// `c2_ij` for the pair (i, j).
+    #[inline]
+    pub fn c2(&self, i: usize, j: usize) -> f64 {
+        self.c2_row(i).get(j)
+    }
+
+    /// The gradient of eq. (6): row `i` is
+    /// `∇_{x_i} J = c1·N·(x_i − x_G) − Σ_{j≠i} (x_i − x_j)·c2_ij·exp(−‖x_i − x_j‖²/c3)`
+    /// (NOTES.md). The attraction goes through the centroid in O(N); the repulsion
+    /// visits each unordered pair once and applies it to both agents.
+    ///
+    /// If `min_d2` is given, `min_d2[i]` is lowered to the smallest squared distance
+    /// from agent `i` to any other agent.
+    pub fn gradient_into(
+        &self,
+        xs: &[f64],
+        ys: &[f64],
+        gx: &mut [f64],
+        gy: &mut [f64],
+        min_d2: Option<&mut [f64]>,
+    ) {
+        let n = xs.len();
+        debug_assert!(ys.len() == n && gx.len() == n && gy.len() == n);
+        if n == 0 {
+            return;
+        }
+        let (cx, cy) = centroid(xs, ys);
+        let k = self.c1 * n as f64;
+        for i in 0..n {
+            gx[i] = k * (xs[i] - cx);
+            gy[i] = k * (ys[i] - cy);
+        }
+        let inv_c3 = 1.0 / self.c3;
+        match min_d2 {
+            None => self.repulsion_pairs::<false>(xs, ys, gx, gy, inv_c3, &mut []),
+            Some(m) => self.repulsion_pairs::<true>(xs, ys, gx, gy, inv_c3, m),
+        }
+    }
+
+    #[inline(always)]
+    fn repulsion_pairs<const TRACK: bool>(
+        &self,
+        xs: &[f64],
+        ys: &[f64],
+        gx: &mut [f64],
+        gy: &mut [f64],
+        inv_c3: f64,
+        min_d2: &mut [f64],
+    ) {
+        let n = xs.len();
+        for i in 0..n {
+            let (xi, yi) = (xs[i], ys[i]);
+            let row = self.c2_row(i);
+            let (mut ax, mut ay) = (0.0, 0.0);
+            let mut mi = f64::INFINITY;
+            for j in (i + 1)..n {
+                let dx = xi - xs[j];
+                let dy = yi - ys[j];
+                let r2 = dx * dx + dy * dy;
+                if TRACK {
+                    mi = mi.min(r2);
+                    if r2 < min_d2[j] {
+                        min_d2[j] = r2;
+                    }
+                }
+                let w = row.get(j) * (-r2 * inv_c3).max(EXP_CLAMP).exp();
+                let fx = dx * w;
+                let fy = dy * w;
+                ax += fx;
+                ay += fy;
+                gx[j] += fx;
+                gy[j] += fy;
+            }
+            gx[i] -= ax;
+            gy[i] -= ay;
+            if TRACK && mi < min_d2[i] {
+                min_d2[i] = mi;
+            }
+        }
+    }
+
+    /// The gradient as a fresh pair of vectors.
+    pub fn gradient(&self, xs: &[f64], ys: &[f64]) -> (Vec<f64>, Vec<f64>) {
+        let mut gx = vec![0.0; xs.len()];
+        let mut gy = vec![0.0; xs.len()];
+        self.gradient_into(xs, ys, &mut gx, &mut gy, None);
+        (gx, gy)
+    }
+
+    /// J(x) of eq. (1) with the pair term of eq. (6), summed over `j = i+1 … N`.
+    pub fn energy(&self, xs: &[f64], ys: &[f64]) -> f64 {
+        let n = xs.len();
+        let inv_c3 = 1.0 / self.c3;
+        let mut att = 0.0;
+        let mut rep = 0.0;
+        for i in 0..n {
+            let row = self.c2_row(i);
+            for j in (i + 1)..n {
+                let dx = xs[i] - xs[j];
+                let dy = ys[i] - ys[j];
+                let r2 = dx * dx + dy * dy;
+                att += r2;
+                rep += row.get(j) * (-r2 * inv_c3).max(EXP_CLAMP).exp();
+            }
+        }
+        0.5 * self.c1 * att + 0.5 * self.c3 * rep
+    }
+
+    /// The exact time derivative of the gradient along velocities `(vx, vy)` (NOTES.md):
+    /// `d/dt ∇_i J = c1·N·(v_i − v_G) − Σ_j [(v_i − v_j)·c2_ij·e_ij
+    ///  − (x_i − x_j)·(2·c2_ij/c3)·e_ij·((x_i − x_j)·(v_i − v_j))]`.
+    /// This is the feed-forward of the "equivalent" control law.
+    pub fn gradient_rate_into(
+        &self,
+        xs: &[f64],
+        ys: &[f64],
+        vx: &[f64],
+        vy: &[f64],
+        out_x: &mut [f64],
+        out_y: &mut [f64],
+    ) {
+        let n = xs.len();
+        if n == 0 {
+            return;
+        }
+        let (cvx, cvy) = centroid(vx, vy);
+        let k = self.c1 * n as f64;
+        for i in 0..n {
+            out_x[i] = k * (vx[i] - cvx);
+            out_y[i] = k * (vy[i] - cvy);
+        }
+        let inv_c3 = 1.0 / self.c3;
+        for i in 0..n {
+            let row = self.c2_row(i);
+            let (mut ax, mut ay) = (0.0, 0.0);
+            for j in (i + 1)..n {
+                let dx = xs[i] - xs[j];
+                let dy = ys[i] - ys[j];
+                let dvx = vx[i] - vx[j];
+                let dvy = vy[i] - vy[j];
+                let r2 = dx * dx + dy * dy;
+                let w = row.get(j) * (-r2 * inv_c3).max(EXP_CLAMP).exp();
+                let q = 2.0 * inv_c3 * w * (dx * dvx + dy * dvy);
+                let fx = dvx * w - dx * q;
+                let fy = dvy * w - dy * q;
+                ax += fx;
+                ay += fy;
+                out_x[j] += fx;
+                out_y[j] += fy;
+            }
+            out_x[i] -= ax;
+            out_y[i] -= ay;
+        }
+    }
+
+    /// β(x) of eq. (19): an upper bound on the norm of every block `∇_{x_j}∇_{x_i} J`.
+    /// For j ≠ i the block is `−[g_ij·I + (2·c2_ij/c3)·e_ij·d·dᵀ]`, bounded by
+    /// `|g_ij| + 2·c2_ij·e_ij·r²/c3`; the diagonal block is bounded by the sum over j.
+    pub fn hessian_bound(&self, xs: &[f64], ys: &[f64]) -> f64 {
+        let n = xs.len();
+        let inv_c3 = 1.0 / self.c3;
+        let mut diag = vec![0.0; n];
+        let mut beta: f64 = 0.0;
+        for i in 0..n {
+            let row = self.c2_row(i);
+            for j in (i + 1)..n {
+                let dx = xs[i] - xs[j];
+                let dy = ys[i] - ys[j];
+                let r2 = dx * dx + dy * dy;
+                let w = row.get(j) * (-r2 * inv_c3).max(EXP_CLAMP).exp();
+                let b = (self.c1 - w).abs() + 2.0 * w * r2 * inv_c3;
+                beta = beta.max(b);
+                diag[i] += b;
+                diag[j] += b;
+            }
+        }
+        diag.into_iter().fold(beta, f64::max)
+    }
+}
+
+enum C2Row<'a> {
+    Uniform(f64),
+    Row(&'a [f64]),
+}
+
+impl C2Row<'_> {
+    #[inline(always)]
+    fn get(&self, j: usize) -> f64 {
+        match self {
+            C2Row::Uniform(c) => *c,
+            C2Row::Row(r) => r[j],
+        }
+    }
+}
+
+/// The mean of the points, eq. (8).
+pub fn centroid(xs: &[f64], ys: &[f64]) -> (f64, f64) {
+    let n = xs.len().max(1) as f64;
+    (xs.iter().sum::<f64>() / n, ys.iter().sum::<f64>() / n)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn naive_gradient(p: &SwarmPotential, xs: &[f64], ys: &[f64]) -> (Vec<f64>, Vec<f64>) {
+        let n = xs.len();
+        let mut gx = vec![0.0; n];
+        let mut gy = vec![0.0; n];
+        for i in 0..n {
+            for j in 0..n {
+                if i == j {
+                    continue;
+                }
+                let dx = xs[i] - xs[j];
+                let dy = ys[i] - ys[j];
+                let r2 = dx * dx + dy * dy;
+                let g = p.c1 - p.c2(i, j) * (-r2 / p.c3).exp();
+                gx[i] += dx * g;
+                gy[i] += dy * g;
+            }
+        }
+        (gx, gy)
+    }
+
+    #[test]
+    fn eq7_spacing_is_275_7_for_the_paper_constants() {
+        let p = SwarmPotential::new(0.01, 20.0, 1e4).unwrap();
+        let d = p.equilibrium_distance().unwrap();
+        assert!((d - (1e4f64 * 2000f64.ln()).sqrt()).abs() < 1e-12);
+        assert!((d - 275.70).abs() < 5e-3, "{d}");
+    }
+
+    #[test]
+    fn centroid_form_matches_the_plain_double_loop() {
+        let xs = [0.0, 130.0, -40.0, 77.0, 300.0];
+        let ys = [10.0, -60.0, 90.0, 5.0, -250.0];
+        let p = SwarmPotential::new(0.01, 20.0, 1e4).unwrap();
+        let (gx, gy) = p.gradient(&xs, &ys);
+        let (nx, ny) = naive_gradient(&p, &xs, &ys);
+        for i in 0..xs.len() {
+            assert!((gx[i] - nx[i]).abs() < 1e-12 * (1.0 + nx[i].abs()));
+            assert!((gy[i] - ny[i]).abs() < 1e-12 * (1.0 + ny[i].abs()));
+        }
+    }
+
+    #[test]
+    fn formation_rejects_asymmetry_and_nonpositive_entries() {
+        let d = [0.0, 100.0, 120.0, 0.0];
+        assert!(SwarmPotential::formation(&d, 2, 0.01, 1e4).is_err());
+        let d = [0.0, -1.0, -1.0, 0.0];
+        assert!(SwarmPotential::formation(&d, 2, 0.01, 1e4).is_err());
+    }
+
+    #[test]
+    fn gradient_rate_matches_a_finite_difference_along_the_motion() {
+        let xs = [0.0, 60.0, -40.0, 20.0];
+        let ys = [0.0, 30.0, 50.0, -70.0];
+        let vx = [3.0, -2.0, 1.0, 4.0];
+        let vy = [-1.0, 2.5, 0.5, -3.0];
+        let p = SwarmPotential::with_spacing(100.0, 0.01, 2000.0).unwrap();
+        let mut rx = [0.0; 4];
+        let mut ry = [0.0; 4];
+        p.gradient_rate_into(&xs, &ys, &vx, &vy, &mut rx, &mut ry);
+        let h = 1e-4;
+        let at = |s: f64| {
+            let x: Vec<f64> = xs.iter().zip(&vx).map(|(a, b)| a + s * b).collect();
+            let y: Vec<f64> = ys.iter().zip(&vy).map(|(a, b)| a + s * b).collect();
+            p.gradient(&x, &y)
+        };
+        let (px, py) = at(h);
+        let (mx, my) = at(-h);
+        for i in 0..4 {
+            let fx = (px[i] - mx[i]) / (2.0 * h);
+            let fy = (py[i] - my[i]) / (2.0 * h);
+            assert!((fx - rx[i]).abs() < 1e-6 * (1.0 + fx.abs()), "{i}: {fx} vs {}", rx[i]);
+            assert!((fy - ry[i]).abs() < 1e-6 * (1.0 + fy.abs()), "{i}: {fy} vs {}", ry[i]);
+        }
+    }
+}

@@ -1,0 +1,144 @@
+//! Everything a run needs, as plain data. The Python scenario layer validates the TOML
+//! and builds this; [`SimConfig::validate`] checks it again on the Rust side.
+
+use crate::control::Smc;
+use crate::dynamics::{Integrator, Limits, Uncertainty};
+use crate::error::{positive, Error, Result};
+use crate::guidance::Guidance;
+use crate::obstacles::{Shape, P2};
+use crate::potential::{Khatib, SwarmPotential};
+
+/// Which vehicle model the agents follow.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Model {
+    /// Eq. (10) under sliding-mode control.
+    PointMass,
+    /// Eq. (9): `ẋ_i = −∇_i J + ẋ_cmd`.
+    Kinematic,
+}
+
+/// One obstacle of the scenario.
+#[derive(Debug, Clone)]
+pub struct ObstacleSpec {
+    /// The shape as given (the critical area, for a radar).
+    pub shape: Shape,
+    /// η and ρ0 of eq. (33).
+    pub khatib: Khatib,
+    /// A pop-up: appears at this time (s); `None` for a known obstacle.
+    pub appear_at: Option<f64>,
+    /// A pop-up enters the potential once the nearest active UAV is this close (ft);
+    /// `None`: as soon as it appears.
+    pub detect_range: Option<f64>,
+    /// A pop-up is replaced by the oval of eqs. (34) to (36) when detected.
+    pub reshape: bool,
+}
+
+/// A UAV that stops and drops out of the swarm.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Failure {
+    /// The UAV, 0-based.
+    pub agent: usize,
+    /// When, s.
+    pub at: f64,
+}
+
+/// A whole run.
+#[derive(Debug, Clone)]
+pub struct SimConfig {
+    /// Vehicle model.
+    pub model: Model,
+    /// Integrator.
+    pub integrator: Integrator,
+    /// Fixed step, s.
+    pub dt: f64,
+    /// Upper bound on the simulated time, s.
+    pub duration: f64,
+    /// Keep every k-th step.
+    pub record_every: usize,
+    /// Initial positions, ft.
+    pub positions: Vec<P2>,
+    /// Initial speeds, ft/s.
+    pub speeds: Vec<f64>,
+    /// Initial headings, rad.
+    pub headings: Vec<f64>,
+    /// The swarm potential.
+    pub potential: SwarmPotential,
+    /// Vehicle limits.
+    pub limits: Limits,
+    /// f(t).
+    pub uncertainty: Uncertainty,
+    /// Per-UAV phases of f1 and f2, rad.
+    pub phases: Vec<[f64; 2]>,
+    /// Controller.
+    pub controller: Smc,
+    /// SGC guidance.
+    pub guidance: Guidance,
+    /// Goal: the run ends when the SGC is within `goal_tolerance` of it.
+    pub goal: Option<P2>,
+    /// ft.
+    pub goal_tolerance: f64,
+    /// Obstacles, known and pop-up.
+    pub obstacles: Vec<ObstacleSpec>,
+    /// Scheduled failures.
+    pub failures: Vec<Failure>,
+    /// Two UAVs closer than this collide, ft.
+    pub collision_distance: f64,
+}
+
+impl SimConfig {
+    /// Checks the configuration; the error names the field.
+    pub fn validate(&self) -> Result<()> {
+        let n = self.positions.len();
+        if n == 0 {
+            return Err(Error::invalid("swarm.count", "need at least one UAV"));
+        }
+        positive("sim.dt", self.dt)?;
+        if !(self.duration.is_finite() && self.duration >= 0.0) {
+            return Err(Error::invalid("sim.duration", format!("must be finite and ≥ 0, got {}", self.duration)));
+        }
+        if self.record_every == 0 {
+            return Err(Error::invalid("sim.record_every", "must be ≥ 1, got 0"));
+        }
+        if self.speeds.len() != n || self.headings.len() != n || self.phases.len() != n {
+            return Err(Error::invalid("swarm", "speeds, headings and phases need one entry per UAV"));
+        }
+        for (i, p) in self.positions.iter().enumerate() {
+            crate::obstacles::check_point(&format!("swarm.positions[{i}]"), *p)?;
+        }
+        self.potential.check_count(n)?;
+        let l = &self.limits;
+        positive("vehicle.speed_range[0]", l.v_min)?;
+        if !(l.v_max.is_finite() && l.v_max > l.v_min) {
+            return Err(Error::invalid("vehicle.speed_range", format!("need 0 < min < max, got [{}, {}]", l.v_min, l.v_max)));
+        }
+        positive("vehicle.u1_max_g", l.u1_max)?;
+        positive("vehicle.u2_max_g", l.u2_max)?;
+        if self.model == Model::PointMass {
+            for (i, &v) in self.speeds.iter().enumerate() {
+                if !(v >= l.v_min && v <= l.v_max) {
+                    return Err(Error::invalid("swarm.speed", format!("UAV {i}: must be within the speed range [{}, {}], got {v}", l.v_min, l.v_max)));
+                }
+            }
+        }
+        for (i, f) in self.failures.iter().enumerate() {
+            if f.agent >= n {
+                return Err(Error::invalid(format!("failure[{i}].agent"), format!("must be < {n}, got {}", f.agent)));
+            }
+            if !(f.at.is_finite() && f.at >= 0.0) {
+                return Err(Error::invalid(format!("failure[{i}].at"), format!("must be ≥ 0, got {}", f.at)));
+            }
+        }
+        for (i, o) in self.obstacles.iter().enumerate() {
+            if let Some(a) = o.appear_at {
+                if !(a.is_finite() && a >= 0.0) {
+                    return Err(Error::invalid(format!("obstacle[{i}].appear_at"), format!("must be ≥ 0, got {a}")));
+                }
+            }
+            if let Some(r) = o.detect_range {
+                positive(&format!("obstacle[{i}].detect_range"), r)?;
+            }
+        }
+        positive("mission.goal_tolerance", self.goal_tolerance)?;
+        Ok(())
+    }
+}
