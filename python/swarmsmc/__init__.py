@@ -1,0 +1,46 @@
+"""swarmsmc: decentralized UAV swarm control with potential functions and sliding modes.
+
+Implements "Unmanned aerial vehicle swarm control using potential functions and sliding
+mode control": Gazi's swarm potential (eq. 6), SGC guidance (eqs. 8-9), point-mass UAVs
+(eq. 10) under sliding-mode control (eqs. 15-24), Khatib obstacle potentials (eq. 33)
+and pop-up ovals (eqs. 34-36). The core is Rust (``swarmsmc._core``).
+"""
+
+from ._core import (
+    Circle,
+    Ellipse,
+    Polygon,
+    ScenarioError,
+    SimulationError,
+    SwarmPotential,
+    __version__,
+    aggregate,
+    obstacle_potential,
+    round_path,
+)
+from .result import Event, MinDistances, Result
+from .scenario import Scenario
+from .simulate import Simulator, plan_path, simulate
+from .sweep import SweepTable, sweep
+
+__all__ = [
+    "Circle",
+    "Ellipse",
+    "Event",
+    "MinDistances",
+    "Polygon",
+    "Result",
+    "Scenario",
+    "ScenarioError",
+    "SimulationError",
+    "Simulator",
+    "SwarmPotential",
+    "SweepTable",
+    "__version__",
+    "aggregate",
+    "obstacle_potential",
+    "plan_path",
+    "round_path",
+    "simulate",
+    "sweep",
+]

@@ -1,0 +1,241 @@
+"""A small declarative schema for scenario dictionaries.
+
+Each field knows its type, its default and its checks, and reports a problem as
+``key.path[index].field: what is wrong, got VALUE``. The schema is data; the validator
+walks it. Unknown keys are errors.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+from ._core import ScenarioError
+
+REQUIRED = object()
+
+
+class Invalid(Exception):
+    """A problem at a key path; the loader adds the file name."""
+
+    def __init__(self, path: str, msg: str):
+        super().__init__(f"{path}: {msg}")
+        self.path = path
+        self.msg = msg
+
+
+def _show(v: Any) -> str:
+    if isinstance(v, str):
+        return repr(v)
+    text = repr(v)
+    return text if len(text) <= 80 else text[:77] + "..."
+
+
+def _is_num(v: Any) -> bool:
+    return isinstance(v, int | float) and not isinstance(v, bool)
+
+
+@dataclass
+class Num:
+    """A finite number with optional bounds."""
+
+    default: Any = REQUIRED
+    gt: float | None = None
+    ge: float | None = None
+    le: float | None = None
+    integer: bool = False
+    doc: str = ""
+
+    def check(self, v: Any, path: str) -> Any:
+        orig = v
+        if self.integer:
+            if not isinstance(v, int) or isinstance(v, bool):
+                if not (isinstance(v, float) and v.is_integer()):
+                    raise Invalid(path, f"must be an integer, got {_show(v)}")
+                v = int(v)
+        elif not _is_num(v):
+            raise Invalid(path, f"must be a number, got {_show(v)}")
+        else:
+            v = float(v)
+        if not math.isfinite(v):
+            raise Invalid(path, f"must be finite, got {_show(orig)}")
+        if self.gt is not None and not v > self.gt:
+            raise Invalid(path, f"must be > {self.gt:g}, got {_show(orig)}")
+        if self.ge is not None and not v >= self.ge:
+            raise Invalid(path, f"must be >= {self.ge:g}, got {_show(orig)}")
+        if self.le is not None and not v <= self.le:
+            raise Invalid(path, f"must be <= {self.le:g}, got {_show(orig)}")
+        return v
+
+
+@dataclass
+class Str:
+    """A string, optionally one of `choices`."""
+
+    default: Any = REQUIRED
+    choices: tuple[str, ...] | None = None
+    doc: str = ""
+
+    def check(self, v: Any, path: str) -> Any:
+        if not isinstance(v, str):
+            raise Invalid(path, f"must be a string, got {_show(v)}")
+        if self.choices is not None and v not in self.choices:
+            opts = " | ".join(repr(c) for c in self.choices)
+            raise Invalid(path, f"must be one of {opts}, got {_show(v)}")
+        return v
+
+
+@dataclass
+class Bool:
+    """true or false."""
+
+    default: Any = REQUIRED
+    doc: str = ""
+
+    def check(self, v: Any, path: str) -> Any:
+        if not isinstance(v, bool):
+            raise Invalid(path, f"must be true or false, got {_show(v)}")
+        return v
+
+
+@dataclass
+class Point:
+    """[x, y], finite."""
+
+    default: Any = REQUIRED
+    doc: str = ""
+
+    def check(self, v: Any, path: str) -> Any:
+        if not isinstance(v, list | tuple) or len(v) != 2:
+            raise Invalid(path, f"must be a pair [x, y], got {_show(v)}")
+        out = []
+        for k, c in enumerate(v):
+            out.append(Num().check(c, f"{path}[{k}]"))
+        return out
+
+
+@dataclass
+class Points:
+    """[[x, y], ...] with at least `min_len` rows."""
+
+    default: Any = REQUIRED
+    min_len: int = 1
+    doc: str = ""
+
+    def check(self, v: Any, path: str) -> Any:
+        if not isinstance(v, list | tuple):
+            raise Invalid(path, f"must be a list of [x, y] pairs, got {_show(v)}")
+        if len(v) < self.min_len:
+            raise Invalid(path, f"needs at least {self.min_len} points, got {len(v)}")
+        return [Point().check(p, f"{path}[{i}]") for i, p in enumerate(v)]
+
+
+@dataclass
+class Matrix:
+    """A square matrix of finite numbers."""
+
+    default: Any = REQUIRED
+    doc: str = ""
+
+    def check(self, v: Any, path: str) -> Any:
+        if not isinstance(v, list | tuple) or not v:
+            raise Invalid(path, f"must be a non-empty list of rows, got {_show(v)}")
+        n = len(v)
+        rows = []
+        for i, row in enumerate(v):
+            if not isinstance(row, list | tuple) or len(row) != n:
+                raise Invalid(f"{path}[{i}]", f"must be a row of {n} numbers (square matrix), got {_show(row)}")
+            rows.append([Num().check(c, f"{path}[{i}][{j}]") for j, c in enumerate(row)])
+        return rows
+
+
+@dataclass
+class OneOf:
+    """A number, or one of some strings."""
+
+    default: Any = REQUIRED
+    choices: tuple[str, ...] = ()
+    number: Num = field(default_factory=Num)
+    doc: str = ""
+
+    def check(self, v: Any, path: str) -> Any:
+        if isinstance(v, str):
+            return Str(choices=self.choices).check(v, path)
+        if _is_num(v):
+            return self.number.check(v, path)
+        opts = " | ".join(repr(c) for c in self.choices)
+        raise Invalid(path, f"must be {opts} or a number, got {_show(v)}")
+
+
+@dataclass
+class Table:
+    """A TOML table with known keys."""
+
+    fields: dict[str, Any]
+    default: Any = None  # a missing table is filled with its fields' defaults
+    optional: bool = False  # a missing optional table stays None
+    doc: str = ""
+
+    def check(self, v: Any, path: str) -> Any:
+        if not isinstance(v, Mapping):
+            raise Invalid(path, f"must be a table, got {_show(v)}")
+        return validate_fields(self.fields, v, path)
+
+
+@dataclass
+class TableList:
+    """An array of tables; `fields` may depend on a discriminating key."""
+
+    fields: Callable[[Mapping, str], dict[str, Any]]
+    doc: str = ""
+    default: Any = field(default_factory=list)
+
+    def check(self, v: Any, path: str) -> Any:
+        if not isinstance(v, list | tuple):
+            raise Invalid(path, f"must be an array of tables, got {_show(v)}")
+        out = []
+        for i, item in enumerate(v):
+            p = f"{path}[{i}]"
+            if not isinstance(item, Mapping):
+                raise Invalid(p, f"must be a table, got {_show(item)}")
+            out.append(validate_fields(self.fields(item, p), item, p))
+        return out
+
+
+def _suggest(key: str, known: list[str]) -> str:
+    import difflib
+
+    m = difflib.get_close_matches(key, known, n=1)
+    return f" (did you mean {m[0]!r}?)" if m else ""
+
+
+def validate_fields(fields: dict[str, Any], data: Mapping, path: str) -> dict[str, Any]:
+    """Checks `data` against `fields`; fills defaults; rejects unknown keys."""
+    out: dict[str, Any] = {}
+    prefix = f"{path}." if path else ""
+    for k in data:
+        if k not in fields:
+            known = sorted(fields)
+            raise Invalid(
+                f"{prefix}{k}",
+                f"unknown key{_suggest(str(k), known)}; expected one of {', '.join(known)}",
+            )
+    for k, spec in fields.items():
+        p = f"{prefix}{k}"
+        if k in data and data[k] is not None:
+            out[k] = spec.check(data[k], p)
+        elif isinstance(spec, Table) and not spec.optional:
+            out[k] = validate_fields(spec.fields, {}, p)
+        elif spec.default is REQUIRED:
+            raise Invalid(p, "is required")
+        else:
+            d = spec.default
+            out[k] = list(d) if isinstance(d, list) else d
+    return out
+
+
+def raise_in(file: str, e: Invalid) -> ScenarioError:
+    """The user-facing error: ``FILE: key.path: problem``."""
+    return ScenarioError(f"{file}: {e}")

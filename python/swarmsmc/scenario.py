@@ -1,0 +1,474 @@
+"""Scenario files: the TOML schema of SPEC.md, strict validation, built-ins, overrides.
+
+A :class:`Scenario` is an immutable, validated dictionary. Every key has a default
+(listed in ``docs/scenario.md`` and below) except ``swarm.count`` (or
+``swarm.positions``) and ``mission`` for point-mass runs. Unknown keys are errors.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+import re
+import tomllib
+from collections.abc import Mapping
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from . import _core
+from ._core import ScenarioError
+from ._schema import (
+    REQUIRED,
+    Bool,
+    Invalid,
+    Matrix,
+    Num,
+    OneOf,
+    Point,
+    Points,
+    Str,
+    Table,
+    TableList,
+    raise_in,
+    validate_fields,
+)
+
+G0 = 32.174  # ft/s²
+
+_COMMON_OBSTACLE = {
+    "kind": Str(choices=("radar", "circle", "polygon", "ellipse")),
+    "name": Str(default=None, doc="label used in plots and messages"),
+    "eta": Num(default=None, gt=0, doc="η of eq. (33); default obstacle_defaults.eta"),
+    "influence": Num(default=None, gt=0, doc="ρ0; default obstacle_defaults.influence"),
+    "appear_at": Num(default=None, ge=0, doc="a pop-up: appears at this time, s"),
+    "detect_range": Num(default=None, gt=0, doc="pop-up enters the potential this close"),
+    "reshape": Bool(default=True, doc="pop-up becomes the oval of eqs. (34)-(36)"),
+}
+
+_OBSTACLE_KINDS = {
+    "radar": {
+        "center": Point(),
+        "radius": Num(gt=0, doc="critical area, ft"),
+        "danger_radius": Num(default=None, gt=0, doc="danger area for the planner, ft"),
+    },
+    "circle": {"center": Point(), "radius": Num(gt=0)},
+    "polygon": {"vertices": Points(min_len=3)},
+    "ellipse": {
+        "center": Point(),
+        "semi_axes": Point(),
+        "angle_deg": Num(default=0.0),
+    },
+}
+
+
+def _obstacle_fields(item: Mapping, path: str) -> dict[str, Any]:
+    kind = item.get("kind", None)
+    if kind is None:
+        raise Invalid(f"{path}.kind", "is required (radar | circle | polygon | ellipse)")
+    Str(choices=tuple(_OBSTACLE_KINDS)).check(kind, f"{path}.kind")
+    return {**_COMMON_OBSTACLE, **_OBSTACLE_KINDS[kind]}
+
+
+def _failure_fields(item: Mapping, path: str) -> dict[str, Any]:
+    return {"agent": Num(integer=True, ge=0), "at": Num(ge=0)}
+
+
+_F = {
+    "amplitude": Num(default=0.1, ge=0, doc="A_k, ft/s²"),
+    "omega": Num(default=0.2, doc="ω_k, rad/s"),
+    "phase": OneOf(default=0.0, choices=("random",), doc="rad, or 'random' (seeded, per UAV)"),
+}
+
+SCHEMA: dict[str, Any] = {
+    "name": Str(default="scenario"),
+    "description": Str(default=""),
+    "world": Table(
+        {
+            "bounds": Points(default=None, min_len=2, doc="[[xmin, ymin], [xmax, ymax]]"),
+            "g": Num(default=G0, gt=0, doc="ft/s²"),
+        }
+    ),
+    "sim": Table(
+        {
+            "dt": Num(default=0.01, gt=0),
+            "duration": Num(default=900.0, ge=0),
+            "integrator": Str(default="rk4", choices=("rk4", "euler")),
+            "record_every": Num(default=10, integer=True, ge=1),
+            "seed": Num(default=0, integer=True, ge=0),
+        }
+    ),
+    "swarm": Table(
+        {
+            "model": Str(default="point-mass", choices=("point-mass", "kinematic")),
+            "count": Num(default=None, integer=True, ge=1),
+            "spawn": Table(
+                {"center": Point(default=None), "radius": Num(default=300.0, gt=0)},
+                optional=True,
+            ),
+            "positions": Points(default=None),
+            "speed": Num(default=200.0, gt=0),
+            "heading_deg": Num(default=None, doc="default: along the first leg of the path"),
+            "c1": Num(default=0.01, gt=0),
+            "c3": Num(default=2000.0, gt=0),
+            "spacing": Num(default=None, gt=0),
+            "c2": Num(default=None, gt=0),
+            "formation": Matrix(default=None),
+        }
+    ),
+    "vehicle": Table(
+        {
+            "speed_range": Point(default=[100.0, 300.0]),
+            "u1_max_g": Num(default=1.5, gt=0),
+            "u2_max_g": Num(default=3.0, gt=0),
+        }
+    ),
+    "controller": Table(
+        {
+            "gain": OneOf(default="equivalent", choices=("equivalent", "paper"), number=Num(ge=0)),
+            "switching": Str(default="sat", choices=("sign", "sat", "tanh")),
+            "boundary_layer": Num(default=5.0, gt=0),
+            "epsilon": Num(default=20.0, gt=0),
+        }
+    ),
+    "uncertainty": Table({"f1": Table(dict(_F)), "f2": Table(dict(_F))}),
+    "mission": Table(
+        {
+            "start": Point(default=None),
+            "goal": Point(default=None),
+            "speed": Num(default=200.0, gt=0),
+            "goal_tolerance": Num(default=500.0, gt=0),
+            "waypoints": Points(default=None),
+            "tracking_gain": Num(default=0.1, ge=0, doc="k of the SGC law, 1/s"),
+            "v_cmd": Point(default=None, doc="kinematic runs: constant command"),
+        },
+        optional=True,
+    ),
+    "planner": Table(
+        {
+            "clearance": Num(default=600.0, ge=0),
+            "turn_radius": Num(default=800.0, gt=0),
+        }
+    ),
+    "obstacle_defaults": Table(
+        {"eta": Num(default=1.0e9, gt=0), "influence": Num(default=400.0, gt=0)}
+    ),
+    "obstacle": TableList(_obstacle_fields),
+    "failure": TableList(_failure_fields),
+}
+
+
+def _cross_checks(d: dict[str, Any]) -> None:
+    sw = d["swarm"]
+    n_pos = None if sw["positions"] is None else len(sw["positions"])
+    if sw["count"] is None and n_pos is None:
+        raise Invalid("swarm.count", "is required (or give swarm.positions)")
+    if sw["count"] is not None and n_pos is not None and sw["count"] != n_pos:
+        raise Invalid(
+            "swarm.positions", f"has {n_pos} rows but swarm.count = {sw['count']}"
+        )
+    n = sw["count"] if sw["count"] is not None else n_pos
+    if sw["positions"] is not None and sw["spawn"] is not None:
+        raise Invalid("swarm.spawn", "give either swarm.spawn or swarm.positions, not both")
+    given = [k for k in ("c2", "spacing", "formation") if sw[k] is not None]
+    if len(given) > 1:
+        raise Invalid(f"swarm.{given[1]}", f"give exactly one of c2, spacing, formation; got {given}")
+    if not given:
+        sw["spacing"] = 100.0
+    if sw["formation"] is not None:
+        f = sw["formation"]
+        if len(f) != n:
+            raise Invalid("swarm.formation", f"must be {n}×{n} for {n} UAVs, got {len(f)}×{len(f)}")
+        for i in range(n):
+            for j in range(n):
+                if i != j and f[i][j] <= 0:
+                    raise Invalid(f"swarm.formation[{i}][{j}]", f"must be > 0, got {f[i][j]!r}")
+                if abs(f[i][j] - f[j][i]) > 1e-9 * max(abs(f[i][j]), 1.0):
+                    raise Invalid(
+                        f"swarm.formation[{i}][{j}]",
+                        f"must be symmetric: {f[i][j]!r} vs [{j}][{i}] = {f[j][i]!r}",
+                    )
+    lo, hi = d["vehicle"]["speed_range"]
+    if not 0 < lo < hi:
+        raise Invalid("vehicle.speed_range", f"needs 0 < min < max, got {[lo, hi]}")
+    if sw["model"] == "point-mass" and not lo <= sw["speed"] <= hi:
+        raise Invalid("swarm.speed", f"must be within vehicle.speed_range {[lo, hi]}, got {sw['speed']!r}")
+    m = d["mission"]
+    if sw["model"] == "point-mass":
+        if m is None:
+            raise Invalid("mission", "is required for point-mass runs (start and goal)")
+        for k in ("start", "goal"):
+            if m[k] is None:
+                raise Invalid(f"mission.{k}", "is required for point-mass runs")
+    if m is not None and m["v_cmd"] is not None and m["goal"] is not None:
+        raise Invalid("mission.v_cmd", "give either mission.v_cmd or mission.goal, not both")
+    b = d["world"]["bounds"]
+    if b is not None:
+        if len(b) != 2 or not (b[0][0] < b[1][0] and b[0][1] < b[1][1]):
+            raise Invalid("world.bounds", f"must be [[xmin, ymin], [xmax, ymax]] with min < max, got {b}")
+    for i, o in enumerate(d["obstacle"]):
+        p = f"obstacle[{i}]"
+        if o["kind"] == "radar" and o["danger_radius"] is not None and o["danger_radius"] < o["radius"]:
+            raise Invalid(f"{p}.danger_radius", f"must be >= radius ({o['radius']!r}), got {o['danger_radius']!r}")
+        if o["kind"] == "ellipse" and min(o["semi_axes"]) <= 0:
+            raise Invalid(f"{p}.semi_axes", f"must both be > 0, got {o['semi_axes']}")
+        if o["appear_at"] is None and o["detect_range"] is not None:
+            raise Invalid(f"{p}.detect_range", "only applies to pop-ups (set appear_at)")
+        try:
+            _shape(o)
+        except ScenarioError as e:
+            msg = str(e).split(": ", 1)[-1]
+            raise Invalid(f"{p}.{_shape_key(o)}", msg) from None
+    for i, f in enumerate(d["failure"]):
+        if f["agent"] >= n:
+            raise Invalid(f"failure[{i}].agent", f"must be < swarm.count ({n}), got {f['agent']}")
+
+
+def _shape_key(o: Mapping) -> str:
+    return "vertices" if o["kind"] == "polygon" else "center"
+
+
+def _shape(o: Mapping):
+    """The core shape of an obstacle entry (the critical area for a radar)."""
+    k = o["kind"]
+    if k in ("radar", "circle"):
+        return _core.Circle(o["center"], o["radius"])
+    if k == "polygon":
+        return _core.Polygon(o["vertices"])
+    return _core.Ellipse(o["center"], o["semi_axes"], math.radians(o["angle_deg"]))
+
+
+def _strip_none(d: Any) -> Any:
+    if isinstance(d, dict):
+        return {k: _strip_none(v) for k, v in d.items() if v is not None}
+    if isinstance(d, list):
+        return [_strip_none(v) for v in d]
+    return d
+
+
+_DOTTED = re.compile(r"([A-Za-z_][A-Za-z0-9_]*)(?:\[(\d+)\])?")
+
+
+def _set_dotted(d: dict, key: str, value: Any) -> None:
+    parts = key.split(".")
+    cur: Any = d
+    for n, part in enumerate(parts):
+        m = _DOTTED.fullmatch(part)
+        if m is None:
+            raise ScenarioError(f"override {key!r}: cannot parse {part!r}")
+        name, idx = m.group(1), m.group(2)
+        last = n == len(parts) - 1
+        if idx is not None:
+            seq = cur.get(name)
+            if not isinstance(seq, list) or int(idx) >= len(seq):
+                raise ScenarioError(f"override {key!r}: {name}[{idx}] does not exist")
+            if last:
+                seq[int(idx)] = value
+            else:
+                cur = seq[int(idx)]
+            continue
+        if last:
+            cur[name] = value
+        else:
+            nxt = cur.get(name)
+            if nxt is None:
+                nxt = {}
+                cur[name] = nxt
+            if not isinstance(nxt, dict):
+                raise ScenarioError(f"override {key!r}: {name} is not a table")
+            cur = nxt
+
+
+class Scenario:
+    """A validated scenario. Build one with :meth:`load`, :meth:`builtin` or :meth:`from_dict`."""
+
+    def __init__(self, data: dict[str, Any], source: str = "<dict>", raw: dict | None = None):
+        self._d = data
+        self.source = source
+        self._raw = raw if raw is not None else _strip_none(copy.deepcopy(data))
+
+    # -- construction -------------------------------------------------------------
+    @classmethod
+    def from_dict(cls, d: Mapping[str, Any], source: str = "<dict>") -> Scenario:
+        """Validates a dict with the TOML schema. Errors name `source` and the key path."""
+        if not isinstance(d, Mapping):
+            raise ScenarioError(f"{source}: a scenario must be a table, got {type(d).__name__}")
+        raw = copy.deepcopy(dict(d))
+        try:
+            data = validate_fields(SCHEMA, raw, "")
+            _cross_checks(data)
+        except Invalid as e:
+            raise raise_in(source, e) from None
+        return cls(data, source, _strip_none(raw))
+
+    @classmethod
+    def load(cls, path: str | Path) -> Scenario:
+        """Reads a TOML file. A syntax error gives the file and the line."""
+        p = Path(path)
+        try:
+            text = p.read_text(encoding="utf-8")
+        except OSError as e:
+            raise ScenarioError(f"{p}: cannot read: {e.strerror or e}") from None
+        try:
+            d = tomllib.loads(text)
+        except tomllib.TOMLDecodeError as e:
+            raise ScenarioError(f"{p}: TOML syntax error: {e}") from None
+        return cls.from_dict(d, source=str(p.name if p.parent == Path() else p))
+
+    @staticmethod
+    def builtins() -> list[str]:
+        """Names of the built-in scenarios."""
+        files = resources.files("swarmsmc").joinpath("scenarios")
+        return sorted(f.name[:-5] for f in files.iterdir() if f.name.endswith(".toml"))
+
+    @classmethod
+    def builtin(cls, name: str) -> Scenario:
+        """A scenario shipped with swarmsmc (see :meth:`builtins`)."""
+        names = cls.builtins()
+        if name not in names:
+            raise ScenarioError(f"unknown built-in scenario {name!r}; available: {', '.join(names)}")
+        f = resources.files("swarmsmc").joinpath("scenarios", f"{name}.toml")
+        d = tomllib.loads(f.read_text(encoding="utf-8"))
+        return cls.from_dict(d, source=f"{name}.toml")
+
+    @classmethod
+    def resolve(cls, name_or_path: str | Path) -> Scenario:
+        """A path to a TOML file, or a built-in name."""
+        p = Path(name_or_path)
+        if p.suffix == ".toml" or p.exists():
+            return cls.load(p)
+        return cls.builtin(str(name_or_path))
+
+    def replace(self, **overrides: Any) -> Scenario:
+        """A copy with dotted-key overrides, e.g. ``{"controller.boundary_layer": 2.0}``."""
+        raw = copy.deepcopy(self._raw)
+        for k, v in overrides.items():
+            _set_dotted(raw, k, v)
+        return Scenario.from_dict(raw, source=self.source)
+
+    def to_dict(self) -> dict[str, Any]:
+        """The scenario as given (without filled-in defaults); ``from_dict`` round-trips."""
+        return copy.deepcopy(self._raw)
+
+    def resolved(self) -> dict[str, Any]:
+        """Every key with its default filled in."""
+        return copy.deepcopy(self._d)
+
+    def __getitem__(self, key: str) -> Any:
+        cur: Any = self._d
+        for part in key.split("."):
+            cur = cur[part]
+        return copy.deepcopy(cur)
+
+    def __eq__(self, other: object) -> bool:
+        return isinstance(other, Scenario) and self._d == other._d
+
+    def __repr__(self) -> str:
+        return f"Scenario({self.name!r}, {self.count} UAVs, {len(self._d['obstacle'])} obstacles)"
+
+    # -- derived quantities -------------------------------------------------------
+    @property
+    def name(self) -> str:
+        return self._d["name"]
+
+    @property
+    def description(self) -> str:
+        return self._d["description"]
+
+    @property
+    def count(self) -> int:
+        sw = self._d["swarm"]
+        return sw["count"] if sw["count"] is not None else len(sw["positions"])
+
+    @property
+    def seed(self) -> int:
+        return self._d["sim"]["seed"]
+
+    @property
+    def g(self) -> float:
+        return self._d["world"]["g"]
+
+    def potential(self) -> _core.SwarmPotential:
+        """The swarm potential of eq. (6) this scenario uses."""
+        sw = self._d["swarm"]
+        if sw["formation"] is not None:
+            return _core.SwarmPotential.formation(np.asarray(sw["formation"]), sw["c1"], sw["c3"])
+        if sw["c2"] is not None:
+            return _core.SwarmPotential(sw["c1"], sw["c2"], sw["c3"])
+        return _core.SwarmPotential.with_spacing(sw["spacing"], sw["c1"], sw["c3"])
+
+    @property
+    def spacing(self) -> float | None:
+        """δ of eq. (7), or None for a formation."""
+        return self.potential().equilibrium_distance
+
+    def obstacles(self) -> list[dict[str, Any]]:
+        """Each obstacle entry with its core shape and resolved η, ρ0."""
+        od = self._d["obstacle_defaults"]
+        out = []
+        for i, o in enumerate(self._d["obstacle"]):
+            e = dict(o)
+            e["index"] = i
+            e["shape"] = _shape(o)
+            e["eta"] = o["eta"] if o["eta"] is not None else od["eta"]
+            e["influence"] = o["influence"] if o["influence"] is not None else od["influence"]
+            e["popup"] = o["appear_at"] is not None
+            e["label"] = o["name"] or f"obstacle[{i}]"
+            if o["kind"] == "radar" and o["danger_radius"] is not None:
+                e["danger"] = _core.Circle(o["center"], o["danger_radius"])
+            else:
+                e["danger"] = None
+            out.append(e)
+        return out
+
+    def initial_positions(self) -> np.ndarray:
+        """Given positions, or a seeded uniform draw in the spawn disc (min spacing δ/2)."""
+        sw = self._d["swarm"]
+        if sw["positions"] is not None:
+            return np.asarray(sw["positions"], dtype=float)
+        spawn = sw["spawn"] or {"center": None, "radius": 300.0}
+        c = spawn["center"]
+        if c is None:
+            m = self._d["mission"]
+            c = m["start"] if m is not None and m["start"] is not None else [0.0, 0.0]
+        r = spawn["radius"]
+        n = self.count
+        rng = np.random.default_rng(self.seed)
+        delta = self.spacing or 100.0
+        # Keep agents from spawning on top of each other, when the disc has room.
+        sep = min(0.5 * delta, 0.8 * r / math.sqrt(n)) if n > 1 else 0.0
+        pts: list[np.ndarray] = []
+        tries = 0
+        while len(pts) < n:
+            a = rng.uniform(0.0, 2 * math.pi)
+            q = np.asarray(c) + r * math.sqrt(rng.uniform()) * np.array([math.cos(a), math.sin(a)])
+            tries += 1
+            if tries > 200 * n or all(np.hypot(*(q - p)) >= sep for p in pts):
+                pts.append(q)
+        return np.array(pts)
+
+    def bounds(self) -> np.ndarray:
+        """World bounds [[xmin, ymin], [xmax, ymax]]; default: the box around start, goal,
+        spawn and obstacles (danger areas included), plus 10% (at least 2000 ft)."""
+        b = self._d["world"]["bounds"]
+        if b is not None:
+            return np.asarray(b, dtype=float)
+        pts = [self.initial_positions()]
+        m = self._d["mission"]
+        if m is not None:
+            pts += [np.asarray([p]) for p in (m["start"], m["goal"]) if p is not None]
+            if m["waypoints"]:
+                pts.append(np.asarray(m["waypoints"]))
+        for o in self.obstacles():
+            s = o["danger"] or o["shape"]
+            lo, hi = s.aabb()
+            pts.append(np.asarray([lo, hi]))
+        allp = np.vstack(pts)
+        lo, hi = allp.min(0), allp.max(0)
+        margin = max(2000.0, 0.1 * float((hi - lo).max()))
+        return np.array([lo - margin, hi + margin])
+
+
+__all__ = ["G0", "SCHEMA", "Scenario", "REQUIRED"]
