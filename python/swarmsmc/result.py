@@ -155,9 +155,15 @@ class Result:
         """One paragraph: time to goal, collisions, tracking error."""
         n = self.positions.shape[1]
         ttg = self.time_to_goal
-        goal = f"reached the goal at t = {ttg:.1f} s" if ttg is not None else (
-            f"did not reach the goal within {self.t[-1]:.1f} s" if self.t.size else "did not run"
-        )
+        if ttg is not None:
+            goal = f"reached the goal at t = {ttg:.1f} s"
+        elif not self.t.size:
+            goal = "did not run"
+        elif self.meta.get("has_goal"):
+            goal = f"did not reach the goal within {self.t[-1]:.1f} s"
+        else:
+            goal = f"flew for {self.t[-1]:.1f} s"
+        sgc_drift = float(np.hypot(*(self.sgc[-1] - self.sgc[0]))) if self.t.size else 0.0
         ncol = len(self.collisions)
         col = "no collision" if ncol == 0 else f"{ncol} collision event(s)"
         pops = sum(e.kind == "popup" for e in self.events)
@@ -171,6 +177,19 @@ class Result:
             else "",
             f"Closest approach between UAVs: {inter:.1f} ft.",
         ]
+        if self.meta.get("guidance") == "goal":
+            parts[1] = ""
+        if not self.meta.get("has_goal") and self.t.size:
+            parts[1] = f"SGC drift from its start: {sgc_drift:.3g} ft."
+            fin = self.positions[-1][self.active[-1]]
+            if len(fin) > 1:
+                dd = np.hypot(*(fin[:, None] - fin[None]).transpose(2, 0, 1))
+                np.fill_diagonal(dd, np.inf)
+                nn = dd.min(axis=1)
+                parts.append(
+                    f"Final nearest-neighbour spacing: mean {nn.mean():.1f} ft, "
+                    f"min {nn.min():.1f}, max {nn.max():.1f}."
+                )
         if pops:
             parts.append(f"{pops} pop-up threat(s) detected.")
         if fails:

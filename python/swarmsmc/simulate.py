@@ -156,6 +156,8 @@ class Simulator:
     def __init__(self, scenario: Scenario):
         self.scenario = scenario
         cfg, self._meta = build(scenario)
+        self._has_goal = cfg["goal"] is not None
+        self._guidance = cfg["guidance"]["kind"]
         try:
             self._core = _core.Simulator(cfg)
         except _core.ScenarioError as e:
@@ -237,6 +239,8 @@ class Simulator:
         mins = self._core.min_distances()
         meta = {
             "wall_time": self._wall,
+            "has_goal": self._has_goal,
+            "guidance": self._guidance,
             "steps": self._core.steps_taken,
             "waypoints": np.asarray(self._meta["waypoints"]).tolist(),
             "obstacles": [
