@@ -3,6 +3,7 @@ oracles that do not come from swarmsmc: shapely, closed-form circle geometry, de
 sampling of ellipse boundaries and central finite differences."""
 
 import math
+import zlib
 
 import numpy as np
 import pytest
@@ -90,7 +91,7 @@ def test_polygon_distance_matches_shapely(name, verts):
     """Polygon.distance equals shapely's (exterior distance outside, 0 inside), both windings."""
     sp = SPolygon(verts)
     assert sp.is_valid
-    rng = np.random.default_rng(abs(hash(name)) % 2**32)
+    rng = np.random.default_rng(zlib.crc32(name.encode()))
     P = query_points(verts, rng)
     inside = shapely.contains_xy(sp, P[:, 0], P[:, 1])
     d_ref = np.where(inside, 0.0, boundary_distance_oracle(sp, P))
@@ -143,10 +144,10 @@ def test_polygon_closest_points_inside_are_on_true_boundary(name, verts):
     d_ref = boundary_distance_oracle(sp, P)
     keep = d_ref > 1e-6
     P, d_ref = P[keep], d_ref[keep]
-    poly = sw.Polygon(verts)
-    Q = poly.closest_points(P)
-    assert boundary_distance_oracle(sp, Q).max() < 1e-6
-    assert np.abs(np.linalg.norm(Q - P, axis=1) - d_ref).max() < 1e-6
+    for _, v in both_windings(verts):
+        Q = sw.Polygon(v).closest_points(P)
+        assert boundary_distance_oracle(sp, Q).max() < 1e-6
+        assert np.abs(np.linalg.norm(Q - P, axis=1) - d_ref).max() < 1e-6
 
 
 @pytest.mark.parametrize("name,verts", CASES, ids=CASE_IDS)
@@ -458,6 +459,11 @@ def test_khatib_gradient_matches_finite_differences(kind):
         P = rng.uniform(-500, 1100, size=(4000, 2))
         d = shapely.distance(sp, shapely.points(P))
         keep = (d > 0.02 * RHO0) & (d < 0.95 * RHO0)
+        # stay 1 ft away from the lines where the nearest feature switches edge <-> vertex
+        for a, b in zip(tri, np.roll(tri, -1, axis=0)):
+            t = (b - a) / np.linalg.norm(b - a)
+            s = (P - a) @ t
+            keep &= (np.abs(s) > 1.0) & (np.abs(s - np.linalg.norm(b - a)) > 1.0)
         P, rho = P[keep][:400], d[keep][:400]
     assert len(P) >= 50
     E, G = sw.obstacle_potential(P, obs, eta=ETA, influence=RHO0)
@@ -469,28 +475,54 @@ def test_khatib_gradient_matches_finite_differences(kind):
     assert err.max() < 1e-5
 
 
+ELL_FAR = ((0.0, 0.0), (300.0, 100.0), 0.4)
+
+
 @pytest.mark.parametrize(
     "shape,far",
     [
         (sw.Circle((0.0, 0.0), 100.0), lambda P: np.linalg.norm(P, axis=1) - 100.0),
         (sw.Polygon(HAND_MADE["U"]),
          lambda P: shapely.distance(SPolygon(HAND_MADE["U"]), shapely.points(P))),
-        (sw.Ellipse((0.0, 0.0), (300.0, 100.0), 0.4), None),
+        # lower bound: distance to the circumscribed circle of radius a
+        (sw.Ellipse(*ELL_FAR), lambda P: np.linalg.norm(P, axis=1) - 300.0),
     ],
 )
 def test_khatib_exactly_zero_beyond_influence(shape, far):
     """Energy and gradient are exactly 0 for rho > rho0."""
     rng = np.random.default_rng(2)
     P = rng.uniform(-2500, 2500, size=(5000, 2))
-    if far is None:
-        # outside the ellipse scaled by (1 + rho0/b) in both axes, rho > rho0 surely
-        F = implicit((0, 0), 300.0 + RHO0 * 1.001, 100.0 + RHO0 * 1.001, 0.4, P)
-        P = P[F > 1.0]
-    else:
-        P = P[far(P) > RHO0 * (1 + 1e-9)]
+    P = P[far(P) > RHO0 * (1 + 1e-9)]
     assert len(P) > 1000
     E, G = sw.obstacle_potential(P, [shape], eta=ETA, influence=RHO0)
     assert np.all(E == 0.0) and np.all(G == 0.0)
+
+
+def test_khatib_zero_just_beyond_influence_of_ellipse():
+    """Just past rho0 from an ellipse (dense-sampling rho) energy and gradient are exactly 0."""
+    ctr, (a, b), ang = ELL_FAR
+    rng = np.random.default_rng(12)
+    th = rng.uniform(0, 2 * np.pi, 30)
+    # boundary point + (rho0 * 1.001..1.05) along the outward normal: its rho is that offset
+    L = np.c_[a * np.cos(th), b * np.sin(th)]
+    n = np.c_[L[:, 0] / a**2, L[:, 1] / b**2]
+    n /= np.linalg.norm(n, axis=1)[:, None]
+    L = L + RHO0 * rng.uniform(1.001, 1.05, 30)[:, None] * n
+    ca, sa = math.cos(ang), math.sin(ang)
+    P = np.asarray(ctr) + np.c_[ca * L[:, 0] - sa * L[:, 1], sa * L[:, 0] + ca * L[:, 1]]
+    rho = np.array([ellipse_boundary_distance(ctr, a, b, ang, p) for p in P])
+    assert np.all(rho > RHO0)
+    E, G = sw.obstacle_potential(P, [sw.Ellipse(*ELL_FAR)], eta=ETA, influence=RHO0)
+    assert np.all(E == 0.0) and np.all(G == 0.0)
+    # and just inside rho0 it is not zero
+    P_in = np.asarray(ctr) + (P - ctr) * 0.0 + (P - np.asarray(ctr)) * 1.0
+    E2, _ = sw.obstacle_potential(
+        np.asarray(ctr) + (P_in - ctr) * 0.0 + ellipse_xy(ctr, a, b, ang, th)
+        + 0.9 * RHO0 * (P - ellipse_xy(ctr, a, b, ang, th)) / np.linalg.norm(
+            P - ellipse_xy(ctr, a, b, ang, th), axis=1)[:, None],
+        [sw.Ellipse(*ELL_FAR)], eta=ETA, influence=RHO0,
+    )
+    assert np.all(E2 > 0.0)
 
 
 def test_khatib_influence_and_eta_parameters_are_used():
@@ -558,9 +590,12 @@ def test_khatib_on_polygon_boundary_and_vertices_is_finite():
     assert np.all(np.isfinite(E)) and np.all(np.isfinite(G))
     mag = np.linalg.norm(G, axis=1)
     assert np.allclose(mag, CAP, rtol=1e-9)
-    # a small step along the push leaves the (closed) polygon
+    # a small step along the push never goes into the interior, and from an edge's
+    # midpoint (unique normal) it leaves the closed polygon
     Q = P - 1e-3 * G / mag[:, None]
-    assert not np.any(shapely.covers_xy(sp, Q[:, 0], Q[:, 1]))
+    assert not np.any(shapely.contains_xy(sp, Q[:, 0], Q[:, 1]))
+    Qm = Q[len(verts):]
+    assert not np.any(shapely.covers_xy(sp, Qm[:, 0], Qm[:, 1]))
 
 
 def test_khatib_inside_ellipse_is_finite_and_outward():
@@ -660,13 +695,9 @@ def test_swarm_commanded_into_circle_never_enters(offset):
     c, r = np.array([2500.0, offset]), 500.0
     X0 = _swarm_start()
     pot = sw.SwarmPotential.with_spacing(150.0, c1=0.01, c3=2000.0)
-    traj = np.asarray(
-        getattr(
-            t := sw.aggregate(X0, pot, v_cmd=(60.0, 0.0), dt=0.02, steps=5000,
-                              obstacles=[sw.Circle(c, r)], eta=3e8, influence=400.0),
-            "positions", t,
-        )
-    )
+    traj = sw.aggregate(X0, pot, v_cmd=(60.0, 0.0), dt=0.02, steps=5000,
+                        obstacles=[sw.Circle(c, r)], eta=3e8, influence=400.0)
+    traj = np.asarray(getattr(traj, "positions", traj))
     assert traj.shape == (5001, 6, 2)
     assert np.all(np.isfinite(traj))
     rho = np.linalg.norm(traj - c, axis=-1) - r
@@ -686,7 +717,7 @@ def test_swarm_commanded_into_other_obstacles_never_enters(which):
         inside = lambda X: implicit(ctr, ax[0], ax[1], ang, X) <= 1.0  # noqa: E731
     else:
         U = np.asarray(HAND_MADE["U"], float) * 2.0
-        U = np.c_[U[:, 1], U[:, 0] - 300.0] + [2000.0, 0.0]  # opening faces -x
+        U = np.c_[2000.0 + (800.0 - U[:, 1]), U[:, 0] - 300.0]  # pocket opens toward -x
         sp = SPolygon(U)
         obs = sw.Polygon(U)
         inside = lambda X: shapely.covers_xy(sp, X[:, 0], X[:, 1])  # noqa: E731
