@@ -1,1 +1,86 @@
-fn main(){}
+//! Criterion bench of the swarm gradient of eq. (6), `SwarmPotential::gradient_into`.
+//!
+//! States as in shared/perf/ANCHORS.md (c1 = 0.01, c2 = 20, c3 = 1e4): `spread` is N
+//! points uniform in a square of side 50·√N·10 ft (a fixed SplitMix64 seed, not numpy's
+//! generator), `compact` is that swarm after 300 kinematic steps
+//! `x += dt·(v_cmd − ∇J)`, dt = 0.01, v_cmd = (200, 0). The throughput is N(N−1)
+//! ordered pairs per call, so criterion's "elem/s" reads as pairs/s: ns per ordered pair
+//! is 1e9 / that figure.
+//!
+//! `cargo bench --bench gradient`
+
+use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
+use std::hint::black_box;
+use std::time::Duration;
+use swarmsmc::potential::SwarmPotential;
+
+/// Unwraps a fixture: a bench cannot run without it, so a failure aborts the run.
+#[allow(clippy::panic)]
+fn ok<T, E: std::fmt::Display>(r: Result<T, E>) -> T {
+    match r {
+        Ok(v) => v,
+        Err(e) => panic!("bench fixture: {e}"),
+    }
+}
+
+struct SplitMix(u64);
+
+impl SplitMix {
+    fn next_f64(&mut self) -> f64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^= z >> 31;
+        (z >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
+/// `cargo test --all-targets` runs this binary without `--bench`: criterion then runs
+/// each routine once, and a short compaction keeps that quick in a debug build.
+fn bench_mode() -> bool {
+    std::env::args().any(|a| a == "--bench")
+}
+
+fn states(pot: &SwarmPotential, n: usize) -> [(&'static str, Vec<f64>, Vec<f64>); 2] {
+    let mut rng = SplitMix(12345 + n as u64);
+    let side = 50.0 * (n as f64).sqrt() * 10.0;
+    let xs: Vec<f64> = (0..n).map(|_| side * rng.next_f64()).collect();
+    let ys: Vec<f64> = (0..n).map(|_| side * rng.next_f64()).collect();
+    let (mut cx, mut cy) = (xs.clone(), ys.clone());
+    let (mut gx, mut gy) = (vec![0.0; n], vec![0.0; n]);
+    let steps = if bench_mode() { 300 } else { 2 };
+    for _ in 0..steps {
+        pot.gradient_into(&cx, &cy, &mut gx, &mut gy, None);
+        for i in 0..n {
+            cx[i] += 0.01 * (200.0 - gx[i]);
+            cy[i] -= 0.01 * gy[i];
+        }
+    }
+    [("compact", cx, cy), ("spread", xs, ys)]
+}
+
+fn gradient(c: &mut Criterion) {
+    let pot = ok(SwarmPotential::new(0.01, 20.0, 1e4));
+    let mut group = c.benchmark_group("gradient");
+    group
+        .sample_size(20)
+        .warm_up_time(Duration::from_millis(500))
+        .measurement_time(Duration::from_secs(2));
+    for n in [6usize, 100, 1000] {
+        for (state, xs, ys) in states(&pot, n) {
+            let (mut gx, mut gy) = (vec![0.0; n], vec![0.0; n]);
+            group.throughput(Throughput::Elements((n * (n - 1)) as u64));
+            group.bench_with_input(BenchmarkId::new(state, n), &n, |b, _| {
+                b.iter(|| {
+                    pot.gradient_into(black_box(&xs), black_box(&ys), &mut gx, &mut gy, None);
+                    black_box((&gx, &gy));
+                })
+            });
+        }
+    }
+    group.finish();
+}
+
+criterion_group!(benches, gradient);
+criterion_main!(benches);

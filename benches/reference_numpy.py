@@ -208,7 +208,9 @@ def circle_gradient(P, centers, radii, eta, rho0):
     r = np.hypot(dx, dy)
     rho = np.maximum(r - radii[None, :], 0.0)
     rr = np.maximum(rho, KHATIB_FLOOR * rho0[None, :])
-    push = np.where(rho <= rho0[None, :], eta[None, :] * (1.0 / rr - 1.0 / rho0[None, :]) / rr**2, 0.0)
+    push = np.where(
+        rho <= rho0[None, :], eta[None, :] * (1.0 / rr - 1.0 / rho0[None, :]) / rr**2, 0.0
+    )
     inside_centre = r <= 0.0
     nx = np.divide(dx, r, out=np.ones_like(r), where=~inside_centre)
     ny = np.divide(dy, r, out=np.zeros_like(r), where=~inside_centre)
@@ -298,14 +300,26 @@ class ClosedLoopNumpy:
         self.centers, self.radii, self.eta, self.rho0 = c[:, 0:2], c[:, 2], c[:, 3], c[:, 4]
         kind = guidance["kind"]
         if kind == "constant":
-            self._guide = ("constant", np.array(guidance["v"], float), np.array(guidance["origin"], float))
+            self._guide = (
+                "constant",
+                np.array(guidance["v"], float),
+                np.array(guidance["origin"], float),
+            )
         elif kind == "path":
             wp = np.array(guidance["waypoints"], dtype=np.float64)
             if wp.shape != (2, 2):
                 raise ValueError("ClosedLoopNumpy supports a straight path of two waypoints")
             a, b = wp
             length = math.hypot(*(b - a))
-            self._guide = ("line", a, b, (b - a) / length, length, float(guidance["speed"]), float(guidance["gain"]))
+            self._guide = (
+                "line",
+                a,
+                b,
+                (b - a) / length,
+                length,
+                float(guidance["speed"]),
+                float(guidance["gain"]),
+            )
         else:
             raise ValueError(f"unsupported guidance {kind!r}")
         self.k = 0

@@ -29,7 +29,18 @@ fn shape_str(s: &[usize]) -> String {
 
 fn check_finite(key: &str, v: &[f64]) -> PyResult<()> {
     if let Some(i) = v.iter().position(|x| !x.is_finite()) {
-        return Err(invalid(key, format!("must be finite, got {} at flat index {i}", v[i])));
+        return Err(invalid(key, format!("must be finite, got {} at index {i}", v[i])));
+    }
+    Ok(())
+}
+
+fn check_finite_rows(key: &str, xs: &[f64], ys: &[f64]) -> PyResult<()> {
+    for (i, (x, y)) in xs.iter().zip(ys).enumerate() {
+        if !(x.is_finite() && y.is_finite()) {
+            let col = if x.is_finite() { 1 } else { 0 };
+            let v = if col == 0 { x } else { y };
+            return Err(invalid(key, format!("must be finite, got {v} at [{i}, {col}]")));
+        }
     }
     Ok(())
 }
@@ -68,8 +79,7 @@ pub(crate) fn points_soa(obj: &Bound<'_, PyAny>, key: &str) -> PyResult<(Vec<f64
         xs.push(row[0]);
         ys.push(row[1]);
     }
-    check_finite(key, &xs)?;
-    check_finite(key, &ys)?;
+    check_finite_rows(key, &xs, &ys)?;
     Ok((xs, ys))
 }
 
@@ -81,7 +91,10 @@ pub(crate) fn square(obj: &Bound<'_, PyAny>, key: &str) -> PyResult<(usize, Vec<
         return Err(invalid(key, format!("must be a square (N, N) array, got shape {}", shape_str(&shape))));
     }
     let v: Vec<f64> = a.as_array().iter().copied().collect();
-    check_finite(key, &v)?;
+    if let Some(k) = v.iter().position(|x| !x.is_finite()) {
+        let n = shape[0];
+        return Err(invalid(key, format!("must be finite, got {} at [{}, {}]", v[k], k / n, k % n)));
+    }
     Ok((shape[0], v))
 }
 

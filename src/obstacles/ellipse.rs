@@ -68,6 +68,11 @@ fn get_root(r0: f64, z0: f64, z1: f64, mut g: f64) -> f64 {
 /// Nearest point of the ellipse boundary `(x/e0)² + (y/e1)² = 1` to `(y0, y1)` in the
 /// first quadrant, with `e0 ≥ e1 > 0`, `y0, y1 ≥ 0`.
 fn nearest_first_quadrant(e0: f64, e1: f64, y0: f64, y1: f64) -> (f64, f64) {
+    // A point on (or within round-off of) the major axis takes the axis branch: the
+    // bisection below would have to resolve s + 1 ≈ y1/e1 next to −1, which a double
+    // cannot (a regression: points inside a rotated ellipse gave ±inf and NaN pushes).
+    // The error this makes is of the order of the threshold, 1e−9·e1.
+    let y1 = if y1 <= 1e-9 * e1 { 0.0 } else { y1 };
     if y1 > 0.0 {
         if y0 > 0.0 {
             let z0 = y0 / e0;
@@ -193,6 +198,20 @@ mod tests {
             let lq = e.to_local(pr.closest);
             assert!(((lq[0] / 300.0).powi(2) + (lq[1] / 100.0).powi(2) - 1.0).abs() < 1e-12);
         }
+    }
+
+    #[test]
+    fn points_inside_near_the_major_axis_stay_finite_and_exact() {
+        // Regression: a round-off-sized y used to send the closest point to infinity.
+        let e = Ellipse::new([10.0, 20.0], [400.0, 900.0], 0.3).unwrap();
+        let p = [10.0 - 450.0 * 0.3f64.sin(), 20.0 + 450.0 * 0.3f64.cos()];
+        let pr = e.project(p);
+        let lq = e.to_local(pr.closest);
+        assert!(pr.normal[0].is_finite() && pr.normal[1].is_finite());
+        assert!((lq[0].abs() - 312.86).abs() < 0.01 && (lq[1] - 560.77).abs() < 0.01, "{lq:?}");
+        let e = Ellipse::new([0.0, 0.0], [3000.0, 1000.0], 0.0).unwrap();
+        let pr = e.project([1200.0, 1e-12]);
+        assert!((pr.closest[0] - 1350.0).abs() < 1e-6 && (pr.closest[1] - 893.03).abs() < 0.01, "{:?}", pr.closest);
     }
 
     #[test]

@@ -1,6 +1,7 @@
 //! Gazi's swarm potential, eq. (6):
 //! `J_ij = c1/2·‖x_i − x_j‖² + c2_ij·c3/2·exp(−‖x_i − x_j‖²/c3)`.
 
+use super::kernel::{repulsion, threads, Pairs, Workspace, C2};
 use crate::error::{finite, positive, Error, Result};
 
 /// Lower clamp on the exponent `−r²/c3`. `exp(−500) ≈ 7e−218`, so clamping changes
@@ -179,53 +180,53 @@ impl SwarmPotential {
             gx[i] = k * (xs[i] - cx);
             gy[i] = k * (ys[i] - cy);
         }
-        let inv_c3 = 1.0 / self.c3;
-        match min_d2 {
-            None => self.repulsion_pairs::<false>(xs, ys, gx, gy, inv_c3, &mut []),
-            Some(m) => self.repulsion_pairs::<true>(xs, ys, gx, gy, inv_c3, m),
-        }
+        let mut ws = Workspace::default();
+        self.repulsion_into(xs, ys, gx, gy, min_d2, &mut ws, threads());
     }
 
-    #[inline(always)]
-    fn repulsion_pairs<const TRACK: bool>(
+    /// Like [`SwarmPotential::gradient_into`], reusing `ws` (no allocation) and with an
+    /// explicit thread count. The result does not depend on `threads`.
+    #[allow(clippy::too_many_arguments)]
+    pub fn gradient_with(
         &self,
         xs: &[f64],
         ys: &[f64],
         gx: &mut [f64],
         gy: &mut [f64],
-        inv_c3: f64,
-        min_d2: &mut [f64],
+        min_d2: Option<&mut [f64]>,
+        ws: &mut Workspace,
+        threads: usize,
     ) {
         let n = xs.len();
-        for i in 0..n {
-            let (xi, yi) = (xs[i], ys[i]);
-            let row = self.c2_row(i);
-            let (mut ax, mut ay) = (0.0, 0.0);
-            let mut mi = f64::INFINITY;
-            for j in (i + 1)..n {
-                let dx = xi - xs[j];
-                let dy = yi - ys[j];
-                let r2 = dx * dx + dy * dy;
-                if TRACK {
-                    mi = mi.min(r2);
-                    if r2 < min_d2[j] {
-                        min_d2[j] = r2;
-                    }
-                }
-                let w = row.get(j) * (-r2 * inv_c3).max(EXP_CLAMP).exp();
-                let fx = dx * w;
-                let fy = dy * w;
-                ax += fx;
-                ay += fy;
-                gx[j] += fx;
-                gy[j] += fy;
-            }
-            gx[i] -= ax;
-            gy[i] -= ay;
-            if TRACK && mi < min_d2[i] {
-                min_d2[i] = mi;
-            }
+        if n == 0 {
+            return;
         }
+        let (cx, cy) = centroid(xs, ys);
+        let k = self.c1 * n as f64;
+        for i in 0..n {
+            gx[i] = k * (xs[i] - cx);
+            gy[i] = k * (ys[i] - cy);
+        }
+        self.repulsion_into(xs, ys, gx, gy, min_d2, ws, threads);
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn repulsion_into(
+        &self,
+        xs: &[f64],
+        ys: &[f64],
+        gx: &mut [f64],
+        gy: &mut [f64],
+        min_d2: Option<&mut [f64]>,
+        ws: &mut Workspace,
+        threads: usize,
+    ) {
+        let c2 = match &self.repulsion {
+            Repulsion::Uniform(c) => C2::Uniform(*c),
+            Repulsion::Pairwise { c2, .. } => C2::Matrix(c2),
+        };
+        let p = Pairs { xs, ys, c2, inv_c3: 1.0 / self.c3 };
+        repulsion(&p, gx, gy, min_d2, ws, threads);
     }
 
     /// The gradient as a fresh pair of vectors.

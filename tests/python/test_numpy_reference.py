@@ -7,7 +7,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
 import swarmsmc as sw
 from swarmsmc import _core
 

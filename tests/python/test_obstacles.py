@@ -8,9 +8,8 @@ import zlib
 import numpy as np
 import pytest
 import shapely
-from shapely.geometry import Polygon as SPolygon
-
 import swarmsmc as sw
+from shapely.geometry import Polygon as SPolygon
 
 ETA, RHO0 = 1e9, 400.0
 
@@ -187,10 +186,25 @@ def test_polygon_parts_are_convex_and_tile_the_polygon(name, verts):
             assert len(parts) == 1
 
 
-def test_concave_polygons_need_several_parts():
-    """The L, U and comb shapes are concave, so they decompose into 2, 3 and 7+ parts."""
-    for name, lo in (("L", 2), ("U", 3), ("comb", 7)):
-        assert len(sw.Polygon(HAND_MADE[name]).parts) >= lo
+def reflex_count(verts):
+    """Number of reflex (interior angle > pi) vertices of a simple polygon."""
+    v = np.asarray(verts, float)
+    e1 = v - np.roll(v, 1, axis=0)
+    e2 = np.roll(v, -1, axis=0) - v
+    cross = e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]
+    orient = np.sign(SPolygon(v).exterior.is_ccw - 0.5)
+    return int(np.sum(orient * cross < -1e-9 * np.abs(cross).max()))
+
+
+@pytest.mark.parametrize("name,verts", CASES, ids=CASE_IDS)
+def test_convex_partition_size_lower_bound(name, verts):
+    """A convex split of a polygon with r reflex vertices has at least ceil(r/2)+1 parts."""
+    r = reflex_count(verts)
+    if name in ("L", "U", "comb", "arrow"):
+        assert r == {"L": 1, "U": 2, "comb": 6, "arrow": 1}[name]
+    for _, v in both_windings(verts):
+        n = len(sw.Polygon(v).parts)
+        assert n >= (math.ceil(r / 2) + 1 if r else 1)
 
 
 def test_polygon_with_redundant_vertices_is_the_same_shape():
@@ -265,11 +279,11 @@ def ellipse_local(center, ang, P):
     return np.c_[ca * d[:, 0] + sa * d[:, 1], -sa * d[:, 0] + ca * d[:, 1]]
 
 
-def ellipse_boundary_distance(center, a, b, ang, p, n=200_000):
-    """Distance from p to the ellipse boundary: 200k samples, then a dense local refinement."""
+def ellipse_nearest(center, a, b, ang, p, n=200_000):
+    """Nearest boundary point and distance: 200k samples, then dense local refinement."""
     th = np.linspace(0.0, 2 * np.pi, n, endpoint=False)
     d = np.linalg.norm(ellipse_xy(center, a, b, ang, th) - p, axis=1)
-    best = math.inf
+    best, best_t = math.inf, 0.0
     # refine around the few best coarse samples (covers nearly-tied minima)
     for k in np.argsort(d)[:5]:
         t = th[k]
@@ -279,8 +293,14 @@ def ellipse_boundary_distance(center, a, b, ang, p, n=200_000):
             dd = np.linalg.norm(ellipse_xy(center, a, b, ang, tt) - p, axis=1)
             j = int(np.argmin(dd))
             t, w = tt[j], 4 * w / 4000
-        best = min(best, float(dd[j]))
-    return best
+        if dd[j] < best:
+            best, best_t = float(dd[j]), t
+    return best, ellipse_xy(center, a, b, ang, np.array([best_t]))[0]
+
+
+def ellipse_boundary_distance(center, a, b, ang, p):
+    """Distance from p to the ellipse boundary (dense-sampling oracle)."""
+    return ellipse_nearest(center, a, b, ang, p)[0]
 
 
 ELLIPSES = [
@@ -314,24 +334,50 @@ def implicit(center, a, b, ang, P):
 
 
 @pytest.mark.parametrize("center,axes,ang", ELLIPSES)
-def test_ellipse_distance_and_closest_points_match_dense_sampling(center, axes, ang):
-    """Ellipse distance/closest point agree with a 200k-sample boundary search to 1e-3 ft."""
+def test_ellipse_distance_matches_dense_sampling(center, axes, ang):
+    """Ellipse distance agrees with a 200k-sample boundary search to 1e-3 ft (0 inside)."""
     a, b = axes
     ell = sw.Ellipse(center, axes, angle=ang)
     P = ellipse_queries(center, a, b, ang)
     F = implicit(center, a, b, ang, P)
     d = ell.distance(P)
-    Q = ell.closest_points(P)
-    for p, f, dist, q in zip(P, F, d, Q):
+    assert np.all(np.isfinite(d))
+    assert np.all(d[F < 1.0] == 0.0)
+    for p, dist in zip(P[F > 1.0], d[F > 1.0], strict=True):
         ref = ellipse_boundary_distance(center, a, b, ang, p)
-        if f < 1.0:
-            assert dist == 0.0
-        else:
-            assert abs(dist - ref) < 1e-3, (p, dist, ref)
-        # the nearest boundary point, inside or outside
-        assert abs(np.linalg.norm(q - p) - ref) < 1e-3, (p, q, ref)
-    # every closest point satisfies the ellipse equation
+        assert abs(dist - ref) < 1e-3, (p, dist, ref)
+
+
+@pytest.mark.parametrize("center,axes,ang", ELLIPSES)
+def test_ellipse_closest_points_outside_match_dense_sampling(center, axes, ang):
+    """Outside, the closest point is on the ellipse and as near as the sampled optimum."""
+    a, b = axes
+    ell = sw.Ellipse(center, axes, angle=ang)
+    P = ellipse_queries(center, a, b, ang)
+    P = P[implicit(center, a, b, ang, P) > 1.0]
+    Q = ell.closest_points(P)
+    assert np.all(np.isfinite(Q))
     assert np.abs(implicit(center, a, b, ang, Q) - 1.0).max() < 1e-9
+    for p, q in zip(P, Q, strict=True):
+        ref = ellipse_boundary_distance(center, a, b, ang, p)
+        assert abs(np.linalg.norm(q - p) - ref) < 1e-3, (p, q, ref)
+
+
+@pytest.mark.parametrize("center,axes,ang", ELLIPSES)
+def test_ellipse_closest_points_inside_match_dense_sampling(center, axes, ang):
+    """Inside (centre, axes, random) the nearest boundary point is on the ellipse, optimal."""
+    a, b = axes
+    ell = sw.Ellipse(center, axes, angle=ang)
+    P = ellipse_queries(center, a, b, ang)
+    P = P[implicit(center, a, b, ang, P) < 1.0]
+    Q = ell.closest_points(P)
+    bad = []
+    for p, q in zip(P, Q, strict=True):
+        ref = ellipse_boundary_distance(center, a, b, ang, p)
+        on = np.all(np.isfinite(q)) and abs(implicit(center, a, b, ang, q[None])[0] - 1) < 1e-9
+        if not on or abs(np.linalg.norm(q - p) - ref) >= 1e-3:
+            bad.append((ellipse_local(center, ang, p[None])[0].round(6).tolist(), q.tolist(), ref))
+    assert not bad, bad
 
 
 @pytest.mark.parametrize("center,axes,ang", ELLIPSES)
@@ -350,17 +396,33 @@ def test_ellipse_contains_matches_implicit_inequality(center, axes, ang):
 
 @pytest.mark.parametrize("center,axes,ang", ELLIPSES)
 def test_ellipse_normals_are_outward_at_nearest_point(center, axes, ang):
-    """Ellipse normals equal the normalised implicit gradient at the nearest point."""
+    """Ellipse normals equal the implicit-gradient direction at the sampled nearest point."""
     a, b = axes
     ell = sw.Ellipse(center, axes, angle=ang)
     P = ellipse_queries(center, a, b, ang)
-    Q = ell.closest_points(P)
-    L = ellipse_local(center, ang, Q)
-    g = np.c_[L[:, 0] / a**2, L[:, 1] / b**2]
-    g /= np.linalg.norm(g, axis=1)[:, None]
+    L = ellipse_local(center, ang, P)
+    P = P[np.hypot(L[:, 0], L[:, 1]) > 1e-6 * a]  # the exact centre has two nearest points
+    Nrm = ell.normals(P)
+    assert np.all(np.isfinite(Nrm))
     ca, sa = math.cos(ang), math.sin(ang)
-    gw = np.c_[ca * g[:, 0] - sa * g[:, 1], sa * g[:, 0] + ca * g[:, 1]]
-    assert np.allclose(ell.normals(P), gw, atol=1e-6)
+
+    def world_normal(lq):
+        g = np.array([lq[0] / a**2, lq[1] / b**2])
+        g /= np.linalg.norm(g)
+        return np.array([ca * g[0] - sa * g[1], sa * g[0] + ca * g[1]])
+
+    for p, nv in zip(P, Nrm, strict=True):
+        _, q = ellipse_nearest(center, a, b, ang, p)
+        lq = ellipse_local(center, ang, q[None])[0]
+        lp = ellipse_local(center, ang, p[None])[0]
+        candidates = [world_normal(lq)]
+        # an inside point on the major axis has two mirror-image nearest points
+        if a >= b and abs(lp[1]) < 1e-9 * a:
+            candidates.append(world_normal([lq[0], -lq[1]]))
+        if b >= a and abs(lp[0]) < 1e-9 * b:
+            candidates.append(world_normal([-lq[0], lq[1]]))
+        err = min(np.linalg.norm(nv - c) for c in candidates)
+        assert err < 1e-4, (lp, nv, candidates)
 
 
 def test_round_ellipse_equals_circle():
@@ -424,7 +486,7 @@ def test_khatib_circle_energy_and_gradient_are_analytic():
 
 @pytest.mark.parametrize("kind", ["circle", "ellipse", "triangle", "two_circles"])
 def test_khatib_gradient_matches_finite_differences(kind):
-    """The gradient is the central-difference derivative of the energy for 0.02 < rho/rho0 < 0.95."""
+    """The gradient is the central difference of the energy for 0.02 < rho/rho0 < 0.95."""
     rng = np.random.default_rng(1)
     if kind == "circle":
         obs = [sw.Circle((0.0, 0.0), 300.0)]
@@ -460,7 +522,7 @@ def test_khatib_gradient_matches_finite_differences(kind):
         d = shapely.distance(sp, shapely.points(P))
         keep = (d > 0.02 * RHO0) & (d < 0.95 * RHO0)
         # stay 1 ft away from the lines where the nearest feature switches edge <-> vertex
-        for a, b in zip(tri, np.roll(tri, -1, axis=0)):
+        for a, b in zip(tri, np.roll(tri, -1, axis=0), strict=True):
             t = (b - a) / np.linalg.norm(b - a)
             s = (P - a) @ t
             keep &= (np.abs(s) > 1.0) & (np.abs(s - np.linalg.norm(b - a)) > 1.0)
@@ -514,15 +576,12 @@ def test_khatib_zero_just_beyond_influence_of_ellipse():
     assert np.all(rho > RHO0)
     E, G = sw.obstacle_potential(P, [sw.Ellipse(*ELL_FAR)], eta=ETA, influence=RHO0)
     assert np.all(E == 0.0) and np.all(G == 0.0)
-    # and just inside rho0 it is not zero
-    P_in = np.asarray(ctr) + (P - ctr) * 0.0 + (P - np.asarray(ctr)) * 1.0
-    E2, _ = sw.obstacle_potential(
-        np.asarray(ctr) + (P_in - ctr) * 0.0 + ellipse_xy(ctr, a, b, ang, th)
-        + 0.9 * RHO0 * (P - ellipse_xy(ctr, a, b, ang, th)) / np.linalg.norm(
-            P - ellipse_xy(ctr, a, b, ang, th), axis=1)[:, None],
-        [sw.Ellipse(*ELL_FAR)], eta=ETA, influence=RHO0,
-    )
-    assert np.all(E2 > 0.0)
+    # and 0.9 rho0 out along the same normals it is not zero (convex: same nearest point)
+    B = ellipse_xy(ctr, a, b, ang, th)
+    u = (P - B) / np.linalg.norm(P - B, axis=1)[:, None]
+    E2, _ = sw.obstacle_potential(B + 0.9 * RHO0 * u, [sw.Ellipse(*ELL_FAR)], eta=ETA,
+                                  influence=RHO0)
+    assert np.allclose(E2, khatib_energy(0.9 * RHO0), rtol=1e-6)
 
 
 def test_khatib_influence_and_eta_parameters_are_used():
@@ -595,7 +654,7 @@ def test_khatib_on_polygon_boundary_and_vertices_is_finite():
     Q = P - 1e-3 * G / mag[:, None]
     assert not np.any(shapely.contains_xy(sp, Q[:, 0], Q[:, 1]))
     Qm = Q[len(verts):]
-    assert not np.any(shapely.covers_xy(sp, Qm[:, 0], Qm[:, 1]))
+    assert not np.any(shapely.intersects_xy(sp, Qm[:, 0], Qm[:, 1]))
 
 
 def test_khatib_inside_ellipse_is_finite_and_outward():
@@ -612,9 +671,30 @@ def test_khatib_inside_ellipse_is_finite_and_outward():
     u = -G / mag[:, None]
     # moving along u by the oracle boundary distance reaches the boundary (u points at a
     # nearest boundary point)
-    for p, ui in zip(P[::15], u[::15]):
+    for p, ui in zip(P[::15], u[::15], strict=True):
         dref = ellipse_boundary_distance(ctr, ax[0], ax[1], ang, p)
         assert abs(implicit(ctr, ax[0], ax[1], ang, (p + dref * ui)[None])[0] - 1.0) < 1e-5
+
+
+@pytest.mark.parametrize("axes,ang", [((3000.0, 1000.0), 0.5), ((400.0, 900.0), 0.3),
+                                       ((900.0, 400.0), -2.0), ((3000.0, 1000.0), 0.0)])
+def test_khatib_inside_ellipse_on_its_axes_is_finite_and_outward(axes, ang):
+    """Inside a (rotated) ellipse, on its major and minor axes, the push is finite and outward."""
+    a, b = axes
+    ctr = (10.0, 20.0)
+    ca, sa = math.cos(ang), math.sin(ang)
+    t = np.linspace(-0.9, 0.9, 19)
+    L = np.vstack([np.c_[t * a, 0 * t], np.c_[0 * t, t * b]])
+    P = np.asarray(ctr) + np.c_[ca * L[:, 0] - sa * L[:, 1], sa * L[:, 0] + ca * L[:, 1]]
+    E, G = sw.obstacle_potential(P, [sw.Ellipse(ctr, axes, angle=ang)], eta=ETA, influence=RHO0)
+    finite = np.isfinite(G).all(axis=1) & np.isfinite(E)
+    assert finite.all(), L[~finite].tolist()
+    mag = np.linalg.norm(G, axis=1)
+    assert np.allclose(mag, CAP, rtol=1e-9)
+    u = -G / mag[:, None]
+    for p, ui in zip(P, u, strict=True):
+        dref = ellipse_boundary_distance(ctr, a, b, ang, p)
+        assert abs(implicit(ctr, a, b, ang, (p + dref * ui)[None])[0] - 1.0) < 1e-5
 
 
 # ----------------------------------------------------------------------------------
@@ -720,7 +800,7 @@ def test_swarm_commanded_into_other_obstacles_never_enters(which):
         U = np.c_[2000.0 + (800.0 - U[:, 1]), U[:, 0] - 300.0]  # pocket opens toward -x
         sp = SPolygon(U)
         obs = sw.Polygon(U)
-        inside = lambda X: shapely.covers_xy(sp, X[:, 0], X[:, 1])  # noqa: E731
+        inside = lambda X: shapely.intersects_xy(sp, X[:, 0], X[:, 1])  # noqa: E731
     traj = sw.aggregate(X0, pot, v_cmd=(60.0, 0.0), dt=0.02, steps=5000, obstacles=[obs],
                         eta=3e8, influence=400.0)
     traj = np.asarray(getattr(traj, "positions", traj))

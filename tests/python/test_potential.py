@@ -7,7 +7,6 @@ import math
 
 import numpy as np
 import pytest
-
 import swarmsmc as sw
 
 C1, C2, C3 = 0.01, 20.0, 1e4
@@ -199,7 +198,9 @@ def test_equilibrium_distance_formula_and_two_agent_settling():
         assert abs(r_end - 275.70) < 5e-3
 
 
-@pytest.mark.parametrize("delta,c1,c3", [(100.0, 0.01, 2000.0), (275.0, 0.01, 1e4), (40.0, 0.3, 500.0)])
+@pytest.mark.parametrize(
+    "delta,c1,c3", [(100.0, 0.01, 2000.0), (275.0, 0.01, 1e4), (40.0, 0.3, 500.0)]
+)
 def test_with_spacing_gives_requested_equilibrium(delta, c1, c3):
     """with_spacing(delta) solves eq. 7: its pair force vanishes exactly at r = delta."""
     pot = sw.SwarmPotential.with_spacing(delta, c1=c1, c3=c3)

@@ -1,0 +1,141 @@
+//! Criterion bench of the closed loop: `Simulator::step` for point-mass UAVs under the
+//! "equivalent" sliding-mode law (sat, φ = 5 ft/s, ε = 20 ft/s²), RK4, dt = 0.01 s,
+//! flying a straight path at 200 ft/s with spacing δ = 100 ft (c1 = 0.01, c3 = 2000).
+//! Cases: N = 6 with 20 circles beside the path, N = 50 and N = 200 without obstacles.
+//! Each iteration steps a fresh copy of the same initial simulator (the copy is not
+//! timed); the throughput is the number of steps, so "elem/s" reads as steps/s.
+//!
+//! `cargo bench --bench closed_loop`
+
+use criterion::{
+    criterion_group, criterion_main, BatchSize, BenchmarkId, Criterion, SamplingMode, Throughput,
+};
+use std::hint::black_box;
+use std::time::Duration;
+use swarmsmc::control::{Gain, Smc, Switching};
+use swarmsmc::dynamics::{Integrator, Limits, Uncertainty};
+use swarmsmc::guidance::{Guidance, RoundedPath};
+use swarmsmc::obstacles::{Circle, Shape, P2};
+use swarmsmc::potential::{Khatib, SwarmPotential};
+use swarmsmc::sim::{Model, ObstacleSpec, SimConfig, Simulator};
+
+const G: f64 = 32.174;
+
+/// Unwraps a fixture: a bench cannot run without it, so a failure aborts the run.
+#[allow(clippy::panic)]
+fn ok<T, E: std::fmt::Display>(r: Result<T, E>) -> T {
+    match r {
+        Ok(v) => v,
+        Err(e) => panic!("bench fixture: {e}"),
+    }
+}
+
+/// N UAVs on a 100 ft grid around the origin, heading +x; `circles` as (x, y, r).
+fn config(n: usize, circles: &[(f64, f64, f64)]) -> SimConfig {
+    let cols = (n as f64).sqrt().ceil() as usize;
+    let mut pos: Vec<P2> = (0..n)
+        .map(|i| [(i % cols) as f64 * 100.0, (i / cols) as f64 * 100.0])
+        .collect();
+    let c = [
+        pos.iter().map(|p| p[0]).sum::<f64>() / n as f64,
+        pos.iter().map(|p| p[1]).sum::<f64>() / n as f64,
+    ];
+    for p in &mut pos {
+        p[0] -= c[0];
+        p[1] -= c[1];
+    }
+    let path = ok(RoundedPath::new(&[[0.0, 0.0], [200_000.0, 0.0]], 800.0));
+    let obstacles = circles
+        .iter()
+        .map(|&(x, y, r)| ObstacleSpec {
+            shape: Shape::Circle(ok(Circle::new([x, y], r))),
+            khatib: ok(Khatib::new(1e8, 400.0)),
+            appear_at: None,
+            detect_range: None,
+            reshape: false,
+        })
+        .collect();
+    SimConfig {
+        model: Model::PointMass,
+        integrator: Integrator::Rk4,
+        dt: 0.01,
+        duration: 1e4,
+        record_every: 1_000_000_000,
+        positions: pos,
+        speeds: (0..n)
+            .map(|i| 200.0 + 10.0 * ((i as f64) * 0.7).sin())
+            .collect(),
+        headings: (0..n).map(|i| 0.2 * ((i as f64) * 1.3).sin()).collect(),
+        potential: ok(SwarmPotential::with_spacing(100.0, 0.01, 2000.0)),
+        limits: Limits {
+            v_min: 100.0,
+            v_max: 300.0,
+            u1_max: 1.5 * G,
+            u2_max: 3.0 * G,
+        },
+        uncertainty: Uncertainty {
+            amplitude: [0.1, 0.1],
+            omega: [0.2, 0.2],
+        },
+        phases: (0..n).map(|i| [0.5 * i as f64, 1.1 * i as f64]).collect(),
+        controller: Smc {
+            gain: Gain::Equivalent,
+            switching: Switching::Sat(5.0),
+            epsilon: 20.0,
+        },
+        guidance: Guidance::Path {
+            path,
+            speed: 200.0,
+            gain: 0.2,
+        },
+        goal: None,
+        goal_tolerance: 500.0,
+        obstacles,
+        failures: vec![],
+        collision_distance: 1.0,
+    }
+}
+
+/// 20 circles alternating on both sides of the first 1600 ft of the path: the swarm
+/// passes within ρ0 of all of them during the first 1000 steps.
+fn twenty_circles() -> Vec<(f64, f64, f64)> {
+    (0..10)
+        .flat_map(|k| {
+            let x = 300.0 + 150.0 * k as f64;
+            [
+                (x, 380.0 + 20.0 * (k % 3) as f64, 60.0),
+                (x + 75.0, -380.0 - 20.0 * (k % 2) as f64, 60.0),
+            ]
+        })
+        .collect()
+}
+
+fn closed_loop(c: &mut Criterion) {
+    let mut group = c.benchmark_group("closed_loop");
+    group
+        .sample_size(20)
+        .warm_up_time(Duration::from_millis(500))
+        .measurement_time(Duration::from_secs(2))
+        .sampling_mode(SamplingMode::Flat);
+    // (name, N, circles, steps per iteration)
+    let cases = [
+        ("n6_20circles", 6, twenty_circles(), 1000u64),
+        ("n50", 50, vec![], 200),
+        ("n200", 200, vec![], 50),
+    ];
+    for (name, n, circles, steps) in cases {
+        let sim0 = ok(Simulator::new(config(n, &circles)));
+        group.throughput(Throughput::Elements(steps));
+        group.bench_with_input(BenchmarkId::new(name, steps), &steps, |b, &steps| {
+            b.iter_batched_ref(
+                || sim0.clone(),
+                |s| black_box(ok(s.step(steps))),
+                BatchSize::PerIteration,
+            )
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, closed_loop);
+criterion_main!(benches);

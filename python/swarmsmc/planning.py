@@ -1,0 +1,742 @@
+"""Reference-path planning: a Voronoi roadmap, A*, greedy shortcuts and rounded corners.
+
+The planner follows Krozel & Andrisani (NOTES.md, "Reference trajectory"):
+
+1. Points are sampled on the boundaries of every known obstacle (hard and soft) and on
+   the edges of the world's bounds, and their Voronoi diagram is built with
+   :class:`scipy.spatial.Voronoi`. Its edges run where the sampled boundaries are
+   farthest apart.
+2. Finite edges with both ends inside the bounds are kept when the whole segment keeps
+   ``clearance`` from every hard obstacle. The start and the goal are joined to the
+   nearest graph nodes they can see with the same clearance.
+3. A* (Euclidean heuristic, admissible) finds the cheapest node sequence. Soft areas
+   (radar danger areas) are avoided with ``clearance`` when that is possible at all;
+   otherwise the search runs again on edges that may cross them, with cost
+   ``length + danger_penalty * length_within_clearance_of_a_soft_area``.
+4. The node sequence is shortcut greedily (from each kept node, the farthest later node
+   reachable by a straight segment that keeps the clearance), and the corners are
+   rounded into arcs with :func:`swarmsmc.round_path`.
+
+Clearance checks are exact up to a small tolerance (``1e-3 * clearance``): every
+segment is bisected and each piece is certified with the shapes' batched, exact
+``distance`` queries and the 1-Lipschitz property of a distance function.
+
+Rounded corners cut inside the polyline's corners. After rounding, the path is sampled
+densely and must keep at least ``0.9 * clearance`` (from the hard obstacles, and from the
+soft areas when they were avoided). When it does not, the shortcut is redone with a
+larger clearance (1.1, 1.25, 1.5 times); as a last resort the offending corners get a
+smaller arc (down to the polyline itself, which keeps the full clearance), so the arc
+radius at such a corner can be below ``turn_radius``.
+
+Start and goal: a start (goal) that lies outside every hard obstacle but closer than
+``clearance`` to some of them is allowed. Within ``2 * clearance`` of it, the clearance
+from those obstacles is relaxed to the start's (goal's) own distance, so the route can
+leave it.
+"""
+
+from __future__ import annotations
+
+import heapq
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
+from scipy.spatial import QhullError, Voronoi, cKDTree
+
+from ._core import Circle, Ellipse, Polygon, ScenarioError, round_path
+
+__all__ = ["PlanningError", "Route", "plan_route", "route_graph"]
+
+#: Factor of the clearance the rounded path must keep.
+ROUNDED_CLEARANCE_FACTOR = 0.9
+_ESCALATION = (1.0, 1.1, 1.25, 1.5)
+_K_NEAREST = 8
+_MAX_TIGHTEN = 40
+
+
+class PlanningError(ScenarioError):
+    """No reference path can be planned (bad start or goal, walled-in goal, bad input)."""
+
+
+@dataclass(frozen=True, eq=False)
+class Route:
+    """A planned reference path.
+
+    Attributes
+    ----------
+    waypoints : numpy.ndarray
+        (K, 2) polyline corners, start first and goal last;
+        ``round_path(waypoints, turn_radius, path_spacing)`` gives :attr:`path`.
+    path : numpy.ndarray
+        (M, 2) samples of the polyline with corners rounded into arcs.
+    length : float
+        Arc length of the rounded path, ft.
+    danger_length : float
+        Length of the rounded path inside soft (danger) areas, ft.
+    graph_nodes : numpy.ndarray
+        (N, 2) nodes of the graph A* ran on; node 0 is the start, node 1 the goal.
+    graph_edges : numpy.ndarray
+        (E, 2) int node pairs of the kept, undirected edges (no duplicates).
+    graph_costs : numpy.ndarray
+        (E,) cost of each edge (its length, plus the danger penalty when the soft areas
+        could not be avoided).
+    graph_path : numpy.ndarray
+        Node indices of the A* result, before shortcuts.
+    graph_cost : float
+        Cost of :attr:`graph_path`, the A* optimum.
+    avoided_soft : bool
+        True when the route keeps the clearance from the soft areas too.
+    min_hard_distance : float
+        Smallest distance of the rounded path to a hard obstacle, ft (inf if none).
+    min_soft_distance : float
+        Smallest distance of the rounded path to a soft area, ft (inf if none).
+    """
+
+    waypoints: np.ndarray
+    path: np.ndarray
+    length: float
+    danger_length: float
+    graph_nodes: np.ndarray
+    graph_edges: np.ndarray
+    graph_costs: np.ndarray
+    graph_path: np.ndarray
+    graph_cost: float
+    avoided_soft: bool
+    min_hard_distance: float
+    min_soft_distance: float
+
+
+def route_graph(route: Route) -> Any:
+    """The route's search graph as a symmetric sparse matrix of edge costs.
+
+    Parameters
+    ----------
+    route : Route
+        A result of :func:`plan_route`.
+
+    Returns
+    -------
+    scipy.sparse.csr_matrix
+        (N, N) matrix for :mod:`scipy.sparse.csgraph`; ``[i, j]`` is the cost of edge
+        ``i-j``.
+    """
+    e, c, n = route.graph_edges, route.graph_costs, len(route.graph_nodes)
+    rows = np.concatenate([e[:, 0], e[:, 1]])
+    cols = np.concatenate([e[:, 1], e[:, 0]])
+    return coo_matrix((np.concatenate([c, c]), (rows, cols)), shape=(n, n)).tocsr()
+
+
+# --------------------------------------------------------------------------- helpers
+
+
+def _fmt(p: np.ndarray) -> str:
+    return f"({p[0]:g}, {p[1]:g})"
+
+
+def _point(p: Any, label: str) -> np.ndarray:
+    try:
+        a = np.asarray(p, dtype=float)
+    except (TypeError, ValueError):
+        raise PlanningError(f"{label}: must be a point [x, y], got {p!r}") from None
+    if a.shape != (2,) or not np.all(np.isfinite(a)):
+        raise PlanningError(f"{label}: must be a finite point [x, y], got {p!r}")
+    return a
+
+
+def _positive(name: str, v: Any) -> float:
+    try:
+        x = float(v)
+    except (TypeError, ValueError):
+        raise PlanningError(f"{name}: must be a number, got {v!r}") from None
+    if not (math.isfinite(x) and x > 0.0):
+        raise PlanningError(f"{name}: must be > 0, got {v!r}")
+    return x
+
+
+def _distances(shapes: Sequence[Any], p: np.ndarray) -> np.ndarray:
+    """(n, M) distances of the points ``p`` (M, 2) to each shape (one call per shape)."""
+    p = np.ascontiguousarray(p, dtype=float)
+    if not shapes:
+        return np.empty((0, len(p)))
+    return np.stack([np.asarray(s.distance(p), dtype=float) for s in shapes])
+
+
+def _perimeter(shape: Any) -> float:
+    if isinstance(shape, Circle):
+        return 2.0 * math.pi * shape.radius
+    if isinstance(shape, Polygon):
+        v = np.asarray(shape.vertices, dtype=float)
+        return float(np.hypot(*(np.roll(v, -1, axis=0) - v).T).sum())
+    if isinstance(shape, Ellipse):
+        a, b = shape.semi_axes
+        h = ((a - b) / (a + b)) ** 2
+        return math.pi * (a + b) * (1.0 + 3.0 * h / (10.0 + math.sqrt(4.0 - 3.0 * h)))
+    (x0, y0), (x1, y1) = shape.aabb()
+    return 2.0 * ((x1 - x0) + (y1 - y0))
+
+
+def _resample_closed(p: np.ndarray, spacing: float, n_min: int = 16) -> np.ndarray:
+    """Points every ~``spacing`` along the closed polyline ``p`` (dense input)."""
+    q = np.vstack([p, p[:1]])
+    s = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(q, axis=0).T))])
+    n = max(n_min, math.ceil(s[-1] / spacing))
+    t = s[-1] * np.arange(n) / n
+    return np.column_stack([np.interp(t, s, q[:, 0]), np.interp(t, s, q[:, 1])])
+
+
+def _boundary_samples(shape: Any, spacing: float) -> np.ndarray:
+    """Points on the boundary of ``shape``, about ``spacing`` apart."""
+    if isinstance(shape, Circle):
+        (cx, cy), r = shape.center, shape.radius
+        n = max(16, math.ceil(2.0 * math.pi * r / spacing))
+        t = 2.0 * math.pi * np.arange(n) / n
+        return np.column_stack([cx + r * np.cos(t), cy + r * np.sin(t)])
+    if isinstance(shape, Polygon):
+        v = np.asarray(shape.vertices, dtype=float)
+        out = []
+        for a, b in zip(v, np.roll(v, -1, axis=0), strict=True):
+            n = max(1, math.ceil(math.hypot(*(b - a)) / spacing))
+            out.append(a + (np.arange(n) / n)[:, None] * (b - a))
+        return np.vstack(out)
+    if isinstance(shape, Ellipse):
+        (cx, cy), (a, b), phi = shape.center, shape.semi_axes, shape.angle
+        n = 8 * max(16, math.ceil(_perimeter(shape) / spacing))
+        t = 2.0 * math.pi * np.arange(n) / n
+        loc = _resample_closed(np.column_stack([a * np.cos(t), b * np.sin(t)]), spacing)
+        c, s = math.cos(phi), math.sin(phi)
+        return np.column_stack(
+            [cx + c * loc[:, 0] - s * loc[:, 1], cy + s * loc[:, 0] + c * loc[:, 1]]
+        )
+    # Any other shape: project a ring around it onto its boundary.
+    (x0, y0), (x1, y1) = shape.aabb()
+    c = np.array([(x0 + x1) / 2, (y0 + y1) / 2])
+    r = math.hypot(x1 - x0, y1 - y0)
+    n = 4 * max(16, math.ceil(_perimeter(shape) / spacing))
+    t = 2.0 * math.pi * np.arange(n) / n
+    ring = c + r * np.column_stack([np.cos(t), np.sin(t)])
+    return _resample_closed(np.asarray(shape.closest_points(ring), dtype=float), spacing)
+
+
+def _bounds_samples(lo: np.ndarray, hi: np.ndarray, spacing: float) -> np.ndarray:
+    corners = np.array([[lo[0], lo[1]], [hi[0], lo[1]], [hi[0], hi[1]], [lo[0], hi[1]]])
+    out = []
+    for a, b in zip(corners, np.roll(corners, -1, axis=0), strict=True):
+        n = max(1, math.ceil(math.hypot(*(b - a)) / spacing))
+        out.append(a + (np.arange(n) / n)[:, None] * (b - a))
+    return np.vstack(out)
+
+
+class _Clearance:
+    """Required distance from a set of shapes, relaxed near the start and the goal.
+
+    Near an anchor (start or goal) that lies closer than ``base`` to a shape, the
+    requirement for that shape is the anchor's own distance minus ``slack``, within
+    ``radius`` of the anchor.
+    """
+
+    def __init__(
+        self,
+        shapes: Sequence[Any],
+        base: float,
+        anchors: Sequence[tuple[np.ndarray, np.ndarray, float]] = (),
+        slack: float = 0.0,
+    ) -> None:
+        self.shapes = list(shapes)
+        self.base = float(base)
+        self.zones = []
+        for p, d, radius in anchors:
+            rel = np.minimum(self.base, d - slack)
+            if self.shapes and np.any(rel < self.base):
+                self.zones.append((p, radius, rel))
+
+    def margin(self, d: np.ndarray, p: np.ndarray, h: np.ndarray | float) -> np.ndarray:
+        """Min over shapes of distance minus requirement; ``h``: half-length of the piece
+        around ``p`` over which the requirement must hold."""
+        if not self.shapes:
+            return np.full(len(p), np.inf)
+        t = np.full(d.shape, self.base)
+        for a, radius, rel in self.zones:
+            inz = np.hypot(*(p - a).T) + h <= radius
+            if inz.any():
+                t[:, inz] = np.minimum(t[:, inz], rel[:, None])
+        return (d - t).min(axis=0)
+
+
+def _segments_clear(
+    a: np.ndarray, b: np.ndarray, cons: Sequence[_Clearance], tol: float
+) -> np.ndarray:
+    """Which segments ``a[k]-b[k]`` keep the required clearances (within ``tol``).
+
+    Each segment is bisected: a piece of half-length ``h`` whose midpoint has margin
+    ``>= h - tol`` is clear everywhere (distance is 1-Lipschitz); a midpoint with margin
+    ``< -tol`` fails the segment. Pieces shorter than ``2 * tol`` are accepted when their
+    midpoint passes, so an accepted segment keeps the clearance minus ``2 * tol``.
+    """
+    n = len(a)
+    ok = np.ones(n, dtype=bool)
+    cons = [c for c in cons if c.shapes]
+    if n == 0 or not cons:
+        return ok
+    idx = np.arange(n)
+    a = np.asarray(a, dtype=float)
+    b = np.asarray(b, dtype=float)
+    while idx.size:
+        m = 0.5 * (a + b)
+        h = 0.5 * np.hypot(*(b - a).T)
+        point = np.full(len(idx), np.inf)
+        piece = np.full(len(idx), np.inf)
+        for c in cons:
+            d = _distances(c.shapes, m)
+            point = np.minimum(point, c.margin(d, m, 0.0))
+            piece = np.minimum(piece, c.margin(d, m, h))
+        bad = point < -tol
+        ok[idx[bad]] = False
+        split = ~bad & (piece - h < -tol) & (h > tol)
+        split &= ok[idx]
+        idx = np.concatenate([idx[split], idx[split]])
+        a, b = np.concatenate([a[split], m[split]]), np.concatenate([m[split], b[split]])
+    return ok
+
+
+def _zone_lengths(
+    a: np.ndarray, b: np.ndarray, shapes: Sequence[Any], within: float, h_min: float
+) -> np.ndarray:
+    """Length of each segment ``a[k]-b[k]`` closer than ``within`` to any of ``shapes``,
+    to about ``2 * h_min`` per crossing."""
+    out = np.zeros(len(a))
+    if len(a) == 0 or not shapes:
+        return out
+    idx = np.arange(len(a))
+    while idx.size:
+        m = 0.5 * (a + b)
+        h = 0.5 * np.hypot(*(b - a).T)
+        z = _distances(shapes, m).min(axis=0) - within
+        inside = z <= -h
+        leaf = ~inside & (z < h) & (h <= h_min)
+        np.add.at(out, idx[inside | (leaf & (z < 0))], 2.0 * h[inside | (leaf & (z < 0))])
+        split = ~inside & (z < h) & (h > h_min)
+        idx = np.concatenate([idx[split], idx[split]])
+        a, b = np.concatenate([a[split], m[split]]), np.concatenate([m[split], b[split]])
+    return out
+
+
+def _astar(
+    n: int, edges: np.ndarray, costs: np.ndarray, xy: np.ndarray, src: int, dst: int
+) -> tuple[list[int], np.ndarray] | None:
+    """A* on an undirected graph; returns (node path, g-values) or None."""
+    u = np.concatenate([edges[:, 0], edges[:, 1]])
+    v = np.concatenate([edges[:, 1], edges[:, 0]])
+    w = np.concatenate([costs, costs])
+    order = np.lexsort((v, u))
+    u, v, w = u[order], v[order], w[order]
+    ptr = np.concatenate([[0], np.cumsum(np.bincount(u, minlength=n))]).tolist()
+    vl, wl = v.tolist(), w.tolist()
+    hv = np.hypot(*(xy - xy[dst]).T).tolist()
+    g = [math.inf] * n
+    parent = [-1] * n
+    closed = [False] * n
+    g[src] = 0.0
+    heap = [(hv[src], 0.0, src)]
+    while heap:
+        _, gu, x = heapq.heappop(heap)
+        if closed[x]:
+            continue
+        closed[x] = True
+        if x == dst:
+            break
+        for k in range(ptr[x], ptr[x + 1]):
+            y = vl[k]
+            ng = gu + wl[k]
+            if ng < g[y]:
+                g[y] = ng
+                parent[y] = x
+                heapq.heappush(heap, (ng + hv[y], ng, y))
+    if not closed[dst]:
+        return None
+    path = [dst]
+    while path[-1] != src:
+        path.append(parent[path[-1]])
+    path.reverse()
+    return path, np.asarray(g)
+
+
+def _tangent_lengths(w: np.ndarray, r: float) -> np.ndarray:
+    """Tangent length of the arc at each waypoint, as :func:`round_path` builds it."""
+    d = np.diff(w, axis=0)
+    ln = np.hypot(*d.T)
+    u = d / ln[:, None]
+    t = np.zeros(len(w))
+    if len(w) < 3:
+        return t
+    cr = u[:-1, 0] * u[1:, 1] - u[:-1, 1] * u[1:, 0]
+    dt = np.clip((u[:-1] * u[1:]).sum(axis=1), -1.0, 1.0)
+    th = np.abs(np.arctan2(cr, dt))
+    tl = np.minimum(np.minimum(r * np.tan(th / 2), 0.5 * ln[:-1]), 0.5 * ln[1:])
+    t[1:-1] = np.where(th < 1e-9, 0.0, tl)
+    return t
+
+
+def _dedupe(w: np.ndarray, eps: float) -> np.ndarray:
+    keep = [0]
+    for k in range(1, len(w)):
+        if math.hypot(*(w[k] - w[keep[-1]])) > eps:
+            keep.append(k)
+    if keep[-1] != len(w) - 1:
+        keep[-1] = len(w) - 1
+    return w[keep]
+
+
+# ---------------------------------------------------------------------------- planner
+
+
+def plan_route(
+    start: Any,
+    goal: Any,
+    hard: Sequence[Any],
+    soft: Sequence[Any] = (),
+    *,
+    bounds: Any,
+    clearance: float,
+    turn_radius: float,
+    sample_spacing: float | None = None,
+    danger_penalty: float = 10.0,
+    path_spacing: float = 50.0,
+    names: Sequence[str] | None = None,
+    start_label: str = "mission.start",
+    goal_label: str = "mission.goal",
+) -> Route:
+    """Plans a reference path from ``start`` to ``goal`` around known obstacles.
+
+    Parameters
+    ----------
+    start, goal : array_like
+        (2,) points, ft, inside ``bounds``.
+    hard : sequence of shapes
+        Obstacles never entered, kept at ``clearance`` (radar critical areas, no-fly
+        zones): :class:`Circle`, :class:`Polygon`, :class:`Ellipse`.
+    soft : sequence of shapes, optional
+        Danger areas: avoided with ``clearance`` when possible, else crossed at a cost.
+    bounds : array_like
+        ``[[xmin, ymin], [xmax, ymax]]``; the graph stays inside.
+    clearance : float
+        Distance to keep from obstacles, ft (> 0).
+    turn_radius : float
+        Radius of the corner arcs, ft (> 0).
+    sample_spacing : float, optional
+        Spacing of the boundary samples of the Voronoi diagram; default
+        ``max(clearance / 2, total obstacle perimeter / 3000)``.
+    danger_penalty : float, optional
+        Extra cost per ft within ``clearance`` of a soft area, when crossing is needed.
+    path_spacing : float, optional
+        Spacing of the samples of :attr:`Route.path`, ft.
+    names : sequence of str, optional
+        Names of the hard obstacles for messages; default ``obstacle[i]``.
+    start_label, goal_label : str, optional
+        How the start and goal are named in messages.
+
+    Returns
+    -------
+    Route
+        Waypoints, rounded path, lengths and the search graph.
+
+    Raises
+    ------
+    PlanningError
+        Bad input, start or goal outside the bounds or inside a hard obstacle, or no
+        route keeps the clearance from the hard obstacles.
+    """
+    s = _point(start, start_label)
+    g = _point(goal, goal_label)
+    c = _positive("planner.clearance", clearance)
+    r = _positive("planner.turn_radius", turn_radius)
+    path_spacing = _positive("path_spacing", path_spacing)
+    try:
+        pen = float(danger_penalty)
+    except (TypeError, ValueError):
+        raise PlanningError(f"danger_penalty: must be a number, got {danger_penalty!r}") from None
+    if not (math.isfinite(pen) and pen >= 0.0):
+        raise PlanningError(f"danger_penalty: must be >= 0, got {danger_penalty!r}")
+    try:
+        bb = np.asarray(bounds, dtype=float)
+    except (TypeError, ValueError):
+        raise PlanningError(f"world.bounds: must be [[xmin, ymin], [xmax, ymax]], got {bounds!r}") from None
+    if bb.shape != (2, 2) or not np.all(np.isfinite(bb)) or not np.all(bb[1] > bb[0]):
+        raise PlanningError(
+            f"world.bounds: must be [[xmin, ymin], [xmax, ymax]] with min < max, got {bounds!r}"
+        )
+    lo, hi = bb
+    hard = list(hard)
+    soft = list(soft)
+    for k, sh in enumerate(hard + soft):
+        if not hasattr(sh, "distance"):
+            kind = "hard" if k < len(hard) else "soft"
+            raise PlanningError(f"{kind} obstacle: expected a shape with .distance, got {sh!r}")
+    if names is None:
+        names = [f"obstacle[{i}]" for i in range(len(hard))]
+    elif len(names) != len(hard):
+        raise PlanningError(f"names: need one per hard obstacle ({len(hard)}), got {len(names)}")
+
+    for p, label in ((s, start_label), (g, goal_label)):
+        if np.any(p < lo) or np.any(p > hi):
+            raise PlanningError(f"{label}: {_fmt(p)} is outside world.bounds {_fmt(lo)}-{_fmt(hi)}")
+    ds = _distances(hard, s[None])[:, 0]
+    dg = _distances(hard, g[None])[:, 0]
+    for p, label, d in ((s, start_label, ds), (g, goal_label, dg)):
+        inside = np.flatnonzero(d <= 0.0)
+        if inside.size:
+            which = ", ".join(names[i] for i in inside)
+            raise PlanningError(f"{label}: {_fmt(p)} is inside {which}")
+    if math.hypot(*(g - s)) <= 1e-9 * max(1.0, float(np.abs(bb).max())):
+        raise PlanningError(f"{goal_label}: {_fmt(g)} coincides with {start_label}")
+
+    tol = 1e-3 * c
+    zone = 2.0 * c
+    ss = _distances(soft, s[None])[:, 0]
+    sg = _distances(soft, g[None])[:, 0]
+
+    def clearances(f: float, slack: float = 0.0) -> tuple[_Clearance, _Clearance]:
+        hc = _Clearance(hard, f * c, [(s, ds, zone), (g, dg, zone)], slack)
+        sc = _Clearance(soft, f * c, [(s, ss, zone), (g, sg, zone)], slack)
+        return hc, sc
+
+    hard_c, soft_c = clearances(1.0)
+
+    # --- Voronoi roadmap
+    perim = sum(_perimeter(sh) for sh in hard + soft)
+    if sample_spacing is None:
+        spacing = max(c / 2.0, perim / 3000.0)
+    else:
+        spacing = _positive("sample_spacing", sample_spacing)
+        if perim / spacing > 200_000:
+            raise PlanningError(f"sample_spacing: {spacing:g} ft is too fine for the obstacles")
+    bperim = 2.0 * float((hi - lo).sum())
+    pts = [_bounds_samples(lo, hi, max(spacing, bperim / 1000.0))]
+    pts += [_boundary_samples(sh, spacing) for sh in hard + soft]
+    sites = np.unique(np.round(np.vstack(pts), 6), axis=0)
+    try:
+        vor = Voronoi(sites)
+    except QhullError as e:  # pragma: no cover - degenerate input
+        raise PlanningError(f"planner: Voronoi diagram failed: {e}") from None
+    verts = vor.vertices
+    rv = np.asarray(vor.ridge_vertices, dtype=np.int64).reshape(-1, 2)
+    eps_b = 1e-9 * float((hi - lo).max())
+    inb = np.all((verts >= lo - eps_b) & (verts <= hi + eps_b), axis=1)
+    rv = rv[np.all(rv >= 0, axis=1)]
+    rv = rv[inb[rv[:, 0]] & inb[rv[:, 1]]]
+    # Merge (nearly) coincident vertices, e.g. the centre of a sampled circle.
+    used = np.unique(rv)
+    merge_eps = 1e-6 * float((hi - lo).max())
+    pairs = cKDTree(verts[used]).query_pairs(merge_eps, output_type="ndarray")
+    if len(pairs):
+        adj = coo_matrix(
+            (np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(len(used), len(used))
+        )
+        ncomp, lab = connected_components(adj, directed=False)
+        first = np.full(ncomp, len(used))
+        np.minimum.at(first, lab, np.arange(len(used)))  # smallest member represents
+        rep = first[lab]
+    else:
+        rep = np.arange(len(used))
+    remap = np.full(len(verts), -1)
+    remap[used] = used[rep]
+    rv = remap[rv]
+    rv = rv[rv[:, 0] != rv[:, 1]]
+    rv = np.unique(np.sort(rv, axis=1), axis=0)
+    ea, eb = verts[rv[:, 0]], verts[rv[:, 1]]
+    keep = _segments_clear(ea, eb, [hard_c], tol)
+    rv, ea, eb = rv[keep], ea[keep], eb[keep]
+    soft_ok = _segments_clear(ea, eb, [soft_c], tol)
+    elen = np.hypot(*(eb - ea).T)
+
+    # --- search, avoiding the soft areas if at all possible
+    result = None
+    why = ""
+    for avoid in (True, False) if soft else (True,):
+        cons = [hard_c, soft_c] if avoid else [hard_c]
+        sel = soft_ok if avoid else np.ones(len(rv), dtype=bool)
+        er = rv[sel]
+        cost = elen[sel].copy()
+        if not avoid:
+            cost += pen * _zone_lengths(ea[sel], eb[sel], soft, c, c / 50.0)
+        vid = np.unique(er)
+        nodes = np.vstack([s, g, verts[vid]])
+        local = np.full(len(verts), -1)
+        local[vid] = np.arange(2, 2 + len(vid))
+        edges = [local[er]]
+        costs = [cost]
+        tree = cKDTree(nodes[2:]) if len(vid) else None
+        linked = []
+        for k, p in ((0, s), (1, g)):
+            got = np.zeros(0, dtype=np.int64)
+            if tree is not None:
+                order = np.argsort(np.hypot(*(nodes[2:] - p).T), kind="stable") + 2
+                lo_k = 0
+                step = 4 * _K_NEAREST
+                while lo_k < len(order) and got.size < _K_NEAREST:
+                    cand = order[lo_k : lo_k + step]
+                    ok = _segments_clear(np.repeat(p[None], len(cand), 0), nodes[cand], cons, tol)
+                    got = np.concatenate([got, cand[ok]])[:_K_NEAREST]
+                    if got.size:
+                        break
+                    lo_k += step
+                    step *= 4
+            if got.size:
+                e = np.column_stack([np.full(got.size, k), got])
+                cl = np.hypot(*(nodes[got] - p).T)
+                if not avoid:
+                    cl = cl + pen * _zone_lengths(
+                        np.repeat(p[None], got.size, 0), nodes[got], soft, c, c / 50.0
+                    )
+                edges.append(e)
+                costs.append(cl)
+            linked.append(got.size > 0)
+        direct = _segments_clear(s[None], g[None], cons, tol)[0]
+        if direct:
+            edges.append(np.array([[0, 1]]))
+            dl = np.array([math.hypot(*(g - s))])
+            if not avoid:
+                dl = dl + pen * _zone_lengths(s[None], g[None], soft, c, c / 50.0)
+            costs.append(dl)
+        edges_a = np.vstack(edges).astype(np.int64)
+        costs_a = np.concatenate(costs)
+        found = _astar(len(nodes), edges_a, costs_a, nodes, 0, 1)
+        if found is not None:
+            result = (avoid, nodes, edges_a, costs_a, found, cons)
+            break
+        if not direct and not linked[0]:
+            why = f"{start_label} {_fmt(s)} cannot reach the roadmap"
+        elif not direct and not linked[1]:
+            why = f"{goal_label} {_fmt(g)} cannot be reached from the roadmap"
+        else:
+            why = f"{start_label} and {goal_label} are separated by the hard obstacles"
+    if result is None:
+        raise PlanningError(
+            f"planner: no route from {start_label} {_fmt(s)} to {goal_label} {_fmt(g)} keeping "
+            f"{c:g} ft from the hard obstacles: {why}"
+        )
+    avoid, nodes, edges_a, costs_a, (gpath, gval), _ = result
+    gpath_a = np.asarray(gpath, dtype=np.int64)
+    # The A* polyline, with points every ~clearance along its edges, so shortcuts can
+    # leave and join it anywhere, not only at graph nodes.
+    nodes_pp = nodes[gpath_a]
+    step_pp = max(c, float(np.hypot(*np.diff(nodes_pp, axis=0).T).sum()) / 1500.0)
+    dense_pp = [nodes_pp[:1]]
+    for a, b in zip(nodes_pp[:-1], nodes_pp[1:], strict=True):
+        k = max(1, math.ceil(math.hypot(*(b - a)) / step_pp))
+        dense_pp.append(a + (np.arange(1, k + 1) / k)[:, None] * (b - a))
+    pp = np.vstack(dense_pp)
+    piece = np.hypot(*np.diff(pp, axis=0).T)
+    if not avoid:
+        piece = piece + pen * _zone_lengths(pp[:-1], pp[1:], soft, c, c / 50.0)
+    prefix = np.concatenate([[0.0], np.cumsum(piece)])
+
+    # --- shortcut, round, verify
+    h_chk = min(path_spacing, c / 20.0)
+    fr = ROUNDED_CLEARANCE_FACTOR
+    chk_h = _Clearance(hard, fr * c + h_chk / 2, [(s, ds - h_chk, zone), (g, dg - h_chk, zone)], tol)
+    chk_s = _Clearance(soft, fr * c + h_chk / 2, [(s, ss - h_chk, zone), (g, sg - h_chk, zone)], tol)
+    checks = [chk_h, chk_s] if avoid else [chk_h]
+
+    def shortcut(f: float) -> np.ndarray:
+        hc, sc = clearances(f)
+        cs = [hc, sc] if avoid else [hc]
+        keep_i = [0]
+        i = 0
+        n = len(pp)
+        while i < n - 1:
+            js = np.arange(n - 1, i + 1, -1)
+            j = i + 1
+            if js.size:
+                a = np.repeat(pp[i][None], js.size, 0)
+                ok = _segments_clear(a, pp[js], cs, tol)
+                if not avoid and ok.any():
+                    q = np.flatnonzero(ok)
+                    sl = np.hypot(*(pp[js[q]] - pp[i]).T)
+                    sl = sl + pen * _zone_lengths(a[q], pp[js[q]], soft, c, c / 50.0)
+                    ok[q] = sl <= prefix[js[q]] - prefix[i] + 1e-9 * (1.0 + prefix[-1])
+                hit = np.flatnonzero(ok)
+                if hit.size:
+                    j = int(js[hit[0]])
+            keep_i.append(j)
+            i = j
+        return _dedupe(pp[keep_i], 1e-9 * (1.0 + float(np.abs(bb).max())))
+
+    def failing(w: np.ndarray) -> np.ndarray:
+        q = round_path(w, r, h_chk)
+        out = np.zeros(len(q), dtype=bool)
+        for cc in checks:
+            if cc.shapes:
+                out |= cc.margin(_distances(cc.shapes, q), q, h_chk / 2) < 0.0
+        return q[out]
+
+    wp = shortcut(1.0)
+    bad = failing(wp)
+    for f in _ESCALATION[1:]:
+        if not bad.size:
+            break
+        w2 = shortcut(f)
+        b2 = failing(w2)
+        wp, bad = w2, b2
+    tries = 0
+    while bad.size:
+        tries += 1
+        if tries > _MAX_TIGHTEN:
+            raise PlanningError(  # pragma: no cover - the polyline itself passes
+                f"planner: could not round the corners of the route from {start_label} "
+                f"{_fmt(s)} to {goal_label} {_fmt(g)} within {fr:g} x clearance"
+            )
+        t = _tangent_lengths(wp, r)
+        corners = np.flatnonzero(t > 0)
+        if not corners.size:
+            break
+        dist = np.hypot(*(wp[corners][:, None, :] - bad[None, :, :]).transpose(2, 0, 1))
+        hit = corners[(dist <= t[corners][:, None] + 2 * h_chk).any(axis=1)]
+        if not hit.size:
+            hit = corners[[int(np.argmin(dist.min(axis=1)))]]
+        new = [wp[0]]
+        hs = set(hit.tolist())
+        for k in range(1, len(wp)):
+            if k in hs:
+                u = (wp[k - 1] - wp[k]) / math.hypot(*(wp[k - 1] - wp[k]))
+                new.append(wp[k] + t[k] * u)
+            new.append(wp[k])
+            if k in hs:
+                u = (wp[k + 1] - wp[k]) / math.hypot(*(wp[k + 1] - wp[k]))
+                new.append(wp[k] + t[k] * u)
+        wp = _dedupe(np.asarray(new), 1e-6 * c)
+        bad = failing(wp)
+
+    # --- outputs
+    path = np.asarray(round_path(wp, r, path_spacing), dtype=float)
+    dense = np.asarray(round_path(wp, r, h_chk), dtype=float)
+    seg = np.hypot(*np.diff(dense, axis=0).T)
+    length = float(seg.sum())
+    if soft:
+        mid = 0.5 * (dense[1:] + dense[:-1])
+        inside = _distances(soft, mid).min(axis=0) <= 0.0
+        danger = float(seg[inside].sum())
+        min_soft = float(_distances(soft, dense).min())
+    else:
+        danger, min_soft = 0.0, math.inf
+    min_hard = float(_distances(hard, dense).min()) if hard else math.inf
+    arrays = [wp, path, nodes, edges_a, costs_a, gpath_a]
+    for arr in arrays:
+        arr.setflags(write=False)
+    return Route(
+        waypoints=wp,
+        path=path,
+        length=length,
+        danger_length=danger,
+        graph_nodes=nodes,
+        graph_edges=edges_a,
+        graph_costs=costs_a,
+        graph_path=gpath_a,
+        graph_cost=float(gval[1]),
+        avoided_soft=bool(avoid),
+        min_hard_distance=min_hard,
+        min_soft_distance=min_soft,
+    )

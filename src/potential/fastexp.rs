@@ -1,0 +1,82 @@
+//! A branch-free `exp` for the pair loop: std's `f64::exp` is a libm call that does not
+//! vectorise. Cody–Waite range reduction, a degree-13 polynomial evaluated with Estrin's
+//! scheme, and 2^n built from the exponent bits. Valid on `[EXP_CLAMP, 0]`, where it is
+//! within a few ulp of `f64::exp` (tested below).
+
+use super::swarm::EXP_CLAMP;
+
+const LOG2E: f64 = std::f64::consts::LOG2_E;
+/// ln 2 split so that `n·LN2_HI` is exact for |n| < 2^11.
+const LN2_HI: f64 = 6.931_471_803_691_238_164_90e-1;
+const LN2_LO: f64 = 1.908_214_929_270_587_700_02e-10;
+/// 1.5·2^52: adding it rounds to the nearest integer and leaves it in the low bits.
+const MAGIC: f64 = 6_755_399_441_055_744.0;
+
+/// Taylor coefficients 1/k!, k = 0..13.
+const C: [f64; 14] = [
+    1.0,
+    1.0,
+    0.5,
+    1.666_666_666_666_666_6e-1,
+    4.166_666_666_666_666_4e-2,
+    8.333_333_333_333_333e-3,
+    1.388_888_888_888_889e-3,
+    1.984_126_984_126_984e-4,
+    2.480_158_730_158_730_2e-5,
+    2.755_731_922_398_589e-6,
+    2.755_731_922_398_589_3e-7,
+    2.505_210_838_544_172e-8,
+    2.087_675_698_786_81e-9,
+    1.605_904_383_682_161_3e-10,
+];
+
+/// `exp(x)` for `x` clamped to `[EXP_CLAMP, 0]`.
+#[inline(always)]
+pub fn exp_neg(x: f64) -> f64 {
+    let x = x.clamp(EXP_CLAMP, 0.0);
+    let t = x * LOG2E + MAGIC;
+    let nf = t - MAGIC;
+    let n = (t.to_bits() as i64).wrapping_sub(MAGIC.to_bits() as i64);
+    let r = (x - nf * LN2_HI) - nf * LN2_LO;
+    // Estrin's scheme: pairs, then pairs of pairs.
+    let r2 = r * r;
+    let r4 = r2 * r2;
+    let r8 = r4 * r4;
+    let p01 = C[0] + C[1] * r;
+    let p23 = C[2] + C[3] * r;
+    let p45 = C[4] + C[5] * r;
+    let p67 = C[6] + C[7] * r;
+    let p89 = C[8] + C[9] * r;
+    let p1011 = C[10] + C[11] * r;
+    let p1213 = C[12] + C[13] * r;
+    let q0 = p01 + p23 * r2;
+    let q1 = p45 + p67 * r2;
+    let q2 = p89 + p1011 * r2;
+    let q3 = p1213;
+    let lo = q0 + q1 * r4;
+    let hi = q2 + q3 * r4;
+    let p = lo + hi * r8;
+    let scale = f64::from_bits(((n + 1023) as u64) << 52);
+    p * scale
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn within_a_few_ulp_of_std_exp_on_the_clamped_range() {
+        let mut worst: f64 = 0.0;
+        let n = 2_000_000;
+        for k in 0..=n {
+            let x = EXP_CLAMP * (k as f64 / n as f64);
+            let a = exp_neg(x);
+            let b = x.exp();
+            worst = worst.max(((a - b) / b).abs());
+        }
+        // A few ulp (ε = 2.2e-16).
+        assert!(worst < 4.0 * f64::EPSILON, "worst relative error {worst:e}");
+        assert_eq!(exp_neg(0.0), 1.0);
+        assert!(exp_neg(-1e6) > 0.0 && exp_neg(-1e6) < 1e-200);
+    }
+}

@@ -1,0 +1,428 @@
+//! The repulsion pair loop of eq. (6), the hot loop of every simulation.
+//!
+//! - Each unordered pair is evaluated once and applied to both agents (Newton's third
+//!   law); the attraction is done through the centroid by the caller.
+//! - Structure-of-arrays positions, 8 lanes per chunk with per-lane accumulators, and a
+//!   branch-free `exp`, so that LLVM vectorises the loop.
+//! - Runtime dispatch: the same code compiled for AVX-512, AVX2+FMA, or the baseline.
+//!   No FMA contraction happens (Rust never contracts), and the lane layout does not
+//!   depend on the vector width, so every path gives bit-identical results.
+//! - Large swarms split the pair triangle into a fixed number of row blocks of equal
+//!   work. Each block sums into its own buffer, and the buffers are added in block
+//!   order, so the result does not depend on how many threads ran the blocks.
+
+use super::exp_neg;
+use std::ops::Range;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::OnceLock;
+
+const LANES: usize = 8;
+
+/// Below this many agents the triangle is one block, on the calling thread.
+pub const PAR_MIN_AGENTS: usize = 768;
+/// Number of row blocks for large swarms (fixed, so results do not depend on threads).
+pub const BLOCKS: usize = 16;
+
+/// The instruction set the kernel runs with.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Simd {
+    /// Baseline x86-64 (SSE2) or any other target.
+    Baseline,
+    /// AVX2 + FMA.
+    Avx2,
+    /// AVX-512F.
+    Avx512,
+}
+
+/// The best instruction set this CPU supports, unless `SWARMSMC_SIMD` (`baseline`,
+/// `avx2`, `avx512`) asks for a lower one.
+pub fn simd_level() -> Simd {
+    static LEVEL: OnceLock<Simd> = OnceLock::new();
+    *LEVEL.get_or_init(|| {
+        let best = detect();
+        match std::env::var("SWARMSMC_SIMD").as_deref() {
+            Ok("baseline") => Simd::Baseline,
+            Ok("avx2") if best != Simd::Baseline => Simd::Avx2,
+            _ => best,
+        }
+    })
+}
+
+/// Every instruction set this CPU can run, best last (for tests and benchmarks).
+pub fn available_simd() -> Vec<Simd> {
+    let best = detect();
+    let mut v = vec![Simd::Baseline];
+    if best != Simd::Baseline {
+        v.push(Simd::Avx2);
+    }
+    if best == Simd::Avx512 {
+        v.push(Simd::Avx512);
+    }
+    v
+}
+
+fn detect() -> Simd {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx512f") {
+            return Simd::Avx512;
+        }
+        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
+            return Simd::Avx2;
+        }
+    }
+    Simd::Baseline
+}
+
+static THREADS: AtomicUsize = AtomicUsize::new(0);
+
+/// The thread count for large swarms: [`set_threads`], else `SWARMSMC_THREADS`, else
+/// `std::thread::available_parallelism`.
+pub fn threads() -> usize {
+    let t = THREADS.load(Ordering::Relaxed);
+    if t > 0 {
+        return t;
+    }
+    let env = std::env::var("SWARMSMC_THREADS").ok().and_then(|s| s.parse::<usize>().ok()).filter(|&t| t > 0);
+    env.unwrap_or_else(|| std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1))
+}
+
+/// Sets the thread count (0 restores the default). Results do not depend on it.
+pub fn set_threads(n: usize) {
+    THREADS.store(n, Ordering::Relaxed);
+}
+
+/// The per-pair repulsion magnitudes `c2`.
+#[derive(Clone, Copy)]
+pub(crate) enum C2<'a> {
+    Uniform(f64),
+    /// Row-major N×N.
+    Matrix(&'a [f64]),
+}
+
+/// What one pass over a block of rows needs.
+#[derive(Clone, Copy)]
+pub(crate) struct Pairs<'a> {
+    pub xs: &'a [f64],
+    pub ys: &'a [f64],
+    pub c2: C2<'a>,
+    pub inv_c3: f64,
+}
+
+/// One block's output: repulsion sums (to be subtracted from the attraction) and the
+/// per-agent smallest squared distance.
+pub(crate) struct Out<'a> {
+    pub gx: &'a mut [f64],
+    pub gy: &'a mut [f64],
+    pub d2: &'a mut [f64],
+}
+
+#[inline(always)]
+fn rows_generic<const TRACK: bool>(p: &Pairs<'_>, rows: Range<usize>, o: &mut Out<'_>) {
+    let n = p.xs.len();
+    for i in rows {
+        let (xi, yi) = (p.xs[i], p.ys[i]);
+        let row: &[f64] = match p.c2 {
+            C2::Matrix(m) => &m[i * n..(i + 1) * n],
+            C2::Uniform(_) => &[],
+        };
+        let c2u = match p.c2 {
+            C2::Uniform(c) => c,
+            C2::Matrix(_) => 0.0,
+        };
+        let mut ax = [0.0f64; LANES];
+        let mut ay = [0.0f64; LANES];
+        let mut md = [f64::INFINITY; LANES];
+        let start = i + 1;
+        let len = n - start;
+        let full = len / LANES * LANES;
+        let mut j = start;
+        while j < start + full {
+            for l in 0..LANES {
+                let jj = j + l;
+                let dx = xi - p.xs[jj];
+                let dy = yi - p.ys[jj];
+                let r2 = dx * dx + dy * dy;
+                let c2 = if row.is_empty() { c2u } else { row[jj] };
+                let w = c2 * exp_neg(-r2 * p.inv_c3);
+                let fx = dx * w;
+                let fy = dy * w;
+                ax[l] += fx;
+                ay[l] += fy;
+                o.gx[jj] += fx;
+                o.gy[jj] += fy;
+                if TRACK {
+                    md[l] = md[l].min(r2);
+                    o.d2[jj] = o.d2[jj].min(r2);
+                }
+            }
+            j += LANES;
+        }
+        for (l, jj) in (j..n).enumerate() {
+            let dx = xi - p.xs[jj];
+            let dy = yi - p.ys[jj];
+            let r2 = dx * dx + dy * dy;
+            let c2 = if row.is_empty() { c2u } else { row[jj] };
+            let w = c2 * exp_neg(-r2 * p.inv_c3);
+            let fx = dx * w;
+            let fy = dy * w;
+            ax[l] += fx;
+            ay[l] += fy;
+            o.gx[jj] += fx;
+            o.gy[jj] += fy;
+            if TRACK {
+                md[l] = md[l].min(r2);
+                o.d2[jj] = o.d2[jj].min(r2);
+            }
+        }
+        // Fixed-order reduction of the lanes.
+        let sx = ((ax[0] + ax[1]) + (ax[2] + ax[3])) + ((ax[4] + ax[5]) + (ax[6] + ax[7]));
+        let sy = ((ay[0] + ay[1]) + (ay[2] + ay[3])) + ((ay[4] + ay[5]) + (ay[6] + ay[7]));
+        o.gx[i] -= sx;
+        o.gy[i] -= sy;
+        if TRACK {
+            let m = md.iter().copied().fold(f64::INFINITY, f64::min);
+            o.d2[i] = o.d2[i].min(m);
+        }
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+fn rows_avx512<const TRACK: bool>(p: &Pairs<'_>, rows: Range<usize>, o: &mut Out<'_>) {
+    rows_generic::<TRACK>(p, rows, o)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+fn rows_avx2<const TRACK: bool>(p: &Pairs<'_>, rows: Range<usize>, o: &mut Out<'_>) {
+    rows_generic::<TRACK>(p, rows, o)
+}
+
+/// Runs rows of the triangle with the given instruction set.
+pub(crate) fn rows(level: Simd, track: bool, p: &Pairs<'_>, r: Range<usize>, o: &mut Out<'_>) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        // SAFETY: `level` only names instruction sets that `detect` found on this CPU
+        // (`available_simd` and `simd_level` never return more).
+        let ok = match level {
+            Simd::Avx512 => detect() == Simd::Avx512,
+            Simd::Avx2 => detect() != Simd::Baseline,
+            Simd::Baseline => true,
+        };
+        if ok {
+            match (level, track) {
+                (Simd::Avx512, true) => return unsafe { rows_avx512::<true>(p, r, o) },
+                (Simd::Avx512, false) => return unsafe { rows_avx512::<false>(p, r, o) },
+                (Simd::Avx2, true) => return unsafe { rows_avx2::<true>(p, r, o) },
+                (Simd::Avx2, false) => return unsafe { rows_avx2::<false>(p, r, o) },
+                _ => {}
+            }
+        }
+    }
+    if track {
+        rows_generic::<true>(p, r, o)
+    } else {
+        rows_generic::<false>(p, r, o)
+    }
+}
+
+/// Row ranges of about equal pair counts (row i has n−1−i pairs).
+pub(crate) fn blocks(n: usize, k: usize) -> Vec<Range<usize>> {
+    let k = k.max(1).min(n.max(1));
+    let total = (n * n.saturating_sub(1) / 2) as f64;
+    let mut out = Vec::with_capacity(k);
+    let mut start = 0;
+    let mut acc = 0.0;
+    let mut next = 1;
+    for i in 0..n {
+        acc += (n - 1 - i) as f64;
+        if next < k && acc >= total * next as f64 / k as f64 {
+            out.push(start..i + 1);
+            start = i + 1;
+            next += 1;
+        }
+    }
+    out.push(start..n);
+    out
+}
+
+/// Scratch for the blocked kernel: one (gx, gy, d2) triple per block.
+#[derive(Debug, Clone, Default)]
+pub struct Workspace {
+    parts: Vec<f64>,
+}
+
+/// Adds the repulsion of every pair into `(gx, gy)` (which hold the attraction) and,
+/// if `d2` is given, lowers `d2[i]` to agent i's smallest squared pair distance.
+pub(crate) fn repulsion(p: &Pairs<'_>, gx: &mut [f64], gy: &mut [f64], d2: Option<&mut [f64]>, ws: &mut Workspace, threads: usize) {
+    let n = p.xs.len();
+    let level = simd_level();
+    let track = d2.is_some();
+    if n < PAR_MIN_AGENTS {
+        // One block, accumulated in place into the attraction: for the pair (i, j),
+        // f = (x_i − x_j)·c2·e is added to agent j and subtracted from agent i.
+        let mut none: [f64; 0] = [];
+        let d2s: &mut [f64] = match d2 {
+            Some(d) => d,
+            None => &mut none,
+        };
+        rows(level, track, p, 0..n, &mut Out { gx, gy, d2: d2s });
+        return;
+    }
+    let bl = blocks(n, BLOCKS);
+    let k = bl.len();
+    let per = 3 * n;
+    ws.parts.clear();
+    ws.parts.resize(k * per, 0.0);
+    for b in 0..k {
+        ws.parts[b * per + 2 * n..(b + 1) * per].fill(f64::INFINITY);
+    }
+    let run = |b: usize, chunk: &mut [f64]| {
+        let (g, d) = chunk.split_at_mut(2 * n);
+        let (bx, by) = g.split_at_mut(n);
+        rows(level, track, p, bl[b].clone(), &mut Out { gx: bx, gy: by, d2: d });
+    };
+    let t = threads.clamp(1, k);
+    if t == 1 {
+        for (b, chunk) in ws.parts.chunks_mut(per).enumerate() {
+            run(b, chunk);
+        }
+    } else {
+        // Blocks are dealt round-robin; each writes only its own buffer.
+        let mut lists: Vec<Vec<(usize, &mut [f64])>> = (0..t).map(|_| Vec::new()).collect();
+        for (b, chunk) in ws.parts.chunks_mut(per).enumerate() {
+            lists[b % t].push((b, chunk));
+        }
+        std::thread::scope(|s| {
+            let mut it = lists.into_iter();
+            let mine = it.next().unwrap_or_default();
+            for list in it {
+                s.spawn(|| {
+                    for (b, chunk) in list {
+                        run(b, chunk);
+                    }
+                });
+            }
+            for (b, chunk) in mine {
+                run(b, chunk);
+            }
+        });
+    }
+    // Reduce in block order: independent of the thread count.
+    for b in 0..k {
+        let part = &ws.parts[b * per..(b + 1) * per];
+        for i in 0..n {
+            gx[i] += part[i];
+            gy[i] += part[n + i];
+        }
+    }
+    if let Some(d) = d2 {
+        for b in 0..k {
+            let part = &ws.parts[b * per + 2 * n..(b + 1) * per];
+            for i in 0..n {
+                d[i] = d[i].min(part[i]);
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::potential::SwarmPotential;
+
+    fn cloud(n: usize, side: f64, seed: u64) -> (Vec<f64>, Vec<f64>) {
+        // A small LCG: the tests need varied points, not statistical quality.
+        let mut s = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        let mut next = || {
+            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (s >> 11) as f64 / (1u64 << 53) as f64
+        };
+        (0..n).map(|_| (side * next(), side * next())).unzip()
+    }
+
+    fn naive(p: &SwarmPotential, xs: &[f64], ys: &[f64]) -> (Vec<f64>, Vec<f64>) {
+        let n = xs.len();
+        let (mut gx, mut gy) = (vec![0.0; n], vec![0.0; n]);
+        for i in 0..n {
+            for j in 0..n {
+                if i != j {
+                    let (dx, dy) = (xs[i] - xs[j], ys[i] - ys[j]);
+                    let g = p.c1 - p.c2(i, j) * (-(dx * dx + dy * dy) / p.c3).exp();
+                    gx[i] += dx * g;
+                    gy[i] += dy * g;
+                }
+            }
+        }
+        (gx, gy)
+    }
+
+    fn run(p: &SwarmPotential, xs: &[f64], ys: &[f64], threads: usize) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
+        let n = xs.len();
+        let (mut gx, mut gy, mut d2) = (vec![0.0; n], vec![0.0; n], vec![f64::INFINITY; n]);
+        p.gradient_with(xs, ys, &mut gx, &mut gy, Some(&mut d2), &mut Workspace::default(), threads);
+        (gx, gy, d2)
+    }
+
+    #[test]
+    fn matches_the_plain_double_loop_to_1e_12() {
+        let p = SwarmPotential::new(0.01, 20.0, 1e4).unwrap();
+        for &n in &[1usize, 2, 7, 9, 33, 200, 1000] {
+            let side = 50.0 * (n as f64).sqrt() * 3.0;
+            let (xs, ys) = cloud(n, side, n as u64);
+            let (gx, gy, _) = run(&p, &xs, &ys, 2);
+            let (nx, ny) = naive(&p, &xs, &ys);
+            let scale = nx.iter().chain(&ny).fold(1e-300f64, |m, v| m.max(v.abs()));
+            for i in 0..n {
+                assert!((gx[i] - nx[i]).abs() <= 1e-12 * scale, "n={n} i={i}: {} vs {}", gx[i], nx[i]);
+                assert!((gy[i] - ny[i]).abs() <= 1e-12 * scale);
+            }
+        }
+    }
+
+    #[test]
+    fn bit_identical_for_any_thread_count() {
+        let p = SwarmPotential::new(0.01, 20.0, 1e4).unwrap();
+        let (xs, ys) = cloud(PAR_MIN_AGENTS + 37, 3000.0, 5);
+        let one = run(&p, &xs, &ys, 1);
+        for t in [2, 3, 5, 16, 64] {
+            assert_eq!(run(&p, &xs, &ys, t), one, "threads = {t}");
+        }
+    }
+
+    #[test]
+    fn every_instruction_set_gives_the_same_bits() {
+        let p = SwarmPotential::with_spacing(100.0, 0.01, 2000.0).unwrap();
+        for n in [5usize, 64, 301] {
+            let (xs, ys) = cloud(n, 800.0, 9);
+            let c2 = C2::Uniform(p.c2(0, 1));
+            let pr = Pairs { xs: &xs, ys: &ys, c2, inv_c3: 1.0 / p.c3 };
+            let mut outs = Vec::new();
+            for level in available_simd() {
+                let (mut gx, mut gy, mut d2) = (vec![0.0; n], vec![0.0; n], vec![f64::INFINITY; n]);
+                rows(level, true, &pr, 0..n, &mut Out { gx: &mut gx, gy: &mut gy, d2: &mut d2 });
+                outs.push((level, gx, gy, d2));
+            }
+            for o in &outs[1..] {
+                assert!(o.1 == outs[0].1 && o.2 == outs[0].2 && o.3 == outs[0].3, "{:?} differs from baseline", o.0);
+            }
+        }
+    }
+
+    #[test]
+    fn blocks_cover_the_rows_with_equal_work() {
+        for n in [1usize, 10, 1000, 4097] {
+            let b = blocks(n, BLOCKS);
+            assert_eq!(b.first().map(|r| r.start), Some(0));
+            assert_eq!(b.last().map(|r| r.end), Some(n));
+            assert!(b.windows(2).all(|w| w[0].end == w[1].start));
+            if n >= 1000 {
+                let work = |r: &Range<usize>| r.clone().map(|i| (n - 1 - i) as f64).sum::<f64>();
+                let w: Vec<f64> = b.iter().map(work).collect();
+                let mean = w.iter().sum::<f64>() / w.len() as f64;
+                assert!(w.iter().all(|x| (x - mean).abs() < 0.02 * mean + n as f64), "{w:?}");
+            }
+        }
+    }
+}
