@@ -28,7 +28,10 @@ pub enum Error {
 impl Error {
     /// Shorthand for [`Error::Invalid`].
     pub fn invalid(key: impl Into<String>, msg: impl Into<String>) -> Self {
-        Error::Invalid { key: key.into(), msg: msg.into() }
+        Error::Invalid {
+            key: key.into(),
+            msg: msg.into(),
+        }
     }
 }
 

@@ -146,7 +146,10 @@ class Matrix:
         rows = []
         for i, row in enumerate(v):
             if not isinstance(row, list | tuple) or len(row) != n:
-                raise Invalid(f"{path}[{i}]", f"must be a row of {n} numbers (square matrix), got {_show(row)}")
+                raise Invalid(
+                    f"{path}[{i}]",
+                    f"must be a row of {n} numbers (square matrix), got {_show(row)}",
+                )
             rows.append([Num().check(c, f"{path}[{i}][{j}]") for j, c in enumerate(row)])
         return rows
 

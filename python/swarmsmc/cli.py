@@ -30,7 +30,9 @@ def _overrides(items: list[str]) -> dict:
     out = {}
     for it in items or []:
         if "=" not in it:
-            raise ScenarioError(f"--set {it!r}: expected key=value, e.g. controller.boundary_layer=2.0")
+            raise ScenarioError(
+                f"--set {it!r}: expected key=value, e.g. controller.boundary_layer=2.0"
+            )
         k, v = it.split("=", 1)
         out[k.strip()] = _parse_value(v.strip())
     return out
@@ -73,13 +75,17 @@ def cmd_run(a) -> int:
     return 1 if res.collisions else 0
 
 
+def _length(path: np.ndarray) -> float:
+    return float(np.sum(np.hypot(*np.diff(path, axis=0).T)))
+
+
 def cmd_plan(a) -> int:
     from . import plot
     from .simulate import _plan
 
     sc = _load(a.scenario, a.set)
     wp, path, route = _plan(sc)
-    print(f"{sc.name}: {len(wp)} waypoints, path length {np.sum(np.hypot(*np.diff(path, axis=0).T)):.0f} ft")
+    print(f"{sc.name}: {len(wp)} waypoints, path length {_length(path):.0f} ft")
     for i, p in enumerate(wp):
         print(f"  {i:3d}  {p[0]:10.1f}  {p[1]:10.1f}")
     if not a.no_plot:
@@ -88,7 +94,11 @@ def cmd_plan(a) -> int:
         plt = plot._plt()
         fig, ax = plt.subplots(figsize=(9, 8), dpi=110)
         plot.draw_obstacles(ax, sc)
-        if route is not None and getattr(route, "graph_edges", None) is not None and len(route.graph_edges):
+        if (
+            route is not None
+            and getattr(route, "graph_edges", None) is not None
+            and len(route.graph_edges)
+        ):
             nodes = route.graph_nodes
             for e in route.graph_edges:
                 ax.plot(*nodes[e].T, color="#9ecae1", lw=0.4)
@@ -132,7 +142,9 @@ def cmd_bench(a) -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="swarmsmc", description="UAV swarm control with potential functions and sliding modes")
+    p = argparse.ArgumentParser(
+        prog="swarmsmc", description="UAV swarm control with potential functions and sliding modes"
+    )
     sub = p.add_subparsers(dest="cmd")
     r = sub.add_parser("run", help="run a scenario file or built-in (default: tactical)")
     r.add_argument("scenario", nargs="?", default=None)

@@ -230,6 +230,84 @@ def _bounds_samples(lo: np.ndarray, hi: np.ndarray, spacing: float) -> np.ndarra
     return np.vstack(out)
 
 
+def _pseg(q: np.ndarray, p0: np.ndarray, p1: np.ndarray) -> np.ndarray:
+    """Distance from points ``q`` to segments ``p0-p1`` (broadcast over leading axes)."""
+    dx, dy = p1[..., 0] - p0[..., 0], p1[..., 1] - p0[..., 1]
+    qx, qy = q[..., 0] - p0[..., 0], q[..., 1] - p0[..., 1]
+    l2 = dx * dx + dy * dy
+    t = np.clip((qx * dx + qy * dy) / np.where(l2 > 0.0, l2, 1.0), 0.0, 1.0)
+    return np.hypot(qx - t * dx, qy - t * dy)
+
+
+def _cross(u: np.ndarray, v: np.ndarray) -> np.ndarray:
+    return u[..., 0] * v[..., 1] - u[..., 1] * v[..., 0]
+
+
+class _Geometry:
+    """Exact (or conservative) segment distances to one shape, plus a bounding disc."""
+
+    def __init__(self, shape: Any, tol: float) -> None:
+        self.shape = shape
+        self.edges: np.ndarray | None = None
+        self.circle: tuple[np.ndarray, float] | None = None
+        if isinstance(shape, Circle):
+            self.circle = (np.asarray(shape.center, dtype=float), float(shape.radius))
+            self.center, self.r_max = self.circle
+        elif isinstance(shape, Polygon):
+            self.edges = np.asarray(shape.vertices, dtype=float)
+        elif isinstance(shape, Ellipse):
+            # A circumscribed polygon contains the ellipse, so its distance is a lower
+            # bound of the ellipse's, short by at most a * (1 / cos(pi / n) - 1) <= tol.
+            (cx, cy), (a, b), phi = shape.center, shape.semi_axes, shape.angle
+            n = int(np.clip(math.ceil(math.pi * math.sqrt(max(a, b) / (2.0 * tol))), 32, 720))
+            t = 2.0 * math.pi * np.arange(n) / n
+            k = 1.0 / math.cos(math.pi / n)
+            x, y = k * a * np.cos(t), k * b * np.sin(t)
+            c, s = math.cos(phi), math.sin(phi)
+            self.edges = np.column_stack([cx + c * x - s * y, cy + s * x + c * y])
+        if self.edges is not None:
+            (x0, y0), (x1, y1) = self.edges.min(axis=0), self.edges.max(axis=0)
+            self.center = np.array([(x0 + x1) / 2, (y0 + y1) / 2])
+            self.r_max = float(np.hypot(*(self.edges - self.center).T).max())
+        elif self.circle is None:
+            (x0, y0), (x1, y1) = shape.aabb()
+            self.center = np.array([(x0 + x1) / 2, (y0 + y1) / 2])
+            self.r_max = 0.5 * math.hypot(x1 - x0, y1 - y0)
+
+        (x0, y0), (x1, y1) = shape.aabb()
+        self.box = np.array([[x0, y0], [x1, y1]], dtype=float)
+        if self.edges is not None:
+            self.box = np.array([self.edges.min(axis=0), self.edges.max(axis=0)])
+
+    @property
+    def exact(self) -> bool:
+        return self.circle is not None or self.edges is not None
+
+    def segment_distance(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """Distance from each segment ``a[k]-b[k]`` to the shape (0 if they meet)."""
+        if self.circle is not None:
+            q, r = self.circle
+            return np.maximum(_pseg(q, a, b) - r, 0.0)
+        v0 = self.edges
+        v1 = np.roll(v0, -1, axis=0)
+        out = np.empty(len(a))
+        step = max(1, 1_000_000 // len(v0))
+        for i in range(0, len(a), step):
+            pa, pb = a[i : i + step, None, :], b[i : i + step, None, :]
+            d = np.minimum(
+                np.minimum(_pseg(pa, v0, v1), _pseg(pb, v0, v1)),
+                np.minimum(_pseg(v0, pa, pb), _pseg(v1, pa, pb)),
+            ).min(axis=1)
+            ab, e = pb - pa, v1 - v0
+            cross = (_cross(ab, v0 - pa) * _cross(ab, v1 - pa) < 0.0) & (
+                _cross(e, pa - v0) * _cross(e, pb - v0) < 0.0
+            )
+            out[i : i + step] = np.where(cross.any(axis=1), 0.0, d)
+        inside = np.asarray(self.shape.contains(np.ascontiguousarray(a)), dtype=bool)
+        out[inside] = 0.0
+        return out
+
+
 class _Clearance:
     """Required distance from a set of shapes, relaxed near the start and the goal.
 
@@ -240,84 +318,160 @@ class _Clearance:
 
     def __init__(
         self,
-        shapes: Sequence[Any],
+        geoms: Sequence[_Geometry],
         base: float,
         anchors: Sequence[tuple[np.ndarray, np.ndarray, float]] = (),
         slack: float = 0.0,
     ) -> None:
-        self.shapes = list(shapes)
+        self.geoms = list(geoms)
+        self.shapes = [g.shape for g in self.geoms]
         self.base = float(base)
         self.zones = []
         for p, d, radius in anchors:
-            rel = np.minimum(self.base, d - slack)
+            rel = np.minimum(self.base, np.asarray(d) - slack)
             if self.shapes and np.any(rel < self.base):
                 self.zones.append((p, radius, rel))
 
+    def threshold(self, k: int, p: np.ndarray, h: np.ndarray | float) -> np.ndarray:
+        """Requirement for shape ``k`` over the pieces of half-length ``h`` around ``p``."""
+        t = np.full(len(p), self.base)
+        for a, radius, rel in self.zones:
+            if rel[k] < self.base:
+                inz = np.hypot(*(p - a).T) + h <= radius
+                t[inz] = np.minimum(t[inz], rel[k])
+        return t
+
     def margin(self, d: np.ndarray, p: np.ndarray, h: np.ndarray | float) -> np.ndarray:
-        """Min over shapes of distance minus requirement; ``h``: half-length of the piece
-        around ``p`` over which the requirement must hold."""
+        """Min over shapes of distance minus requirement, for distances ``d`` (n, M)."""
         if not self.shapes:
             return np.full(len(p), np.inf)
-        t = np.full(d.shape, self.base)
-        for a, radius, rel in self.zones:
-            inz = np.hypot(*(p - a).T) + h <= radius
-            if inz.any():
-                t[:, inz] = np.minimum(t[:, inz], rel[:, None])
-        return (d - t).min(axis=0)
+        return np.min([d[k] - self.threshold(k, p, h) for k in range(len(self.shapes))], axis=0)
+
+    def relaxed_near(self, k: int, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """Segments that come within a relaxed zone of shape ``k``."""
+        out = np.zeros(len(a), dtype=bool)
+        for p, radius, rel in self.zones:
+            if rel[k] < self.base:
+                out |= _pseg(p, a, b) < radius
+        return out
 
 
-def _segments_clear(
-    a: np.ndarray, b: np.ndarray, cons: Sequence[_Clearance], tol: float
-) -> np.ndarray:
-    """Which segments ``a[k]-b[k]`` keep the required clearances (within ``tol``).
+def _bisect_clear(a: np.ndarray, b: np.ndarray, cons: _Clearance, k: int, tol: float) -> np.ndarray:
+    """Which segments keep ``cons``'s requirement from shape ``k``, by bisection.
 
-    Each segment is bisected: a piece of half-length ``h`` whose midpoint has margin
-    ``>= h - tol`` is clear everywhere (distance is 1-Lipschitz); a midpoint with margin
-    ``< -tol`` fails the segment. Pieces shorter than ``2 * tol`` are accepted when their
-    midpoint passes, so an accepted segment keeps the clearance minus ``2 * tol``.
+    A piece of half-length ``h`` whose midpoint has margin ``>= h - tol`` is clear
+    everywhere (a distance is 1-Lipschitz); a midpoint with margin ``< -tol`` fails the
+    segment. Pieces shorter than ``2 * tol`` pass when their midpoint does, so an
+    accepted segment keeps the requirement minus ``2 * tol``.
     """
-    n = len(a)
-    ok = np.ones(n, dtype=bool)
-    cons = [c for c in cons if c.shapes]
-    if n == 0 or not cons:
-        return ok
-    idx = np.arange(n)
-    a = np.asarray(a, dtype=float)
-    b = np.asarray(b, dtype=float)
+    ok = np.ones(len(a), dtype=bool)
+    shape = cons.shapes[k]
+    idx = np.arange(len(a))
     while idx.size:
         m = 0.5 * (a + b)
         h = 0.5 * np.hypot(*(b - a).T)
-        point = np.full(len(idx), np.inf)
-        piece = np.full(len(idx), np.inf)
-        for c in cons:
-            d = _distances(c.shapes, m)
-            point = np.minimum(point, c.margin(d, m, 0.0))
-            piece = np.minimum(piece, c.margin(d, m, h))
-        bad = point < -tol
+        d = np.asarray(shape.distance(np.ascontiguousarray(m)), dtype=float)
+        bad = d - cons.threshold(k, m, 0.0) < -tol
         ok[idx[bad]] = False
-        split = ~bad & (piece - h < -tol) & (h > tol)
+        split = ~bad & (d - cons.threshold(k, m, h) - h < -tol) & (h > tol)
         split &= ok[idx]
         idx = np.concatenate([idx[split], idx[split]])
         a, b = np.concatenate([a[split], m[split]]), np.concatenate([m[split], b[split]])
     return ok
 
 
-def _zone_lengths(
-    a: np.ndarray, b: np.ndarray, shapes: Sequence[Any], within: float, h_min: float
+def _segments_clear(
+    a: np.ndarray, b: np.ndarray, cons: Sequence[_Clearance], tol: float
 ) -> np.ndarray:
-    """Length of each segment ``a[k]-b[k]`` closer than ``within`` to any of ``shapes``,
-    to about ``2 * h_min`` per crossing."""
+    """Which segments ``a[k]-b[k]`` keep the required clearances (within ``2 * tol``).
+
+    Per shape: segments whose distance to the shape's bounding disc already exceeds the
+    requirement pass; circles and polygons get their exact segment distance, ellipses
+    that of a circumscribed polygon (a lower bound, within ``tol``); pieces that come
+    near a relaxed start or goal zone, and other shapes, are bisected with the shape's
+    batched ``distance`` (:func:`_bisect_clear`).
+    """
+    a = np.asarray(a, dtype=float).reshape(-1, 2)
+    b = np.asarray(b, dtype=float).reshape(-1, 2)
+    ok = np.ones(len(a), dtype=bool)
+    for c in cons:
+        for k, geo in enumerate(c.geoms):
+            live = np.flatnonzero(ok)
+            if not live.size:
+                return ok
+            al, bl = a[live], b[live]
+            lo, hi = geo.box[0] - c.base - tol, geo.box[1] + c.base + tol
+            box = np.all((np.maximum(al, bl) >= lo) & (np.minimum(al, bl) <= hi), axis=1)
+            near = live[box]
+            near = near[_pseg(geo.center, a[near], b[near]) - geo.r_max < c.base + tol]
+            if not near.size:
+                continue
+            slow = c.relaxed_near(k, a[near], b[near])
+            if not geo.exact:
+                slow[:] = True
+            fast = near[~slow]
+            if fast.size:
+                ok[fast[geo.segment_distance(a[fast], b[fast]) < c.base - tol]] = False
+            slow_i = near[slow]
+            if slow_i.size:
+                ok[slow_i] = _bisect_clear(a[slow_i], b[slow_i], c, k, tol)
+    return ok
+
+
+def _zone_lengths(
+    a: np.ndarray, b: np.ndarray, geoms: Sequence[_Geometry], within: float, h_min: float
+) -> np.ndarray:
+    """Length of each segment ``a[k]-b[k]`` closer than ``within`` to any shape.
+
+    Exact (union of chords) when every shape is a circle; otherwise by bisection with
+    the shapes' batched distances, to about ``2 * h_min`` per crossing.
+    """
+    a = np.asarray(a, dtype=float).reshape(-1, 2)
+    b = np.asarray(b, dtype=float).reshape(-1, 2)
     out = np.zeros(len(a))
-    if len(a) == 0 or not shapes:
+    if len(a) == 0 or not geoms:
         return out
+    d = b - a
+    ln = np.hypot(*d.T)
+    if all(g.circle is not None for g in geoms):
+        st = np.full((len(a), len(geoms)), 2.0)
+        en = np.full((len(a), len(geoms)), 2.0)
+        qa = (d * d).sum(axis=1)
+        for k, g in enumerate(geoms):
+            q, r = g.circle
+            rho = r + within
+            w = a - q
+            qb = 2.0 * (w * d).sum(axis=1)
+            qc = (w * w).sum(axis=1) - rho * rho
+            disc = qb * qb - 4.0 * qa * qc
+            hit = (disc > 0.0) & (qa > 0.0)
+            sq = np.sqrt(np.where(hit, disc, 0.0))
+            den = np.where(hit, 2.0 * qa, 1.0)
+            t0 = np.clip((-qb - sq) / den, 0.0, 1.0)
+            t1 = np.clip((-qb + sq) / den, 0.0, 1.0)
+            hit &= t1 > t0
+            st[hit, k], en[hit, k] = t0[hit], t1[hit]
+        order = np.argsort(st, axis=1, kind="stable")
+        st = np.take_along_axis(st, order, axis=1)
+        en = np.take_along_axis(en, order, axis=1)
+        total = np.zeros(len(a))
+        cs, ce = st[:, 0].copy(), en[:, 0].copy()
+        for k in range(1, len(geoms)):
+            new = st[:, k] > ce
+            total += np.where(new, ce - cs, 0.0)
+            cs = np.where(new, st[:, k], cs)
+            ce = np.where(new, en[:, k], np.maximum(ce, en[:, k]))
+        total += ce - cs
+        return total * ln
+    shapes = [g.shape for g in geoms]
     idx = np.arange(len(a))
     while idx.size:
         m = 0.5 * (a + b)
         h = 0.5 * np.hypot(*(b - a).T)
         z = _distances(shapes, m).min(axis=0) - within
         inside = z <= -h
-        leaf = ~inside & (z < h) & (h <= h_min)
-        np.add.at(out, idx[inside | (leaf & (z < 0))], 2.0 * h[inside | (leaf & (z < 0))])
+        add = inside | (~inside & (z < h) & (h <= h_min) & (z < 0))
+        np.add.at(out, idx[add], 2.0 * h[add])
         split = ~inside & (z < h) & (h > h_min)
         idx = np.concatenate([idx[split], idx[split]])
         a, b = np.concatenate([a[split], m[split]]), np.concatenate([m[split], b[split]])
@@ -364,20 +518,40 @@ def _astar(
     return path, np.asarray(g)
 
 
-def _tangent_lengths(w: np.ndarray, r: float) -> np.ndarray:
-    """Tangent length of the arc at each waypoint, as :func:`round_path` builds it."""
+def _corners(w: np.ndarray, r: float) -> tuple[np.ndarray, np.ndarray]:
+    """Tangent length and radius of the arc at each waypoint, as :func:`round_path`
+    builds them (0 and inf where there is no arc)."""
+    t = np.zeros(len(w))
+    rad = np.full(len(w), np.inf)
+    if len(w) < 3:
+        return t, rad
     d = np.diff(w, axis=0)
     ln = np.hypot(*d.T)
     u = d / ln[:, None]
-    t = np.zeros(len(w))
-    if len(w) < 3:
-        return t
     cr = u[:-1, 0] * u[1:, 1] - u[:-1, 1] * u[1:, 0]
     dt = np.clip((u[:-1] * u[1:]).sum(axis=1), -1.0, 1.0)
     th = np.abs(np.arctan2(cr, dt))
-    tl = np.minimum(np.minimum(r * np.tan(th / 2), 0.5 * ln[:-1]), 0.5 * ln[1:])
-    t[1:-1] = np.where(th < 1e-9, 0.0, tl)
-    return t
+    half = np.tan(th / 2)
+    tl = np.minimum(np.minimum(r * half, 0.5 * ln[:-1]), 0.5 * ln[1:])
+    arc = th >= 1e-9
+    t[1:-1] = np.where(arc, tl, 0.0)
+    rad[1:-1] = np.where(arc, tl / np.where(arc, half, 1.0), np.inf)
+    return t, rad
+
+
+def _simplify(w: np.ndarray, eps: float) -> np.ndarray:
+    """Drops interior waypoints within ``eps`` of the straight line through their
+    neighbours (and between them)."""
+    keep = [0]
+    for k in range(1, len(w) - 1):
+        a, p, b = w[keep[-1]], w[k], w[k + 1]
+        ab = b - a
+        l2 = float(ab @ ab)
+        t = float((p - a) @ ab) / l2 if l2 > 0 else -1.0
+        if not (0.0 < t < 1.0 and abs(_cross(ab, p - a)) / math.sqrt(l2) <= eps):
+            keep.append(k)
+    keep.append(len(w) - 1)
+    return w[keep]
 
 
 def _dedupe(w: np.ndarray, eps: float) -> np.ndarray:
@@ -463,7 +637,9 @@ def plan_route(
     try:
         bb = np.asarray(bounds, dtype=float)
     except (TypeError, ValueError):
-        raise PlanningError(f"world.bounds: must be [[xmin, ymin], [xmax, ymax]], got {bounds!r}") from None
+        raise PlanningError(
+            f"world.bounds: must be [[xmin, ymin], [xmax, ymax]], got {bounds!r}"
+        ) from None
     if bb.shape != (2, 2) or not np.all(np.isfinite(bb)) or not np.all(bb[1] > bb[0]):
         raise PlanningError(
             f"world.bounds: must be [[xmin, ymin], [xmax, ymax]] with min < max, got {bounds!r}"
@@ -494,13 +670,15 @@ def plan_route(
         raise PlanningError(f"{goal_label}: {_fmt(g)} coincides with {start_label}")
 
     tol = 1e-3 * c
+    hard_g = [_Geometry(x, tol) for x in hard]
+    soft_g = [_Geometry(x, tol) for x in soft]
     zone = 2.0 * c
     ss = _distances(soft, s[None])[:, 0]
     sg = _distances(soft, g[None])[:, 0]
 
     def clearances(f: float, slack: float = 0.0) -> tuple[_Clearance, _Clearance]:
-        hc = _Clearance(hard, f * c, [(s, ds, zone), (g, dg, zone)], slack)
-        sc = _Clearance(soft, f * c, [(s, ss, zone), (g, sg, zone)], slack)
+        hc = _Clearance(hard_g, f * c, [(s, ds, zone), (g, dg, zone)], slack)
+        sc = _Clearance(soft_g, f * c, [(s, ss, zone), (g, sg, zone)], slack)
         return hc, sc
 
     hard_c, soft_c = clearances(1.0)
@@ -561,7 +739,7 @@ def plan_route(
         er = rv[sel]
         cost = elen[sel].copy()
         if not avoid:
-            cost += pen * _zone_lengths(ea[sel], eb[sel], soft, c, c / 50.0)
+            cost += pen * _zone_lengths(ea[sel], eb[sel], soft_g, c, c / 50.0)
         vid = np.unique(er)
         nodes = np.vstack([s, g, verts[vid]])
         local = np.full(len(verts), -1)
@@ -589,7 +767,7 @@ def plan_route(
                 cl = np.hypot(*(nodes[got] - p).T)
                 if not avoid:
                     cl = cl + pen * _zone_lengths(
-                        np.repeat(p[None], got.size, 0), nodes[got], soft, c, c / 50.0
+                        np.repeat(p[None], got.size, 0), nodes[got], soft_g, c, c / 50.0
                     )
                 edges.append(e)
                 costs.append(cl)
@@ -599,7 +777,7 @@ def plan_route(
             edges.append(np.array([[0, 1]]))
             dl = np.array([math.hypot(*(g - s))])
             if not avoid:
-                dl = dl + pen * _zone_lengths(s[None], g[None], soft, c, c / 50.0)
+                dl = dl + pen * _zone_lengths(s[None], g[None], soft_g, c, c / 50.0)
             costs.append(dl)
         edges_a = np.vstack(edges).astype(np.int64)
         costs_a = np.concatenate(costs)
@@ -623,7 +801,7 @@ def plan_route(
     # The A* polyline, with points every ~clearance along its edges, so shortcuts can
     # leave and join it anywhere, not only at graph nodes.
     nodes_pp = nodes[gpath_a]
-    step_pp = max(c, float(np.hypot(*np.diff(nodes_pp, axis=0).T).sum()) / 1500.0)
+    step_pp = max(c, float(np.hypot(*np.diff(nodes_pp, axis=0).T).sum()) / 400.0)
     dense_pp = [nodes_pp[:1]]
     for a, b in zip(nodes_pp[:-1], nodes_pp[1:], strict=True):
         k = max(1, math.ceil(math.hypot(*(b - a)) / step_pp))
@@ -631,39 +809,51 @@ def plan_route(
     pp = np.vstack(dense_pp)
     piece = np.hypot(*np.diff(pp, axis=0).T)
     if not avoid:
-        piece = piece + pen * _zone_lengths(pp[:-1], pp[1:], soft, c, c / 50.0)
+        piece = piece + pen * _zone_lengths(pp[:-1], pp[1:], soft_g, c, c / 50.0)
     prefix = np.concatenate([[0.0], np.cumsum(piece)])
 
     # --- shortcut, round, verify
     h_chk = min(path_spacing, c / 20.0)
     fr = ROUNDED_CLEARANCE_FACTOR
-    chk_h = _Clearance(hard, fr * c + h_chk / 2, [(s, ds - h_chk, zone), (g, dg - h_chk, zone)], tol)
-    chk_s = _Clearance(soft, fr * c + h_chk / 2, [(s, ss - h_chk, zone), (g, sg - h_chk, zone)], tol)
+    chk_h = _Clearance(
+        hard_g, fr * c + h_chk / 2, [(s, ds - h_chk, zone), (g, dg - h_chk, zone)], tol
+    )
+    chk_s = _Clearance(
+        soft_g, fr * c + h_chk / 2, [(s, ss - h_chk, zone), (g, sg - h_chk, zone)], tol
+    )
     checks = [chk_h, chk_s] if avoid else [chk_h]
 
     def shortcut(f: float) -> np.ndarray:
+        # Best subsequence of the dense A* polyline: a shortest path over the segments
+        # between its points that keep the clearance (f x clearance; consecutive points
+        # are always allowed). One hop costs an extra 1e-6 ft, so that ties prefer
+        # fewer waypoints.
         hc, sc = clearances(f)
         cs = [hc, sc] if avoid else [hc]
-        keep_i = [0]
-        i = 0
         n = len(pp)
-        while i < n - 1:
-            js = np.arange(n - 1, i + 1, -1)
-            j = i + 1
-            if js.size:
-                a = np.repeat(pp[i][None], js.size, 0)
-                ok = _segments_clear(a, pp[js], cs, tol)
-                if not avoid and ok.any():
-                    q = np.flatnonzero(ok)
-                    sl = np.hypot(*(pp[js[q]] - pp[i]).T)
-                    sl = sl + pen * _zone_lengths(a[q], pp[js[q]], soft, c, c / 50.0)
-                    ok[q] = sl <= prefix[js[q]] - prefix[i] + 1e-9 * (1.0 + prefix[-1])
-                hit = np.flatnonzero(ok)
-                if hit.size:
-                    j = int(js[hit[0]])
-            keep_i.append(j)
-            i = j
-        return _dedupe(pp[keep_i], 1e-9 * (1.0 + float(np.abs(bb).max())))
+        ii, jj = np.triu_indices(n, 2)
+        ok = _segments_clear(pp[ii], pp[jj], cs, tol)
+        ii, jj = ii[ok], jj[ok]
+        w = np.hypot(*(pp[jj] - pp[ii]).T)
+        if not avoid:
+            w = w + pen * _zone_lengths(pp[ii], pp[jj], soft_g, c, c / 50.0)
+        ii = np.concatenate([np.arange(n - 1), ii])
+        jj = np.concatenate([np.arange(1, n), jj])
+        w = np.concatenate([np.diff(prefix), w]) + 1e-6
+        order = np.lexsort((ii, jj))
+        ii, jj, w = ii[order].tolist(), jj[order].tolist(), w[order].tolist()
+        best = [math.inf] * n
+        back = [-1] * n
+        best[0] = 0.0
+        for a, b, x in zip(ii, jj, w, strict=True):
+            v = best[a] + x
+            if v < best[b]:
+                best[b] = v
+                back[b] = a
+        seq = [n - 1]
+        while seq[-1] != 0:
+            seq.append(back[seq[-1]])
+        return _dedupe(pp[seq[::-1]], 1e-9 * (1.0 + float(np.abs(bb).max())))
 
     def failing(w: np.ndarray) -> np.ndarray:
         q = round_path(w, r, h_chk)
@@ -673,42 +863,56 @@ def plan_route(
                 out |= cc.margin(_distances(cc.shapes, q), q, h_chk / 2) < 0.0
         return q[out]
 
-    wp = shortcut(1.0)
-    bad = failing(wp)
-    for f in _ESCALATION[1:]:
-        if not bad.size:
-            break
-        w2 = shortcut(f)
-        b2 = failing(w2)
-        wp, bad = w2, b2
-    tries = 0
-    while bad.size:
-        tries += 1
-        if tries > _MAX_TIGHTEN:
+    eps_w = 1e-6 * c
+
+    def tighten(w: np.ndarray, bad: np.ndarray) -> np.ndarray:
+        # Halve the arcs of the corners next to failing samples (points inserted on
+        # both legs at the current tangent length) until the rounded path passes; in
+        # the limit it is the polyline, which keeps the full clearance.
+        for _ in range(_MAX_TIGHTEN):
+            if not bad.size:
+                return w
+            t, _ = _corners(w, r)
+            corners = np.flatnonzero(t > 0)
+            if not corners.size:
+                break
+            dist = np.hypot(*(w[corners][:, None, :] - bad[None, :, :]).transpose(2, 0, 1))
+            hit = corners[(dist <= t[corners][:, None] + 2 * h_chk).any(axis=1)]
+            if not hit.size:
+                hit = corners[[int(np.argmin(dist.min(axis=1)))]]
+            hs = set(hit.tolist())
+            new = [w[0]]
+            for k in range(1, len(w)):
+                if k in hs:
+                    u = (w[k - 1] - w[k]) / math.hypot(*(w[k - 1] - w[k]))
+                    new.append(w[k] + t[k] * u)
+                new.append(w[k])
+                if k in hs:
+                    u = (w[k + 1] - w[k]) / math.hypot(*(w[k + 1] - w[k]))
+                    new.append(w[k] + t[k] * u)
+            w = _dedupe(np.asarray(new), eps_w)
+            bad = failing(w)
+        if bad.size:
             raise PlanningError(  # pragma: no cover - the polyline itself passes
                 f"planner: could not round the corners of the route from {start_label} "
                 f"{_fmt(s)} to {goal_label} {_fmt(g)} within {fr:g} x clearance"
             )
-        t = _tangent_lengths(wp, r)
-        corners = np.flatnonzero(t > 0)
-        if not corners.size:
-            break
-        dist = np.hypot(*(wp[corners][:, None, :] - bad[None, :, :]).transpose(2, 0, 1))
-        hit = corners[(dist <= t[corners][:, None] + 2 * h_chk).any(axis=1)]
-        if not hit.size:
-            hit = corners[[int(np.argmin(dist.min(axis=1)))]]
-        new = [wp[0]]
-        hs = set(hit.tolist())
-        for k in range(1, len(wp)):
-            if k in hs:
-                u = (wp[k - 1] - wp[k]) / math.hypot(*(wp[k - 1] - wp[k]))
-                new.append(wp[k] + t[k] * u)
-            new.append(wp[k])
-            if k in hs:
-                u = (wp[k + 1] - wp[k]) / math.hypot(*(wp[k + 1] - wp[k]))
-                new.append(wp[k] + t[k] * u)
-        wp = _dedupe(np.asarray(new), 1e-6 * c)
-        bad = failing(wp)
+        return w
+
+    def score(w: np.ndarray) -> tuple[float, float]:
+        # Prefer the largest smallest arc radius (capped at turn_radius), then length.
+        rmin = min(float(_corners(w, r)[1].min()), r)
+        return (-round(rmin / r, 6), float(np.hypot(*np.diff(w, axis=0).T).sum()))
+
+    wp = _simplify(shortcut(1.0), eps_w)
+    bad = failing(wp)
+    if bad.size:
+        cands = [tighten(wp, bad)]
+        for f in _ESCALATION[1:]:
+            w2 = _simplify(shortcut(f), eps_w)
+            if not failing(w2).size:
+                cands.append(w2)
+        wp = min(cands, key=score)
 
     # --- outputs
     path = np.asarray(round_path(wp, r, path_spacing), dtype=float)

@@ -100,12 +100,33 @@ def trajectories(result: Result, ax=None, scenario=None, every: int = 1, legend:
     n = P.shape[1]
     cmap = _plt().get_cmap("tab10")
     for i in range(n):
-        ax.plot(P[:, i, 0], P[:, i, 1], lw=0.9, color=cmap(i % 10), label=f"UAV {i + 1}" if n <= 10 else None)
+        ax.plot(
+            P[:, i, 0],
+            P[:, i, 1],
+            lw=0.9,
+            color=cmap(i % 10),
+            label=f"UAV {i + 1}" if n <= 10 else None,
+        )
     ax.plot(*result.sgc.T, color="k", lw=0.6, alpha=0.6, label="SGC")
     ax.scatter(*P[0].T, s=25, facecolors="none", edgecolors="k", zorder=3)
     ax.scatter(*P[-1].T, s=25, facecolors="none", edgecolors="tab:green", zorder=3)
-    ax.annotate("S", P[0].mean(axis=0), xytext=(6, 6), textcoords="offset points", fontsize=10, weight="bold")
-    ax.annotate("G", P[-1].mean(axis=0), xytext=(6, 6), textcoords="offset points", fontsize=10, weight="bold", color="tab:green")
+    ax.annotate(
+        "S",
+        P[0].mean(axis=0),
+        xytext=(6, 6),
+        textcoords="offset points",
+        fontsize=10,
+        weight="bold",
+    )
+    ax.annotate(
+        "G",
+        P[-1].mean(axis=0),
+        xytext=(6, 6),
+        textcoords="offset points",
+        fontsize=10,
+        weight="bold",
+        color="tab:green",
+    )
     ax.set_aspect("equal", adjustable="datalim")
     ax.set_xlabel("x (ft)")
     ax.set_ylabel("y (ft)")
@@ -114,7 +135,9 @@ def trajectories(result: Result, ax=None, scenario=None, every: int = 1, legend:
     return ax
 
 
-def zoom(result: Result, center, half_width: float, ax=None, scenario=None, title: str | None = None):
+def zoom(
+    result: Result, center, half_width: float, ax=None, scenario=None, title: str | None = None
+):
     """A close-up of the tracks around `center` (Figs 9 to 12)."""
     ax = trajectories(result, ax=ax, scenario=scenario, legend=False)
     cx, cy = center
@@ -125,7 +148,9 @@ def zoom(result: Result, center, half_width: float, ax=None, scenario=None, titl
     return ax
 
 
-def time_series(result: Result, axes: Sequence | None = None, g: float = 32.174, limits: dict | None = None):
+def time_series(
+    result: Result, axes: Sequence | None = None, g: float = 32.174, limits: dict | None = None
+):
     """‖s‖, u1, u2 and V against time, with the limits marked. Returns the 4 Axes."""
     plt = _plt()
     if axes is None:
@@ -170,7 +195,10 @@ def potential_field(scenario, ax=None, goal=None, resolution: int = 220, clip: f
     obs = [o for o in sc.obstacles() if not o["popup"]]
     if obs:
         e, _ = _core.obstacle_potential(
-            P, [o["shape"] for o in obs], eta=np.array([o["eta"] for o in obs]), influence=np.array([o["influence"] for o in obs])
+            P,
+            [o["shape"] for o in obs],
+            eta=np.array([o["eta"] for o in obs]),
+            influence=np.array([o["influence"] for o in obs]),
         )
     else:
         e = np.zeros(len(P))

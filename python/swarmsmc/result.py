@@ -88,7 +88,9 @@ class MinDistances:
         ]
 
     def __str__(self) -> str:
-        head = f"{'UAV':>5}  {'inter-UAV (ft)':>15}  {'known obstacle (ft)':>20}  {'pop-up (ft)':>12}"
+        head = (
+            f"{'UAV':>5}  {'inter-UAV (ft)':>15}  {'known obstacle (ft)':>20}  {'pop-up (ft)':>12}"
+        )
         lines = [head, "-" * len(head)]
 
         def f(v: float, w: int) -> str:
@@ -172,7 +174,8 @@ class Result:
         inter = np.nanmin(d.inter_uav) if np.isfinite(d.inter_uav).any() else float("nan")
         parts = [
             f"{n} UAVs {goal}, with {col}.",
-            f"SGC tracking error: RMS {self.tracking_rms():.1f} ft, max {self.tracking_error().max():.1f} ft."
+            f"SGC tracking error: RMS {self.tracking_rms():.1f} ft, "
+            f"max {self.tracking_error().max():.1f} ft."
             if self.t.size
             else "",
             f"Closest approach between UAVs: {inter:.1f} ft.",
@@ -224,4 +227,6 @@ class Result:
             minima = MinDistances(*(z[f"min_{k}"] for k in MinDistances.FIELDS))
             doc = json.loads(str(z["json"]))
         events = [Event(float(t), k, a, d) for t, k, a, d in doc["events"]]
-        return cls(**arrays, events=events, minima=minima, scenario=doc["scenario"], meta=doc["meta"])
+        return cls(
+            **arrays, events=events, minima=minima, scenario=doc["scenario"], meta=doc["meta"]
+        )

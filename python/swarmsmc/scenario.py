@@ -166,15 +166,15 @@ def _cross_checks(d: dict[str, Any]) -> None:
     if sw["count"] is None and n_pos is None:
         raise Invalid("swarm.count", "is required (or give swarm.positions)")
     if sw["count"] is not None and n_pos is not None and sw["count"] != n_pos:
-        raise Invalid(
-            "swarm.positions", f"has {n_pos} rows but swarm.count = {sw['count']}"
-        )
+        raise Invalid("swarm.positions", f"has {n_pos} rows but swarm.count = {sw['count']}")
     n = sw["count"] if sw["count"] is not None else n_pos
     if sw["positions"] is not None and sw["spawn"] is not None:
         raise Invalid("swarm.spawn", "give either swarm.spawn or swarm.positions, not both")
     given = [k for k in ("c2", "spacing", "formation") if sw[k] is not None]
     if len(given) > 1:
-        raise Invalid(f"swarm.{given[1]}", f"give exactly one of c2, spacing, formation; got {given}")
+        raise Invalid(
+            f"swarm.{given[1]}", f"give exactly one of c2, spacing, formation; got {given}"
+        )
     if not given:
         sw["spacing"] = 100.0
     if sw["formation"] is not None:
@@ -194,7 +194,9 @@ def _cross_checks(d: dict[str, Any]) -> None:
     if not 0 < lo < hi:
         raise Invalid("vehicle.speed_range", f"needs 0 < min < max, got {[lo, hi]}")
     if sw["model"] == "point-mass" and not lo <= sw["speed"] <= hi:
-        raise Invalid("swarm.speed", f"must be within vehicle.speed_range {[lo, hi]}, got {sw['speed']!r}")
+        raise Invalid(
+            "swarm.speed", f"must be within vehicle.speed_range {[lo, hi]}, got {sw['speed']!r}"
+        )
     m = d["mission"]
     if sw["model"] == "point-mass":
         if m is None:
@@ -207,11 +209,20 @@ def _cross_checks(d: dict[str, Any]) -> None:
     b = d["world"]["bounds"]
     if b is not None:
         if len(b) != 2 or not (b[0][0] < b[1][0] and b[0][1] < b[1][1]):
-            raise Invalid("world.bounds", f"must be [[xmin, ymin], [xmax, ymax]] with min < max, got {b}")
+            raise Invalid(
+                "world.bounds", f"must be [[xmin, ymin], [xmax, ymax]] with min < max, got {b}"
+            )
     for i, o in enumerate(d["obstacle"]):
         p = f"obstacle[{i}]"
-        if o["kind"] == "radar" and o["danger_radius"] is not None and o["danger_radius"] < o["radius"]:
-            raise Invalid(f"{p}.danger_radius", f"must be >= radius ({o['radius']!r}), got {o['danger_radius']!r}")
+        if (
+            o["kind"] == "radar"
+            and o["danger_radius"] is not None
+            and o["danger_radius"] < o["radius"]
+        ):
+            raise Invalid(
+                f"{p}.danger_radius",
+                f"must be >= radius ({o['radius']!r}), got {o['danger_radius']!r}",
+            )
         if o["kind"] == "ellipse" and min(o["semi_axes"]) <= 0:
             raise Invalid(f"{p}.semi_axes", f"must both be > 0, got {o['semi_axes']}")
         if o["appear_at"] is None and o["detect_range"] is not None:
@@ -328,7 +339,9 @@ class Scenario:
         """A scenario shipped with swarmsmc (see :meth:`builtins`)."""
         names = cls.builtins()
         if name not in names:
-            raise ScenarioError(f"unknown built-in scenario {name!r}; available: {', '.join(names)}")
+            raise ScenarioError(
+                f"unknown built-in scenario {name!r}; available: {', '.join(names)}"
+            )
         f = resources.files("swarmsmc").joinpath("scenarios", f"{name}.toml")
         d = tomllib.loads(f.read_text(encoding="utf-8"))
         return cls.from_dict(d, source=f"{name}.toml")
@@ -345,7 +358,10 @@ class Scenario:
         """A copy with dotted-key overrides, e.g. ``{"controller.boundary_layer": 2.0}``."""
         raw = copy.deepcopy(self._raw)
         for k, v in overrides.items():
-            _set_dotted(raw, k, v)
+            try:
+                _set_dotted(raw, k, v)
+            except ScenarioError as e:
+                raise ScenarioError(f"{self.source}: {e}") from None
         return Scenario.from_dict(raw, source=self.source)
 
     def to_dict(self) -> dict[str, Any]:

@@ -39,7 +39,9 @@ def plan_path(sc: Scenario) -> tuple[np.ndarray, np.ndarray]:
 def _plan(sc: Scenario) -> tuple[np.ndarray, np.ndarray, Any]:
     m = sc["mission"]
     if m is None or m["start"] is None or m["goal"] is None:
-        raise _core.ScenarioError(f"{sc.source}: mission: planning needs mission.start and mission.goal")
+        raise _core.ScenarioError(
+            f"{sc.source}: mission: planning needs mission.start and mission.goal"
+        )
     pl = sc["planner"]
     start, goal = np.asarray(m["start"], float), np.asarray(m["goal"], float)
     if m["waypoints"]:
@@ -85,7 +87,12 @@ def build(sc: Scenario) -> tuple[dict[str, Any], dict[str, Any]]:
         }
         goal = m["goal"]
     elif m is not None and m["goal"] is not None:
-        guidance = {"kind": "goal", "goal": m["goal"], "speed": m["speed"], "gain": m["tracking_gain"]}
+        guidance = {
+            "kind": "goal",
+            "goal": m["goal"],
+            "speed": m["speed"],
+            "gain": m["tracking_gain"],
+        }
         goal = m["goal"]
     else:
         v = (m["v_cmd"] if m is not None else None) or [0.0, 0.0]
@@ -244,11 +251,26 @@ class Simulator:
             "steps": self._core.steps_taken,
             "waypoints": np.asarray(self._meta["waypoints"]).tolist(),
             "obstacles": [
-                {k: v for k, v in o.items() if k not in ("shape", "danger")} for o in self._meta["obstacles"]
+                {k: v for k, v in o.items() if k not in ("shape", "danger")}
+                for o in self._meta["obstacles"]
             ],
         }
         return Result(
-            **{k: r[k] for k in ("t", "positions", "velocities", "speeds", "headings", "controls", "sliding", "sgc", "reference", "active")},
+            **{
+                k: r[k]
+                for k in (
+                    "t",
+                    "positions",
+                    "velocities",
+                    "speeds",
+                    "headings",
+                    "controls",
+                    "sliding",
+                    "sgc",
+                    "reference",
+                    "active",
+                )
+            },
             path=np.asarray(self._meta["path"], dtype=float).reshape(-1, 2),
             events=events,
             minima=MinDistances(mins["inter_uav"], mins["known_obstacle"], mins["popup"]),

@@ -34,7 +34,9 @@ def run_row(scenario: dict[str, Any], overrides: dict[str, Any], seed: int) -> d
     row.update(
         error=None,
         min_inter_uav=float(np.nanmin(m.inter_uav)) if np.isfinite(m.inter_uav).any() else math.nan,
-        min_known_obstacle=float(np.nanmin(m.known_obstacle)) if np.isfinite(m.known_obstacle).any() else math.nan,
+        min_known_obstacle=float(np.nanmin(m.known_obstacle))
+        if np.isfinite(m.known_obstacle).any()
+        else math.nan,
         min_popup=float(np.nanmin(m.popup)) if np.isfinite(m.popup).any() else math.nan,
         collisions=len(r.collisions),
         time_to_goal=r.time_to_goal if r.time_to_goal is not None else math.nan,
@@ -60,7 +62,16 @@ class SweepTable:
 
     def summary(self) -> list[dict[str, Any]]:
         """Per grid point: mean, std and worst case of each metric."""
-        metrics = ["min_inter_uav", "min_known_obstacle", "min_popup", "collisions", "time_to_goal", "tracking_rms", "control_effort", "chattering"]
+        metrics = [
+            "min_inter_uav",
+            "min_known_obstacle",
+            "min_popup",
+            "collisions",
+            "time_to_goal",
+            "tracking_rms",
+            "control_effort",
+            "chattering",
+        ]
         worst_is_min = {"min_inter_uav", "min_known_obstacle", "min_popup"}
         groups: dict[tuple, list[dict]] = {}
         for r in self.rows:
@@ -76,7 +87,11 @@ class SweepTable:
                 fin = v[np.isfinite(v)]
                 s[f"{mname}_mean"] = float(fin.mean()) if fin.size else math.nan
                 s[f"{mname}_std"] = float(fin.std()) if fin.size else math.nan
-                s[f"{mname}_worst"] = (float(fin.min()) if mname in worst_is_min else float(fin.max())) if fin.size else math.nan
+                s[f"{mname}_worst"] = (
+                    (float(fin.min()) if mname in worst_is_min else float(fin.max()))
+                    if fin.size
+                    else math.nan
+                )
             out.append(s)
         return out
 
@@ -95,7 +110,10 @@ def sweep(
     base = sc.to_dict()
     grid = dict(grid or {})
     keys = list(grid)
-    points = [dict(zip(keys, vals, strict=True)) for vals in itertools.product(*(list(grid[k]) for k in keys))]
+    points = [
+        dict(zip(keys, vals, strict=True))
+        for vals in itertools.product(*(list(grid[k]) for k in keys))
+    ]
     tasks = [(base, p, int(s)) for p in points for s in seeds]
     bar = None
     if progress:

@@ -15,7 +15,8 @@ fn as_f64<'py>(obj: &Bound<'py, PyAny>, key: &str) -> PyResult<PyReadonlyArrayDy
     let conv = np
         .call_method1("asarray", (obj, "float64"))
         .map_err(|e| invalid(key, format!("must be an array of numbers ({e})")))?;
-    conv.extract::<PyReadonlyArrayDyn<'py, f64>>().map_err(|e| invalid(key, e))
+    conv.extract::<PyReadonlyArrayDyn<'py, f64>>()
+        .map_err(|e| invalid(key, e))
 }
 
 fn shape_str(s: &[usize]) -> String {
@@ -29,7 +30,10 @@ fn shape_str(s: &[usize]) -> String {
 
 fn check_finite(key: &str, v: &[f64]) -> PyResult<()> {
     if let Some(i) = v.iter().position(|x| !x.is_finite()) {
-        return Err(invalid(key, format!("must be finite, got {} at index {i}", v[i])));
+        return Err(invalid(
+            key,
+            format!("must be finite, got {} at index {i}", v[i]),
+        ));
     }
     Ok(())
 }
@@ -39,7 +43,10 @@ fn check_finite_rows(key: &str, xs: &[f64], ys: &[f64]) -> PyResult<()> {
         if !(x.is_finite() && y.is_finite()) {
             let col = if x.is_finite() { 1 } else { 0 };
             let v = if col == 0 { x } else { y };
-            return Err(invalid(key, format!("must be finite, got {v} at [{i}, {col}]")));
+            return Err(invalid(
+                key,
+                format!("must be finite, got {v} at [{i}, {col}]"),
+            ));
         }
     }
     Ok(())
@@ -50,14 +57,25 @@ pub(crate) fn points(obj: &Bound<'_, PyAny>, key: &str) -> PyResult<Vec<[f64; 2]
     let a = as_f64(obj, key)?;
     let shape = a.shape().to_vec();
     if shape.len() != 2 || shape[1] != 2 {
-        return Err(invalid(key, format!("must be an (N, 2) array, got shape {}", shape_str(&shape))));
+        return Err(invalid(
+            key,
+            format!("must be an (N, 2) array, got shape {}", shape_str(&shape)),
+        ));
     }
     let v = a.as_array();
     let mut out = Vec::with_capacity(shape[0]);
     for row in v.outer_iter() {
         let p = [row[0], row[1]];
         if !(p[0].is_finite() && p[1].is_finite()) {
-            return Err(invalid(key, format!("must be finite, got [{}, {}] in row {}", p[0], p[1], out.len())));
+            return Err(invalid(
+                key,
+                format!(
+                    "must be finite, got [{}, {}] in row {}",
+                    p[0],
+                    p[1],
+                    out.len()
+                ),
+            ));
         }
         out.push(p);
     }
@@ -69,7 +87,10 @@ pub(crate) fn points_soa(obj: &Bound<'_, PyAny>, key: &str) -> PyResult<(Vec<f64
     let a = as_f64(obj, key)?;
     let shape = a.shape().to_vec();
     if shape.len() != 2 || shape[1] != 2 {
-        return Err(invalid(key, format!("must be an (N, 2) array, got shape {}", shape_str(&shape))));
+        return Err(invalid(
+            key,
+            format!("must be an (N, 2) array, got shape {}", shape_str(&shape)),
+        ));
     }
     let v = a.as_array();
     let n = shape[0];
@@ -88,12 +109,21 @@ pub(crate) fn square(obj: &Bound<'_, PyAny>, key: &str) -> PyResult<(usize, Vec<
     let a = as_f64(obj, key)?;
     let shape = a.shape().to_vec();
     if shape.len() != 2 || shape[0] != shape[1] {
-        return Err(invalid(key, format!("must be a square (N, N) array, got shape {}", shape_str(&shape))));
+        return Err(invalid(
+            key,
+            format!(
+                "must be a square (N, N) array, got shape {}",
+                shape_str(&shape)
+            ),
+        ));
     }
     let v: Vec<f64> = a.as_array().iter().copied().collect();
     if let Some(k) = v.iter().position(|x| !x.is_finite()) {
         let n = shape[0];
-        return Err(invalid(key, format!("must be finite, got {} at [{}, {}]", v[k], k / n, k % n)));
+        return Err(invalid(
+            key,
+            format!("must be finite, got {} at [{}, {}]", v[k], k / n, k % n),
+        ));
     }
     Ok((shape[0], v))
 }
@@ -103,8 +133,13 @@ pub(crate) fn vector(obj: &Bound<'_, PyAny>, key: &str, n: Option<usize>) -> PyR
     let a = as_f64(obj, key)?;
     let shape = a.shape().to_vec();
     if shape.len() != 1 || n.is_some_and(|n| n != shape[0]) {
-        let want = n.map(|n| format!("({n},)")).unwrap_or_else(|| "(M,)".into());
-        return Err(invalid(key, format!("must have shape {want}, got shape {}", shape_str(&shape))));
+        let want = n
+            .map(|n| format!("({n},)"))
+            .unwrap_or_else(|| "(M,)".into());
+        return Err(invalid(
+            key,
+            format!("must have shape {want}, got shape {}", shape_str(&shape)),
+        ));
     }
     let v: Vec<f64> = a.as_array().iter().copied().collect();
     check_finite(key, &v)?;
@@ -118,12 +153,24 @@ pub(crate) fn pair(obj: &Bound<'_, PyAny>, key: &str) -> PyResult<[f64; 2]> {
 }
 
 /// A row-major flat vector as a numpy array of `shape`.
-pub(crate) fn to_numpy<'py>(py: Python<'py>, v: Vec<f64>, shape: &[usize]) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
-    let a = ArrayD::from_shape_vec(IxDyn(shape), v).map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))?;
+pub(crate) fn to_numpy<'py>(
+    py: Python<'py>,
+    v: Vec<f64>,
+    shape: &[usize],
+) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    let a = ArrayD::from_shape_vec(IxDyn(shape), v)
+        .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))?;
     Ok(a.into_pyarray(py))
 }
 
 /// Points as an (M, 2) numpy array.
-pub(crate) fn points_to_numpy<'py>(py: Python<'py>, p: &[[f64; 2]]) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
-    to_numpy(py, p.iter().flat_map(|q| [q[0], q[1]]).collect(), &[p.len(), 2])
+pub(crate) fn points_to_numpy<'py>(
+    py: Python<'py>,
+    p: &[[f64; 2]],
+) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    to_numpy(
+        py,
+        p.iter().flat_map(|q| [q[0], q[1]]).collect(),
+        &[p.len(), 2],
+    )
 }

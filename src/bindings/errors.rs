@@ -6,8 +6,18 @@ use pyo3::create_exception;
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 
-create_exception!(swarmsmc, ScenarioError, PyValueError, "Bad input: names the file, the key and the problem.");
-create_exception!(swarmsmc, SimulationError, PyRuntimeError, "A failure during integration: names the time and the agent.");
+create_exception!(
+    swarmsmc,
+    ScenarioError,
+    PyValueError,
+    "Bad input: names the file, the key and the problem."
+);
+create_exception!(
+    swarmsmc,
+    SimulationError,
+    PyRuntimeError,
+    "A failure during integration: names the time and the agent."
+);
 
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("ScenarioError", m.py().get_type::<ScenarioError>())?;

@@ -19,14 +19,18 @@ impl PySwarmPotential {
     #[new]
     #[pyo3(signature = (c1 = 0.01, c2 = 20.0, c3 = 1e4))]
     fn new(c1: f64, c2: f64, c3: f64) -> PyResult<Self> {
-        Ok(Self { inner: SwarmPotential::new(c1, c2, c3).py_err()? })
+        Ok(Self {
+            inner: SwarmPotential::new(c1, c2, c3).py_err()?,
+        })
     }
 
     /// Solves eq. (7) for c2 so that pairs settle at `delta`.
     #[staticmethod]
     #[pyo3(signature = (delta, c1 = 0.01, c3 = 1e4))]
     fn with_spacing(delta: f64, c1: f64, c3: f64) -> PyResult<Self> {
-        Ok(Self { inner: SwarmPotential::with_spacing(delta, c1, c3).py_err()? })
+        Ok(Self {
+            inner: SwarmPotential::with_spacing(delta, c1, c3).py_err()?,
+        })
     }
 
     /// A formation with per-pair spacings `D` (N×N, symmetric).
@@ -35,7 +39,9 @@ impl PySwarmPotential {
     #[allow(non_snake_case)]
     fn formation(D: &Bound<'_, PyAny>, c1: f64, c3: f64) -> PyResult<Self> {
         let (n, d) = square(D, "D")?;
-        Ok(Self { inner: SwarmPotential::formation(&d, n, c1, c3).py_err()? })
+        Ok(Self {
+            inner: SwarmPotential::formation(&d, n, c1, c3).py_err()?,
+        })
     }
 
     #[getter]
@@ -74,7 +80,11 @@ impl PySwarmPotential {
 
     /// ∇J: row i is ∇_{x_i} J. X is (N, 2).
     #[allow(non_snake_case)]
-    fn gradient<'py>(&self, py: Python<'py>, X: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    fn gradient<'py>(
+        &self,
+        py: Python<'py>,
+        X: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let (xs, ys) = points_soa(X, "X")?;
         self.inner.check_count(xs.len()).py_err()?;
         let n = xs.len();
@@ -97,34 +107,67 @@ impl PySwarmPotential {
     fn energy(&self, py: Python<'_>, X: &Bound<'_, PyAny>) -> PyResult<f64> {
         let (xs, ys) = points_soa(X, "X")?;
         self.inner.check_count(xs.len()).py_err()?;
-        Ok(if xs.len() >= 64 { py.detach(|| self.inner.energy(&xs, &ys)) } else { self.inner.energy(&xs, &ys) })
+        Ok(if xs.len() >= 64 {
+            py.detach(|| self.inner.energy(&xs, &ys))
+        } else {
+            self.inner.energy(&xs, &ys)
+        })
     }
 
     /// The exact d/dt ∇J for positions X moving with velocities V (NOTES.md).
     #[allow(non_snake_case)]
-    fn gradient_rate<'py>(&self, py: Python<'py>, X: &Bound<'py, PyAny>, V: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    fn gradient_rate<'py>(
+        &self,
+        py: Python<'py>,
+        X: &Bound<'py, PyAny>,
+        V: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let (xs, ys) = points_soa(X, "X")?;
         let (vx, vy) = points_soa(V, "V")?;
         if vx.len() != xs.len() {
-            return Err(invalid("V", format!("must have the shape of X, ({}, 2), got ({}, 2)", xs.len(), vx.len())));
+            return Err(invalid(
+                "V",
+                format!(
+                    "must have the shape of X, ({}, 2), got ({}, 2)",
+                    xs.len(),
+                    vx.len()
+                ),
+            ));
         }
         self.inner.check_count(xs.len()).py_err()?;
         let n = xs.len();
         let (mut ox, mut oy) = (vec![0.0; n], vec![0.0; n]);
-        py.detach(|| self.inner.gradient_rate_into(&xs, &ys, &vx, &vy, &mut ox, &mut oy));
-        to_numpy(py, ox.iter().zip(&oy).flat_map(|(a, b)| [*a, *b]).collect(), &[n, 2])
+        py.detach(|| {
+            self.inner
+                .gradient_rate_into(&xs, &ys, &vx, &vy, &mut ox, &mut oy)
+        });
+        to_numpy(
+            py,
+            ox.iter().zip(&oy).flat_map(|(a, b)| [*a, *b]).collect(),
+            &[n, 2],
+        )
     }
 
     fn __repr__(&self) -> String {
         match &self.inner.repulsion {
-            Repulsion::Uniform(c2) => format!("SwarmPotential(c1={}, c2={}, c3={})", self.inner.c1, c2, self.inner.c3),
-            Repulsion::Pairwise { n, .. } => format!("SwarmPotential.formation(<{n}×{n}>, c1={}, c3={})", self.inner.c1, self.inner.c3),
+            Repulsion::Uniform(c2) => format!(
+                "SwarmPotential(c1={}, c2={}, c3={})",
+                self.inner.c1, c2, self.inner.c3
+            ),
+            Repulsion::Pairwise { n, .. } => format!(
+                "SwarmPotential.formation(<{n}×{n}>, c1={}, c3={})",
+                self.inner.c1, self.inner.c3
+            ),
         }
     }
 }
 
 /// Builds an obstacle field from shapes with one η and ρ0 (or one per shape).
-pub(crate) fn field_from(obstacles: &Bound<'_, PyAny>, eta: &Bound<'_, PyAny>, influence: &Bound<'_, PyAny>) -> PyResult<ObstacleField> {
+pub(crate) fn field_from(
+    obstacles: &Bound<'_, PyAny>,
+    eta: &Bound<'_, PyAny>,
+    influence: &Bound<'_, PyAny>,
+) -> PyResult<ObstacleField> {
     let shapes = extract_shapes(obstacles)?;
     let m = shapes.len();
     let per = |obj: &Bound<'_, PyAny>, key: &str| -> PyResult<Vec<f64>> {
@@ -136,9 +179,16 @@ pub(crate) fn field_from(obstacles: &Bound<'_, PyAny>, eta: &Bound<'_, PyAny>, i
     };
     let etas = per(eta, "eta")?;
     let rhos = per(influence, "influence")?;
-    let params = etas.iter().zip(&rhos).map(|(&e, &r)| Khatib::new(e, r)).collect::<crate::Result<Vec<_>>>().py_err()?;
+    let params = etas
+        .iter()
+        .zip(&rhos)
+        .map(|(&e, &r)| Khatib::new(e, r))
+        .collect::<crate::Result<Vec<_>>>()
+        .py_err()?;
     Ok(ObstacleField::new(shapes, params))
 }
+
+type ArrayPair<'py> = (Bound<'py, PyArrayDyn<f64>>, Bound<'py, PyArrayDyn<f64>>);
 
 /// Default η and ρ0 (SPEC.md `[obstacle_defaults]`) where not given.
 pub(crate) fn field_with_defaults<'py>(
@@ -149,7 +199,11 @@ pub(crate) fn field_with_defaults<'py>(
 ) -> PyResult<ObstacleField> {
     let eta_d = 1e9f64.into_pyobject(py)?.into_any();
     let rho_d = 400.0f64.into_pyobject(py)?.into_any();
-    field_from(obstacles, eta.unwrap_or(&eta_d), influence.unwrap_or(&rho_d))
+    field_from(
+        obstacles,
+        eta.unwrap_or(&eta_d),
+        influence.unwrap_or(&rho_d),
+    )
 }
 
 /// J_obs and ∇J_obs of eq. (33) at points P (M, 2): returns (energy (M,), gradient (M, 2)).
@@ -162,7 +216,7 @@ fn obstacle_potential<'py>(
     obstacles: &Bound<'py, PyAny>,
     eta: Option<&Bound<'py, PyAny>>,
     influence: Option<&Bound<'py, PyAny>>,
-) -> PyResult<(Bound<'py, PyArrayDyn<f64>>, Bound<'py, PyArrayDyn<f64>>)> {
+) -> PyResult<ArrayPair<'py>> {
     let pts = points(P, "P")?;
     let field = field_with_defaults(py, obstacles, eta, influence)?;
     let (e, g) = py.detach(|| {
@@ -175,7 +229,10 @@ fn obstacle_potential<'py>(
         }
         (e, g)
     });
-    Ok((to_numpy(py, e, &[pts.len()])?, to_numpy(py, g, &[pts.len(), 2])?))
+    Ok((
+        to_numpy(py, e, &[pts.len()])?,
+        to_numpy(py, g, &[pts.len(), 2])?,
+    ))
 }
 
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {

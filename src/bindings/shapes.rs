@@ -8,26 +8,42 @@ use numpy::PyArrayDyn;
 use pyo3::prelude::*;
 use pyo3::types::PyBool;
 
-fn batch_distance<'py>(py: Python<'py>, s: &Shape, p: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+fn batch_distance<'py>(
+    py: Python<'py>,
+    s: &Shape,
+    p: &Bound<'py, PyAny>,
+) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
     let pts = points(p, "P")?;
     let d: Vec<f64> = py.detach(|| pts.iter().map(|q| s.distance(*q)).collect());
     to_numpy(py, d, &[pts.len()])
 }
 
-fn batch_closest<'py>(py: Python<'py>, s: &Shape, p: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+fn batch_closest<'py>(
+    py: Python<'py>,
+    s: &Shape,
+    p: &Bound<'py, PyAny>,
+) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
     let pts = points(p, "P")?;
     let c: Vec<[f64; 2]> = py.detach(|| pts.iter().map(|q| s.project(*q).closest).collect());
     points_to_numpy(py, &c)
 }
 
-fn batch_contains<'py>(py: Python<'py>, s: &Shape, p: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+fn batch_contains<'py>(
+    py: Python<'py>,
+    s: &Shape,
+    p: &Bound<'py, PyAny>,
+) -> PyResult<Bound<'py, PyAny>> {
     let pts = points(p, "P")?;
     let c: Vec<bool> = py.detach(|| pts.iter().map(|q| s.contains(*q)).collect());
     let np = py.import("numpy")?;
     np.call_method1("array", (c, "bool"))
 }
 
-fn batch_normals<'py>(py: Python<'py>, s: &Shape, p: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+fn batch_normals<'py>(
+    py: Python<'py>,
+    s: &Shape,
+    p: &Bound<'py, PyAny>,
+) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
     let pts = points(p, "P")?;
     let c: Vec<[f64; 2]> = py.detach(|| pts.iter().map(|q| s.project(*q).normal).collect());
     points_to_numpy(py, &c)
@@ -84,7 +100,9 @@ shape_class!(PyCircle, {
     #[new]
     fn new(center: &Bound<'_, PyAny>, radius: f64) -> PyResult<Self> {
         let c = pair(center, "center")?;
-        Ok(Self { inner: Shape::Circle(Circle::new(c, radius).py_err()?) })
+        Ok(Self {
+            inner: Shape::Circle(Circle::new(c, radius).py_err()?),
+        })
     }
     #[getter]
     fn center(&self) -> (f64, f64) {
@@ -97,7 +115,12 @@ shape_class!(PyCircle, {
     }
     fn __repr__(&self) -> String {
         let c = self.inner.center();
-        format!("Circle(center=({}, {}), radius={})", c[0], c[1], self.inner.r_max())
+        format!(
+            "Circle(center=({}, {}), radius={})",
+            c[0],
+            c[1],
+            self.inner.r_max()
+        )
     }
 });
 
@@ -121,7 +144,9 @@ shape_class!(PyPolygon, {
     #[new]
     fn new(vertices: &Bound<'_, PyAny>) -> PyResult<Self> {
         let v = points(vertices, "vertices")?;
-        Ok(Self { inner: Shape::Polygon(Polygon::new(&v).py_err()?) })
+        Ok(Self {
+            inner: Shape::Polygon(Polygon::new(&v).py_err()?),
+        })
     }
     /// The vertices, counter-clockwise (K, 2).
     #[getter]
@@ -131,7 +156,11 @@ shape_class!(PyPolygon, {
     /// The convex parts, each a (K_i, 2) array, counter-clockwise.
     #[getter]
     fn parts<'py>(&self, py: Python<'py>) -> PyResult<Vec<Bound<'py, PyArrayDyn<f64>>>> {
-        self.poly().parts().iter().map(|p| points_to_numpy(py, p)).collect()
+        self.poly()
+            .parts()
+            .iter()
+            .map(|p| points_to_numpy(py, p))
+            .collect()
     }
     /// Area centroid.
     #[getter]
@@ -140,7 +169,11 @@ shape_class!(PyPolygon, {
         (c[0], c[1])
     }
     fn __repr__(&self) -> String {
-        format!("Polygon(<{} vertices, {} convex parts>)", self.poly().vertices().len(), self.poly().n_parts())
+        format!(
+            "Polygon(<{} vertices, {} convex parts>)",
+            self.poly().vertices().len(),
+            self.poly().n_parts()
+        )
     }
 });
 
@@ -166,7 +199,9 @@ shape_class!(PyEllipse, {
     fn new(center: &Bound<'_, PyAny>, semi_axes: &Bound<'_, PyAny>, angle: f64) -> PyResult<Self> {
         let c = pair(center, "center")?;
         let s = pair(semi_axes, "semi_axes")?;
-        Ok(Self { inner: Shape::Ellipse(Ellipse::new(c, s, angle).py_err()?) })
+        Ok(Self {
+            inner: Shape::Ellipse(Ellipse::new(c, s, angle).py_err()?),
+        })
     }
     #[getter]
     fn center(&self) -> (f64, f64) {
@@ -184,7 +219,10 @@ shape_class!(PyEllipse, {
     }
     fn __repr__(&self) -> String {
         let e = self.ell();
-        format!("Ellipse(center=({}, {}), semi_axes=({}, {}), angle={})", e.center[0], e.center[1], e.semi_axes[0], e.semi_axes[1], e.angle)
+        format!(
+            "Ellipse(center=({}, {}), semi_axes=({}, {}), angle={})",
+            e.center[0], e.center[1], e.semi_axes[0], e.semi_axes[1], e.angle
+        )
     }
 });
 
@@ -199,7 +237,13 @@ pub(crate) fn extract_shape(obj: &Bound<'_, PyAny>, key: &str) -> PyResult<Shape
     if let Ok(c) = obj.cast::<PyEllipse>() {
         return Ok(c.get().inner.clone());
     }
-    Err(invalid(key, format!("must be a Circle, Polygon or Ellipse, got {}", obj.get_type().name()?)))
+    Err(invalid(
+        key,
+        format!(
+            "must be a Circle, Polygon or Ellipse, got {}",
+            obj.get_type().name()?
+        ),
+    ))
 }
 
 /// A sequence of shapes.
@@ -211,7 +255,11 @@ pub(crate) fn extract_shapes(obj: &Bound<'_, PyAny>) -> PyResult<Vec<Shape>> {
         return Err(invalid("obstacles", "must be a sequence of shapes"));
     }
     let mut out = Vec::new();
-    for (i, item) in obj.try_iter().map_err(|_| invalid("obstacles", "must be a sequence of shapes"))?.enumerate() {
+    for (i, item) in obj
+        .try_iter()
+        .map_err(|_| invalid("obstacles", "must be a sequence of shapes"))?
+        .enumerate()
+    {
         out.push(extract_shape(&item?, &format!("obstacles[{i}]"))?);
     }
     Ok(out)

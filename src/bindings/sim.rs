@@ -42,31 +42,44 @@ fn aggregate<'py>(
     let field = field_with_defaults(py, obstacles.unwrap_or(&none), eta, influence)?;
     let n = x0.len();
     let steps = steps as usize;
-    let out = py.detach(|| core_aggregate(&x0, &potential.inner, v, dt, steps, &field, integ)).py_err()?;
+    let out = py
+        .detach(|| core_aggregate(&x0, &potential.inner, v, dt, steps, &field, integ))
+        .py_err()?;
     to_numpy(py, out, &[steps + 1, n, 2])
 }
 
 /// Rounds the corners of a polyline into arcs and samples it every `spacing` ft.
 #[pyfunction]
 #[pyo3(signature = (waypoints, turn_radius, spacing = 50.0))]
-fn round_path<'py>(py: Python<'py>, waypoints: &Bound<'py, PyAny>, turn_radius: f64, spacing: f64) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+fn round_path<'py>(
+    py: Python<'py>,
+    waypoints: &Bound<'py, PyAny>,
+    turn_radius: f64,
+    spacing: f64,
+) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
     let w = points(waypoints, "waypoints")?;
     if !(spacing.is_finite() && spacing > 0.0) {
         return Err(invalid("spacing", format!("must be > 0, got {spacing}")));
     }
     let p = RoundedPath::new(&w, turn_radius).py_err()?;
     if p.length() / spacing > 1e7 {
-        return Err(invalid("spacing", format!("{spacing} ft is too fine for a path of {} ft", p.length())));
+        return Err(invalid(
+            "spacing",
+            format!("{spacing} ft is too fine for a path of {} ft", p.length()),
+        ));
     }
     points_to_numpy(py, &p.sample(spacing))
 }
 
 fn get<'py>(d: &Bound<'py, PyDict>, key: &str) -> PyResult<Bound<'py, PyAny>> {
-    d.get_item(key)?.ok_or_else(|| invalid(key, "is missing from the simulator configuration"))
+    d.get_item(key)?
+        .ok_or_else(|| invalid(key, "is missing from the simulator configuration"))
 }
 
 fn get_f64(d: &Bound<'_, PyDict>, key: &str) -> PyResult<f64> {
-    get(d, key)?.extract::<f64>().map_err(|_| invalid(key, "must be a number"))
+    get(d, key)?
+        .extract::<f64>()
+        .map_err(|_| invalid(key, "must be a number"))
 }
 
 fn get_opt<'py>(d: &Bound<'py, PyDict>, key: &str) -> PyResult<Option<Bound<'py, PyAny>>> {
@@ -74,14 +87,21 @@ fn get_opt<'py>(d: &Bound<'py, PyDict>, key: &str) -> PyResult<Option<Bound<'py,
 }
 
 fn get_str(d: &Bound<'_, PyDict>, key: &str) -> PyResult<String> {
-    get(d, key)?.extract::<String>().map_err(|_| invalid(key, "must be a string"))
+    get(d, key)?
+        .extract::<String>()
+        .map_err(|_| invalid(key, "must be a string"))
 }
 
 fn parse_config(d: &Bound<'_, PyDict>) -> PyResult<SimConfig> {
     let model = match get_str(d, "model")?.as_str() {
         "point-mass" => Model::PointMass,
         "kinematic" => Model::Kinematic,
-        s => return Err(invalid("swarm.model", format!("must be \"point-mass\" or \"kinematic\", got {s:?}"))),
+        s => {
+            return Err(invalid(
+                "swarm.model",
+                format!("must be \"point-mass\" or \"kinematic\", got {s:?}"),
+            ))
+        }
     };
     let integrator = Integrator::parse(&get_str(d, "integrator")?).py_err()?;
     let positions = points(&get(d, "positions")?, "swarm.positions")?;
@@ -103,10 +123,16 @@ fn parse_config(d: &Bound<'_, PyDict>) -> PyResult<SimConfig> {
         u1_max: get_f64(d, "u1_max")?,
         u2_max: get_f64(d, "u2_max")?,
     };
-    let uncertainty = Uncertainty { amplitude: pair(&get(d, "f_amplitude")?, "uncertainty.amplitude")?, omega: pair(&get(d, "f_omega")?, "uncertainty.omega")? };
+    let uncertainty = Uncertainty {
+        amplitude: pair(&get(d, "f_amplitude")?, "uncertainty.amplitude")?,
+        omega: pair(&get(d, "f_omega")?, "uncertainty.omega")?,
+    };
     let ph = points(&get(d, "phases")?, "uncertainty.phase")?;
     if ph.len() != n {
-        return Err(invalid("uncertainty.phase", format!("need one pair per UAV ({n}), got {}", ph.len())));
+        return Err(invalid(
+            "uncertainty.phase",
+            format!("need one pair per UAV ({n}), got {}", ph.len()),
+        ));
     }
     let gain_obj = get(d, "gain")?;
     let gain = if let Ok(v) = gain_obj.extract::<f64>() {
@@ -115,29 +141,63 @@ fn parse_config(d: &Bound<'_, PyDict>) -> PyResult<SimConfig> {
         }
         Gain::Constant(v)
     } else {
-        match gain_obj.extract::<String>().map_err(|_| invalid("controller.gain", "must be \"equivalent\", \"paper\" or a number"))?.as_str() {
+        match gain_obj
+            .extract::<String>()
+            .map_err(|_| {
+                invalid(
+                    "controller.gain",
+                    "must be \"equivalent\", \"paper\" or a number",
+                )
+            })?
+            .as_str()
+        {
             "equivalent" => Gain::Equivalent,
             "paper" => Gain::Paper,
-            s => return Err(invalid("controller.gain", format!("must be \"equivalent\", \"paper\" or a number, got {s:?}"))),
+            s => {
+                return Err(invalid(
+                    "controller.gain",
+                    format!("must be \"equivalent\", \"paper\" or a number, got {s:?}"),
+                ))
+            }
         }
     };
     let phi = get_f64(d, "boundary_layer")?;
     let switching = match get_str(d, "switching")?.as_str() {
         "sign" => Switching::Sign,
         "sat" => Switching::Sat(crate::error::positive("controller.boundary_layer", phi).py_err()?),
-        "tanh" => Switching::Tanh(crate::error::positive("controller.boundary_layer", phi).py_err()?),
-        s => return Err(invalid("controller.switching", format!("must be \"sign\", \"sat\" or \"tanh\", got {s:?}"))),
+        "tanh" => {
+            Switching::Tanh(crate::error::positive("controller.boundary_layer", phi).py_err()?)
+        }
+        s => {
+            return Err(invalid(
+                "controller.switching",
+                format!("must be \"sign\", \"sat\" or \"tanh\", got {s:?}"),
+            ))
+        }
     };
     let epsilon = get_f64(d, "epsilon")?;
     let g = get(d, "guidance")?;
-    let g = g.cast::<PyDict>().map_err(|_| invalid("guidance", "must be a dict"))?;
+    let g = g
+        .cast::<PyDict>()
+        .map_err(|_| invalid("guidance", "must be a dict"))?;
     let guidance = match get_str(g, "kind")?.as_str() {
-        "constant" => Guidance::Constant { v: pair(&get(g, "v")?, "guidance.v")?, origin: pair(&get(g, "origin")?, "guidance.origin")? },
-        "goal" => Guidance::Goal { goal: pair(&get(g, "goal")?, "mission.goal")?, speed: get_f64(g, "speed")?, gain: get_f64(g, "gain")? },
+        "constant" => Guidance::Constant {
+            v: pair(&get(g, "v")?, "guidance.v")?,
+            origin: pair(&get(g, "origin")?, "guidance.origin")?,
+        },
+        "goal" => Guidance::Goal {
+            goal: pair(&get(g, "goal")?, "mission.goal")?,
+            speed: get_f64(g, "speed")?,
+            gain: get_f64(g, "gain")?,
+        },
         "path" => {
             let w = points(&get(g, "waypoints")?, "mission.waypoints")?;
             let path = RoundedPath::new(&w, get_f64(g, "turn_radius")?).py_err()?;
-            Guidance::Path { path, speed: get_f64(g, "speed")?, gain: get_f64(g, "gain")? }
+            Guidance::Path {
+                path,
+                speed: get_f64(g, "speed")?,
+                gain: get_f64(g, "gain")?,
+            }
         }
         s => return Err(invalid("guidance.kind", format!("unknown guidance {s:?}"))),
     };
@@ -147,29 +207,61 @@ fn parse_config(d: &Bound<'_, PyDict>) -> PyResult<SimConfig> {
     };
     let mut obstacles = Vec::new();
     let list = get(d, "obstacles")?;
-    let list = list.cast::<PyList>().map_err(|_| invalid("obstacles", "must be a list"))?;
+    let list = list
+        .cast::<PyList>()
+        .map_err(|_| invalid("obstacles", "must be a list"))?;
     for (i, item) in list.iter().enumerate() {
         let key = format!("obstacle[{i}]");
-        let od = item.cast::<PyDict>().map_err(|_| invalid(&key, "must be a dict"))?;
+        let od = item
+            .cast::<PyDict>()
+            .map_err(|_| invalid(&key, "must be a dict"))?;
         let shape = extract_shape(&get(od, "shape")?, &format!("{key}.shape"))?;
-        let khatib = Khatib::new(get_f64(od, "eta")?, get_f64(od, "influence")?).map_err(|e| invalid(&key, e))?;
-        let appear_at = get_opt(od, "appear_at")?.map(|v| v.extract::<f64>()).transpose().map_err(|_| invalid(&format!("{key}.appear_at"), "must be a number"))?;
-        let detect_range = get_opt(od, "detect_range")?.map(|v| v.extract::<f64>()).transpose().map_err(|_| invalid(&format!("{key}.detect_range"), "must be a number"))?;
-        let reshape = get(od, "reshape")?.extract::<bool>().map_err(|_| invalid(&format!("{key}.reshape"), "must be true or false"))?;
-        obstacles.push(ObstacleSpec { shape, khatib, appear_at, detect_range, reshape });
+        let khatib = Khatib::new(get_f64(od, "eta")?, get_f64(od, "influence")?)
+            .map_err(|e| invalid(&key, e))?;
+        let appear_at = get_opt(od, "appear_at")?
+            .map(|v| v.extract::<f64>())
+            .transpose()
+            .map_err(|_| invalid(&format!("{key}.appear_at"), "must be a number"))?;
+        let detect_range = get_opt(od, "detect_range")?
+            .map(|v| v.extract::<f64>())
+            .transpose()
+            .map_err(|_| invalid(&format!("{key}.detect_range"), "must be a number"))?;
+        let reshape = get(od, "reshape")?
+            .extract::<bool>()
+            .map_err(|_| invalid(&format!("{key}.reshape"), "must be true or false"))?;
+        obstacles.push(ObstacleSpec {
+            shape,
+            khatib,
+            appear_at,
+            detect_range,
+            reshape,
+        });
     }
     let mut failures = Vec::new();
     let fl = get(d, "failures")?;
     for (i, item) in fl.try_iter()?.enumerate() {
-        let (agent, at): (i64, f64) = item?.extract().map_err(|_| invalid(&format!("failure[{i}]"), "must be (agent, at)"))?;
+        let (agent, at): (i64, f64) = item?
+            .extract()
+            .map_err(|_| invalid(&format!("failure[{i}]"), "must be (agent, at)"))?;
         if agent < 0 {
-            return Err(invalid(&format!("failure[{i}].agent"), format!("must be ≥ 0, got {agent}")));
+            return Err(invalid(
+                &format!("failure[{i}].agent"),
+                format!("must be ≥ 0, got {agent}"),
+            ));
         }
-        failures.push(Failure { agent: agent as usize, at });
+        failures.push(Failure {
+            agent: agent as usize,
+            at,
+        });
     }
-    let record_every = get(d, "record_every")?.extract::<i64>().map_err(|_| invalid("sim.record_every", "must be an integer"))?;
+    let record_every = get(d, "record_every")?
+        .extract::<i64>()
+        .map_err(|_| invalid("sim.record_every", "must be an integer"))?;
     if record_every < 1 {
-        return Err(invalid("sim.record_every", format!("must be ≥ 1, got {record_every}")));
+        return Err(invalid(
+            "sim.record_every",
+            format!("must be ≥ 1, got {record_every}"),
+        ));
     }
     Ok(SimConfig {
         model,
@@ -184,7 +276,11 @@ fn parse_config(d: &Bound<'_, PyDict>) -> PyResult<SimConfig> {
         limits,
         uncertainty,
         phases: ph,
-        controller: Smc { gain, switching, epsilon },
+        controller: Smc {
+            gain,
+            switching,
+            epsilon,
+        },
         guidance,
         goal,
         goal_tolerance: get_f64(d, "goal_tolerance")?,
@@ -205,7 +301,9 @@ impl PySimulator {
     #[new]
     fn new(config: &Bound<'_, PyDict>) -> PyResult<Self> {
         let cfg = parse_config(config)?;
-        Ok(Self { inner: Simulator::new(cfg).py_err()? })
+        Ok(Self {
+            inner: Simulator::new(cfg).py_err()?,
+        })
     }
 
     /// Advances up to `n` steps (fewer if the run ends); returns the steps taken.
@@ -281,7 +379,10 @@ impl PySimulator {
         let d = PyDict::new(py);
         d.set_item("t", to_numpy(py, r.t.clone(), &[t])?)?;
         d.set_item("positions", to_numpy(py, r.positions.clone(), &[t, n, 2])?)?;
-        d.set_item("velocities", to_numpy(py, r.velocities.clone(), &[t, n, 2])?)?;
+        d.set_item(
+            "velocities",
+            to_numpy(py, r.velocities.clone(), &[t, n, 2])?,
+        )?;
         d.set_item("speeds", to_numpy(py, r.speeds.clone(), &[t, n])?)?;
         d.set_item("headings", to_numpy(py, r.headings.clone(), &[t, n])?)?;
         d.set_item("controls", to_numpy(py, r.controls.clone(), &[t, n, 2])?)?;
@@ -289,14 +390,20 @@ impl PySimulator {
         d.set_item("sgc", to_numpy(py, r.sgc.clone(), &[t, 2])?)?;
         d.set_item("reference", to_numpy(py, r.reference.clone(), &[t, 2])?)?;
         let np = py.import("numpy")?;
-        let act = np.call_method1("array", (r.active.clone(), "bool"))?.call_method1("reshape", ((t, n),))?;
+        let act = np
+            .call_method1("array", (r.active.clone(), "bool"))?
+            .call_method1("reshape", ((t, n),))?;
         d.set_item("active", act)?;
         Ok(d)
     }
 
     /// Events as (t, kind, agent or None, data) tuples.
     fn events(&self) -> Vec<(f64, &'static str, Option<usize>, Vec<f64>)> {
-        self.inner.events().iter().map(|e| (e.t, e.kind.name(), e.agent, e.data.clone())).collect()
+        self.inner
+            .events()
+            .iter()
+            .map(|e| (e.t, e.kind.name(), e.agent, e.data.clone()))
+            .collect()
     }
 
     /// Table 1 so far: dict of (N,) arrays `inter_uav`, `known_obstacle`, `popup`.
@@ -312,7 +419,12 @@ impl PySimulator {
 
     /// The obstacles as they act in the potential now (pop-ups reshaped once detected).
     fn field_shapes<'py>(&self, py: Python<'py>) -> PyResult<Vec<Bound<'py, PyAny>>> {
-        self.inner.field().shapes().iter().map(|s| shape_to_py(py, s)).collect()
+        self.inner
+            .field()
+            .shapes()
+            .iter()
+            .map(|s| shape_to_py(py, s))
+            .collect()
     }
 }
 

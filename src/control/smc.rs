@@ -43,7 +43,14 @@ impl Smc {
 
     /// The (unsaturated) control `u = T(ψ)ᵀ·(ẍ_cmd − ff − u0·σ(s))` in the body frame.
     #[inline]
-    pub fn control(&self, psi: f64, s: [f64; 2], a_cmd: [f64; 2], ff: [f64; 2], u0: f64) -> [f64; 2] {
+    pub fn control(
+        &self,
+        psi: f64,
+        s: [f64; 2],
+        a_cmd: [f64; 2],
+        ff: [f64; 2],
+        u0: f64,
+    ) -> [f64; 2] {
         let wx = a_cmd[0] - ff[0] - u0 * self.switching.apply(s[0]);
         let wy = a_cmd[1] - ff[1] - u0 * self.switching.apply(s[1]);
         let (sn, cs) = psi.sin_cos();
@@ -58,7 +65,11 @@ mod tests {
     #[test]
     fn rotating_back_gives_the_inertial_command() {
         // T(ψ)·u must equal the inertial acceleration we asked for.
-        let c = Smc { gain: Gain::Equivalent, switching: Switching::Sat(5.0), epsilon: 20.0 };
+        let c = Smc {
+            gain: Gain::Equivalent,
+            switching: Switching::Sat(5.0),
+            epsilon: 20.0,
+        };
         let psi = 0.7;
         let u = c.control(psi, [1.0, -2.0], [3.0, 4.0], [0.5, -0.5], 20.0);
         let (sn, cs) = psi.sin_cos();

@@ -15,7 +15,10 @@ impl Integrator {
         match s {
             "rk4" => Ok(Integrator::Rk4),
             "euler" => Ok(Integrator::Euler),
-            _ => Err(crate::Error::invalid("integrator", format!("must be \"rk4\" or \"euler\", got {s:?}"))),
+            _ => Err(crate::Error::invalid(
+                "integrator",
+                format!("must be \"rk4\" or \"euler\", got {s:?}"),
+            )),
         }
     }
 }

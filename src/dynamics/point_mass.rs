@@ -20,7 +20,10 @@ impl Limits {
     /// Saturates a control to the box `|u1| ≤ u1_max`, `|u2| ≤ u2_max`.
     #[inline]
     pub fn saturate(&self, u: [f64; 2]) -> [f64; 2] {
-        [u[0].clamp(-self.u1_max, self.u1_max), u[1].clamp(-self.u2_max, self.u2_max)]
+        [
+            u[0].clamp(-self.u1_max, self.u1_max),
+            u[1].clamp(-self.u2_max, self.u2_max),
+        ]
     }
 }
 
@@ -78,12 +81,22 @@ impl PointMass {
         if (self.v >= lim.v_max && vd > 0.0) || (self.v <= lim.v_min && vd < 0.0) {
             vd = 0.0;
         }
-        [self.v * c, self.v * s, vd, (u[1] - f[1]) / self.v.max(lim.v_min).max(1e-9)]
+        [
+            self.v * c,
+            self.v * s,
+            vd,
+            (u[1] - f[1]) / self.v.max(lim.v_min).max(1e-9),
+        ]
     }
 
     #[inline]
     fn add(&self, d: [f64; 4], h: f64) -> PointMass {
-        PointMass { x: self.x + h * d[0], y: self.y + h * d[1], v: self.v + h * d[2], psi: self.psi + h * d[3] }
+        PointMass {
+            x: self.x + h * d[0],
+            y: self.y + h * d[1],
+            v: self.v + h * d[2],
+            psi: self.psi + h * d[3],
+        }
     }
 
     /// Advances one step of `dt` with the control `u` held (zero-order hold) and the
@@ -127,35 +140,82 @@ impl PointMass {
 mod tests {
     use super::*;
 
-    const LIM: Limits = Limits { v_min: 100.0, v_max: 300.0, u1_max: 48.0, u2_max: 96.0 };
+    const LIM: Limits = Limits {
+        v_min: 100.0,
+        v_max: 300.0,
+        u1_max: 48.0,
+        u2_max: 96.0,
+    };
 
     #[test]
     fn constant_turn_rate_traces_the_analytic_circle() {
         // u2 = V²/R gives a circle of radius R; RK4 with dt = 0.01 should be near-exact.
         let (v, r) = (200.0, 1000.0);
-        let mut s = PointMass { x: 0.0, y: 0.0, v, psi: 0.0 };
+        let mut s = PointMass {
+            x: 0.0,
+            y: 0.0,
+            v,
+            psi: 0.0,
+        };
         let unc = Uncertainty::default();
         let n = 1000;
         let dt = 0.01;
         for k in 0..n {
-            s.step([0.0, v * v / r], k as f64 * dt, dt, &LIM, &unc, [0.0; 2], Integrator::Rk4);
+            s.step(
+                [0.0, v * v / r],
+                k as f64 * dt,
+                dt,
+                &LIM,
+                &unc,
+                [0.0; 2],
+                Integrator::Rk4,
+            );
         }
         let t = n as f64 * dt;
         let th = v * t / r;
         let (ex, ey) = (r * th.sin(), r * (1.0 - th.cos()));
-        assert!((s.x - ex).abs() < 1e-6 && (s.y - ey).abs() < 1e-6, "{} {} vs {ex} {ey}", s.x, s.y);
+        assert!(
+            (s.x - ex).abs() < 1e-6 && (s.y - ey).abs() < 1e-6,
+            "{} {} vs {ex} {ey}",
+            s.x,
+            s.y
+        );
     }
 
     #[test]
     fn speed_never_leaves_its_range() {
-        let mut s = PointMass { x: 0.0, y: 0.0, v: 290.0, psi: 0.0 };
-        let unc = Uncertainty { amplitude: [0.1, 0.1], omega: [0.2, 0.2] };
+        let mut s = PointMass {
+            x: 0.0,
+            y: 0.0,
+            v: 290.0,
+            psi: 0.0,
+        };
+        let unc = Uncertainty {
+            amplitude: [0.1, 0.1],
+            omega: [0.2, 0.2],
+        };
         for k in 0..1000 {
-            s.step([48.0, 0.0], k as f64 * 0.01, 0.01, &LIM, &unc, [0.0; 2], Integrator::Rk4);
+            s.step(
+                [48.0, 0.0],
+                k as f64 * 0.01,
+                0.01,
+                &LIM,
+                &unc,
+                [0.0; 2],
+                Integrator::Rk4,
+            );
             assert!(s.v <= 300.0);
         }
         for k in 0..1000 {
-            s.step([-48.0, 0.0], k as f64 * 0.01, 0.01, &LIM, &unc, [0.0; 2], Integrator::Euler);
+            s.step(
+                [-48.0, 0.0],
+                k as f64 * 0.01,
+                0.01,
+                &LIM,
+                &unc,
+                [0.0; 2],
+                Integrator::Euler,
+            );
             assert!(s.v >= 100.0);
         }
     }

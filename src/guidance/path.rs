@@ -51,7 +51,10 @@ impl RoundedPath {
             }
         }
         if w.len() < 2 {
-            return Err(Error::invalid("waypoints", "need at least two distinct points"));
+            return Err(Error::invalid(
+                "waypoints",
+                "need at least two distinct points",
+            ));
         }
         let m = w.len();
         let legs: Vec<(P2, f64)> = (0..m - 1).map(|i| unit(w[i], w[i + 1])).collect();
@@ -72,7 +75,9 @@ impl RoundedPath {
             theta[i] = th;
             sgn[i] = cr.signum();
             let half = (th / 2.0).tan();
-            let l = (turn_radius * half).min(0.5 * legs[i - 1].1).min(0.5 * legs[i].1);
+            let l = (turn_radius * half)
+                .min(0.5 * legs[i - 1].1)
+                .min(0.5 * legs[i].1);
             tl[i] = l;
             rad[i] = l / half;
         }
@@ -81,9 +86,15 @@ impl RoundedPath {
         let mut cursor = w[0];
         for i in 0..m - 1 {
             let (d, _) = legs[i];
-            let end = [w[i + 1][0] - tl[i + 1] * d[0], w[i + 1][1] - tl[i + 1] * d[1]];
+            let end = [
+                w[i + 1][0] - tl[i + 1] * d[0],
+                w[i + 1][1] - tl[i + 1] * d[1],
+            ];
             if (end[0] - cursor[0]).hypot(end[1] - cursor[1]) > 0.0 {
-                segs.push((Seg::Line { a: cursor, dir: d }, (end[0] - cursor[0]).hypot(end[1] - cursor[1])));
+                segs.push((
+                    Seg::Line { a: cursor, dir: d },
+                    (end[0] - cursor[0]).hypot(end[1] - cursor[1]),
+                ));
             }
             cursor = end;
             let j = i + 1;
@@ -94,7 +105,15 @@ impl RoundedPath {
                 let nrm = [-d[1] * s, d[0] * s];
                 let c = [cursor[0] + r * nrm[0], cursor[1] + r * nrm[1]];
                 let phi0 = (cursor[1] - c[1]).atan2(cursor[0] - c[0]);
-                segs.push((Seg::Arc { c, r, phi0, sign: s }, r * theta[j]));
+                segs.push((
+                    Seg::Arc {
+                        c,
+                        r,
+                        phi0,
+                        sign: s,
+                    },
+                    r * theta[j],
+                ));
                 min_radius = min_radius.min(r);
                 let (d1, _) = legs[j];
                 cursor = [w[j][0] + tl[j] * d1[0], w[j][1] + tl[j] * d1[1]];
@@ -109,7 +128,11 @@ impl RoundedPath {
             out.push(s);
         }
         cum.push(acc);
-        Ok(Self { segs: out, cum, min_radius })
+        Ok(Self {
+            segs: out,
+            cum,
+            min_radius,
+        })
     }
 
     /// Total arc length, ft.
@@ -128,12 +151,20 @@ impl RoundedPath {
         let k = self.seg_index(s);
         let u = s - self.cum[k];
         match self.segs[k] {
-            Seg::Line { a, dir } => PathPoint { p: [a[0] + u * dir[0], a[1] + u * dir[1]], t: dir, kn: [0.0, 0.0] },
+            Seg::Line { a, dir } => PathPoint {
+                p: [a[0] + u * dir[0], a[1] + u * dir[1]],
+                t: dir,
+                kn: [0.0, 0.0],
+            },
             Seg::Arc { c, r, phi0, sign } => {
                 let phi = phi0 + sign * u / r;
                 let (sn, cs) = phi.sin_cos();
                 let p = [c[0] + r * cs, c[1] + r * sn];
-                PathPoint { p, t: [-sign * sn, sign * cs], kn: [-cs / r, -sn / r] }
+                PathPoint {
+                    p,
+                    t: [-sign * sn, sign * cs],
+                    kn: [-cs / r, -sn / r],
+                }
             }
         }
     }
@@ -144,7 +175,9 @@ impl RoundedPath {
         for (k, seg) in self.segs.iter().enumerate() {
             let len = self.cum[k + 1] - self.cum[k];
             let u = match *seg {
-                Seg::Line { a, dir } => ((q[0] - a[0]) * dir[0] + (q[1] - a[1]) * dir[1]).clamp(0.0, len),
+                Seg::Line { a, dir } => {
+                    ((q[0] - a[0]) * dir[0] + (q[1] - a[1]) * dir[1]).clamp(0.0, len)
+                }
                 Seg::Arc { c, r, phi0, sign } => {
                     let phi = (q[1] - c[1]).atan2(q[0] - c[0]);
                     let mut d = sign * (phi - phi0);
@@ -156,7 +189,11 @@ impl RoundedPath {
                         // Past the arc's end: whichever end is nearer.
                         let pe = self.eval(self.cum[k] + len).p;
                         let ps = self.eval(self.cum[k]).p;
-                        if (pe[0] - q[0]).hypot(pe[1] - q[1]) < (ps[0] - q[0]).hypot(ps[1] - q[1]) { len } else { 0.0 }
+                        if (pe[0] - q[0]).hypot(pe[1] - q[1]) < (ps[0] - q[0]).hypot(ps[1] - q[1]) {
+                            len
+                        } else {
+                            0.0
+                        }
                     }
                 }
             };
@@ -173,7 +210,9 @@ impl RoundedPath {
     pub fn sample(&self, spacing: f64) -> Vec<P2> {
         let l = self.length();
         let n = ((l / spacing.max(1e-9)).ceil() as usize).clamp(1, 10_000_000);
-        (0..=n).map(|i| self.eval(l * i as f64 / n as f64).p).collect()
+        (0..=n)
+            .map(|i| self.eval(l * i as f64 / n as f64).p)
+            .collect()
     }
 }
 

@@ -51,13 +51,21 @@ impl Guidance {
     /// The command at time `t` for an SGC at `x` moving with `v`.
     pub fn command(&self, t: f64, x: P2, v: P2) -> Command {
         match self {
-            Guidance::Constant { v: c, origin } => Command { p_ref: [origin[0] + c[0] * t, origin[1] + c[1] * t], v: *c, a: [0.0, 0.0] },
+            Guidance::Constant { v: c, origin } => Command {
+                p_ref: [origin[0] + c[0] * t, origin[1] + c[1] * t],
+                v: *c,
+                a: [0.0, 0.0],
+            },
             Guidance::Goal { goal, speed, gain } => {
                 let e = [goal[0] - x[0], goal[1] - x[1]];
                 let raw = [gain * e[0], gain * e[1]];
                 let m = raw[0].hypot(raw[1]);
                 if m <= *speed {
-                    Command { p_ref: *goal, v: raw, a: [-gain * v[0], -gain * v[1]] }
+                    Command {
+                        p_ref: *goal,
+                        v: raw,
+                        a: [-gain * v[0], -gain * v[1]],
+                    }
                 } else {
                     // v = speed·ê; its derivative is speed·(I − ê·êᵀ)·ė/‖e‖ with ė = −ẋ_SGC.
                     let l = e[0].hypot(e[1]);
@@ -77,13 +85,19 @@ impl Guidance {
                 let moving = s < path.length();
                 let pp = path.eval(s);
                 let (vf, af) = if moving {
-                    ([speed * pp.t[0], speed * pp.t[1]], [speed * speed * pp.kn[0], speed * speed * pp.kn[1]])
+                    (
+                        [speed * pp.t[0], speed * pp.t[1]],
+                        [speed * speed * pp.kn[0], speed * speed * pp.kn[1]],
+                    )
                 } else {
                     ([0.0, 0.0], [0.0, 0.0])
                 };
                 Command {
                     p_ref: pp.p,
-                    v: [vf[0] + gain * (pp.p[0] - x[0]), vf[1] + gain * (pp.p[1] - x[1])],
+                    v: [
+                        vf[0] + gain * (pp.p[0] - x[0]),
+                        vf[1] + gain * (pp.p[1] - x[1]),
+                    ],
                     a: [af[0] + gain * (vf[0] - v[0]), af[1] + gain * (vf[1] - v[1])],
                 }
             }
@@ -94,7 +108,11 @@ impl Guidance {
     pub fn tangent_near(&self, q: P2, x_sgc: P2) -> P2 {
         let norm = |a: P2| {
             let l = a[0].hypot(a[1]);
-            if l > 0.0 { [a[0] / l, a[1] / l] } else { [1.0, 0.0] }
+            if l > 0.0 {
+                [a[0] / l, a[1] / l]
+            } else {
+                [1.0, 0.0]
+            }
         };
         match self {
             Guidance::Constant { v, .. } => norm(*v),
@@ -111,7 +129,11 @@ mod tests {
     #[test]
     fn path_command_derivative_matches_finite_difference() {
         let path = RoundedPath::new(&[[0.0, 0.0], [2000.0, 0.0], [2000.0, 2000.0]], 500.0).unwrap();
-        let g = Guidance::Path { path, speed: 200.0, gain: 0.1 };
+        let g = Guidance::Path {
+            path,
+            speed: 200.0,
+            gain: 0.1,
+        };
         // An SGC moving on a straight line; compare d/dt of ẋ_cmd with ẍ_cmd.
         let x = |t: f64| [30.0 + 190.0 * t, -20.0 + 15.0 * t];
         let v = [190.0, 15.0];
@@ -122,7 +144,11 @@ mod tests {
             let c = g.command(t, x(t), v);
             for k in 0..2 {
                 let fd = (cp.v[k] - cm.v[k]) / (2.0 * h);
-                assert!((fd - c.a[k]).abs() < 1e-4, "t={t} k={k}: {fd} vs {}", c.a[k]);
+                assert!(
+                    (fd - c.a[k]).abs() < 1e-4,
+                    "t={t} k={k}: {fd} vs {}",
+                    c.a[k]
+                );
             }
         }
     }

@@ -22,23 +22,44 @@ impl Circle {
     pub fn new(center: P2, radius: f64) -> Result<Self> {
         check_point("center", center)?;
         positive("radius", radius)?;
-        Ok(Self { center, radius, ball: Ball::new(radius), pos: Isometry::translation(center[0], center[1]) })
+        Ok(Self {
+            center,
+            radius,
+            ball: Ball::new(radius),
+            pos: Isometry::translation(center[0], center[1]),
+        })
     }
 
     /// Exact projection on the boundary (parry, non-solid query).
     pub fn project(&self, p: P2) -> Projection {
-        let pp = self.ball.project_point(&self.pos, &Point::new(p[0], p[1]), false);
+        let pp = self
+            .ball
+            .project_point(&self.pos, &Point::new(p[0], p[1]), false);
         let (dx, dy) = (p[0] - self.center[0], p[1] - self.center[1]);
         let r = dx.hypot(dy);
         // Outward normal: radial; at the very centre any direction is outward.
-        let normal = if r > 0.0 { [dx / r, dy / r] } else { [1.0, 0.0] };
-        let closest = if r > 0.0 { [pp.point.x, pp.point.y] } else { [self.center[0] + self.radius, self.center[1]] };
-        Projection { closest, distance: (r - self.radius).max(0.0), inside: pp.is_inside, normal }
+        let normal = if r > 0.0 {
+            [dx / r, dy / r]
+        } else {
+            [1.0, 0.0]
+        };
+        let closest = if r > 0.0 {
+            [pp.point.x, pp.point.y]
+        } else {
+            [self.center[0] + self.radius, self.center[1]]
+        };
+        Projection {
+            closest,
+            distance: (r - self.radius).max(0.0),
+            inside: pp.is_inside,
+            normal,
+        }
     }
 
     /// Distance, 0 inside (parry, solid query).
     pub fn distance(&self, p: P2) -> f64 {
-        self.ball.distance_to_point(&self.pos, &Point::new(p[0], p[1]), true)
+        self.ball
+            .distance_to_point(&self.pos, &Point::new(p[0], p[1]), true)
     }
 
     /// Point-in-disc (closed).
@@ -49,7 +70,10 @@ impl Circle {
     /// Bounding box.
     pub fn aabb(&self) -> (P2, P2) {
         let r = self.radius;
-        ([self.center[0] - r, self.center[1] - r], [self.center[0] + r, self.center[1] + r])
+        (
+            [self.center[0] - r, self.center[1] - r],
+            [self.center[0] + r, self.center[1] + r],
+        )
     }
 }
 

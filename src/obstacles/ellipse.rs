@@ -107,27 +107,45 @@ impl Ellipse {
         positive("semi_axes[0]", semi_axes[0])?;
         positive("semi_axes[1]", semi_axes[1])?;
         finite("angle", angle)?;
-        Ok(Self { center, semi_axes, angle, cos: angle.cos(), sin: angle.sin() })
+        Ok(Self {
+            center,
+            semi_axes,
+            angle,
+            cos: angle.cos(),
+            sin: angle.sin(),
+        })
     }
 
     /// The axis-aligned shape in the ellipse's own frame (for parry's GJK).
     pub fn local(&self) -> LocalEllipse {
-        LocalEllipse { a: self.semi_axes[0], b: self.semi_axes[1] }
+        LocalEllipse {
+            a: self.semi_axes[0],
+            b: self.semi_axes[1],
+        }
     }
 
     /// World → local frame.
     pub fn to_local(&self, p: P2) -> P2 {
         let (dx, dy) = (p[0] - self.center[0], p[1] - self.center[1]);
-        [self.cos * dx + self.sin * dy, -self.sin * dx + self.cos * dy]
+        [
+            self.cos * dx + self.sin * dy,
+            -self.sin * dx + self.cos * dy,
+        ]
     }
 
     /// Local → world frame.
     pub fn to_world(&self, q: P2) -> P2 {
-        [self.center[0] + self.cos * q[0] - self.sin * q[1], self.center[1] + self.sin * q[0] + self.cos * q[1]]
+        [
+            self.center[0] + self.cos * q[0] - self.sin * q[1],
+            self.center[1] + self.sin * q[0] + self.cos * q[1],
+        ]
     }
 
     fn rotate(&self, v: P2) -> P2 {
-        [self.cos * v[0] - self.sin * v[1], self.sin * v[0] + self.cos * v[1]]
+        [
+            self.cos * v[0] - self.sin * v[1],
+            self.sin * v[0] + self.cos * v[1],
+        ]
     }
 
     /// Exact projection on the boundary, for points inside or outside.
@@ -136,7 +154,11 @@ impl Ellipse {
         let [a, b] = self.semi_axes;
         // Work with e0 ≥ e1 by swapping axes if needed.
         let swap = a < b;
-        let (e0, e1, y0, y1) = if swap { (b, a, q[1], q[0]) } else { (a, b, q[0], q[1]) };
+        let (e0, e1, y0, y1) = if swap {
+            (b, a, q[1], q[0])
+        } else {
+            (a, b, q[0], q[1])
+        };
         let (x0, x1) = nearest_first_quadrant(e0, e1, y0.abs(), y1.abs());
         let (x0, x1) = (x0.copysign(y0), x1.copysign(y1));
         let c = if swap { [x1, x0] } else { [x0, x1] };
@@ -146,7 +168,11 @@ impl Ellipse {
         // Outward normal at c: the gradient of (x/a)² + (y/b)².
         let (gx, gy) = (c[0] / (a * a), c[1] / (b * b));
         let gn = gx.hypot(gy);
-        let n_local = if gn > 0.0 { [gx / gn, gy / gn] } else { [1.0, 0.0] };
+        let n_local = if gn > 0.0 {
+            [gx / gn, gy / gn]
+        } else {
+            [1.0, 0.0]
+        };
         Projection {
             closest: self.to_world(c),
             distance: if inside { 0.0 } else { d },
@@ -166,7 +192,10 @@ impl Ellipse {
         let [a, b] = self.semi_axes;
         let hx = (a * self.cos).hypot(b * self.sin);
         let hy = (a * self.sin).hypot(b * self.cos);
-        ([self.center[0] - hx, self.center[1] - hy], [self.center[0] + hx, self.center[1] + hy])
+        (
+            [self.center[0] - hx, self.center[1] - hy],
+            [self.center[0] + hx, self.center[1] + hy],
+        )
     }
 }
 
@@ -190,11 +219,20 @@ mod tests {
     #[test]
     fn boundary_distance_matches_dense_sampling() {
         let e = Ellipse::new([100.0, -50.0], [300.0, 100.0], 0.5).unwrap();
-        for p in [[100.0, -50.0], [101.0, -49.0], [700.0, 250.0], [-3000.0, 1000.0], [100.0 + 350.0 * 0.5f64.cos(), -50.0 + 350.0 * 0.5f64.sin()]] {
+        for p in [
+            [100.0, -50.0],
+            [101.0, -49.0],
+            [700.0, 250.0],
+            [-3000.0, 1000.0],
+            [100.0 + 350.0 * 0.5f64.cos(), -50.0 + 350.0 * 0.5f64.sin()],
+        ] {
             let pr = e.project(p);
             let boundary = (pr.closest[0] - p[0]).hypot(pr.closest[1] - p[1]);
             let oracle = sampled_distance(&e, p);
-            assert!((boundary - oracle).abs() < 1e-3, "{p:?}: {boundary} vs {oracle}");
+            assert!(
+                (boundary - oracle).abs() < 1e-3,
+                "{p:?}: {boundary} vs {oracle}"
+            );
             let lq = e.to_local(pr.closest);
             assert!(((lq[0] / 300.0).powi(2) + (lq[1] / 100.0).powi(2) - 1.0).abs() < 1e-12);
         }
@@ -208,20 +246,36 @@ mod tests {
         let pr = e.project(p);
         let lq = e.to_local(pr.closest);
         assert!(pr.normal[0].is_finite() && pr.normal[1].is_finite());
-        assert!((lq[0].abs() - 312.86).abs() < 0.01 && (lq[1] - 560.77).abs() < 0.01, "{lq:?}");
+        assert!(
+            (lq[0].abs() - 312.86).abs() < 0.01 && (lq[1] - 560.77).abs() < 0.01,
+            "{lq:?}"
+        );
         let e = Ellipse::new([0.0, 0.0], [3000.0, 1000.0], 0.0).unwrap();
         let pr = e.project([1200.0, 1e-12]);
-        assert!((pr.closest[0] - 1350.0).abs() < 1e-6 && (pr.closest[1] - 893.03).abs() < 0.01, "{:?}", pr.closest);
+        assert!(
+            (pr.closest[0] - 1350.0).abs() < 1e-6 && (pr.closest[1] - 893.03).abs() < 0.01,
+            "{:?}",
+            pr.closest
+        );
     }
 
     #[test]
     fn parry_gjk_on_the_support_map_agrees_with_the_exact_projection() {
         let e = Ellipse::new([0.0, 0.0], [5.0, 2.0], 0.0).unwrap();
         for p in [[7.0, 3.0], [0.0, 9.0], [-6.0, -0.5]] {
-            let pr = local_point_projection_on_support_map(&e.local(), &mut VoronoiSimplex::new(), &Point::new(p[0], p[1]), true);
+            let pr = local_point_projection_on_support_map(
+                &e.local(),
+                &mut VoronoiSimplex::new(),
+                &Point::new(p[0], p[1]),
+                true,
+            );
             let ours = e.project(p);
             let d_gjk = (pr.point.x - p[0]).hypot(pr.point.y - p[1]);
-            assert!((d_gjk - ours.distance).abs() < 1e-4, "{d_gjk} vs {}", ours.distance);
+            assert!(
+                (d_gjk - ours.distance).abs() < 1e-4,
+                "{d_gjk} vs {}",
+                ours.distance
+            );
         }
     }
 }

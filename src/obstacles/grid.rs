@@ -84,14 +84,31 @@ impl ObstacleGrid {
                 }
             }
         }
-        Self { origin: lo, cell, nx, ny, start, items, always, empty: Vec::new() }
+        Self {
+            origin: lo,
+            cell,
+            nx,
+            ny,
+            start,
+            items,
+            always,
+            empty: Vec::new(),
+        }
     }
 
     fn cell_of(lo: P2, cell: f64, nx: usize, ny: usize, p: P2) -> (usize, usize) {
         let fx = ((p[0] - lo[0]) / cell).floor();
         let fy = ((p[1] - lo[1]) / cell).floor();
-        let i = if fx.is_finite() { fx.clamp(0.0, (nx - 1) as f64) as usize } else { 0 };
-        let j = if fy.is_finite() { fy.clamp(0.0, (ny - 1) as f64) as usize } else { 0 };
+        let i = if fx.is_finite() {
+            fx.clamp(0.0, (nx - 1) as f64) as usize
+        } else {
+            0
+        };
+        let j = if fy.is_finite() {
+            fy.clamp(0.0, (ny - 1) as f64) as usize
+        } else {
+            0
+        };
         (i, j)
     }
 

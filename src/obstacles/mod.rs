@@ -21,6 +21,9 @@ pub(crate) fn check_point(key: &str, p: P2) -> crate::Result<()> {
     if p[0].is_finite() && p[1].is_finite() {
         Ok(())
     } else {
-        Err(crate::Error::invalid(key, format!("must be finite, got [{}, {}]", p[0], p[1])))
+        Err(crate::Error::invalid(
+            key,
+            format!("must be finite, got [{}, {}]", p[0], p[1]),
+        ))
     }
 }

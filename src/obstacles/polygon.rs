@@ -31,10 +31,13 @@ fn cross(o: P2, a: P2, b: P2) -> f64 {
 /// Signed area (> 0 for counter-clockwise).
 fn signed_area(v: &[P2]) -> f64 {
     let n = v.len();
-    (0..n).map(|i| {
-        let (a, b) = (v[i], v[(i + 1) % n]);
-        a[0] * b[1] - b[0] * a[1]
-    }).sum::<f64>() * 0.5
+    (0..n)
+        .map(|i| {
+            let (a, b) = (v[i], v[(i + 1) % n]);
+            a[0] * b[1] - b[0] * a[1]
+        })
+        .sum::<f64>()
+        * 0.5
 }
 
 /// Whether closed segments ab and cd intersect.
@@ -43,13 +46,21 @@ fn segments_intersect(a: P2, b: P2, c: P2, d: P2) -> bool {
     let d2 = cross(c, d, b);
     let d3 = cross(a, b, c);
     let d4 = cross(a, b, d);
-    if ((d1 > 0.0 && d2 < 0.0) || (d1 < 0.0 && d2 > 0.0)) && ((d3 > 0.0 && d4 < 0.0) || (d3 < 0.0 && d4 > 0.0)) {
+    if ((d1 > 0.0 && d2 < 0.0) || (d1 < 0.0 && d2 > 0.0))
+        && ((d3 > 0.0 && d4 < 0.0) || (d3 < 0.0 && d4 > 0.0))
+    {
         return true;
     }
     let on = |p: P2, q: P2, r: P2| {
-        r[0] >= p[0].min(q[0]) && r[0] <= p[0].max(q[0]) && r[1] >= p[1].min(q[1]) && r[1] <= p[1].max(q[1])
+        r[0] >= p[0].min(q[0])
+            && r[0] <= p[0].max(q[0])
+            && r[1] >= p[1].min(q[1])
+            && r[1] <= p[1].max(q[1])
     };
-    (d1 == 0.0 && on(c, d, a)) || (d2 == 0.0 && on(c, d, b)) || (d3 == 0.0 && on(a, b, c)) || (d4 == 0.0 && on(a, b, d))
+    (d1 == 0.0 && on(c, d, a))
+        || (d2 == 0.0 && on(c, d, b))
+        || (d3 == 0.0 && on(a, b, c))
+        || (d4 == 0.0 && on(a, b, d))
 }
 
 /// Drops repeated consecutive vertices and vertices exactly between their neighbours.
@@ -95,7 +106,10 @@ impl Polygon {
         }
         let mut v = clean(vertices);
         if v.len() < 3 {
-            return Err(Error::invalid("vertices", format!("need at least 3 distinct vertices, got {}", v.len())));
+            return Err(Error::invalid(
+                "vertices",
+                format!("need at least 3 distinct vertices, got {}", v.len()),
+            ));
         }
         let n = v.len();
         for i in 0..n {
@@ -108,10 +122,16 @@ impl Polygon {
                     let (o, p, q) = if j == i + 1 { (b, a, d) } else { (a, b, c) };
                     let dot = (p[0] - o[0]) * (q[0] - o[0]) + (p[1] - o[1]) * (q[1] - o[1]);
                     if cross(o, p, q) == 0.0 && dot > 0.0 {
-                        return Err(Error::invalid("vertices", format!("edges {i} and {j} overlap (the polygon folds back)")));
+                        return Err(Error::invalid(
+                            "vertices",
+                            format!("edges {i} and {j} overlap (the polygon folds back)"),
+                        ));
                     }
                 } else if segments_intersect(a, b, c, d) {
-                    return Err(Error::invalid("vertices", format!("the polygon is not simple: edge {i} crosses edge {j}")));
+                    return Err(Error::invalid(
+                        "vertices",
+                        format!("the polygon is not simple: edge {i} crosses edge {j}"),
+                    ));
                 }
             }
         }
@@ -136,7 +156,11 @@ impl Polygon {
                 .collect::<Vec<_>>();
             (Parts::Compound(Compound::new(shapes)), k)
         };
-        Ok(Self { verts: v, parts, n_parts })
+        Ok(Self {
+            verts: v,
+            parts,
+            n_parts,
+        })
     }
 
     /// The vertices, counter-clockwise.
@@ -169,7 +193,10 @@ impl Polygon {
         let (mut cx, mut cy, mut a2) = (0.0, 0.0, 0.0);
         let o = v[0];
         for i in 0..n {
-            let (p, q) = ([v[i][0] - o[0], v[i][1] - o[1]], [v[(i + 1) % n][0] - o[0], v[(i + 1) % n][1] - o[1]]);
+            let (p, q) = (
+                [v[i][0] - o[0], v[i][1] - o[1]],
+                [v[(i + 1) % n][0] - o[0], v[(i + 1) % n][1] - o[1]],
+            );
             let c = p[0] * q[1] - q[0] * p[1];
             a2 += c;
             cx += (p[0] + q[0]) * c;
@@ -216,13 +243,27 @@ impl Polygon {
             let (dx, dy) = (p[0] - q[0], p[1] - q[1]);
             let d = dx.hypot(dy);
             if d > 0.0 {
-                return Projection { closest: q, distance: d, inside: false, normal: [dx / d, dy / d] };
+                return Projection {
+                    closest: q,
+                    distance: d,
+                    inside: false,
+                    normal: [dx / d, dy / d],
+                };
             }
         }
         let (q, en, d2) = self.nearest_edge_point(p);
         let d = d2.sqrt();
-        let normal = if d > 0.0 { [(q[0] - p[0]) / d, (q[1] - p[1]) / d] } else { en };
-        Projection { closest: q, distance: 0.0, inside: true, normal }
+        let normal = if d > 0.0 {
+            [(q[0] - p[0]) / d, (q[1] - p[1]) / d]
+        } else {
+            en
+        };
+        Projection {
+            closest: q,
+            distance: 0.0,
+            inside: true,
+            normal,
+        }
     }
 
     /// Distance, 0 on or inside.
@@ -283,7 +324,10 @@ fn decompose(v: &[P2]) -> Result<Vec<ConvexPolygon>> {
         }
     }
     if out.is_empty() {
-        return Err(Error::invalid("vertices", "the convex decomposition is empty"));
+        return Err(Error::invalid(
+            "vertices",
+            "the convex decomposition is empty",
+        ));
     }
     Ok(out)
 }
@@ -293,7 +337,14 @@ mod tests {
     use super::*;
 
     fn l_shape(cw: bool) -> Polygon {
-        let mut v = vec![[0.0, 0.0], [2.0, 0.0], [2.0, 1.0], [1.0, 1.0], [1.0, 2.0], [0.0, 2.0]];
+        let mut v = vec![
+            [0.0, 0.0],
+            [2.0, 0.0],
+            [2.0, 1.0],
+            [1.0, 1.0],
+            [1.0, 2.0],
+            [0.0, 2.0],
+        ];
         if cw {
             v.reverse();
         }

@@ -79,7 +79,10 @@ impl Shape {
             Shape::Circle(s) => s.radius,
             Shape::Polygon(s) => {
                 let c = s.centroid();
-                s.vertices().iter().map(|v| (v[0] - c[0]).hypot(v[1] - c[1])).fold(0.0, f64::max)
+                s.vertices()
+                    .iter()
+                    .map(|v| (v[0] - c[0]).hypot(v[1] - c[1]))
+                    .fold(0.0, f64::max)
             }
             Shape::Ellipse(s) => s.semi_axes[0].max(s.semi_axes[1]),
         }

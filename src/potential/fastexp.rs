@@ -7,8 +7,8 @@ use super::swarm::EXP_CLAMP;
 
 const LOG2E: f64 = std::f64::consts::LOG2_E;
 /// ln 2 split so that `n·LN2_HI` is exact for |n| < 2^11.
-const LN2_HI: f64 = 6.931_471_803_691_238_164_90e-1;
-const LN2_LO: f64 = 1.908_214_929_270_587_700_02e-10;
+const LN2_HI: f64 = 0.693_147_180_369_123_8;
+const LN2_LO: f64 = 1.908_214_929_270_587_7e-10;
 /// 1.5·2^52: adding it rounds to the nearest integer and leaves it in the low bits.
 const MAGIC: f64 = 6_755_399_441_055_744.0;
 
@@ -22,7 +22,7 @@ const C: [f64; 14] = [
     8.333_333_333_333_333e-3,
     1.388_888_888_888_889e-3,
     1.984_126_984_126_984e-4,
-    2.480_158_730_158_730_2e-5,
+    2.480_158_730_158_73e-5,
     2.755_731_922_398_589e-6,
     2.755_731_922_398_589_3e-7,
     2.505_210_838_544_172e-8,

@@ -67,7 +67,8 @@ fn detect() -> Simd {
         if std::arch::is_x86_feature_detected!("avx512f") {
             return Simd::Avx512;
         }
-        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
+        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
+        {
             return Simd::Avx2;
         }
     }
@@ -83,8 +84,19 @@ pub fn threads() -> usize {
     if t > 0 {
         return t;
     }
-    let env = std::env::var("SWARMSMC_THREADS").ok().and_then(|s| s.parse::<usize>().ok()).filter(|&t| t > 0);
-    env.unwrap_or_else(|| std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1))
+    // available_parallelism reads cgroup files on Linux (~10 µs): ask once.
+    static DEFAULT: OnceLock<usize> = OnceLock::new();
+    *DEFAULT.get_or_init(|| {
+        let env = std::env::var("SWARMSMC_THREADS")
+            .ok()
+            .and_then(|s| s.parse::<usize>().ok())
+            .filter(|&t| t > 0);
+        env.unwrap_or_else(|| {
+            std::thread::available_parallelism()
+                .map(|n| n.get())
+                .unwrap_or(1)
+        })
+    })
 }
 
 /// Sets the thread count (0 restores the default). Results do not depend on it.
@@ -119,72 +131,84 @@ pub(crate) struct Out<'a> {
 
 #[inline(always)]
 fn rows_generic<const TRACK: bool>(p: &Pairs<'_>, rows: Range<usize>, o: &mut Out<'_>) {
-    let n = p.xs.len();
-    for i in rows {
-        let (xi, yi) = (p.xs[i], p.ys[i]);
-        let row: &[f64] = match p.c2 {
-            C2::Matrix(m) => &m[i * n..(i + 1) * n],
-            C2::Uniform(_) => &[],
-        };
-        let c2u = match p.c2 {
-            C2::Uniform(c) => c,
-            C2::Matrix(_) => 0.0,
-        };
-        let mut ax = [0.0f64; LANES];
-        let mut ay = [0.0f64; LANES];
-        let mut md = [f64::INFINITY; LANES];
-        let start = i + 1;
-        let len = n - start;
-        let full = len / LANES * LANES;
-        let mut j = start;
-        while j < start + full {
-            for l in 0..LANES {
-                let jj = j + l;
-                let dx = xi - p.xs[jj];
-                let dy = yi - p.ys[jj];
-                let r2 = dx * dx + dy * dy;
-                let c2 = if row.is_empty() { c2u } else { row[jj] };
-                let w = c2 * exp_neg(-r2 * p.inv_c3);
-                let fx = dx * w;
-                let fy = dy * w;
-                ax[l] += fx;
-                ay[l] += fy;
-                o.gx[jj] += fx;
-                o.gy[jj] += fy;
-                if TRACK {
-                    md[l] = md[l].min(r2);
-                    o.d2[jj] = o.d2[jj].min(r2);
-                }
-            }
-            j += LANES;
-        }
-        for (l, jj) in (j..n).enumerate() {
-            let dx = xi - p.xs[jj];
-            let dy = yi - p.ys[jj];
-            let r2 = dx * dx + dy * dy;
-            let c2 = if row.is_empty() { c2u } else { row[jj] };
-            let w = c2 * exp_neg(-r2 * p.inv_c3);
-            let fx = dx * w;
-            let fy = dy * w;
-            ax[l] += fx;
-            ay[l] += fy;
-            o.gx[jj] += fx;
-            o.gy[jj] += fy;
-            if TRACK {
-                md[l] = md[l].min(r2);
-                o.d2[jj] = o.d2[jj].min(r2);
-            }
-        }
-        // Fixed-order reduction of the lanes.
-        let sx = ((ax[0] + ax[1]) + (ax[2] + ax[3])) + ((ax[4] + ax[5]) + (ax[6] + ax[7]));
-        let sy = ((ay[0] + ay[1]) + (ay[2] + ay[3])) + ((ay[4] + ay[5]) + (ay[6] + ay[7]));
-        o.gx[i] -= sx;
-        o.gy[i] -= sy;
-        if TRACK {
-            let m = md.iter().copied().fold(f64::INFINITY, f64::min);
-            o.d2[i] = o.d2[i].min(m);
+    match p.c2 {
+        C2::Uniform(c) => rows_c2::<TRACK, _>(p, rows, o, |_i, _j| c),
+        C2::Matrix(m) => {
+            let n = p.xs.len();
+            rows_c2::<TRACK, _>(p, rows, o, |i, j| m[i * n + j])
         }
     }
+}
+
+/// The pair terms of row i against j > i, in two passes so that both vectorise:
+/// a straight loop over j (no reduction in it) that updates agents j and stores
+/// each term, then a lane-structured sum of the stored terms for agent i.
+#[inline(always)]
+fn rows_c2<const TRACK: bool, F: Fn(usize, usize) -> f64>(
+    p: &Pairs<'_>,
+    rows: Range<usize>,
+    o: &mut Out<'_>,
+    c2_of: F,
+) {
+    let n = p.xs.len();
+    let (xs, ys) = (p.xs, p.ys);
+    let inv = p.inv_c3;
+    let mut tx = vec![0.0f64; n];
+    let mut ty = vec![0.0f64; n];
+    for i in rows {
+        let (xi, yi) = (xs[i], ys[i]);
+        let s = i + 1;
+        let m = n - s;
+        {
+            let (cx, cy) = (&xs[s..], &ys[s..]);
+            let (gx, gy) = (&mut o.gx[s..], &mut o.gy[s..]);
+            let (bx, by) = (&mut tx[..m], &mut ty[..m]);
+            for k in 0..m {
+                let dx = xi - cx[k];
+                let dy = yi - cy[k];
+                let r2 = dx * dx + dy * dy;
+                let w = c2_of(i, s + k) * exp_neg(-r2 * inv);
+                let fx = dx * w;
+                let fy = dy * w;
+                gx[k] += fx;
+                gy[k] += fy;
+                bx[k] = fx;
+                by[k] = fy;
+            }
+        }
+        if TRACK {
+            let (cx, cy) = (&xs[s..], &ys[s..]);
+            let d2 = &mut o.d2[s..];
+            let mut md = [f64::INFINITY; LANES];
+            for k in 0..m {
+                let dx = xi - cx[k];
+                let dy = yi - cy[k];
+                let r2 = dx * dx + dy * dy;
+                d2[k] = d2[k].min(r2);
+                md[k % LANES] = md[k % LANES].min(r2);
+            }
+            let mi = md.iter().copied().fold(f64::INFINITY, f64::min);
+            o.d2[i] = o.d2[i].min(mi);
+        }
+        o.gx[i] -= lane_sum(&tx[..m]);
+        o.gy[i] -= lane_sum(&ty[..m]);
+    }
+}
+
+/// Σ v in a fixed order: 8 interleaved partial sums, then a fixed tree.
+#[inline(always)]
+fn lane_sum(v: &[f64]) -> f64 {
+    let mut acc = [0.0f64; LANES];
+    let mut ch = v.chunks_exact(LANES);
+    for c in &mut ch {
+        for l in 0..LANES {
+            acc[l] += c[l];
+        }
+    }
+    for (l, x) in ch.remainder().iter().enumerate() {
+        acc[l] += x;
+    }
+    ((acc[0] + acc[1]) + (acc[2] + acc[3])) + ((acc[4] + acc[5]) + (acc[6] + acc[7]))
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -255,7 +279,14 @@ pub struct Workspace {
 
 /// Adds the repulsion of every pair into `(gx, gy)` (which hold the attraction) and,
 /// if `d2` is given, lowers `d2[i]` to agent i's smallest squared pair distance.
-pub(crate) fn repulsion(p: &Pairs<'_>, gx: &mut [f64], gy: &mut [f64], d2: Option<&mut [f64]>, ws: &mut Workspace, threads: usize) {
+pub(crate) fn repulsion(
+    p: &Pairs<'_>,
+    gx: &mut [f64],
+    gy: &mut [f64],
+    d2: Option<&mut [f64]>,
+    ws: &mut Workspace,
+    threads: usize,
+) {
     let n = p.xs.len();
     let level = simd_level();
     let track = d2.is_some();
@@ -281,7 +312,17 @@ pub(crate) fn repulsion(p: &Pairs<'_>, gx: &mut [f64], gy: &mut [f64], d2: Optio
     let run = |b: usize, chunk: &mut [f64]| {
         let (g, d) = chunk.split_at_mut(2 * n);
         let (bx, by) = g.split_at_mut(n);
-        rows(level, track, p, bl[b].clone(), &mut Out { gx: bx, gy: by, d2: d });
+        rows(
+            level,
+            track,
+            p,
+            bl[b].clone(),
+            &mut Out {
+                gx: bx,
+                gy: by,
+                d2: d,
+            },
+        );
     };
     let t = threads.clamp(1, k);
     if t == 1 {
@@ -334,9 +375,13 @@ mod tests {
 
     fn cloud(n: usize, side: f64, seed: u64) -> (Vec<f64>, Vec<f64>) {
         // A small LCG: the tests need varied points, not statistical quality.
-        let mut s = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        let mut s = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
         let mut next = || {
-            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
             (s >> 11) as f64 / (1u64 << 53) as f64
         };
         (0..n).map(|_| (side * next(), side * next())).unzip()
@@ -358,10 +403,23 @@ mod tests {
         (gx, gy)
     }
 
-    fn run(p: &SwarmPotential, xs: &[f64], ys: &[f64], threads: usize) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
+    fn run(
+        p: &SwarmPotential,
+        xs: &[f64],
+        ys: &[f64],
+        threads: usize,
+    ) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
         let n = xs.len();
         let (mut gx, mut gy, mut d2) = (vec![0.0; n], vec![0.0; n], vec![f64::INFINITY; n]);
-        p.gradient_with(xs, ys, &mut gx, &mut gy, Some(&mut d2), &mut Workspace::default(), threads);
+        p.gradient_with(
+            xs,
+            ys,
+            &mut gx,
+            &mut gy,
+            Some(&mut d2),
+            &mut Workspace::default(),
+            threads,
+        );
         (gx, gy, d2)
     }
 
@@ -375,7 +433,12 @@ mod tests {
             let (nx, ny) = naive(&p, &xs, &ys);
             let scale = nx.iter().chain(&ny).fold(1e-300f64, |m, v| m.max(v.abs()));
             for i in 0..n {
-                assert!((gx[i] - nx[i]).abs() <= 1e-12 * scale, "n={n} i={i}: {} vs {}", gx[i], nx[i]);
+                assert!(
+                    (gx[i] - nx[i]).abs() <= 1e-12 * scale,
+                    "n={n} i={i}: {} vs {}",
+                    gx[i],
+                    nx[i]
+                );
                 assert!((gy[i] - ny[i]).abs() <= 1e-12 * scale);
             }
         }
@@ -397,15 +460,34 @@ mod tests {
         for n in [5usize, 64, 301] {
             let (xs, ys) = cloud(n, 800.0, 9);
             let c2 = C2::Uniform(p.c2(0, 1));
-            let pr = Pairs { xs: &xs, ys: &ys, c2, inv_c3: 1.0 / p.c3 };
+            let pr = Pairs {
+                xs: &xs,
+                ys: &ys,
+                c2,
+                inv_c3: 1.0 / p.c3,
+            };
             let mut outs = Vec::new();
             for level in available_simd() {
                 let (mut gx, mut gy, mut d2) = (vec![0.0; n], vec![0.0; n], vec![f64::INFINITY; n]);
-                rows(level, true, &pr, 0..n, &mut Out { gx: &mut gx, gy: &mut gy, d2: &mut d2 });
+                rows(
+                    level,
+                    true,
+                    &pr,
+                    0..n,
+                    &mut Out {
+                        gx: &mut gx,
+                        gy: &mut gy,
+                        d2: &mut d2,
+                    },
+                );
                 outs.push((level, gx, gy, d2));
             }
             for o in &outs[1..] {
-                assert!(o.1 == outs[0].1 && o.2 == outs[0].2 && o.3 == outs[0].3, "{:?} differs from baseline", o.0);
+                assert!(
+                    o.1 == outs[0].1 && o.2 == outs[0].2 && o.3 == outs[0].3,
+                    "{:?} differs from baseline",
+                    o.0
+                );
             }
         }
     }
@@ -421,7 +503,10 @@ mod tests {
                 let work = |r: &Range<usize>| r.clone().map(|i| (n - 1 - i) as f64).sum::<f64>();
                 let w: Vec<f64> = b.iter().map(work).collect();
                 let mean = w.iter().sum::<f64>() / w.len() as f64;
-                assert!(w.iter().all(|x| (x - mean).abs() < 0.02 * mean + n as f64), "{w:?}");
+                assert!(
+                    w.iter().all(|x| (x - mean).abs() < 0.02 * mean + n as f64),
+                    "{w:?}"
+                );
             }
         }
     }

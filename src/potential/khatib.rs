@@ -74,7 +74,12 @@ impl ObstacleField {
     /// A field of obstacles, all active.
     pub fn new(shapes: Vec<Shape>, params: Vec<Khatib>) -> Self {
         let n = shapes.len();
-        let mut f = Self { shapes, params, active: vec![true; n], grid: ObstacleGrid::default() };
+        let mut f = Self {
+            shapes,
+            params,
+            active: vec![true; n],
+            grid: ObstacleGrid::default(),
+        };
         f.rebuild();
         f
     }
@@ -131,7 +136,11 @@ impl ObstacleField {
             let kh = &self.params[k];
             let (lo, hi) = self.shapes[k].aabb();
             // Cheap reject: outside the box inflated by ρ0 means ρ > ρ0.
-            if p[0] < lo[0] - kh.rho0 || p[0] > hi[0] + kh.rho0 || p[1] < lo[1] - kh.rho0 || p[1] > hi[1] + kh.rho0 {
+            if p[0] < lo[0] - kh.rho0
+                || p[0] > hi[0] + kh.rho0
+                || p[1] < lo[1] - kh.rho0
+                || p[1] > hi[1] + kh.rho0
+            {
                 return;
             }
             let pr = self.shapes[k].project(p);
@@ -180,7 +189,6 @@ impl ObstacleField {
     }
 }
 
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -197,11 +205,18 @@ mod tests {
             let h = 1e-4;
             let fx = (f.energy_at([p[0] + h, p[1]]) - f.energy_at([p[0] - h, p[1]])) / (2.0 * h);
             let fy = (f.energy_at([p[0], p[1] + h]) - f.energy_at([p[0], p[1] - h])) / (2.0 * h);
-            assert!((fx - g[0]).abs() < 1e-6 * (1.0 + g[0].abs()), "{fx} vs {}", g[0]);
+            assert!(
+                (fx - g[0]).abs() < 1e-6 * (1.0 + g[0].abs()),
+                "{fx} vs {}",
+                g[0]
+            );
             assert!((fy - g[1]).abs() < 1e-6 * (1.0 + g[1].abs()));
         }
         assert_eq!(f.gradient_at([0.0, 501.0]), [0.0, 0.0]);
         let inside = f.gradient_at([10.0, 0.0]);
-        assert!(inside[0].is_finite() && inside[0] < 0.0, "pushes outward: {inside:?}");
+        assert!(
+            inside[0].is_finite() && inside[0] < 0.0,
+            "pushes outward: {inside:?}"
+        );
     }
 }

@@ -5,7 +5,9 @@
 //! loops vectorise.
 
 pub use self::fastexp::exp_neg;
-pub use self::kernel::{available_simd, set_threads, simd_level, threads, Simd, Workspace, BLOCKS, PAR_MIN_AGENTS};
+pub use self::kernel::{
+    available_simd, set_threads, simd_level, threads, Simd, Workspace, BLOCKS, PAR_MIN_AGENTS,
+};
 pub use self::khatib::{Khatib, ObstacleField, KHATIB_FLOOR_FRACTION};
 pub use self::swarm::{centroid as swarm_centroid, Repulsion, SwarmPotential, EXP_CLAMP};
 

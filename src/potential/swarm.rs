@@ -40,7 +40,11 @@ impl SwarmPotential {
         positive("c1", c1)?;
         positive("c2", c2)?;
         positive("c3", c3)?;
-        Ok(Self { c1, c3, repulsion: Repulsion::Uniform(c2) })
+        Ok(Self {
+            c1,
+            c3,
+            repulsion: Repulsion::Uniform(c2),
+        })
     }
 
     /// Solves eq. (7) for `c2`: `c2 = c1·exp(δ²/c3)`, so that pairs settle at `delta`.
@@ -52,7 +56,10 @@ impl SwarmPotential {
         if !c2.is_finite() {
             return Err(Error::invalid(
                 "delta",
-                format!("δ²/c3 = {} is too large: c2 = c1·exp(δ²/c3) overflows", delta * delta / c3),
+                format!(
+                    "δ²/c3 = {} is too large: c2 = c1·exp(δ²/c3) overflows",
+                    delta * delta / c3
+                ),
             ));
         }
         Self::new(c1, c2, c3)
@@ -65,7 +72,10 @@ impl SwarmPotential {
         positive("c1", c1)?;
         positive("c3", c3)?;
         if d.len() != n * n {
-            return Err(Error::invalid("D", format!("must be N×N, got {} entries for N = {n}", d.len())));
+            return Err(Error::invalid(
+                "D",
+                format!("must be N×N, got {} entries for N = {n}", d.len()),
+            ));
         }
         let mut c2 = vec![0.0; n * n];
         for i in 0..n {
@@ -76,7 +86,10 @@ impl SwarmPotential {
                     continue;
                 }
                 if v <= 0.0 {
-                    return Err(Error::invalid(format!("D[{i}][{j}]"), format!("must be > 0, got {v}")));
+                    return Err(Error::invalid(
+                        format!("D[{i}][{j}]"),
+                        format!("must be > 0, got {v}"),
+                    ));
                 }
                 let w = d[j * n + i];
                 if (v - w).abs() > 1e-9 * v.abs().max(w.abs()) {
@@ -87,7 +100,10 @@ impl SwarmPotential {
                 }
                 let c = c1 * (v * v / c3).exp();
                 if !c.is_finite() {
-                    return Err(Error::invalid(format!("D[{i}][{j}]"), format!("δ = {v} is too large for c3 = {c3}")));
+                    return Err(Error::invalid(
+                        format!("D[{i}][{j}]"),
+                        format!("δ = {v} is too large for c3 = {c3}"),
+                    ));
                 }
                 c2[i * n + j] = c;
             }
@@ -100,7 +116,11 @@ impl SwarmPotential {
                 c2[j * n + i] = c;
             }
         }
-        Ok(Self { c1, c3, repulsion: Repulsion::Pairwise { n, c2 } })
+        Ok(Self {
+            c1,
+            c3,
+            repulsion: Repulsion::Pairwise { n, c2 },
+        })
     }
 
     /// Eq. (7): `δ = sqrt(c3·ln(c2/c1))`, the distance at which a pair is in equilibrium.
@@ -135,7 +155,11 @@ impl SwarmPotential {
                         s[a * m + b] = c2[i * n + j];
                     }
                 }
-                SwarmPotential { c1: self.c1, c3: self.c3, repulsion: Repulsion::Pairwise { n: m, c2: s } }
+                SwarmPotential {
+                    c1: self.c1,
+                    c3: self.c3,
+                    repulsion: Repulsion::Pairwise { n: m, c2: s },
+                }
             }
         }
     }
@@ -225,7 +249,12 @@ impl SwarmPotential {
             Repulsion::Uniform(c) => C2::Uniform(*c),
             Repulsion::Pairwise { c2, .. } => C2::Matrix(c2),
         };
-        let p = Pairs { xs, ys, c2, inv_c3: 1.0 / self.c3 };
+        let p = Pairs {
+            xs,
+            ys,
+            c2,
+            inv_c3: 1.0 / self.c3,
+        };
         repulsion(&p, gx, gy, min_d2, ws, threads);
     }
 
@@ -423,8 +452,16 @@ mod tests {
         for i in 0..4 {
             let fx = (px[i] - mx[i]) / (2.0 * h);
             let fy = (py[i] - my[i]) / (2.0 * h);
-            assert!((fx - rx[i]).abs() < 1e-6 * (1.0 + fx.abs()), "{i}: {fx} vs {}", rx[i]);
-            assert!((fy - ry[i]).abs() < 1e-6 * (1.0 + fy.abs()), "{i}: {fy} vs {}", ry[i]);
+            assert!(
+                (fx - rx[i]).abs() < 1e-6 * (1.0 + fx.abs()),
+                "{i}: {fx} vs {}",
+                rx[i]
+            );
+            assert!(
+                (fy - ry[i]).abs() < 1e-6 * (1.0 + fy.abs()),
+                "{i}: {fy} vs {}",
+                ry[i]
+            );
         }
     }
 }

@@ -94,13 +94,19 @@ impl SimConfig {
         }
         positive("sim.dt", self.dt)?;
         if !(self.duration.is_finite() && self.duration >= 0.0) {
-            return Err(Error::invalid("sim.duration", format!("must be finite and ≥ 0, got {}", self.duration)));
+            return Err(Error::invalid(
+                "sim.duration",
+                format!("must be finite and ≥ 0, got {}", self.duration),
+            ));
         }
         if self.record_every == 0 {
             return Err(Error::invalid("sim.record_every", "must be ≥ 1, got 0"));
         }
         if self.speeds.len() != n || self.headings.len() != n || self.phases.len() != n {
-            return Err(Error::invalid("swarm", "speeds, headings and phases need one entry per UAV"));
+            return Err(Error::invalid(
+                "swarm",
+                "speeds, headings and phases need one entry per UAV",
+            ));
         }
         for (i, p) in self.positions.iter().enumerate() {
             crate::obstacles::check_point(&format!("swarm.positions[{i}]"), *p)?;
@@ -109,29 +115,47 @@ impl SimConfig {
         let l = &self.limits;
         positive("vehicle.speed_range[0]", l.v_min)?;
         if !(l.v_max.is_finite() && l.v_max > l.v_min) {
-            return Err(Error::invalid("vehicle.speed_range", format!("need 0 < min < max, got [{}, {}]", l.v_min, l.v_max)));
+            return Err(Error::invalid(
+                "vehicle.speed_range",
+                format!("need 0 < min < max, got [{}, {}]", l.v_min, l.v_max),
+            ));
         }
         positive("vehicle.u1_max_g", l.u1_max)?;
         positive("vehicle.u2_max_g", l.u2_max)?;
         if self.model == Model::PointMass {
             for (i, &v) in self.speeds.iter().enumerate() {
                 if !(v >= l.v_min && v <= l.v_max) {
-                    return Err(Error::invalid("swarm.speed", format!("UAV {i}: must be within the speed range [{}, {}], got {v}", l.v_min, l.v_max)));
+                    return Err(Error::invalid(
+                        "swarm.speed",
+                        format!(
+                            "UAV {i}: must be within the speed range [{}, {}], got {v}",
+                            l.v_min, l.v_max
+                        ),
+                    ));
                 }
             }
         }
         for (i, f) in self.failures.iter().enumerate() {
             if f.agent >= n {
-                return Err(Error::invalid(format!("failure[{i}].agent"), format!("must be < {n}, got {}", f.agent)));
+                return Err(Error::invalid(
+                    format!("failure[{i}].agent"),
+                    format!("must be < {n}, got {}", f.agent),
+                ));
             }
             if !(f.at.is_finite() && f.at >= 0.0) {
-                return Err(Error::invalid(format!("failure[{i}].at"), format!("must be ≥ 0, got {}", f.at)));
+                return Err(Error::invalid(
+                    format!("failure[{i}].at"),
+                    format!("must be ≥ 0, got {}", f.at),
+                ));
             }
         }
         for (i, o) in self.obstacles.iter().enumerate() {
             if let Some(a) = o.appear_at {
                 if !(a.is_finite() && a >= 0.0) {
-                    return Err(Error::invalid(format!("obstacle[{i}].appear_at"), format!("must be ≥ 0, got {a}")));
+                    return Err(Error::invalid(
+                        format!("obstacle[{i}].appear_at"),
+                        format!("must be ≥ 0, got {a}"),
+                    ));
                 }
             }
             if let Some(r) = o.detect_range {

@@ -34,7 +34,13 @@ pub fn kinematic_rhs(
 }
 
 /// Adds `∇J_obs` to the gradients.
-pub(crate) fn add_obstacles(field: &ObstacleField, xs: &[f64], ys: &[f64], gx: &mut [f64], gy: &mut [f64]) {
+pub(crate) fn add_obstacles(
+    field: &ObstacleField,
+    xs: &[f64],
+    ys: &[f64],
+    gx: &mut [f64],
+    gy: &mut [f64],
+) {
     if field.is_empty() {
         return;
     }
@@ -85,7 +91,20 @@ impl KinematicWork {
     ) {
         let n = xs.len();
         let [k1x, k1y, k2x, k2y, k3x, k3y, k4x, k4y] = &mut self.k;
-        for v in [&mut *k1x, &mut *k1y, &mut *k2x, &mut *k2y, &mut *k3x, &mut *k3y, &mut *k4x, &mut *k4y, &mut self.gx, &mut self.gy, &mut self.tx, &mut self.ty] {
+        for v in [
+            &mut *k1x,
+            &mut *k1y,
+            &mut *k2x,
+            &mut *k2y,
+            &mut *k3x,
+            &mut *k3y,
+            &mut *k4x,
+            &mut *k4y,
+            &mut self.gx,
+            &mut self.gy,
+            &mut self.tx,
+            &mut self.ty,
+        ] {
             v.resize(n, 0.0);
         }
         match k1 {
@@ -93,7 +112,18 @@ impl KinematicWork {
                 k1x.copy_from_slice(a);
                 k1y.copy_from_slice(b);
             }
-            None => kinematic_rhs(pot, field, guidance, t, xs, ys, &mut self.gx, &mut self.gy, k1x, k1y),
+            None => kinematic_rhs(
+                pot,
+                field,
+                guidance,
+                t,
+                xs,
+                ys,
+                &mut self.gx,
+                &mut self.gy,
+                k1x,
+                k1y,
+            ),
         }
         if integ == Integrator::Euler {
             for i in 0..n {
@@ -109,11 +139,44 @@ impl KinematicWork {
             }
         };
         stage(0.5 * dt, k1x, k1y, &mut self.tx, &mut self.ty);
-        kinematic_rhs(pot, field, guidance, t + 0.5 * dt, &self.tx, &self.ty, &mut self.gx, &mut self.gy, k2x, k2y);
+        kinematic_rhs(
+            pot,
+            field,
+            guidance,
+            t + 0.5 * dt,
+            &self.tx,
+            &self.ty,
+            &mut self.gx,
+            &mut self.gy,
+            k2x,
+            k2y,
+        );
         stage(0.5 * dt, k2x, k2y, &mut self.tx, &mut self.ty);
-        kinematic_rhs(pot, field, guidance, t + 0.5 * dt, &self.tx, &self.ty, &mut self.gx, &mut self.gy, k3x, k3y);
+        kinematic_rhs(
+            pot,
+            field,
+            guidance,
+            t + 0.5 * dt,
+            &self.tx,
+            &self.ty,
+            &mut self.gx,
+            &mut self.gy,
+            k3x,
+            k3y,
+        );
         stage(dt, k3x, k3y, &mut self.tx, &mut self.ty);
-        kinematic_rhs(pot, field, guidance, t + dt, &self.tx, &self.ty, &mut self.gx, &mut self.gy, k4x, k4y);
+        kinematic_rhs(
+            pot,
+            field,
+            guidance,
+            t + dt,
+            &self.tx,
+            &self.ty,
+            &mut self.gx,
+            &mut self.gy,
+            k4x,
+            k4y,
+        );
         let h = dt / 6.0;
         for i in 0..n {
             xs[i] += h * (k1x[i] + 2.0 * k2x[i] + 2.0 * k3x[i] + k4x[i]);
@@ -137,16 +200,29 @@ pub fn aggregate(
     crate::error::positive("dt", dt)?;
     pot.check_count(x0.len())?;
     let n = x0.len();
-    let total = (steps + 1)
-        .checked_mul(n * 2)
-        .ok_or_else(|| Error::invalid("steps", format!("{steps} steps of {n} agents do not fit in memory")))?;
+    let total = (steps + 1).checked_mul(n * 2).ok_or_else(|| {
+        Error::invalid(
+            "steps",
+            format!("{steps} steps of {n} agents do not fit in memory"),
+        )
+    })?;
     let mut out: Vec<f64> = Vec::new();
-    out.try_reserve_exact(total)
-        .map_err(|_| Error::invalid("steps", format!("{steps} steps of {n} agents need {} GB", total as f64 * 8e-9)))?;
+    out.try_reserve_exact(total).map_err(|_| {
+        Error::invalid(
+            "steps",
+            format!(
+                "{steps} steps of {n} agents need {} GB",
+                total as f64 * 8e-9
+            ),
+        )
+    })?;
     let mut xs: Vec<f64> = x0.iter().map(|p| p[0]).collect();
     let mut ys: Vec<f64> = x0.iter().map(|p| p[1]).collect();
     let origin = crate::potential::swarm_centroid(&xs, &ys);
-    let guidance = Guidance::Constant { v: v_cmd, origin: [origin.0, origin.1] };
+    let guidance = Guidance::Constant {
+        v: v_cmd,
+        origin: [origin.0, origin.1],
+    };
     let mut work = KinematicWork::new(n);
     let push = |out: &mut Vec<f64>, xs: &[f64], ys: &[f64]| {
         for i in 0..n {
@@ -156,9 +232,23 @@ pub fn aggregate(
     };
     push(&mut out, &xs, &ys);
     for k in 0..steps {
-        work.step(pot, field, &guidance, integ, k as f64 * dt, dt, &mut xs, &mut ys, None);
+        work.step(
+            pot,
+            field,
+            &guidance,
+            integ,
+            k as f64 * dt,
+            dt,
+            &mut xs,
+            &mut ys,
+            None,
+        );
         if let Some(i) = (0..n).find(|&i| !(xs[i].is_finite() && ys[i].is_finite())) {
-            return Err(Error::Simulation { t: (k + 1) as f64 * dt, agent: i, what: "position is not finite".into() });
+            return Err(Error::Simulation {
+                t: (k + 1) as f64 * dt,
+                agent: i,
+                what: "position is not finite".into(),
+            });
         }
         push(&mut out, &xs, &ys);
     }

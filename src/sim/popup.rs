@@ -14,7 +14,11 @@ pub fn oval(shape: &Shape, tangent: P2, uavs: &[P2], rho0: f64) -> Result<Ellips
         .iter()
         .map(|p| (p[0] - c[0]) * tangent[0] + (p[1] - c[1]) * tangent[1])
         .fold(f64::NEG_INFINITY, f64::max);
-    let a = if lead.is_finite() { r.max(-lead - rho0) } else { r };
+    let a = if lead.is_finite() {
+        r.max(-lead - rho0)
+    } else {
+        r
+    };
     Ellipse::new(c, [a, r], tangent[1].atan2(tangent[0]))
 }
 

@@ -31,7 +31,10 @@ pub struct Recorder {
 
 fn reserve<T>(v: &mut Vec<T>, n: usize) -> Result<()> {
     v.try_reserve_exact(n).map_err(|_| {
-        Error::invalid("sim.record_every", format!("cannot allocate the recording ({n} values); raise record_every"))
+        Error::invalid(
+            "sim.record_every",
+            format!("cannot allocate the recording ({n} values); raise record_every"),
+        )
     })
 }
 
@@ -45,7 +48,10 @@ impl Recorder {
                 format!("the recording would need {:.1} GB ({frames} frames of {n} UAVs); raise record_every", bytes * 1e-9),
             ));
         }
-        let mut r = Recorder { n, ..Default::default() };
+        let mut r = Recorder {
+            n,
+            ..Default::default()
+        };
         reserve(&mut r.t, frames)?;
         reserve(&mut r.positions, frames * n * 2)?;
         reserve(&mut r.velocities, frames * n * 2)?;

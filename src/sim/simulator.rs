@@ -92,16 +92,28 @@ impl Simulator {
         let m = cfg.obstacles.len();
         let steps_f = (cfg.duration / cfg.dt).round();
         if steps_f > 1e12 {
-            return Err(Error::invalid("sim.duration", format!("{steps_f} steps is too many")));
+            return Err(Error::invalid(
+                "sim.duration",
+                format!("{steps_f} steps is too many"),
+            ));
         }
         let n_steps = steps_f as u64;
         let frames = (n_steps / cfg.record_every as u64 + 2) as usize;
         let rec = Recorder::with_capacity(n, frames)?;
         let agents: Vec<PointMass> = (0..n)
-            .map(|i| PointMass { x: cfg.positions[i][0], y: cfg.positions[i][1], v: cfg.speeds[i], psi: cfg.headings[i] })
+            .map(|i| PointMass {
+                x: cfg.positions[i][0],
+                y: cfg.positions[i][1],
+                v: cfg.speeds[i],
+                psi: cfg.headings[i],
+            })
             .collect();
         let vel = agents.iter().map(|a| a.velocity()).collect();
-        let popup: Vec<bool> = cfg.obstacles.iter().map(|o| o.appear_at.is_some()).collect();
+        let popup: Vec<bool> = cfg
+            .obstacles
+            .iter()
+            .map(|o| o.appear_at.is_some())
+            .collect();
         let field = ObstacleField::new(
             cfg.obstacles.iter().map(|o| o.shape.clone()).collect(),
             cfg.obstacles.iter().map(|o| o.khatib).collect(),
@@ -132,7 +144,11 @@ impl Simulator {
             k_bound: None,
             u: vec![[0.0; 2]; n],
             s: vec![[0.0; 2]; n],
-            cmd: Command { p_ref: [0.0; 2], v: [0.0; 2], a: [0.0; 2] },
+            cmd: Command {
+                p_ref: [0.0; 2],
+                v: [0.0; 2],
+                a: [0.0; 2],
+            },
             sgc: [0.0; 2],
             xs: vec![0.0; n],
             ys: vec![0.0; n],
@@ -211,7 +227,9 @@ impl Simulator {
         let any_popup = self.popup.iter().any(|p| *p);
         let fin = |v: f64, exists: bool| if exists && v.is_finite() { v } else { f64::NAN };
         MinDistances {
-            inter_uav: (0..n).map(|i| fin(self.min_uav2[i].sqrt(), n > 1)).collect(),
+            inter_uav: (0..n)
+                .map(|i| fin(self.min_uav2[i].sqrt(), n > 1))
+                .collect(),
             known_obstacle: (0..n).map(|i| fin(self.min_known[i], any_known)).collect(),
             popup: (0..n).map(|i| fin(self.min_popup[i], any_popup)).collect(),
         }
@@ -220,7 +238,10 @@ impl Simulator {
     /// Takes a UAV out of the swarm now (as a `[[failure]]` would).
     pub fn fail(&mut self, agent: usize) -> Result<()> {
         if agent >= self.agents.len() {
-            return Err(Error::invalid("agent", format!("must be < {}, got {agent}", self.agents.len())));
+            return Err(Error::invalid(
+                "agent",
+                format!("must be < {}, got {agent}", self.agents.len()),
+            ));
         }
         if self.active[agent] {
             self.active[agent] = false;
@@ -229,7 +250,12 @@ impl Simulator {
             self.vel[agent] = [0.0, 0.0];
             self.u[agent] = [0.0, 0.0];
             self.s[agent] = [0.0, 0.0];
-            self.events.push(Event { t: self.time(), kind: EventKind::Failure, agent: Some(agent), data: vec![] });
+            self.events.push(Event {
+                t: self.time(),
+                kind: EventKind::Failure,
+                agent: Some(agent),
+                data: vec![],
+            });
         }
         Ok(())
     }
@@ -275,8 +301,15 @@ impl Simulator {
             if !self.appeared[k] {
                 continue;
             }
-            let pts: Vec<P2> = self.ids.iter().map(|&i| [self.agents[i].x, self.agents[i].y]).collect();
-            let near = pts.iter().map(|&p| spec.shape.distance(p)).fold(f64::INFINITY, f64::min);
+            let pts: Vec<P2> = self
+                .ids
+                .iter()
+                .map(|&i| [self.agents[i].x, self.agents[i].y])
+                .collect();
+            let near = pts
+                .iter()
+                .map(|&p| spec.shape.distance(p))
+                .fold(f64::INFINITY, f64::min);
             if let Some(r) = spec.detect_range {
                 if near > r {
                     continue;
@@ -286,12 +319,23 @@ impl Simulator {
             let (shape, reshaped) = if spec.reshape {
                 let c = spec.shape.center();
                 let tan = self.cfg.guidance.tangent_near(c, self.sgc_now());
-                (Shape::Ellipse(oval(&spec.shape, tan, &pts, spec.khatib.rho0)?), true)
+                (
+                    Shape::Ellipse(oval(&spec.shape, tan, &pts, spec.khatib.rho0)?),
+                    true,
+                )
             } else {
                 (spec.shape.clone(), false)
             };
             let data = match &shape {
-                Shape::Ellipse(e) => vec![k as f64, e.center[0], e.center[1], e.semi_axes[0], e.semi_axes[1], e.angle, 1.0],
+                Shape::Ellipse(e) => vec![
+                    k as f64,
+                    e.center[0],
+                    e.center[1],
+                    e.semi_axes[0],
+                    e.semi_axes[1],
+                    e.angle,
+                    1.0,
+                ],
                 s => {
                     let c = s.center();
                     let r = s.r_max();
@@ -301,7 +345,12 @@ impl Simulator {
             let _ = reshaped;
             self.field.replace(k, shape);
             self.field.set_active(k, true);
-            self.events.push(Event { t, kind: EventKind::Popup, agent: None, data });
+            self.events.push(Event {
+                t,
+                kind: EventKind::Popup,
+                agent: None,
+                data,
+            });
         }
         Ok(())
     }
@@ -315,7 +364,17 @@ impl Simulator {
 
     fn gather(&mut self) {
         let m = self.ids.len();
-        for v in [&mut self.xs, &mut self.ys, &mut self.vx, &mut self.vy, &mut self.gx, &mut self.gy, &mut self.fx, &mut self.fy, &mut self.step_d2] {
+        for v in [
+            &mut self.xs,
+            &mut self.ys,
+            &mut self.vx,
+            &mut self.vy,
+            &mut self.gx,
+            &mut self.gy,
+            &mut self.fx,
+            &mut self.fy,
+            &mut self.step_d2,
+        ] {
             v.resize(m, 0.0);
         }
         for (a, &i) in self.ids.iter().enumerate() {
@@ -333,7 +392,13 @@ impl Simulator {
     fn observe(&mut self) {
         let t = self.time();
         self.step_d2.iter_mut().for_each(|d| *d = f64::INFINITY);
-        self.pot.gradient_into(&self.xs, &self.ys, &mut self.gx, &mut self.gy, Some(&mut self.step_d2));
+        self.pot.gradient_into(
+            &self.xs,
+            &self.ys,
+            &mut self.gx,
+            &mut self.gy,
+            Some(&mut self.step_d2),
+        );
         add_obstacles(&self.field, &self.xs, &self.ys, &mut self.gx, &mut self.gy);
         let cd2 = self.cfg.collision_distance * self.cfg.collision_distance;
         for (a, &i) in self.ids.iter().enumerate() {
@@ -341,7 +406,12 @@ impl Simulator {
             self.min_uav2[i] = self.min_uav2[i].min(d2);
             let close = d2 < cd2;
             if close && !self.uav_close[i] {
-                self.events.push(Event { t, kind: EventKind::Collision, agent: Some(i), data: vec![-1.0, d2.sqrt()] });
+                self.events.push(Event {
+                    t,
+                    kind: EventKind::Collision,
+                    agent: Some(i),
+                    data: vec![-1.0, d2.sqrt()],
+                });
             }
             self.uav_close[i] = close;
         }
@@ -355,13 +425,22 @@ impl Simulator {
                     continue;
                 }
                 let d = self.cfg.obstacles[k].shape.distance(p);
-                let rec = if self.popup[k] { &mut self.min_popup[i] } else { &mut self.min_known[i] };
+                let rec = if self.popup[k] {
+                    &mut self.min_popup[i]
+                } else {
+                    &mut self.min_known[i]
+                };
                 if d < *rec {
                     *rec = d;
                 }
                 let inside = d == 0.0;
                 if inside && !self.in_obstacle[i * m + k] {
-                    self.events.push(Event { t, kind: EventKind::Collision, agent: Some(i), data: vec![k as f64] });
+                    self.events.push(Event {
+                        t,
+                        kind: EventKind::Collision,
+                        agent: Some(i),
+                        data: vec![k as f64],
+                    });
                 }
                 self.in_obstacle[i * m + k] = inside;
                 self.next_check[i * m + k] = self.travel[i] + (d - *rec).max(0.0);
@@ -373,7 +452,10 @@ impl Simulator {
         let t = self.time();
         let n = self.ids.len();
         let inv = 1.0 / n.max(1) as f64;
-        self.sgc = [self.xs.iter().sum::<f64>() * inv, self.ys.iter().sum::<f64>() * inv];
+        self.sgc = [
+            self.xs.iter().sum::<f64>() * inv,
+            self.ys.iter().sum::<f64>() * inv,
+        ];
         if self.cfg.model == Model::Kinematic {
             self.cmd = self.cfg.guidance.command(t, self.sgc, [0.0, 0.0]);
             for (a, &i) in self.ids.iter().enumerate() {
@@ -384,17 +466,31 @@ impl Simulator {
             }
             return Ok(());
         }
-        let vsgc = [self.vx.iter().sum::<f64>() * inv, self.vy.iter().sum::<f64>() * inv];
+        let vsgc = [
+            self.vx.iter().sum::<f64>() * inv,
+            self.vy.iter().sum::<f64>() * inv,
+        ];
         self.cmd = self.cfg.guidance.command(t, self.sgc, vsgc);
         let c = self.cfg.controller;
         let f_bar = self.cfg.uncertainty.bound();
         let mut j_bar = 0.0;
         let vc = self.cmd.v;
         if c.feeds_forward() {
-            self.pot.gradient_rate_into(&self.xs, &self.ys, &self.vx, &self.vy, &mut self.fx, &mut self.fy);
+            self.pot.gradient_rate_into(
+                &self.xs,
+                &self.ys,
+                &self.vx,
+                &self.vy,
+                &mut self.fx,
+                &mut self.fy,
+            );
             if !self.field.is_empty() {
                 for a in 0..n {
-                    let r = self.field.gradient_rate([self.xs[a], self.ys[a]], [self.vx[a], self.vy[a]], FD_STEP);
+                    let r = self.field.gradient_rate(
+                        [self.xs[a], self.ys[a]],
+                        [self.vx[a], self.vy[a]],
+                        FD_STEP,
+                    );
                     self.fx[a] += r[0];
                     self.fy[a] += r[1];
                 }
@@ -403,9 +499,13 @@ impl Simulator {
             self.fx.iter_mut().for_each(|v| *v = 0.0);
             self.fy.iter_mut().for_each(|v| *v = 0.0);
             if matches!(c.gain, Gain::Paper) {
-                let alpha = (0..n).map(|a| self.gx[a].hypot(self.gy[a])).fold(0.0, f64::max);
+                let alpha = (0..n)
+                    .map(|a| self.gx[a].hypot(self.gy[a]))
+                    .fold(0.0, f64::max);
                 let k = *self.k_bound.get_or_insert_with(|| {
-                    let dv = (0..n).map(|a| (self.vx[a] - vc[0]).hypot(self.vy[a] - vc[1])).fold(0.0, f64::max);
+                    let dv = (0..n)
+                        .map(|a| (self.vx[a] - vc[0]).hypot(self.vy[a] - vc[1]))
+                        .fold(0.0, f64::max);
                     alpha + dv
                 });
                 let beta = self.pot.hessian_bound(&self.xs, &self.ys);
@@ -414,11 +514,27 @@ impl Simulator {
         }
         let u0 = c.u0(f_bar, j_bar);
         for (a, &i) in self.ids.iter().enumerate() {
-            let s = [self.vx[a] + self.gx[a] - vc[0], self.vy[a] + self.gy[a] - vc[1]];
-            let u = c.control(self.agents[i].psi, s, self.cmd.a, [self.fx[a], self.fy[a]], u0);
+            let s = [
+                self.vx[a] + self.gx[a] - vc[0],
+                self.vy[a] + self.gy[a] - vc[1],
+            ];
+            let u = c.control(
+                self.agents[i].psi,
+                s,
+                self.cmd.a,
+                [self.fx[a], self.fy[a]],
+                u0,
+            );
             let u = self.cfg.limits.saturate(u);
             if !(u[0].is_finite() && u[1].is_finite()) {
-                return Err(Error::Simulation { t, agent: i, what: format!("control is not finite (u = [{}, {}], s = [{}, {}])", u[0], u[1], s[0], s[1]) });
+                return Err(Error::Simulation {
+                    t,
+                    agent: i,
+                    what: format!(
+                        "control is not finite (u = [{}, {}], s = [{}, {}])",
+                        u[0], u[1], s[0], s[1]
+                    ),
+                });
             }
             self.s[i] = s;
             self.u[i] = u;
@@ -434,7 +550,10 @@ impl Simulator {
         for (i, a) in self.agents.iter().enumerate() {
             r.positions.extend_from_slice(&[a.x, a.y]);
             r.velocities.extend_from_slice(&self.vel[i]);
-            let (sp, hd) = if self.cfg.model == Model::PointMass {
+            let (sp, hd) = if !self.active[i] {
+                // A failed UAV has stopped: speed 0, consistent with its zero velocity.
+                (0.0, a.psi)
+            } else if self.cfg.model == Model::PointMass {
                 (a.v, a.psi)
             } else {
                 let v = self.vel[i];
@@ -460,14 +579,23 @@ impl Simulator {
         self.observe();
         self.control()?;
         let due = self.k % self.cfg.record_every as u64 == 0;
-        let at_goal = self.cfg.goal.map(|g| hyp(g, self.sgc) <= self.cfg.goal_tolerance).unwrap_or(false);
+        let at_goal = self
+            .cfg
+            .goal
+            .map(|g| hyp(g, self.sgc) <= self.cfg.goal_tolerance)
+            .unwrap_or(false);
         let at_end = self.k >= self.n_steps;
         if due || at_goal || at_end {
             self.record();
         }
         if at_goal {
             let d = hyp(self.cfg.goal.unwrap_or([0.0; 2]), self.sgc);
-            self.events.push(Event { t, kind: EventKind::Goal, agent: None, data: vec![d] });
+            self.events.push(Event {
+                t,
+                kind: EventKind::Goal,
+                agent: None,
+                data: vec![d],
+            });
         }
         if at_goal || at_end || self.ids.is_empty() {
             self.done = true;
@@ -478,12 +606,30 @@ impl Simulator {
             Model::PointMass => {
                 for &i in &self.ids {
                     let before = [self.agents[i].x, self.agents[i].y];
-                    self.agents[i].step(self.u[i], t, dt, &self.cfg.limits, &self.cfg.uncertainty, self.cfg.phases[i], self.cfg.integrator);
+                    self.agents[i].step(
+                        self.u[i],
+                        t,
+                        dt,
+                        &self.cfg.limits,
+                        &self.cfg.uncertainty,
+                        self.cfg.phases[i],
+                        self.cfg.integrator,
+                    );
                     self.travel[i] += hyp(before, [self.agents[i].x, self.agents[i].y]);
                 }
             }
             Model::Kinematic => {
-                self.kin.step(&self.pot, &self.field, &self.cfg.guidance, self.cfg.integrator, t, dt, &mut self.xs, &mut self.ys, Some((&self.fx, &self.fy)));
+                self.kin.step(
+                    &self.pot,
+                    &self.field,
+                    &self.cfg.guidance,
+                    self.cfg.integrator,
+                    t,
+                    dt,
+                    &mut self.xs,
+                    &mut self.ys,
+                    Some((&self.fx, &self.fy)),
+                );
                 for (a, &i) in self.ids.iter().enumerate() {
                     let before = [self.agents[i].x, self.agents[i].y];
                     self.agents[i].x = self.xs[a];
@@ -496,7 +642,11 @@ impl Simulator {
             let a = &self.agents[i];
             for (name, v) in [("x", a.x), ("y", a.y), ("speed", a.v), ("heading", a.psi)] {
                 if !v.is_finite() {
-                    return Err(Error::Simulation { t: t + dt, agent: i, what: format!("{name} is not finite") });
+                    return Err(Error::Simulation {
+                        t: t + dt,
+                        agent: i,
+                        what: format!("{name} is not finite"),
+                    });
                 }
             }
         }

@@ -14,7 +14,6 @@ import math
 
 import numpy as np
 import pytest
-
 import swarmsmc as sw
 
 G = 32.174
@@ -140,7 +139,7 @@ def test_limits_hold_through_a_sharp_corner(speed):
 
 
 def test_recorded_controls_drive_the_point_mass_model():
-    """Recorded V and ψ advance by ∫(u1 − f1)dt and ∫(u2 − f2)/V dt of eq. (10) with f = A·sin(ωt+φ)."""
+    """Recorded V, ψ advance by ∫(u1 − f1)dt and ∫(u2 − f2)/V dt (eq. 10), f = A·sin(ωt+φ)."""
     A1, w1, p1, A2, w2, p2 = 3.0, 0.5, 0.3, 2.0, 0.7, 1.1
     sc = corner(
         600.0,
@@ -155,7 +154,8 @@ def test_recorded_controls_drive_the_point_mass_model():
     dt, t = 0.01, res.t
     assert np.allclose(np.diff(t), dt)
     V, psi, u = res.speeds, res.headings, res.controls
-    inner = (V[1:] < V_MAX - 1e-3) & (V[1:] > V_MIN + 1e-3) & (V[:-1] < V_MAX - 1e-3) & (V[:-1] > V_MIN + 1e-3)
+    free = (V < V_MAX - 1e-3) & (V > V_MIN + 1e-3)  # not pinned at a speed limit
+    inner = free[1:] & free[:-1]
     assert inner.mean() > 0.9
     int_f1 = -A1 / w1 * (np.cos(w1 * t[1:] + p1) - np.cos(w1 * t[:-1] + p1))
     dv_pred = u[:-1, :, 0] * dt - int_f1[:, None]
@@ -180,7 +180,7 @@ def test_recorded_controls_drive_the_point_mass_model():
 # the sliding surface, eq. (15)
 # ----------------------------------------------------------------------------------
 def test_sliding_surface_is_eq15_on_a_straight_path():
-    """Recorded s_i equals V_i(cos ψ, sin ψ) + ∇_i J_swarm − (v·t̂ + k·(p_ref − x_SGC)), with p_ref = v·t·t̂."""
+    """Recorded s_i is V_i(cos ψ, sin ψ) + ∇_i J − (v·t̂ + k·(p_ref − x_SGC)), p_ref = v·t·t̂."""
     goal = np.array([20000.0, 6000.0])
     v, k = 180.0, 0.2
     sc = straight(
@@ -236,7 +236,7 @@ def test_sliding_stays_in_the_boundary_layer(amplitude, phi):
 
 
 def test_boundary_layer_steady_state_matches_first_order_theory():
-    """Inside the layer ṡ = −(u0/φ)s − f, so |s_k| settles at A_k/√((u0/φ)² + ω_k²), u0 = ‖A‖ + ε."""
+    """In the layer ṡ = −(u0/φ)s − f, so |s_k| settles at A_k/√((u0/φ)² + ω_k²), u0 = ‖A‖ + ε."""
     A1, w1, A2, w2, eps = 4.0, 0.5, 2.0, 0.3, 20.0
     for phi in (2.0, 5.0):
         sc = straight(
@@ -279,7 +279,7 @@ def test_tracking_rms_on_a_straight_leg():
 
 
 def test_tracking_through_a_rounded_corner():
-    """Through a 90° corner of radius 1500 ft the SGC stays within 15 ft (RMS < 5 ft) of the reference."""
+    """Through a 90° corner of radius 1500 ft the SGC stays within 15 ft (RMS < 5 ft) of p_ref."""
     R = 1500.0
     res = sw.simulate(corner(R, duration=80.0))
     e = np.hypot(*(res.sgc - res.reference).T)
@@ -331,7 +331,9 @@ def test_tracking_reaches_its_goal_without_collision():
 # ----------------------------------------------------------------------------------
 def test_paper_gain_with_sign_chatters_and_equivalent_sat_does_not():
     """Total variation of u2 for gain='paper'+sign exceeds that of 'equivalent'+sat by ≥ 1000×."""
-    smooth = sw.simulate(straight(**{"controller.gain": "equivalent", "controller.switching": "sat"}))
+    smooth = sw.simulate(
+        straight(**{"controller.gain": "equivalent", "controller.switching": "sat"})
+    )
     chatter = sw.simulate(straight(**{"controller.gain": "paper", "controller.switching": "sign"}))
     tv_smooth = total_variation(smooth.controls[..., 1])
     tv_chatter = total_variation(chatter.controls[..., 1])
@@ -370,7 +372,9 @@ def _eventful():
     """A short run with a failure, a reshaped pop-up and a goal."""
     sc = straight(duration=120.0, goal=(12000.0, 0.0))
     d = sc.to_dict()
-    d["obstacle"] = [{"kind": "circle", "center": [6000.0, 300.0], "radius": 300.0, "appear_at": 5.0}]
+    d["obstacle"] = [
+        {"kind": "circle", "center": [6000.0, 300.0], "radius": 300.0, "appear_at": 5.0}
+    ]
     d["failure"] = [{"agent": 1, "at": 8.0}]
     return sw.Scenario.from_dict(d)
 
@@ -397,7 +401,9 @@ def test_result_save_load_round_trips(tmp_path):
 def _with_popup_off_the_first_leg():
     sc = sw.Scenario.builtin("tracking")
     d = sc.to_dict()
-    d["obstacle"].append({"kind": "circle", "center": [9000.0, 0.0], "radius": 300.0, "appear_at": 20.0})
+    d["obstacle"].append(
+        {"kind": "circle", "center": [9000.0, 0.0], "radius": 300.0, "appear_at": 20.0}
+    )
     return sw.Scenario.from_dict(d)
 
 
@@ -441,12 +447,13 @@ def test_min_distances_are_minima_over_every_step():
     # The sparse frames miss the closest approach somewhere: the minima are not theirs.
     assert any(np.any(m50[k] < sparse[k] - 1e-3) for k in sw.MinDistances.FIELDS)
     d = m1.to_dict()
-    assert set(d) == set(sw.MinDistances.FIELDS) and all(isinstance(v, np.ndarray) for v in d.values())
+    assert set(d) == set(sw.MinDistances.FIELDS)
+    assert all(isinstance(v, np.ndarray) for v in d.values())
     assert len(str(m1).splitlines()) >= sc.count + 1
 
 
 def test_min_distances_are_nan_without_such_obstacle():
-    """With no pop-up the pop-up column is NaN; with no obstacle at all both obstacle columns are."""
+    """With no pop-up the pop-up column is NaN; with no obstacle both obstacle columns are."""
     m = sw.simulate(sw.Scenario.builtin("tracking")).min_distances()
     assert np.all(np.isnan(m.popup)) and np.all(np.isfinite(m.known_obstacle))
     m = sw.simulate(straight(duration=5.0)).min_distances()
@@ -458,7 +465,7 @@ def test_min_distances_are_nan_without_such_obstacle():
 # failures
 # ----------------------------------------------------------------------------------
 def test_scheduled_failure_freezes_the_agent():
-    """[[failure]] agent=2 at=20 gives one 'failure' event and UAV 2 is frozen and out of the SGC after it."""
+    """[[failure]] agent=2 at=20: one 'failure' event, then UAV 2 is frozen and out of the SGC."""
     res = sw.simulate(straight(**{"failure": [{"agent": 2, "at": 20.0}]}))
     ev = [e for e in res.events if e.kind == "failure"]
     assert len(ev) == 1 and ev[0].agent == 2 and ev[0].t == pytest.approx(20.0, abs=0.011)
@@ -490,7 +497,7 @@ def test_recorded_speed_is_the_norm_of_the_recorded_velocity():
 
 
 def test_simulator_fail_takes_an_agent_out_now():
-    """Simulator.fail(3) at t = 10 s freezes UAV 3, logs a failure event, and rejects bad indices."""
+    """Simulator.fail(3) at t = 10 s freezes UAV 3, logs a failure event, rejects bad indices."""
     sim = sw.Simulator(straight())
     assert sim.step(1000) == 1000
     assert sim.time == pytest.approx(10.0)
@@ -502,7 +509,7 @@ def test_simulator_fail_takes_an_agent_out_now():
     after = np.asarray(sim.positions)
     assert np.array_equal(after[3], before[3])
     moved = np.hypot(*(after - before).T)
-    assert np.all(np.delete(moved, 3) > 900.0)  # 5 s at ≥ 100 ft/s... at ~200 ft/s
+    assert np.all(np.delete(moved, 3) > 900.0)  # 5 s at about 200 ft/s
     res = sim.result()
     ev = [e for e in res.events if e.kind == "failure"]
     assert len(ev) == 1 and ev[0].agent == 3 and ev[0].t == pytest.approx(10.0)
@@ -517,7 +524,7 @@ def test_simulator_fail_takes_an_agent_out_now():
 # pop-up threats, eqs. (34)-(36)
 # ----------------------------------------------------------------------------------
 def test_popup_oval_follows_eq36():
-    """At detection the oval has b = r, a = max(r, −max x_ort − ρ0) from the recorded UAVs, along the path."""
+    """At detection the oval is along the path, b = r, a = max(r, −max x_ort − ρ0) (eq. 36)."""
     res = sw.simulate(popup_on_path(True))
     ev = [e for e in res.events if e.kind == "popup"]
     assert len(ev) == 1 and ev[0].t == pytest.approx(10.0)
@@ -537,7 +544,7 @@ def test_popup_oval_follows_eq36():
 
 
 def test_popup_detect_range_triggers_when_the_leader_is_that_close():
-    """With detect_range = 2000 ft, the pop-up is detected at the first step some UAV is within 2000 ft."""
+    """With detect_range = 2000 ft, detection is at the first step a UAV is within 2000 ft."""
     res = sw.simulate(popup_on_path(True, **{"obstacle[0].detect_range": 2000.0}))
     ev = [e for e in res.events if e.kind == "popup"]
     assert len(ev) == 1
@@ -545,11 +552,12 @@ def test_popup_detect_range_triggers_when_the_leader_is_that_close():
     near = np.array([circle.distance(P).min() for P in res.positions])
     first = np.flatnonzero((near <= 2000.0) & (res.t >= 10.0 - 1e-9))[0]
     assert ev[0].t == pytest.approx(res.t[first])
-    assert ev[0].detail["semi_axes"][0] == pytest.approx(max(400.0, -(res.positions[first, :, 0] - 8000.0).max() - 400.0))
+    lead = (res.positions[first, :, 0] - 8000.0).max()
+    assert ev[0].detail["semi_axes"][0] == pytest.approx(max(400.0, -lead - 400.0))
 
 
 def test_popup_reshape_gives_more_clearance_than_the_circle():
-    """A pop-up square on the path: reshape=true clears it by > 40 ft in every seed; reshape=false by less."""
+    """A pop-up on the path: reshape=true clears it by > 40 ft for every seed; false by less."""
     clear = {True: [], False: []}
     for seed in range(6):
         for reshape in (True, False):

@@ -37,9 +37,24 @@ def convex_polygon(rng, n, center=(0.0, 0.0), R=800.0):
 HAND_MADE = {
     "L": [[0, 0], [300, 0], [300, 100], [100, 100], [100, 400], [0, 400]],
     "U": [[0, 0], [500, 0], [500, 400], [400, 400], [400, 100], [100, 100], [100, 400], [0, 400]],
-    "comb": [[0, 0], [700, 0], [700, 300], [600, 300], [600, 80], [500, 80], [500, 300],
-             [400, 300], [400, 80], [300, 80], [300, 300], [200, 300], [200, 80], [100, 80],
-             [100, 300], [0, 300]],
+    "comb": [
+        [0, 0],
+        [700, 0],
+        [700, 300],
+        [600, 300],
+        [600, 80],
+        [500, 80],
+        [500, 300],
+        [400, 300],
+        [400, 80],
+        [300, 80],
+        [300, 300],
+        [200, 300],
+        [200, 80],
+        [100, 80],
+        [100, 300],
+        [0, 300],
+    ],
     "arrow": [[0, 0], [400, 200], [0, 400], [120, 200]],
 }
 
@@ -232,8 +247,9 @@ def test_square_vertex_region_distance_is_euclidean():
 # ----------------------------------------------------------------------------------
 # circles
 # ----------------------------------------------------------------------------------
-@pytest.mark.parametrize("center,radius", [((0.0, 0.0), 1.0), ((1234.5, -678.0), 500.0),
-                                           ((-3e4, 4e4), 1500.0)])
+@pytest.mark.parametrize(
+    "center,radius", [((0.0, 0.0), 1.0), ((1234.5, -678.0), 500.0), ((-3e4, 4e4), 1500.0)]
+)
 def test_circle_analytic(center, radius):
     """Circle distance is max(|p-c|-r, 0); closest point c + r(p-c)/|p-c|; contains |p-c|<r."""
     rng = np.random.default_rng(int(radius))
@@ -317,9 +333,18 @@ def ellipse_queries(center, a, b, ang):
     """Near the centre, on both axes (inside and outside), far away and random points."""
     rng = np.random.default_rng(int(a + b))
     loc = [
-        (0.0, 0.0), (1e-3 * a, -2e-3 * b), (0.4 * a, 0.0), (0.8 * a, 0.0), (-0.97 * a, 0.0),
-        (1.3 * a, 0.0), (0.0, 0.5 * b), (0.0, -1.7 * b), (0.0, 0.9 * b), (20 * a, -15 * a),
-        (0.6 * a, 0.7 * b), (-1.1 * a, 0.9 * b),
+        (0.0, 0.0),
+        (1e-3 * a, -2e-3 * b),
+        (0.4 * a, 0.0),
+        (0.8 * a, 0.0),
+        (-0.97 * a, 0.0),
+        (1.3 * a, 0.0),
+        (0.0, 0.5 * b),
+        (0.0, -1.7 * b),
+        (0.0, 0.9 * b),
+        (20 * a, -15 * a),
+        (0.6 * a, 0.7 * b),
+        (-1.1 * a, 0.9 * b),
     ]
     loc += list(rng.uniform(-2.5 * max(a, b), 2.5 * max(a, b), size=(16, 2)))
     L = np.array(loc, float)
@@ -544,8 +569,10 @@ ELL_FAR = ((0.0, 0.0), (300.0, 100.0), 0.4)
     "shape,far",
     [
         (sw.Circle((0.0, 0.0), 100.0), lambda P: np.linalg.norm(P, axis=1) - 100.0),
-        (sw.Polygon(HAND_MADE["U"]),
-         lambda P: shapely.distance(SPolygon(HAND_MADE["U"]), shapely.points(P))),
+        (
+            sw.Polygon(HAND_MADE["U"]),
+            lambda P: shapely.distance(SPolygon(HAND_MADE["U"]), shapely.points(P)),
+        ),
         # lower bound: distance to the circumscribed circle of radius a
         (sw.Ellipse(*ELL_FAR), lambda P: np.linalg.norm(P, axis=1) - 300.0),
     ],
@@ -579,8 +606,9 @@ def test_khatib_zero_just_beyond_influence_of_ellipse():
     # and 0.9 rho0 out along the same normals it is not zero (convex: same nearest point)
     B = ellipse_xy(ctr, a, b, ang, th)
     u = (P - B) / np.linalg.norm(P - B, axis=1)[:, None]
-    E2, _ = sw.obstacle_potential(B + 0.9 * RHO0 * u, [sw.Ellipse(*ELL_FAR)], eta=ETA,
-                                  influence=RHO0)
+    E2, _ = sw.obstacle_potential(
+        B + 0.9 * RHO0 * u, [sw.Ellipse(*ELL_FAR)], eta=ETA, influence=RHO0
+    )
     assert np.allclose(E2, khatib_energy(0.9 * RHO0), rtol=1e-6)
 
 
@@ -653,7 +681,7 @@ def test_khatib_on_polygon_boundary_and_vertices_is_finite():
     # midpoint (unique normal) it leaves the closed polygon
     Q = P - 1e-3 * G / mag[:, None]
     assert not np.any(shapely.contains_xy(sp, Q[:, 0], Q[:, 1]))
-    Qm = Q[len(verts):]
+    Qm = Q[len(verts) :]
     assert not np.any(shapely.intersects_xy(sp, Qm[:, 0], Qm[:, 1]))
 
 
@@ -676,8 +704,15 @@ def test_khatib_inside_ellipse_is_finite_and_outward():
         assert abs(implicit(ctr, ax[0], ax[1], ang, (p + dref * ui)[None])[0] - 1.0) < 1e-5
 
 
-@pytest.mark.parametrize("axes,ang", [((3000.0, 1000.0), 0.5), ((400.0, 900.0), 0.3),
-                                       ((900.0, 400.0), -2.0), ((3000.0, 1000.0), 0.0)])
+@pytest.mark.parametrize(
+    "axes,ang",
+    [
+        ((3000.0, 1000.0), 0.5),
+        ((400.0, 900.0), 0.3),
+        ((900.0, 400.0), -2.0),
+        ((3000.0, 1000.0), 0.0),
+    ],
+)
 def test_khatib_inside_ellipse_on_its_axes_is_finite_and_outward(axes, ang):
     """Inside a (rotated) ellipse, on its major and minor axes, the push is finite and outward."""
     a, b = axes
@@ -710,12 +745,15 @@ def test_khatib_inside_ellipse_on_its_axes_is_finite_and_outward(axes, ang):
         (lambda: sw.Circle((0.0, np.inf), 5.0), r"finite|inf"),
         (lambda: sw.Polygon([[0, 0], [1, 0]]), r"3|three|vert"),
         (lambda: sw.Polygon([[0, 0], [1, 1], [1, 0], [0, 1]]), r"simple|intersect|cross"),
-        (lambda: sw.Polygon([[0, 0], [4, 4], [4, 0], [2, 3], [0, 4]]),
-         r"simple|intersect|cross"),
-        (lambda: sw.Polygon([[0, 0], [1, 1], [2, 2]]),
-         r"collinear|degenerate|area|overlap|fold|simple"),
-        (lambda: sw.Polygon([[0, 0], [1, 0], [2, 0], [3, 0]]),
-         r"collinear|degenerate|area|overlap|fold|simple"),
+        (lambda: sw.Polygon([[0, 0], [4, 4], [4, 0], [2, 3], [0, 4]]), r"simple|intersect|cross"),
+        (
+            lambda: sw.Polygon([[0, 0], [1, 1], [2, 2]]),
+            r"collinear|degenerate|area|overlap|fold|simple",
+        ),
+        (
+            lambda: sw.Polygon([[0, 0], [1, 0], [2, 0], [3, 0]]),
+            r"collinear|degenerate|area|overlap|fold|simple",
+        ),
         (lambda: sw.Polygon([[0, 0], [1, np.nan], [1, 1]]), r"finite|nan"),
         (lambda: sw.Ellipse((0.0, 0.0), (0.0, 1.0)), r"axis|axes"),
         (lambda: sw.Ellipse((0.0, 0.0), (10.0, 0.0)), r"axis|axes"),
@@ -775,8 +813,16 @@ def test_swarm_commanded_into_circle_never_enters(offset):
     c, r = np.array([2500.0, offset]), 500.0
     X0 = _swarm_start()
     pot = sw.SwarmPotential.with_spacing(150.0, c1=0.01, c3=2000.0)
-    traj = sw.aggregate(X0, pot, v_cmd=(60.0, 0.0), dt=0.02, steps=5000,
-                        obstacles=[sw.Circle(c, r)], eta=3e8, influence=400.0)
+    traj = sw.aggregate(
+        X0,
+        pot,
+        v_cmd=(60.0, 0.0),
+        dt=0.02,
+        steps=5000,
+        obstacles=[sw.Circle(c, r)],
+        eta=3e8,
+        influence=400.0,
+    )
     traj = np.asarray(getattr(traj, "positions", traj))
     assert traj.shape == (5001, 6, 2)
     assert np.all(np.isfinite(traj))
@@ -801,8 +847,9 @@ def test_swarm_commanded_into_other_obstacles_never_enters(which):
         sp = SPolygon(U)
         obs = sw.Polygon(U)
         inside = lambda X: shapely.intersects_xy(sp, X[:, 0], X[:, 1])  # noqa: E731
-    traj = sw.aggregate(X0, pot, v_cmd=(60.0, 0.0), dt=0.02, steps=5000, obstacles=[obs],
-                        eta=3e8, influence=400.0)
+    traj = sw.aggregate(
+        X0, pot, v_cmd=(60.0, 0.0), dt=0.02, steps=5000, obstacles=[obs], eta=3e8, influence=400.0
+    )
     traj = np.asarray(getattr(traj, "positions", traj))
     assert np.all(np.isfinite(traj))
     flat = traj.reshape(-1, 2)

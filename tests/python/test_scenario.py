@@ -9,13 +9,23 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
 import swarmsmc as sw
 
 DATA = Path(__file__).resolve().parents[1] / "data"
 BAD = sorted((DATA / "bad").glob("*.toml"))
 GOOD = sorted((DATA / "good").glob("*.toml"))
 BUILTINS = ["aggregation", "formation", "foraging", "tracking"]
+
+
+def _parses(path):
+    try:
+        tomllib.loads(path.read_text(encoding="utf-8"))
+    except tomllib.TOMLDecodeError:
+        return False
+    return True
+
+
+BAD_DICT = [p for p in BAD if _parses(p)]  # the same problems, as dicts
 
 
 def expectations(path):
@@ -175,13 +185,10 @@ def test_bad_file_names_the_file_and_the_key(path):
     assert "Traceback" not in msg and "panicked" not in msg
 
 
-@pytest.mark.parametrize("path", BAD, ids=[p.stem for p in BAD])
+@pytest.mark.parametrize("path", BAD_DICT, ids=[p.stem for p in BAD_DICT])
 def test_bad_dict_names_the_key(path):
-    """The same problem given as a dict to from_dict names the key path too (TOML errors aside)."""
-    try:
-        raw = tomllib.loads(path.read_text(encoding="utf-8"))
-    except tomllib.TOMLDecodeError:
-        pytest.skip("a TOML syntax error has no dict form")
+    """The same problem given as a dict to from_dict names the key path too."""
+    raw = tomllib.loads(path.read_text(encoding="utf-8"))
     with pytest.raises(sw.ScenarioError) as info:
         sw.Scenario.from_dict(raw, source="given.toml")
     msg = str(info.value)
@@ -233,7 +240,8 @@ def test_replace_indexed_key():
 def test_replace_a_whole_table_and_a_new_key():
     """replace() can set a table value and add a key the scenario did not give."""
     sc = sw.Scenario.load(DATA / "good" / "minimal.toml")
-    sc2 = sc.replace(**{"uncertainty.f1": {"amplitude": 2.0, "omega": 0.5}, "planner.turn_radius": 400.0})
+    f1 = {"amplitude": 2.0, "omega": 0.5}
+    sc2 = sc.replace(**{"uncertainty.f1": f1, "planner.turn_radius": 400.0})
     assert sc2["uncertainty.f1.amplitude"] == 2.0 and sc2["uncertainty.f1.omega"] == 0.5
     assert sc2["planner.turn_radius"] == 400.0
 

@@ -15,7 +15,11 @@ def _classes() -> dict[str, tuple[set[str], list[str]]]:
     out = {}
     for node in TREE.body:
         if isinstance(node, ast.ClassDef):
-            members = {n.name for n in node.body if isinstance(n, ast.FunctionDef) and not n.name.startswith("__")}
+            members = {
+                n.name
+                for n in node.body
+                if isinstance(n, ast.FunctionDef) and not n.name.startswith("__")
+            }
             bases = [b.id for b in node.bases if isinstance(b, ast.Name)]
             out[node.name] = (members, bases)
     return out

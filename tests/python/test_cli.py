@@ -1,0 +1,251 @@
+"""The `swarmsmc` command line of SPEC.md: list, run (Table 1, summary, npz, png, --set,
+exit codes 0/1/2), plan and bench, run as a subprocess through the installed script."""
+
+import os
+import re
+import subprocess
+import sys
+import tomllib
+from pathlib import Path
+
+import numpy as np
+import pytest
+import swarmsmc as sw
+
+DATA = Path(__file__).resolve().parents[1] / "data"
+SCRIPT = Path(sys.executable).with_name("swarmsmc")
+
+
+def cli(*args, cwd):
+    """Runs the installed `swarmsmc` script (or `python -m swarmsmc.cli`) in `cwd`."""
+    cmd = [str(SCRIPT)] if SCRIPT.exists() else [sys.executable, "-m", "swarmsmc.cli"]
+    env = dict(os.environ, MPLBACKEND="Agg", PYTHONIOENCODING="utf-8")
+    return subprocess.run(
+        [*cmd, *map(str, args)],
+        cwd=cwd,
+        env=env,
+        capture_output=True,
+        text=True,
+        encoding="utf-8",
+        timeout=120,
+    )
+
+
+def one_line_error(proc):
+    lines = [ln for ln in proc.stderr.splitlines() if ln.strip()]
+    assert len(lines) == 1, proc.stderr
+    assert "Traceback" not in proc.stderr and "panicked" not in proc.stderr
+    return lines[0]
+
+
+def table_rows(stdout):
+    """Rows `i  inter  known  popup` of the Table 1 print-out."""
+    rows = {}
+    for ln in stdout.splitlines():
+        m = re.match(r"^\s*(\d+)\s+(\S+)\s+(\S+)\s+(\S+)\s*$", ln)
+        if m:
+            rows[int(m.group(1))] = m.groups()[1:]
+    return rows
+
+
+@pytest.fixture(scope="module")
+def tracking_run(tmp_path_factory):
+    """One `swarmsmc run tracking --out DIR` shared by the checks on its outputs."""
+    cwd = tmp_path_factory.mktemp("run")
+    proc = cli("run", "tracking", "--out", "res", cwd=cwd)
+    return proc, cwd / "res"
+
+
+def test_list_names_the_builtins(tmp_path):
+    """`swarmsmc list` exits 0 and lists every built-in, one per line."""
+    proc = cli("list", cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    first = [ln.split()[0] for ln in proc.stdout.splitlines() if ln.strip()]
+    for name in ("aggregation", "formation", "foraging", "tracking"):
+        assert name in first
+    assert set(first) == set(sw.Scenario.builtins())
+
+
+def test_run_exits_zero_and_prints_table_and_summary(tracking_run):
+    """`swarmsmc run tracking` exits 0 and prints Table 1 (one row per UAV) and a summary."""
+    proc, out = tracking_run
+    assert proc.returncode == 0, proc.stderr
+    header = [ln for ln in proc.stdout.splitlines() if "inter-UAV" in ln]
+    assert len(header) == 1
+    assert "known obstacle" in header[0] and "pop-up" in header[0]
+    rows = table_rows(proc.stdout)
+    assert sorted(rows) == [1, 2, 3, 4, 5, 6]
+    # The printed table is the saved run's Table 1.
+    res = sw.Result.load(out / "trajectory.npz")
+    m = res.min_distances()
+    for i, (inter, known, _popup) in rows.items():
+        assert float(inter) == pytest.approx(m.inter_uav[i - 1], abs=0.006)
+        assert float(known) == pytest.approx(m.known_obstacle[i - 1], abs=0.006)
+    assert "goal" in proc.stdout and "collision" in proc.stdout
+    assert "Traceback" not in proc.stderr
+
+
+def test_run_writes_the_trajectory_npz(tracking_run):
+    """The run writes DIR/trajectory.npz, a Result that reached the tracking goal."""
+    proc, out = tracking_run
+    assert proc.returncode == 0, proc.stderr
+    res = sw.Result.load(out / "trajectory.npz")
+    assert res.scenario["name"] == "tracking"
+    sc = sw.Scenario.builtin("tracking")
+    n = sc.count
+    assert res.positions.ndim == 3 and res.positions.shape[1:] == (n, 2)
+    assert res.controls.shape == res.positions.shape
+    goal = np.asarray(sc["mission.goal"])
+    assert np.hypot(*(res.sgc[-1] - goal)) <= sc["mission.goal_tolerance"]
+    assert not res.collisions
+
+
+def test_run_writes_a_real_png(tracking_run):
+    """DIR/trajectory.png is an image at least 800 px wide that is not blank."""
+    import matplotlib.image as mpimg
+
+    proc, out = tracking_run
+    assert proc.returncode == 0, proc.stderr
+    img = mpimg.imread(out / "trajectory.png")
+    assert img.ndim == 3 and img.shape[1] >= 800 and img.shape[0] >= 400
+    rgb = img[..., :3]
+    bg = np.median(rgb.reshape(-1, 3), axis=0)
+    differs = np.abs(rgb - bg).max(axis=2) > 0.1
+    assert differs.mean() > 0.01  # lines, markers, text: not a blank canvas
+    assert rgb.std() > 0.01
+
+
+def test_set_override_is_applied_and_stored(tmp_path):
+    """`--set controller.boundary_layer=2.0 --set sim.seed=7` reaches the run (stored scenario)."""
+    proc = cli(
+        "run", "tracking", "--out", "o", "--no-plot",
+        "--set", "controller.boundary_layer=2.0", "--set", "sim.seed=7",
+        cwd=tmp_path,
+    )  # fmt: skip
+    assert proc.returncode == 0, proc.stderr
+    res = sw.Result.load(tmp_path / "o" / "trajectory.npz")
+    assert res.scenario["controller"]["boundary_layer"] == 2.0
+    assert res.scenario["sim"]["seed"] == 7
+    sc = sw.Scenario.from_dict(res.scenario)
+    assert sc == sw.Scenario.builtin("tracking").replace(
+        **{"controller.boundary_layer": 2.0, "sim.seed": 7}
+    )
+    # Seed 7 spawns differently from the default seed.
+    assert not np.allclose(res.positions[0], sw.Scenario.builtin("tracking").initial_positions())
+    assert np.allclose(res.positions[0], sc.initial_positions())
+    assert not (tmp_path / "o" / "trajectory.png").exists()  # --no-plot
+
+
+def test_run_a_scenario_file(tmp_path):
+    """`swarmsmc run FILE.toml` runs the file (a good one from tests/data/good)."""
+    src = DATA / "good" / "minimal.toml"
+    proc = cli("run", src, "--out", "o", "--no-plot", "--set", "sim.duration=5.0", cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    res = sw.Result.load(tmp_path / "o" / "trajectory.npz")
+    assert res.t[-1] == pytest.approx(5.0)
+    assert res.positions.shape[1] == tomllib.loads(src.read_text("utf-8"))["swarm"]["count"]
+
+
+@pytest.mark.parametrize(
+    "name",
+    [
+        "negative_radius",
+        "zero_dt",
+        "misspelt_nested_key",
+        "failure_agent_out_of_range",
+        "toml_syntax_error",
+    ],
+)
+def test_bad_file_exits_2_with_one_line(tmp_path, name):
+    """A malformed file: exit 2, one stderr line naming the file and the key, no traceback."""
+    src = DATA / "bad" / f"{name}.toml"
+    proc = cli("run", src, "--out", "o", cwd=tmp_path)
+    assert proc.returncode == 2, (proc.returncode, proc.stderr)
+    line = one_line_error(proc)
+    assert src.name in line
+    expect = [
+        ln.split(":", 1)[1].strip()
+        for ln in src.read_text("utf-8").splitlines()
+        if ln.startswith("# expect:")
+    ]
+    for w in expect:
+        assert w in line, line
+    assert not (tmp_path / "o" / "trajectory.npz").exists()
+
+
+@pytest.mark.parametrize(
+    ("args", "expect"),
+    [
+        (["--set", "controller.boundary_layer=-2"], "controller.boundary_layer"),
+        (["--set", "sim.integrator=rk45"], "sim.integrator"),
+        (["--set", "controller.boundary_layer"], "controller.boundary_layer"),
+        (["--set", "obstacle[7].radius=5"], "obstacle[7]"),
+    ],
+)
+def test_bad_override_exits_2(tmp_path, args, expect):
+    """A bad --set gives exit 2 and one stderr line naming the key."""
+    proc = cli("run", "tracking", "--out", "o", "--no-plot", *args, cwd=tmp_path)
+    assert proc.returncode == 2, (proc.returncode, proc.stderr)
+    assert expect in one_line_error(proc)
+
+
+def test_unknown_scenario_exits_2(tmp_path):
+    """An unknown built-in name gives exit 2 and one line naming it."""
+    proc = cli("run", "no-such-scenario", "--out", "o", cwd=tmp_path)
+    assert proc.returncode == 2
+    assert "no-such-scenario" in one_line_error(proc)
+
+
+def test_collision_exits_1(tmp_path):
+    """A run with a collision (a known obstacle with a negligible η across the path) exits 1."""
+    toml = """
+name = "crash"
+[sim]
+dt = 0.01
+duration = 30.0
+[swarm]
+count = 6
+spawn = { center = [0.0, 0.0], radius = 150.0 }
+[mission]
+start = [0.0, 0.0]
+waypoints = [[2500.0, 0.0]]
+goal = [5000.0, 0.0]
+[[obstacle]]
+kind = "circle"
+center = [3000.0, 0.0]
+radius = 500.0
+eta = 1.0
+influence = 10.0
+"""
+    (tmp_path / "crash.toml").write_text(toml, encoding="utf-8")
+    proc = cli("run", "crash.toml", "--out", "o", "--no-plot", cwd=tmp_path)
+    assert proc.returncode == 1, (proc.returncode, proc.stderr)
+    res = sw.Result.load(tmp_path / "o" / "trajectory.npz")
+    assert res.collisions
+    assert np.nanmin(res.min_distances().known_obstacle) == 0.0
+    assert "Traceback" not in proc.stderr
+
+
+def test_plan_tracking(tmp_path):
+    """`swarmsmc plan tracking` exits 0 and prints the start, the given waypoints and the goal."""
+    proc = cli("plan", "tracking", "--out", "p", cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    sc = sw.Scenario.builtin("tracking")
+    pts = [sc["mission.start"], *sc["mission.waypoints"], sc["mission.goal"]]
+    nums = [
+        [float(x) for x in ln.split()[1:3]]
+        for ln in proc.stdout.splitlines()
+        if re.match(r"^\s*\d+\s+-?[\d.]+\s+-?[\d.]+\s*$", ln)
+    ]
+    assert np.allclose(nums, pts)
+    assert (tmp_path / "p" / "plan.png").exists()
+
+
+def test_bench_small_sizes(tmp_path):
+    """`swarmsmc bench --sizes 6 100` exits 0 with one timing row per size."""
+    proc = cli("bench", "--sizes", "6", "100", cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    rows = [ln.split() for ln in proc.stdout.splitlines() if re.match(r"^\s*\d+\s", ln)]
+    assert [int(r[0]) for r in rows] == [6, 100]
+    for r in rows:
+        assert all(float(x) > 0 for x in r[1:])
