@@ -141,6 +141,14 @@ def cmd_bench(a) -> int:
     return 0
 
 
+def cmd_reproduce(a) -> int:
+    from .reproduce import reproduce
+
+    report = reproduce(a.out, progress=sys.stderr.isatty())
+    print(f"wrote {report}")
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(
         prog="swarmsmc", description="UAV swarm control with potential functions and sliding modes"
@@ -157,6 +165,8 @@ def main(argv: list[str] | None = None) -> int:
     pl.add_argument("--out", default="out")
     pl.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
     pl.add_argument("--no-plot", action="store_true")
+    rp = sub.add_parser("reproduce", help="regenerate the figures and tables of the paper's §5")
+    rp.add_argument("--out", default="reproduce")
     sub.add_parser("list", help="list the built-in scenarios")
     b = sub.add_parser("bench", help="time the core gradient for a range of swarm sizes")
     b.add_argument("--sizes", type=int, nargs="+", default=[6, 100, 1000, 4000])
@@ -165,7 +175,13 @@ def main(argv: list[str] | None = None) -> int:
         p.print_help()
         return 2
     try:
-        return {"run": cmd_run, "plan": cmd_plan, "list": cmd_list, "bench": cmd_bench}[a.cmd](a)
+        return {
+            "run": cmd_run,
+            "plan": cmd_plan,
+            "list": cmd_list,
+            "bench": cmd_bench,
+            "reproduce": cmd_reproduce,
+        }[a.cmd](a)
     except ScenarioError as e:
         print(f"swarmsmc: error: {e}", file=sys.stderr)
         return 2

@@ -1,4 +1,4 @@
-"""Reference-path planning: a Voronoi roadmap, A*, greedy shortcuts and rounded corners.
+"""Reference-path planning: a Voronoi roadmap, A*, shortcuts and rounded corners.
 
 The planner follows Krozel & Andrisani (NOTES.md, "Reference trajectory"):
 
@@ -8,25 +8,34 @@ The planner follows Krozel & Andrisani (NOTES.md, "Reference trajectory"):
    farthest apart.
 2. Finite edges with both ends inside the bounds are kept when the whole segment keeps
    ``clearance`` from every hard obstacle. The start and the goal are joined to the
-   nearest graph nodes they can see with the same clearance.
-3. A* (Euclidean heuristic, admissible) finds the cheapest node sequence. Soft areas
-   (radar danger areas) are avoided with ``clearance`` when that is possible at all;
-   otherwise the search runs again on edges that may cross them, with cost
-   ``length + danger_penalty * length_within_clearance_of_a_soft_area``.
-4. The node sequence is shortcut greedily (from each kept node, the farthest later node
-   reachable by a straight segment that keeps the clearance), and the corners are
-   rounded into arcs with :func:`swarmsmc.round_path`.
+   nearest (up to 8) graph nodes they can see with the same clearance, and to each
+   other when they see each other.
+3. A* (heapq, Euclidean heuristic, admissible) finds the cheapest node sequence. Soft
+   areas (radar danger areas) are avoided with ``clearance`` when that is possible at
+   all; otherwise the search runs again on edges that may cross them, with cost
+   ``length + danger_penalty * (length within clearance of a soft area)``.
+4. Shortcuts: the A* polyline gets points every ~``clearance`` (at most ~300 of them;
+   a chain of more than 150 nodes is first thinned greedily, farthest visible node
+   first), and the best subsequence of those points whose straight segments keep the
+   clearance (from the hard obstacles, and from the soft areas when they were avoided)
+   is found by dynamic programming. Shortcuts are chords of the A* polyline, so the
+   result is never longer than it.
+5. The corners are rounded into arcs with :func:`swarmsmc.round_path`.
 
-Clearance checks are exact up to a small tolerance (``1e-3 * clearance``): every
-segment is bisected and each piece is certified with the shapes' batched, exact
-``distance`` queries and the 1-Lipschitz property of a distance function.
+Clearance checks on segments are exact for circles and polygons, conservative for
+ellipses (a circumscribed polygon, at most ``1e-2 * clearance`` too strict); near a
+relaxed start or goal (below) and for other shapes, segments are bisected and each piece
+is certified with the shape's batched ``distance`` and the 1-Lipschitz property of a
+distance. The tolerance is ``1e-3 * clearance``.
 
 Rounded corners cut inside the polyline's corners. After rounding, the path is sampled
-densely and must keep at least ``0.9 * clearance`` (from the hard obstacles, and from the
-soft areas when they were avoided). When it does not, the shortcut is redone with a
-larger clearance (1.1, 1.25, 1.5 times); as a last resort the offending corners get a
-smaller arc (down to the polyline itself, which keeps the full clearance), so the arc
-radius at such a corner can be below ``turn_radius``.
+densely and must keep at least ``0.9 * clearance`` (:data:`ROUNDED_CLEARANCE_FACTOR`;
+from the hard obstacles, and from the soft areas when they were avoided). When it does
+not, the candidates are: the shortcut redone with 1.1, 1.25 or 1.5 times the clearance
+(when that passes), and the original with its offending corners' arcs halved until it
+passes (in the limit the polyline, which keeps the full clearance). The one with the
+largest smallest arc radius wins, then the shorter; so an arc can end up tighter than
+``turn_radius`` where the geometry leaves no room.
 
 Start and goal: a start (goal) that lies outside every hard obstacle but closer than
 ``clearance`` to some of them is allowed. Within ``2 * clearance`` of it, the clearance
@@ -56,6 +65,7 @@ ROUNDED_CLEARANCE_FACTOR = 0.9
 _ESCALATION = (1.0, 1.1, 1.25, 1.5)
 _K_NEAREST = 8
 _MAX_TIGHTEN = 40
+_MAX_DP_NODES = 150
 
 
 class PlanningError(ScenarioError):
@@ -225,7 +235,7 @@ def _bounds_samples(lo: np.ndarray, hi: np.ndarray, spacing: float) -> np.ndarra
     corners = np.array([[lo[0], lo[1]], [hi[0], lo[1]], [hi[0], hi[1]], [lo[0], hi[1]]])
     out = []
     for a, b in zip(corners, np.roll(corners, -1, axis=0), strict=True):
-        n = max(1, math.ceil(math.hypot(*(b - a)) / spacing))
+        n = max(8, math.ceil(math.hypot(*(b - a)) / spacing))
         out.append(a + (np.arange(n) / n)[:, None] * (b - a))
     return np.vstack(out)
 
@@ -257,9 +267,10 @@ class _Geometry:
             self.edges = np.asarray(shape.vertices, dtype=float)
         elif isinstance(shape, Ellipse):
             # A circumscribed polygon contains the ellipse, so its distance is a lower
-            # bound of the ellipse's, short by at most a * (1 / cos(pi / n) - 1) <= tol.
+            # bound of the ellipse's, short by at most a * (1 / cos(pi / n) - 1) <= 10 tol
+            # (a check slightly stricter than needed, never looser).
             (cx, cy), (a, b), phi = shape.center, shape.semi_axes, shape.angle
-            n = int(np.clip(math.ceil(math.pi * math.sqrt(max(a, b) / (2.0 * tol))), 32, 720))
+            n = int(np.clip(math.ceil(math.pi * math.sqrt(max(a, b) / (20.0 * tol))), 24, 360))
             t = 2.0 * math.pi * np.arange(n) / n
             k = 1.0 / math.cos(math.pi / n)
             x, y = k * a * np.cos(t), k * b * np.sin(t)
@@ -387,7 +398,7 @@ def _segments_clear(
 
     Per shape: segments whose distance to the shape's bounding disc already exceeds the
     requirement pass; circles and polygons get their exact segment distance, ellipses
-    that of a circumscribed polygon (a lower bound, within ``tol``); pieces that come
+    that of a circumscribed polygon (a lower bound, within ``10 * tol``); pieces that come
     near a relaxed start or goal zone, and other shapes, are bisected with the shape's
     batched ``distance`` (:func:`_bisect_clear`).
     """
@@ -746,15 +757,14 @@ def plan_route(
         local[vid] = np.arange(2, 2 + len(vid))
         edges = [local[er]]
         costs = [cost]
-        tree = cKDTree(nodes[2:]) if len(vid) else None
         linked = []
         for k, p in ((0, s), (1, g)):
             got = np.zeros(0, dtype=np.int64)
-            if tree is not None:
+            if len(vid):
                 order = np.argsort(np.hypot(*(nodes[2:] - p).T), kind="stable") + 2
                 lo_k = 0
                 step = 4 * _K_NEAREST
-                while lo_k < len(order) and got.size < _K_NEAREST:
+                while lo_k < len(order):
                     cand = order[lo_k : lo_k + step]
                     ok = _segments_clear(np.repeat(p[None], len(cand), 0), nodes[cand], cons, tol)
                     got = np.concatenate([got, cand[ok]])[:_K_NEAREST]
@@ -801,7 +811,31 @@ def plan_route(
     # The A* polyline, with points every ~clearance along its edges, so shortcuts can
     # leave and join it anywhere, not only at graph nodes.
     nodes_pp = nodes[gpath_a]
-    step_pp = max(c, float(np.hypot(*np.diff(nodes_pp, axis=0).T).sum()) / 400.0)
+    if len(nodes_pp) > _MAX_DP_NODES:
+        # A long node chain: thin it greedily first (farthest node reachable by a
+        # segment that keeps the clearance and, when crossing soft areas, costs less).
+        keep_i = [0]
+        i = 0
+        gp = gval[gpath_a]
+        m = len(nodes_pp)
+        while i < m - 1:
+            js = np.arange(m - 1, i + 1, -1)
+            j = i + 1
+            if js.size:
+                a = np.repeat(nodes_pp[i][None], js.size, 0)
+                ok = _segments_clear(a, nodes_pp[js], result[5], tol)
+                if not avoid and ok.any():
+                    q = np.flatnonzero(ok)
+                    sl = np.hypot(*(nodes_pp[js[q]] - nodes_pp[i]).T)
+                    sl = sl + pen * _zone_lengths(a[q], nodes_pp[js[q]], soft_g, c, c / 50.0)
+                    ok[q] = sl <= gp[js[q]] - gp[i] + 1e-9 * (1.0 + gp[-1])
+                hit = np.flatnonzero(ok)
+                if hit.size:
+                    j = int(js[hit[0]])
+            keep_i.append(j)
+            i = j
+        nodes_pp = nodes_pp[keep_i]
+    step_pp = max(c, float(np.hypot(*np.diff(nodes_pp, axis=0).T).sum()) / 300.0)
     dense_pp = [nodes_pp[:1]]
     for a, b in zip(nodes_pp[:-1], nodes_pp[1:], strict=True):
         k = max(1, math.ceil(math.hypot(*(b - a)) / step_pp))

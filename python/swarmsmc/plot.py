@@ -140,6 +140,7 @@ def zoom(
 ):
     """A close-up of the tracks around `center` (Figs 9 to 12)."""
     ax = trajectories(result, ax=ax, scenario=scenario, legend=False)
+    ax.set_aspect("equal", adjustable="box")
     cx, cy = center
     ax.set_xlim(cx - half_width, cx + half_width)
     ax.set_ylim(cy - half_width, cy + half_width)

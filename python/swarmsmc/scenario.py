@@ -76,6 +76,14 @@ def _failure_fields(item: Mapping, path: str) -> dict[str, Any]:
     return {"agent": Num(integer=True, ge=0), "at": Num(ge=0)}
 
 
+def _zoom_fields(item: Mapping, path: str) -> dict[str, Any]:
+    return {
+        "name": Str(),
+        "center": Point(),
+        "half_width": Num(default=3000.0, gt=0),
+    }
+
+
 _F = {
     "amplitude": Num(default=0.1, ge=0, doc="A_k, ft/s²"),
     "omega": Num(default=0.2, doc="ω_k, rad/s"),
@@ -142,6 +150,7 @@ SCHEMA: dict[str, Any] = {
             "goal_tolerance": Num(default=500.0, gt=0),
             "waypoints": Points(default=None),
             "tracking_gain": Num(default=0.1, ge=0, doc="k of the SGC law, 1/s"),
+            "max_correction": Num(default=50.0, gt=0, doc="cap on ‖k·(p_ref − x_SGC)‖, ft/s"),
             "v_cmd": Point(default=None, doc="kinematic runs: constant command"),
         },
         optional=True,
@@ -157,6 +166,8 @@ SCHEMA: dict[str, Any] = {
     ),
     "obstacle": TableList(_obstacle_fields),
     "failure": TableList(_failure_fields),
+    # Extension: named close-ups for the plots (Figs 9 to 12), e.g. a narrow passage.
+    "zoom": TableList(_zoom_fields),
 }
 
 

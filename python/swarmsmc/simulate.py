@@ -84,6 +84,7 @@ def build(sc: Scenario) -> tuple[dict[str, Any], dict[str, Any]]:
             "turn_radius": d["planner"]["turn_radius"],
             "speed": m["speed"],
             "gain": m["tracking_gain"],
+            "max_correction": m["max_correction"],
         }
         goal = m["goal"]
     elif m is not None and m["goal"] is not None:

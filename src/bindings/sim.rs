@@ -197,6 +197,7 @@ fn parse_config(d: &Bound<'_, PyDict>) -> PyResult<SimConfig> {
                 path,
                 speed: get_f64(g, "speed")?,
                 gain: get_f64(g, "gain")?,
+                max_correction: get_f64(g, "max_correction")?,
             }
         }
         s => return Err(invalid("guidance.kind", format!("unknown guidance {s:?}"))),

@@ -35,8 +35,10 @@ pub enum Guidance {
         gain: f64,
     },
     /// Track a path: a virtual target moves along it at `speed`;
-    /// `ẋ_cmd = v·t̂ + k·(p_ref − x_SGC)` and `ẍ_cmd = v²·κ·n̂ + k·(v·t̂ − ẋ_SGC)`, its
-    /// exact derivative. After the end, the target waits there.
+    /// `ẋ_cmd = v·t̂ + sat_c(k·(p_ref − x_SGC))` and `ẍ_cmd` its exact derivative,
+    /// `v²·κ·n̂ + k·(v·t̂ − ẋ_SGC)` while the correction is below `max_correction` = c.
+    /// The cap keeps a swarm that fell behind (around a pop-up, say) from being
+    /// dragged faster than the vehicles can fly. After the end, the target waits there.
     Path {
         /// The rounded reference path.
         path: RoundedPath,
@@ -44,7 +46,22 @@ pub enum Guidance {
         speed: f64,
         /// Gain k, 1/s.
         gain: f64,
+        /// Largest correction speed ‖k·(p_ref − x_SGC)‖, ft/s.
+        max_correction: f64,
     },
+}
+
+/// `c = sat_m(k·e)` and its time derivative for `ė`: `k·ė` inside the cap, else
+/// `m·(I − ê·êᵀ)·ė/‖e‖`.
+fn saturated(k: f64, e: P2, ed: P2, m: f64) -> (P2, P2) {
+    let l = e[0].hypot(e[1]);
+    if k * l <= m || l == 0.0 {
+        return ([k * e[0], k * e[1]], [k * ed[0], k * ed[1]]);
+    }
+    let u = [e[0] / l, e[1] / l];
+    let dot = u[0] * ed[0] + u[1] * ed[1];
+    let g = m / l;
+    ([m * u[0], m * u[1]], [g * (ed[0] - dot * u[0]), g * (ed[1] - dot * u[1])])
 }
 
 impl Guidance {
@@ -80,7 +97,7 @@ impl Guidance {
                     }
                 }
             }
-            Guidance::Path { path, speed, gain } => {
+            Guidance::Path { path, speed, gain, max_correction } => {
                 let s = speed * t;
                 let moving = s < path.length();
                 let pp = path.eval(s);
@@ -92,14 +109,10 @@ impl Guidance {
                 } else {
                     ([0.0, 0.0], [0.0, 0.0])
                 };
-                Command {
-                    p_ref: pp.p,
-                    v: [
-                        vf[0] + gain * (pp.p[0] - x[0]),
-                        vf[1] + gain * (pp.p[1] - x[1]),
-                    ],
-                    a: [af[0] + gain * (vf[0] - v[0]), af[1] + gain * (vf[1] - v[1])],
-                }
+                let e = [pp.p[0] - x[0], pp.p[1] - x[1]];
+                let ed = [vf[0] - v[0], vf[1] - v[1]];
+                let (c, cd) = saturated(*gain, e, ed, *max_correction);
+                Command { p_ref: pp.p, v: [vf[0] + c[0], vf[1] + c[1]], a: [af[0] + cd[0], af[1] + cd[1]] }
             }
         }
     }
@@ -129,15 +142,12 @@ mod tests {
     #[test]
     fn path_command_derivative_matches_finite_difference() {
         let path = RoundedPath::new(&[[0.0, 0.0], [2000.0, 0.0], [2000.0, 2000.0]], 500.0).unwrap();
-        let g = Guidance::Path {
-            path,
-            speed: 200.0,
-            gain: 0.1,
-        };
-        // An SGC moving on a straight line; compare d/dt of ẋ_cmd with ẍ_cmd.
+        let g = Guidance::Path { path, speed: 200.0, gain: 0.1, max_correction: 50.0 };
+        // An SGC moving on a straight line; compare d/dt of ẋ_cmd with ẍ_cmd. At the
+        // late times the SGC is far from the target, so the correction is capped.
         let x = |t: f64| [30.0 + 190.0 * t, -20.0 + 15.0 * t];
         let v = [190.0, 15.0];
-        for t in [2.0, 9.0, 11.0, 30.0] {
+        for t in [2.0, 9.0, 11.0, 30.0, 60.0] {
             let h = 1e-5;
             let cp = g.command(t + h, x(t + h), v);
             let cm = g.command(t - h, x(t - h), v);

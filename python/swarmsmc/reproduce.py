@@ -1,0 +1,193 @@
+"""``swarmsmc reproduce``: every figure and table of the paper's §5, side by side with
+the paper's numbers, written to ``DIR/report.md``."""
+
+from __future__ import annotations
+
+import math
+import time
+from pathlib import Path
+
+import numpy as np
+
+from . import _core, plot
+from .result import Result
+from .scenario import Scenario
+from .simulate import simulate
+
+# Table 1 of the paper (ft), at δ = 100 ft.
+PAPER_TABLE1 = {
+    "inter_uav": [51.23, 32.97, 51.23, 44.74, 55.13, 32.97],
+    "known_obstacle": [74.28, 80.48, 66.91, 49.39, 39.47, 45.25],
+    "popup": [79.49, 65.20, 28.42, 96.71, 38.39, 58.39],
+}
+
+
+def _pairs(P: np.ndarray) -> np.ndarray:
+    d = np.hypot(*(P[:, None] - P[None]).transpose(2, 0, 1))
+    return d[np.triu_indices(len(P), 1)]
+
+
+def _fig(name: str, out: Path) -> Path:
+    return out / f"{name}.png"
+
+
+def _trajectory_figure(res: Result, sc: Scenario, path: Path, title: str) -> None:
+    plt = plot._plt()
+    fig, ax = plt.subplots(figsize=(9, 8), dpi=110)
+    plot.trajectories(res, ax=ax, scenario=sc)
+    ax.set_title(title, fontsize=10)
+    plot.save(fig, path)
+
+
+def reproduce(out: str | Path = "reproduce", progress: bool = False) -> Path:
+    """Runs the built-in scenarios, writes the figures and ``report.md``; returns its path."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    lines: list[str] = ["# swarmsmc: reproduction of §5", ""]
+    t_all = time.perf_counter()
+
+    # Fig. 4a: aggregation.
+    sc = Scenario.builtin("aggregation")
+    res = simulate(sc)
+    _trajectory_figure(res, sc, _fig("fig4a_aggregation", out), "Fig. 4a: swarm aggregation")
+    pot = sc.potential()
+    d = pot.equilibrium_distance
+    pair_min = min(float(np.nanmin(res.min_distances().inter_uav)), math.inf)
+    drift = float(np.hypot(*(res.sgc[-1] - res.sgc[0])))
+    lines += [
+        "## Fig. 4a: aggregation",
+        "",
+        "| quantity | swarmsmc | paper |",
+        "|---|---|---|",
+        f"| δ = sqrt(c3·ln(c2/c1)), c1 = 0.01, c2 = 20, c3 = 10⁴ | {d:.1f} ft | 273 ft (a rounding slip; eq. 7 gives 275.7) |",
+        f"| agents, collisions | {sc.count}, {len(res.collisions)} | 'without any collision' |",
+        f"| closest approach during the run | {pair_min:.1f} ft | — |",
+        f"| SGC drift (Theorem 1: stationary) | {drift:.2e} ft | 0 |",
+        "",
+        "![Fig. 4a](fig4a_aggregation.png)",
+        "",
+    ]
+
+    # Fig. 4b: formation.
+    sc = Scenario.builtin("formation")
+    res = simulate(sc)
+    _trajectory_figure(res, sc, _fig("fig4b_formation", out), "Fig. 4b: triangular formation")
+    D = np.asarray(sc["swarm.formation"])
+    err = np.abs(_pairs(res.positions[-1]) - D[np.triu_indices(len(D), 1)])
+    lines += [
+        "## Fig. 4b: formation",
+        "",
+        f"Six agents, δ_ij ∈ {{100, 100√3, 200}} ft. After {res.t[-1]:.0f} s the largest pair-distance "
+        f"error is {err.max():.2e} ft (mean {err.mean():.2e} ft); collisions: {len(res.collisions)}.",
+        "",
+        "![Fig. 4b](fig4b_formation.png)",
+        "",
+    ]
+
+    # Figs 5 and 6: potential field and foraging.
+    sc = Scenario.builtin("foraging")
+    plt = plot._plt()
+    fig, ax = plt.subplots(figsize=(9, 7), dpi=110)
+    plot.potential_field(sc, ax=ax)
+    plot.save(fig, _fig("fig5_potential", out))
+    res = simulate(sc)
+    _trajectory_figure(res, sc, _fig("fig6_foraging", out), "Fig. 6: foraging swarm")
+    m = res.min_distances()
+    lines += [
+        "## Figs 5 and 6: potential field, foraging swarm",
+        "",
+        f"The swarm {'reaches' if res.reached_goal else 'does not reach'} the goal"
+        f"{f' at t = {res.time_to_goal:.1f} s' if res.reached_goal else ''}; the closest approach to a threat "
+        f"is {np.nanmin(m.known_obstacle):.1f} ft, between UAVs {np.nanmin(m.inter_uav):.1f} ft; "
+        f"collisions: {len(res.collisions)}.",
+        "",
+        "![Fig. 5](fig5_potential.png) ![Fig. 6](fig6_foraging.png)",
+        "",
+    ]
+
+    # Fig. 7: tracking.
+    sc = Scenario.builtin("tracking")
+    res = simulate(sc)
+    _trajectory_figure(res, sc, _fig("fig7_tracking", out), "Fig. 7: reference tracking with SGC control")
+    axes = plot.time_series(res, g=sc.g)
+    plot.save(axes, _fig("fig7_time_series", out))
+    e = res.tracking_error()
+    lines += [
+        "## Fig. 7: reference tracking",
+        "",
+        f"Six UAVs at δ = 100 ft, f = 0.1·sin(0.2t), |u1| ≤ 1.5 G, |u2| ≤ 3 G, 100 ≤ V ≤ 300 ft/s. "
+        f"Goal at t = {res.time_to_goal or float('nan'):.1f} s; SGC tracking error RMS {res.tracking_rms():.1f} ft, "
+        f"max {e.max():.1f} ft; collisions: {len(res.collisions)}; "
+        f"max |u1| = {np.abs(res.controls[..., 0]).max() / sc.g:.2f} G, max |u2| = "
+        f"{np.abs(res.controls[..., 1]).max() / sc.g:.2f} G, V in [{res.speeds.min():.1f}, {res.speeds.max():.1f}] ft/s.",
+        "",
+        "![Fig. 7](fig7_tracking.png) ![time series](fig7_time_series.png)",
+        "",
+    ]
+
+    # Figs 8 to 12 and Table 1: the tactical field.
+    if "tactical" in Scenario.builtins():
+        sc = Scenario.builtin("tactical")
+        res = simulate(sc, progress=progress)
+        res.save(out / "tactical.npz")
+        _trajectory_figure(res, sc, _fig("fig8_tactical", out), "Fig. 8: tactical field, narrow districts N1, N2, pop-ups P1, P2")
+        figs = []
+        for k, z in enumerate(sc["zoom"]):
+            name = f"fig{9 + k}_{z['name']}"
+            fig, ax = plt.subplots(figsize=(8, 8), dpi=110)
+            plot.zoom(res, z["center"], z["half_width"], ax=ax, scenario=sc, title=f"Fig. {9 + k}: {z['name']}")
+            plot.save(fig, _fig(name, out))
+            figs.append(name)
+        axes = plot.time_series(res, g=sc.g)
+        plot.save(axes, _fig("tactical_time_series", out))
+        m = res.min_distances()
+        lines += [
+            "## Figs 8 to 12 and Table 1: the tactical field",
+            "",
+            "The paper's field (its ref. 17) is not published in numbers; swarmsmc's `tactical` "
+            "scenario is one of the same kind (see its description): a 100 000 ft square, radars with "
+            "danger and critical areas, a concave no-fly polygon, two narrow passages N1 and N2 "
+            "narrower than the swarm, and two pop-up threats P1 and P2 on the route. The numbers "
+            "below therefore match the paper in kind and magnitude, not digit for digit.",
+            "",
+            res.summary(),
+            "",
+            "### Table 1: minimum distances (ft), swarmsmc vs the paper",
+            "",
+            "| UAV | inter-UAV | paper | known obstacle | paper | pop-up | paper |",
+            "|---|---|---|---|---|---|---|",
+        ]
+        n = len(m)
+        for i in range(n):
+            def p(k: str, i: int = i) -> str:
+                v = PAPER_TABLE1[k]
+                return f"{v[i]:.2f}" if i < len(v) else "—"
+
+            def f(v: float) -> str:
+                return "—" if np.isnan(v) else f"{v:.2f}"
+
+            lines.append(
+                f"| {i + 1} | {f(m.inter_uav[i])} | {p('inter_uav')} | {f(m.known_obstacle[i])} | "
+                f"{p('known_obstacle')} | {f(m.popup[i])} | {p('popup')} |"
+            )
+        rng = {k: (min(v), max(v)) for k, v in PAPER_TABLE1.items()}
+        lines += [
+            "",
+            f"Ranges: inter-UAV {np.nanmin(m.inter_uav):.2f}–{np.nanmax(m.inter_uav):.2f} ft "
+            f"(paper {rng['inter_uav'][0]}–{rng['inter_uav'][1]}), known obstacles "
+            f"{np.nanmin(m.known_obstacle):.2f}–{np.nanmax(m.known_obstacle):.2f} ft "
+            f"(paper {rng['known_obstacle'][0]}–{rng['known_obstacle'][1]}), pop-ups "
+            f"{np.nanmin(m.popup):.2f}–{np.nanmax(m.popup):.2f} ft "
+            f"(paper {rng['popup'][0]}–{rng['popup'][1]}). Minima are over every integration step.",
+            "",
+            "![Fig. 8](fig8_tactical.png)",
+            "",
+            " ".join(f"![{n}]({n}.png)" for n in figs),
+            "",
+            "![time series](tactical_time_series.png)",
+            "",
+        ]
+    lines += [f"_Generated by swarmsmc {_core.__version__} in {time.perf_counter() - t_all:.1f} s._", ""]
+    report = out / "report.md"
+    report.write_text("\n".join(lines), encoding="utf-8")
+    return report

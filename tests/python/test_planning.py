@@ -1,0 +1,332 @@
+"""Reference-path planner: Voronoi roadmap, A*, shortcuts, rounded corners."""
+
+import math
+import time
+
+import numpy as np
+import pytest
+import shapely
+import swarmsmc as sw
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import dijkstra
+from shapely import affinity
+from shapely.geometry import LineString, Point
+from shapely.geometry import Polygon as ShPolygon
+from swarmsmc.planning import PlanningError, Route, plan_route, route_graph
+
+BOUNDS = [[0.0, 0.0], [100000.0, 100000.0]]
+CLEAR = 600.0
+TURN = 800.0
+KW = dict(bounds=BOUNDS, clearance=CLEAR, turn_radius=TURN)
+
+
+def tactical():
+    """A 100 000 ft field of the Fig. 8 kind: radars (critical + danger), no-fly zones."""
+    radars = [
+        ((30000, 40000), 1500, 6000),
+        ((60000, 60000), 1200, 5000),
+        ((75000, 30000), 1000, 4500),
+    ]
+    hard = [sw.Circle(c, r) for c, r, _ in radars]
+    soft = [sw.Circle(c, d) for c, _, d in radars]
+    hard += [
+        sw.Polygon([[50000, 10000], [60000, 12000], [58000, 25000]]),
+        sw.Polygon([[20000, 60000], [35000, 62000], [33000, 80000], [25000, 70000]]),  # concave
+        sw.Ellipse((70000, 70000), (3000, 1000), math.radians(30)),
+        sw.Ellipse((15000, 25000), (4000, 1500), -0.3),
+        sw.Circle((45000, 45000), 2000),
+        sw.Circle((85000, 85000), 1500),
+        sw.Polygon([[80000, 50000], [92000, 52000], [90000, 60000]]),
+    ]
+    return hard, soft
+
+
+def to_shapely(shape):
+    """An independent shapely geometry for a swarmsmc shape."""
+    if isinstance(shape, sw.Circle):
+        return Point(shape.center).buffer(shape.radius, quad_segs=256)
+    if isinstance(shape, sw.Polygon):
+        return ShPolygon(np.asarray(shape.vertices))
+    a, b = shape.semi_axes
+    g = affinity.scale(Point(0, 0).buffer(1.0, quad_segs=256), a, b, origin=(0, 0))
+    g = affinity.rotate(g, shape.angle, origin=(0, 0), use_radians=True)
+    return affinity.translate(g, *shape.center)
+
+
+def shapely_min_distance(shapes, pts, reach=2 * CLEAR):
+    """Smallest distance (up to ``reach``) of the points to the shapes, measured by shapely."""
+    best = reach
+    for s in shapes:
+        geom = to_shapely(s)
+        x0, y0, x1, y1 = geom.bounds
+        near = pts[
+            (pts[:, 0] > x0 - reach)
+            & (pts[:, 0] < x1 + reach)
+            & (pts[:, 1] > y0 - reach)
+            & (pts[:, 1] < y1 + reach)
+        ]
+        if len(near):
+            best = min(best, float(shapely.distance(geom, shapely.points(near)).min()))
+    return best
+
+
+def polyline_length(w):
+    return float(np.hypot(*np.diff(w, axis=0).T).sum())
+
+
+def random_field(seed, n=12):
+    rng = np.random.default_rng(seed)
+    hard, soft = [], []
+    for _ in range(n):
+        c = rng.uniform(8000, 92000, 2)
+        kind = rng.integers(0, 3)
+        if kind == 0:
+            hard.append(sw.Circle(c, rng.uniform(100, 3000)))
+        elif kind == 1:
+            hard.append(
+                sw.Ellipse(c, (rng.uniform(500, 5000), rng.uniform(200, 2000)), rng.uniform(0, 3))
+            )
+        else:
+            r = rng.uniform(300, 2000)
+            hard.append(sw.Circle(c, r))
+            soft.append(sw.Circle(c, r * rng.uniform(2.0, 3.5)))
+    return hard, soft
+
+
+def clear_endpoints(hard, soft, rng):
+    """Start and goal at least 2 clearances away from every shape."""
+    out = []
+    while len(out) < 2:
+        p = rng.uniform(1000, 99000, 2)
+        if all(s.distance(p[None])[0] > 2 * CLEAR for s in hard + soft):
+            out.append(p)
+    return out
+
+
+@pytest.mark.parametrize("case", ["tactical", 1, 2, 3, 4, 5])
+def test_rounded_path_keeps_clearance_shapes_and_shapely(case):
+    """Rounded path keeps 0.9 x clearance, the polyline the full one (parry and shapely)."""
+    if case == "tactical":
+        hard, soft = tactical()
+        s, g = (2000.0, 2000.0), (95000.0, 95000.0)
+    else:
+        hard, soft = random_field(case)
+        s, g = clear_endpoints(hard, soft, np.random.default_rng(100 + case))
+    route = plan_route(s, g, hard, soft, **KW)
+    dense = sw.round_path(route.waypoints, TURN, 5.0)
+    keep = hard + (soft if route.avoided_soft else [])
+    need = 0.9 * CLEAR - 1e-6
+    assert min(float(x.distance(dense).min()) for x in keep) >= need
+    assert shapely_min_distance(keep, dense) >= need - 0.05  # shapely's circles are polygons
+    assert min(float(x.distance(route.path).min()) for x in keep) >= need
+    line = LineString(route.waypoints)
+    assert min(line.distance(to_shapely(x)) for x in keep) >= CLEAR - 2.0
+    np.testing.assert_allclose(route.path[0], s)
+    np.testing.assert_allclose(route.path[-1], g)
+    np.testing.assert_array_equal(route.path, sw.round_path(route.waypoints, TURN, 50.0))
+
+
+def test_astar_cost_equals_dijkstra_and_shortcuts_never_lengthen():
+    """A* finds the graph's shortest path (scipy dijkstra), and the final polyline is no longer."""
+    hard, soft = tactical()
+    route = plan_route((2000, 98000), (98000, 2000), hard, soft, **KW)
+    e, c, n = route.graph_edges, route.graph_costs, len(route.graph_nodes)
+    assert e.shape == (len(c), 2) and e.dtype.kind == "i"
+    assert len({tuple(sorted(x)) for x in e.tolist()}) == len(e), "duplicate edges"
+    m = csr_matrix((np.r_[c, c], (np.r_[e[:, 0], e[:, 1]], np.r_[e[:, 1], e[:, 0]])), shape=(n, n))
+    best = dijkstra(m, directed=False, indices=0)[1]
+    assert route.graph_cost == pytest.approx(best, rel=1e-9)
+    assert dijkstra(route_graph(route), directed=False, indices=0)[1] == pytest.approx(
+        best, rel=1e-9
+    )
+    lookup = {tuple(sorted(x)): w for x, w in zip(e.tolist(), c, strict=True)}
+    p = route.graph_path.tolist()
+    assert p[0] == 0 and p[-1] == 1
+    assert sum(lookup[tuple(sorted(x))] for x in zip(p[:-1], p[1:], strict=True)) == pytest.approx(
+        best
+    )
+    assert route.avoided_soft  # so costs are lengths
+    np.testing.assert_allclose(
+        c, np.hypot(*(route.graph_nodes[e[:, 1]] - route.graph_nodes[e[:, 0]]).T)
+    )
+    assert polyline_length(route.waypoints) <= best + 1e-6
+    assert route.length <= polyline_length(route.waypoints) + 1e-6
+
+
+def test_kept_graph_edges_keep_clearance():
+    """Every kept roadmap edge keeps the clearance from hard and (when avoided) soft shapes."""
+    hard, soft = tactical()
+    route = plan_route((2000, 2000), (95000, 95000), hard, soft, **KW)
+    nodes, e = route.graph_nodes, route.graph_edges
+    t = np.linspace(0.0, 1.0, 41)[:, None, None]
+    pts = (nodes[e[:, 0]][None] * (1 - t) + nodes[e[:, 1]][None] * t).reshape(-1, 2)
+    lo, hi = np.asarray(BOUNDS)
+    assert np.all((nodes >= lo) & (nodes <= hi))
+    assert min(float(x.distance(pts).min()) for x in hard + soft) >= CLEAR * (1 - 2e-3)
+
+
+def test_straight_line_without_obstacles():
+    """With nothing in the way the route is the straight segment start-goal."""
+    route = plan_route((1000.0, 2000.0), (90000.0, 70000.0), [], **KW)
+    np.testing.assert_array_equal(route.waypoints, [[1000.0, 2000.0], [90000.0, 70000.0]])
+    assert route.length == pytest.approx(math.hypot(89000.0, 68000.0), rel=1e-9)
+    assert route.danger_length == 0.0
+    far = [sw.Circle((90000.0, 10000.0), 3000.0)]
+    route = plan_route((1000.0, 2000.0), (90000.0, 70000.0), far, far, **KW)
+    np.testing.assert_array_equal(route.waypoints, [[1000.0, 2000.0], [90000.0, 70000.0]])
+
+
+def test_wall_with_gap_route_goes_through_the_gap():
+    """A wall of circles with one gap: the route crosses the wall inside the gap."""
+    wall = [
+        sw.Circle((50000.0, y), 1500.0)
+        for y in np.arange(0.0, 100001.0, 2500.0)
+        if not 55000 <= y <= 60000
+    ]
+    route = plan_route((10000.0, 20000.0), (90000.0, 30000.0), wall, **KW)
+    for curve in (route.waypoints, route.path):
+        x = curve[:, 0]
+        k = int(np.flatnonzero((x[:-1] < 50000) & (x[1:] >= 50000))[0])
+        y = np.interp(50000.0, x[k : k + 2], curve[k : k + 2, 1])
+        assert 52500 + 1500 + CLEAR <= y <= 62500 - 1500 - CLEAR
+    assert min(float(c.distance(route.path).min()) for c in wall) >= 0.9 * CLEAR
+
+
+def test_start_inside_obstacle_raises():
+    """A start inside a hard obstacle is a PlanningError (a ValueError) naming it."""
+    hard = [sw.Circle((50000.0, 50000.0), 3000.0), sw.Circle((10000.0, 10000.0), 2000.0)]
+    with pytest.raises(
+        PlanningError, match=r"mission\.start: \(10500, 10000\) is inside radar B"
+    ) as ei:
+        plan_route((10500.0, 10000.0), (90000.0, 90000.0), hard, names=["radar A", "radar B"], **KW)
+    assert isinstance(ei.value, ValueError) and isinstance(ei.value, sw.ScenarioError)
+
+
+def test_goal_inside_obstacle_raises():
+    """A goal inside a hard obstacle is a PlanningError naming obstacle[i] by default."""
+    hard = [
+        sw.Circle((50000.0, 50000.0), 3000.0),
+        sw.Polygon([[80000, 80000], [95000, 80000], [90000, 95000]]),
+    ]
+    with pytest.raises(
+        PlanningError, match=r"mission\.goal: \(90000, 85000\) is inside obstacle\[1\]"
+    ):
+        plan_route((1000.0, 1000.0), (90000.0, 85000.0), hard, **KW)
+
+
+def test_walled_in_goal_raises():
+    """A goal inside a ring of overlapping circles cannot be reached: PlanningError."""
+    ang = np.linspace(0, 2 * np.pi, 24, endpoint=False)
+    ring = [
+        sw.Circle((70000 + 8000 * math.cos(a), 70000 + 8000 * math.sin(a)), 1500.0) for a in ang
+    ]
+    assert ring[0].distance(np.array([ring[1].center]))[0] < 1500.0  # they overlap
+    with pytest.raises(PlanningError, match="no route") as ei:
+        plan_route((5000.0, 5000.0), (70000.0, 70000.0), ring, **KW)
+    assert isinstance(ei.value, ValueError)
+
+
+def test_start_outside_bounds_and_bad_parameters_raise():
+    """Start/goal outside the bounds and bad parameters are PlanningErrors."""
+    with pytest.raises(PlanningError, match=r"mission\.start: \(-5, 10\) is outside world\.bounds"):
+        plan_route((-5.0, 10.0), (5000.0, 5000.0), [], **KW)
+    with pytest.raises(PlanningError, match=r"mission\.goal"):
+        plan_route((5.0, 10.0), (5000.0, 1e6), [], **KW)
+    with pytest.raises(PlanningError, match="clearance"):
+        plan_route(
+            (5.0, 10.0), (5000.0, 5000.0), [], bounds=BOUNDS, clearance=-1.0, turn_radius=TURN
+        )
+    with pytest.raises(PlanningError, match="bounds"):
+        plan_route(
+            (5.0, 10.0),
+            (5000.0, 5000.0),
+            [],
+            bounds=[[0, 0], [0, 1]],
+            clearance=CLEAR,
+            turn_radius=TURN,
+        )
+    with pytest.raises(PlanningError, match="start"):
+        plan_route((math.nan, 10.0), (5000.0, 5000.0), [], **KW)
+
+
+def test_soft_blockade_is_crossed_only_when_it_must_be():
+    """A danger area blocking the only corridor is crossed; in the open it is avoided."""
+    walls = [
+        sw.Polygon([[30000, 0], [70000, 0], [70000, 45000], [30000, 45000]]),
+        sw.Polygon([[30000, 55000], [70000, 55000], [70000, 100000], [30000, 100000]]),
+    ]
+    danger = [sw.Circle((50000.0, 50000.0), 8000.0)]
+    s, g = (10000.0, 50000.0), (90000.0, 50000.0)
+    route = plan_route(s, g, walls, danger, **KW)
+    assert not route.avoided_soft
+    assert 15000.0 < route.danger_length < 17000.0  # about the 16 000 ft diameter
+    inside = danger[0].distance(route.path) == 0.0
+    assert inside.any()
+    assert min(float(w.distance(route.path).min()) for w in walls) >= 0.9 * CLEAR
+    # Without the walls there is a detour, and the route keeps clear of the area.
+    route = plan_route(s, g, [], danger, **KW)
+    assert route.avoided_soft and route.danger_length == 0.0
+    assert float(danger[0].distance(sw.round_path(route.waypoints, TURN, 5.0)).min()) >= 0.9 * CLEAR
+    assert route.length < 1.3 * 80000.0
+
+
+def test_start_close_to_an_obstacle_is_allowed():
+    """A start within the clearance of (but outside) an obstacle can still leave it."""
+    hard = [sw.Circle((10000.0, 10000.0), 2000.0)]
+    s = (10000.0, 12300.0)  # 300 ft from the circle, less than the 600 ft clearance
+    route = plan_route(s, (90000.0, 90000.0), hard, **KW)
+    np.testing.assert_allclose(route.path[0], s)
+    d = hard[0].distance(route.path)
+    assert d.min() >= 300.0 - 2.0
+    far = np.hypot(*(route.path - np.asarray(s)).T) > 2 * CLEAR
+    assert d[far].min() >= 0.9 * CLEAR
+
+
+def test_sharp_turn_after_a_corridor_keeps_clearance_when_rounded():
+    """Big turn radius at a corridor exit: arcs shrink so the path keeps 0.9 x clearance."""
+    walls = [
+        sw.Polygon([[30000, 0], [70000, 0], [70000, 49400], [30000, 49400]]),
+        sw.Polygon([[30000, 50600], [70000, 50600], [70000, 100000], [30000, 100000]]),
+    ]
+    c = 550.0
+    for tr in (800.0, 3000.0, 8000.0):
+        route = plan_route(
+            (20000.0, 50000.0),
+            (72000.0, 40000.0),
+            walls,
+            bounds=BOUNDS,
+            clearance=c,
+            turn_radius=tr,
+        )
+        dense = sw.round_path(route.waypoints, tr, 2.0)
+        assert shapely_min_distance(walls, dense) >= 0.9 * c - 0.01
+        assert LineString(route.waypoints).distance(to_shapely(walls[0])) >= c - 2.0
+
+
+def test_deterministic():
+    """The same input gives the same route, bit for bit."""
+    hard, soft = tactical()
+    a = plan_route((2000, 2000), (95000, 95000), hard, soft, **KW)
+    b = plan_route((2000, 2000), (95000, 95000), *tactical(), **KW)
+    for f in ("waypoints", "path", "graph_nodes", "graph_edges", "graph_costs", "graph_path"):
+        np.testing.assert_array_equal(getattr(a, f), getattr(b, f))
+    assert (a.length, a.danger_length, a.graph_cost) == (b.length, b.danger_length, b.graph_cost)
+
+
+def test_route_is_immutable():
+    """Route is a frozen dataclass with read-only arrays."""
+    route = plan_route((1000.0, 2000.0), (90000.0, 70000.0), [], **KW)
+    assert isinstance(route, Route)
+    with pytest.raises(AttributeError):
+        route.length = 0.0
+    with pytest.raises(ValueError):
+        route.waypoints[0, 0] = 1.0
+
+
+def test_runtime_on_a_100000_ft_field():
+    """Planning a 100 000 ft field with ~10 obstacles is fast (budget 1.5 s; 5 s here)."""
+    hard, soft = tactical()
+    plan_route((2000, 2000), (95000, 95000), hard, soft, **KW)  # warm up
+    t = time.perf_counter()
+    plan_route((2000, 98000), (98000, 2000), hard, soft, **KW)
+    assert time.perf_counter() - t < 5.0
