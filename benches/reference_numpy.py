@@ -256,7 +256,9 @@ class ClosedLoopNumpy:
     ``guidance``: ``{"kind": "constant", "v": [vx, vy], "origin": [x, y]}`` (xddot_cmd = 0),
     or ``{"kind": "path", "waypoints": [a, b], "speed": v, "gain": k}`` for a straight
     segment: the virtual target p_ref = a + v t t_hat (held at b after the end),
-    xdot_cmd = v t_hat + k (p_ref - x_sgc), xddot_cmd = k (v t_hat - v_sgc).
+    xdot_cmd = v t_hat + k (p_ref - x_sgc), xddot_cmd = k (v t_hat - v_sgc); an optional
+    ``"max_correction": c`` caps the correction at |k (p_ref - x_sgc)| <= c (xddot_cmd is
+    then the exact derivative of c e/|e|, e = p_ref - x_sgc).
     ``circles``: rows (cx, cy, R, eta, rho0).
     """
 
@@ -319,6 +321,7 @@ class ClosedLoopNumpy:
                 length,
                 float(guidance["speed"]),
                 float(guidance["gain"]),
+                float(guidance.get("max_correction", math.inf)),
             )
         else:
             raise ValueError(f"unsupported guidance {kind!r}")
@@ -401,7 +404,7 @@ class ClosedLoopNumpy:
         if gd[0] == "constant":
             _, v, origin = gd
             return origin + v * t, v.copy(), np.zeros(2)
-        _, a, b, that, length, speed, gain = gd
+        _, a, b, that, length, speed, gain, cap = gd
         s = speed * t
         if s < length:
             p_ref = a + s * that
@@ -409,7 +412,14 @@ class ClosedLoopNumpy:
         else:
             p_ref = b.copy()
             vf = np.zeros(2)
-        return p_ref, vf + gain * (p_ref - sgc), gain * (vf - vsgc)
+        e = p_ref - sgc  # tracking error, and its rate while the target moves at vf
+        ed = vf - vsgc
+        dist = math.hypot(e[0], e[1])
+        if gain * dist <= cap or dist == 0.0:
+            return p_ref, vf + gain * e, gain * ed
+        # capped correction cap * e/|e|; d/dt (e/|e|) = (I - e_hat e_hat^T) ed / |e|
+        eh = e / dist
+        return p_ref, vf + cap * eh, (cap / dist) * (ed - (eh @ ed) * eh)
 
     def _control(self):
         t = self.time
@@ -501,6 +511,7 @@ def straight_line_config(
     speed=200.0,
     path_length=200_000.0,
     record_every=1,
+    max_correction=50.0,
 ):
     """A ``_core.Simulator`` config: n UAVs on a ``spacing`` grid heading along +x.
 
@@ -546,6 +557,7 @@ def straight_line_config(
             "turn_radius": 800.0,
             "speed": speed,
             "gain": 0.2,
+            "max_correction": max_correction,
         },
         "goal": None,
         "goal_tolerance": 500.0,

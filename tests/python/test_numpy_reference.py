@@ -26,10 +26,12 @@ C2 = C1 * math.exp(100.0**2 / C3)  # eq. (7): spacing 100 ft
 CIRCLES = [(1500.0, 280.0, 100.0, 3e8, 400.0), (2800.0, -300.0, 150.0, 3e8, 400.0)]
 
 
-def _scenario(speed=200.0, heading_spread=0.5):
+def _scenario(speed=200.0, heading_spread=0.5, max_correction=50.0):
     # The circles sit where the swarm is at the same times whatever the speed.
     circles = [(cx * speed / 200.0, cy, r, eta, rho0) for cx, cy, r, eta, rho0 in CIRCLES]
-    cfg = rn.straight_line_config(6, circles, duration=20.0, dt=0.01, speed=speed)
+    cfg = rn.straight_line_config(
+        6, circles, duration=20.0, dt=0.01, speed=speed, max_correction=max_correction
+    )
     cfg["headings"] = cfg["headings"] * (heading_spread / 0.2)
     cfg["speeds"] = np.clip(cfg["speeds"], cfg["v_min"], cfg["v_max"])
     assert cfg["c2"] == pytest.approx(C2, rel=1e-15)
@@ -47,15 +49,19 @@ def _both(cfg):
     return rust, ref
 
 
-@pytest.fixture(scope="module")
-def cruise():
+# max_correction caps |k (p_ref - x_sgc)| in the path guidance: at 50 ft/s it never
+# engages here (the plain eq. (9) command), at 2 ft/s it is engaged ~80 % of the time.
+@pytest.fixture(scope="module", params=[50.0, 2.0], ids=["uncapped", "capped"])
+def cruise(request):
     """The Rust and numpy closed loops of the 6-UAV, two-circle scenario at 200 ft/s."""
-    return _both(_scenario())
+    return request.param, *_both(_scenario(max_correction=request.param))
 
 
 def test_reference_scenario_exercises_obstacles_and_saturation(cruise):
     """The shared scenario passes both circles, saturates both inputs and keeps V inside."""
-    _, ref = cruise
+    cap, _, ref = cruise
+    correction = 0.2 * np.hypot(*(ref["reference"] - ref["sgc"]).T)
+    assert np.any(correction > cap) == (cap < 10.0)
     P, u = ref["positions"], ref["controls"]
     rho = min(np.min(np.hypot(P[..., 0] - cx, P[..., 1] - cy) - r) for cx, cy, r, _, _ in CIRCLES)
     assert 0.0 < rho < 200.0
@@ -67,7 +73,7 @@ def test_reference_scenario_exercises_obstacles_and_saturation(cruise):
 
 def test_closed_loop_positions_match_numpy_reference(cruise):
     """Positions, velocities, states and SGC agree with the numpy closed loop over 20 s."""
-    rust, ref = cruise
+    _, rust, ref = cruise
     assert rust["t"].shape == ref["t"].shape == (2001,)
     np.testing.assert_array_equal(rust["t"], ref["t"])
     # Both sides do the same float64 maths in different orders (centroid vs pairwise
@@ -86,7 +92,7 @@ def test_closed_loop_positions_match_numpy_reference(cruise):
 
 def test_closed_loop_controls_match_numpy_reference(cruise):
     """Saturated controls u1, u2 agree with the numpy closed loop at every step."""
-    rust, ref = cruise
+    _, rust, ref = cruise
     # The obstacle feed-forward is a central difference with h = 0.01 ft, which turns
     # ulp-level differences of grad J_obs (~100 ft/s) into ~1e-12 ft/s^2, and the
     # Hessian amplifies the 1e-11 ft position gap: measured 3e-9 ft/s^2 worst case
