@@ -38,7 +38,8 @@ pub enum Guidance {
     /// `ẋ_cmd = v·t̂ + sat_c(k·(p_ref − x_SGC))` and `ẍ_cmd` its exact derivative,
     /// `v²·κ·n̂ + k·(v·t̂ − ẋ_SGC)` while the correction is below `max_correction` = c.
     /// The cap keeps a swarm that fell behind (around a pop-up, say) from being
-    /// dragged faster than the vehicles can fly. After the end, the target waits there.
+    /// dragged faster than the vehicles can fly. After the end, the target waits there
+    /// and the cap becomes `max(max_correction, speed)`.
     Path {
         /// The rounded reference path.
         path: RoundedPath,
@@ -61,7 +62,10 @@ fn saturated(k: f64, e: P2, ed: P2, m: f64) -> (P2, P2) {
     let u = [e[0] / l, e[1] / l];
     let dot = u[0] * ed[0] + u[1] * ed[1];
     let g = m / l;
-    ([m * u[0], m * u[1]], [g * (ed[0] - dot * u[0]), g * (ed[1] - dot * u[1])])
+    (
+        [m * u[0], m * u[1]],
+        [g * (ed[0] - dot * u[0]), g * (ed[1] - dot * u[1])],
+    )
 }
 
 impl Guidance {
@@ -97,7 +101,12 @@ impl Guidance {
                     }
                 }
             }
-            Guidance::Path { path, speed, gain, max_correction } => {
+            Guidance::Path {
+                path,
+                speed,
+                gain,
+                max_correction,
+            } => {
                 let s = speed * t;
                 let moving = s < path.length();
                 let pp = path.eval(s);
@@ -111,8 +120,19 @@ impl Guidance {
                 };
                 let e = [pp.p[0] - x[0], pp.p[1] - x[1]];
                 let ed = [vf[0] - v[0], vf[1] - v[1]];
-                let (c, cd) = saturated(*gain, e, ed, *max_correction);
-                Command { p_ref: pp.p, v: [vf[0] + c[0], vf[1] + c[1]], a: [af[0] + cd[0], af[1] + cd[1]] }
+                // Once the target waits at the end, the swarm may close in at the
+                // mission speed (a vehicle that cannot hover must not be told to crawl).
+                let cap = if moving {
+                    *max_correction
+                } else {
+                    max_correction.max(*speed)
+                };
+                let (c, cd) = saturated(*gain, e, ed, cap);
+                Command {
+                    p_ref: pp.p,
+                    v: [vf[0] + c[0], vf[1] + c[1]],
+                    a: [af[0] + cd[0], af[1] + cd[1]],
+                }
             }
         }
     }
@@ -142,7 +162,12 @@ mod tests {
     #[test]
     fn path_command_derivative_matches_finite_difference() {
         let path = RoundedPath::new(&[[0.0, 0.0], [2000.0, 0.0], [2000.0, 2000.0]], 500.0).unwrap();
-        let g = Guidance::Path { path, speed: 200.0, gain: 0.1, max_correction: 50.0 };
+        let g = Guidance::Path {
+            path,
+            speed: 200.0,
+            gain: 0.1,
+            max_correction: 50.0,
+        };
         // An SGC moving on a straight line; compare d/dt of ẋ_cmd with ẍ_cmd. At the
         // late times the SGC is far from the target, so the correction is capped.
         let x = |t: f64| [30.0 + 190.0 * t, -20.0 + 15.0 * t];
