@@ -195,6 +195,13 @@ def reproduce(out: str | Path = "reproduce", progress: bool = False) -> Path:
             f"{np.nanmin(m.popup):.2f}–{np.nanmax(m.popup):.2f} ft "
             f"(paper {rng['popup'][0]}–{rng['popup'][1]}). Minima are over every integration step.",
             "",
+            "Where the numbers differ: the pop-up distances are larger than the paper's because "
+            "the tactical pop-ups push harder and from further out (η = 3·10⁹, ρ0 = 600 ft, against "
+            "10⁹ and 400 ft for the radars). With the default η and ρ0 the swarm splits around the "
+            "oval and two UAVs re-meet behind it within 2 to 16 ft of each other (seeds 0 to 3); "
+            "the stronger pop-up field keeps every pair above 33 ft. The known-obstacle minima "
+            "come from the 250 ft passages, whose walls use η = 5·10⁷.",
+            "",
             "![Fig. 8](fig8_tactical.png)",
             "",
             " ".join(f"![{n}]({n}.png)" for n in figs),
