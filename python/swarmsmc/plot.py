@@ -1,13 +1,16 @@
-"""Figures: trajectories over the field, zooms, time histories, potential fields.
+"""Figures: trajectories over the field, zooms, time histories, potential fields,
+comparisons of several runs, and animations of a run.
 
-Every function takes an optional matplotlib ``Axes`` and returns the Axes it drew on,
-so figures compose.
+Every drawing function takes an optional matplotlib ``Axes`` (``axes=`` for the four
+panels of :func:`time_series`), draws on it rather than on a new figure, and returns
+what it drew on, so figures compose. :func:`animate` writes a file instead.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -61,9 +64,17 @@ def _obstacle_shapes(scenario) -> list[dict[str, Any]]:
     return sc.obstacles()
 
 
-def draw_obstacles(ax, scenario, result: Result | None = None, labels: bool = True):
-    """Danger and critical areas, no-fly polygons, pop-ups (circle and oval)."""
+def draw_obstacles(
+    ax, scenario, result: Result | None = None, labels: bool = True, popups: bool = True
+):
+    """Danger and critical areas, no-fly polygons, pop-ups (circle and oval).
+
+    The ovals come from the "popup" events of `result`; ``popups=False`` leaves the
+    pop-up threats out (:func:`animate` draws them when they appear). Returns `ax`.
+    """
     for o in _obstacle_shapes(scenario):
+        if o["popup"] and not popups:
+            continue
         if o["danger"] is not None:
             xy = _shape_outline(o["danger"])
             ax.fill(*xy.T, color="#f4c542", alpha=0.18, lw=0)
@@ -79,7 +90,7 @@ def draw_obstacles(ax, scenario, result: Result | None = None, labels: bool = Tr
         if labels and o["name"]:
             c = np.mean(xy, axis=0)
             ax.annotate(o["name"], c, ha="center", va="center", fontsize=7)
-    if result is not None:
+    if result is not None and popups:
         for e in result.events:
             if e.kind == "popup" and e.detail.get("reshaped"):
                 d = e.detail
@@ -226,6 +237,304 @@ def potential_field(scenario, ax=None, goal=None, resolution: int = 220, clip: f
     return ax
 
 
+# -- comparisons ----------------------------------------------------------------------
+
+
+def _nearest_neighbour(res: Result, chunk: int = 4096) -> np.ndarray:
+    """The smallest distance between two active UAVs at each recorded frame (NaN: < 2)."""
+    P, act = res.positions, np.asarray(res.active, dtype=bool)
+    T, n = P.shape[:2]
+    out = np.full(T, np.nan)
+    if n < 2:
+        return out
+    step = max(1, chunk // max(n * n // 64, 1))
+    iu = np.triu_indices(n, 1)
+    for a in range(0, T, step):
+        p, m = P[a : a + step], act[a : a + step]
+        d = np.hypot(*(p[:, :, None] - p[:, None]).transpose(3, 0, 1, 2))[:, iu[0], iu[1]]
+        ok = m[:, iu[0]] & m[:, iu[1]]
+        d = np.where(ok, d, np.inf)
+        mn = d.min(axis=1) if d.shape[1] else np.full(len(d), np.inf)
+        out[a : a + step] = np.where(np.isfinite(mn), mn, np.nan)
+    return out
+
+
+def _sliding_max(res: Result) -> np.ndarray:
+    s = np.hypot(res.sliding[..., 0], res.sliding[..., 1])
+    s = np.where(np.asarray(res.active, dtype=bool), s, 0.0)
+    return np.maximum(s.max(axis=1) if s.size else s, 1e-6)
+
+
+def _mean_speed(res: Result) -> np.ndarray:
+    act = np.asarray(res.active, dtype=bool)
+    v = np.where(act, res.speeds, 0.0).sum(axis=1)
+    return v / np.maximum(act.sum(axis=1), 1)
+
+
+# metric -> (function of a Result, y label, log scale)
+_SERIES = {
+    "tracking_error": (lambda r: r.tracking_error(), "‖SGC − reference‖ (ft)", False),
+    "sliding": (_sliding_max, "max_i ‖s_i‖ (ft/s)", True),
+    "speed": (_mean_speed, "mean V (ft/s)", False),
+    "nearest": (_nearest_neighbour, "closest pair of UAVs (ft)", False),
+}
+# metric -> (MinDistances field, y label)
+_BARS = {
+    "min_inter_uav": ("inter_uav", "min distance to another UAV (ft)"),
+    "min_known_obstacle": ("known_obstacle", "min distance to a known obstacle (ft)"),
+    "min_popup": ("popup", "min distance to a pop-up threat (ft)"),
+}
+COMPARE_METRICS = (*_SERIES, *_BARS)
+
+
+def compare(
+    results: Sequence[Result],
+    labels: Sequence[str] | None = None,
+    ax=None,
+    metric: str = "tracking_error",
+    reference: Mapping[str, Sequence[float]] | None = None,
+):
+    """Several runs side by side on one Axes; returns the Axes.
+
+    Time histories, one line per run: ``"tracking_error"`` (‖SGC − reference‖),
+    ``"sliding"`` (the largest ‖s_i‖, log scale), ``"speed"`` (mean V of the active
+    UAVs), ``"nearest"`` (the closest pair of active UAVs at each recorded frame).
+
+    Table 1 minima, a group of bars per UAV and a bar per run: ``"min_inter_uav"``,
+    ``"min_known_obstacle"``, ``"min_popup"`` (the field names ``"inter_uav"`` etc. work
+    too). `reference` adds hatched bars for other numbers, e.g. the paper's::
+
+        from swarmsmc.reproduce import PAPER_TABLE1
+        compare([res], ["swarmsmc"], metric="min_popup",
+                reference={"paper": PAPER_TABLE1["popup"]})
+
+    A NaN minimum (no such obstacle) leaves its bar out.
+    """
+    results = list(results)
+    if not results and not reference:
+        raise ValueError("compare: give at least one Result")
+    if labels is None:
+        labels = [
+            (r.scenario or {}).get("name") or f"run {i + 1}"
+            if isinstance(r.scenario, dict)
+            else f"run {i + 1}"
+            for i, r in enumerate(results)
+        ]
+    labels = [str(x) for x in labels]
+    if len(labels) != len(results):
+        raise ValueError(f"compare: {len(results)} result(s) but {len(labels)} label(s)")
+    key = {f: f"min_{f}" for f in ("inter_uav", "known_obstacle", "popup")}.get(metric, metric)
+    if key not in COMPARE_METRICS:
+        raise ValueError(
+            f"compare: unknown metric {metric!r}; choose one of {', '.join(COMPARE_METRICS)}"
+        )
+    ax = _ax(ax)
+    if key in _SERIES:
+        if reference:
+            raise ValueError("compare: reference= only applies to the Table 1 metrics")
+        fn, ylabel, log = _SERIES[key]
+        for r, lab in zip(results, labels, strict=True):
+            y = np.asarray(fn(r), dtype=float)
+            ax.plot(r.t, y, lw=0.9, label=lab)
+        if log:
+            ax.set_yscale("log")
+        ax.set_xlabel("t (s)")
+        ax.set_ylabel(ylabel)
+    else:
+        field_, ylabel = _BARS[key]
+        groups = [
+            (lab, np.asarray(r.min_distances()[field_], float))
+            for r, lab in zip(results, labels, strict=True)
+        ]
+        for lab, v in (reference or {}).items():
+            groups.append((f"{lab}", np.asarray(v, float)))
+        n = max(len(v) for _, v in groups)
+        width = 0.8 / len(groups)
+        x = np.arange(n)
+        for k, (lab, v) in enumerate(groups):
+            h = np.full(n, np.nan)
+            h[: len(v)] = v
+            keep = np.isfinite(h)
+            is_ref = k >= len(results)
+            ax.bar(
+                x[keep] - 0.4 + (k + 0.5) * width,
+                h[keep],
+                width=width,
+                label=lab,
+                hatch="//" if is_ref else None,
+                fill=not is_ref,
+                edgecolor="0.3" if is_ref else None,
+            )
+        ax.set_xticks(x, [str(i + 1) for i in x])
+        ax.set_xlabel("UAV")
+        ax.set_ylabel(ylabel)
+    ax.legend(fontsize=8, loc="best")
+    return ax
+
+
+# -- animation ------------------------------------------------------------------------
+
+
+def _popup_schedule(result: Result, scenario) -> list[dict[str, Any]]:
+    """Per detected pop-up: detection time, the circle's and the oval's outlines."""
+    obs = _obstacle_shapes(scenario)
+    out = []
+    for e in result.events:
+        if e.kind != "popup":
+            continue
+        d = e.detail
+        k = d.get("obstacle")
+        if k is not None and k < len(obs):
+            circle = _shape_outline(obs[k]["shape"])
+        else:
+            circle = _shape_outline(_core.Circle(d["center"], float(min(d["semi_axes"]))))
+        oval = None
+        if d.get("reshaped"):
+            oval = _shape_outline(_core.Ellipse(d["center"], d["semi_axes"], d["angle"]))
+        out.append({"t": e.t, "name": d.get("name", ""), "circle": circle, "oval": oval})
+    return out
+
+
+def _frame_indices(T: int, max_frames: int) -> np.ndarray:
+    return np.unique(np.linspace(0, T - 1, min(T, max_frames)).round().astype(int))
+
+
+def animate(
+    result: Result,
+    path,
+    scenario=None,
+    fps: int = 20,
+    max_frames: int = 300,
+    trail: int = 60,
+    follow: float | None = None,
+    size: float = 6.0,
+    dpi: int = 80,
+) -> Path:
+    """Writes an animation of the swarm flying the field to `path`; returns the path.
+
+    The known obstacles are drawn throughout; each pop-up threat appears at the time of
+    its "popup" event, first as its circle, then (from the next frame on) with the oval
+    that replaced it (eq. 36, from the event detail). Each UAV leaves a trail of its
+    last `trail` frames; failed UAVs turn into grey crosses; the SGC is a black plus.
+
+    The recorded frames are subsampled evenly to at most `max_frames`. `follow`, a
+    half-width in ft, keeps the view on the SGC instead of the whole field. The frame is
+    ``size * dpi`` pixels square (480 by default).
+
+    A ``.gif`` is written with Pillow (which comes with matplotlib). An ``.mp4`` needs
+    ffmpeg: without it (``matplotlib.animation.FFMpegWriter.isAvailable()`` is False)
+    this raises ``RuntimeError("ffmpeg not found: install ffmpeg or write a .gif")``
+    before any work is done. Other suffixes raise ``ValueError``.
+    """
+    from matplotlib import animation
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.collections import LineCollection
+    from matplotlib.figure import Figure
+
+    path = Path(path)
+    suffix = path.suffix.lower()
+    if suffix not in (".gif", ".mp4"):
+        raise ValueError(f"animate: {path.name}: write a .gif or an .mp4")
+    if suffix == ".mp4" and not animation.FFMpegWriter.isAvailable():
+        raise RuntimeError("ffmpeg not found: install ffmpeg or write a .gif")
+    if fps <= 0 or max_frames < 1 or trail < 0:
+        raise ValueError("animate: fps and max_frames must be positive, trail >= 0")
+    T = len(result.t)
+    if T == 0:
+        raise ValueError("animate: the result has no recorded frames")
+    sc = scenario if scenario is not None else (result.scenario or None)
+    idx = _frame_indices(T, max_frames)
+    P = np.asarray(result.positions)
+    act = np.asarray(result.active, dtype=bool)
+    n = P.shape[1]
+    pops = _popup_schedule(result, sc)
+
+    # Even pixel sizes keep video encoders happy.
+    px = 2 * round(size * dpi / 2)
+    fig = Figure(figsize=(px / dpi, px / dpi), dpi=dpi)
+    FigureCanvasAgg(fig)
+    ax = fig.add_axes((0.1, 0.08, 0.86, 0.86))
+    draw_obstacles(ax, sc, labels=False, popups=False)
+    if result.path.size:
+        ax.plot(*result.path.T, color="k", lw=0.6, ls="--", alpha=0.7)
+    pop_art = []
+    for p in pops:
+        (c_fill,) = ax.fill(*p["circle"].T, color="#d62728", alpha=0.45, lw=0, visible=False)
+        o_art = []
+        if p["oval"] is not None:
+            (o_fill,) = ax.fill(*p["oval"].T, color="#d62728", alpha=0.12, lw=0, visible=False)
+            (o_line,) = ax.plot(*p["oval"].T, color="#d62728", lw=0.8, ls=":", visible=False)
+            o_art = [o_fill, o_line]
+        pop_art.append((p["t"], [c_fill], o_art))
+
+    cmap = _plt().get_cmap("tab10")
+    colors = [cmap(i % 10) for i in range(n)]
+    trails = LineCollection([], colors=colors, linewidths=0.8, alpha=0.8)
+    ax.add_collection(trails)
+    heads = ax.scatter(P[0, :, 0], P[0, :, 1], s=12, c=colors, zorder=4)
+    (dead,) = ax.plot([], [], "x", color="0.4", ms=5, zorder=4)
+    (sgc,) = ax.plot([], [], "+", color="k", ms=8, mew=1.2, zorder=5)
+    clock = ax.text(
+        0.02,
+        0.97,
+        "",
+        transform=ax.transAxes,
+        va="top",
+        fontsize=9,
+        bbox={"facecolor": "w", "alpha": 0.7, "lw": 0},
+    )
+    name = sc.get("name", "") if isinstance(sc, dict) else getattr(sc, "name", "")
+    if name:
+        ax.set_title(str(name), fontsize=10)
+    ax.set_xlabel("x (ft)", fontsize=8)
+    ax.set_ylabel("y (ft)", fontsize=8)
+    ax.tick_params(labelsize=7)
+
+    # A square view: the whole flight, the path and every obstacle outline.
+    pts = [P[act].reshape(-1, 2) if act.any() else P.reshape(-1, 2)]
+    if result.path.size:
+        pts.append(result.path)
+    for o in _obstacle_shapes(sc):
+        pts.append(_shape_outline(o["danger"] or o["shape"], 32))
+    pts += [p["circle"] for p in pops] + [p["oval"] for p in pops if p["oval"] is not None]
+    allp = np.vstack(pts)
+    lo, hi = allp.min(axis=0), allp.max(axis=0)
+    mid, half = (lo + hi) / 2, max(float((hi - lo).max()) / 2 * 1.05, 100.0)
+    ax.set_aspect("equal", adjustable="box")
+
+    def set_view(c, h):
+        ax.set_xlim(c[0] - h, c[0] + h)
+        ax.set_ylim(c[1] - h, c[1] + h)
+
+    set_view(mid, half)
+    if suffix == ".gif":
+        writer = animation.PillowWriter(fps=fps)
+    else:
+        writer = animation.FFMpegWriter(fps=fps)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with writer.saving(fig, str(path), dpi=dpi):
+        for k, i in enumerate(idx):
+            t = float(result.t[i])
+            sel = idx[max(0, k - trail) : k + 1] if trail else idx[k : k + 1]
+            trails.set_segments(list(P[sel].transpose(1, 0, 2)) if len(sel) > 1 else [])
+            a = act[i]
+            heads.set_offsets(P[i][a] if a.any() else np.zeros((0, 2)))
+            heads.set_facecolors([c for c, on in zip(colors, a, strict=True) if on])
+            dead.set_data(P[i][~a, 0], P[i][~a, 1])
+            sgc.set_data([result.sgc[i, 0]], [result.sgc[i, 1]])
+            for t0, circ, oval in pop_art:
+                for art in circ:
+                    art.set_visible(t >= t0)
+                shown_before = k > 0 and float(result.t[idx[k - 1]]) >= t0
+                for art in oval:
+                    art.set_visible(shown_before)
+            clock.set_text(f"t = {t:7.1f} s")
+            if follow is not None:
+                set_view(result.sgc[i], float(follow))
+            writer.grab_frame()
+    return path
+
+
 def save(fig_or_ax, path) -> None:
     """Saves the figure that holds `fig_or_ax` and closes it."""
     plt = _plt()
@@ -237,4 +546,14 @@ def save(fig_or_ax, path) -> None:
     plt.close(fig)
 
 
-__all__ = ["draw_obstacles", "potential_field", "save", "time_series", "trajectories", "zoom"]
+__all__ = [
+    "COMPARE_METRICS",
+    "animate",
+    "compare",
+    "draw_obstacles",
+    "potential_field",
+    "save",
+    "time_series",
+    "trajectories",
+    "zoom",
+]

@@ -127,6 +127,10 @@ pub(crate) struct Out<'a> {
     pub gx: &'a mut [f64],
     pub gy: &'a mut [f64],
     pub d2: &'a mut [f64],
+    /// Scratch of length N for the pair terms of one row.
+    pub tx: &'a mut [f64],
+    /// Scratch of length N.
+    pub ty: &'a mut [f64],
 }
 
 #[inline(always)]
@@ -153,8 +157,8 @@ fn rows_c2<const TRACK: bool, F: Fn(usize, usize) -> f64>(
     let n = p.xs.len();
     let (xs, ys) = (p.xs, p.ys);
     let inv = p.inv_c3;
-    let mut tx = vec![0.0f64; n];
-    let mut ty = vec![0.0f64; n];
+    let tx = &mut *o.tx;
+    let ty = &mut *o.ty;
     for i in rows {
         let (xi, yi) = (xs[i], ys[i]);
         let s = i + 1;
@@ -271,9 +275,11 @@ pub(crate) fn blocks(n: usize, k: usize) -> Vec<Range<usize>> {
     out
 }
 
-/// Scratch for the blocked kernel: one (gx, gy, d2) triple per block.
+/// Scratch for the kernel: row buffers, and one (gx, gy, d2) triple per block for
+/// large swarms. Keep one alive across steps and the kernel does not allocate.
 #[derive(Debug, Clone, Default)]
 pub struct Workspace {
+    rows: Vec<f64>,
     parts: Vec<f64>,
 }
 
@@ -293,25 +299,45 @@ pub(crate) fn repulsion(
     if n < PAR_MIN_AGENTS {
         // One block, accumulated in place into the attraction: for the pair (i, j),
         // f = (x_i − x_j)·c2·e is added to agent j and subtracted from agent i.
+        if ws.rows.len() < 2 * n {
+            ws.rows.resize(2 * n, 0.0);
+        }
+        let (tx, ty) = ws.rows[..2 * n].split_at_mut(n);
         let mut none: [f64; 0] = [];
         let d2s: &mut [f64] = match d2 {
             Some(d) => d,
             None => &mut none,
         };
-        rows(level, track, p, 0..n, &mut Out { gx, gy, d2: d2s });
+        rows(
+            level,
+            track,
+            p,
+            0..n,
+            &mut Out {
+                gx,
+                gy,
+                d2: d2s,
+                tx,
+                ty,
+            },
+        );
         return;
     }
     let bl = blocks(n, BLOCKS);
     let k = bl.len();
-    let per = 3 * n;
-    ws.parts.clear();
+    // Per block: gx, gy, d2 (its result) and two rows of scratch.
+    let per = 5 * n;
     ws.parts.resize(k * per, 0.0);
     for b in 0..k {
-        ws.parts[b * per + 2 * n..(b + 1) * per].fill(f64::INFINITY);
+        let part = &mut ws.parts[b * per..(b + 1) * per];
+        part[..2 * n].fill(0.0);
+        part[2 * n..3 * n].fill(f64::INFINITY);
     }
     let run = |b: usize, chunk: &mut [f64]| {
-        let (g, d) = chunk.split_at_mut(2 * n);
-        let (bx, by) = g.split_at_mut(n);
+        let (bx, rest) = chunk.split_at_mut(n);
+        let (by, rest) = rest.split_at_mut(n);
+        let (d, rest) = rest.split_at_mut(n);
+        let (tx, ty) = rest.split_at_mut(n);
         rows(
             level,
             track,
@@ -321,6 +347,8 @@ pub(crate) fn repulsion(
                 gx: bx,
                 gy: by,
                 d2: d,
+                tx,
+                ty,
             },
         );
     };
@@ -360,7 +388,7 @@ pub(crate) fn repulsion(
     }
     if let Some(d) = d2 {
         for b in 0..k {
-            let part = &ws.parts[b * per + 2 * n..(b + 1) * per];
+            let part = &ws.parts[b * per + 2 * n..b * per + 3 * n];
             for i in 0..n {
                 d[i] = d[i].min(part[i]);
             }
@@ -469,17 +497,15 @@ mod tests {
             let mut outs = Vec::new();
             for level in available_simd() {
                 let (mut gx, mut gy, mut d2) = (vec![0.0; n], vec![0.0; n], vec![f64::INFINITY; n]);
-                rows(
-                    level,
-                    true,
-                    &pr,
-                    0..n,
-                    &mut Out {
-                        gx: &mut gx,
-                        gy: &mut gy,
-                        d2: &mut d2,
-                    },
-                );
+                let (mut tx, mut ty) = (vec![0.0; n], vec![0.0; n]);
+                let mut o = Out {
+                    gx: &mut gx,
+                    gy: &mut gy,
+                    d2: &mut d2,
+                    tx: &mut tx,
+                    ty: &mut ty,
+                };
+                rows(level, true, &pr, 0..n, &mut o);
                 outs.push((level, gx, gy, d2));
             }
             for o in &outs[1..] {

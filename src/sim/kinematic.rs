@@ -3,7 +3,7 @@
 use crate::dynamics::Integrator;
 use crate::error::{Error, Result};
 use crate::guidance::Guidance;
-use crate::potential::{ObstacleField, SwarmPotential};
+use crate::potential::{threads, ObstacleField, SwarmPotential, Workspace};
 
 /// Writes `ẋ` of eq. (9) for every agent into `(ox, oy)`. The command comes from
 /// `guidance` at time `t` for the swarm's current centroid. `gx, gy` are scratch and
@@ -20,8 +20,9 @@ pub fn kinematic_rhs(
     gy: &mut [f64],
     ox: &mut [f64],
     oy: &mut [f64],
+    ws: &mut Workspace,
 ) {
-    pot.gradient_into(xs, ys, gx, gy, None);
+    pot.gradient_with(xs, ys, gx, gy, None, ws, threads());
     add_obstacles(field, xs, ys, gx, gy);
     let n = xs.len().max(1) as f64;
     let c = [xs.iter().sum::<f64>() / n, ys.iter().sum::<f64>() / n];
@@ -60,6 +61,7 @@ pub(crate) struct KinematicWork {
     k: [Vec<f64>; 8],
     tx: Vec<f64>,
     ty: Vec<f64>,
+    ws: Workspace,
 }
 
 impl KinematicWork {
@@ -71,6 +73,7 @@ impl KinematicWork {
             k: std::array::from_fn(|_| z.clone()),
             tx: z.clone(),
             ty: z,
+            ws: Workspace::default(),
         }
     }
 
@@ -123,6 +126,7 @@ impl KinematicWork {
                 &mut self.gy,
                 k1x,
                 k1y,
+                &mut self.ws,
             ),
         }
         if integ == Integrator::Euler {
@@ -150,6 +154,7 @@ impl KinematicWork {
             &mut self.gy,
             k2x,
             k2y,
+            &mut self.ws,
         );
         stage(0.5 * dt, k2x, k2y, &mut self.tx, &mut self.ty);
         kinematic_rhs(
@@ -163,6 +168,7 @@ impl KinematicWork {
             &mut self.gy,
             k3x,
             k3y,
+            &mut self.ws,
         );
         stage(dt, k3x, k3y, &mut self.tx, &mut self.ty);
         kinematic_rhs(
@@ -176,6 +182,7 @@ impl KinematicWork {
             &mut self.gy,
             k4x,
             k4y,
+            &mut self.ws,
         );
         let h = dt / 6.0;
         for i in 0..n {

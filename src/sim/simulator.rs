@@ -17,7 +17,7 @@ use crate::dynamics::PointMass;
 use crate::error::{Error, Result};
 use crate::guidance::Command;
 use crate::obstacles::{Shape, P2};
-use crate::potential::{ObstacleField, SwarmPotential};
+use crate::potential::{threads, ObstacleField, SwarmPotential, Workspace};
 
 /// Table 1: per UAV, the smallest distance seen at any step to another UAV, to a known
 /// obstacle and to a pop-up threat (its original shape, once it has appeared).
@@ -78,6 +78,7 @@ pub struct Simulator {
     fy: Vec<f64>,
     step_d2: Vec<f64>,
     kin: KinematicWork,
+    ws: Workspace,
 }
 
 fn hyp(a: P2, b: P2) -> f64 {
@@ -160,6 +161,7 @@ impl Simulator {
             fy: vec![0.0; n],
             step_d2: vec![0.0; n],
             kin: KinematicWork::new(n),
+            ws: Workspace::default(),
             cfg,
         };
         for k in 0..m {
@@ -392,12 +394,14 @@ impl Simulator {
     fn observe(&mut self) {
         let t = self.time();
         self.step_d2.iter_mut().for_each(|d| *d = f64::INFINITY);
-        self.pot.gradient_into(
+        self.pot.gradient_with(
             &self.xs,
             &self.ys,
             &mut self.gx,
             &mut self.gy,
             Some(&mut self.step_d2),
+            &mut self.ws,
+            threads(),
         );
         add_obstacles(&self.field, &self.xs, &self.ys, &mut self.gx, &mut self.gy);
         let cd2 = self.cfg.collision_distance * self.cfg.collision_distance;
