@@ -23,7 +23,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 G = 32.174  # ft/s^2
-FD_STEP = 0.01  # ft, central-difference step along v for d/dt grad J_obs
+FD_STEP = 0.01  # ft, kept for the finite-difference cross-check of obstacle_rate
 KHATIB_FLOOR = 0.01  # rho is floored at this fraction of rho0
 
 
@@ -247,7 +247,7 @@ class ClosedLoopNumpy:
     - sliding surface (eq. 15): s = v + grad(J_swarm + J_obs) - xdot_cmd, v = V (cos psi, sin psi);
     - control (NOTES.md's corrected eq. 22, equivalent gain):
       u = T(psi)^T (xddot_cmd - FF - (fbar + eps) sat(s/phi)), fbar = hypot(A1, A2),
-      FF = exact d/dt grad J_swarm + d/dt grad J_obs (central difference along v, h = 0.01 ft);
+      FF = exact d/dt grad J_swarm + exact d/dt grad J_obs (the circle Hessian times v);
       then |u1| <= u1_max, |u2| <= u2_max;
     - eq. (10) by RK4 with u held over the step and f_k = A_k sin(w_k t + phase_k) at each
       stage time; V's derivative is zeroed at a bound when it points outward, V is
@@ -387,16 +387,34 @@ class ClosedLoopNumpy:
         return circle_gradient(P, self.centers, self.radii, self.eta, self.rho0)
 
     def obstacle_rate(self, P, Vel):
-        """d/dt grad J_obs: the Hessian along v by a central difference of step 0.01 ft."""
-        if len(self.radii) == 0:
-            return np.zeros_like(P)
-        sp = np.hypot(Vel[:, 0], Vel[:, 1])
-        moving = sp > 0.0
-        u = np.divide(Vel, sp[:, None], out=np.zeros_like(Vel), where=moving[:, None])
-        h = FD_STEP
-        gp = self.obstacle_gradient(P + h * u)
-        gm = self.obstacle_gradient(P - h * u)
-        return np.where(moving[:, None], (gp - gm) / (2.0 * h) * sp[:, None], 0.0)
+        """d/dt grad J_obs = H v, with the Hessian of J(rho(x)) for circles written out:
+        grad J = J'(rho) n and H = J''(rho) n n^T + J'(rho) (I - n n^T) / |x - c|, where
+        rho = |x - c| - R and n = (x - c)/|x - c|. Below the floor J' is held, so J'' = 0.
+        (Derived here for circles; the Rust uses a curvature formula for every shape.)"""
+        out = np.zeros_like(P)
+        for c, r, eta, rho0 in zip(self.centers, self.radii, self.eta, self.rho0, strict=True):
+            d = P - c
+            dist = np.hypot(d[:, 0], d[:, 1])
+            n = d / np.where(dist > 0, dist, 1.0)[:, None]
+            rho = dist - r
+            floor = KHATIB_FLOOR * rho0
+            rf = np.maximum(rho, floor)
+            near = rho <= rho0
+            # J'(rho) = -eta (1/rho - 1/rho0) / rho^2
+            # J''(rho) = eta (1/rho^4 + 2 (1/rho - 1/rho0) / rho^3)
+            jp = np.where(near, -eta * (1.0 / rf - 1.0 / rho0) / rf**2, 0.0)
+            jpp = np.where(
+                near & (rho >= floor),
+                eta * (1.0 / rf**4 + 2.0 * (1.0 / rf - 1.0 / rho0) / rf**3),
+                0.0,
+            )
+            vn = np.einsum("ij,ij->i", Vel, n)
+            tang = Vel - vn[:, None] * n
+            out += (
+                jpp[:, None] * vn[:, None] * n
+                + (jp / np.where(dist > 0, dist, 1.0))[:, None] * tang
+            )
+        return out
 
     def command(self, t, sgc, vsgc):
         """(p_ref, xdot_cmd, xddot_cmd) of the SGC guidance at time t."""

@@ -1,4 +1,5 @@
-"""The ``swarmsmc`` command: run, plan, list, bench (see ``swarmsmc --help``).
+"""The ``swarmsmc`` command: run, plan, list, bench, reproduce (see ``swarmsmc --help``).
+``swarmsmc run ... --animate`` also writes ``DIR/trajectory.gif``.
 
 Exit status: 0 on success, 1 if a run had a collision, 2 for bad input.
 """
@@ -72,6 +73,9 @@ def cmd_run(a) -> int:
             axes = plot.time_series(res, g=sc.g)
             plot.save(axes, out / "time_series.png")
             print(f"wrote {out / 'time_series.png'}")
+    if a.animate:
+        gif = plot.animate(res, out / "trajectory.gif", scenario=sc)
+        print(f"wrote {gif}")
     return 1 if res.collisions else 0
 
 
@@ -141,6 +145,12 @@ def cmd_bench(a) -> int:
     return 0
 
 
+def _cmd_sweep(a) -> int:
+    from .sweep import cmd_sweep
+
+    return cmd_sweep(a)
+
+
 def cmd_reproduce(a) -> int:
     from .reproduce import reproduce
 
@@ -159,6 +169,9 @@ def main(argv: list[str] | None = None) -> int:
     r.add_argument("--out", default="out")
     r.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
     r.add_argument("--no-plot", action="store_true")
+    r.add_argument(
+        "--animate", action="store_true", help="also write DIR/trajectory.gif (see plot.animate)"
+    )
     r.add_argument("--no-progress", action="store_true")
     pl = sub.add_parser("plan", help="print and plot the planned reference path")
     pl.add_argument("scenario")
@@ -168,6 +181,9 @@ def main(argv: list[str] | None = None) -> int:
     rp = sub.add_parser("reproduce", help="regenerate the figures and tables of the paper's §5")
     rp.add_argument("--out", default="reproduce")
     sub.add_parser("list", help="list the built-in scenarios")
+    from .sweep import add_cli as add_sweep_cli
+
+    add_sweep_cli(sub)
     b = sub.add_parser("bench", help="time the core gradient for a range of swarm sizes")
     b.add_argument("--sizes", type=int, nargs="+", default=[6, 100, 1000, 4000])
     a = p.parse_args(argv)
@@ -181,6 +197,7 @@ def main(argv: list[str] | None = None) -> int:
             "list": cmd_list,
             "bench": cmd_bench,
             "reproduce": cmd_reproduce,
+            "sweep": _cmd_sweep,
         }[a.cmd](a)
     except ScenarioError as e:
         print(f"swarmsmc: error: {e}", file=sys.stderr)

@@ -287,6 +287,11 @@ _BARS = {
 COMPARE_METRICS = (*_SERIES, *_BARS)
 
 
+def _run_name(r: Result) -> str:
+    sc = r.scenario
+    return str(sc.get("name") or "") if isinstance(sc, dict) else ""
+
+
 def compare(
     results: Sequence[Result],
     labels: Sequence[str] | None = None,
@@ -314,12 +319,7 @@ def compare(
     if not results and not reference:
         raise ValueError("compare: give at least one Result")
     if labels is None:
-        labels = [
-            (r.scenario or {}).get("name") or f"run {i + 1}"
-            if isinstance(r.scenario, dict)
-            else f"run {i + 1}"
-            for i, r in enumerate(results)
-        ]
+        labels = [_run_name(r) or f"run {i + 1}" for i, r in enumerate(results)]
     labels = [str(x) for x in labels]
     if len(labels) != len(results):
         raise ValueError(f"compare: {len(results)} result(s) but {len(labels)} label(s)")
@@ -361,6 +361,7 @@ def compare(
                 h[keep],
                 width=width,
                 label=lab,
+                color=None if is_ref else f"C{k % 10}",
                 hatch="//" if is_ref else None,
                 fill=not is_ref,
                 edgecolor="0.3" if is_ref else None,
@@ -399,6 +400,48 @@ def _frame_indices(T: int, max_frames: int) -> np.ndarray:
     return np.unique(np.linspace(0, T - 1, min(T, max_frames)).round().astype(int))
 
 
+def _rgba(fig) -> np.ndarray:
+    fig.canvas.draw()
+    return np.asarray(fig.canvas.buffer_rgba()).copy()
+
+
+def _backdrop(rgba: np.ndarray):
+    """An artist that paints a rendered RGBA picture over the whole figure, pixel for
+    pixel (much cheaper per frame than ``figimage``, which resamples)."""
+    from matplotlib.artist import Artist
+
+    im = np.ascontiguousarray(rgba[::-1])
+
+    class _Backdrop(Artist):
+        def draw(self, renderer):
+            gc = renderer.new_gc()
+            renderer.draw_image(gc, 0, 0, im)
+            gc.restore()
+
+    art = _Backdrop()
+    art.set_zorder(-10)
+    return art
+
+
+def _gif_writer(fps: int, palette_rgb: np.ndarray):
+    """A PillowWriter that maps every frame onto one palette, made from a frame that
+    shows everything. Adaptive quantisation of each frame costs more than drawing it."""
+    from matplotlib import animation
+    from PIL import Image
+
+    pal = Image.fromarray(palette_rgb).quantize(256, method=Image.Quantize.MEDIANCUT)
+
+    class _Writer(animation.PillowWriter):
+        def grab_frame(self, **savefig_kwargs):
+            super().grab_frame(**savefig_kwargs)
+            frames = getattr(self, "_frames", None)
+            if frames:
+                im = frames[-1].convert("RGB")
+                frames[-1] = im.quantize(palette=pal, dither=Image.Dither.NONE)
+
+    return _Writer(fps=fps)
+
+
 def animate(
     result: Result,
     path,
@@ -418,13 +461,14 @@ def animate(
     last `trail` frames; failed UAVs turn into grey crosses; the SGC is a black plus.
 
     The recorded frames are subsampled evenly to at most `max_frames`. `follow`, a
-    half-width in ft, keeps the view on the SGC instead of the whole field. The frame is
-    ``size * dpi`` pixels square (480 by default).
+    half-width in ft, keeps the view on the SGC instead of the whole field (slower: the
+    axes are redrawn every frame). The frame is ``size * dpi`` pixels square.
 
-    A ``.gif`` is written with Pillow (which comes with matplotlib). An ``.mp4`` needs
-    ffmpeg: without it (``matplotlib.animation.FFMpegWriter.isAvailable()`` is False)
-    this raises ``RuntimeError("ffmpeg not found: install ffmpeg or write a .gif")``
-    before any work is done. Other suffixes raise ``ValueError``.
+    A ``.gif`` is written with matplotlib's Pillow writer (Pillow comes with
+    matplotlib). An ``.mp4`` needs ffmpeg, through ``FFMpegWriter``: without it
+    (``matplotlib.animation.FFMpegWriter.isAvailable()`` is False) this raises
+    ``RuntimeError("ffmpeg not found: install ffmpeg or write a .gif")`` before any work
+    is done. Other suffixes raise ``ValueError``.
     """
     from matplotlib import animation
     from matplotlib.backends.backend_agg import FigureCanvasAgg
@@ -451,26 +495,62 @@ def animate(
 
     # Even pixel sizes keep video encoders happy.
     px = 2 * round(size * dpi / 2)
-    fig = Figure(figsize=(px / dpi, px / dpi), dpi=dpi)
-    FigureCanvasAgg(fig)
-    ax = fig.add_axes((0.1, 0.08, 0.86, 0.86))
+    rect = (0.12, 0.08, 0.84, 0.86)
+
+    def new_axes():
+        fig = Figure(figsize=(px / dpi, px / dpi), dpi=dpi)
+        FigureCanvasAgg(fig)
+        return fig, fig.add_axes(rect)
+
+    # A square view around the whole flight, the path and every obstacle outline.
+    pts = [P[act].reshape(-1, 2) if act.any() else P.reshape(-1, 2)]
+    if result.path.size:
+        pts.append(result.path)
+    for o in _obstacle_shapes(sc):
+        pts.append(_shape_outline(o["danger"] or o["shape"], 32))
+    pts += [p["circle"] for p in pops] + [p["oval"] for p in pops if p["oval"] is not None]
+    allp = np.vstack(pts)
+    lo, hi = allp.min(axis=0), allp.max(axis=0)
+    mid, half = (lo + hi) / 2, max(float((hi - lo).max()) / 2 * 1.05, 100.0)
+
+    def set_view(ax, c, h):
+        ax.set_aspect("equal", adjustable="box")
+        ax.set_xlim(c[0] - h, c[0] + h)
+        ax.set_ylim(c[1] - h, c[1] + h)
+
+    # The static layer: obstacles, path, axes and title.
+    fig, ax = new_axes()
     draw_obstacles(ax, sc, labels=False, popups=False)
     if result.path.size:
         ax.plot(*result.path.T, color="k", lw=0.6, ls="--", alpha=0.7)
+    name = sc.get("name", "") if isinstance(sc, dict) else getattr(sc, "name", "")
+    if name:
+        ax.set_title(str(name), fontsize=10)
+    ax.set_xlabel("x (ft)", fontsize=8)
+    ax.set_ylabel("y (ft)", fontsize=8)
+    ax.tick_params(labelsize=7)
+    set_view(ax, mid, half)
+    if follow is None:
+        # Render it once, then animate on a bare Axes laid over that picture.
+        background = _rgba(fig)
+        fig, ax = new_axes()
+        fig.add_artist(_backdrop(background))
+        ax.set_axis_off()
+        set_view(ax, mid, half)
+
     pop_art = []
     for p in pops:
-        (c_fill,) = ax.fill(*p["circle"].T, color="#d62728", alpha=0.45, lw=0, visible=False)
+        (c_fill,) = ax.fill(*p["circle"].T, color="#d62728", alpha=0.45, lw=0)
         o_art = []
         if p["oval"] is not None:
-            (o_fill,) = ax.fill(*p["oval"].T, color="#d62728", alpha=0.12, lw=0, visible=False)
-            (o_line,) = ax.plot(*p["oval"].T, color="#d62728", lw=0.8, ls=":", visible=False)
+            (o_fill,) = ax.fill(*p["oval"].T, color="#d62728", alpha=0.12, lw=0)
+            (o_line,) = ax.plot(*p["oval"].T, color="#d62728", lw=0.8, ls=":")
             o_art = [o_fill, o_line]
         pop_art.append((p["t"], [c_fill], o_art))
-
     cmap = _plt().get_cmap("tab10")
     colors = [cmap(i % 10) for i in range(n)]
     trails = LineCollection([], colors=colors, linewidths=0.8, alpha=0.8)
-    ax.add_collection(trails)
+    ax.add_collection(trails, autolim=False)
     heads = ax.scatter(P[0, :, 0], P[0, :, 1], s=12, c=colors, zorder=4)
     (dead,) = ax.plot([], [], "x", color="0.4", ms=5, zorder=4)
     (sgc,) = ax.plot([], [], "+", color="k", ms=8, mew=1.2, zorder=5)
@@ -483,54 +563,36 @@ def animate(
         fontsize=9,
         bbox={"facecolor": "w", "alpha": 0.7, "lw": 0},
     )
-    name = sc.get("name", "") if isinstance(sc, dict) else getattr(sc, "name", "")
-    if name:
-        ax.set_title(str(name), fontsize=10)
-    ax.set_xlabel("x (ft)", fontsize=8)
-    ax.set_ylabel("y (ft)", fontsize=8)
-    ax.tick_params(labelsize=7)
 
-    # A square view: the whole flight, the path and every obstacle outline.
-    pts = [P[act].reshape(-1, 2) if act.any() else P.reshape(-1, 2)]
-    if result.path.size:
-        pts.append(result.path)
-    for o in _obstacle_shapes(sc):
-        pts.append(_shape_outline(o["danger"] or o["shape"], 32))
-    pts += [p["circle"] for p in pops] + [p["oval"] for p in pops if p["oval"] is not None]
-    allp = np.vstack(pts)
-    lo, hi = allp.min(axis=0), allp.max(axis=0)
-    mid, half = (lo + hi) / 2, max(float((hi - lo).max()) / 2 * 1.05, 100.0)
-    ax.set_aspect("equal", adjustable="box")
+    def show(k: int, t: float, sel: np.ndarray, all_popups: bool = False) -> None:
+        i = idx[k]
+        trails.set_segments(list(P[sel].transpose(1, 0, 2)) if len(sel) > 1 else [])
+        a = act[i]
+        heads.set_offsets(P[i][a] if a.any() else np.zeros((0, 2)))
+        heads.set_facecolors([c for c, on in zip(colors, a, strict=True) if on])
+        dead.set_data(P[i][~a, 0], P[i][~a, 1])
+        sgc.set_data([result.sgc[i, 0]], [result.sgc[i, 1]])
+        earlier = float(result.t[idx[k - 1]]) if k > 0 else -math.inf
+        for t0, circ, oval in pop_art:
+            for art in circ:
+                art.set_visible(all_popups or t >= t0)
+            for art in oval:
+                art.set_visible(all_popups or earlier >= t0)
+        clock.set_text(f"t = {t:7.1f} s")
+        if follow is not None:
+            set_view(ax, result.sgc[i], float(follow))
 
-    def set_view(c, h):
-        ax.set_xlim(c[0] - h, c[0] + h)
-        ax.set_ylim(c[1] - h, c[1] + h)
-
-    set_view(mid, half)
     if suffix == ".gif":
-        writer = animation.PillowWriter(fps=fps)
+        # One palette for every frame, from a frame that shows every colour.
+        show(len(idx) - 1, float(result.t[-1]), idx, all_popups=True)
+        writer = _gif_writer(fps, _rgba(fig)[..., :3])
     else:
         writer = animation.FFMpegWriter(fps=fps)
     path.parent.mkdir(parents=True, exist_ok=True)
     with writer.saving(fig, str(path), dpi=dpi):
         for k, i in enumerate(idx):
-            t = float(result.t[i])
             sel = idx[max(0, k - trail) : k + 1] if trail else idx[k : k + 1]
-            trails.set_segments(list(P[sel].transpose(1, 0, 2)) if len(sel) > 1 else [])
-            a = act[i]
-            heads.set_offsets(P[i][a] if a.any() else np.zeros((0, 2)))
-            heads.set_facecolors([c for c, on in zip(colors, a, strict=True) if on])
-            dead.set_data(P[i][~a, 0], P[i][~a, 1])
-            sgc.set_data([result.sgc[i, 0]], [result.sgc[i, 1]])
-            for t0, circ, oval in pop_art:
-                for art in circ:
-                    art.set_visible(t >= t0)
-                shown_before = k > 0 and float(result.t[idx[k - 1]]) >= t0
-                for art in oval:
-                    art.set_visible(shown_before)
-            clock.set_text(f"t = {t:7.1f} s")
-            if follow is not None:
-                set_view(result.sgc[i], float(follow))
+            show(k, float(result.t[i]), sel)
             writer.grab_frame()
     return path
 

@@ -46,6 +46,28 @@ impl Uncertainty {
         ]
     }
 
+    /// `(sin, cos)` of `ω_k·τ` at `τ = t, t + dt/2, t + dt`: shared by every UAV, so a
+    /// step needs 6 `sin_cos` calls whatever the swarm size.
+    pub fn trig(&self, t: f64, dt: f64) -> [[(f64, f64); 2]; 3] {
+        let at = |tau: f64| {
+            [
+                (self.omega[0] * tau).sin_cos(),
+                (self.omega[1] * tau).sin_cos(),
+            ]
+        };
+        [at(t), at(t + 0.5 * dt), at(t + dt)]
+    }
+
+    /// `f` at the three stage times for a UAV whose phases have `(cos φ_k, sin φ_k)`:
+    /// `A·sin(ωτ + φ) = A·(sin ωτ·cos φ + cos ωτ·sin φ)`.
+    #[inline]
+    pub fn stages(&self, trig: &[[(f64, f64); 2]; 3], phase_cs: [(f64, f64); 2]) -> [[f64; 2]; 3] {
+        let f = |k: usize, (s, c): (f64, f64)| {
+            self.amplitude[k] * (s * phase_cs[k].0 + c * phase_cs[k].1)
+        };
+        [0, 1, 2].map(|m| [f(0, trig[m][0]), f(1, trig[m][1])])
+    }
+
     /// f̄ of eq. (11): a bound on ‖f‖.
     pub fn bound(&self) -> f64 {
         self.amplitude[0].hypot(self.amplitude[1])
@@ -99,27 +121,24 @@ impl PointMass {
         }
     }
 
-    /// Advances one step of `dt` with the control `u` held (zero-order hold) and the
-    /// uncertainty evaluated at each stage's time. V is clamped to the range after the
-    /// step, and ψ is wrapped to (−π, π].
+    /// Advances one step of `dt` with the control `u` held (zero-order hold); `f` is
+    /// the uncertainty at `t`, `t + dt/2` and `t + dt` (RK4's stage times; Euler uses the
+    /// first). V is clamped to the range after the step, and ψ is wrapped to (−π, π].
     pub fn step(
         &mut self,
         u: [f64; 2],
-        t: f64,
+        f: &[[f64; 2]; 3],
         dt: f64,
         lim: &Limits,
-        unc: &Uncertainty,
-        phase: [f64; 2],
         integ: Integrator,
     ) {
         let next = match integ {
-            Integrator::Euler => self.add(self.deriv(u, unc.at(t, phase), lim), dt),
+            Integrator::Euler => self.add(self.deriv(u, f[0], lim), dt),
             Integrator::Rk4 => {
-                let fm = unc.at(t + 0.5 * dt, phase);
-                let k1 = self.deriv(u, unc.at(t, phase), lim);
-                let k2 = self.add(k1, 0.5 * dt).deriv(u, fm, lim);
-                let k3 = self.add(k2, 0.5 * dt).deriv(u, fm, lim);
-                let k4 = self.add(k3, dt).deriv(u, unc.at(t + dt, phase), lim);
+                let k1 = self.deriv(u, f[0], lim);
+                let k2 = self.add(k1, 0.5 * dt).deriv(u, f[1], lim);
+                let k3 = self.add(k2, 0.5 * dt).deriv(u, f[1], lim);
+                let k4 = self.add(k3, dt).deriv(u, f[2], lim);
                 let mut d = [0.0; 4];
                 for i in 0..4 {
                     d[i] = (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]) / 6.0;
@@ -161,15 +180,8 @@ mod tests {
         let n = 1000;
         let dt = 0.01;
         for k in 0..n {
-            s.step(
-                [0.0, v * v / r],
-                k as f64 * dt,
-                dt,
-                &LIM,
-                &unc,
-                [0.0; 2],
-                Integrator::Rk4,
-            );
+            let f = unc.stages(&unc.trig(k as f64 * dt, dt), [(1.0, 0.0); 2]);
+            s.step([0.0, v * v / r], &f, dt, &LIM, Integrator::Rk4);
         }
         let t = n as f64 * dt;
         let th = v * t / r;
@@ -180,6 +192,23 @@ mod tests {
             s.x,
             s.y
         );
+    }
+
+    #[test]
+    fn shared_trig_gives_sin_of_omega_t_plus_phase() {
+        let unc = Uncertainty {
+            amplitude: [0.1, 0.3],
+            omega: [0.2, 0.7],
+        };
+        let ph = [1.1f64, -2.3];
+        let f = unc.stages(
+            &unc.trig(13.7, 0.01),
+            [(ph[0].cos(), ph[0].sin()), (ph[1].cos(), ph[1].sin())],
+        );
+        for (m, tau) in [13.7, 13.705, 13.71].into_iter().enumerate() {
+            let want = unc.at(tau, ph);
+            assert!((f[m][0] - want[0]).abs() < 1e-15 && (f[m][1] - want[1]).abs() < 1e-15);
+        }
     }
 
     #[test]
@@ -195,27 +224,13 @@ mod tests {
             omega: [0.2, 0.2],
         };
         for k in 0..1000 {
-            s.step(
-                [48.0, 0.0],
-                k as f64 * 0.01,
-                0.01,
-                &LIM,
-                &unc,
-                [0.0; 2],
-                Integrator::Rk4,
-            );
+            let f = unc.stages(&unc.trig(k as f64 * 0.01, 0.01), [(1.0, 0.0); 2]);
+            s.step([48.0, 0.0], &f, 0.01, &LIM, Integrator::Rk4);
             assert!(s.v <= 300.0);
         }
         for k in 0..1000 {
-            s.step(
-                [-48.0, 0.0],
-                k as f64 * 0.01,
-                0.01,
-                &LIM,
-                &unc,
-                [0.0; 2],
-                Integrator::Euler,
-            );
+            let f = unc.stages(&unc.trig(k as f64 * 0.01, 0.01), [(1.0, 0.0); 2]);
+            s.step([-48.0, 0.0], &f, 0.01, &LIM, Integrator::Euler);
             assert!(s.v >= 100.0);
         }
     }

@@ -30,13 +30,12 @@ impl Circle {
         })
     }
 
-    /// Exact projection on the boundary (parry, non-solid query).
+    /// Exact projection on the boundary. This is parry's `Ball` projection written out
+    /// (the hot loop calls it for every UAV near a circle; a test checks it against
+    /// parry's non-solid `project_point`).
     pub fn project(&self, p: P2) -> Projection {
-        let pp = self
-            .ball
-            .project_point(&self.pos, &Point::new(p[0], p[1]), false);
         let (dx, dy) = (p[0] - self.center[0], p[1] - self.center[1]);
-        let r = dx.hypot(dy);
+        let r = (dx * dx + dy * dy).sqrt();
         // Outward normal: radial; at the very centre any direction is outward.
         let normal = if r > 0.0 {
             [dx / r, dy / r]
@@ -44,15 +43,19 @@ impl Circle {
             [1.0, 0.0]
         };
         let closest = if r > 0.0 {
-            [pp.point.x, pp.point.y]
+            [
+                self.center[0] + self.radius * normal[0],
+                self.center[1] + self.radius * normal[1],
+            ]
         } else {
             [self.center[0] + self.radius, self.center[1]]
         };
         Projection {
             closest,
             distance: (r - self.radius).max(0.0),
-            inside: pp.is_inside,
+            inside: r <= self.radius,
             normal,
+            curvature_radius: self.radius,
         }
     }
 
@@ -80,6 +83,21 @@ impl Circle {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn closed_form_projection_equals_parrys() {
+        let c = Circle::new([10.0, -5.0], 3.0).unwrap();
+        for p in [[14.0, -1.0], [10.5, -5.2], [-30.0, 7.0], [13.0, -5.0]] {
+            let ours = c.project(p);
+            let pp = c.ball.project_point(&c.pos, &Point::new(p[0], p[1]), false);
+            assert!(
+                (ours.closest[0] - pp.point.x).abs() < 1e-12
+                    && (ours.closest[1] - pp.point.y).abs() < 1e-12
+            );
+            assert_eq!(ours.inside, pp.is_inside || ours.distance == 0.0);
+            assert!((ours.distance - c.distance(p)).abs() < 1e-12);
+        }
+    }
 
     #[test]
     fn distance_is_radial_gap() {

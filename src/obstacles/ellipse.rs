@@ -173,11 +173,14 @@ impl Ellipse {
         } else {
             [1.0, 0.0]
         };
+        // Radius of curvature of the boundary at c: a²b²·(x²/a⁴ + y²/b⁴)^{3/2}.
+        let k = (c[0] / (a * a)).powi(2) + (c[1] / (b * b)).powi(2);
         Projection {
             closest: self.to_world(c),
             distance: if inside { 0.0 } else { d },
             inside,
             normal: self.rotate(n_local),
+            curvature_radius: a * a * b * b * k * k.sqrt(),
         }
     }
 

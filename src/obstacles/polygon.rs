@@ -248,6 +248,11 @@ impl Polygon {
                     distance: d,
                     inside: false,
                     normal: [dx / d, dy / d],
+                    curvature_radius: if self.is_vertex(q) {
+                        0.0
+                    } else {
+                        f64::INFINITY
+                    },
                 };
             }
         }
@@ -263,7 +268,20 @@ impl Polygon {
             distance: 0.0,
             inside: true,
             normal,
+            curvature_radius: if self.is_vertex(q) {
+                0.0
+            } else {
+                f64::INFINITY
+            },
         }
+    }
+
+    /// Whether `q` is (to round-off) one of the vertices.
+    fn is_vertex(&self, q: P2) -> bool {
+        self.verts.iter().any(|v| {
+            let tol = 1e-9 * (1.0 + v[0].abs().max(v[1].abs()));
+            (v[0] - q[0]).abs() <= tol && (v[1] - q[1]).abs() <= tol
+        })
     }
 
     /// Distance, 0 on or inside.

@@ -14,6 +14,10 @@ pub struct Projection {
     /// The outward unit normal at `closest`: the direction in which the obstacle
     /// pushes a UAV at the query point (always finite, even inside).
     pub normal: P2,
+    /// The boundary's radius of curvature at `closest`: the circle's radius, the
+    /// ellipse's local radius, 0 at a polygon vertex, infinite on a polygon edge.
+    /// It gives the exact rate of turn of `normal`: `ṅ = (I − n·nᵀ)·v/(ρ + R)`.
+    pub curvature_radius: f64,
 }
 
 /// One obstacle: a circle, a simple polygon or an ellipse.

@@ -275,6 +275,46 @@ pub(crate) fn blocks(n: usize, k: usize) -> Vec<Range<usize>> {
     out
 }
 
+/// Up to this many agents a plain one-pass loop beats the vectorised two-pass one
+/// (the closed loop of a 6-UAV swarm runs it every step).
+pub const SMALL_AGENTS: usize = 24;
+
+/// The pair loop for a handful of agents: one pass, sequential sums.
+#[inline(always)]
+fn small<const TRACK: bool, F: Fn(usize, usize) -> f64>(
+    p: &Pairs<'_>,
+    gx: &mut [f64],
+    gy: &mut [f64],
+    d2: &mut [f64],
+    c2_of: F,
+) {
+    let n = p.xs.len();
+    for i in 0..n {
+        let (xi, yi) = (p.xs[i], p.ys[i]);
+        let (mut ax, mut ay, mut mi) = (0.0, 0.0, f64::INFINITY);
+        for j in (i + 1)..n {
+            let dx = xi - p.xs[j];
+            let dy = yi - p.ys[j];
+            let r2 = dx * dx + dy * dy;
+            let w = c2_of(i, j) * exp_neg(-r2 * p.inv_c3);
+            let (fx, fy) = (dx * w, dy * w);
+            ax += fx;
+            ay += fy;
+            gx[j] += fx;
+            gy[j] += fy;
+            if TRACK {
+                mi = mi.min(r2);
+                d2[j] = d2[j].min(r2);
+            }
+        }
+        gx[i] -= ax;
+        gy[i] -= ay;
+        if TRACK {
+            d2[i] = d2[i].min(mi);
+        }
+    }
+}
+
 /// Scratch for the kernel: row buffers, and one (gx, gy, d2) triple per block for
 /// large swarms. Keep one alive across steps and the kernel does not allocate.
 #[derive(Debug, Clone, Default)]
@@ -296,6 +336,15 @@ pub(crate) fn repulsion(
     let n = p.xs.len();
     let level = simd_level();
     let track = d2.is_some();
+    if n <= SMALL_AGENTS {
+        match (p.c2, d2) {
+            (C2::Uniform(c), Some(d)) => small::<true, _>(p, gx, gy, d, |_, _| c),
+            (C2::Uniform(c), None) => small::<false, _>(p, gx, gy, &mut [], |_, _| c),
+            (C2::Matrix(m), Some(d)) => small::<true, _>(p, gx, gy, d, |i, j| m[i * n + j]),
+            (C2::Matrix(m), None) => small::<false, _>(p, gx, gy, &mut [], |i, j| m[i * n + j]),
+        }
+        return;
+    }
     if n < PAR_MIN_AGENTS {
         // One block, accumulated in place into the attraction: for the pair (i, j),
         // f = (x_i − x_j)·c2·e is added to agent j and subtracted from agent i.

@@ -52,6 +52,48 @@ impl Khatib {
         self.eta * (1.0 / r - 1.0 / self.rho0) / (r * r)
     }
 
+    /// `d push/dρ`: `−η·(1/ρ⁴ + 2·(1/ρ − 1/ρ0)/ρ³)` on `[floor, ρ0]`, 0 elsewhere.
+    #[inline]
+    pub fn push_slope(&self, rho: f64) -> f64 {
+        if rho > self.rho0 || rho < self.floor() {
+            return 0.0;
+        }
+        let w = 1.0 / rho - 1.0 / self.rho0;
+        -self.eta * (1.0 / rho.powi(4) + 2.0 * w / rho.powi(3))
+    }
+
+    /// The exact `d/dt ∇_x J` for a UAV moving with `v`:
+    /// `−push'(ρ)·(n̂·v)·n̂ − push(ρ)·ṅ`, with `ṅ = (v − (n̂·v)·n̂)/(ρ + R)` and `R`
+    /// the boundary's radius of curvature at the nearest point. Inside an obstacle, at
+    /// depth `d`, the push is held at its floor value and only its direction turns,
+    /// with `ṅ = (v − (n̂·v)·n̂)/(R − d)`.
+    #[inline]
+    pub fn gradient_rate(&self, pr: &Projection, p: P2, v: P2) -> P2 {
+        if pr.distance > self.rho0 {
+            return [0.0, 0.0];
+        }
+        let n = pr.normal;
+        let vn = n[0] * v[0] + n[1] * v[1];
+        let rho = if pr.inside { 0.0 } else { pr.distance };
+        let m = self.push(rho);
+        let ms = if pr.inside { 0.0 } else { self.push_slope(rho) };
+        let denom = if pr.inside {
+            let depth = (pr.closest[0] - p[0]).hypot(pr.closest[1] - p[1]);
+            let d = pr.curvature_radius - depth;
+            // Keep it finite at a centre of curvature (a collision anyway).
+            if d.abs() < self.floor() {
+                self.floor().copysign(d)
+            } else {
+                d
+            }
+        } else {
+            rho.max(self.floor()) + pr.curvature_radius
+        };
+        let (tx, ty) = (v[0] - vn * n[0], v[1] - vn * n[1]);
+        let k = if denom.is_finite() { m / denom } else { 0.0 };
+        [-ms * vn * n[0] - k * tx, -ms * vn * n[1] - k * ty]
+    }
+
     /// The gradient `∇_x J = −push(ρ)·n̂`, with `n̂` the outward normal at the nearest point.
     #[inline]
     pub fn gradient(&self, pr: &Projection) -> P2 {
@@ -68,6 +110,8 @@ pub struct ObstacleField {
     params: Vec<Khatib>,
     active: Vec<bool>,
     grid: ObstacleGrid,
+    /// Each shape's box inflated by its ρ0, for a cheap reject.
+    reach: Vec<(P2, P2)>,
 }
 
 impl ObstacleField {
@@ -79,6 +123,7 @@ impl ObstacleField {
             params,
             active: vec![true; n],
             grid: ObstacleGrid::default(),
+            reach: Vec::new(),
         };
         f.rebuild();
         f
@@ -96,6 +141,7 @@ impl ObstacleField {
             })
             .collect();
         self.grid = ObstacleGrid::new(&boxes);
+        self.reach = boxes;
     }
 
     /// Number of obstacles, active or not.
@@ -134,13 +180,9 @@ impl ObstacleField {
                 return;
             }
             let kh = &self.params[k];
-            let (lo, hi) = self.shapes[k].aabb();
             // Cheap reject: outside the box inflated by ρ0 means ρ > ρ0.
-            if p[0] < lo[0] - kh.rho0
-                || p[0] > hi[0] + kh.rho0
-                || p[1] < lo[1] - kh.rho0
-                || p[1] > hi[1] + kh.rho0
-            {
+            let (lo, hi) = self.reach[k];
+            if p[0] < lo[0] || p[0] > hi[0] || p[1] < lo[1] || p[1] > hi[1] {
                 return;
             }
             let pr = self.shapes[k].project(p);
@@ -174,8 +216,49 @@ impl ObstacleField {
         self.accumulate(p, &mut g, |_, _| {})
     }
 
+    /// Adds `∇J_obs` at `p` into `g` and its exact time derivative for velocity `v`
+    /// into `gd` ([`Khatib::gradient_rate`]), in one pass over the nearby obstacles.
+    #[inline]
+    pub fn accumulate_with_rate(
+        &self,
+        p: P2,
+        v: P2,
+        g: &mut P2,
+        gd: &mut P2,
+        mut visit: impl FnMut(usize, &Projection),
+    ) {
+        let mut one = |k: usize| {
+            if !self.active[k] {
+                return;
+            }
+            let kh = &self.params[k];
+            // Cheap reject: outside the box inflated by ρ0 means ρ > ρ0.
+            let (lo, hi) = self.reach[k];
+            if p[0] < lo[0] || p[0] > hi[0] || p[1] < lo[1] || p[1] > hi[1] {
+                return;
+            }
+            let pr = self.shapes[k].project(p);
+            visit(k, &pr);
+            if pr.distance <= kh.rho0 {
+                let d = kh.gradient(&pr);
+                g[0] += d[0];
+                g[1] += d[1];
+                let r = kh.gradient_rate(&pr, p, v);
+                gd[0] += r[0];
+                gd[1] += r[1];
+            }
+        };
+        for &k in self.grid.candidates(p) {
+            one(k as usize);
+        }
+        for &k in self.grid.always() {
+            one(k as usize);
+        }
+    }
+
     /// `d/dt ∇J_obs` for a UAV at `p` moving with velocity `v`: the Hessian times `v`,
-    /// by a central directional difference with a step of `h` ft along `v`.
+    /// by a central directional difference with a step of `h` ft along `v` (a check
+    /// on [`ObstacleField::accumulate_with_rate`]).
     pub fn gradient_rate(&self, p: P2, v: P2, h: f64) -> P2 {
         let s = v[0].hypot(v[1]);
         if s == 0.0 || self.is_empty() {
@@ -192,7 +275,57 @@ impl ObstacleField {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::obstacles::Circle;
+    use crate::obstacles::{Circle, Ellipse, Polygon};
+
+    #[test]
+    fn exact_rate_matches_a_finite_difference_for_every_shape() {
+        let shapes = vec![
+            Shape::Circle(Circle::new([0.0, 0.0], 300.0).unwrap()),
+            Shape::Ellipse(Ellipse::new([3000.0, 0.0], [600.0, 200.0], 0.4).unwrap()),
+            Shape::Polygon(
+                Polygon::new(&[
+                    [6000.0, 0.0],
+                    [7000.0, 0.0],
+                    [7000.0, 1000.0],
+                    [6500.0, 400.0],
+                    [6000.0, 1000.0],
+                ])
+                .unwrap(),
+            ),
+        ];
+        let k = Khatib::new(1e8, 400.0).unwrap();
+        let n = shapes.len();
+        let f = ObstacleField::new(shapes, vec![k; n]);
+        // Points near each shape: outside a circle, an ellipse flank and tip, a polygon
+        // edge and a polygon vertex (the notch apex at (6500, 400) and a corner).
+        let pts = [
+            [250.0, 250.0],
+            [-120.0, -330.0],
+            [100.0, 50.0],
+            [3100.0, 390.0],
+            [3700.0, 300.0],
+            [6500.0, -150.0],
+            [7150.0, 1120.0],
+            [6580.0, 700.0],
+        ];
+        let v = [170.0, -95.0];
+        for p in pts {
+            let (mut g, mut gd) = ([0.0; 2], [0.0; 2]);
+            f.accumulate_with_rate(p, v, &mut g, &mut gd, |_, _| {});
+            let fd = f.gradient_rate(p, v, 1e-4);
+            let scale = fd[0].hypot(fd[1]).max(1e-9);
+            assert!(scale > 1e-6, "{p:?} should be within reach");
+            assert!(gd[0].is_finite() && gd[1].is_finite());
+            for c in 0..2 {
+                assert!(
+                    (gd[c] - fd[c]).abs() < 1e-5 * scale,
+                    "{p:?}[{c}]: exact {} vs fd {}",
+                    gd[c],
+                    fd[c]
+                );
+            }
+        }
+    }
 
     #[test]
     fn gradient_matches_finite_difference_and_vanishes_beyond_rho0() {
@@ -212,6 +345,7 @@ mod tests {
             );
             assert!((fy - g[1]).abs() < 1e-6 * (1.0 + g[1].abs()));
         }
+        assert_eq!(f.gradient_at([0.0, 501.0]), [0.0, 0.0]);
         assert_eq!(f.gradient_at([0.0, 501.0]), [0.0, 0.0]);
         let inside = f.gradient_at([10.0, 0.0]);
         assert!(

@@ -9,7 +9,7 @@
 
 use super::config::{Model, SimConfig};
 use super::events::{Event, EventKind};
-use super::kinematic::{add_obstacles, KinematicWork};
+use super::kinematic::KinematicWork;
 use super::popup::oval;
 use super::recorder::Recorder;
 use crate::control::Gain;
@@ -31,9 +31,6 @@ pub struct MinDistances {
     /// ft.
     pub popup: Vec<f64>,
 }
-
-/// Step of the central difference used for `d/dt ∇J_obs`, ft.
-const FD_STEP: f64 = 0.01;
 
 /// A running simulation.
 #[derive(Debug, Clone)]
@@ -76,13 +73,18 @@ pub struct Simulator {
     gy: Vec<f64>,
     fx: Vec<f64>,
     fy: Vec<f64>,
+    ox: Vec<f64>,
+    oy: Vec<f64>,
     step_d2: Vec<f64>,
     kin: KinematicWork,
     ws: Workspace,
+    phase_cs: Vec<[(f64, f64); 2]>,
 }
 
 fn hyp(a: P2, b: P2) -> f64 {
-    (a[0] - b[0]).hypot(a[1] - b[1])
+    // Plain sqrt: libm's hypot guards against overflow we cannot have, at 5× the cost.
+    let (dx, dy) = (a[0] - b[0], a[1] - b[1]);
+    (dx * dx + dy * dy).sqrt()
 }
 
 impl Simulator {
@@ -159,9 +161,16 @@ impl Simulator {
             gy: vec![0.0; n],
             fx: vec![0.0; n],
             fy: vec![0.0; n],
+            ox: vec![0.0; n],
+            oy: vec![0.0; n],
             step_d2: vec![0.0; n],
             kin: KinematicWork::new(n),
             ws: Workspace::default(),
+            phase_cs: cfg
+                .phases
+                .iter()
+                .map(|p| [(p[0].cos(), p[0].sin()), (p[1].cos(), p[1].sin())])
+                .collect(),
             cfg,
         };
         for k in 0..m {
@@ -375,6 +384,8 @@ impl Simulator {
             &mut self.gy,
             &mut self.fx,
             &mut self.fy,
+            &mut self.ox,
+            &mut self.oy,
             &mut self.step_d2,
         ] {
             v.resize(m, 0.0);
@@ -403,7 +414,27 @@ impl Simulator {
             &mut self.ws,
             threads(),
         );
-        add_obstacles(&self.field, &self.xs, &self.ys, &mut self.gx, &mut self.gy);
+        // Obstacles: ∇J_obs, and for the feed-forward law its exact rate (into ox, oy).
+        let with_rate = self.cfg.model == Model::PointMass && self.cfg.controller.feeds_forward();
+        if !self.field.is_empty() {
+            for a in 0..self.xs.len() {
+                let p = [self.xs[a], self.ys[a]];
+                let mut g = [self.gx[a], self.gy[a]];
+                if with_rate {
+                    let mut gd = [0.0, 0.0];
+                    let v = [self.vx[a], self.vy[a]];
+                    self.field
+                        .accumulate_with_rate(p, v, &mut g, &mut gd, |_, _| {});
+                    (self.ox[a], self.oy[a]) = (gd[0], gd[1]);
+                } else {
+                    self.field.accumulate(p, &mut g, |_, _| {});
+                }
+                (self.gx[a], self.gy[a]) = (g[0], g[1]);
+            }
+        } else if with_rate {
+            self.ox.iter_mut().for_each(|v| *v = 0.0);
+            self.oy.iter_mut().for_each(|v| *v = 0.0);
+        }
         let cd2 = self.cfg.collision_distance * self.cfg.collision_distance;
         for (a, &i) in self.ids.iter().enumerate() {
             let d2 = self.step_d2[a];
@@ -422,33 +453,42 @@ impl Simulator {
         // Obstacles: exact distances, re-queried only when the UAV has travelled far
         // enough that a new minimum (or a collision) is possible. ρ is 1-Lipschitz.
         let m = self.cfg.obstacles.len();
-        for &i in &self.ids {
+        for slot in 0..self.ids.len() {
+            let i = self.ids[slot];
             let p = [self.agents[i].x, self.agents[i].y];
             for k in 0..m {
                 if !self.appeared[k] || self.travel[i] < self.next_check[i * m + k] {
                     continue;
                 }
                 let d = self.cfg.obstacles[k].shape.distance(p);
-                let rec = if self.popup[k] {
-                    &mut self.min_popup[i]
-                } else {
-                    &mut self.min_known[i]
-                };
-                if d < *rec {
-                    *rec = d;
-                }
-                let inside = d == 0.0;
-                if inside && !self.in_obstacle[i * m + k] {
-                    self.events.push(Event {
-                        t,
-                        kind: EventKind::Collision,
-                        agent: Some(i),
-                        data: vec![k as f64],
-                    });
-                }
-                self.in_obstacle[i * m + k] = inside;
-                self.next_check[i * m + k] = self.travel[i] + (d - *rec).max(0.0);
+                self.table1(t, i, k, d);
             }
+        }
+    }
+
+    /// Table 1 bookkeeping for UAV `i` at distance `d` from obstacle `k`.
+    fn table1(&mut self, t: f64, i: usize, k: usize, d: f64) {
+        let m = self.cfg.obstacles.len();
+        {
+            let rec = if self.popup[k] {
+                &mut self.min_popup[i]
+            } else {
+                &mut self.min_known[i]
+            };
+            if d < *rec {
+                *rec = d;
+            }
+            let inside = d == 0.0;
+            if inside && !self.in_obstacle[i * m + k] {
+                self.events.push(Event {
+                    t,
+                    kind: EventKind::Collision,
+                    agent: Some(i),
+                    data: vec![k as f64],
+                });
+            }
+            self.in_obstacle[i * m + k] = inside;
+            self.next_check[i * m + k] = self.travel[i] + (d - *rec).max(0.0);
         }
     }
 
@@ -488,16 +528,9 @@ impl Simulator {
                 &mut self.fx,
                 &mut self.fy,
             );
-            if !self.field.is_empty() {
-                for a in 0..n {
-                    let r = self.field.gradient_rate(
-                        [self.xs[a], self.ys[a]],
-                        [self.vx[a], self.vy[a]],
-                        FD_STEP,
-                    );
-                    self.fx[a] += r[0];
-                    self.fy[a] += r[1];
-                }
+            for a in 0..n {
+                self.fx[a] += self.ox[a];
+                self.fy[a] += self.oy[a];
             }
         } else {
             self.fx.iter_mut().for_each(|v| *v = 0.0);
@@ -608,17 +641,12 @@ impl Simulator {
         let dt = self.cfg.dt;
         match self.cfg.model {
             Model::PointMass => {
+                let unc = &self.cfg.uncertainty;
+                let trig = unc.trig(t, dt);
                 for &i in &self.ids {
                     let before = [self.agents[i].x, self.agents[i].y];
-                    self.agents[i].step(
-                        self.u[i],
-                        t,
-                        dt,
-                        &self.cfg.limits,
-                        &self.cfg.uncertainty,
-                        self.cfg.phases[i],
-                        self.cfg.integrator,
-                    );
+                    let f = unc.stages(&trig, self.phase_cs[i]);
+                    self.agents[i].step(self.u[i], &f, dt, &self.cfg.limits, self.cfg.integrator);
                     self.travel[i] += hyp(before, [self.agents[i].x, self.agents[i].y]);
                 }
             }

@@ -1,0 +1,115 @@
+"""swarmsmc.reproduce: one run of reproduce() writes every figure of §5 and report.md;
+the figures are real pictures and the report's Table 1 is the saved run's minima."""
+
+import math
+import re
+
+import numpy as np
+import pytest
+import swarmsmc as sw
+from PIL import Image
+from swarmsmc.reproduce import PAPER_TABLE1, reproduce
+
+FIGURES = [
+    "fig4a_aggregation",
+    "fig4b_formation",
+    "fig5_potential",
+    "fig6_foraging",
+    "fig7_tracking",
+    "fig7_time_series",
+    "fig8_tactical",
+    "fig9_N1",
+    "fig10_N2",
+    "fig11_P1",
+    "fig12_P2",
+    "tactical_time_series",
+]
+
+
+@pytest.fixture(scope="module")
+def out(tmp_path_factory):
+    """The directory of one reproduce() run (about 5 s), shared by this module."""
+    d = tmp_path_factory.mktemp("reproduce")
+    report = reproduce(d)
+    assert report == d / "report.md"
+    return d
+
+
+@pytest.fixture(scope="module")
+def report(out):
+    """The text of report.md."""
+    return (out / "report.md").read_text(encoding="utf-8")
+
+
+def table1(report):
+    """The rows of the report's Table 1, as lists of cell strings."""
+    part = report.split("### Table 1", 1)[1]
+    rows = []
+    for ln in part.splitlines()[1:]:
+        if rows and not ln.startswith("|"):
+            break
+        if re.match(r"^\|\s*\d+\s*\|", ln):
+            rows.append([c.strip() for c in ln.strip().strip("|").split("|")])
+    return rows
+
+
+@pytest.mark.parametrize("name", FIGURES)
+def test_figure_is_written_wide_and_not_blank(out, name):
+    """Each listed PNG exists, is at least 800 px wide and is not a blank canvas."""
+    path = out / f"{name}.png"
+    assert path.is_file()
+    with Image.open(path) as im:
+        assert im.format == "PNG"
+        assert im.size[0] >= 800
+        a = np.asarray(im.convert("L"), dtype=float)
+    assert a.std() > 5.0
+
+
+def test_report_and_run_are_written(out, report):
+    """report.md and the tactical run's tactical.npz are written, the report has sections."""
+    assert (out / "tactical.npz").is_file()
+    for head in ("## Fig. 4a", "## Fig. 4b", "## Figs 5 and 6", "## Fig. 7", "### Table 1"):
+        assert head in report
+
+
+def test_report_links_only_written_images(out, report):
+    """Every image the report links to exists, and every listed figure is linked."""
+    links = re.findall(r"!\[[^\]]*\]\(([^)]+)\)", report)
+    assert links
+    for link in links:
+        assert (out / link).is_file(), link
+    assert {f"{n}.png" for n in FIGURES} <= set(links)
+
+
+def test_table1_equals_the_saved_runs_minima(out, report):
+    """Table 1 prints Result.load(tactical.npz).min_distances() to two decimals."""
+    m = sw.Result.load(out / "tactical.npz").min_distances()
+    rows = table1(report)
+    assert len(rows) == len(m) == 6
+    for i, row in enumerate(rows):
+        assert row[0] == str(i + 1)
+        for col, field in ((1, "inter_uav"), (3, "known_obstacle"), (5, "popup")):
+            v = float(m[field][i])
+            if math.isnan(v):
+                assert row[col] == "—"
+            else:
+                assert float(row[col]) == pytest.approx(v, abs=0.005 + 1e-9)
+                assert row[col] == f"{v:.2f}"
+
+
+def test_table1_quotes_the_papers_numbers(report):
+    """The paper columns of Table 1 are the paper's values."""
+    rows = table1(report)
+    for i, row in enumerate(rows):
+        assert float(row[2]) == PAPER_TABLE1["inter_uav"][i]
+        assert float(row[4]) == PAPER_TABLE1["known_obstacle"][i]
+        assert float(row[6]) == PAPER_TABLE1["popup"][i]
+
+
+def test_report_states_275_7_against_273(report):
+    """The δ row gives eq. (7)'s 275.7 ft beside the paper's 273 ft."""
+    delta = math.sqrt(1e4 * math.log(20.0 / 0.01))
+    assert f"{delta:.1f}" == "275.7"
+    line = next(ln for ln in report.splitlines() if "275.7" in ln)
+    assert "273" in line
+    assert sw.Scenario.builtin("aggregation").spacing == pytest.approx(delta, rel=1e-9)
