@@ -4,7 +4,7 @@ use swarmsmc::potential::{available_simd, SwarmPotential, Workspace};
 
 fn main() -> Result<(), swarmsmc::Error> {
     let p = SwarmPotential::new(0.01, 20.0, 1e4)?;
-    for &n in &[6usize, 100, 1000, 4000] {
+    for &n in &[150usize, 400, 1000, 4000] {
         let side = 50.0 * (n as f64).sqrt() * 10.0;
         let mut s = 12345u64;
         let mut r = || {

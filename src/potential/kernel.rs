@@ -12,14 +12,17 @@
 //!   order, so the result does not depend on how many threads ran the blocks.
 
 use super::exp_neg;
+use super::pool::Pool;
 use std::ops::Range;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::OnceLock;
 
 const LANES: usize = 8;
 
-/// Below this many agents the triangle is one block, on the calling thread.
-pub const PAR_MIN_AGENTS: usize = 768;
+/// Below this many agents the triangle is one block, on the calling thread (with the
+/// persistent pool, 2 threads pay from about 150 agents on the 2-vCPU CI machine when
+/// it is quiet; 256 leaves a margin for a busy host).
+pub const PAR_MIN_AGENTS: usize = 256;
 /// Number of row blocks for large swarms (fixed, so results do not depend on threads).
 pub const BLOCKS: usize = 16;
 
@@ -315,12 +318,28 @@ fn small<const TRACK: bool, F: Fn(usize, usize) -> f64>(
     }
 }
 
-/// Scratch for the kernel: row buffers, and one (gx, gy, d2) triple per block for
-/// large swarms. Keep one alive across steps and the kernel does not allocate.
-#[derive(Debug, Clone, Default)]
+/// Scratch for the kernel: row buffers, one (gx, gy, d2) triple per block for large
+/// swarms, and the persistent workers. Keep one alive across steps and the kernel
+/// neither allocates nor spawns threads. Cloning gives a fresh, empty workspace.
+#[derive(Default)]
 pub struct Workspace {
     rows: Vec<f64>,
     parts: Vec<f64>,
+    pool: Option<Pool>,
+}
+
+impl Clone for Workspace {
+    fn clone(&self) -> Self {
+        Workspace::default()
+    }
+}
+
+impl std::fmt::Debug for Workspace {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Workspace")
+            .field("threads", &self.pool.as_ref().map_or(1, |p| p.width()))
+            .finish()
+    }
 }
 
 /// Adds the repulsion of every pair into `(gx, gy)` (which hold the attraction) and,
@@ -376,60 +395,106 @@ pub(crate) fn repulsion(
     let k = bl.len();
     // Per block: gx, gy, d2 (its result) and two rows of scratch.
     let per = 5 * n;
-    ws.parts.resize(k * per, 0.0);
-    for b in 0..k {
-        let part = &mut ws.parts[b * per..(b + 1) * per];
-        part[..2 * n].fill(0.0);
-        part[2 * n..3 * n].fill(f64::INFINITY);
-    }
-    let run = |b: usize, chunk: &mut [f64]| {
-        let (bx, rest) = chunk.split_at_mut(n);
-        let (by, rest) = rest.split_at_mut(n);
-        let (d, rest) = rest.split_at_mut(n);
-        let (tx, ty) = rest.split_at_mut(n);
-        rows(
-            level,
-            track,
-            p,
-            bl[b].clone(),
-            &mut Out {
-                gx: bx,
-                gy: by,
-                d2: d,
-                tx,
-                ty,
-            },
-        );
-    };
     let t = threads.clamp(1, k);
-    if t == 1 {
-        for (b, chunk) in ws.parts.chunks_mut(per).enumerate() {
-            run(b, chunk);
+    // Block b runs on thread b % t, in slot b / t of that thread's buffer.
+    let assign: Vec<Vec<Range<usize>>> = (0..t)
+        .map(|w| bl.iter().skip(w).step_by(t).cloned().collect())
+        .collect();
+    let mine = assign[0].len();
+    ws.parts.resize(mine * per, 0.0);
+    let run_mine = |parts: &mut [f64]| {
+        for (slot, r) in assign[0].iter().enumerate() {
+            let chunk = &mut parts[slot * per..(slot + 1) * per];
+            chunk[..2 * n].fill(0.0);
+            chunk[2 * n..3 * n].fill(f64::INFINITY);
+            let (bx, rest) = chunk.split_at_mut(n);
+            let (by, rest) = rest.split_at_mut(n);
+            let (d, rest) = rest.split_at_mut(n);
+            let (tx, ty) = rest.split_at_mut(n);
+            rows(
+                level,
+                track,
+                p,
+                r.clone(),
+                &mut Out {
+                    gx: bx,
+                    gy: by,
+                    d2: d,
+                    tx,
+                    ty,
+                },
+            );
         }
-    } else {
-        // Blocks are dealt round-robin; each writes only its own buffer.
-        let mut lists: Vec<Vec<(usize, &mut [f64])>> = (0..t).map(|_| Vec::new()).collect();
-        for (b, chunk) in ws.parts.chunks_mut(per).enumerate() {
-            lists[b % t].push((b, chunk));
+    };
+    let mut others: Vec<Vec<f64>> = Vec::new();
+    let mut pooled = false;
+    if t > 1 {
+        if let C2::Uniform(c2) = p.c2 {
+            if ws.pool.as_ref().is_none_or(|pl| pl.width() != t) {
+                ws.pool = Pool::new(t - 1);
+            }
+            if let Some(pool) = ws.pool.as_mut() {
+                let parts = &mut ws.parts;
+                if let Some(bufs) = pool.run(p, c2, track, level, &assign, || run_mine(parts)) {
+                    others = bufs;
+                    pooled = true;
+                } else {
+                    ws.pool = None;
+                }
+            }
         }
-        std::thread::scope(|s| {
-            let mut it = lists.into_iter();
-            let mine = it.next().unwrap_or_default();
-            for list in it {
-                s.spawn(|| {
-                    for (b, chunk) in list {
-                        run(b, chunk);
-                    }
-                });
-            }
-            for (b, chunk) in mine {
-                run(b, chunk);
-            }
-        });
     }
+    if !pooled {
+        // No pool (a formation's per-pair c2, one thread, or a worker died): scoped
+        // threads, or the caller alone; the same blocks, the same sums.
+        others = assign[1..]
+            .iter()
+            .map(|a| vec![0.0; a.len() * per])
+            .collect();
+        let parts = &mut ws.parts;
+        if t > 1 {
+            std::thread::scope(|s| {
+                for (w, buf) in others.iter_mut().enumerate() {
+                    let blocks = &assign[w + 1];
+                    s.spawn(move || {
+                        for (slot, r) in blocks.iter().enumerate() {
+                            let chunk = &mut buf[slot * per..(slot + 1) * per];
+                            chunk[..2 * n].fill(0.0);
+                            chunk[2 * n..3 * n].fill(f64::INFINITY);
+                            let (bx, rest) = chunk.split_at_mut(n);
+                            let (by, rest) = rest.split_at_mut(n);
+                            let (d, rest) = rest.split_at_mut(n);
+                            let (tx, ty) = rest.split_at_mut(n);
+                            rows(
+                                level,
+                                track,
+                                p,
+                                r.clone(),
+                                &mut Out {
+                                    gx: bx,
+                                    gy: by,
+                                    d2: d,
+                                    tx,
+                                    ty,
+                                },
+                            );
+                        }
+                    });
+                }
+                run_mine(parts);
+            });
+        } else {
+            run_mine(parts);
+        }
+    }
+    let chunk_of = |b: usize| -> &[f64] {
+        let (w, slot) = (b % t, b / t);
+        let buf: &[f64] = if w == 0 { &ws.parts } else { &others[w - 1] };
+        &buf[slot * per..(slot + 1) * per]
+    };
     // Reduce in block order: independent of the thread count.
     for b in 0..k {
-        let part = &ws.parts[b * per..(b + 1) * per];
+        let part = chunk_of(b);
         for i in 0..n {
             gx[i] += part[i];
             gy[i] += part[n + i];
@@ -437,14 +502,18 @@ pub(crate) fn repulsion(
     }
     if let Some(d) = d2 {
         for b in 0..k {
-            let part = &ws.parts[b * per + 2 * n..b * per + 3 * n];
+            let part = &chunk_of(b)[2 * n..3 * n];
             for i in 0..n {
                 d[i] = d[i].min(part[i]);
             }
         }
     }
+    if pooled {
+        if let Some(pool) = ws.pool.as_mut() {
+            pool.bufs = others;
+        }
+    }
 }
-
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -14,4 +14,5 @@ pub use self::swarm::{centroid as swarm_centroid, Repulsion, SwarmPotential, EXP
 mod fastexp;
 mod kernel;
 mod khatib;
+mod pool;
 mod swarm;

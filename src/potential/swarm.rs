@@ -204,8 +204,16 @@ impl SwarmPotential {
             gx[i] = k * (xs[i] - cx);
             gy[i] = k * (ys[i] - cy);
         }
-        let mut ws = Workspace::default();
-        self.repulsion_into(xs, ys, gx, gy, min_d2, &mut ws, threads());
+        // One workspace (and worker pool) per calling thread, kept between calls.
+        thread_local! {
+            static WS: std::cell::RefCell<Workspace> = std::cell::RefCell::new(Workspace::default());
+        }
+        WS.with(|ws| match ws.try_borrow_mut() {
+            Ok(mut ws) => self.repulsion_into(xs, ys, gx, gy, min_d2, &mut ws, threads()),
+            Err(_) => {
+                self.repulsion_into(xs, ys, gx, gy, min_d2, &mut Workspace::default(), threads())
+            }
+        });
     }
 
     /// Like [`SwarmPotential::gradient_into`], reusing `ws` (no allocation) and with an
