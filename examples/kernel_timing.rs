@@ -4,7 +4,7 @@ use swarmsmc::potential::{available_simd, SwarmPotential, Workspace};
 
 fn main() -> Result<(), swarmsmc::Error> {
     let p = SwarmPotential::new(0.01, 20.0, 1e4)?;
-    for &n in &[150usize, 400, 1000, 4000] {
+    for &n in &[6usize, 100, 1000, 4000, 8000] {
         let side = 50.0 * (n as f64).sqrt() * 10.0;
         let mut s = 12345u64;
         let mut r = || {
@@ -13,8 +13,9 @@ fn main() -> Result<(), swarmsmc::Error> {
                 .wrapping_add(1442695040888963407);
             (s >> 11) as f64 / (1u64 << 53) as f64 * side
         };
-        let xs: Vec<f64> = (0..n).map(|_| r() * 0.3).collect();
-        let ys: Vec<f64> = (0..n).map(|_| r() * 0.3).collect();
+        // The ANCHORS 'spread' state: uniform in a square of side 50·√N·10 ft.
+        let xs: Vec<f64> = (0..n).map(|_| r()).collect();
+        let ys: Vec<f64> = (0..n).map(|_| r()).collect();
         let (mut gx, mut gy) = (vec![0.0; n], vec![0.0; n]);
         let mut ws = Workspace::default();
         for t in [1usize, 2] {

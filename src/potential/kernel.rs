@@ -11,6 +11,7 @@
 //!   work. Each block sums into its own buffer, and the buffers are added in block
 //!   order, so the result does not depend on how many threads ran the blocks.
 
+use super::cells::{repulsion_cells, Cells};
 use super::exp_neg;
 use super::pool::Pool;
 use std::ops::Range;
@@ -23,6 +24,8 @@ const LANES: usize = 8;
 /// persistent pool, 2 threads pay from about 150 agents on the 2-vCPU CI machine when
 /// it is quiet; 256 leaves a margin for a busy host).
 pub const PAR_MIN_AGENTS: usize = 256;
+/// From this many agents a spread-out swarm may use the cell list ([`super::cells`]).
+pub const CELLS_MIN_AGENTS: usize = 512;
 /// Number of row blocks for large swarms (fixed, so results do not depend on threads).
 pub const BLOCKS: usize = 16;
 
@@ -76,6 +79,17 @@ fn detect() -> Simd {
         }
     }
     Simd::Baseline
+}
+
+/// Whether spread swarms may use the cell list (`SWARMSMC_CELLS=0` turns it off, for
+/// benchmarks and comparisons).
+pub fn cells_enabled() -> bool {
+    static ON: OnceLock<bool> = OnceLock::new();
+    *ON.get_or_init(|| {
+        std::env::var("SWARMSMC_CELLS")
+            .map(|v| v != "0")
+            .unwrap_or(true)
+    })
 }
 
 static THREADS: AtomicUsize = AtomicUsize::new(0);
@@ -326,6 +340,7 @@ pub struct Workspace {
     rows: Vec<f64>,
     parts: Vec<f64>,
     pool: Option<Pool>,
+    cells: Cells,
 }
 
 impl Clone for Workspace {
@@ -346,6 +361,7 @@ impl std::fmt::Debug for Workspace {
 /// if `d2` is given, lowers `d2[i]` to agent i's smallest squared pair distance.
 pub(crate) fn repulsion(
     p: &Pairs<'_>,
+    c1: f64,
     gx: &mut [f64],
     gy: &mut [f64],
     d2: Option<&mut [f64]>,
@@ -355,6 +371,15 @@ pub(crate) fn repulsion(
     let n = p.xs.len();
     let level = simd_level();
     let track = d2.is_some();
+    // A spread-out swarm: only pairs within the cutoff (not when the caller needs
+    // every pair's distance for Table 1).
+    if !track
+        && n >= CELLS_MIN_AGENTS
+        && cells_enabled()
+        && repulsion_cells(p, c1, gx, gy, &mut ws.cells)
+    {
+        return;
+    }
     if n <= SMALL_AGENTS {
         match (p.c2, d2) {
             (C2::Uniform(c), Some(d)) => small::<true, _>(p, gx, gy, d, |_, _| c),
@@ -588,6 +613,49 @@ mod tests {
                 assert!((gy[i] - ny[i]).abs() <= 1e-12 * scale);
             }
         }
+    }
+
+    #[test]
+    fn cell_list_on_a_spread_swarm_matches_all_pairs() {
+        // 3000 agents over 60 000 ft: most pairs are far beyond the 666 ft cutoff.
+        let p = SwarmPotential::new(0.01, 20.0, 1e4).unwrap();
+        let n = 3000;
+        let (xs, ys) = cloud(n, 60_000.0, 11);
+        let mut cs = super::Cells::default();
+        let pr = Pairs {
+            xs: &xs,
+            ys: &ys,
+            c2: C2::Uniform(20.0),
+            inv_c3: 1e-4,
+        };
+        let (mut gx, mut gy) = (vec![0.0; n], vec![0.0; n]);
+        assert!(
+            super::repulsion_cells(&pr, 0.01, &mut gx, &mut gy, &mut cs),
+            "should use cells"
+        );
+        let (nx, ny) = naive(&p, &xs, &ys);
+        let (ax, ay) = p.gradient(&xs, &ys); // public path: cells are chosen there too
+        let scale = nx.iter().chain(&ny).fold(1e-300f64, |m, v| m.max(v.abs()));
+        for i in 0..n {
+            assert!(
+                (ax[i] - nx[i]).abs() <= 1e-12 * scale,
+                "i={i}: {} vs {}",
+                ax[i],
+                nx[i]
+            );
+            assert!((ay[i] - ny[i]).abs() <= 1e-12 * scale);
+        }
+        // A compact swarm does not take the cell path.
+        let (cx, cy) = cloud(n, 2000.0, 3);
+        let pc = Pairs {
+            xs: &cx,
+            ys: &cy,
+            c2: C2::Uniform(20.0),
+            inv_c3: 1e-4,
+        };
+        assert!(!super::repulsion_cells(
+            &pc, 0.01, &mut gx, &mut gy, &mut cs
+        ));
     }
 
     #[test]

@@ -4,6 +4,7 @@
 //! Positions are passed in structure-of-arrays form (`xs`, `ys`), so that the pair
 //! loops vectorise.
 
+pub use self::cells::CUTOFF_RATIO;
 pub use self::fastexp::exp_neg;
 pub use self::kernel::{
     available_simd, set_threads, simd_level, threads, Simd, Workspace, BLOCKS, PAR_MIN_AGENTS,
@@ -11,6 +12,7 @@ pub use self::kernel::{
 pub use self::khatib::{Khatib, ObstacleField, KHATIB_FLOOR_FRACTION};
 pub use self::swarm::{centroid as swarm_centroid, Repulsion, SwarmPotential, EXP_CLAMP};
 
+mod cells;
 mod fastexp;
 mod kernel;
 mod khatib;

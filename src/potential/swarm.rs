@@ -263,7 +263,7 @@ impl SwarmPotential {
             c2,
             inv_c3: 1.0 / self.c3,
         };
-        repulsion(&p, gx, gy, min_d2, ws, threads);
+        repulsion(&p, self.c1, gx, gy, min_d2, ws, threads);
     }
 
     /// The gradient as a fresh pair of vectors.
