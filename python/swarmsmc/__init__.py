@@ -15,8 +15,10 @@ from ._core import (
     SwarmPotential,
     __version__,
     aggregate,
+    get_threads,
     obstacle_potential,
     round_path,
+    set_threads,
 )
 from .result import Event, MinDistances, Result
 from .scenario import Scenario
@@ -38,9 +40,11 @@ __all__ = [
     "SweepTable",
     "__version__",
     "aggregate",
+    "get_threads",
     "obstacle_potential",
     "plan_path",
     "round_path",
+    "set_threads",
     "simulate",
     "sweep",
 ]

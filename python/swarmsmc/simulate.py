@@ -161,7 +161,7 @@ def build(sc: Scenario) -> tuple[dict[str, Any], dict[str, Any]]:
 class Simulator:
     """Step-wise access to a run: ``sim.step(100); sim.time; sim.positions``."""
 
-    def __init__(self, scenario: Scenario):
+    def __init__(self, scenario: Scenario, threads: int | None = None):
         self.scenario = scenario
         cfg, self._meta = build(scenario)
         self._has_goal = cfg["goal"] is not None
@@ -170,7 +170,18 @@ class Simulator:
             self._core = _core.Simulator(cfg)
         except _core.ScenarioError as e:
             raise _core.ScenarioError(f"{scenario.source}: {e}") from None
+        if threads is not None:
+            self._core.threads = threads
         self._wall = 0.0
+
+    @property
+    def threads(self) -> int:
+        """Threads of the pair kernel for large swarms (results do not depend on it)."""
+        return self._core.threads
+
+    @threads.setter
+    def threads(self, n: int) -> None:
+        self._core.threads = n
 
     def step(self, n: int = 1) -> int:
         """Advances up to `n` steps; returns the steps taken (fewer once the run ends)."""
@@ -280,7 +291,14 @@ class Simulator:
         )
 
 
-def simulate(scenario: Scenario | str, progress: bool = False) -> Result:
-    """Runs a scenario (or a built-in name / TOML path) to the end, in Rust."""
+def simulate(
+    scenario: Scenario | str, progress: bool = False, threads: int | None = None
+) -> Result:
+    """Runs a scenario (or a built-in name / TOML path) to the end, in Rust.
+
+    `threads` sets the pair kernel's threads for large swarms (default: the
+    ``SWARMSMC_THREADS`` environment variable, else the machine's cores). Results are
+    bit-identical whatever the thread count.
+    """
     sc = scenario if isinstance(scenario, Scenario) else Scenario.resolve(scenario)
-    return Simulator(sc).run(progress=progress)
+    return Simulator(sc, threads=threads).run(progress=progress)

@@ -329,6 +329,24 @@ impl PySimulator {
         self.inner.time()
     }
 
+    /// Threads for the pair kernel of large swarms (results do not depend on it).
+    #[getter]
+    fn get_threads(&self) -> usize {
+        self.inner.threads()
+    }
+
+    #[setter]
+    fn set_threads(&mut self, n: i64) -> PyResult<()> {
+        if n < 0 {
+            return Err(invalid(
+                "threads",
+                format!("must be ≥ 0 (0: the default), got {n}"),
+            ));
+        }
+        self.inner.set_threads(n as usize);
+        Ok(())
+    }
+
     #[getter]
     fn steps_taken(&self) -> u64 {
         self.inner.steps_taken()
@@ -429,7 +447,29 @@ impl PySimulator {
     }
 }
 
+/// Sets the default thread count for the pair kernel (0: `SWARMSMC_THREADS` or the
+/// machine's cores). Results do not depend on it.
+#[pyfunction]
+fn set_threads(n: i64) -> PyResult<()> {
+    if n < 0 {
+        return Err(invalid(
+            "threads",
+            format!("must be ≥ 0 (0: the default), got {n}"),
+        ));
+    }
+    crate::potential::set_threads(n as usize);
+    Ok(())
+}
+
+/// The default thread count for the pair kernel.
+#[pyfunction]
+fn get_threads() -> usize {
+    crate::potential::threads()
+}
+
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(set_threads, m)?)?;
+    m.add_function(wrap_pyfunction!(get_threads, m)?)?;
     m.add_function(wrap_pyfunction!(aggregate, m)?)?;
     m.add_function(wrap_pyfunction!(round_path, m)?)?;
     m.add_class::<PySimulator>()?;

@@ -218,7 +218,7 @@ fn rows_c2<const TRACK: bool, F: Fn(usize, usize) -> f64>(
 
 /// Σ v in a fixed order: 8 interleaved partial sums, then a fixed tree.
 #[inline(always)]
-fn lane_sum(v: &[f64]) -> f64 {
+pub(crate) fn lane_sum(v: &[f64]) -> f64 {
     let mut acc = [0.0f64; LANES];
     let mut ch = v.chunks_exact(LANES);
     for c in &mut ch {
@@ -230,6 +230,119 @@ fn lane_sum(v: &[f64]) -> f64 {
         acc[l] += x;
     }
     ((acc[0] + acc[1]) + (acc[2] + acc[3])) + ((acc[4] + acc[5]) + (acc[6] + acc[7]))
+}
+
+/// The rows of `d/dt ∇J` (NOTES.md): for the pair (i, j),
+/// `f = (v_i − v_j)·w − (x_i − x_j)·(2/c3)·w·((x_i − x_j)·(v_i − v_j))`, `w = c2·e`,
+/// added to agent j and subtracted from agent i. Two passes per row, as above.
+#[inline(always)]
+fn rate_generic<F: Fn(usize, usize) -> f64>(
+    p: &Pairs<'_>,
+    vx: &[f64],
+    vy: &[f64],
+    ox: &mut [f64],
+    oy: &mut [f64],
+    tx: &mut [f64],
+    ty: &mut [f64],
+    c2_of: F,
+) {
+    let n = p.xs.len();
+    let (xs, ys, inv) = (p.xs, p.ys, p.inv_c3);
+    for i in 0..n {
+        let s = i + 1;
+        let m = n - s;
+        let (xi, yi, vxi, vyi) = (xs[i], ys[i], vx[i], vy[i]);
+        {
+            let (cx, cy, cvx, cvy) = (&xs[s..], &ys[s..], &vx[s..n], &vy[s..n]);
+            let (gx, gy) = (&mut ox[s..n], &mut oy[s..n]);
+            let (bx, by) = (&mut tx[..m], &mut ty[..m]);
+            for q in 0..m {
+                let dx = xi - cx[q];
+                let dy = yi - cy[q];
+                let dvx = vxi - cvx[q];
+                let dvy = vyi - cvy[q];
+                let r2 = dx * dx + dy * dy;
+                let w = c2_of(i, s + q) * exp_neg(-r2 * inv);
+                let h = 2.0 * inv * w * (dx * dvx + dy * dvy);
+                let fx = dvx * w - dx * h;
+                let fy = dvy * w - dy * h;
+                gx[q] += fx;
+                gy[q] += fy;
+                bx[q] = fx;
+                by[q] = fy;
+            }
+        }
+        ox[i] -= lane_sum(&tx[..m]);
+        oy[i] -= lane_sum(&ty[..m]);
+    }
+}
+
+#[inline(always)]
+fn rate_dispatch(
+    p: &Pairs<'_>,
+    vx: &[f64],
+    vy: &[f64],
+    ox: &mut [f64],
+    oy: &mut [f64],
+    tx: &mut [f64],
+    ty: &mut [f64],
+) {
+    let n = p.xs.len();
+    match p.c2 {
+        C2::Uniform(c) => rate_generic(p, vx, vy, ox, oy, tx, ty, |_, _| c),
+        C2::Matrix(m) => rate_generic(p, vx, vy, ox, oy, tx, ty, |i, j| m[i * n + j]),
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+fn rate_avx512(
+    p: &Pairs<'_>,
+    vx: &[f64],
+    vy: &[f64],
+    ox: &mut [f64],
+    oy: &mut [f64],
+    tx: &mut [f64],
+    ty: &mut [f64],
+) {
+    rate_dispatch(p, vx, vy, ox, oy, tx, ty)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+fn rate_avx2(
+    p: &Pairs<'_>,
+    vx: &[f64],
+    vy: &[f64],
+    ox: &mut [f64],
+    oy: &mut [f64],
+    tx: &mut [f64],
+    ty: &mut [f64],
+) {
+    rate_dispatch(p, vx, vy, ox, oy, tx, ty)
+}
+
+/// `d/dt ∇J` rows added into `(ox, oy)`, with the best instruction set; `tx, ty` are
+/// scratch of length N.
+pub(crate) fn rate_rows(
+    p: &Pairs<'_>,
+    vx: &[f64],
+    vy: &[f64],
+    ox: &mut [f64],
+    oy: &mut [f64],
+    tx: &mut [f64],
+    ty: &mut [f64],
+) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        // SAFETY: simd_level() only reports instruction sets detected on this CPU.
+        match simd_level() {
+            Simd::Avx512 => return unsafe { rate_avx512(p, vx, vy, ox, oy, tx, ty) },
+            Simd::Avx2 => return unsafe { rate_avx2(p, vx, vy, ox, oy, tx, ty) },
+            Simd::Baseline => {}
+        }
+    }
+    rate_dispatch(p, vx, vy, ox, oy, tx, ty)
 }
 
 #[cfg(target_arch = "x86_64")]

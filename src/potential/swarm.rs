@@ -1,7 +1,7 @@
 //! Gazi's swarm potential, eq. (6):
 //! `J_ij = c1/2·‖x_i − x_j‖² + c2_ij·c3/2·exp(−‖x_i − x_j‖²/c3)`.
 
-use super::kernel::{repulsion, threads, Pairs, Workspace, C2};
+use super::kernel::{rate_rows, repulsion, threads, Pairs, Workspace, C2};
 use crate::error::{finite, positive, Error, Result};
 
 /// Lower clamp on the exponent `−r²/c3`. `exp(−500) ≈ 7e−218`, so clamping changes
@@ -306,6 +306,25 @@ impl SwarmPotential {
         out_x: &mut [f64],
         out_y: &mut [f64],
     ) {
+        let mut scratch = Vec::new();
+        self.gradient_rate_with(xs, ys, vx, vy, out_x, out_y, &mut scratch);
+    }
+
+    /// Like [`SwarmPotential::gradient_rate_into`], reusing `scratch` (no allocation once
+    /// it has grown). The row loop is split in two passes, as in the gradient kernel, so
+    /// that it vectorises: a straight loop over j that updates agents j and stores each
+    /// term, then a fixed-order lane sum for agent i.
+    #[allow(clippy::too_many_arguments)]
+    pub fn gradient_rate_with(
+        &self,
+        xs: &[f64],
+        ys: &[f64],
+        vx: &[f64],
+        vy: &[f64],
+        out_x: &mut [f64],
+        out_y: &mut [f64],
+        scratch: &mut Vec<f64>,
+    ) {
         let n = xs.len();
         if n == 0 {
             return;
@@ -317,27 +336,16 @@ impl SwarmPotential {
             out_y[i] = k * (vy[i] - cvy);
         }
         let inv_c3 = 1.0 / self.c3;
-        for i in 0..n {
-            let row = self.c2_row(i);
-            let (mut ax, mut ay) = (0.0, 0.0);
-            for j in (i + 1)..n {
-                let dx = xs[i] - xs[j];
-                let dy = ys[i] - ys[j];
-                let dvx = vx[i] - vx[j];
-                let dvy = vy[i] - vy[j];
-                let r2 = dx * dx + dy * dy;
-                let w = row.get(j) * (-r2 * inv_c3).max(EXP_CLAMP).exp();
-                let q = 2.0 * inv_c3 * w * (dx * dvx + dy * dvy);
-                let fx = dvx * w - dx * q;
-                let fy = dvy * w - dy * q;
-                ax += fx;
-                ay += fy;
-                out_x[j] += fx;
-                out_y[j] += fy;
-            }
-            out_x[i] -= ax;
-            out_y[i] -= ay;
+        if scratch.len() < 2 * n {
+            scratch.resize(2 * n, 0.0);
         }
+        let (tx, ty) = scratch[..2 * n].split_at_mut(n);
+        let c2 = match &self.repulsion {
+            Repulsion::Uniform(c) => C2::Uniform(*c),
+            Repulsion::Pairwise { c2, .. } => C2::Matrix(c2),
+        };
+        let p = Pairs { xs, ys, c2, inv_c3 };
+        rate_rows(&p, vx, vy, out_x, out_y, tx, ty);
     }
 
     /// β(x) of eq. (19): an upper bound on the norm of every block `∇_{x_j}∇_{x_i} J`.

@@ -21,8 +21,9 @@ pub fn kinematic_rhs(
     ox: &mut [f64],
     oy: &mut [f64],
     ws: &mut Workspace,
+    threads: usize,
 ) {
-    pot.gradient_with(xs, ys, gx, gy, None, ws, threads());
+    pot.gradient_with(xs, ys, gx, gy, None, ws, threads);
     add_obstacles(field, xs, ys, gx, gy);
     let n = xs.len().max(1) as f64;
     let c = [xs.iter().sum::<f64>() / n, ys.iter().sum::<f64>() / n];
@@ -62,6 +63,7 @@ pub(crate) struct KinematicWork {
     tx: Vec<f64>,
     ty: Vec<f64>,
     ws: Workspace,
+    pub(crate) threads: usize,
 }
 
 impl KinematicWork {
@@ -74,6 +76,7 @@ impl KinematicWork {
             tx: z.clone(),
             ty: z,
             ws: Workspace::default(),
+            threads: threads(),
         }
     }
 
@@ -127,6 +130,7 @@ impl KinematicWork {
                 k1x,
                 k1y,
                 &mut self.ws,
+                self.threads,
             ),
         }
         if integ == Integrator::Euler {
@@ -155,6 +159,7 @@ impl KinematicWork {
             k2x,
             k2y,
             &mut self.ws,
+            self.threads,
         );
         stage(0.5 * dt, k2x, k2y, &mut self.tx, &mut self.ty);
         kinematic_rhs(
@@ -169,6 +174,7 @@ impl KinematicWork {
             k3x,
             k3y,
             &mut self.ws,
+            self.threads,
         );
         stage(dt, k3x, k3y, &mut self.tx, &mut self.ty);
         kinematic_rhs(
@@ -183,6 +189,7 @@ impl KinematicWork {
             k4x,
             k4y,
             &mut self.ws,
+            self.threads,
         );
         let h = dt / 6.0;
         for i in 0..n {

@@ -79,6 +79,8 @@ pub struct Simulator {
     kin: KinematicWork,
     ws: Workspace,
     phase_cs: Vec<[(f64, f64); 2]>,
+    threads: usize,
+    rate_scratch: Vec<f64>,
 }
 
 fn hyp(a: P2, b: P2) -> f64 {
@@ -166,6 +168,8 @@ impl Simulator {
             step_d2: vec![0.0; n],
             kin: KinematicWork::new(n),
             ws: Workspace::default(),
+            threads: threads(),
+            rate_scratch: Vec::new(),
             phase_cs: cfg
                 .phases
                 .iter()
@@ -179,6 +183,17 @@ impl Simulator {
             }
         }
         Ok(sim)
+    }
+
+    /// Threads for the pair kernel (large swarms only). Results do not depend on it.
+    pub fn set_threads(&mut self, n: usize) {
+        self.threads = if n == 0 { threads() } else { n };
+        self.kin.threads = self.threads;
+    }
+
+    /// The thread count in use.
+    pub fn threads(&self) -> usize {
+        self.threads
     }
 
     /// Simulated time, s.
@@ -412,7 +427,7 @@ impl Simulator {
             &mut self.gy,
             Some(&mut self.step_d2),
             &mut self.ws,
-            threads(),
+            self.threads,
         );
         // Obstacles: ∇J_obs, and for the feed-forward law its exact rate (into ox, oy).
         let with_rate = self.cfg.model == Model::PointMass && self.cfg.controller.feeds_forward();
@@ -520,13 +535,14 @@ impl Simulator {
         let mut j_bar = 0.0;
         let vc = self.cmd.v;
         if c.feeds_forward() {
-            self.pot.gradient_rate_into(
+            self.pot.gradient_rate_with(
                 &self.xs,
                 &self.ys,
                 &self.vx,
                 &self.vy,
                 &mut self.fx,
                 &mut self.fy,
+                &mut self.rate_scratch,
             );
             for a in 0..n {
                 self.fx[a] += self.ox[a];

@@ -1,0 +1,49 @@
+"""Results do not depend on the thread count (the pair kernel's fixed blocks)."""
+
+import numpy as np
+
+import swarmsmc as sw
+
+
+def test_aggregate_is_bit_identical_on_1_and_2_threads():
+    """A 400-agent kinematic swarm (above the threading threshold) gives the same bits."""
+    X0 = np.random.default_rng(1).uniform(0, 8000, (400, 2))
+    pot = sw.SwarmPotential()
+    runs = []
+    try:
+        for t in (1, 2, 3):
+            sw.set_threads(t)
+            assert sw.get_threads() == t
+            runs.append(sw.aggregate(X0, pot, dt=0.05, steps=40))
+    finally:
+        sw.set_threads(0)
+    assert np.array_equal(runs[0], runs[1]) and np.array_equal(runs[0], runs[2])
+
+
+def test_point_mass_run_is_bit_identical_for_any_thread_count():
+    """A 300-UAV closed loop: every recorded array is equal for threads = 1 and 2."""
+    sc = sw.Scenario.from_dict(
+        {
+            "sim": {"duration": 3.0, "record_every": 5},
+            "swarm": {"count": 300, "spawn": {"center": [0.0, 0.0], "radius": 3000.0}},
+            "mission": {"start": [0.0, 0.0], "goal": [50000.0, 0.0]},
+        }
+    )
+    a = sw.simulate(sc, threads=1)
+    b = sw.simulate(sc, threads=2)
+    for k in ("positions", "velocities", "controls", "sliding", "sgc"):
+        assert np.array_equal(getattr(a, k), getattr(b, k)), k
+    assert np.array_equal(a.min_distances().inter_uav, b.min_distances().inter_uav)
+
+
+def test_set_threads_rejects_negative_counts():
+    """A negative thread count is a ScenarioError, not a crash."""
+    import pytest
+
+    with pytest.raises(sw.ScenarioError):
+        sw.set_threads(-1)
+    sim = sw.Simulator(sw.Scenario.builtin("tracking"))
+    with pytest.raises(sw.ScenarioError):
+        sim.threads = -2
+    sim.threads = 2
+    assert sim.threads == 2
