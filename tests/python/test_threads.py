@@ -1,7 +1,6 @@
 """Results do not depend on the thread count (the pair kernel's fixed blocks)."""
 
 import numpy as np
-
 import swarmsmc as sw
 
 
