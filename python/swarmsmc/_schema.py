@@ -55,10 +55,15 @@ class Num:
                 if not (isinstance(v, float) and v.is_integer()):
                     raise Invalid(path, f"must be an integer, got {_show(v)}")
                 v = int(v)
+            if abs(v) > 2**53:
+                raise Invalid(path, f"is too large, got {_show(orig)}")
         elif not _is_num(v):
             raise Invalid(path, f"must be a number, got {_show(v)}")
         else:
-            v = float(v)
+            try:
+                v = float(v)
+            except OverflowError:
+                raise Invalid(path, f"is too large, got {_show(orig)}") from None
         if not math.isfinite(v):
             raise Invalid(path, f"must be finite, got {_show(orig)}")
         if self.gt is not None and not v > self.gt:
@@ -112,7 +117,9 @@ class Point:
             raise Invalid(path, f"must be a pair [x, y], got {_show(v)}")
         out = []
         for k, c in enumerate(v):
-            out.append(Num().check(c, f"{path}[{k}]"))
+            # Coordinates beyond ±1e12 ft would overflow when squared (and no field is
+            # 190 million miles across).
+            out.append(Num(ge=-1e12, le=1e12).check(c, f"{path}[{k}]"))
         return out
 
 

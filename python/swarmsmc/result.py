@@ -222,10 +222,17 @@ class Result:
     @classmethod
     def load(cls, path: str | Path) -> Result:
         """Reads a file written by :meth:`save`."""
-        with np.load(Path(path), allow_pickle=False) as z:
-            arrays = {k: z[k] for k in ARRAYS}
-            minima = MinDistances(*(z[f"min_{k}"] for k in MinDistances.FIELDS))
-            doc = json.loads(str(z["json"]))
+        from ._core import ScenarioError
+
+        try:
+            with np.load(Path(path), allow_pickle=False) as z:
+                arrays = {k: z[k] for k in ARRAYS}
+                minima = MinDistances(*(z[f"min_{k}"] for k in MinDistances.FIELDS))
+                doc = json.loads(str(z["json"]))
+        except (OSError, EOFError, KeyError, ValueError) as e:
+            raise ScenarioError(
+                f"{path}: not a swarmsmc result file ({type(e).__name__}: {e})"
+            ) from None
         events = [Event(float(t), k, a, d) for t, k, a, d in doc["events"]]
         return cls(
             **arrays, events=events, minima=minima, scenario=doc["scenario"], meta=doc["meta"]

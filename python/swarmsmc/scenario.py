@@ -111,7 +111,7 @@ SCHEMA: dict[str, Any] = {
     "swarm": Table(
         {
             "model": Str(default="point-mass", choices=("point-mass", "kinematic")),
-            "count": Num(default=None, integer=True, ge=1),
+            "count": Num(default=None, integer=True, ge=1, le=100_000),
             "spawn": Table(
                 {"center": Point(default=None), "radius": Num(default=300.0, gt=0)},
                 optional=True,
@@ -464,17 +464,26 @@ class Scenario:
         n = self.count
         rng = np.random.default_rng(self.seed)
         delta = self.spacing or 100.0
-        # Keep agents from spawning on top of each other, when the disc has room.
+        # Keep agents from spawning on top of each other, when the disc has room: redraw
+        # the agents closer than `sep` to an earlier one, a bounded number of times.
         sep = min(0.5 * delta, 0.8 * r / math.sqrt(n)) if n > 1 else 0.0
-        pts: list[np.ndarray] = []
-        tries = 0
-        while len(pts) < n:
-            a = rng.uniform(0.0, 2 * math.pi)
-            q = np.asarray(c) + r * math.sqrt(rng.uniform()) * np.array([math.cos(a), math.sin(a)])
-            tries += 1
-            if tries > 200 * n or all(np.hypot(*(q - p)) >= sep for p in pts):
-                pts.append(q)
-        return np.array(pts)
+
+        def draw(k: int) -> np.ndarray:
+            a = rng.uniform(0.0, 2 * math.pi, k)
+            rr = r * np.sqrt(rng.uniform(0.0, 1.0, k))
+            return np.asarray(c, float) + np.c_[rr * np.cos(a), rr * np.sin(a)]
+
+        pts = draw(n)
+        if sep > 0:
+            from scipy.spatial import cKDTree
+
+            for _ in range(50):
+                pairs = cKDTree(pts).query_pairs(sep, output_type="ndarray")
+                if len(pairs) == 0:
+                    break
+                bad = np.unique(pairs.max(axis=1))
+                pts[bad] = draw(len(bad))
+        return pts
 
     def bounds(self) -> np.ndarray:
         """World bounds [[xmin, ymin], [xmax, ymax]]; default: the box around start, goal,

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import operator
 import time
 from typing import Any
 
@@ -186,7 +187,7 @@ class Simulator:
     def step(self, n: int = 1) -> int:
         """Advances up to `n` steps; returns the steps taken (fewer once the run ends)."""
         t0 = time.perf_counter()
-        k = self._core.step(int(n))
+        k = self._core.step(operator.index(n))
         self._wall += time.perf_counter() - t0
         return k
 
@@ -197,7 +198,8 @@ class Simulator:
         handles Ctrl-C and updates the progress bar (simulated seconds).
         """
         total = self._core.steps_total
-        chunk = chunk or max(2000, total // 100)
+        adaptive = chunk is None
+        chunk = chunk or 1000
         bar = None
         if progress:
             from tqdm.auto import tqdm
@@ -207,7 +209,12 @@ class Simulator:
         try:
             while not self._core.done:
                 before = self._core.time
+                t0 = time.perf_counter()
                 self.step(chunk)
+                if adaptive:
+                    # About 0.1 s of simulation between progress updates.
+                    el = time.perf_counter() - t0
+                    chunk = int(min(max(chunk * 0.1 / el, 100), 10**8)) if el > 0 else chunk * 2
                 if bar is not None:
                     bar.update(round(self._core.time - before, 2))
         finally:

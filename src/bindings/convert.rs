@@ -6,14 +6,47 @@ use numpy::ndarray::{ArrayD, IxDyn};
 use numpy::{IntoPyArray, PyArrayDyn, PyReadonlyArrayDyn, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 
+/// Coordinates and lengths beyond this (ft) are refused: squares of larger numbers
+/// overflow, and no battlefield is 190 million miles across.
+pub(crate) const MAX_COORD: f64 = 1e12;
+
+/// A real-number argument: an int or a float, not a bool (which Python would take as 0/1).
+pub(crate) struct Real(pub f64);
+
+impl<'a, 'py> FromPyObject<'a, 'py> for Real {
+    type Error = PyErr;
+
+    fn extract(obj: pyo3::Borrowed<'a, 'py, PyAny>) -> PyResult<Self> {
+        if obj.is_instance_of::<pyo3::types::PyBool>() {
+            return Err(pyo3::exceptions::PyTypeError::new_err(
+                "expected a real number, got a bool",
+            ));
+        }
+        Ok(Real(obj.extract::<f64>()?))
+    }
+}
+
 /// Reads any array-like of floats into an owned ndarray (float64).
 fn as_f64<'py>(obj: &Bound<'py, PyAny>, key: &str) -> PyResult<PyReadonlyArrayDyn<'py, f64>> {
     if let Ok(a) = obj.extract::<PyReadonlyArrayDyn<'py, f64>>() {
         return Ok(a);
     }
     let np = obj.py().import("numpy")?;
+    // Only real numbers: numpy would parse strings, drop imaginary parts, and take
+    // booleans as 0/1 without a word.
+    let raw = np
+        .call_method1("asarray", (obj,))
+        .map_err(|e| invalid(key, format!("must be an array of numbers ({e})")))?;
+    let kind: String = raw.getattr("dtype")?.getattr("kind")?.extract()?;
+    if !matches!(kind.as_str(), "i" | "u" | "f") {
+        let dt = raw.getattr("dtype")?.str()?.to_string();
+        return Err(invalid(
+            key,
+            format!("must be an array of real numbers, got dtype {dt}"),
+        ));
+    }
     let conv = np
-        .call_method1("asarray", (obj, "float64"))
+        .call_method1("asarray", (raw, "float64"))
         .map_err(|e| invalid(key, format!("must be an array of numbers ({e})")))?;
     conv.extract::<PyReadonlyArrayDyn<'py, f64>>()
         .map_err(|e| invalid(key, e))
@@ -48,6 +81,12 @@ fn check_finite_rows(key: &str, xs: &[f64], ys: &[f64]) -> PyResult<()> {
                 format!("must be finite, got {v} at [{i}, {col}]"),
             ));
         }
+        if x.abs() > MAX_COORD || y.abs() > MAX_COORD {
+            return Err(invalid(
+                key,
+                format!("row {i}: [{x}, {y}] is beyond ±{MAX_COORD:e} ft"),
+            ));
+        }
     }
     Ok(())
 }
@@ -76,6 +115,15 @@ pub(crate) fn points(obj: &Bound<'_, PyAny>, key: &str) -> PyResult<Vec<[f64; 2]
                     out.len()
                 ),
             ));
+        }
+        if p[0].abs() > MAX_COORD || p[1].abs() > MAX_COORD {
+            let msg = format!(
+                "row {}: [{}, {}] is beyond ±{MAX_COORD:e} ft",
+                out.len(),
+                p[0],
+                p[1]
+            );
+            return Err(invalid(key, msg));
         }
         out.push(p);
     }

@@ -1,6 +1,6 @@
 //! `SwarmPotential` (eqs. 6, 7) and the obstacle potential field (eq. 33).
 
-use super::convert::{points, points_soa, square, to_numpy, vector};
+use super::convert::{points, points_soa, square, to_numpy, vector, Real};
 use super::errors::{invalid, IntoPy};
 use super::shapes::extract_shapes;
 use crate::potential::{Khatib, ObstacleField, Repulsion, SwarmPotential};
@@ -17,8 +17,9 @@ pub(crate) struct PySwarmPotential {
 #[pymethods]
 impl PySwarmPotential {
     #[new]
-    #[pyo3(signature = (c1 = 0.01, c2 = 20.0, c3 = 1e4))]
-    fn new(c1: f64, c2: f64, c3: f64) -> PyResult<Self> {
+    #[pyo3(signature = (c1 = Real(0.01), c2 = Real(20.0), c3 = Real(1e4)))]
+    fn new(c1: Real, c2: Real, c3: Real) -> PyResult<Self> {
+        let (c1, c2, c3) = (c1.0, c2.0, c3.0);
         Ok(Self {
             inner: SwarmPotential::new(c1, c2, c3).py_err()?,
         })
@@ -26,8 +27,9 @@ impl PySwarmPotential {
 
     /// Solves eq. (7) for c2 so that pairs settle at `delta`.
     #[staticmethod]
-    #[pyo3(signature = (delta, c1 = 0.01, c3 = 1e4))]
-    fn with_spacing(delta: f64, c1: f64, c3: f64) -> PyResult<Self> {
+    #[pyo3(signature = (delta, c1 = Real(0.01), c3 = Real(1e4)))]
+    fn with_spacing(delta: Real, c1: Real, c3: Real) -> PyResult<Self> {
+        let (delta, c1, c3) = (delta.0, c1.0, c3.0);
         Ok(Self {
             inner: SwarmPotential::with_spacing(delta, c1, c3).py_err()?,
         })
@@ -35,9 +37,10 @@ impl PySwarmPotential {
 
     /// A formation with per-pair spacings `D` (N×N, symmetric).
     #[staticmethod]
-    #[pyo3(signature = (D, c1 = 0.01, c3 = 1e4))]
+    #[pyo3(signature = (D, c1 = Real(0.01), c3 = Real(1e4)))]
     #[allow(non_snake_case)]
-    fn formation(D: &Bound<'_, PyAny>, c1: f64, c3: f64) -> PyResult<Self> {
+    fn formation(D: &Bound<'_, PyAny>, c1: Real, c3: Real) -> PyResult<Self> {
+        let (c1, c3) = (c1.0, c3.0);
         let (n, d) = square(D, "D")?;
         Ok(Self {
             inner: SwarmPotential::formation(&d, n, c1, c3).py_err()?,

@@ -1,7 +1,7 @@
 //! `Circle`, `Polygon`, `Ellipse`: exact distance, nearest point and containment,
 //! batched over an (M, 2) array in one call.
 
-use super::convert::{pair, points, points_to_numpy, to_numpy};
+use super::convert::{pair, points, points_to_numpy, to_numpy, Real};
 use super::errors::{invalid, IntoPy};
 use crate::obstacles::{Circle, Ellipse, Polygon, Shape};
 use numpy::PyArrayDyn;
@@ -98,7 +98,8 @@ pub(crate) struct PyCircle {
 
 shape_class!(PyCircle, {
     #[new]
-    fn new(center: &Bound<'_, PyAny>, radius: f64) -> PyResult<Self> {
+    fn new(center: &Bound<'_, PyAny>, radius: Real) -> PyResult<Self> {
+        let radius = radius.0;
         let c = pair(center, "center")?;
         Ok(Self {
             inner: Shape::Circle(Circle::new(c, radius).py_err()?),
@@ -195,8 +196,9 @@ impl PyEllipse {
 
 shape_class!(PyEllipse, {
     #[new]
-    #[pyo3(signature = (center, semi_axes, angle = 0.0))]
-    fn new(center: &Bound<'_, PyAny>, semi_axes: &Bound<'_, PyAny>, angle: f64) -> PyResult<Self> {
+    #[pyo3(signature = (center, semi_axes, angle = Real(0.0)))]
+    fn new(center: &Bound<'_, PyAny>, semi_axes: &Bound<'_, PyAny>, angle: Real) -> PyResult<Self> {
+        let angle = angle.0;
         let c = pair(center, "center")?;
         let s = pair(semi_axes, "semi_axes")?;
         Ok(Self {

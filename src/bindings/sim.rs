@@ -1,6 +1,6 @@
 //! `aggregate` (eq. 9), `round_path`, and the closed-loop `Simulator`.
 
-use super::convert::{pair, points, points_to_numpy, square, to_numpy, vector};
+use super::convert::{pair, points, points_to_numpy, square, to_numpy, vector, Real};
 use super::errors::{invalid, IntoPy};
 use super::potential::{field_with_defaults, PySwarmPotential};
 use super::shapes::{extract_shape, shape_to_py};
@@ -8,27 +8,30 @@ use crate::control::{Gain, Smc, Switching};
 use crate::dynamics::{Integrator, Limits, Uncertainty};
 use crate::guidance::{Guidance, RoundedPath};
 use crate::potential::{Khatib, SwarmPotential};
-use crate::sim::{aggregate as core_aggregate, Failure, Model, ObstacleSpec, SimConfig, Simulator};
+use crate::sim::{
+    aggregate_until as core_aggregate, Failure, Model, ObstacleSpec, SimConfig, Simulator,
+};
 use numpy::PyArrayDyn;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
 /// Integrates eq. (9) and returns the (steps+1, N, 2) positions.
 #[pyfunction]
-#[pyo3(signature = (X0, potential, v_cmd = None, dt = 0.05, steps = 2000, obstacles = None, integrator = "rk4", eta = None, influence = None))]
+#[pyo3(signature = (X0, potential, v_cmd = None, dt = Real(0.05), steps = 2000, obstacles = None, integrator = "rk4", eta = None, influence = None))]
 #[allow(non_snake_case, clippy::too_many_arguments)]
 fn aggregate<'py>(
     py: Python<'py>,
     X0: &Bound<'py, PyAny>,
     potential: PySwarmPotential,
     v_cmd: Option<&Bound<'py, PyAny>>,
-    dt: f64,
+    dt: Real,
     steps: i64,
     obstacles: Option<&Bound<'py, PyAny>>,
     integrator: &str,
     eta: Option<&Bound<'py, PyAny>>,
     influence: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    let dt = dt.0;
     let x0 = points(X0, "X0")?;
     if steps < 0 {
         return Err(invalid("steps", format!("must be ≥ 0, got {steps}")));
@@ -42,9 +45,27 @@ fn aggregate<'py>(
     let field = field_with_defaults(py, obstacles.unwrap_or(&none), eta, influence)?;
     let n = x0.len();
     let steps = steps as usize;
-    let out = py
-        .detach(|| core_aggregate(&x0, &potential.inner, v, dt, steps, &field, integ))
+    // Ctrl-C: the loop asks for the GIL every 64 steps (at most every 50 ms) to look.
+    let mut last = std::time::Instant::now();
+    let stop = || {
+        if last.elapsed() < std::time::Duration::from_millis(50) {
+            return false;
+        }
+        last = std::time::Instant::now();
+        Python::attach(|py| {
+            py.check_signals().is_err_and(|e| {
+                e.restore(py);
+                true
+            })
+        })
+    };
+    let (out, stopped) = py
+        .detach(|| core_aggregate(&x0, &potential.inner, v, dt, steps, &field, integ, stop))
         .py_err()?;
+    if stopped {
+        return Err(PyErr::take(py)
+            .unwrap_or_else(|| pyo3::exceptions::PyKeyboardInterrupt::new_err("interrupted")));
+    }
     to_numpy(py, out, &[steps + 1, n, 2])
 }
 
@@ -77,9 +98,15 @@ fn get<'py>(d: &Bound<'py, PyDict>, key: &str) -> PyResult<Bound<'py, PyAny>> {
 }
 
 fn get_f64(d: &Bound<'_, PyDict>, key: &str) -> PyResult<f64> {
-    get(d, key)?
-        .extract::<f64>()
-        .map_err(|_| invalid(key, "must be a number"))
+    let v = get(d, key)?
+        .extract::<Real>()
+        .map_err(|_| invalid(key, "must be a number"))?
+        .0;
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err(invalid(key, format!("must be finite, got {v}")))
+    }
 }
 
 fn get_opt<'py>(d: &Bound<'py, PyDict>, key: &str) -> PyResult<Option<Bound<'py, PyAny>>> {
@@ -312,8 +339,39 @@ impl PySimulator {
         if n < 0 {
             return Err(invalid("n", format!("must be ≥ 0, got {n}")));
         }
+        // In chunks, looking for Ctrl-C between them (at most every 50 ms).
         let sim = &mut self.inner;
-        py.detach(|| sim.step(n as u64)).py_err()
+        let (taken, interrupted) = py
+            .detach(|| -> crate::Result<(u64, bool)> {
+                let mut taken = 0u64;
+                let mut chunk = 256u64;
+                while taken < n as u64 && !sim.is_done() {
+                    let t0 = std::time::Instant::now();
+                    taken += sim.step(chunk.min(n as u64 - taken))?;
+                    let el = t0.elapsed().as_secs_f64();
+                    // Aim for chunks of about 20 ms.
+                    chunk = if el > 0.0 {
+                        ((chunk as f64) * 0.02 / el).clamp(16.0, 1e7) as u64
+                    } else {
+                        chunk * 2
+                    };
+                    if Python::attach(|py| {
+                        py.check_signals().is_err_and(|e| {
+                            e.restore(py);
+                            true
+                        })
+                    }) {
+                        return Ok((taken, true));
+                    }
+                }
+                Ok((taken, false))
+            })
+            .py_err()?;
+        if interrupted {
+            return Err(PyErr::take(py)
+                .unwrap_or_else(|| pyo3::exceptions::PyKeyboardInterrupt::new_err("interrupted")));
+        }
+        Ok(taken)
     }
 
     /// Takes a UAV out of the swarm now.

@@ -1,7 +1,7 @@
 //! A disc, through parry's `Ball`.
 
-use super::{check_point, Projection, P2};
-use crate::error::{positive, Result};
+use super::{check_length, check_point, Projection, P2};
+use crate::error::Result;
 use parry2d_f64::math::{Isometry, Point};
 use parry2d_f64::query::PointQuery;
 use parry2d_f64::shape::Ball;
@@ -21,7 +21,7 @@ impl Circle {
     /// A circle; the radius must be finite and > 0.
     pub fn new(center: P2, radius: f64) -> Result<Self> {
         check_point("center", center)?;
-        positive("radius", radius)?;
+        check_length("radius", radius)?;
         Ok(Self {
             center,
             radius,
@@ -35,12 +35,20 @@ impl Circle {
     /// parry's non-solid `project_point`).
     pub fn project(&self, p: P2) -> Projection {
         let (dx, dy) = (p[0] - self.center[0], p[1] - self.center[1]);
-        let r = (dx * dx + dy * dy).sqrt();
-        // Outward normal: radial; at the very centre any direction is outward.
-        let normal = if r > 0.0 {
-            [dx / r, dy / r]
+        let r2 = dx * dx + dy * dy;
+        // Offsets a hair from the centre lose precision when squared (or are subnormal):
+        // normalise a scaled copy there. The common case stays a plain sqrt.
+        let (r, normal) = if r2 > 1e-200 {
+            let r = r2.sqrt();
+            (r, [dx / r, dy / r])
+        } else if dx != 0.0 || dy != 0.0 {
+            let k = 2f64.powi(600);
+            let (sx, sy) = (dx * k, dy * k);
+            let s = sx.hypot(sy);
+            (dx.hypot(dy), [sx / s, sy / s])
         } else {
-            [1.0, 0.0]
+            // At the very centre any direction is outward.
+            (0.0, [1.0, 0.0])
         };
         let closest = if r > 0.0 {
             [

@@ -3,8 +3,8 @@
 //! converges to machine precision for points inside and outside. It also implements
 //! parry's [`SupportMap`], so that parry's GJK queries accept it.
 
-use super::{check_point, Projection, P2};
-use crate::error::{finite, positive, Result};
+use super::{check_length, check_point, Projection, P2};
+use crate::error::{finite, Result};
 use parry2d_f64::math::{Point, Vector};
 use parry2d_f64::shape::SupportMap;
 
@@ -104,8 +104,8 @@ impl Ellipse {
     /// An ellipse; both semi-axes must be finite and > 0.
     pub fn new(center: P2, semi_axes: [f64; 2], angle: f64) -> Result<Self> {
         check_point("center", center)?;
-        positive("semi_axes[0]", semi_axes[0])?;
-        positive("semi_axes[1]", semi_axes[1])?;
+        check_length("semi_axes[0]", semi_axes[0])?;
+        check_length("semi_axes[1]", semi_axes[1])?;
         finite("angle", angle)?;
         Ok(Self {
             center,

@@ -17,8 +17,35 @@ mod shape;
 /// A 2-D point or vector, `[x, y]`, in ft.
 pub type P2 = [f64; 2];
 
+/// Coordinates and lengths beyond ±1e12 ft are refused (their squares would overflow).
+pub const MAX_COORD: f64 = 1e12;
+
+/// A length that must be > 0 and at most [`MAX_COORD`].
+pub(crate) fn check_length(key: &str, v: f64) -> crate::Result<f64> {
+    crate::error::positive(key, v)?;
+    if v < 1e-6 {
+        return Err(crate::Error::invalid(
+            key,
+            format!("must be at least 1e-6 ft, got {v}"),
+        ));
+    }
+    if v > MAX_COORD {
+        return Err(crate::Error::invalid(
+            key,
+            format!("must be at most {MAX_COORD:e} ft, got {v}"),
+        ));
+    }
+    Ok(v)
+}
+
 pub(crate) fn check_point(key: &str, p: P2) -> crate::Result<()> {
     if p[0].is_finite() && p[1].is_finite() {
+        if p[0].abs() > MAX_COORD || p[1].abs() > MAX_COORD {
+            return Err(crate::Error::invalid(
+                key,
+                format!("[{}, {}] is beyond ±{MAX_COORD:e} ft", p[0], p[1]),
+            ));
+        }
         Ok(())
     } else {
         Err(crate::Error::invalid(

@@ -28,16 +28,26 @@ fn cross(o: P2, a: P2, b: P2) -> f64 {
     (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
 }
 
-/// Signed area (> 0 for counter-clockwise).
+/// Signed area (> 0 for counter-clockwise), relative to the first vertex so that a
+/// small polygon far from the origin keeps its sign.
 fn signed_area(v: &[P2]) -> f64 {
     let n = v.len();
-    (0..n)
-        .map(|i| {
-            let (a, b) = (v[i], v[(i + 1) % n]);
-            a[0] * b[1] - b[0] * a[1]
-        })
-        .sum::<f64>()
-        * 0.5
+    if n < 3 {
+        return 0.0;
+    }
+    let o = v[0];
+    let mut a2 = 0.0;
+    for i in 1..n - 1 {
+        a2 += cross(o, v[i], v[i + 1]);
+    }
+    0.5 * a2
+}
+
+/// Whether o→a and o→b are collinear to round-off (relative to their lengths).
+fn collinear(o: P2, a: P2, b: P2) -> bool {
+    let la = (a[0] - o[0]).hypot(a[1] - o[1]);
+    let lb = (b[0] - o[0]).hypot(b[1] - o[1]);
+    cross(o, a, b).abs() <= 1e-12 * la * lb
 }
 
 /// Whether closed segments ab and cd intersect.
@@ -121,7 +131,7 @@ impl Polygon {
                     // Adjacent edges share a vertex; they must not fold back over each other.
                     let (o, p, q) = if j == i + 1 { (b, a, d) } else { (a, b, c) };
                     let dot = (p[0] - o[0]) * (q[0] - o[0]) + (p[1] - o[1]) * (q[1] - o[1]);
-                    if cross(o, p, q) == 0.0 && dot > 0.0 {
+                    if collinear(o, p, q) && dot > 0.0 {
                         return Err(Error::invalid(
                             "vertices",
                             format!("edges {i} and {j} overlap (the polygon folds back)"),
@@ -323,10 +333,38 @@ fn decompose(v: &[P2]) -> Result<Vec<ConvexPolygon>> {
         .flatten()
         .ok_or_else(|| Error::invalid("vertices", "could not triangulate the polygon"))?;
     let idx: Vec<[u32; 3]> = mesh.indices().to_vec();
-    let pieces = hertel_mehlhorn(&pts, &idx);
-    let mut out = Vec::with_capacity(pieces.len());
-    for piece in pieces {
-        let p: Vec<P2> = piece.iter().map(|q| [q.x, q.y]).collect();
+    let area = signed_area(v).abs();
+    let merged = to_convex(
+        hertel_mehlhorn(&pts, &idx)
+            .into_iter()
+            .map(|piece| piece.iter().map(|q| [q.x, q.y]).collect()),
+    );
+    // The parts must tile the polygon exactly; a sliver the triangulation mishandled
+    // (a folded spike, say) shows up as a missing area.
+    let tiles = |parts: &[(ConvexPolygon, f64)]| {
+        (parts.iter().map(|p| p.1).sum::<f64>() - area).abs() <= 1e-9 * area
+    };
+    if tiles(&merged) {
+        return Ok(merged.into_iter().map(|p| p.0).collect());
+    }
+    let triangles = to_convex(
+        idx.iter()
+            .map(|t| t.iter().map(|&k| v[k as usize]).collect()),
+    );
+    if tiles(&triangles) {
+        return Ok(triangles.into_iter().map(|p| p.0).collect());
+    }
+    let got: f64 = triangles.iter().map(|p| p.1).sum();
+    Err(Error::invalid(
+        "vertices",
+        format!("could not split the polygon into convex parts exactly (parts cover {got} of {area} ft²); remove near-degenerate spikes"),
+    ))
+}
+
+/// Cleaned, counter-clockwise convex parts with their areas (degenerate ones dropped).
+fn to_convex(pieces: impl Iterator<Item = Vec<P2>>) -> Vec<(ConvexPolygon, f64)> {
+    let mut out = Vec::new();
+    for p in pieces {
         let mut p = clean(&p);
         if p.len() < 3 {
             continue;
@@ -334,20 +372,15 @@ fn decompose(v: &[P2]) -> Result<Vec<ConvexPolygon>> {
         if signed_area(&p) < 0.0 {
             p.reverse();
         }
-        if signed_area(&p) <= 0.0 {
+        let a = signed_area(&p);
+        if a <= 0.0 {
             continue;
         }
         if let Some(cp) = ConvexPolygon::from_convex_polyline_unmodified(to_points(&p)) {
-            out.push(cp);
+            out.push((cp, a));
         }
     }
-    if out.is_empty() {
-        return Err(Error::invalid(
-            "vertices",
-            "the convex decomposition is empty",
-        ));
-    }
-    Ok(out)
+    out
 }
 
 #[cfg(test)]

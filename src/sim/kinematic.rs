@@ -211,9 +211,29 @@ pub fn aggregate(
     field: &ObstacleField,
     integ: Integrator,
 ) -> Result<Vec<f64>> {
+    aggregate_until(x0, pot, v_cmd, dt, steps, field, integ, || false).map(|(v, _)| v)
+}
+
+/// [`aggregate`], asking `stop()` every 64 steps whether to give up (the bindings check
+/// for Ctrl-C there). Returns the positions so far and whether it stopped early.
+#[allow(clippy::too_many_arguments)]
+pub fn aggregate_until(
+    x0: &[[f64; 2]],
+    pot: &SwarmPotential,
+    v_cmd: [f64; 2],
+    dt: f64,
+    steps: usize,
+    field: &ObstacleField,
+    integ: Integrator,
+    mut stop: impl FnMut() -> bool,
+) -> Result<(Vec<f64>, bool)> {
     crate::error::positive("dt", dt)?;
     pot.check_count(x0.len())?;
     let n = x0.len();
+    if n == 0 {
+        // Nothing moves: the answer is (steps+1, 0, 2) of nothing, without looping.
+        return Ok((Vec::new(), false));
+    }
     let total = (steps + 1).checked_mul(n * 2).ok_or_else(|| {
         Error::invalid(
             "steps",
@@ -246,6 +266,9 @@ pub fn aggregate(
     };
     push(&mut out, &xs, &ys);
     for k in 0..steps {
+        if k % 64 == 63 && stop() {
+            return Ok((out, true));
+        }
         work.step(
             pot,
             field,
@@ -266,5 +289,5 @@ pub fn aggregate(
         }
         push(&mut out, &xs, &ys);
     }
-    Ok(out)
+    Ok((out, false))
 }
