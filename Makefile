@@ -4,7 +4,7 @@ VENV ?= .venv
 VPY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: test test-rust test-python lint bench bench-python fmt venv install clean
+.PHONY: test test-rust test-python lint bench bench-python fuzz fmt venv install clean
 
 $(VPY):
 	$(PY) -m venv $(VENV)
@@ -40,6 +40,10 @@ fmt: $(STAMP)
 
 bench:
 	cargo bench
+
+# Property-based geometry laws with many more cases than CI runs (bounded: ~1-2 min).
+fuzz:
+	PROPTEST_CASES=20000 cargo test --release --test geometry_props
 
 bench-python: $(STAMP)
 	$(VPY) benches/compare.py
