@@ -42,19 +42,19 @@ _COMMON_OBSTACLE = {
     "kind": Str(choices=("radar", "circle", "polygon", "ellipse")),
     "name": Str(default=None, doc="label used in plots and messages"),
     "eta": Num(default=None, gt=0, doc="η of eq. (33); default obstacle_defaults.eta"),
-    "influence": Num(default=None, gt=0, doc="ρ0; default obstacle_defaults.influence"),
+    "influence": Num(default=None, gt=0, le=1e12, doc="ρ0; default obstacle_defaults.influence"),
     "appear_at": Num(default=None, ge=0, doc="a pop-up: appears at this time, s"),
-    "detect_range": Num(default=None, gt=0, doc="pop-up enters the potential this close"),
+    "detect_range": Num(default=None, gt=0, le=1e12, doc="pop-up enters the potential this close"),
     "reshape": Bool(default=True, doc="pop-up becomes the oval of eqs. (34)-(36)"),
 }
 
 _OBSTACLE_KINDS = {
     "radar": {
         "center": Point(),
-        "radius": Num(gt=0, doc="critical area, ft"),
-        "danger_radius": Num(default=None, gt=0, doc="danger area for the planner, ft"),
+        "radius": Num(gt=0, le=1e12, doc="critical area, ft"),
+        "danger_radius": Num(default=None, gt=0, le=1e12, doc="danger area for the planner, ft"),
     },
-    "circle": {"center": Point(), "radius": Num(gt=0)},
+    "circle": {"center": Point(), "radius": Num(gt=0, le=1e12)},
     "polygon": {"vertices": Points(min_len=3)},
     "ellipse": {
         "center": Point(),
@@ -113,7 +113,7 @@ SCHEMA: dict[str, Any] = {
             "model": Str(default="point-mass", choices=("point-mass", "kinematic")),
             "count": Num(default=None, integer=True, ge=1, le=100_000),
             "spawn": Table(
-                {"center": Point(default=None), "radius": Num(default=300.0, gt=0)},
+                {"center": Point(default=None), "radius": Num(default=300.0, gt=0, le=1e12)},
                 optional=True,
             ),
             "positions": Points(default=None),
@@ -121,7 +121,7 @@ SCHEMA: dict[str, Any] = {
             "heading_deg": Num(default=None, doc="default: along the first leg of the path"),
             "c1": Num(default=0.01, gt=0),
             "c3": Num(default=2000.0, gt=0),
-            "spacing": Num(default=None, gt=0),
+            "spacing": Num(default=None, gt=0, le=1e12),
             "c2": Num(default=None, gt=0),
             "formation": Matrix(default=None),
         }
@@ -147,7 +147,7 @@ SCHEMA: dict[str, Any] = {
             "start": Point(default=None),
             "goal": Point(default=None),
             "speed": Num(default=200.0, gt=0),
-            "goal_tolerance": Num(default=500.0, gt=0),
+            "goal_tolerance": Num(default=500.0, gt=0, le=1e12),
             "waypoints": Points(default=None),
             "tracking_gain": Num(default=0.1, ge=0, doc="k of the SGC law, 1/s"),
             "max_correction": Num(default=50.0, gt=0, doc="cap on ‖k·(p_ref − x_SGC)‖, ft/s"),
@@ -157,12 +157,12 @@ SCHEMA: dict[str, Any] = {
     ),
     "planner": Table(
         {
-            "clearance": Num(default=600.0, ge=0),
-            "turn_radius": Num(default=800.0, gt=0),
+            "clearance": Num(default=600.0, ge=0, le=1e12),
+            "turn_radius": Num(default=800.0, gt=0, le=1e12),
         }
     ),
     "obstacle_defaults": Table(
-        {"eta": Num(default=1.0e9, gt=0), "influence": Num(default=400.0, gt=0)}
+        {"eta": Num(default=1.0e9, gt=0), "influence": Num(default=400.0, gt=0, le=1e12)}
     ),
     "obstacle": TableList(_obstacle_fields),
     "failure": TableList(_failure_fields),

@@ -573,13 +573,9 @@ def _execute(tasks: list[tuple], executor, workers: int | None, bar) -> list[dic
 
 # -- command line ----------------------------------------------------------------------
 def _parse_value(text: str) -> Any:
-    try:
-        return ast.literal_eval(text)
-    except (ValueError, SyntaxError):
-        low = text.lower()
-        if low in ("true", "false"):
-            return low == "true"
-        return text
+    from .cli import _parse_value as parse
+
+    return parse(text)
 
 
 def _split_top(text: str) -> list[str]:

@@ -385,6 +385,30 @@ pub(crate) fn rows(level: Simd, track: bool, p: &Pairs<'_>, r: Range<usize>, o: 
     }
 }
 
+/// Runs `blocks` of rows, block `k` into `buf[k·5N .. (k+1)·5N]` as (gx, gy, d2, scratch,
+/// scratch); each result starts from zero (and d2 from +∞). Shared by the caller, the
+/// scoped threads and the persistent workers.
+pub(crate) fn run_blocks(
+    level: Simd,
+    track: bool,
+    p: &Pairs<'_>,
+    blocks: &[Range<usize>],
+    buf: &mut [f64],
+) {
+    let n = p.xs.len();
+    let per = 5 * n;
+    for (slot, r) in blocks.iter().enumerate() {
+        let chunk = &mut buf[slot * per..(slot + 1) * per];
+        chunk[..2 * n].fill(0.0);
+        chunk[2 * n..3 * n].fill(f64::INFINITY);
+        let (gx, rest) = chunk.split_at_mut(n);
+        let (gy, rest) = rest.split_at_mut(n);
+        let (d2, rest) = rest.split_at_mut(n);
+        let (tx, ty) = rest.split_at_mut(n);
+        rows(level, track, p, r.clone(), &mut Out { gx, gy, d2, tx, ty });
+    }
+}
+
 /// Row ranges of about equal pair counts (row i has n−1−i pairs).
 pub(crate) fn blocks(n: usize, k: usize) -> Vec<Range<usize>> {
     let k = k.max(1).min(n.max(1));
@@ -540,30 +564,7 @@ pub(crate) fn repulsion(
         .collect();
     let mine = assign[0].len();
     ws.parts.resize(mine * per, 0.0);
-    let run_mine = |parts: &mut [f64]| {
-        for (slot, r) in assign[0].iter().enumerate() {
-            let chunk = &mut parts[slot * per..(slot + 1) * per];
-            chunk[..2 * n].fill(0.0);
-            chunk[2 * n..3 * n].fill(f64::INFINITY);
-            let (bx, rest) = chunk.split_at_mut(n);
-            let (by, rest) = rest.split_at_mut(n);
-            let (d, rest) = rest.split_at_mut(n);
-            let (tx, ty) = rest.split_at_mut(n);
-            rows(
-                level,
-                track,
-                p,
-                r.clone(),
-                &mut Out {
-                    gx: bx,
-                    gy: by,
-                    d2: d,
-                    tx,
-                    ty,
-                },
-            );
-        }
-    };
+    let run_mine = |parts: &mut [f64]| run_blocks(level, track, p, &assign[0], parts);
     let mut others: Vec<Vec<f64>> = Vec::new();
     let mut pooled = false;
     if t > 1 {
@@ -594,30 +595,7 @@ pub(crate) fn repulsion(
             std::thread::scope(|s| {
                 for (w, buf) in others.iter_mut().enumerate() {
                     let blocks = &assign[w + 1];
-                    s.spawn(move || {
-                        for (slot, r) in blocks.iter().enumerate() {
-                            let chunk = &mut buf[slot * per..(slot + 1) * per];
-                            chunk[..2 * n].fill(0.0);
-                            chunk[2 * n..3 * n].fill(f64::INFINITY);
-                            let (bx, rest) = chunk.split_at_mut(n);
-                            let (by, rest) = rest.split_at_mut(n);
-                            let (d, rest) = rest.split_at_mut(n);
-                            let (tx, ty) = rest.split_at_mut(n);
-                            rows(
-                                level,
-                                track,
-                                p,
-                                r.clone(),
-                                &mut Out {
-                                    gx: bx,
-                                    gy: by,
-                                    d2: d,
-                                    tx,
-                                    ty,
-                                },
-                            );
-                        }
-                    });
+                    s.spawn(move || run_blocks(level, track, p, blocks, buf));
                 }
                 run_mine(parts);
             });

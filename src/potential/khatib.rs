@@ -175,24 +175,32 @@ impl ObstacleField {
     #[inline]
     pub fn accumulate(&self, p: P2, g: &mut P2, mut visit: impl FnMut(usize, &Projection)) -> f64 {
         let mut e = 0.0;
+        self.near(p, |k, kh, pr| {
+            visit(k, pr);
+            if pr.distance <= kh.rho0 {
+                let d = kh.gradient(pr);
+                g[0] += d[0];
+                g[1] += d[1];
+                e += kh.energy(pr.distance);
+            }
+        });
+        e
+    }
+
+    /// Calls `f` with the projection of `p` on every active obstacle whose box,
+    /// inflated by its ρ0, contains `p` (the broad phase, then a cheap box reject).
+    #[inline(always)]
+    fn near(&self, p: P2, mut f: impl FnMut(usize, &Khatib, &Projection)) {
         let mut one = |k: usize| {
             if !self.active[k] {
                 return;
             }
-            let kh = &self.params[k];
             // Cheap reject: outside the box inflated by ρ0 means ρ > ρ0.
             let (lo, hi) = self.reach[k];
             if p[0] < lo[0] || p[0] > hi[0] || p[1] < lo[1] || p[1] > hi[1] {
                 return;
             }
-            let pr = self.shapes[k].project(p);
-            visit(k, &pr);
-            if pr.distance <= kh.rho0 {
-                let d = kh.gradient(&pr);
-                g[0] += d[0];
-                g[1] += d[1];
-                e += kh.energy(pr.distance);
-            }
+            f(k, &self.params[k], &self.shapes[k].project(p));
         };
         for &k in self.grid.candidates(p) {
             one(k as usize);
@@ -200,7 +208,6 @@ impl ObstacleField {
         for &k in self.grid.always() {
             one(k as usize);
         }
-        e
     }
 
     /// `∇_x J_obs` at `p`.
@@ -227,33 +234,17 @@ impl ObstacleField {
         gd: &mut P2,
         mut visit: impl FnMut(usize, &Projection),
     ) {
-        let mut one = |k: usize| {
-            if !self.active[k] {
-                return;
-            }
-            let kh = &self.params[k];
-            // Cheap reject: outside the box inflated by ρ0 means ρ > ρ0.
-            let (lo, hi) = self.reach[k];
-            if p[0] < lo[0] || p[0] > hi[0] || p[1] < lo[1] || p[1] > hi[1] {
-                return;
-            }
-            let pr = self.shapes[k].project(p);
-            visit(k, &pr);
+        self.near(p, |k, kh, pr| {
+            visit(k, pr);
             if pr.distance <= kh.rho0 {
-                let d = kh.gradient(&pr);
+                let d = kh.gradient(pr);
                 g[0] += d[0];
                 g[1] += d[1];
-                let r = kh.gradient_rate(&pr, p, v);
+                let r = kh.gradient_rate(pr, p, v);
                 gd[0] += r[0];
                 gd[1] += r[1];
             }
-        };
-        for &k in self.grid.candidates(p) {
-            one(k as usize);
-        }
-        for &k in self.grid.always() {
-            one(k as usize);
-        }
+        });
     }
 
     /// `d/dt ∇J_obs` for a UAV at `p` moving with velocity `v`: the Hessian times `v`,

@@ -6,7 +6,7 @@
 //! microseconds) and only then parks. The pool belongs to a [`super::Workspace`] (a
 //! simulator owns its workers) and shuts down when the workspace is dropped.
 
-use super::kernel::{rows, Out, Pairs, Simd, C2};
+use super::kernel::{run_blocks, Pairs, Simd, C2};
 use std::ops::Range;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
@@ -57,8 +57,6 @@ pub(crate) struct Pool {
 }
 
 fn work(job: Job) -> Vec<f64> {
-    let n = job.xs.len();
-    let per = 5 * n;
     let mut buf = job.buf;
     {
         let p = Pairs {
@@ -67,28 +65,7 @@ fn work(job: Job) -> Vec<f64> {
             c2: C2::Uniform(job.c2),
             inv_c3: job.inv_c3,
         };
-        for (slot, r) in job.blocks.iter().enumerate() {
-            let chunk = &mut buf[slot * per..(slot + 1) * per];
-            chunk[..2 * n].fill(0.0);
-            chunk[2 * n..3 * n].fill(f64::INFINITY);
-            let (bx, rest) = chunk.split_at_mut(n);
-            let (by, rest) = rest.split_at_mut(n);
-            let (d, rest) = rest.split_at_mut(n);
-            let (tx, ty) = rest.split_at_mut(n);
-            rows(
-                job.level,
-                job.track,
-                &p,
-                r.clone(),
-                &mut Out {
-                    gx: bx,
-                    gy: by,
-                    d2: d,
-                    tx,
-                    ty,
-                },
-            );
-        }
+        run_blocks(job.level, job.track, &p, &job.blocks, &mut buf);
     }
     buf
 }
