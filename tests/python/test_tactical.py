@@ -84,3 +84,19 @@ def test_limits_hold_in_the_tactical_run(run):
     assert np.abs(res.controls[..., 0]).max() <= 1.5 * g + 1e-9
     assert np.abs(res.controls[..., 1]).max() <= 3.0 * g + 1e-9
     assert res.speeds.min() >= 100.0 - 1e-9 and res.speeds.max() <= 300.0 + 1e-9
+
+
+def test_losing_two_uavs_mid_route_still_reaches_the_goal():
+    """Decentralised design: 2 of 6 UAVs fail en route; the other 4 re-form and arrive."""
+    sc = sw.Scenario.builtin("tactical").replace(
+        **{"failure": [{"agent": 1, "at": 150.0}, {"agent": 4, "at": 400.0}]}
+    )
+    res = sw.simulate(sc)
+    fails = [e for e in res.events if e.kind == "failure"]
+    assert [(e.agent, e.t) for e in fails] == [(1, 150.0), (4, 400.0)]
+    assert res.reached_goal
+    # No collision among the UAVs still flying, nor with any obstacle.
+    assert res.collisions == []
+    after = res.t >= 400.0
+    assert not res.active[after][:, [1, 4]].any()
+    assert np.all(res.positions[after][:, 4] == res.positions[after][0, 4])
