@@ -327,30 +327,29 @@ impl Simulator {
             if !self.appeared[k] {
                 continue;
             }
-            let pts: Vec<P2> = self
-                .ids
-                .iter()
-                .map(|&i| [self.agents[i].x, self.agents[i].y])
-                .collect();
-            let near = pts
-                .iter()
-                .map(|&p| spec.shape.distance(p))
-                .fold(f64::INFINITY, f64::min);
             if let Some(r) = spec.detect_range {
+                // Until detection this runs every step: no allocation here.
+                let near = self
+                    .ids
+                    .iter()
+                    .map(|&i| spec.shape.distance([self.agents[i].x, self.agents[i].y]))
+                    .fold(f64::INFINITY, f64::min);
                 if near > r {
                     continue;
                 }
             }
             self.detected[k] = true;
-            let (shape, reshaped) = if spec.reshape {
+            let pts: Vec<P2> = self
+                .ids
+                .iter()
+                .map(|&i| [self.agents[i].x, self.agents[i].y])
+                .collect();
+            let shape = if spec.reshape {
                 let c = spec.shape.center();
                 let tan = self.cfg.guidance.tangent_near(c, self.sgc_now());
-                (
-                    Shape::Ellipse(oval(&spec.shape, tan, &pts, spec.khatib.rho0)?),
-                    true,
-                )
+                Shape::Ellipse(oval(&spec.shape, tan, &pts, spec.khatib.rho0)?)
             } else {
-                (spec.shape.clone(), false)
+                spec.shape.clone()
             };
             let data = match &shape {
                 Shape::Ellipse(e) => vec![
@@ -368,7 +367,6 @@ impl Simulator {
                     vec![k as f64, c[0], c[1], r, r, 0.0, 0.0]
                 }
             };
-            let _ = reshaped;
             self.field.replace(k, shape);
             self.field.set_active(k, true);
             self.events.push(Event {
