@@ -199,8 +199,9 @@ def reproduce(out: str | Path = "reproduce", progress: bool = False) -> Path:
             "the tactical pop-ups push harder and from further out (η = 3·10⁹, ρ0 = 600 ft, against "
             "10⁹ and 400 ft for the radars). With the default η and ρ0 the swarm splits around the "
             "oval and two UAVs re-meet behind it within 2 to 16 ft of each other (seeds 0 to 3); "
-            "the stronger pop-up field keeps every pair above 33 ft. The known-obstacle minima "
-            "come from the 250 ft passages, whose walls use η = 5·10⁷.",
+            "with the stronger pop-up field the closest pair over seeds 0 to 5 is 26.9–30.5 ft, "
+            "above the quarter spacing (25 ft) but a little under the paper's 32.97 ft. The "
+            "known-obstacle minima come from the 250 ft passages, whose walls use η = 5·10⁷.",
             "",
             "![Fig. 8](fig8_tactical.png)",
             "",
