@@ -1,5 +1,8 @@
 //! Integration tests of the closed loop through the plain Rust API (no Python).
 
+// Fixtures in an integration test may unwrap: a failure here is a failed test.
+#![allow(clippy::unwrap_used)]
+
 use swarmsmc::control::{Gain, Smc, Switching};
 use swarmsmc::dynamics::{Integrator, Limits, Uncertainty};
 use swarmsmc::guidance::{Guidance, RoundedPath};
