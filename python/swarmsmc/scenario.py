@@ -508,3 +508,146 @@ class Scenario:
 
 
 __all__ = ["G0", "SCHEMA", "Scenario", "REQUIRED"]
+
+
+#: What each key means, for the generated reference.
+MEANING = {
+    "name": "shown in plots and reports",
+    "description": "one line for `swarmsmc list`",
+    "sim.dt": "fixed step, s",
+    "sim.duration": "upper bound on simulated time, s; the run ends early at the goal",
+    "sim.integrator": "fixed-step scheme; the control is held over each step",
+    "sim.record_every": "keep every k-th step (Table 1 minima use every step)",
+    "sim.seed": "spawn draw, random phases, sweep jitter",
+    "swarm.model": "eq. (10) under SMC, or the kinematic eq. (9)",
+    "swarm.count": "number of UAVs",
+    "swarm.positions": "initial positions, instead of spawn",
+    "swarm.speed": "initial speed, ft/s",
+    "swarm.c1": "attraction of eq. (6), 1/s",
+    "swarm.c3": "repulsion range of eq. (6), ft²",
+    "swarm.spacing": "δ of eq. (7); sets c2 = c1·exp(δ²/c3)",
+    "swarm.c2": "repulsion magnitude of eq. (6)",
+    "swarm.formation": "per-pair δ_ij (Fig. 4b)",
+    "swarm.spawn.center": "uniform draw in a disc, seeded",
+    "swarm.spawn.radius": "ft",
+    "vehicle.speed_range": "[V_min, V_max], ft/s, hard limits",
+    "vehicle.u1_max_g": "|u1| limit, in g",
+    "vehicle.u2_max_g": "|u2| limit, in g",
+    "controller.gain": (
+        "u0 of eq. (24): the paper's bound, the exact feed-forward with f̄ + ε, or a constant"
+    ),
+    "controller.switching": "σ(s) of eq. (22)",
+    "controller.boundary_layer": "φ, ft/s (sat, tanh)",
+    "controller.epsilon": "ε of eq. (24), ft/s²",
+    "mission.start": "start of the reference path",
+    "mission.goal": "the run ends when the SGC is within goal_tolerance",
+    "mission.speed": "speed of the virtual target along the path, ft/s",
+    "mission.goal_tolerance": "ft",
+    "mission.waypoints": "a given path (start and goal added); else planned",
+    "mission.v_cmd": "kinematic runs: a constant ẋ_cmd",
+    "planner.clearance": "kept from known obstacles and danger areas, ft",
+    "planner.turn_radius": "corner arcs of the reference path, ft",
+    "obstacle_defaults.eta": "η of eq. (33), ft³/s",
+    "obstacle_defaults.influence": "ρ0 of eq. (33), ft",
+    "kind": "radar | circle | polygon | ellipse",
+    "center": "ft",
+    "radius": "ft (a radar's critical area)",
+    "vertices": "a simple polygon, either winding; concave ones are split",
+    "semi_axes": "[a, b], ft",
+    "angle_deg": "rotation of the a axis",
+    "agent": "0-based UAV index",
+    "at": "time of failure, s",
+    "half_width": "half the side of the close-up, ft",
+}
+
+
+def schema_markdown() -> str:
+    """The scenario reference (``docs/scenario.md``), generated from :data:`SCHEMA`."""
+    from ._schema import Bool, Matrix, Num, OneOf, Point, Points, Str, Table, TableList
+
+    def kind(spec: Any) -> str:
+        if isinstance(spec, Num):
+            t = "integer" if spec.integer else "number"
+            bounds = []
+            if spec.gt is not None:
+                bounds.append(f"> {spec.gt:g}")
+            if spec.ge is not None:
+                bounds.append(f"≥ {spec.ge:g}")
+            if spec.le is not None:
+                bounds.append(f"≤ {spec.le:g}")
+            return t + (f" ({', '.join(bounds)})" if bounds else "")
+        if isinstance(spec, Str):
+            return " \\| ".join(f'"{c}"' for c in spec.choices) if spec.choices else "string"
+        if isinstance(spec, OneOf):
+            return " \\| ".join(f'"{c}"' for c in spec.choices) + " \\| number"
+        if isinstance(spec, Bool):
+            return "true \\| false"
+        if isinstance(spec, Point):
+            return "[x, y]"
+        if isinstance(spec, Points):
+            return f"[[x, y], ...] (≥ {spec.min_len})"
+        if isinstance(spec, Matrix):
+            return "N×N matrix"
+        return type(spec).__name__
+
+    def default(spec: Any) -> str:
+        if spec.default is REQUIRED:
+            return "**required**"
+        if spec.default is None:
+            return "—"
+        if isinstance(spec.default, str):
+            return f'"{spec.default}"'
+        if isinstance(spec.default, bool):
+            return "true" if spec.default else "false"
+        return f"{spec.default!r}"
+
+    lines = [
+        "# Scenario files",
+        "",
+        "Generated from `swarmsmc.scenario.SCHEMA` by `swarmsmc.scenario.schema_markdown()`",
+        "(a test keeps this file in step). Units: ft, s, rad; keys ending in `_deg` are degrees.",
+        "An unknown key is an error. `—` means absent by default (see the notes).",
+        "",
+        "Notes: `swarm.count` (or `swarm.positions`) is required, and `mission.start` and",
+        "`mission.goal` for point-mass runs. Give at most one of `swarm.c2`, `swarm.spacing`,",
+        "`swarm.formation` (default: spacing 100 ft). `world.bounds` defaults to the box around",
+        "start, goal, spawn and obstacles plus 10% (≥ 2000 ft). `swarm.spawn.center` defaults",
+        "to `mission.start`; `swarm.heading_deg` to the direction of the path's first leg. An",
+        "obstacle's `eta` and `influence` default to `[obstacle_defaults]`. A radar's",
+        "`danger_radius` is seen by the planner only.",
+        "",
+    ]
+
+    def table(fields: dict[str, Any], prefix: str) -> None:
+        rows = []
+        subs = []
+        for k, spec in fields.items():
+            if isinstance(spec, Table):
+                subs.append((f"{prefix}{k}", spec.fields))
+                continue
+            if isinstance(spec, TableList):
+                continue
+            doc = spec.doc or MEANING.get(f"{prefix}{k}", MEANING.get(k, ""))
+            doc = doc.replace("|", "\\|")
+            rows.append(f"| `{prefix}{k}` | {kind(spec)} | {default(spec)} | {doc} |")
+        if rows:
+            lines.extend(["| key | type | default | meaning |", "|---|---|---|---|", *rows, ""])
+        for name, f in subs:
+            lines.extend([f"## `[{name}]`", ""])
+            table(f, f"{name}.")
+
+    table({k: v for k, v in SCHEMA.items() if not isinstance(v, Table | TableList)}, "")
+    for k, v in SCHEMA.items():
+        if isinstance(v, Table):
+            lines.extend([f"## `[{k}]`", ""])
+            table(v.fields, f"{k}.")
+    lines.extend(["## `[[obstacle]]`", "", "Common keys:", ""])
+    table(_COMMON_OBSTACLE, "")
+    for kname, f in _OBSTACLE_KINDS.items():
+        lines.extend([f'`kind = "{kname}"`:', ""])
+        table(f, "")
+    lines.extend(["## `[[failure]]`", ""])
+    table(_failure_fields({}, ""), "")
+    lines.extend(["## `[[zoom]]` (figures only)", ""])
+    table(_zoom_fields({}, ""), "")
+    return "\n".join(lines).rstrip() + "\n"
