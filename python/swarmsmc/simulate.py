@@ -10,7 +10,7 @@ from typing import Any
 import numpy as np
 
 from . import _core
-from .result import Event, MinDistances, Result, _event_detail
+from .result import ARRAYS, Event, MinDistances, Result, _event_detail
 from .scenario import Scenario
 
 
@@ -275,21 +275,7 @@ class Simulator:
             ],
         }
         return Result(
-            **{
-                k: r[k]
-                for k in (
-                    "t",
-                    "positions",
-                    "velocities",
-                    "speeds",
-                    "headings",
-                    "controls",
-                    "sliding",
-                    "sgc",
-                    "reference",
-                    "active",
-                )
-            },
+            **{k: r[k] for k in ARRAYS if k != "path"},
             path=np.asarray(self._meta["path"], dtype=float).reshape(-1, 2),
             events=events,
             minima=MinDistances(mins["inter_uav"], mins["known_obstacle"], mins["popup"]),
