@@ -53,6 +53,9 @@ fn config(n: usize, circles: &[(f64, f64, f64)]) -> SimConfig {
             appear_at: None,
             detect_range: None,
             reshape: false,
+            velocity: [0.0, 0.0],
+            disappear_at: None,
+            danger: None,
         })
         .collect();
     SimConfig {
@@ -94,6 +97,8 @@ fn config(n: usize, circles: &[(f64, f64, f64)]) -> SimConfig {
         obstacles,
         failures: vec![],
         collision_distance: 1.0,
+        near_miss_distance: 25.0,
+        changes: vec![],
     }
 }
 

@@ -592,4 +592,6 @@ def straight_line_config(
         ],
         "failures": [],
         "collision_distance": 1.0,
+        "near_miss_distance": 25.0,
+        "events": [],
     }

@@ -64,9 +64,14 @@ fn config(n: usize) -> SimConfig {
             appear_at: None,
             detect_range: None,
             reshape: false,
+            velocity: [0.0, 0.0],
+            disappear_at: None,
+            danger: None,
         }],
         failures: vec![],
         collision_distance: 1.0,
+        near_miss_distance: 25.0,
+        changes: vec![],
     }
 }
 

@@ -22,7 +22,8 @@ from ._core import (
 )
 from .result import Event, MinDistances, Result
 from .scenario import Scenario
-from .simulate import Simulator, plan_path, simulate
+from .simulate import plan_path
+from .simulator import Simulator, simulate
 from .sweep import SweepTable, sweep
 
 __all__ = [

@@ -49,7 +49,7 @@ def _load(name: str | None, sets: list[str]):
 
 def cmd_run(a) -> int:
     from . import plot
-    from .simulate import simulate
+    from .simulator import simulate
 
     sc = _load(a.scenario, a.set)
     out = Path(a.out)

@@ -12,7 +12,7 @@ import numpy as np
 from . import _core, plot
 from .result import Result
 from .scenario import Scenario
-from .simulate import simulate
+from .simulator import simulate
 
 # Table 1 of the paper (ft), at δ = 100 ft.
 PAPER_TABLE1 = {

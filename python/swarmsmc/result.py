@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -50,12 +51,40 @@ def _event_detail(kind: str, data: list[float], labels: list[str]) -> dict[str, 
             "reshaped": bool(data[6]),
         }
     if kind == "collision":
+        # An episode: the closest distance while it lasted, and when it ended (None: at
+        # the end of the run). Old files carry [who, distance] only.
+        until = data[2] if len(data) > 2 and not math.isnan(data[2]) else None
         if data[0] < 0:
-            return {"with": "uav", "distance": data[1]}
+            return {"with": "uav", "distance": data[1], "until": until}
         k = int(data[0])
-        return {"with": "obstacle", "obstacle": k, "name": labels[k] if k < len(labels) else ""}
+        name = labels[k] if k < len(labels) else ""
+        return {"with": "obstacle", "obstacle": k, "name": name, "until": until}
     if kind == "goal":
         return {"distance": data[0]}
+    if kind == "obstacle":
+        k = int(data[0])
+        d: dict[str, Any] = {"obstacle": k, "name": labels[k] if k < len(labels) else ""}
+        action = int(data[1])
+        if action == 0:
+            return {**d, "action": "added", "center": [data[2], data[3]]}
+        if action == 1:
+            return {**d, "action": "removed"}
+        return {**d, "action": "velocity", "velocity": [data[2], data[3]]}
+    if kind == "relocate":
+        return {"goal": [data[0], data[1]]}
+    if kind == "formation":
+        return {"blend": data[0], "spacing": None if math.isnan(data[1]) else data[1]}
+    if kind == "controller":
+        gain: Any = ("equivalent", "paper", data[1])[int(data[0])]
+        sw = ("sign", "sat", "tanh")[int(data[2])]
+        out = {"gain": gain, "switching": sw, "epsilon": data[4]}
+        if sw != "sign":
+            out["boundary_layer"] = data[3]
+        return out
+    if kind == "command":
+        if data[0] > 0:
+            return {"engaged": True, "accel": [data[1], data[2]]}
+        return {"engaged": False}
     return {}
 
 

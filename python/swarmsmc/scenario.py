@@ -46,6 +46,8 @@ _COMMON_OBSTACLE = {
     "appear_at": Num(default=None, ge=0, doc="a pop-up: appears at this time, s"),
     "detect_range": Num(default=None, gt=0, le=1e12, doc="pop-up enters the potential this close"),
     "reshape": Bool(default=True, doc="pop-up becomes the oval of eqs. (34)-(36)"),
+    "velocity": Point(default=None, doc="ft/s: a moving obstacle (not planned around)"),
+    "disappear_at": Num(default=None, ge=0, doc="leaves the potential at this time, s"),
 }
 
 _OBSTACLE_KINDS = {
@@ -74,6 +76,36 @@ def _obstacle_fields(item: Mapping, path: str) -> dict[str, Any]:
 
 def _failure_fields(item: Mapping, path: str) -> dict[str, Any]:
     return {"agent": Num(integer=True, ge=0), "at": Num(ge=0)}
+
+
+_EVENT_KINDS = {
+    "formation": {
+        "spacing": Num(default=None, gt=0, le=1e12, doc="new δ for every pair, ft"),
+        "formation": Matrix(default=None, doc="or a new N×N δ_ij"),
+        "blend": Num(default=0.0, ge=0, le=1e12, doc="seconds over which the change blends"),
+    },
+    "relocate": {"goal": Point(doc="the new goal; the path is replanned from the SGC")},
+    "controller": {
+        "gain": OneOf(default=None, choices=("equivalent", "paper"), number=Num(ge=0)),
+        "switching": Str(default=None, choices=("sign", "sat", "tanh")),
+        "boundary_layer": Num(default=None, gt=0),
+        "epsilon": Num(default=None, gt=0),
+    },
+    "failure": {"agent": Num(integer=True, ge=0, doc="the UAV, 0-based")},
+}
+
+
+def _event_fields(item: Mapping, path: str) -> dict[str, Any]:
+    kind = item.get("kind", None)
+    choices = " | ".join(_EVENT_KINDS)
+    if kind is None:
+        raise Invalid(f"{path}.kind", f"is required ({choices})")
+    Str(choices=tuple(_EVENT_KINDS)).check(kind, f"{path}.kind")
+    return {
+        "at": Num(ge=0, le=1e12, doc="when, s"),
+        "kind": Str(choices=tuple(_EVENT_KINDS)),
+        **_EVENT_KINDS[kind],
+    }
 
 
 def _zoom_fields(item: Mapping, path: str) -> dict[str, Any]:
@@ -106,6 +138,16 @@ SCHEMA: dict[str, Any] = {
             "integrator": Str(default="rk4", choices=("rk4", "euler")),
             "record_every": Num(default=10, integer=True, ge=1),
             "seed": Num(default=0, integer=True, ge=0),
+            "collision_distance": Num(
+                default=1.0, gt=0, le=1e12, doc="two UAVs closer than this collide, ft"
+            ),
+            "near_miss_distance": Num(
+                default=None,
+                ge=0,
+                le=1e12,
+                doc="closer than this is a near miss, ft; default a quarter of the "
+                "smallest spacing",
+            ),
         }
     ),
     "swarm": Table(
@@ -166,6 +208,8 @@ SCHEMA: dict[str, Any] = {
     ),
     "obstacle": TableList(_obstacle_fields),
     "failure": TableList(_failure_fields),
+    # Changes in flight, at their times (see docs/runtime.md).
+    "event": TableList(_event_fields),
     # Extension: named close-ups for the plots (Figs 9 to 12), e.g. a narrow passage.
     "zoom": TableList(_zoom_fields),
 }
@@ -189,18 +233,7 @@ def _cross_checks(d: dict[str, Any]) -> None:
     if not given:
         sw["spacing"] = 100.0
     if sw["formation"] is not None:
-        f = sw["formation"]
-        if len(f) != n:
-            raise Invalid("swarm.formation", f"must be {n}×{n} for {n} UAVs, got {len(f)}×{len(f)}")
-        for i in range(n):
-            for j in range(n):
-                if i != j and f[i][j] <= 0:
-                    raise Invalid(f"swarm.formation[{i}][{j}]", f"must be > 0, got {f[i][j]!r}")
-                if abs(f[i][j] - f[j][i]) > 1e-9 * max(abs(f[i][j]), 1.0):
-                    raise Invalid(
-                        f"swarm.formation[{i}][{j}]",
-                        f"must be symmetric: {f[i][j]!r} vs [{j}][{i}] = {f[j][i]!r}",
-                    )
+        _check_formation(sw["formation"], n, "swarm.formation")
     lo, hi = d["vehicle"]["speed_range"]
     if not 0 < lo < hi:
         raise Invalid("vehicle.speed_range", f"needs 0 < min < max, got {[lo, hi]}")
@@ -246,6 +279,67 @@ def _cross_checks(d: dict[str, Any]) -> None:
     for i, f in enumerate(d["failure"]):
         if f["agent"] >= n:
             raise Invalid(f"failure[{i}].agent", f"must be < swarm.count ({n}), got {f['agent']}")
+    for i, o in enumerate(d["obstacle"]):
+        a, g = o["appear_at"], o["disappear_at"]
+        if g is not None and g < (a or 0.0):
+            raise Invalid(f"obstacle[{i}].disappear_at", f"must be >= appear_at ({a}), got {g}")
+    _check_events(d, n)
+
+
+def _check_events(d: dict[str, Any], n: int) -> None:
+    sw = d["swarm"]
+    for i, e in enumerate(d["event"]):
+        p = f"event[{i}]"
+        kind = e["kind"]
+        if kind == "failure" and e["agent"] >= n:
+            raise Invalid(f"{p}.agent", f"must be < swarm.count ({n}), got {e['agent']}")
+        if kind == "controller" and all(e[k] is None for k in _EVENT_KINDS["controller"]):
+            raise Invalid(
+                p,
+                "a controller event needs at least one of " + ", ".join(_EVENT_KINDS["controller"]),
+            )
+        if (
+            kind == "relocate"
+            and sw["model"] == "kinematic"
+            and (d["mission"] is None or d["mission"]["goal"] is None)
+        ):
+            raise Invalid(f"{p}.goal", "relocation needs a run with mission.goal")
+        if kind != "formation":
+            continue
+        if (e["spacing"] is None) == (e["formation"] is None):
+            raise Invalid(p, "give exactly one of spacing and formation")
+        if e["formation"] is not None:
+            _check_formation(e["formation"], n, f"{p}.formation")
+        for key, delta in _deltas(e):
+            if not math.isfinite(sw["c1"] * math.exp(min(delta * delta / sw["c3"], 800.0))):
+                raise Invalid(
+                    f"{p}.{key}",
+                    f"δ = {delta} is too large for swarm.c3 = {sw['c3']}: "
+                    "c2 = c1·exp(δ²/c3) overflows",
+                )
+
+
+def _deltas(e: Mapping) -> list[tuple[str, float]]:
+    if e["spacing"] is not None:
+        return [("spacing", e["spacing"])]
+    f = e["formation"]
+    return [
+        (f"formation[{i}][{j}]", f[i][j]) for i in range(len(f)) for j in range(len(f)) if i != j
+    ]
+
+
+def _check_formation(f: list, n: int, path: str) -> None:
+    if len(f) != n:
+        raise Invalid(path, f"must be {n}×{n} for {n} UAVs, got {len(f)}×{len(f)}")
+    for i in range(n):
+        for j in range(n):
+            if i != j and f[i][j] <= 0:
+                raise Invalid(f"{path}[{i}][{j}]", f"must be > 0, got {f[i][j]!r}")
+            if abs(f[i][j] - f[j][i]) > 1e-9 * max(abs(f[i][j]), 1.0):
+                raise Invalid(
+                    f"{path}[{i}][{j}]",
+                    f"must be symmetric: {f[i][j]!r} vs [{j}][{i}] = {f[j][i]!r}",
+                )
 
 
 def _shape_key(o: Mapping) -> str:
@@ -442,6 +536,7 @@ class Scenario:
             e["eta"] = o["eta"] if o["eta"] is not None else od["eta"]
             e["influence"] = o["influence"] if o["influence"] is not None else od["influence"]
             e["popup"] = o["appear_at"] is not None
+            e["moving"] = o["velocity"] is not None and any(v != 0.0 for v in o["velocity"])
             e["label"] = o["name"] or f"obstacle[{i}]"
             if o["kind"] == "radar" and o["danger_radius"] is not None:
                 e["danger"] = _core.Circle(o["center"], o["danger_radius"])
@@ -497,6 +592,7 @@ class Scenario:
             pts += [np.asarray([p]) for p in (m["start"], m["goal"]) if p is not None]
             if m["waypoints"]:
                 pts.append(np.asarray(m["waypoints"]))
+        pts += [np.asarray([e["goal"]]) for e in self._d["event"] if e["kind"] == "relocate"]
         for o in self.obstacles():
             s = o["danger"] or o["shape"]
             lo, hi = s.aabb()
@@ -648,6 +744,20 @@ def schema_markdown() -> str:
         table(f, "")
     lines.extend(["## `[[failure]]`", ""])
     table(_failure_fields({}, ""), "")
+    lines.extend(
+        [
+            "## `[[event]]`",
+            "",
+            "A change in flight, applied at the first step at or after `at` (the same change",
+            "through `Simulator` at that step gives the same bits). Every event has `at` and",
+            "`kind`; a controller event changes only the keys it gives. See",
+            "[docs/runtime.md](runtime.md).",
+            "",
+        ]
+    )
+    for kname, f in _EVENT_KINDS.items():
+        lines.extend([f'`kind = "{kname}"`:', ""])
+        table(f, "")
     lines.extend(["## `[[zoom]]` (figures only)", ""])
     table(_zoom_fields({}, ""), "")
     return "\n".join(lines).rstrip() + "\n"

@@ -1,23 +1,23 @@
-"""Running scenarios: reference path, the core configuration, the Rust loop in chunks."""
+"""From a scenario to a run: the reference path (planned or given) and the core's
+configuration. :mod:`swarmsmc.simulator` steps it."""
 
 from __future__ import annotations
 
 import math
-import operator
-import time
 from typing import Any
 
 import numpy as np
 
 from . import _core
-from .result import ARRAYS, Event, MinDistances, Result, _event_detail
 from .scenario import Scenario
 
 
-def _known_shapes(sc: Scenario) -> tuple[list, list, list[str]]:
+def _known_shapes(sc: Scenario, obstacles: list | None = None) -> tuple[list, list, list[str]]:
     hard, soft, names = [], [], []
-    for o in sc.obstacles():
-        if o["popup"]:
+    for o in sc.obstacles() if obstacles is None else obstacles:
+        # Pop-ups are unknown to the planner; a moving obstacle's place at t = 0 says
+        # nothing about where it will be (the potential handles both).
+        if o["popup"] or o.get("moving"):
             continue
         hard.append(o["shape"])
         names.append(o["label"])
@@ -26,29 +26,38 @@ def _known_shapes(sc: Scenario) -> tuple[list, list, list[str]]:
     return hard, soft, names
 
 
-def plan_path(sc: Scenario) -> tuple[np.ndarray, np.ndarray]:
+def plan_path(
+    sc: Scenario, start: Any = None, goal: Any = None, obstacles: list | None = None
+) -> tuple[np.ndarray, np.ndarray]:
     """The SGC's reference path: ``(waypoints (K,2), smoothed path (M,2))``.
 
     Given ``mission.waypoints`` are used as they are (start and goal added at the ends);
     otherwise the path is planned around the known obstacles with a Voronoi diagram
     and A* (:mod:`swarmsmc.planning`). Corners are rounded to ``planner.turn_radius``.
+    `start`, `goal` and `obstacles` (entries as :meth:`Scenario.obstacles` gives them)
+    replace the scenario's: a replan from anywhere, as a relocation in flight needs.
     """
-    wp, path, _ = _plan(sc)
+    wp, path, _ = _plan(sc, start=start, goal=goal, obstacles=obstacles)
     return wp, path
 
 
-def _plan(sc: Scenario) -> tuple[np.ndarray, np.ndarray, Any]:
+def _plan(
+    sc: Scenario, start: Any = None, goal: Any = None, obstacles: list | None = None
+) -> tuple[np.ndarray, np.ndarray, Any]:
     m = sc["mission"]
-    if m is None or m["start"] is None or m["goal"] is None:
-        raise _core.ScenarioError(
-            f"{sc.source}: mission: planning needs mission.start and mission.goal"
-        )
+    if start is None or goal is None:
+        if m is None or m["start"] is None or m["goal"] is None:
+            raise _core.ScenarioError(
+                f"{sc.source}: mission: planning needs mission.start and mission.goal"
+            )
     pl = sc["planner"]
-    start, goal = np.asarray(m["start"], float), np.asarray(m["goal"], float)
-    if m["waypoints"]:
+    start = np.asarray(m["start"] if start is None else start, float)
+    goal = np.asarray(m["goal"] if goal is None else goal, float)
+    replan = obstacles is not None
+    if m["waypoints"] and not replan:
         wp = np.vstack([start, np.asarray(m["waypoints"], float), goal])
         return wp, _core.round_path(wp, pl["turn_radius"]), None
-    hard, soft, names = _known_shapes(sc)
+    hard, soft, names = _known_shapes(sc, obstacles)
     if not hard and not soft:
         wp = np.vstack([start, goal])
         return wp, _core.round_path(wp, pl["turn_radius"]), None
@@ -59,12 +68,19 @@ def _plan(sc: Scenario) -> tuple[np.ndarray, np.ndarray, Any]:
         goal,
         hard,
         soft,
-        bounds=sc.bounds(),
+        bounds=_bounds_with(sc.bounds(), start, goal),
         clearance=pl["clearance"],
         turn_radius=pl["turn_radius"],
         names=names,
     )
     return route.waypoints, route.path, route
+
+
+def _bounds_with(b: np.ndarray, *pts: np.ndarray) -> np.ndarray:
+    """The world bounds grown, if need be, to hold `pts` with a 2000 ft margin (a goal
+    relocated in flight may lie outside the scenario's box)."""
+    p = np.vstack(pts)
+    return np.array([np.minimum(b[0], p.min(0) - 2000.0), np.maximum(b[1], p.max(0) + 2000.0)])
 
 
 def build(sc: Scenario) -> tuple[dict[str, Any], dict[str, Any]]:
@@ -141,157 +157,45 @@ def build(sc: Scenario) -> tuple[dict[str, Any], dict[str, Any]]:
         "guidance": guidance,
         "goal": goal,
         "goal_tolerance": m["goal_tolerance"] if m is not None else 500.0,
-        "obstacles": [
-            {
-                "shape": o["shape"],
-                "eta": o["eta"],
-                "influence": o["influence"],
-                "appear_at": o["appear_at"],
-                "detect_range": o["detect_range"],
-                "reshape": o["reshape"],
-            }
-            for o in obstacles
-        ],
+        "obstacles": [_core_obstacle(o) for o in obstacles],
         "failures": [(f["agent"], f["at"]) for f in d["failure"]],
-        "collision_distance": 1.0,
+        "collision_distance": d["sim"]["collision_distance"],
+        "near_miss_distance": _near_miss_distance(sc),
+        # Formation changes and failures run on the Rust timeline; relocations and
+        # controller changes go through the Python Simulator (they plan, or merge).
+        "events": [e for e in d["event"] if e["kind"] in ("formation", "failure")],
     }
-    meta = {"waypoints": waypoints, "path": path, "obstacles": obstacles}
+    meta = {
+        "waypoints": waypoints,
+        "path": path,
+        "obstacles": obstacles,
+        "events": [e for e in d["event"] if e["kind"] in ("relocate", "controller")],
+    }
     return cfg, meta
 
 
-class Simulator:
-    """Step-wise access to a run: ``sim.step(100); sim.time; sim.positions``."""
-
-    def __init__(self, scenario: Scenario, threads: int | None = None):
-        self.scenario = scenario
-        cfg, self._meta = build(scenario)
-        self._has_goal = cfg["goal"] is not None
-        self._guidance = cfg["guidance"]["kind"]
-        try:
-            self._core = _core.Simulator(cfg)
-        except _core.ScenarioError as e:
-            raise _core.ScenarioError(f"{scenario.source}: {e}") from None
-        if threads is not None:
-            self._core.threads = threads
-        self._wall = 0.0
-
-    @property
-    def threads(self) -> int:
-        """Threads of the pair kernel for large swarms (results do not depend on it)."""
-        return self._core.threads
-
-    @threads.setter
-    def threads(self, n: int) -> None:
-        self._core.threads = n
-
-    def step(self, n: int = 1) -> int:
-        """Advances up to `n` steps; returns the steps taken (fewer once the run ends)."""
-        t0 = time.perf_counter()
-        k = self._core.step(operator.index(n))
-        self._wall += time.perf_counter() - t0
-        return k
-
-    def run(self, progress: bool = False, chunk: int | None = None) -> Result:
-        """Runs to the end (goal or duration) and returns the :class:`Result`.
-
-        The loop runs in Rust with the GIL released, in chunks; between chunks Python
-        handles Ctrl-C and updates the progress bar (simulated seconds).
-        """
-        total = self._core.steps_total
-        adaptive = chunk is None
-        chunk = chunk or 1000
-        bar = None
-        if progress:
-            from tqdm.auto import tqdm
-
-            dt = self.scenario["sim.dt"]
-            bar = tqdm(total=round(total * dt, 2), unit="s", desc=self.scenario.name, leave=False)
-        try:
-            while not self._core.done:
-                before = self._core.time
-                t0 = time.perf_counter()
-                self.step(chunk)
-                if adaptive:
-                    # About 0.1 s of simulation between progress updates.
-                    el = time.perf_counter() - t0
-                    chunk = int(min(max(chunk * 0.1 / el, 100), 10**8)) if el > 0 else chunk * 2
-                if bar is not None:
-                    bar.update(round(self._core.time - before, 2))
-        finally:
-            if bar is not None:
-                bar.close()
-        return self.result()
-
-    def fail(self, agent: int) -> None:
-        """Takes UAV `agent` out of the swarm now."""
-        self._core.fail(agent)
-
-    @property
-    def time(self) -> float:
-        return self._core.time
-
-    @property
-    def done(self) -> bool:
-        return self._core.done
-
-    @property
-    def positions(self) -> np.ndarray:
-        return self._core.positions
-
-    @property
-    def speeds(self) -> np.ndarray:
-        return self._core.speeds
-
-    @property
-    def headings(self) -> np.ndarray:
-        return self._core.headings
-
-    @property
-    def active(self) -> np.ndarray:
-        return np.asarray(self._core.active)
-
-    def field_shapes(self) -> list:
-        """The obstacles as they act in the potential now (reshaped pop-ups as ellipses)."""
-        return self._core.field_shapes()
-
-    def result(self) -> Result:
-        """The run so far, as a :class:`Result`."""
-        r = self._core.recorded()
-        labels = [o["label"] for o in self._meta["obstacles"]]
-        events = [
-            Event(t, kind, agent, _event_detail(kind, data, labels))
-            for (t, kind, agent, data) in self._core.events()
-        ]
-        mins = self._core.min_distances()
-        meta = {
-            "wall_time": self._wall,
-            "has_goal": self._has_goal,
-            "guidance": self._guidance,
-            "steps": self._core.steps_taken,
-            "waypoints": np.asarray(self._meta["waypoints"]).tolist(),
-            "obstacles": [
-                {k: v for k, v in o.items() if k not in ("shape", "danger")}
-                for o in self._meta["obstacles"]
-            ],
-        }
-        return Result(
-            **{k: r[k] for k in ARRAYS if k != "path"},
-            path=np.asarray(self._meta["path"], dtype=float).reshape(-1, 2),
-            events=events,
-            minima=MinDistances(mins["inter_uav"], mins["known_obstacle"], mins["popup"]),
-            scenario=self.scenario.to_dict(),
-            meta=meta,
-        )
+def _core_obstacle(o: dict[str, Any]) -> dict[str, Any]:
+    """An obstacle entry of :meth:`Scenario.obstacles` as the core takes it."""
+    return {
+        "shape": o["shape"],
+        "eta": o["eta"],
+        "influence": o["influence"],
+        "appear_at": o.get("appear_at"),
+        "detect_range": o.get("detect_range"),
+        "reshape": bool(o.get("reshape", False)),
+        "velocity": o.get("velocity"),
+        "disappear_at": o.get("disappear_at"),
+        "danger": o.get("danger"),
+    }
 
 
-def simulate(
-    scenario: Scenario | str, progress: bool = False, threads: int | None = None
-) -> Result:
-    """Runs a scenario (or a built-in name / TOML path) to the end, in Rust.
-
-    `threads` sets the pair kernel's threads for large swarms (default: the
-    ``SWARMSMC_THREADS`` environment variable, else the machine's cores). Results are
-    bit-identical whatever the thread count.
-    """
-    sc = scenario if isinstance(scenario, Scenario) else Scenario.resolve(scenario)
-    return Simulator(sc, threads=threads).run(progress=progress)
+def _near_miss_distance(sc: Scenario) -> float:
+    """`sim.near_miss_distance`, or a quarter of the smallest spacing."""
+    given = sc["sim.near_miss_distance"]
+    if given is not None:
+        return float(given)
+    f = sc["swarm.formation"]
+    if f is not None:
+        d = np.asarray(f, dtype=float)
+        return 0.25 * float(d[~np.eye(len(d), dtype=bool)].min()) if len(d) > 1 else 0.0
+    return 0.25 * (sc.spacing or 0.0)

@@ -140,7 +140,7 @@ def run_row(
     The same arguments give the same row in any process.
     """
     from .scenario import Scenario
-    from .simulate import simulate
+    from .simulator import simulate
 
     row = _blank_row(overrides, seed, None)
     try:

@@ -1,19 +1,16 @@
 //! `aggregate` (eq. 9), `round_path`, and the closed-loop `Simulator`.
 
-use super::convert::{pair, points, points_to_numpy, square, to_numpy, vector, Real};
+use super::config::{parse_config, parse_obstacle, parse_smc, parse_spacing};
+use super::convert::{pair, points, points_to_numpy, to_numpy, Real};
 use super::errors::{invalid, IntoPy};
 use super::potential::{field_with_defaults, PySwarmPotential};
-use super::shapes::{extract_shape, shape_to_py};
-use crate::control::{Gain, Smc, Switching};
-use crate::dynamics::{Integrator, Limits, Uncertainty};
-use crate::guidance::{Guidance, RoundedPath};
-use crate::potential::{Khatib, SwarmPotential};
-use crate::sim::{
-    aggregate_until as core_aggregate, Failure, Model, ObstacleSpec, SimConfig, Simulator,
-};
+use super::shapes::shape_to_py;
+use crate::dynamics::Integrator;
+use crate::guidance::RoundedPath;
+use crate::sim::{aggregate_until as core_aggregate, Change, Simulator};
 use numpy::PyArrayDyn;
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyList};
+use pyo3::types::PyDict;
 
 /// Integrates eq. (9) and returns the (steps+1, N, 2) positions.
 #[pyfunction]
@@ -92,236 +89,20 @@ fn round_path<'py>(
     points_to_numpy(py, &p.sample(spacing))
 }
 
-fn get<'py>(d: &Bound<'py, PyDict>, key: &str) -> PyResult<Bound<'py, PyAny>> {
-    d.get_item(key)?
-        .ok_or_else(|| invalid(key, "is missing from the simulator configuration"))
-}
-
-fn get_f64(d: &Bound<'_, PyDict>, key: &str) -> PyResult<f64> {
-    let v = get(d, key)?
-        .extract::<Real>()
-        .map_err(|_| invalid(key, "must be a number"))?
-        .0;
-    if v.is_finite() {
-        Ok(v)
-    } else {
-        Err(invalid(key, format!("must be finite, got {v}")))
-    }
-}
-
-fn get_opt<'py>(d: &Bound<'py, PyDict>, key: &str) -> PyResult<Option<Bound<'py, PyAny>>> {
-    Ok(d.get_item(key)?.filter(|v| !v.is_none()))
-}
-
-fn get_str(d: &Bound<'_, PyDict>, key: &str) -> PyResult<String> {
-    get(d, key)?
-        .extract::<String>()
-        .map_err(|_| invalid(key, "must be a string"))
-}
-
-fn parse_config(d: &Bound<'_, PyDict>) -> PyResult<SimConfig> {
-    let model = match get_str(d, "model")?.as_str() {
-        "point-mass" => Model::PointMass,
-        "kinematic" => Model::Kinematic,
-        s => {
-            return Err(invalid(
-                "swarm.model",
-                format!("must be \"point-mass\" or \"kinematic\", got {s:?}"),
-            ))
-        }
-    };
-    let integrator = Integrator::parse(&get_str(d, "integrator")?).py_err()?;
-    let positions = points(&get(d, "positions")?, "swarm.positions")?;
-    let n = positions.len();
-    let speeds = vector(&get(d, "speeds")?, "swarm.speed", Some(n))?;
-    let headings = vector(&get(d, "headings")?, "swarm.heading_deg", Some(n))?;
-    let c1 = get_f64(d, "c1")?;
-    let c3 = get_f64(d, "c3")?;
-    let potential = match get_opt(d, "formation")? {
-        Some(f) => {
-            let (m, dm) = square(&f, "swarm.formation")?;
-            SwarmPotential::formation(&dm, m, c1, c3).py_err()?
-        }
-        None => SwarmPotential::new(c1, get_f64(d, "c2")?, c3).py_err()?,
-    };
-    let limits = Limits {
-        v_min: get_f64(d, "v_min")?,
-        v_max: get_f64(d, "v_max")?,
-        u1_max: get_f64(d, "u1_max")?,
-        u2_max: get_f64(d, "u2_max")?,
-    };
-    let uncertainty = Uncertainty {
-        amplitude: pair(&get(d, "f_amplitude")?, "uncertainty.amplitude")?,
-        omega: pair(&get(d, "f_omega")?, "uncertainty.omega")?,
-    };
-    let ph = points(&get(d, "phases")?, "uncertainty.phase")?;
-    if ph.len() != n {
-        return Err(invalid(
-            "uncertainty.phase",
-            format!("need one pair per UAV ({n}), got {}", ph.len()),
-        ));
-    }
-    let gain_obj = get(d, "gain")?;
-    let gain = if let Ok(v) = gain_obj.extract::<f64>() {
-        if !(v.is_finite() && v >= 0.0) {
-            return Err(invalid("controller.gain", format!("must be ≥ 0, got {v}")));
-        }
-        Gain::Constant(v)
-    } else {
-        match gain_obj
-            .extract::<String>()
-            .map_err(|_| {
-                invalid(
-                    "controller.gain",
-                    "must be \"equivalent\", \"paper\" or a number",
-                )
-            })?
-            .as_str()
-        {
-            "equivalent" => Gain::Equivalent,
-            "paper" => Gain::Paper,
-            s => {
-                return Err(invalid(
-                    "controller.gain",
-                    format!("must be \"equivalent\", \"paper\" or a number, got {s:?}"),
-                ))
-            }
-        }
-    };
-    let phi = get_f64(d, "boundary_layer")?;
-    let switching = match get_str(d, "switching")?.as_str() {
-        "sign" => Switching::Sign,
-        "sat" => Switching::Sat(crate::error::positive("controller.boundary_layer", phi).py_err()?),
-        "tanh" => {
-            Switching::Tanh(crate::error::positive("controller.boundary_layer", phi).py_err()?)
-        }
-        s => {
-            return Err(invalid(
-                "controller.switching",
-                format!("must be \"sign\", \"sat\" or \"tanh\", got {s:?}"),
-            ))
-        }
-    };
-    let epsilon = get_f64(d, "epsilon")?;
-    let g = get(d, "guidance")?;
-    let g = g
-        .cast::<PyDict>()
-        .map_err(|_| invalid("guidance", "must be a dict"))?;
-    let guidance = match get_str(g, "kind")?.as_str() {
-        "constant" => Guidance::Constant {
-            v: pair(&get(g, "v")?, "guidance.v")?,
-            origin: pair(&get(g, "origin")?, "guidance.origin")?,
-        },
-        "goal" => Guidance::Goal {
-            goal: pair(&get(g, "goal")?, "mission.goal")?,
-            speed: get_f64(g, "speed")?,
-            gain: get_f64(g, "gain")?,
-        },
-        "path" => {
-            let w = points(&get(g, "waypoints")?, "mission.waypoints")?;
-            let path = RoundedPath::new(&w, get_f64(g, "turn_radius")?).py_err()?;
-            Guidance::Path {
-                path,
-                speed: get_f64(g, "speed")?,
-                gain: get_f64(g, "gain")?,
-                max_correction: get_f64(g, "max_correction")?,
-            }
-        }
-        s => return Err(invalid("guidance.kind", format!("unknown guidance {s:?}"))),
-    };
-    let goal = match get_opt(d, "goal")? {
-        Some(v) => Some(pair(&v, "mission.goal")?),
-        None => None,
-    };
-    let mut obstacles = Vec::new();
-    let list = get(d, "obstacles")?;
-    let list = list
-        .cast::<PyList>()
-        .map_err(|_| invalid("obstacles", "must be a list"))?;
-    for (i, item) in list.iter().enumerate() {
-        let key = format!("obstacle[{i}]");
-        let od = item
-            .cast::<PyDict>()
-            .map_err(|_| invalid(&key, "must be a dict"))?;
-        let shape = extract_shape(&get(od, "shape")?, &format!("{key}.shape"))?;
-        let khatib = Khatib::new(get_f64(od, "eta")?, get_f64(od, "influence")?)
-            .map_err(|e| invalid(&key, e))?;
-        let appear_at = get_opt(od, "appear_at")?
-            .map(|v| v.extract::<f64>())
-            .transpose()
-            .map_err(|_| invalid(&format!("{key}.appear_at"), "must be a number"))?;
-        let detect_range = get_opt(od, "detect_range")?
-            .map(|v| v.extract::<f64>())
-            .transpose()
-            .map_err(|_| invalid(&format!("{key}.detect_range"), "must be a number"))?;
-        let reshape = get(od, "reshape")?
-            .extract::<bool>()
-            .map_err(|_| invalid(&format!("{key}.reshape"), "must be true or false"))?;
-        obstacles.push(ObstacleSpec {
-            shape,
-            khatib,
-            appear_at,
-            detect_range,
-            reshape,
-        });
-    }
-    let mut failures = Vec::new();
-    let fl = get(d, "failures")?;
-    for (i, item) in fl.try_iter()?.enumerate() {
-        let (agent, at): (i64, f64) = item?
-            .extract()
-            .map_err(|_| invalid(&format!("failure[{i}]"), "must be (agent, at)"))?;
-        if agent < 0 {
-            return Err(invalid(
-                &format!("failure[{i}].agent"),
-                format!("must be ≥ 0, got {agent}"),
-            ));
-        }
-        failures.push(Failure {
-            agent: agent as usize,
-            at,
-        });
-    }
-    let record_every = get(d, "record_every")?
-        .extract::<i64>()
-        .map_err(|_| invalid("sim.record_every", "must be an integer"))?;
-    if record_every < 1 {
-        return Err(invalid(
-            "sim.record_every",
-            format!("must be ≥ 1, got {record_every}"),
-        ));
-    }
-    Ok(SimConfig {
-        model,
-        integrator,
-        dt: get_f64(d, "dt")?,
-        duration: get_f64(d, "duration")?,
-        record_every: record_every as usize,
-        positions,
-        speeds,
-        headings,
-        potential,
-        limits,
-        uncertainty,
-        phases: ph,
-        controller: Smc {
-            gain,
-            switching,
-            epsilon,
-        },
-        guidance,
-        goal,
-        goal_tolerance: get_f64(d, "goal_tolerance")?,
-        obstacles,
-        failures,
-        collision_distance: get_f64(d, "collision_distance")?,
-    })
+fn index(k: i64, key: &str) -> PyResult<usize> {
+    usize::try_from(k).map_err(|_| invalid(key, format!("must be ≥ 0, got {k}")))
 }
 
 /// The closed loop, stepped in Rust with the GIL released.
 #[pyclass(name = "Simulator", module = "swarmsmc._core")]
 pub(crate) struct PySimulator {
     inner: Simulator,
+}
+
+impl PySimulator {
+    fn apply(&mut self, change: Change, key: &str) -> PyResult<()> {
+        self.inner.apply(change, key).py_err().map(|_| ())
+    }
 }
 
 #[pymethods]
@@ -376,10 +157,153 @@ impl PySimulator {
 
     /// Takes a UAV out of the swarm now.
     fn fail(&mut self, agent: i64) -> PyResult<()> {
-        if agent < 0 {
-            return Err(invalid("agent", format!("must be ≥ 0, got {agent}")));
+        let agent = index(agent, "agent")?;
+        self.inner.fail(agent).py_err()
+    }
+
+    /// An obstacle (a dict as in the configuration's `obstacles`) enters now; returns
+    /// its index.
+    fn add_obstacle(&mut self, spec: &Bound<'_, PyDict>) -> PyResult<usize> {
+        let spec = parse_obstacle(spec, "obstacle")?;
+        let k = self
+            .inner
+            .apply(Change::AddObstacle(Box::new(spec)), "add_obstacle")
+            .py_err()?;
+        Ok(k.unwrap_or(usize::MAX))
+    }
+
+    /// Obstacle `k` leaves for good.
+    fn remove_obstacle(&mut self, k: i64) -> PyResult<()> {
+        let k = index(k, "obstacle")?;
+        self.apply(Change::RemoveObstacle(k), "remove_obstacle")
+    }
+
+    /// Obstacle `k` moves with `velocity` (ft/s) from now on.
+    fn set_obstacle_velocity(&mut self, k: i64, velocity: &Bound<'_, PyAny>) -> PyResult<()> {
+        let k = index(k, "obstacle")?;
+        let v = pair(velocity, "velocity")?;
+        self.apply(Change::ObstacleVelocity(k, v), "set_obstacle_velocity")
+    }
+
+    /// A formation change: a dict with `spacing` or `formation`, and `blend` (s).
+    fn set_formation(&mut self, d: &Bound<'_, PyDict>) -> PyResult<()> {
+        let spacing = parse_spacing(d, "set_formation")?;
+        let blend = super::config::get_f64(d, "blend")?;
+        self.apply(Change::Formation { spacing, blend }, "set_formation")
+    }
+
+    /// New controller settings: a dict with `gain`, `switching`, `boundary_layer`, `epsilon`.
+    fn set_controller(&mut self, d: &Bound<'_, PyDict>) -> PyResult<()> {
+        let smc = parse_smc(d)?;
+        self.apply(Change::Controller(smc), "set_controller")
+    }
+
+    /// UAV `agent` tracks the inertial acceleration `accel` (ft/s²) through its own SMC.
+    fn command(&mut self, agent: i64, accel: &Bound<'_, PyAny>) -> PyResult<()> {
+        let agent = index(agent, "agent")?;
+        let accel = pair(accel, "accel")?;
+        self.apply(Change::Command { agent, accel }, "command")
+    }
+
+    /// UAV `agent` goes back under the swarm law.
+    fn release(&mut self, agent: i64) -> PyResult<()> {
+        let agent = index(agent, "agent")?;
+        self.apply(Change::Release { agent }, "release")
+    }
+
+    /// Relocation: a new goal and the path to it (waypoints from the SGC now).
+    fn relocate(
+        &mut self,
+        goal: &Bound<'_, PyAny>,
+        waypoints: &Bound<'_, PyAny>,
+        turn_radius: f64,
+    ) -> PyResult<()> {
+        let change = Change::Route {
+            goal: pair(goal, "goal")?,
+            waypoints: points(waypoints, "waypoints")?,
+            turn_radius,
+        };
+        self.apply(change, "set_goal")
+    }
+
+    /// A copy of the run with a last frame at the current state (for `result()`).
+    fn snapshot(&self) -> PyResult<Self> {
+        Ok(Self {
+            inner: self.inner.snapshot().py_err()?,
+        })
+    }
+
+    /// The SGC of the active UAVs now (NaN if none is left).
+    #[getter]
+    fn sgc(&self) -> (f64, f64) {
+        let sw = self.inner.swarm();
+        if sw.ids.is_empty() {
+            return (f64::NAN, f64::NAN);
         }
-        self.inner.fail(agent as usize).py_err()
+        let n = sw.ids.len() as f64;
+        let x: f64 = sw.ids.iter().map(|&i| sw.agents[i].x).sum();
+        let y: f64 = sw.ids.iter().map(|&i| sw.agents[i].y).sum();
+        (x / n, y / n)
+    }
+
+    /// The goal now, if any.
+    #[getter]
+    fn goal(&self) -> Option<(f64, f64)> {
+        self.inner.mission().goal.map(|g| (g[0], g[1]))
+    }
+
+    /// Each obstacle now: a dict of `offset`, `velocity`, `present`, `acting`, `popup`.
+    fn obstacle_states<'py>(&self, py: Python<'py>) -> PyResult<Vec<Bound<'py, PyDict>>> {
+        let t = self.inner.time();
+        let w = self.inner.world();
+        w.obstacles
+            .iter()
+            .enumerate()
+            .map(|(k, o)| {
+                let d = PyDict::new(py);
+                let off = o.offset(t);
+                let v = o.velocity();
+                d.set_item("offset", (off[0], off[1]))?;
+                d.set_item("velocity", (v[0], v[1]))?;
+                d.set_item("present", o.present())?;
+                d.set_item("acting", w.field().is_active(k))?;
+                d.set_item("popup", o.popup)?;
+                Ok(d)
+            })
+            .collect()
+    }
+
+    /// The per-step measurements so far (a dict of numbers and (N,) arrays).
+    fn stats<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let tr = self.inner.trackers();
+        let n = tr.effort.len();
+        let d = PyDict::new(py);
+        let l = tr.limits;
+        let frac = |c: u64| {
+            if l.steps > 0 {
+                c as f64 / l.steps as f64
+            } else {
+                f64::NAN
+            }
+        };
+        d.set_item("uav_steps", l.steps)?;
+        d.set_item("at_u1_limit", frac(l.u1))?;
+        d.set_item("at_u2_limit", frac(l.u2))?;
+        d.set_item("at_v_min", frac(l.v_min))?;
+        d.set_item("at_v_max", frac(l.v_max))?;
+        d.set_item("effort", to_numpy(py, tr.effort.clone(), &[n])?)?;
+        d.set_item("chattering", to_numpy(py, tr.chatter.clone(), &[n])?)?;
+        d.set_item("danger_time", tr.danger_time_any)?;
+        d.set_item(
+            "danger_time_per_uav",
+            to_numpy(py, tr.danger_time.clone(), &[n])?,
+        )?;
+        d.set_item("near_miss_episodes", tr.near_episodes.clone())?;
+        d.set_item("near_miss_time", to_numpy(py, tr.near_time.clone(), &[n])?)?;
+        d.set_item("unlisted_collisions", tr.unlisted_collisions)?;
+        d.set_item("near_miss_distance", self.inner.config().near_miss_distance)?;
+        d.set_item("collision_distance", self.inner.config().collision_distance)?;
+        Ok(d)
     }
 
     #[getter]

@@ -110,8 +110,15 @@ pub struct ObstacleField {
     params: Vec<Khatib>,
     active: Vec<bool>,
     grid: ObstacleGrid,
-    /// Each shape's box inflated by its ρ0, for a cheap reject.
+    /// Each shape's box inflated by its ρ0, for a cheap reject (in the shape's own frame).
     reach: Vec<(P2, P2)>,
+    /// Where each obstacle is now: its shape translated by `offset` (ft), moving with
+    /// `velocity` (ft/s). A moving obstacle is left out of the grid and checked for
+    /// every query, against its translated box.
+    offset: Vec<P2>,
+    velocity: Vec<P2>,
+    moving: Vec<bool>,
+    moving_ids: Vec<u32>,
 }
 
 impl ObstacleField {
@@ -124,6 +131,10 @@ impl ObstacleField {
             active: vec![true; n],
             grid: ObstacleGrid::default(),
             reach: Vec::new(),
+            offset: vec![[0.0; 2]; n],
+            velocity: vec![[0.0; 2]; n],
+            moving: vec![false; n],
+            moving_ids: Vec::new(),
         };
         f.rebuild();
         f
@@ -142,6 +153,43 @@ impl ObstacleField {
             .collect();
         self.grid = ObstacleGrid::new(&boxes);
         self.reach = boxes;
+        self.moving_ids = (0..self.shapes.len() as u32)
+            .filter(|&k| self.moving[k as usize])
+            .collect();
+    }
+
+    /// Adds an obstacle (active, at rest where its shape is); returns its index.
+    pub fn push(&mut self, shape: Shape, params: Khatib) -> usize {
+        self.shapes.push(shape);
+        self.params.push(params);
+        self.active.push(true);
+        self.offset.push([0.0; 2]);
+        self.velocity.push([0.0; 2]);
+        self.moving.push(false);
+        self.rebuild();
+        self.shapes.len() - 1
+    }
+
+    /// Places obstacle `k` at its shape translated by `offset`, moving with `velocity`.
+    /// The first call for an obstacle takes it out of the grid (a moving obstacle is
+    /// checked for every query).
+    pub fn set_motion(&mut self, k: usize, offset: P2, velocity: P2) {
+        self.offset[k] = offset;
+        self.velocity[k] = velocity;
+        if !self.moving[k] {
+            self.moving[k] = true;
+            self.rebuild();
+        }
+    }
+
+    /// The translation of obstacle `k` from its shape's own position, ft.
+    pub fn offset(&self, k: usize) -> P2 {
+        self.offset[k]
+    }
+
+    /// Whether obstacle `k` acts in the potential.
+    pub fn is_active(&self, k: usize) -> bool {
+        self.active[k]
     }
 
     /// Number of obstacles, active or not.
@@ -191,23 +239,56 @@ impl ObstacleField {
     /// inflated by its ρ0, contains `p` (the broad phase, then a cheap box reject).
     #[inline(always)]
     fn near(&self, p: P2, mut f: impl FnMut(usize, &Khatib, &Projection)) {
-        let mut one = |k: usize| {
+        let mut one = |k: usize, q: P2| {
             if !self.active[k] {
                 return;
             }
             // Cheap reject: outside the box inflated by ρ0 means ρ > ρ0.
             let (lo, hi) = self.reach[k];
-            if p[0] < lo[0] || p[0] > hi[0] || p[1] < lo[1] || p[1] > hi[1] {
+            if q[0] < lo[0] || q[0] > hi[0] || q[1] < lo[1] || q[1] > hi[1] {
                 return;
             }
-            f(k, &self.params[k], &self.shapes[k].project(p));
+            f(k, &self.params[k], &self.shapes[k].project(q));
         };
         for &k in self.grid.candidates(p) {
-            one(k as usize);
+            if !self.moving[k as usize] {
+                one(k as usize, p);
+            }
         }
         for &k in self.grid.always() {
-            one(k as usize);
+            if !self.moving[k as usize] {
+                one(k as usize, p);
+            }
         }
+        for &k in &self.moving_ids {
+            // In the obstacle's own frame; the nearest point goes back to the world.
+            let k = k as usize;
+            let o = self.offset[k];
+            let q = [p[0] - o[0], p[1] - o[1]];
+            let (lo, hi) = self.reach[k];
+            let out = q[0] < lo[0] || q[0] > hi[0] || q[1] < lo[1] || q[1] > hi[1];
+            if self.active[k] && !out {
+                let mut pr = self.shapes[k].project(q);
+                pr.closest = [pr.closest[0] + o[0], pr.closest[1] + o[1]];
+                f(k, &self.params[k], &pr);
+            }
+        }
+    }
+
+    /// A bound on the norm of the Hessian of `J_obs` at `p` (the obstacle part of β in
+    /// eq. 19): per obstacle within reach, `max(|push'(ρ)|, push(ρ)/(ρ + R))`, the
+    /// Hessian's eigenvalues along and across the normal, summed.
+    pub fn hessian_bound_at(&self, p: P2) -> f64 {
+        let mut b = 0.0;
+        self.near(p, |_, kh, pr| {
+            if pr.distance <= kh.rho0 {
+                let rho = if pr.inside { 0.0 } else { pr.distance };
+                let across = kh.push(rho) / (rho.max(kh.floor()) + pr.curvature_radius);
+                let across = if across.is_finite() { across } else { 0.0 };
+                b += kh.push_slope(rho).abs().max(across);
+            }
+        });
+        b
     }
 
     /// `∇_x J_obs` at `p`.
@@ -240,7 +321,9 @@ impl ObstacleField {
                 let d = kh.gradient(pr);
                 g[0] += d[0];
                 g[1] += d[1];
-                let r = kh.gradient_rate(pr, p, v);
+                // J depends on p − o(t): its rate follows the relative velocity.
+                let w = self.velocity[k];
+                let r = kh.gradient_rate(pr, p, [v[0] - w[0], v[1] - w[1]]);
                 gd[0] += r[0];
                 gd[1] += r[1];
             }

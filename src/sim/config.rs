@@ -1,6 +1,7 @@
 //! Everything a run needs, as plain data. The Python scenario layer validates the TOML
 //! and builds this; [`SimConfig::validate`] checks it again on the Rust side.
 
+use super::change::Scheduled;
 use crate::control::Smc;
 use crate::dynamics::{Integrator, Limits, Uncertainty};
 use crate::error::{positive, Error, Result};
@@ -31,6 +32,28 @@ pub struct ObstacleSpec {
     pub detect_range: Option<f64>,
     /// A pop-up is replaced by the oval of eqs. (34) to (36) when detected.
     pub reshape: bool,
+    /// The obstacle moves at this velocity from t = 0 (ft/s); `[0, 0]` for a fixed one.
+    pub velocity: P2,
+    /// The obstacle leaves the potential at this time (s); `None`: it stays.
+    pub disappear_at: Option<f64>,
+    /// A radar's danger area (a larger circle around it), for the `danger_time` tracker.
+    pub danger: Option<Shape>,
+}
+
+impl ObstacleSpec {
+    /// A fixed obstacle, known from the start, with no danger area.
+    pub fn fixed(shape: Shape, khatib: Khatib) -> Self {
+        Self {
+            shape,
+            khatib,
+            appear_at: None,
+            detect_range: None,
+            reshape: false,
+            velocity: [0.0; 2],
+            disappear_at: None,
+            danger: None,
+        }
+    }
 }
 
 /// A UAV that stops and drops out of the swarm.
@@ -83,6 +106,10 @@ pub struct SimConfig {
     pub failures: Vec<Failure>,
     /// Two UAVs closer than this collide, ft.
     pub collision_distance: f64,
+    /// Two UAVs closer than this are a near miss (counted, not an event), ft.
+    pub near_miss_distance: f64,
+    /// Changes scheduled in the scenario file (`[[event]]`), applied at their times.
+    pub changes: Vec<Scheduled>,
 }
 
 impl SimConfig {
@@ -163,6 +190,29 @@ impl SimConfig {
             }
         }
         positive("mission.goal_tolerance", self.goal_tolerance)?;
+        positive("sim.collision_distance", self.collision_distance)?;
+        if !(self.near_miss_distance.is_finite() && self.near_miss_distance >= 0.0) {
+            return Err(Error::invalid(
+                "sim.near_miss_distance",
+                format!("must be ≥ 0, got {}", self.near_miss_distance),
+            ));
+        }
+        for (i, o) in self.obstacles.iter().enumerate() {
+            for (c, v) in o.velocity.iter().enumerate() {
+                crate::error::finite(&format!("obstacle[{i}].velocity[{c}]"), *v)?;
+            }
+            if let Some(a) = o.disappear_at {
+                if !(a.is_finite() && a >= o.appear_at.unwrap_or(0.0)) {
+                    return Err(Error::invalid(
+                        format!("obstacle[{i}].disappear_at"),
+                        format!("must be ≥ appear_at (or 0), got {a}"),
+                    ));
+                }
+            }
+        }
+        for (i, c) in self.changes.iter().enumerate() {
+            c.validate(&format!("event[{i}]"), n, self.model)?;
+        }
         Ok(())
     }
 }

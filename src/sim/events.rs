@@ -11,6 +11,16 @@ pub enum EventKind {
     Goal,
     /// A UAV failed and dropped out.
     Failure,
+    /// An obstacle was added, removed, or changed velocity.
+    Obstacle,
+    /// The goal moved and the swarm follows a new path (relocation).
+    Relocate,
+    /// The formation started to change.
+    Formation,
+    /// The controller's settings changed.
+    Controller,
+    /// A UAV came under an outside command, or was released from it.
+    Command,
 }
 
 impl EventKind {
@@ -21,15 +31,27 @@ impl EventKind {
             EventKind::Collision => "collision",
             EventKind::Goal => "goal",
             EventKind::Failure => "failure",
+            EventKind::Obstacle => "obstacle",
+            EventKind::Relocate => "relocate",
+            EventKind::Formation => "formation",
+            EventKind::Controller => "controller",
+            EventKind::Command => "command",
         }
     }
 }
 
 /// One event. `data` carries numbers whose meaning depends on the kind:
 /// - popup: `[obstacle, cx, cy, a, b, angle, reshaped]`
-/// - collision: `[obstacle]` for an obstacle, `[-1, distance]` for another UAV
+/// - collision, an episode from `t` to `until`: `[obstacle, closest, until]` for an
+///   obstacle, `[-1, closest, until]` for another UAV (`until` is NaN while it lasts)
 /// - goal: `[distance from SGC to goal]`
 /// - failure: `[]`
+/// - obstacle: `[k, 0, cx, cy]` added, `[k, 1]` removed, `[k, 2, vx, vy]` new velocity
+/// - relocate: `[gx, gy]`
+/// - formation: `[blend, spacing]` (spacing NaN for a δ_ij matrix)
+/// - controller: `[gain, u0, switching, boundary_layer, epsilon]`, gain 0 equivalent,
+///   1 paper, 2 constant u0; switching 0 sign, 1 sat, 2 tanh
+/// - command: `[1, ax, ay]` engaged, `[0]` released
 #[derive(Debug, Clone, PartialEq)]
 pub struct Event {
     /// Time, s.
@@ -40,4 +62,16 @@ pub struct Event {
     pub agent: Option<usize>,
     /// Kind-specific numbers.
     pub data: Vec<f64>,
+}
+
+impl Event {
+    /// An event.
+    pub fn new(t: f64, kind: EventKind, agent: Option<usize>, data: Vec<f64>) -> Self {
+        Self {
+            t,
+            kind,
+            agent,
+            data,
+        }
+    }
 }

@@ -1,17 +1,32 @@
 //! The closed loop: UAVs (eq. 10) under sliding-mode control (eqs. 15 to 24), the swarm
 //! and obstacle potentials (eqs. 6 and 33), SGC guidance (eqs. 8 and 9) and pop-up
-//! reshaping (eqs. 34 to 36), stepped at a fixed `dt`.
+//! reshaping (eqs. 34 to 36), stepped at a fixed `dt`, in a world that may change in
+//! flight (moving and added obstacles, formation changes, relocation, outside commands).
 
+pub use self::change::{Change, Scheduled, Spacing};
 pub use self::config::{Failure, Model, ObstacleSpec, SimConfig};
 pub use self::events::{Event, EventKind};
 pub use self::kinematic::{aggregate, aggregate_until, kinematic_rhs};
+pub use self::mission::Mission;
 pub use self::popup::oval;
 pub use self::recorder::Recorder;
 pub use self::simulator::{MinDistances, Simulator};
+pub use self::swarm::{Commanded, Swarm};
+pub use self::trackers::{LimitCounts, Trackers, MAX_COLLISION_EVENTS};
+pub use self::world::{Obstacle, World};
 
+mod change;
 mod config;
 mod events;
+mod formation;
 mod kinematic;
+mod law;
+mod mission;
 mod popup;
 mod recorder;
+mod sense;
 mod simulator;
+mod swarm;
+mod timeline;
+mod trackers;
+mod world;

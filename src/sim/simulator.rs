@@ -1,23 +1,36 @@
-//! The stepper. One step at time `t`:
-//! 1. apply scheduled failures and pop-up appearances/detections due by `t`;
-//! 2. evaluate the total gradient ∇(J_swarm + J_obs) for the active UAVs, and track
-//!    the minimum distances of Table 1 and collisions;
-//! 3. form the SGC command (eq. 9) and, for point-mass UAVs, the sliding surface
-//!    (eq. 15) and the control (NOTES.md's corrected eq. 22), saturated to the limits;
-//! 4. record the frame if due; stop at the goal or at the end of the duration;
-//! 5. integrate over `dt` with the control held (zero-order hold): RK4 or Euler.
+//! The stepper. One step at time `t` is five stages over state that each stage owns:
+//! 1. **timeline**: changes due by `t` (scheduled `[[event]]`s and failures), obstacles
+//!    placed where they are at `t`, pop-ups appearing or detected, departures, and the
+//!    formation blend ([`Timeline`], [`World`], [`Swarm`]);
+//! 2. **sense**: the total gradient ∇(J_swarm + J_obs) for the active UAVs
+//!    ([`Scratch`]), and the per-step measurements: Table 1, collision episodes, near
+//!    misses, danger areas ([`Trackers`]);
+//! 3. **control**: the SGC command (eq. 9) and, for point-mass UAVs, the sliding surface
+//!    (eq. 15) and the control (NOTES.md's corrected eq. 22), saturated ([`Law`],
+//!    [`Mission`]);
+//! 4. **record** the frame if due; stop at the goal or at the end of the duration
+//!    ([`Recorder`]);
+//! 5. **integrate** over `dt` with the control held (zero-order hold): RK4 or Euler.
+//!
+//! A change made through [`Simulator::apply`] between steps goes through the same code
+//! as one scheduled in the file for that step, so the two give the same bits.
 
+use super::change::{check_spacing, Change, Scheduled, Spacing};
 use super::config::{Model, SimConfig};
 use super::events::{Event, EventKind};
-use super::kinematic::KinematicWork;
-use super::popup::oval;
+use super::law::Law;
+use super::mission::Mission;
 use super::recorder::Recorder;
-use crate::control::Gain;
+use super::sense::Scratch;
+use super::swarm::Swarm;
+use super::timeline::Timeline;
+use super::trackers::Trackers;
+use super::world::World;
+use crate::control::{Gain, Smc, Switching};
 use crate::dynamics::PointMass;
 use crate::error::{Error, Result};
-use crate::guidance::Command;
-use crate::obstacles::{Shape, P2};
-use crate::potential::{threads, ObstacleField, SwarmPotential, Workspace};
+use crate::obstacles::P2;
+use crate::potential::{threads, ObstacleField};
 
 /// Table 1: per UAV, the smallest distance seen at any step to another UAV, to a known
 /// obstacle and to a pop-up threat (its original shape, once it has appeared).
@@ -32,55 +45,31 @@ pub struct MinDistances {
     pub popup: Vec<f64>,
 }
 
+/// Where the run is in time.
+#[derive(Debug, Clone, Copy)]
+struct Clock {
+    k: u64,
+    n_steps: u64,
+    done: bool,
+    /// The last step whose frame was recorded.
+    recorded: Option<u64>,
+}
+
 /// A running simulation.
 #[derive(Debug, Clone)]
 pub struct Simulator {
     cfg: SimConfig,
-    k: u64,
-    n_steps: u64,
-    done: bool,
-    agents: Vec<PointMass>,
-    vel: Vec<P2>,
-    active: Vec<bool>,
-    ids: Vec<usize>,
-    pot: SwarmPotential,
-    field: ObstacleField,
-    popup: Vec<bool>,
-    appeared: Vec<bool>,
-    detected: Vec<bool>,
-    failed: Vec<bool>,
-    // Table 1 trackers.
-    min_uav2: Vec<f64>,
-    min_known: Vec<f64>,
-    min_popup: Vec<f64>,
-    travel: Vec<f64>,
-    next_check: Vec<f64>,
-    in_obstacle: Vec<bool>,
-    uav_close: Vec<bool>,
+    clock: Clock,
+    swarm: Swarm,
+    world: World,
+    mission: Mission,
+    timeline: Timeline,
+    law: Law,
+    trackers: Trackers,
     events: Vec<Event>,
     rec: Recorder,
-    k_bound: Option<f64>,
-    u: Vec<[f64; 2]>,
-    s: Vec<[f64; 2]>,
-    cmd: Command,
-    sgc: P2,
-    // Scratch, indexed by position in `ids`.
-    xs: Vec<f64>,
-    ys: Vec<f64>,
-    vx: Vec<f64>,
-    vy: Vec<f64>,
-    gx: Vec<f64>,
-    gy: Vec<f64>,
-    fx: Vec<f64>,
-    fy: Vec<f64>,
-    ox: Vec<f64>,
-    oy: Vec<f64>,
-    step_d2: Vec<f64>,
-    kin: KinematicWork,
-    ws: Workspace,
+    sc: Scratch,
     phase_cs: Vec<[(f64, f64); 2]>,
-    threads: usize,
-    rate_scratch: Vec<f64>,
 }
 
 fn hyp(a: P2, b: P2) -> f64 {
@@ -89,12 +78,25 @@ fn hyp(a: P2, b: P2) -> f64 {
     (dx * dx + dy * dy).sqrt()
 }
 
+fn controller_data(c: &Smc) -> Vec<f64> {
+    let (g, u0) = match c.gain {
+        Gain::Equivalent => (0.0, f64::NAN),
+        Gain::Paper => (1.0, f64::NAN),
+        Gain::Constant(u) => (2.0, u),
+    };
+    let (sw, phi) = match c.switching {
+        Switching::Sign => (0.0, f64::NAN),
+        Switching::Sat(p) => (1.0, p),
+        Switching::Tanh(p) => (2.0, p),
+    };
+    vec![g, u0, sw, phi, c.epsilon]
+}
+
 impl Simulator {
     /// Validates the configuration and sets up the run at t = 0.
     pub fn new(cfg: SimConfig) -> Result<Self> {
         cfg.validate()?;
         let n = cfg.positions.len();
-        let m = cfg.obstacles.len();
         let steps_f = (cfg.duration / cfg.dt).round();
         if steps_f > 1e12 {
             return Err(Error::invalid(
@@ -104,7 +106,6 @@ impl Simulator {
         }
         let n_steps = steps_f as u64;
         let frames = (n_steps / cfg.record_every as u64 + 2) as usize;
-        let rec = Recorder::with_capacity(n, frames)?;
         let agents: Vec<PointMass> = (0..n)
             .map(|i| PointMass {
                 x: cfg.positions[i][0],
@@ -113,107 +114,60 @@ impl Simulator {
                 psi: cfg.headings[i],
             })
             .collect();
-        let vel = agents.iter().map(|a| a.velocity()).collect();
-        let popup: Vec<bool> = cfg
-            .obstacles
-            .iter()
-            .map(|o| o.appear_at.is_some())
-            .collect();
-        let field = ObstacleField::new(
-            cfg.obstacles.iter().map(|o| o.shape.clone()).collect(),
-            cfg.obstacles.iter().map(|o| o.khatib).collect(),
-        );
-        let mut sim = Self {
-            k: 0,
-            n_steps,
-            done: false,
-            agents,
-            vel,
-            active: vec![true; n],
-            ids: (0..n).collect(),
-            pot: cfg.potential.clone(),
-            field,
-            appeared: popup.iter().map(|p| !p).collect(),
-            detected: popup.iter().map(|p| !p).collect(),
-            popup,
-            failed: vec![false; cfg.failures.len()],
-            min_uav2: vec![f64::INFINITY; n],
-            min_known: vec![f64::INFINITY; n],
-            min_popup: vec![f64::INFINITY; n],
-            travel: vec![0.0; n],
-            next_check: vec![0.0; n * m],
-            in_obstacle: vec![false; n * m],
-            uav_close: vec![false; n],
-            events: Vec::new(),
-            rec,
-            k_bound: None,
-            u: vec![[0.0; 2]; n],
-            s: vec![[0.0; 2]; n],
-            cmd: Command {
-                p_ref: [0.0; 2],
-                v: [0.0; 2],
-                a: [0.0; 2],
+        Ok(Self {
+            clock: Clock {
+                k: 0,
+                n_steps,
+                done: false,
+                recorded: None,
             },
-            sgc: [0.0; 2],
-            xs: vec![0.0; n],
-            ys: vec![0.0; n],
-            vx: vec![0.0; n],
-            vy: vec![0.0; n],
-            gx: vec![0.0; n],
-            gy: vec![0.0; n],
-            fx: vec![0.0; n],
-            fy: vec![0.0; n],
-            ox: vec![0.0; n],
-            oy: vec![0.0; n],
-            step_d2: vec![0.0; n],
-            kin: KinematicWork::new(n),
-            ws: Workspace::default(),
-            threads: threads(),
-            rate_scratch: Vec::new(),
+            swarm: Swarm::new(agents, cfg.potential.clone()),
+            world: World::new(&cfg.obstacles),
+            mission: Mission::new(cfg.guidance.clone(), cfg.goal, cfg.goal_tolerance),
+            timeline: Timeline::new(&cfg.failures, &cfg.changes),
+            law: Law::new(cfg.controller, n),
+            trackers: Trackers::new(n, cfg.obstacles.len()),
+            events: Vec::new(),
+            rec: Recorder::with_capacity(n, frames)?,
+            sc: Scratch::new(n),
             phase_cs: cfg
                 .phases
                 .iter()
                 .map(|p| [(p[0].cos(), p[0].sin()), (p[1].cos(), p[1].sin())])
                 .collect(),
             cfg,
-        };
-        for k in 0..m {
-            if sim.popup[k] {
-                sim.field.set_active(k, false);
-            }
-        }
-        Ok(sim)
+        })
     }
 
     /// Threads for the pair kernel (large swarms only). Results do not depend on it.
     pub fn set_threads(&mut self, n: usize) {
-        self.threads = if n == 0 { threads() } else { n };
-        self.kin.threads = self.threads;
+        self.sc.threads = if n == 0 { threads() } else { n };
+        self.sc.kin.threads = self.sc.threads;
     }
 
     /// The thread count in use.
     pub fn threads(&self) -> usize {
-        self.threads
+        self.sc.threads
     }
 
     /// Simulated time, s.
     pub fn time(&self) -> f64 {
-        self.k as f64 * self.cfg.dt
+        self.clock.k as f64 * self.cfg.dt
     }
 
     /// Steps taken so far.
     pub fn steps_taken(&self) -> u64 {
-        self.k
+        self.clock.k
     }
 
     /// Total steps the duration allows.
     pub fn steps_total(&self) -> u64 {
-        self.n_steps
+        self.clock.n_steps
     }
 
-    /// Whether the run is over (goal reached or duration used up).
+    /// Whether the run is over (goal reached, duration used up, or no UAV left).
     pub fn is_done(&self) -> bool {
-        self.done
+        self.clock.done
     }
 
     /// The configuration.
@@ -223,12 +177,27 @@ impl Simulator {
 
     /// Current UAV states (failed UAVs are frozen where they stopped).
     pub fn agents(&self) -> &[PointMass] {
-        &self.agents
+        &self.swarm.agents
     }
 
     /// Whether each UAV is still in the swarm.
     pub fn active(&self) -> &[bool] {
-        &self.active
+        &self.swarm.active
+    }
+
+    /// The swarm now.
+    pub fn swarm(&self) -> &Swarm {
+        &self.swarm
+    }
+
+    /// The mission now (goal, guidance, last command).
+    pub fn mission(&self) -> &Mission {
+        &self.mission
+    }
+
+    /// The controller's settings now.
+    pub fn controller(&self) -> Smc {
+        self.law.smc
     }
 
     /// Events so far.
@@ -241,47 +210,143 @@ impl Simulator {
         &self.rec
     }
 
-    /// The obstacles as they act in the potential now (pop-ups reshaped once detected).
+    /// The per-step measurements so far.
+    pub fn trackers(&self) -> &Trackers {
+        &self.trackers
+    }
+
+    /// The obstacles as they act in the potential now (pop-ups reshaped once detected,
+    /// moving ones by their offsets).
     pub fn field(&self) -> &ObstacleField {
-        &self.field
+        self.world.field()
+    }
+
+    /// The world now.
+    pub fn world(&self) -> &World {
+        &self.world
     }
 
     /// Table 1 so far.
     pub fn min_distances(&self) -> MinDistances {
-        let n = self.agents.len();
-        let any_known = self.popup.iter().any(|p| !p);
-        let any_popup = self.popup.iter().any(|p| *p);
+        let n = self.swarm.len();
+        let any_known = self.world.obstacles.iter().any(|o| !o.popup);
+        let any_popup = self.world.obstacles.iter().any(|o| o.popup);
         let fin = |v: f64, exists: bool| if exists && v.is_finite() { v } else { f64::NAN };
+        let t = &self.trackers;
         MinDistances {
-            inter_uav: (0..n)
-                .map(|i| fin(self.min_uav2[i].sqrt(), n > 1))
-                .collect(),
-            known_obstacle: (0..n).map(|i| fin(self.min_known[i], any_known)).collect(),
-            popup: (0..n).map(|i| fin(self.min_popup[i], any_popup)).collect(),
+            inter_uav: (0..n).map(|i| fin(t.min_uav2[i].sqrt(), n > 1)).collect(),
+            known_obstacle: (0..n).map(|i| fin(t.min_known[i], any_known)).collect(),
+            popup: (0..n).map(|i| fin(t.min_popup[i], any_popup)).collect(),
         }
     }
 
     /// Takes a UAV out of the swarm now (as a `[[failure]]` would).
     pub fn fail(&mut self, agent: usize) -> Result<()> {
-        if agent >= self.agents.len() {
+        self.apply(Change::Failure { agent }, "agent").map(|_| ())
+    }
+
+    /// Applies a change now, between steps, exactly as a change scheduled in the file
+    /// for this step would be. `key` names the change in errors. Returns the index of
+    /// an added obstacle.
+    pub fn apply(&mut self, change: Change, key: &str) -> Result<Option<usize>> {
+        let s = Scheduled {
+            at: self.time(),
+            change,
+        };
+        s.validate(key, self.swarm.len(), self.cfg.model)?;
+        self.apply_at(s.change, key)
+    }
+
+    fn obstacle_index(&self, k: usize, key: &str) -> Result<usize> {
+        if k < self.world.len() {
+            Ok(k)
+        } else {
+            Err(Error::invalid(
+                key,
+                format!("no obstacle {k} (there are {})", self.world.len()),
+            ))
+        }
+    }
+
+    fn apply_at(&mut self, change: Change, key: &str) -> Result<Option<usize>> {
+        let t = self.time();
+        match change {
+            Change::Failure { agent } => {
+                if self.swarm.fail(agent) {
+                    self.law.clear(agent);
+                    self.trackers.close(agent, t, &mut self.events);
+                    self.events
+                        .push(Event::new(t, EventKind::Failure, Some(agent), vec![]));
+                }
+            }
+            Change::AddObstacle(spec) => {
+                let k = self.world.add(*spec, t, &mut self.events);
+                self.trackers.add_obstacle();
+                return Ok(Some(k));
+            }
+            Change::RemoveObstacle(k) => {
+                let k = self.obstacle_index(k, key)?;
+                self.world.remove(k, t, &mut self.events);
+            }
+            Change::ObstacleVelocity(k, v) => {
+                let k = self.obstacle_index(k, key)?;
+                self.world.set_velocity(k, v, t, &mut self.events);
+            }
+            Change::Formation { spacing, blend } => {
+                check_spacing(key, &spacing, self.swarm.len())?;
+                self.swarm.start_blend(&spacing, t, blend)?;
+                let d = match spacing {
+                    Spacing::Uniform(d) => d,
+                    Spacing::Matrix(_) => f64::NAN,
+                };
+                self.events
+                    .push(Event::new(t, EventKind::Formation, None, vec![blend, d]));
+            }
+            Change::Controller(smc) => {
+                self.law.set(smc);
+                let data = controller_data(&smc);
+                self.events
+                    .push(Event::new(t, EventKind::Controller, None, data));
+            }
+            Change::Command { agent, accel } => self.command(agent, accel, key)?,
+            Change::Release { agent } => {
+                if self.swarm.release(agent) {
+                    self.events
+                        .push(Event::new(t, EventKind::Command, Some(agent), vec![0.0]));
+                }
+            }
+            Change::Route {
+                waypoints,
+                turn_radius,
+                goal,
+            } => self.relocate(goal, &waypoints, turn_radius)?,
+        }
+        Ok(None)
+    }
+
+    fn command(&mut self, agent: usize, accel: P2, key: &str) -> Result<()> {
+        if !self.swarm.active[agent] {
             return Err(Error::invalid(
-                "agent",
-                format!("must be < {}, got {agent}", self.agents.len()),
+                key,
+                format!("UAV {agent} has failed and cannot be commanded"),
             ));
         }
-        if self.active[agent] {
-            self.active[agent] = false;
-            self.ids.retain(|&i| i != agent);
-            self.pot = self.cfg.potential.subset(&self.ids);
-            self.vel[agent] = [0.0, 0.0];
-            self.u[agent] = [0.0, 0.0];
-            self.s[agent] = [0.0, 0.0];
-            self.events.push(Event {
-                t: self.time(),
-                kind: EventKind::Failure,
-                agent: Some(agent),
-                data: vec![],
-            });
+        if self.swarm.command(agent, accel) {
+            let t = self.time();
+            let data = vec![1.0, accel[0], accel[1]];
+            self.events
+                .push(Event::new(t, EventKind::Command, Some(agent), data));
+        }
+        Ok(())
+    }
+
+    fn relocate(&mut self, goal: P2, waypoints: &[P2], turn_radius: f64) -> Result<()> {
+        let t = self.time();
+        self.mission
+            .relocate(t, goal, waypoints, turn_radius, &mut self.events)?;
+        // A swarm that had arrived flies on to the new goal while time remains.
+        if self.clock.done && !self.swarm.ids.is_empty() && self.clock.k < self.clock.n_steps {
+            self.clock.done = false;
         }
         Ok(())
     }
@@ -289,9 +354,9 @@ impl Simulator {
     /// Advances up to `n` steps; stops early when the run is over. Returns the steps taken.
     pub fn step(&mut self, n: u64) -> Result<u64> {
         let mut taken = 0;
-        while taken < n && !self.done {
+        while taken < n && !self.clock.done {
             self.step_once()?;
-            if !self.done {
+            if !self.clock.done {
                 taken += 1;
             }
         }
@@ -300,392 +365,172 @@ impl Simulator {
 
     /// Runs to the end.
     pub fn run(&mut self) -> Result<()> {
-        while !self.done {
+        while !self.clock.done {
             self.step_once()?;
         }
         Ok(())
     }
 
-    fn schedule(&mut self) -> Result<()> {
-        let t = self.time();
-        for f in 0..self.cfg.failures.len() {
-            if !self.failed[f] && self.cfg.failures[f].at <= t + 1e-9 * self.cfg.dt {
-                self.failed[f] = true;
-                let a = self.cfg.failures[f].agent;
-                self.fail(a)?;
-            }
+    /// The run as it stands, with a last frame at the current state if that was not
+    /// recorded yet (its controls as the next step would apply them). `self` is left as it is.
+    pub fn snapshot(&self) -> Result<Simulator> {
+        let mut s = self.clone();
+        if s.clock.recorded != Some(s.clock.k) && !s.swarm.ids.is_empty() {
+            let t = s.time();
+            s.sense(t);
+            s.law_control(t)?;
+            s.record(t);
         }
-        for k in 0..self.cfg.obstacles.len() {
-            if !self.popup[k] || self.detected[k] {
-                continue;
-            }
-            let spec = &self.cfg.obstacles[k];
-            let at = spec.appear_at.unwrap_or(0.0);
-            if !self.appeared[k] && at <= t + 1e-9 * self.cfg.dt {
-                self.appeared[k] = true;
-            }
-            if !self.appeared[k] {
-                continue;
-            }
-            if let Some(r) = spec.detect_range {
-                // Until detection this runs every step: no allocation here.
-                let near = self
-                    .ids
-                    .iter()
-                    .map(|&i| spec.shape.distance([self.agents[i].x, self.agents[i].y]))
-                    .fold(f64::INFINITY, f64::min);
-                if near > r {
-                    continue;
-                }
-            }
-            self.detected[k] = true;
-            let pts: Vec<P2> = self
-                .ids
-                .iter()
-                .map(|&i| [self.agents[i].x, self.agents[i].y])
-                .collect();
-            let shape = if spec.reshape {
-                let c = spec.shape.center();
-                let tan = self.cfg.guidance.tangent_near(c, self.sgc_now());
-                Shape::Ellipse(oval(&spec.shape, tan, &pts, spec.khatib.rho0)?)
-            } else {
-                spec.shape.clone()
-            };
-            let data = match &shape {
-                Shape::Ellipse(e) => vec![
-                    k as f64,
-                    e.center[0],
-                    e.center[1],
-                    e.semi_axes[0],
-                    e.semi_axes[1],
-                    e.angle,
-                    1.0,
-                ],
-                s => {
-                    let c = s.center();
-                    let r = s.r_max();
-                    vec![k as f64, c[0], c[1], r, r, 0.0, 0.0]
-                }
-            };
-            self.field.replace(k, shape);
-            self.field.set_active(k, true);
-            self.events.push(Event {
-                t,
-                kind: EventKind::Popup,
-                agent: None,
-                data,
-            });
+        Ok(s)
+    }
+
+    /// Stage 1: the timeline.
+    fn schedule(&mut self, t: f64) -> Result<()> {
+        let eps = 1e-9 * self.cfg.dt;
+        while let Some(c) = self.timeline.pop_due(t, eps) {
+            self.apply_at(c, "event")?;
+        }
+        self.world.place(t);
+        let n = self.swarm.ids.len().max(1) as f64;
+        let sx: f64 = self.swarm.ids.iter().map(|&i| self.swarm.agents[i].x).sum();
+        let sy: f64 = self.swarm.ids.iter().map(|&i| self.swarm.agents[i].y).sum();
+        let pts = self.sc.points(&self.swarm);
+        let g = &self.mission.guidance;
+        self.world
+            .update(t, eps, pts, [sx / n, sy / n], g, &mut self.events)?;
+        self.swarm.blend_to(t);
+        Ok(())
+    }
+
+    /// Stage 2: the gradient and the per-step measurements.
+    fn sense(&mut self, t: f64) {
+        let model = self.cfg.model;
+        self.sc.gather(&self.swarm, model);
+        let with_rate = model == Model::PointMass && self.law.smc.feeds_forward();
+        self.sc.sense(&self.swarm, &self.world, with_rate);
+        let tr = &mut self.trackers;
+        let (ids, agents) = (&self.swarm.ids, &self.swarm.agents);
+        let (cd, nd) = (self.cfg.collision_distance, self.cfg.near_miss_distance);
+        tr.pairs(t, ids, &self.sc.d2, cd, nd, &mut self.events);
+        tr.obstacles(t, ids, agents, &self.world, &mut self.events);
+        tr.danger(t, ids, agents, &self.world);
+    }
+
+    /// Stage 3: the command and the controls.
+    fn law_control(&mut self, t: f64) -> Result<()> {
+        let c = &self.cfg;
+        self.law.control(
+            t,
+            c.model,
+            &mut self.mission,
+            &mut self.swarm,
+            &self.world,
+            &mut self.sc,
+            &c.limits,
+            &c.uncertainty,
+        )?;
+        if self.swarm.ids.is_empty() {
+            // No UAV left: there is no SGC (not the origin).
+            self.mission.sgc = [f64::NAN; 2];
         }
         Ok(())
     }
 
-    fn sgc_now(&self) -> P2 {
-        let n = self.ids.len().max(1) as f64;
-        let sx: f64 = self.ids.iter().map(|&i| self.agents[i].x).sum();
-        let sy: f64 = self.ids.iter().map(|&i| self.agents[i].y).sum();
-        [sx / n, sy / n]
+    /// Stage 4: records the frame if due; returns whether the run ends here.
+    fn record_or_stop(&mut self, t: f64) -> bool {
+        let due = self.clock.k % self.cfg.record_every as u64 == 0;
+        let dist = self.mission.goal_distance();
+        let at_goal = dist.is_some_and(|d| d <= self.mission.goal_tolerance);
+        let at_end = self.clock.k >= self.clock.n_steps;
+        let last = at_goal || at_end || self.swarm.ids.is_empty();
+        if (due || last) && self.clock.recorded != Some(self.clock.k) {
+            self.record(t);
+        }
+        if at_goal {
+            let data = vec![dist.unwrap_or(f64::NAN)];
+            self.events.push(Event::new(t, EventKind::Goal, None, data));
+        }
+        if last {
+            self.clock.done = true;
+        }
+        last
     }
 
-    fn gather(&mut self) {
-        let m = self.ids.len();
-        for v in [
-            &mut self.xs,
-            &mut self.ys,
-            &mut self.vx,
-            &mut self.vy,
-            &mut self.gx,
-            &mut self.gy,
-            &mut self.fx,
-            &mut self.fy,
-            &mut self.ox,
-            &mut self.oy,
-            &mut self.step_d2,
-        ] {
-            v.resize(m, 0.0);
-        }
-        for (a, &i) in self.ids.iter().enumerate() {
-            self.xs[a] = self.agents[i].x;
-            self.ys[a] = self.agents[i].y;
-            if self.cfg.model == Model::PointMass {
-                let v = self.agents[i].velocity();
-                self.vx[a] = v[0];
-                self.vy[a] = v[1];
-            }
-        }
-    }
-
-    /// The gradient at the current state, plus the Table 1 bookkeeping.
-    fn observe(&mut self) {
-        let t = self.time();
-        self.step_d2.iter_mut().for_each(|d| *d = f64::INFINITY);
-        self.pot.gradient_with(
-            &self.xs,
-            &self.ys,
-            &mut self.gx,
-            &mut self.gy,
-            Some(&mut self.step_d2),
-            &mut self.ws,
-            self.threads,
-        );
-        // Obstacles: ∇J_obs, and for the feed-forward law its exact rate (into ox, oy).
-        let with_rate = self.cfg.model == Model::PointMass && self.cfg.controller.feeds_forward();
-        if !self.field.is_empty() {
-            for a in 0..self.xs.len() {
-                let p = [self.xs[a], self.ys[a]];
-                let mut g = [self.gx[a], self.gy[a]];
-                if with_rate {
-                    let mut gd = [0.0, 0.0];
-                    let v = [self.vx[a], self.vy[a]];
-                    self.field
-                        .accumulate_with_rate(p, v, &mut g, &mut gd, |_, _| {});
-                    (self.ox[a], self.oy[a]) = (gd[0], gd[1]);
-                } else {
-                    self.field.accumulate(p, &mut g, |_, _| {});
-                }
-                (self.gx[a], self.gy[a]) = (g[0], g[1]);
-            }
-        } else if with_rate {
-            self.ox.iter_mut().for_each(|v| *v = 0.0);
-            self.oy.iter_mut().for_each(|v| *v = 0.0);
-        }
-        let cd2 = self.cfg.collision_distance * self.cfg.collision_distance;
-        for (a, &i) in self.ids.iter().enumerate() {
-            let d2 = self.step_d2[a];
-            self.min_uav2[i] = self.min_uav2[i].min(d2);
-            let close = d2 < cd2;
-            if close && !self.uav_close[i] {
-                self.events.push(Event {
-                    t,
-                    kind: EventKind::Collision,
-                    agent: Some(i),
-                    data: vec![-1.0, d2.sqrt()],
-                });
-            }
-            self.uav_close[i] = close;
-        }
-        // Obstacles: exact distances, re-queried only when the UAV has travelled far
-        // enough that a new minimum (or a collision) is possible. ρ is 1-Lipschitz.
-        let m = self.cfg.obstacles.len();
-        for slot in 0..self.ids.len() {
-            let i = self.ids[slot];
-            let p = [self.agents[i].x, self.agents[i].y];
-            for k in 0..m {
-                if !self.appeared[k] || self.travel[i] < self.next_check[i * m + k] {
-                    continue;
-                }
-                let d = self.cfg.obstacles[k].shape.distance(p);
-                self.table1(t, i, k, d);
-            }
-        }
-    }
-
-    /// Table 1 bookkeeping for UAV `i` at distance `d` from obstacle `k`.
-    fn table1(&mut self, t: f64, i: usize, k: usize, d: f64) {
-        let m = self.cfg.obstacles.len();
-        {
-            let rec = if self.popup[k] {
-                &mut self.min_popup[i]
-            } else {
-                &mut self.min_known[i]
-            };
-            if d < *rec {
-                *rec = d;
-            }
-            let inside = d == 0.0;
-            if inside && !self.in_obstacle[i * m + k] {
-                self.events.push(Event {
-                    t,
-                    kind: EventKind::Collision,
-                    agent: Some(i),
-                    data: vec![k as f64],
-                });
-            }
-            self.in_obstacle[i * m + k] = inside;
-            self.next_check[i * m + k] = self.travel[i] + (d - *rec).max(0.0);
-        }
-    }
-
-    fn control(&mut self) -> Result<()> {
-        let t = self.time();
-        let n = self.ids.len();
-        let inv = 1.0 / n.max(1) as f64;
-        self.sgc = [
-            self.xs.iter().sum::<f64>() * inv,
-            self.ys.iter().sum::<f64>() * inv,
-        ];
-        if self.cfg.model == Model::Kinematic {
-            self.cmd = self.cfg.guidance.command(t, self.sgc, [0.0, 0.0]);
-            for (a, &i) in self.ids.iter().enumerate() {
-                // ẋ at the start of the step: also stage 1 of the kinematic RK4.
-                self.fx[a] = -self.gx[a] + self.cmd.v[0];
-                self.fy[a] = -self.gy[a] + self.cmd.v[1];
-                self.vel[i] = [self.fx[a], self.fy[a]];
-            }
-            return Ok(());
-        }
-        let vsgc = [
-            self.vx.iter().sum::<f64>() * inv,
-            self.vy.iter().sum::<f64>() * inv,
-        ];
-        self.cmd = self.cfg.guidance.command(t, self.sgc, vsgc);
-        let c = self.cfg.controller;
-        let f_bar = self.cfg.uncertainty.bound();
-        let mut j_bar = 0.0;
-        let vc = self.cmd.v;
-        if c.feeds_forward() {
-            self.pot.gradient_rate_with(
-                &self.xs,
-                &self.ys,
-                &self.vx,
-                &self.vy,
-                &mut self.fx,
-                &mut self.fy,
-                &mut self.rate_scratch,
-            );
-            for a in 0..n {
-                self.fx[a] += self.ox[a];
-                self.fy[a] += self.oy[a];
-            }
-        } else {
-            self.fx.iter_mut().for_each(|v| *v = 0.0);
-            self.fy.iter_mut().for_each(|v| *v = 0.0);
-            if matches!(c.gain, Gain::Paper) {
-                let alpha = (0..n)
-                    .map(|a| self.gx[a].hypot(self.gy[a]))
-                    .fold(0.0, f64::max);
-                let k = *self.k_bound.get_or_insert_with(|| {
-                    let dv = (0..n)
-                        .map(|a| (self.vx[a] - vc[0]).hypot(self.vy[a] - vc[1]))
-                        .fold(0.0, f64::max);
-                    alpha + dv
-                });
-                let beta = self.pot.hessian_bound(&self.xs, &self.ys);
-                j_bar = n as f64 * beta * (k + alpha + vc[0].hypot(vc[1]));
-            }
-        }
-        let u0 = c.u0(f_bar, j_bar);
-        for (a, &i) in self.ids.iter().enumerate() {
-            let s = [
-                self.vx[a] + self.gx[a] - vc[0],
-                self.vy[a] + self.gy[a] - vc[1],
-            ];
-            let u = c.control(
-                self.agents[i].psi,
-                s,
-                self.cmd.a,
-                [self.fx[a], self.fy[a]],
-                u0,
-            );
-            let u = self.cfg.limits.saturate(u);
-            if !(u[0].is_finite() && u[1].is_finite()) {
-                return Err(Error::Simulation {
-                    t,
-                    agent: i,
-                    what: format!(
-                        "control is not finite (u = [{}, {}], s = [{}, {}])",
-                        u[0], u[1], s[0], s[1]
-                    ),
-                });
-            }
-            self.s[i] = s;
-            self.u[i] = u;
-            self.vel[i] = [self.vx[a], self.vy[a]];
-        }
-        Ok(())
-    }
-
-    fn record(&mut self) {
-        let t = self.time();
+    fn record(&mut self, t: f64) {
+        let model = self.cfg.model;
+        let (sw, law) = (&self.swarm, &self.law);
         let r = &mut self.rec;
         r.t.push(t);
-        for (i, a) in self.agents.iter().enumerate() {
+        for (i, a) in sw.agents.iter().enumerate() {
             r.positions.extend_from_slice(&[a.x, a.y]);
-            r.velocities.extend_from_slice(&self.vel[i]);
-            let (sp, hd) = if !self.active[i] {
+            r.velocities.extend_from_slice(&sw.vel[i]);
+            let (sp, hd) = if !sw.active[i] {
                 // A failed UAV has stopped: speed 0, consistent with its zero velocity.
                 (0.0, a.psi)
-            } else if self.cfg.model == Model::PointMass {
+            } else if model == Model::PointMass {
                 (a.v, a.psi)
             } else {
-                let v = self.vel[i];
+                let v = sw.vel[i];
                 (v[0].hypot(v[1]), v[1].atan2(v[0]))
             };
             r.speeds.push(sp);
             r.headings.push(hd);
-            r.controls.extend_from_slice(&self.u[i]);
-            r.sliding.extend_from_slice(&self.s[i]);
-            r.active.push(self.active[i]);
+            r.controls.extend_from_slice(&law.u[i]);
+            r.sliding.extend_from_slice(&law.s[i]);
+            r.active.push(sw.active[i]);
         }
-        r.sgc.extend_from_slice(&self.sgc);
-        r.reference.extend_from_slice(&self.cmd.p_ref);
+        r.sgc.extend_from_slice(&self.mission.sgc);
+        r.reference.extend_from_slice(&self.mission.cmd.p_ref);
+        self.clock.recorded = Some(self.clock.k);
     }
 
-    fn step_once(&mut self) -> Result<()> {
-        if self.done {
-            return Ok(());
-        }
-        let t = self.time();
-        self.schedule()?;
-        self.gather();
-        self.observe();
-        self.control()?;
-        let due = self.k % self.cfg.record_every as u64 == 0;
-        let at_goal = self
-            .cfg
-            .goal
-            .map(|g| hyp(g, self.sgc) <= self.cfg.goal_tolerance)
-            .unwrap_or(false);
-        let at_end = self.k >= self.n_steps;
-        if due || at_goal || at_end {
-            self.record();
-        }
-        if at_goal {
-            let d = hyp(self.cfg.goal.unwrap_or([0.0; 2]), self.sgc);
-            self.events.push(Event {
-                t,
-                kind: EventKind::Goal,
-                agent: None,
-                data: vec![d],
-            });
-        }
-        if at_goal || at_end || self.ids.is_empty() {
-            self.done = true;
-            return Ok(());
-        }
+    /// Stage 5: integrates the active UAVs over `dt`.
+    fn integrate(&mut self, t: f64) -> Result<()> {
         let dt = self.cfg.dt;
-        match self.cfg.model {
+        let c = &self.cfg;
+        let sw = &mut self.swarm;
+        let tr = &mut self.trackers;
+        tr.accrue(dt, &sw.ids);
+        tr.controls(dt, &sw.ids, &self.law.u, &sw.agents, &c.limits, c.model);
+        match c.model {
             Model::PointMass => {
-                let unc = &self.cfg.uncertainty;
-                let trig = unc.trig(t, dt);
-                for &i in &self.ids {
-                    let before = [self.agents[i].x, self.agents[i].y];
-                    let f = unc.stages(&trig, self.phase_cs[i]);
-                    self.agents[i].step(self.u[i], &f, dt, &self.cfg.limits, self.cfg.integrator);
-                    self.travel[i] += hyp(before, [self.agents[i].x, self.agents[i].y]);
+                let trig = c.uncertainty.trig(t, dt);
+                for &i in &sw.ids {
+                    let a = &mut sw.agents[i];
+                    let before = [a.x, a.y];
+                    let f = c.uncertainty.stages(&trig, self.phase_cs[i]);
+                    a.step(self.law.u[i], &f, dt, &c.limits, c.integrator);
+                    tr.travel[i] += hyp(before, [a.x, a.y]);
                 }
+                sw.advance_commands(dt, &c.limits);
             }
             Model::Kinematic => {
-                self.kin.step(
-                    &self.pot,
-                    &self.field,
-                    &self.cfg.guidance,
-                    self.cfg.integrator,
-                    t,
+                let sc = &mut self.sc;
+                let lt = self.mission.local_time(t);
+                let g = &self.mission.guidance;
+                let field = self.world.field();
+                let k1 = Some((&sc.fx[..], &sc.fy[..]));
+                sc.kin.step(
+                    &sw.pot,
+                    field,
+                    g,
+                    c.integrator,
+                    lt,
                     dt,
-                    &mut self.xs,
-                    &mut self.ys,
-                    Some((&self.fx, &self.fy)),
+                    &mut sc.xs,
+                    &mut sc.ys,
+                    k1,
                 );
-                for (a, &i) in self.ids.iter().enumerate() {
-                    let before = [self.agents[i].x, self.agents[i].y];
-                    self.agents[i].x = self.xs[a];
-                    self.agents[i].y = self.ys[a];
-                    self.travel[i] += hyp(before, [self.xs[a], self.ys[a]]);
+                for (a, &i) in sw.ids.iter().enumerate() {
+                    let s = &mut sw.agents[i];
+                    let before = [s.x, s.y];
+                    (s.x, s.y) = (sc.xs[a], sc.ys[a]);
+                    tr.travel[i] += hyp(before, [s.x, s.y]);
                 }
             }
         }
-        for &i in &self.ids {
-            let a = &self.agents[i];
+        for &i in &sw.ids {
+            let a = &sw.agents[i];
             for (name, v) in [("x", a.x), ("y", a.y), ("speed", a.v), ("heading", a.psi)] {
                 if !v.is_finite() {
                     return Err(Error::Simulation {
@@ -696,7 +541,22 @@ impl Simulator {
                 }
             }
         }
-        self.k += 1;
+        Ok(())
+    }
+
+    fn step_once(&mut self) -> Result<()> {
+        if self.clock.done {
+            return Ok(());
+        }
+        let t = self.time();
+        self.schedule(t)?;
+        self.sense(t);
+        self.law_control(t)?;
+        if self.record_or_stop(t) {
+            return Ok(());
+        }
+        self.integrate(t)?;
+        self.clock.k += 1;
         Ok(())
     }
 }

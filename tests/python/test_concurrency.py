@@ -236,26 +236,30 @@ def test_keyboard_interrupt_between_chunks_leaves_a_consistent_simulator():
     """A KeyboardInterrupt between chunks: state is intact, resuming equals a clean run."""
     sc = tracking(duration=60.0)
     ref = sw.simulate(sc)
-    sim = sw.Simulator(sc)
+
+    class Flaky(sw.Simulator):
+        """The third step() call of run() is interrupted (Simulator has no __dict__)."""
+
+        __slots__ = ("calls",)
+
+        def step(self, n=1):
+            self.calls += 1
+            if self.calls == 3:
+                raise KeyboardInterrupt
+            return super().step(n)
+
+    sim = Flaky(sc)
+    sim.calls = -100
     for _ in range(3):
         assert sim.step(1000) == 1000
-    real_step = sim.step
-    calls = {"n": 0}
-
-    def flaky_step(n=1):
-        calls["n"] += 1
-        if calls["n"] == 3:
-            raise KeyboardInterrupt
-        return real_step(n)
-
-    sim.step = flaky_step
+    sim.calls = 0
     with pytest.raises(KeyboardInterrupt):
         sim.run(chunk=500)
     assert sim._core.steps_taken == 3000 + 2 * 500
     assert not sim.done
     partial = sim.result()
     assert np.array_equal(partial.positions, ref.positions[: len(partial.t)])
-    sim.step = real_step
+    sim.calls = -(10**9)
     assert_same_result(sim.run(chunk=777), ref)
     # The interpreter (and the library) are still fine.
     assert_same_result(sw.simulate(sc), ref)
@@ -265,18 +269,21 @@ def test_real_interrupt_during_run_then_resume():
     """A real SIGINT (interrupt_main) during Simulator.run: KeyboardInterrupt, exact resume."""
     sc = tracking(duration=300.0)
     ref = sw.simulate(sc)
-    sim = sw.Simulator(sc)
-    real_step = sim.step
     started = threading.Event()
-    calls = {"n": 0}
 
-    def counting_step(n=1):
-        calls["n"] += 1
-        if calls["n"] == 10:
-            started.set()
-        return real_step(n)
+    class Counting(sw.Simulator):
+        """Signals once run() has made ten step() calls (Simulator has no __dict__)."""
 
-    sim.step = counting_step
+        __slots__ = ("calls",)
+
+        def step(self, n=1):
+            self.calls += 1
+            if self.calls == 10:
+                started.set()
+            return super().step(n)
+
+    sim = Counting(sc)
+    sim.calls = 0
 
     def interrupter():
         if started.wait(timeout=30):
@@ -291,7 +298,6 @@ def test_real_interrupt_during_run_then_resume():
             time.sleep(0.1)
     finally:
         t.join(timeout=30)
-    sim.step = real_step
     taken = sim._core.steps_taken
     print(f"\ninterrupted at step {taken} of {sim._core.steps_total}")
     assert taken % 100 == 0, taken

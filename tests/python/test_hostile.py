@@ -992,6 +992,11 @@ def test_simulator_survives_failing_every_uav_and_stepping_past_the_end():
     assert err is None or isinstance(err, sw.SimulationError), err
     assert s.step(10**6) == 0 and s.done
     rec = s.recorded()
+    # With no UAV left there is no SGC: NaN there, never the origin (a false tracking
+    # error); everything else stays finite.
+    none_left = ~rec["active"].any(axis=1)
+    assert none_left[-1] and np.isnan(rec["sgc"][none_left]).all()
+    rec["sgc"] = rec["sgc"][~none_left]
     for k, v in rec.items():
         if v.dtype.kind == "f":
             assert np.all(np.isfinite(v)), k

@@ -1,0 +1,475 @@
+"""Step-wise runs, and runs that change in flight.
+
+:class:`Simulator` steps the Rust closed loop (GIL released) and changes it between
+steps: obstacles added, removed or set moving, the goal relocated (the path replanned
+from the SGC's position now), the formation reblended, the controller retuned, single
+UAVs put under an outside acceleration command. A change scheduled in the scenario file
+(``[[event]]``) goes through the same code at the same step, so the two give
+bit-identical arrays.
+"""
+
+from __future__ import annotations
+
+import math
+import operator
+import time
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+from . import _core
+from .result import ARRAYS, Event, MinDistances, Result, _event_detail
+from .scenario import Scenario
+from .simulate import build, plan_path
+
+_CONTROLLER_KEYS = ("gain", "switching", "boundary_layer", "epsilon")
+
+
+def _step_of(at: float, dt: float) -> int:
+    """The first step k whose time k·dt is at or after `at` (as the core's timeline has it)."""
+    eps = 1e-9 * dt
+    k = max(0, math.ceil((at - eps) / dt))
+    while k * dt + eps < at:
+        k += 1
+    while k > 0 and (k - 1) * dt + eps >= at:
+        k -= 1
+    return k
+
+
+def _shape_kind(shape: Any) -> str:
+    for cls, kind in (
+        (_core.Circle, "circle"),
+        (_core.Polygon, "polygon"),
+        (_core.Ellipse, "ellipse"),
+    ):
+        if isinstance(shape, cls):
+            return kind
+    raise _core.ScenarioError(
+        f"shape: must be a swarmsmc Circle, Polygon or Ellipse, got {type(shape).__name__}"
+    )
+
+
+def _pair(v: Any, what: str) -> tuple[float, float]:
+    try:
+        a = np.asarray(v, dtype=float)
+    except (TypeError, ValueError):
+        raise _core.ScenarioError(f"{what}: must be a pair of numbers, got {v!r}") from None
+    if a.shape != (2,) or not np.isfinite(a).all():
+        raise _core.ScenarioError(f"{what}: must be a pair of finite numbers, got {v!r}")
+    return float(a[0]), float(a[1])
+
+
+class Simulator:
+    """Step-wise access to a run: ``sim.step(100); sim.time; sim.positions``.
+
+    Changes in flight (each becomes an event of the result): :meth:`add_obstacle`,
+    :meth:`remove_obstacle`, :meth:`set_obstacle_velocity`, :meth:`set_goal`,
+    :meth:`set_formation`, :meth:`set_controller`, :meth:`command`, :meth:`release`,
+    :meth:`fail`. Attributes are read-only: assigning one raises ``AttributeError``.
+    """
+
+    __slots__ = (
+        "_scenario",
+        "_core",
+        "_meta",
+        "_wall",
+        "_obstacles",
+        "_paths",
+        "_controller",
+        "_pending",
+        "_dt",
+    )
+
+    def __init__(self, scenario: Scenario, threads: int | None = None):
+        if not isinstance(scenario, Scenario):
+            scenario = Scenario.resolve(scenario)
+        self._scenario = scenario
+        cfg, self._meta = build(scenario)
+        self._meta["guidance"] = cfg["guidance"]["kind"]
+        self._dt = float(cfg["dt"])
+        try:
+            self._core = _core.Simulator(cfg)
+        except _core.ScenarioError as e:
+            raise _core.ScenarioError(f"{scenario.source}: {e}") from None
+        if threads is not None:
+            self._core.threads = threads
+        self._wall = 0.0
+        self._obstacles = list(self._meta["obstacles"])
+        self._paths = [(0.0, np.asarray(self._meta["path"], dtype=float).reshape(-1, 2))]
+        self._controller = {k: scenario[f"controller.{k}"] for k in _CONTROLLER_KEYS}
+        # File events handled here, in order: (step, file order, event).
+        self._pending = sorted(
+            (_step_of(e["at"], self._dt), i, e) for i, e in enumerate(self._meta["events"])
+        )
+
+    # -- state ----------------------------------------------------------------------
+    @property
+    def scenario(self) -> Scenario:
+        """The scenario the run started from (changes in flight are in the events)."""
+        return self._scenario
+
+    @property
+    def threads(self) -> int:
+        """Threads of the pair kernel for large swarms (results do not depend on it)."""
+        return self._core.threads
+
+    @threads.setter
+    def threads(self, n: int) -> None:
+        self._core.threads = n
+
+    @property
+    def time(self) -> float:
+        """Simulated time, s."""
+        return self._core.time
+
+    @property
+    def steps_taken(self) -> int:
+        return self._core.steps_taken
+
+    @property
+    def done(self) -> bool:
+        """Whether the run is over (goal reached, duration used up, or no UAV left)."""
+        return self._core.done
+
+    @property
+    def positions(self) -> np.ndarray:
+        return self._core.positions
+
+    @property
+    def speeds(self) -> np.ndarray:
+        return self._core.speeds
+
+    @property
+    def headings(self) -> np.ndarray:
+        return self._core.headings
+
+    @property
+    def velocities(self) -> np.ndarray:
+        """Inertial velocities (N, 2), ft/s, from speed and heading (0 for failed UAVs)."""
+        v = self.speeds[:, None] * np.stack([np.cos(self.headings), np.sin(self.headings)], 1)
+        v[~self.active] = 0.0
+        return v
+
+    @property
+    def active(self) -> np.ndarray:
+        return np.asarray(self._core.active)
+
+    @property
+    def sgc(self) -> np.ndarray:
+        """The SGC (eq. 8) of the UAVs still in the swarm (NaN if none is left)."""
+        return np.asarray(self._core.sgc)
+
+    @property
+    def goal(self) -> np.ndarray | None:
+        """The goal now (after any relocation)."""
+        g = self._core.goal
+        return None if g is None else np.asarray(g)
+
+    @property
+    def controller(self) -> dict[str, Any]:
+        """The controller settings now."""
+        return dict(self._controller)
+
+    def obstacles(self) -> list[dict[str, Any]]:
+        """Each obstacle now: its label, kind, shape where it is now, velocity, and
+        whether it is present (appeared and not gone) and acting in the potential."""
+        out = []
+        for o, st in zip(self._obstacles, self._core.obstacle_states(), strict=True):
+            out.append(
+                {
+                    "index": o["index"],
+                    "label": o["label"],
+                    "kind": o["kind"],
+                    "shape": _translated(o["shape"], st["offset"]),
+                    "velocity": st["velocity"],
+                    "present": st["present"],
+                    "acting": st["acting"],
+                    "popup": st["popup"],
+                }
+            )
+        return out
+
+    def field_shapes(self) -> list:
+        """The obstacles as they act in the potential now (reshaped pop-ups as
+        ellipses), each at its shape's own position (see :meth:`obstacles` for motion)."""
+        return self._core.field_shapes()
+
+    # -- stepping -------------------------------------------------------------------
+    def step(self, n: int = 1) -> int:
+        """Advances up to `n` steps; returns the steps taken (fewer once the run ends)."""
+        n = operator.index(n)
+        if n < 0:
+            raise _core.ScenarioError(f"n: must be ≥ 0, got {n}")
+        t0 = time.perf_counter()
+        taken = 0
+        try:
+            while taken < n and not self._core.done:
+                self._apply_due()
+                k = self._core.steps_taken
+                nxt = next((s for s, _, _ in self._pending if s > k), None)
+                chunk = n - taken if nxt is None else min(n - taken, nxt - k)
+                got = self._core.step(chunk)
+                taken += got
+                if got < chunk:
+                    break
+        finally:
+            self._wall += time.perf_counter() - t0
+        return taken
+
+    def advance(self, seconds: float) -> int:
+        """Advances by `seconds` of simulated time (rounded to whole steps); returns the
+        steps taken."""
+        s = float(seconds)
+        if not (math.isfinite(s) and s >= 0):
+            raise _core.ScenarioError(f"seconds: must be finite and ≥ 0, got {seconds!r}")
+        return self.step(round(s / self._dt))
+
+    def run(self, progress: bool = False, chunk: int | None = None) -> Result:
+        """Runs to the end (goal or duration) and returns the :class:`Result`.
+
+        The loop runs in Rust with the GIL released, in chunks; between chunks Python
+        handles Ctrl-C and updates the progress bar (simulated seconds).
+        """
+        total = self._core.steps_total
+        adaptive = chunk is None
+        chunk = chunk or 1000
+        bar = None
+        if progress:
+            from tqdm.auto import tqdm
+
+            bar = tqdm(
+                total=round(total * self._dt, 2), unit="s", desc=self._scenario.name, leave=False
+            )
+        try:
+            while not self._core.done:
+                before = self._core.time
+                t0 = time.perf_counter()
+                self.step(chunk)
+                if adaptive:
+                    # About 0.1 s of simulation between progress updates.
+                    el = time.perf_counter() - t0
+                    chunk = int(min(max(chunk * 0.1 / el, 100), 10**8)) if el > 0 else chunk * 2
+                if bar is not None:
+                    bar.update(round(self._core.time - before, 2))
+        finally:
+            if bar is not None:
+                bar.close()
+        return self.result()
+
+    def _apply_due(self) -> None:
+        k = self._core.steps_taken
+        while self._pending and self._pending[0][0] <= k:
+            _, _, e = self._pending.pop(0)
+            if e["kind"] == "relocate":
+                self.set_goal(e["goal"])
+            else:
+                self.set_controller(**{c: e[c] for c in _CONTROLLER_KEYS if e[c] is not None})
+
+    # -- changes in flight ----------------------------------------------------------
+    def fail(self, agent: int) -> None:
+        """Takes UAV `agent` (0-based) out of the swarm now."""
+        self._core.fail(operator.index(agent))
+
+    def _index(self, obstacle: int | str) -> int:
+        if isinstance(obstacle, str):
+            for o in self._obstacles:
+                if o["label"] == obstacle:
+                    return o["index"]
+            names = ", ".join(repr(o["label"]) for o in self._obstacles) or "none"
+            raise _core.ScenarioError(f"obstacle: no obstacle named {obstacle!r} (known: {names})")
+        k = operator.index(obstacle)
+        if not 0 <= k < len(self._obstacles):
+            raise _core.ScenarioError(
+                f"obstacle: no obstacle {k} (there are {len(self._obstacles)})"
+            )
+        return k
+
+    def add_obstacle(
+        self,
+        shape: Any,
+        eta: float | None = None,
+        influence: float | None = None,
+        name: str | None = None,
+        velocity: Sequence[float] = (0.0, 0.0),
+    ) -> int:
+        """A threat enters the potential now (eq. 33; it counts as a pop-up in Table 1).
+        `shape` is a :class:`Circle`, :class:`Polygon` or :class:`Ellipse`; η and ρ0
+        default to ``obstacle_defaults``. Returns its index (also usable: its name)."""
+        kind = _shape_kind(shape)
+        od = self._scenario["obstacle_defaults"]
+        label = name if name is not None else f"obstacle[{len(self._obstacles)}]"
+        if not isinstance(label, str):
+            raise _core.ScenarioError(f"name: must be a string, got {name!r}")
+        if any(o["label"] == label for o in self._obstacles):
+            raise _core.ScenarioError(f"name: an obstacle named {label!r} exists already")
+        spec = {
+            "shape": shape,
+            "eta": od["eta"] if eta is None else eta,
+            "influence": od["influence"] if influence is None else influence,
+            "velocity": _pair(velocity, "velocity"),
+        }
+        k = self._core.add_obstacle(spec)
+        self._obstacles.append(
+            {
+                "index": k,
+                "label": label,
+                "kind": kind,
+                "shape": shape,
+                "popup": True,
+                "added_at": self.time,
+                "eta": spec["eta"],
+                "influence": spec["influence"],
+                "velocity": list(spec["velocity"]),
+                "danger": None,
+            }
+        )
+        return k
+
+    def remove_obstacle(self, obstacle: int | str) -> None:
+        """Obstacle `obstacle` (index or name) leaves the potential for good."""
+        self._core.remove_obstacle(self._index(obstacle))
+
+    def set_obstacle_velocity(self, obstacle: int | str, velocity: Sequence[float]) -> None:
+        """Obstacle `obstacle` (index or name) moves at `velocity` (ft/s) from now on.
+        The Khatib push and the feed-forward follow it where it is."""
+        self._core.set_obstacle_velocity(self._index(obstacle), _pair(velocity, "velocity"))
+
+    def set_formation(
+        self, spacing: float | None = None, D: Any = None, blend: float = 0.0
+    ) -> None:
+        """A new formation: one `spacing` δ for every pair, or an N×N matrix `D` of
+        δ_ij, blended over `blend` seconds (the potential moves as δ² interpolates with
+        a smoothstep; the feed-forward includes the potential's own rate)."""
+        if (spacing is None) == (D is None):
+            raise _core.ScenarioError("set_formation: give exactly one of spacing and D")
+        d: dict[str, Any] = {"blend": blend}
+        if spacing is not None:
+            d["spacing"] = spacing
+        else:
+            d["formation"] = np.asarray(D, dtype=float)
+        self._core.set_formation(d)
+
+    def set_controller(self, **settings: Any) -> None:
+        """New ``[controller]`` settings from now on (``gain``, ``switching``,
+        ``boundary_layer``, ``epsilon``); the others keep their values."""
+        bad = [k for k in settings if k not in _CONTROLLER_KEYS]
+        if bad:
+            raise _core.ScenarioError(
+                f"set_controller: unknown key {bad[0]!r} (keys: {', '.join(_CONTROLLER_KEYS)})"
+            )
+        merged = {**self._controller, **settings}
+        # Validate as the schema would, naming the key.
+        self._scenario.replace(**{f"controller.{k}": v for k, v in merged.items()})
+        self._core.set_controller(merged)
+        self._controller = merged
+
+    def command(self, agent: int, accel: Sequence[float]) -> None:
+        """UAV `agent` tracks the inertial acceleration `accel` (ft/s²) through its own
+        sliding-mode controller, within the vehicle's limits, until :meth:`release`.
+        Call it again to change the acceleration (only the first call is an event)."""
+        self._core.command(operator.index(agent), _pair(accel, "accel"))
+
+    def release(self, agent: int) -> None:
+        """UAV `agent` goes back under the swarm law."""
+        self._core.release(operator.index(agent))
+
+    def set_goal(self, goal: Sequence[float]) -> float:
+        """Relocation: the swarm heads for `goal` along a path replanned now from the
+        SGC's position, around the obstacles known now (known ones, and threats that
+        have appeared and not left; moving ones are left to the potential). Returns the
+        planning time in ms."""
+        g = _pair(goal, "goal")
+        start = self.sgc
+        if not np.isfinite(start).all():
+            raise _core.SimulationError(f"t = {self.time:.4f} s: no UAV left to relocate")
+        t0 = time.perf_counter()
+        wp, path = self._replan(start, np.asarray(g))
+        ms = (time.perf_counter() - t0) * 1e3
+        self._core.relocate(g, wp, self._scenario["planner.turn_radius"])
+        self._paths.append((self.time, path))
+        return ms
+
+    def _replan(self, start: np.ndarray, goal: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        sc = self._scenario
+        if sc["swarm.model"] != "point-mass":
+            return np.vstack([start, goal]), np.vstack([start, goal])
+        known = []
+        for o, st in zip(self._obstacles, self._core.obstacle_states(), strict=True):
+            if st["present"] and st["velocity"] == (0.0, 0.0):
+                shape = _translated(o["shape"], st["offset"])
+                known.append({**o, "popup": False, "moving": False, "shape": shape})
+        return plan_path(sc, start=start, goal=goal, obstacles=known)
+
+    # -- results --------------------------------------------------------------------
+    def result(self) -> Result:
+        """The run so far, as a :class:`Result`, ending with a frame at the current state."""
+        snap = self._core.snapshot()
+        r = snap.recorded()
+        labels = [o["label"] for o in self._obstacles]
+        events = [
+            Event(t, kind, agent, _event_detail(kind, data, labels))
+            for (t, kind, agent, data) in snap.events()
+        ]
+        mins = snap.min_distances()
+        stats = {
+            k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in snap.stats().items()
+        }
+        meta = {
+            "wall_time": self._wall,
+            "has_goal": self.goal is not None,
+            "guidance": self._meta["guidance"],
+            "steps": self._core.steps_taken,
+            "waypoints": np.asarray(self._meta["waypoints"]).tolist(),
+            "paths": [{"t": t, "points": p.tolist()} for t, p in self._paths],
+            "stats": stats,
+            "obstacles": [
+                {k: v for k, v in o.items() if k not in ("shape", "danger")}
+                for o in self._obstacles
+            ],
+        }
+        return Result(
+            **{k: r[k] for k in ARRAYS if k != "path"},
+            path=_joined(p for _, p in self._paths),
+            events=events,
+            minima=MinDistances(mins["inter_uav"], mins["known_obstacle"], mins["popup"]),
+            scenario=self._scenario.to_dict(),
+            meta=meta,
+        )
+
+
+def _joined(paths) -> np.ndarray:
+    """Every path flown, in order, separated by a row of NaN (matplotlib breaks lines there)."""
+    rows: list[np.ndarray] = []
+    for p in paths:
+        if rows:
+            rows.append(np.full((1, 2), np.nan))
+        rows.append(np.asarray(p, dtype=float).reshape(-1, 2))
+    return np.vstack(rows) if rows else np.zeros((0, 2))
+
+
+def _translated(shape: Any, offset: Sequence[float]) -> Any:
+    """`shape` moved by `offset` (the same object when the offset is zero)."""
+    dx, dy = float(offset[0]), float(offset[1])
+    if dx == 0.0 and dy == 0.0:
+        return shape
+    if isinstance(shape, _core.Circle):
+        c = shape.center
+        return _core.Circle((c[0] + dx, c[1] + dy), shape.radius)
+    if isinstance(shape, _core.Ellipse):
+        c = shape.center
+        return _core.Ellipse((c[0] + dx, c[1] + dy), shape.semi_axes, shape.angle)
+    return _core.Polygon(np.asarray(shape.vertices) + (dx, dy))
+
+
+def simulate(
+    scenario: Scenario | str, progress: bool = False, threads: int | None = None
+) -> Result:
+    """Runs a scenario (or a built-in name / TOML path) to the end, in Rust.
+
+    `threads` sets the pair kernel's threads for large swarms (default: the
+    ``SWARMSMC_THREADS`` environment variable, else the machine's cores). Results are
+    bit-identical whatever the thread count.
+    """
+    sc = scenario if isinstance(scenario, Scenario) else Scenario.resolve(scenario)
+    return Simulator(sc, threads=threads).run(progress=progress)

@@ -1,0 +1,170 @@
+//! Changes to a run in flight: the paper's "varying environments" and "formation
+//! reconfiguration and relocation" (§6). A change comes from the scenario file (an
+//! `[[event]]`, a `[[failure]]`, an obstacle's `disappear_at`) or from the API; either way
+//! it is applied by [`super::Simulator::apply`] between two steps, so the same change at
+//! the same step gives the same bits.
+
+use super::config::{Model, ObstacleSpec};
+use crate::control::Smc;
+use crate::error::{finite, positive, Error, Result};
+use crate::obstacles::P2;
+
+/// The spacing a formation change moves to.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Spacing {
+    /// One δ for every pair, ft.
+    Uniform(f64),
+    /// A symmetric N×N matrix of δ_ij (row-major, all N UAVs, failed ones included).
+    Matrix(Vec<f64>),
+}
+
+/// One change.
+#[derive(Debug, Clone)]
+pub enum Change {
+    /// A UAV stops and drops out of the swarm.
+    Failure {
+        /// The UAV, 0-based.
+        agent: usize,
+    },
+    /// An obstacle enters the potential now (it counts as a pop-up in Table 1).
+    AddObstacle(Box<ObstacleSpec>),
+    /// An obstacle leaves the potential for good.
+    RemoveObstacle(usize),
+    /// An obstacle moves at a new velocity from now on, ft/s.
+    ObstacleVelocity(usize, P2),
+    /// The formation moves to a new spacing, blended over `blend` seconds.
+    Formation {
+        /// The new spacing.
+        spacing: Spacing,
+        /// Blend time, s (0: at once).
+        blend: f64,
+    },
+    /// New controller settings.
+    Controller(Smc),
+    /// UAV `agent` tracks the inertial acceleration `accel` (ft/s²) through its own SMC.
+    Command {
+        /// The UAV.
+        agent: usize,
+        /// Commanded inertial acceleration, ft/s².
+        accel: P2,
+    },
+    /// UAV `agent` goes back under the swarm law.
+    Release {
+        /// The UAV.
+        agent: usize,
+    },
+    /// Relocation: a new goal and the path planned to it from where the SGC is now.
+    Route {
+        /// The path's waypoints (the first is the SGC now).
+        waypoints: Vec<P2>,
+        /// Corner radius, ft.
+        turn_radius: f64,
+        /// The new goal.
+        goal: P2,
+    },
+}
+
+/// A change due at time `at`.
+#[derive(Debug, Clone)]
+pub struct Scheduled {
+    /// When, s.
+    pub at: f64,
+    /// What.
+    pub change: Change,
+}
+
+fn check_agent(key: &str, agent: usize, n: usize) -> Result<()> {
+    if agent >= n {
+        return Err(Error::invalid(
+            format!("{key}.agent"),
+            format!("must be < {n}, got {agent}"),
+        ));
+    }
+    Ok(())
+}
+
+/// Checks a spacing change for `n` UAVs: every δ finite and > 0, the matrix N×N and
+/// symmetric.
+pub fn check_spacing(key: &str, s: &Spacing, n: usize) -> Result<()> {
+    match s {
+        Spacing::Uniform(d) => positive(&format!("{key}.spacing"), *d).map(|_| ()),
+        Spacing::Matrix(d) => {
+            if d.len() != n * n {
+                return Err(Error::invalid(
+                    format!("{key}.formation"),
+                    format!("must be {n}×{n}, got {} entries", d.len()),
+                ));
+            }
+            for i in 0..n {
+                for j in 0..n {
+                    let v = d[i * n + j];
+                    if i != j {
+                        positive(&format!("{key}.formation[{i}][{j}]"), v)?;
+                        if v != d[j * n + i] {
+                            return Err(Error::invalid(
+                                format!("{key}.formation[{i}][{j}]"),
+                                format!("must equal formation[{j}][{i}] = {}", d[j * n + i]),
+                            ));
+                        }
+                    }
+                }
+            }
+            Ok(())
+        }
+    }
+}
+
+impl Scheduled {
+    /// Checks the change for a run of `n` UAVs of `model`; the error names `key`.
+    pub fn validate(&self, key: &str, n: usize, model: Model) -> Result<()> {
+        if !(self.at.is_finite() && self.at >= 0.0) {
+            return Err(Error::invalid(
+                format!("{key}.at"),
+                format!("must be ≥ 0, got {}", self.at),
+            ));
+        }
+        match &self.change {
+            Change::Failure { agent } | Change::Release { agent } => check_agent(key, *agent, n),
+            Change::Command { agent, accel } => {
+                check_agent(key, *agent, n)?;
+                if model == Model::Kinematic {
+                    return Err(Error::invalid(
+                        key,
+                        "an outside command needs point-mass UAVs (a kinematic agent has no acceleration)",
+                    ));
+                }
+                finite(&format!("{key}.accel[0]"), accel[0])?;
+                finite(&format!("{key}.accel[1]"), accel[1]).map(|_| ())
+            }
+            Change::Formation { spacing, blend } => {
+                if !(blend.is_finite() && *blend >= 0.0) {
+                    return Err(Error::invalid(
+                        format!("{key}.blend"),
+                        format!("must be ≥ 0, got {blend}"),
+                    ));
+                }
+                check_spacing(key, spacing, n)
+            }
+            Change::ObstacleVelocity(_, v) => {
+                finite(&format!("{key}.velocity[0]"), v[0])?;
+                finite(&format!("{key}.velocity[1]"), v[1]).map(|_| ())
+            }
+            Change::Route {
+                waypoints,
+                turn_radius,
+                goal,
+            } => {
+                positive(&format!("{key}.turn_radius"), *turn_radius)?;
+                crate::obstacles::check_point(&format!("{key}.goal"), *goal)?;
+                if waypoints.len() < 2 {
+                    return Err(Error::invalid(
+                        format!("{key}.waypoints"),
+                        "need at least two points",
+                    ));
+                }
+                Ok(())
+            }
+            Change::AddObstacle(_) | Change::RemoveObstacle(_) | Change::Controller(_) => Ok(()),
+        }
+    }
+}

@@ -1,0 +1,165 @@
+//! Stage 3 of a step: the SGC command (eq. 9) and, for point-mass UAVs, the sliding
+//! surface (eq. 15) and the control `u = T(ψ)ᵀ(ẍ_cmd − FF − u0·σ(s))` (NOTES.md's
+//! corrected eq. 22), saturated to the limits. A UAV under outside command switches on
+//! its own surface `s = ẋ_i − v_ref` instead, with `v̇_ref` the commanded acceleration.
+
+use super::config::Model;
+use super::mission::Mission;
+use super::sense::Scratch;
+use super::swarm::Swarm;
+use super::world::World;
+use crate::control::{Gain, Smc};
+use crate::dynamics::{Limits, Uncertainty};
+use crate::error::{Error, Result};
+use crate::obstacles::P2;
+
+/// The controller: its settings and what it applies.
+#[derive(Debug, Clone)]
+pub struct Law {
+    /// Settings (changeable in flight).
+    pub smc: Smc,
+    /// K of eq. (21) for the "paper" gain, fixed at its first step.
+    k_bound: Option<f64>,
+    /// u1, u2 per UAV as applied.
+    pub u: Vec<P2>,
+    /// s per UAV.
+    pub s: Vec<P2>,
+}
+
+impl Law {
+    /// A controller for `n` UAVs.
+    pub fn new(smc: Smc, n: usize) -> Self {
+        Self {
+            smc,
+            k_bound: None,
+            u: vec![[0.0; 2]; n],
+            s: vec![[0.0; 2]; n],
+        }
+    }
+
+    /// New settings from now on.
+    pub fn set(&mut self, smc: Smc) {
+        self.smc = smc;
+        self.k_bound = None;
+    }
+
+    /// Zeroes UAV `i`'s control (it failed).
+    pub fn clear(&mut self, i: usize) {
+        self.u[i] = [0.0; 2];
+        self.s[i] = [0.0; 2];
+    }
+
+    /// Forms the command and the controls of the active UAVs at time `t`.
+    #[allow(clippy::too_many_arguments)]
+    pub fn control(
+        &mut self,
+        t: f64,
+        model: Model,
+        mission: &mut Mission,
+        swarm: &mut Swarm,
+        world: &World,
+        sc: &mut Scratch,
+        lim: &Limits,
+        unc: &Uncertainty,
+    ) -> Result<()> {
+        let inv = 1.0 / swarm.ids.len().max(1) as f64;
+        let sgc = [
+            sc.xs.iter().sum::<f64>() * inv,
+            sc.ys.iter().sum::<f64>() * inv,
+        ];
+        if model == Model::Kinematic {
+            let cmd = mission.command(t, sgc, [0.0, 0.0]);
+            for (a, &i) in swarm.ids.iter().enumerate() {
+                // ẋ at the start of the step: also stage 1 of the kinematic RK4.
+                sc.fx[a] = -sc.gx[a] + cmd.v[0];
+                sc.fy[a] = -sc.gy[a] + cmd.v[1];
+                swarm.vel[i] = [sc.fx[a], sc.fy[a]];
+            }
+            return Ok(());
+        }
+        let vsgc = [
+            sc.vx.iter().sum::<f64>() * inv,
+            sc.vy.iter().sum::<f64>() * inv,
+        ];
+        let cmd = mission.command(t, sgc, vsgc);
+        let j_bar = self.feed_forward(swarm, world, sc, cmd.v);
+        let f_bar = unc.bound();
+        let u0 = self.smc.u0(f_bar, j_bar);
+        let u0_own = f_bar + self.smc.epsilon;
+        for (a, &i) in swarm.ids.iter().enumerate() {
+            let v = [sc.vx[a], sc.vy[a]];
+            let psi = swarm.agents[i].psi;
+            let (s, u) = match swarm.commanded[i] {
+                Some(c) => {
+                    let s = [v[0] - c.v_ref[0], v[1] - c.v_ref[1]];
+                    (s, self.smc.control(psi, s, c.accel, [0.0; 2], u0_own))
+                }
+                None => {
+                    let s = [v[0] + sc.gx[a] - cmd.v[0], v[1] + sc.gy[a] - cmd.v[1]];
+                    (s, self.smc.control(psi, s, cmd.a, [sc.fx[a], sc.fy[a]], u0))
+                }
+            };
+            let u = lim.saturate(u);
+            if !(u[0].is_finite() && u[1].is_finite()) {
+                return Err(Error::Simulation {
+                    t,
+                    agent: i,
+                    what: format!(
+                        "control is not finite (u = [{}, {}], s = [{}, {}])",
+                        u[0], u[1], s[0], s[1]
+                    ),
+                });
+            }
+            self.s[i] = s;
+            self.u[i] = u;
+            swarm.vel[i] = v;
+        }
+        Ok(())
+    }
+
+    /// The feed-forward `d/dt ∇J` into `(fx, fy)` for the "equivalent" law (with the
+    /// explicit time term while a formation blends), or zero and J̄ of eq. (21) for
+    /// the "paper" gain. Returns J̄ (0 unless "paper").
+    fn feed_forward(&mut self, swarm: &Swarm, world: &World, sc: &mut Scratch, vc: P2) -> f64 {
+        let n = swarm.ids.len();
+        if self.smc.feeds_forward() {
+            swarm.pot.gradient_rate_with(
+                &sc.xs,
+                &sc.ys,
+                &sc.vx,
+                &sc.vy,
+                &mut sc.fx,
+                &mut sc.fy,
+                &mut sc.rate,
+            );
+            for a in 0..n {
+                sc.fx[a] += sc.ox[a];
+                sc.fy[a] += sc.oy[a];
+            }
+            if let Some(b) = &swarm.blend {
+                b.add_time_term(swarm.pot.c3, &sc.xs, &sc.ys, &mut sc.fx, &mut sc.fy);
+            }
+            return 0.0;
+        }
+        sc.fx.iter_mut().for_each(|v| *v = 0.0);
+        sc.fy.iter_mut().for_each(|v| *v = 0.0);
+        if !matches!(self.smc.gain, Gain::Paper) {
+            return 0.0;
+        }
+        let alpha = (0..n).map(|a| sc.gx[a].hypot(sc.gy[a])).fold(0.0, f64::max);
+        let k = *self.k_bound.get_or_insert_with(|| {
+            let dv = (0..n)
+                .map(|a| (sc.vx[a] - vc[0]).hypot(sc.vy[a] - vc[1]))
+                .fold(0.0, f64::max);
+            alpha + dv
+        });
+        // Eq. (19) bounds the Hessian of the whole J: the obstacle part adds to the
+        // diagonal blocks, so β ≤ β_swarm + max_i β_obs,i.
+        let field = world.field();
+        let beta_obs = (0..n)
+            .map(|a| field.hessian_bound_at([sc.xs[a], sc.ys[a]]))
+            .fold(0.0, f64::max);
+        let beta = swarm.pot.hessian_bound(&sc.xs, &sc.ys) + beta_obs;
+        n as f64 * beta * (k + alpha + vc[0].hypot(vc[1]))
+    }
+}

@@ -1,0 +1,93 @@
+//! The mission: where the SGC (eq. 8) is told to go (eq. 9), the goal, and relocation
+//! to a new goal along a path replanned in flight.
+
+use super::events::{Event, EventKind};
+use crate::error::{Error, Result};
+use crate::guidance::{Command, Guidance, RoundedPath};
+use crate::obstacles::P2;
+
+/// Guidance, goal and the SGC's last command.
+#[derive(Debug, Clone)]
+pub struct Mission {
+    /// How ẋ_cmd is formed.
+    pub guidance: Guidance,
+    /// The guidance's time origin: the virtual target of a path starts at `t0`.
+    t0: f64,
+    /// The run ends (or loiters) once the SGC is within `goal_tolerance` of it.
+    pub goal: Option<P2>,
+    /// ft.
+    pub goal_tolerance: f64,
+    /// The SGC of the active UAVs at this step.
+    pub sgc: P2,
+    /// The command at this step.
+    pub cmd: Command,
+}
+
+impl Mission {
+    /// A mission that starts at t = 0.
+    pub fn new(guidance: Guidance, goal: Option<P2>, goal_tolerance: f64) -> Self {
+        Self {
+            guidance,
+            t0: 0.0,
+            goal,
+            goal_tolerance,
+            sgc: [0.0; 2],
+            cmd: Command {
+                p_ref: [0.0; 2],
+                v: [0.0; 2],
+                a: [0.0; 2],
+            },
+        }
+    }
+
+    /// The guidance's own time at run time `t`.
+    pub fn local_time(&self, t: f64) -> f64 {
+        t - self.t0
+    }
+
+    /// Forms the command for an SGC at `x` moving with `v` at time `t`.
+    pub fn command(&mut self, t: f64, x: P2, v: P2) -> Command {
+        self.sgc = x;
+        self.cmd = self.guidance.command(self.local_time(t), x, v);
+        self.cmd
+    }
+
+    /// Distance from the SGC to the goal, if there is one.
+    pub fn goal_distance(&self) -> Option<f64> {
+        self.goal
+            .map(|g| (g[0] - self.sgc[0]).hypot(g[1] - self.sgc[1]))
+    }
+
+    /// Relocation at `t`: a new goal, and for path guidance the path to it, flown from
+    /// its start by a virtual target that starts now.
+    pub fn relocate(
+        &mut self,
+        t: f64,
+        goal: P2,
+        waypoints: &[P2],
+        turn_radius: f64,
+        events: &mut Vec<Event>,
+    ) -> Result<()> {
+        match &mut self.guidance {
+            Guidance::Path { path, .. } => {
+                *path = RoundedPath::new(waypoints, turn_radius)?;
+                self.t0 = t;
+            }
+            Guidance::Goal { goal: g, .. } => *g = goal,
+            Guidance::Constant { .. } => {
+                return Err(Error::invalid(
+                    "goal",
+                    "this run has no goal to move (a constant command); give mission.goal",
+                ))
+            }
+        }
+        self.goal = Some(goal);
+        events.push(Event::new(
+            t,
+            EventKind::Relocate,
+            None,
+            vec![goal[0], goal[1]],
+        ));
+        Ok(())
+    }
+}

@@ -1,0 +1,148 @@
+//! Stage 2 of a step: what the active UAVs sense. Their states are gathered into flat
+//! arrays (indexed by position among the active UAVs), and the total gradient
+//! `∇(J_swarm + J_obs)` of eqs. (6) and (33) is evaluated, with each UAV's nearest
+//! neighbour distance for the trackers and, for the feed-forward law, the exact rate
+//! of the obstacle part (moving obstacles included).
+
+use super::config::Model;
+use super::kinematic::KinematicWork;
+use super::swarm::Swarm;
+use super::world::World;
+use crate::obstacles::P2;
+use crate::potential::{threads, Workspace};
+
+/// Per-step arrays over the active UAVs; owned by the simulator so a step never allocates.
+#[derive(Debug, Clone)]
+pub struct Scratch {
+    /// Positions.
+    pub xs: Vec<f64>,
+    /// Positions.
+    pub ys: Vec<f64>,
+    /// Inertial velocities (point-mass).
+    pub vx: Vec<f64>,
+    /// Inertial velocities (point-mass).
+    pub vy: Vec<f64>,
+    /// ∇J, swarm and obstacles.
+    pub gx: Vec<f64>,
+    /// ∇J, swarm and obstacles.
+    pub gy: Vec<f64>,
+    /// Feed-forward d/dt ∇J (or the kinematic ẋ).
+    pub fx: Vec<f64>,
+    /// Feed-forward d/dt ∇J (or the kinematic ẋ).
+    pub fy: Vec<f64>,
+    /// d/dt ∇J_obs.
+    pub ox: Vec<f64>,
+    /// d/dt ∇J_obs.
+    pub oy: Vec<f64>,
+    /// Squared distance to the nearest other active UAV.
+    pub d2: Vec<f64>,
+    /// Positions as points (for pop-up detection and ovals).
+    pub pts: Vec<P2>,
+    pub(crate) kin: KinematicWork,
+    pub(crate) ws: Workspace,
+    pub(crate) rate: Vec<f64>,
+    pub(crate) threads: usize,
+}
+
+impl Scratch {
+    /// Scratch for `n` UAVs.
+    pub fn new(n: usize) -> Self {
+        let z = vec![0.0; n];
+        Self {
+            xs: z.clone(),
+            ys: z.clone(),
+            vx: z.clone(),
+            vy: z.clone(),
+            gx: z.clone(),
+            gy: z.clone(),
+            fx: z.clone(),
+            fy: z.clone(),
+            ox: z.clone(),
+            oy: z.clone(),
+            d2: z,
+            pts: Vec::with_capacity(n),
+            kin: KinematicWork::new(n),
+            ws: Workspace::default(),
+            rate: Vec::new(),
+            threads: threads(),
+        }
+    }
+
+    /// The active UAVs' positions as points.
+    pub fn points(&mut self, swarm: &Swarm) -> &[P2] {
+        self.pts.clear();
+        self.pts.extend(
+            swarm
+                .ids
+                .iter()
+                .map(|&i| [swarm.agents[i].x, swarm.agents[i].y]),
+        );
+        &self.pts
+    }
+
+    /// Gathers the active UAVs' states.
+    pub fn gather(&mut self, swarm: &Swarm, model: Model) {
+        let m = swarm.ids.len();
+        for v in [
+            &mut self.xs,
+            &mut self.ys,
+            &mut self.vx,
+            &mut self.vy,
+            &mut self.gx,
+            &mut self.gy,
+            &mut self.fx,
+            &mut self.fy,
+            &mut self.ox,
+            &mut self.oy,
+            &mut self.d2,
+        ] {
+            v.resize(m, 0.0);
+        }
+        for (a, &i) in swarm.ids.iter().enumerate() {
+            let s = &swarm.agents[i];
+            self.xs[a] = s.x;
+            self.ys[a] = s.y;
+            if model == Model::PointMass {
+                let v = s.velocity();
+                self.vx[a] = v[0];
+                self.vy[a] = v[1];
+            }
+        }
+    }
+
+    /// The total gradient at the gathered state; with `with_rate`, also the exact
+    /// d/dt ∇J_obs into `(ox, oy)`.
+    pub fn sense(&mut self, swarm: &Swarm, world: &World, with_rate: bool) {
+        self.d2.iter_mut().for_each(|d| *d = f64::INFINITY);
+        swarm.pot.gradient_with(
+            &self.xs,
+            &self.ys,
+            &mut self.gx,
+            &mut self.gy,
+            Some(&mut self.d2),
+            &mut self.ws,
+            self.threads,
+        );
+        let field = world.field();
+        if field.is_empty() {
+            if with_rate {
+                self.ox.iter_mut().for_each(|v| *v = 0.0);
+                self.oy.iter_mut().for_each(|v| *v = 0.0);
+            }
+            return;
+        }
+        for a in 0..self.xs.len() {
+            let p = [self.xs[a], self.ys[a]];
+            let mut g = [self.gx[a], self.gy[a]];
+            if with_rate {
+                let mut gd = [0.0, 0.0];
+                let v = [self.vx[a], self.vy[a]];
+                field.accumulate_with_rate(p, v, &mut g, &mut gd, |_, _| {});
+                (self.ox[a], self.oy[a]) = (gd[0], gd[1]);
+            } else {
+                field.accumulate(p, &mut g, |_, _| {});
+            }
+            (self.gx[a], self.gy[a]) = (g[0], g[1]);
+        }
+    }
+}

@@ -1,0 +1,271 @@
+//! The world: the obstacles of eq. (33) as they are now. Known obstacles act from the
+//! start; pop-ups appear (and become the oval of eqs. 34 to 36 when detected); any
+//! obstacle may move, and may leave at `disappear_at` or through the API. A moving
+//! obstacle's position is exact and piecewise linear in time: `o(t) = o_c + v·(t − t_c)`
+//! since its last change of velocity at `t_c`.
+
+use super::config::ObstacleSpec;
+use super::events::{Event, EventKind};
+use super::popup::oval;
+use crate::error::Result;
+use crate::guidance::Guidance;
+use crate::obstacles::{Shape, P2};
+use crate::potential::ObstacleField;
+
+/// One obstacle's life.
+#[derive(Debug, Clone)]
+pub struct Obstacle {
+    /// As given (its shape at its position at t = 0, or when it was added).
+    pub spec: ObstacleSpec,
+    /// Counts as a pop-up threat in Table 1 (appears during the run).
+    pub popup: bool,
+    /// Has appeared (known obstacles: from the start).
+    pub appeared: bool,
+    /// Acts in the potential (a pop-up once detected).
+    pub detected: bool,
+    /// Left for good.
+    pub gone: bool,
+    /// Motion: offset `o_c` at time `t_c`, velocity `v`.
+    base: P2,
+    t_c: f64,
+    v: P2,
+}
+
+impl Obstacle {
+    fn new(spec: ObstacleSpec, popup: bool, t: f64) -> Self {
+        let v = spec.velocity;
+        Self {
+            appeared: !popup,
+            detected: !popup,
+            popup,
+            gone: false,
+            base: [0.0; 2],
+            t_c: t,
+            v,
+            spec,
+        }
+    }
+
+    /// Translation from the spec's position at time `t`, ft.
+    pub fn offset(&self, t: f64) -> P2 {
+        let dt = t - self.t_c;
+        [self.base[0] + self.v[0] * dt, self.base[1] + self.v[1] * dt]
+    }
+
+    /// Whether it ever moves.
+    pub fn moves(&self) -> bool {
+        self.v != [0.0; 2] || self.base != [0.0; 2]
+    }
+
+    /// Velocity now, ft/s.
+    pub fn velocity(&self) -> P2 {
+        self.v
+    }
+
+    /// Distance from `p` to the obstacle's own shape (not its oval) at time `t`.
+    pub fn distance(&self, p: P2, t: f64) -> f64 {
+        let o = self.offset(t);
+        self.spec.shape.distance([p[0] - o[0], p[1] - o[1]])
+    }
+
+    /// Whether it can be met now (appeared, not gone).
+    pub fn present(&self) -> bool {
+        self.appeared && !self.gone
+    }
+}
+
+/// Every obstacle, and the field of those acting now.
+#[derive(Debug, Clone)]
+pub struct World {
+    /// Every obstacle, in index order (added ones last).
+    pub obstacles: Vec<Obstacle>,
+    field: ObstacleField,
+}
+
+impl World {
+    /// The obstacles of a scenario at t = 0 (pop-ups not yet in the potential).
+    pub fn new(specs: &[ObstacleSpec]) -> Self {
+        let field = ObstacleField::new(
+            specs.iter().map(|o| o.shape.clone()).collect(),
+            specs.iter().map(|o| o.khatib).collect(),
+        );
+        let mut w = Self {
+            obstacles: specs
+                .iter()
+                .map(|s| Obstacle::new(s.clone(), s.appear_at.is_some(), 0.0))
+                .collect(),
+            field,
+        };
+        for k in 0..w.obstacles.len() {
+            w.field.set_active(k, w.obstacles[k].detected);
+            if w.obstacles[k].moves() {
+                w.field.set_motion(k, [0.0; 2], w.obstacles[k].v);
+            }
+        }
+        w
+    }
+
+    /// Number of obstacles, present or not.
+    pub fn len(&self) -> usize {
+        self.obstacles.len()
+    }
+
+    /// Whether there are none.
+    pub fn is_empty(&self) -> bool {
+        self.obstacles.is_empty()
+    }
+
+    /// The field as it acts now.
+    pub fn field(&self) -> &ObstacleField {
+        &self.field
+    }
+
+    /// Moves every moving obstacle to where it is at time `t`.
+    pub fn place(&mut self, t: f64) {
+        for (k, o) in self.obstacles.iter().enumerate() {
+            if o.moves() {
+                self.field.set_motion(k, o.offset(t), o.v);
+            }
+        }
+    }
+
+    /// An obstacle enters now; it counts as a pop-up. Returns its index.
+    pub fn add(&mut self, spec: ObstacleSpec, t: f64, events: &mut Vec<Event>) -> usize {
+        let k = self.field.push(spec.shape.clone(), spec.khatib);
+        let c = spec.shape.center();
+        let mut o = Obstacle::new(spec, true, t);
+        o.appeared = true;
+        o.detected = true;
+        self.obstacles.push(o);
+        if self.obstacles[k].moves() {
+            self.field.set_motion(k, [0.0; 2], self.obstacles[k].v);
+        }
+        events.push(Event::new(
+            t,
+            EventKind::Obstacle,
+            None,
+            vec![k as f64, 0.0, c[0], c[1]],
+        ));
+        k
+    }
+
+    /// Obstacle `k` leaves for good.
+    pub fn remove(&mut self, k: usize, t: f64, events: &mut Vec<Event>) {
+        let o = &mut self.obstacles[k];
+        if o.gone {
+            return;
+        }
+        o.gone = true;
+        self.field.set_active(k, false);
+        events.push(Event::new(
+            t,
+            EventKind::Obstacle,
+            None,
+            vec![k as f64, 1.0],
+        ));
+    }
+
+    /// Obstacle `k` moves with `v` from time `t` on.
+    pub fn set_velocity(&mut self, k: usize, v: P2, t: f64, events: &mut Vec<Event>) {
+        let o = &mut self.obstacles[k];
+        o.base = o.offset(t);
+        o.t_c = t;
+        o.v = v;
+        self.field.set_motion(k, o.base, v);
+        events.push(Event::new(
+            t,
+            EventKind::Obstacle,
+            None,
+            vec![k as f64, 2.0, v[0], v[1]],
+        ));
+    }
+
+    /// Appearances, detections (eqs. 34 to 36) and departures due at `t`, for the
+    /// active UAVs at `pts` whose SGC is `sgc`. Runs every step: no allocation until
+    /// something happens.
+    pub fn update(
+        &mut self,
+        t: f64,
+        eps: f64,
+        pts: &[P2],
+        sgc: P2,
+        guidance: &Guidance,
+        events: &mut Vec<Event>,
+    ) -> Result<()> {
+        for k in 0..self.obstacles.len() {
+            let o = &self.obstacles[k];
+            if o.gone {
+                continue;
+            }
+            if o.spec.disappear_at.is_some_and(|d| d <= t + eps) {
+                self.remove(k, t, events);
+                continue;
+            }
+            if o.detected {
+                continue;
+            }
+            if !o.appeared && o.spec.appear_at.unwrap_or(0.0) <= t + eps {
+                self.obstacles[k].appeared = true;
+            }
+            let o = &self.obstacles[k];
+            if !o.appeared {
+                continue;
+            }
+            if let Some(r) = o.spec.detect_range {
+                let near = pts
+                    .iter()
+                    .map(|&p| o.distance(p, t))
+                    .fold(f64::INFINITY, f64::min);
+                if near > r {
+                    continue;
+                }
+            }
+            self.detect(k, t, pts, sgc, guidance, events)?;
+        }
+        Ok(())
+    }
+
+    /// Pop-up `k` enters the potential: as its oval (built where it is now, then
+    /// carried with it) or as it is.
+    fn detect(
+        &mut self,
+        k: usize,
+        t: f64,
+        pts: &[P2],
+        sgc: P2,
+        guidance: &Guidance,
+        events: &mut Vec<Event>,
+    ) -> Result<()> {
+        let o = &mut self.obstacles[k];
+        o.detected = true;
+        let off = o.offset(t);
+        let spec = &o.spec;
+        let (shape, data) = if spec.reshape {
+            let c = spec.shape.center();
+            let c = [c[0] + off[0], c[1] + off[1]];
+            let tan = guidance.tangent_near(c, sgc);
+            // The oval in the obstacle's own frame: eq. (36) with the UAVs relative to it.
+            let rel: Vec<P2> = pts.iter().map(|p| [p[0] - off[0], p[1] - off[1]]).collect();
+            let e = oval(&spec.shape, tan, &rel, spec.khatib.rho0)?;
+            let data = vec![
+                k as f64,
+                e.center[0] + off[0],
+                e.center[1] + off[1],
+                e.semi_axes[0],
+                e.semi_axes[1],
+                e.angle,
+                1.0,
+            ];
+            (Shape::Ellipse(e), data)
+        } else {
+            let c = spec.shape.center();
+            let r = spec.shape.r_max();
+            let data = vec![k as f64, c[0] + off[0], c[1] + off[1], r, r, 0.0, 0.0];
+            (spec.shape.clone(), data)
+        };
+        self.field.replace(k, shape);
+        self.field.set_active(k, true);
+        events.push(Event::new(t, EventKind::Popup, None, data));
+        Ok(())
+    }
+}
