@@ -96,7 +96,7 @@ class Simulator:
             self._core.threads = threads
         self._wall = 0.0
         self._obstacles = list(self._meta["obstacles"])
-        self._paths = [(0.0, np.asarray(self._meta["path"], dtype=float).reshape(-1, 2))]
+        self._paths = [(0.0, np.asarray(self._meta["path"], dtype=float).reshape(-1, 2), None)]
         self._controller = {k: scenario[f"controller.{k}"] for k in _CONTROLLER_KEYS}
         # File events handled here, in order: (step, file order, event).
         self._pending = sorted(
@@ -387,7 +387,7 @@ class Simulator:
         wp, path = self._replan(start, np.asarray(g))
         ms = (time.perf_counter() - t0) * 1e3
         self._core.relocate(g, wp, self._scenario["planner.turn_radius"])
-        self._paths.append((self.time, path))
+        self._paths.append((self.time, path, ms))
         return ms
 
     def _replan(self, start: np.ndarray, goal: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -421,7 +421,7 @@ class Simulator:
             "guidance": self._meta["guidance"],
             "steps": self._core.steps_taken,
             "waypoints": np.asarray(self._meta["waypoints"]).tolist(),
-            "paths": [{"t": t, "points": p.tolist()} for t, p in self._paths],
+            "paths": [{"t": t, "points": p.tolist(), "plan_ms": ms} for t, p, ms in self._paths],
             "stats": stats,
             "obstacles": [
                 {k: v for k, v in o.items() if k not in ("shape", "danger")}
@@ -430,7 +430,7 @@ class Simulator:
         }
         return Result(
             **{k: r[k] for k in ARRAYS if k != "path"},
-            path=_joined(p for _, p in self._paths),
+            path=_joined(p for _, p, _ in self._paths),
             events=events,
             minima=MinDistances(mins["inter_uav"], mins["known_obstacle"], mins["popup"]),
             scenario=self._scenario.to_dict(),
