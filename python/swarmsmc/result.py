@@ -25,6 +25,18 @@ ARRAYS = (
 )
 
 
+#: Event kinds that the summary counts.
+_CHANGE_KINDS = (
+    "popup",
+    "failure",
+    "obstacle",
+    "relocate",
+    "formation",
+    "controller",
+    "command",
+)
+
+
 @dataclass(frozen=True)
 class Event:
     """Something that happened: kind is "popup", "collision", "goal" or "failure"."""
@@ -175,43 +187,100 @@ class Result:
         return None
 
     def tracking_error(self) -> np.ndarray:
-        """‖SGC − reference‖ at each recorded frame, ft."""
+        """‖SGC − reference‖ at each recorded frame, ft (NaN once no UAV is left)."""
         return np.hypot(*(self.sgc - self.reference).T)
 
     def tracking_rms(self) -> float:
         e = self.tracking_error()
+        e = e[np.isfinite(e)]
         return float(np.sqrt(np.mean(e**2))) if e.size else float("nan")
 
-    def summary(self) -> str:
-        """One paragraph: time to goal, collisions, tracking error."""
+    @property
+    def stats(self) -> dict[str, Any]:
+        """The measurements taken at every integration step (not only at the recorded
+        frames): fractions of UAV-steps at each hard limit (``at_u1_limit``,
+        ``at_u2_limit``, ``at_v_min``, ``at_v_max``), per-UAV ``effort`` (Σ‖u‖·dt) and
+        ``chattering`` (Σ‖Δu‖), ``danger_time`` (s with any UAV inside a danger area),
+        near misses, and the collision and near-miss distances used."""
+        return self.meta.get("stats", {})
+
+    @property
+    def paths(self) -> list[np.ndarray]:
+        """Every path flown, one per relocation (``path`` holds them joined by NaN rows)."""
+        p = np.asarray(self.path, dtype=float).reshape(-1, 2)
+        cut = np.flatnonzero(np.isnan(p[:, 0]))
+        parts = (q[~np.isnan(q[:, 0])] for q in np.split(p, cut))
+        return [q for q in parts if len(q)]
+
+    def _arrival(self) -> str:
         n = self.positions.shape[1]
         ttg = self.time_to_goal
+        act = self.active[-1] if self.t.size else np.ones(n, bool)
+        failed = int(n - act.sum())
+        if self.t.size and failed == n:
+            t_last = max((e.t for e in self.events if e.kind == "failure"), default=self.t[-1])
+            return f"All {n} UAVs failed (the last at t = {t_last:.1f} s); no UAV reached the goal"
+        who = f"{n} UAVs" if not failed else f"{n - failed} of {n} UAVs ({failed} failed)"
         if ttg is not None:
-            goal = f"reached the goal at t = {ttg:.1f} s"
-        elif not self.t.size:
-            goal = "did not run"
-        elif self.meta.get("has_goal"):
-            goal = f"did not reach the goal within {self.t[-1]:.1f} s"
-        else:
-            goal = f"flew for {self.t[-1]:.1f} s"
-        sgc_drift = float(np.hypot(*(self.sgc[-1] - self.sgc[0]))) if self.t.size else 0.0
-        ncol = len(self.collisions)
-        col = "no collision" if ncol == 0 else f"{ncol} collision event(s)"
-        pops = sum(e.kind == "popup" for e in self.events)
-        fails = sum(e.kind == "failure" for e in self.events)
+            return f"{who} reached the goal at t = {ttg:.1f} s"
+        if not self.t.size:
+            return f"{who}: the run did not start"
+        if self.meta.get("has_goal"):
+            return f"{who} did not reach the goal within {self.t[-1]:.1f} s"
+        return f"{who} flew for {self.t[-1]:.1f} s"
+
+    def _separation(self) -> str:
         d = self.minima
         inter = np.nanmin(d.inter_uav) if np.isfinite(d.inter_uav).any() else float("nan")
+        st = self.stats
+        text = f"Closest approach between UAVs: {inter:.1f} ft"
+        near = st.get("near_miss_distance")
+        if near:
+            ep = int(sum(st.get("near_miss_episodes", [])))
+            secs = float(np.sum(st.get("near_miss_time", [])))
+            text += f"; near misses (closer than {near:.1f} ft): " + (
+                f"{ep} episode(s), {secs:.1f} UAV-s in all" if ep else "none"
+            )
+        return text + "."
+
+    def _limits(self) -> str:
+        st = self.stats
+        if not st.get("uav_steps") or self.meta.get("guidance") != "path":
+            return ""
+        f = [st[k] * 100 for k in ("at_u1_limit", "at_u2_limit", "at_v_min", "at_v_max")]
+        text = (
+            f"Time at the limits: |u1| {f[0]:.1f}%, |u2| {f[1]:.1f}%, V_min {f[2]:.1f}%, "
+            f"V_max {f[3]:.1f}% of UAV-steps."
+        )
+        if any(o.get("danger") or o.get("danger_radius") for o in self.meta.get("obstacles", [])):
+            text += f" Time with a UAV inside a danger area: {st.get('danger_time', 0.0):.1f} s."
+        return text
+
+    def summary(self) -> str:
+        """One paragraph: arrival, collisions and near misses, tracking error, time at the
+        limits (all taken over every integration step where it says so)."""
+        ncol = len(self.collisions) + int(self.stats.get("unlisted_collisions", 0))
+        cd = self.stats.get("collision_distance", 1.0)
+        col = (
+            f"no collision (no UAV closer than {cd:g} ft to another or inside an obstacle)"
+            if ncol == 0
+            else f"{ncol} collision episode(s)"
+        )
+        err = self.tracking_error()
+        ok = np.isfinite(err)
         parts = [
-            f"{n} UAVs {goal}, with {col}.",
-            f"SGC tracking error: RMS {self.tracking_rms():.1f} ft, "
-            f"max {self.tracking_error().max():.1f} ft."
-            if self.t.size
+            f"{self._arrival()}, with {col}.",
+            f"SGC tracking error: RMS {float(np.sqrt(np.mean(err[ok] ** 2))):.1f} ft, "
+            f"max {err[ok].max():.1f} ft."
+            if ok.any()
             else "",
-            f"Closest approach between UAVs: {inter:.1f} ft.",
+            self._separation(),
+            self._limits(),
         ]
         if self.meta.get("guidance") == "goal":
             parts[1] = ""
         if not self.meta.get("has_goal") and self.t.size:
+            sgc_drift = float(np.hypot(*(self.sgc[-1] - self.sgc[0])))
             parts[1] = f"SGC drift from its start: {sgc_drift:.3g} ft."
             fin = self.positions[-1][self.active[-1]]
             if len(fin) > 1:
@@ -222,10 +291,10 @@ class Result:
                     f"Final nearest-neighbour spacing: mean {nn.mean():.1f} ft, "
                     f"min {nn.min():.1f}, max {nn.max():.1f}."
                 )
-        if pops:
-            parts.append(f"{pops} pop-up threat(s) detected.")
-        if fails:
-            parts.append(f"{fails} UAV failure(s).")
+        counts = {k: sum(e.kind == k for e in self.events) for k in _CHANGE_KINDS}
+        told = [f"{v} {k}" for k, v in counts.items() if v]
+        if told:
+            parts.append("Events: " + ", ".join(told) + ".")
         wall = self.meta.get("wall_time")
         if wall is not None:
             parts.append(f"Simulated {self.meta.get('steps', 0)} steps in {wall:.2f} s wall time.")
