@@ -65,15 +65,21 @@ def _obstacle_shapes(scenario) -> list[dict[str, Any]]:
 
 
 def draw_obstacles(
-    ax, scenario, result: Result | None = None, labels: bool = True, popups: bool = True
+    ax,
+    scenario,
+    result: Result | None = None,
+    labels: bool = True,
+    popups: bool = True,
+    moving: bool = True,
 ):
     """Danger and critical areas, no-fly polygons, pop-ups (circle and oval).
 
     The ovals come from the "popup" events of `result`; ``popups=False`` leaves the
-    pop-up threats out (:func:`animate` draws them when they appear). Returns `ax`.
+    pop-up threats out (:func:`animate` draws them when they appear), ``moving=False``
+    the moving obstacles (:func:`draw_changes` draws them where they were). Returns `ax`.
     """
     for o in _obstacle_shapes(scenario):
-        if o["popup"] and not popups:
+        if (o["popup"] and not popups) or (o.get("moving") and not moving):
             continue
         if o["danger"] is not None:
             xy = _shape_outline(o["danger"])
@@ -100,11 +106,52 @@ def draw_obstacles(
     return ax
 
 
+def draw_changes(ax, result: Result, ghosts: int = 6):
+    """What changed in flight: each moving or added obstacle drawn where it was at a
+    few frames (fainter the earlier), its centre's track dotted, and the SGC marked
+    where a relocation (R) or a formation change (F) began. Returns `ax`."""
+    for tr in result.obstacle_tracks():
+        off, vis = tr["offset"], tr["visible"]
+        added = tr["popup"] and not np.any(off) and tr["label"] not in _scenario_labels(result)
+        if not (np.any(off) or added) or not vis.any():
+            continue
+        base = _shape_outline(tr["shape"])
+        idx = np.flatnonzero(vis)
+        picks = idx[np.linspace(0, len(idx) - 1, min(ghosts, len(idx))).astype(int)]
+        for j, f in enumerate(picks):
+            xy = base + off[f]
+            a = 0.15 + 0.6 * (j + 1) / len(picks)
+            ax.fill(*xy.T, color="#9467bd", alpha=0.25 * a, lw=0)
+            ax.plot(*xy.T, color="#9467bd", lw=0.8, alpha=a)
+        c = base.mean(axis=0) + off[idx]
+        ax.plot(*c.T, color="#9467bd", lw=0.6, ls=":")
+        ax.annotate(tr["label"], c[-1], fontsize=7, color="#9467bd")
+    for e in result.events:
+        if e.kind in ("relocate", "formation"):
+            i = min(int(np.searchsorted(result.t, e.t)), len(result.t) - 1)
+            ax.scatter(*result.sgc[i], marker="*", s=90, color="#ff7f0e", zorder=4)
+            ax.annotate(
+                "R" if e.kind == "relocate" else "F",
+                result.sgc[i],
+                xytext=(5, -10),
+                textcoords="offset points",
+                color="#ff7f0e",
+            )
+    return ax
+
+
+def _scenario_labels(result: Result) -> set[str]:
+    n = len((result.scenario or {}).get("obstacle", []))
+    return {o["label"] for o in result.meta.get("obstacles", [])[:n]}
+
+
 def trajectories(result: Result, ax=None, scenario=None, every: int = 1, legend: bool = True):
-    """The UAVs' tracks, the path and the SGC, with start (S) and end (G) marked."""
+    """The UAVs' tracks, the path(s) and the SGC, with start (S) and end (G) marked;
+    moving and added obstacles, relocations and formation changes drawn too."""
     ax = _ax(ax)
     sc = scenario if scenario is not None else (result.scenario or None)
-    draw_obstacles(ax, sc, result)
+    draw_obstacles(ax, sc, result, moving=False)
+    draw_changes(ax, result)
     if result.path.size:
         ax.plot(*result.path.T, color="k", lw=0.8, ls="--", label="reference path")
     P = result.positions[::every]

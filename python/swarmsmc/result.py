@@ -100,6 +100,42 @@ def _event_detail(kind: str, data: list[float], labels: list[str]) -> dict[str, 
     return {}
 
 
+def _shape_of(core: Any, g: dict[str, Any]) -> Any:
+    if "radius" in g:
+        return core.Circle(g["center"], g["radius"])
+    if "semi_axes" in g:
+        return core.Ellipse(g["center"], g["semi_axes"], g["angle"])
+    return core.Polygon(g["vertices"])
+
+
+def _track(
+    t: np.ndarray, moves: list, v0: Any, born: float, t0: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """Offsets (T, 2) and visibility (T,) of one obstacle, moving with `v0` from `t0`
+    (0 for a scenario's obstacle, however late it appears), then as its velocity
+    changes: the same piecewise-linear motion as the core's."""
+    base, tc, v = np.zeros(2), t0, np.asarray(v0, float)
+    off = np.zeros((len(t), 2))
+    vis = t >= born
+    seg_start = -np.inf
+    for e in [*moves, None]:
+        te = np.inf if e is None else e.t
+        m = (t >= seg_start) & (t < te)
+        off[m] = base + np.outer(t[m] - tc, v)
+        if e is None:
+            break
+        if e.detail["action"] == "removed":
+            vis &= t < te
+            m2 = t >= te
+            off[m2] = base + (te - tc) * v
+            break
+        base, tc, seg_start = base + (te - tc) * v, te, te
+        if e.detail["action"] == "velocity":
+            v = np.asarray(e.detail["velocity"], float)
+    off[t < t0] = 0.0
+    return off, vis
+
+
 class MinDistances:
     """Table 1: per UAV, the smallest distance (ft) seen at any integration step to
     another UAV, to a known obstacle, and to a pop-up threat. NaN: no such obstacle."""
@@ -211,6 +247,40 @@ class Result:
         cut = np.flatnonzero(np.isnan(p[:, 0]))
         parts = (q[~np.isnan(q[:, 0])] for q in np.split(p, cut))
         return [q for q in parts if len(q)]
+
+    def obstacle_tracks(self) -> list[dict[str, Any]]:
+        """Every obstacle over the recorded frames: ``label``, ``kind``, ``shape`` (at its
+        own position), ``danger_radius``, ``popup``, ``offset`` (T, 2), its translation
+        at each frame, and ``visible`` (T,), whether it had appeared and not left."""
+        from . import _core
+        from .scenario import Scenario
+
+        given = Scenario.from_dict(self.scenario).obstacles() if self.scenario else []
+        moves = [e for e in self.events if e.kind == "obstacle"]
+        out = []
+        for k, o in enumerate(self.meta.get("obstacles", [])):
+            if k < len(given):
+                shape, born, t0 = given[k]["shape"], o.get("appear_at") or 0.0, 0.0
+                v0 = o.get("velocity") or [0.0, 0.0]
+            else:
+                shape, v0 = _shape_of(_core, o["geometry"]), o["velocity"]
+                born = t0 = o["added_at"]
+            mine = [e for e in moves if e.detail["obstacle"] == k]
+            off, vis = _track(self.t, mine, v0, born, t0)
+            if o.get("disappear_at") is not None:
+                vis &= self.t < o["disappear_at"]
+            out.append(
+                {
+                    "label": o["label"],
+                    "kind": o["kind"],
+                    "shape": shape,
+                    "danger_radius": o.get("danger_radius"),
+                    "popup": bool(o.get("popup")),
+                    "offset": off,
+                    "visible": vis,
+                }
+            )
+        return out
 
     def _arrival(self) -> str:
         n = self.positions.shape[1]

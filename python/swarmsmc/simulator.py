@@ -322,6 +322,7 @@ class Simulator:
                 "influence": spec["influence"],
                 "velocity": list(spec["velocity"]),
                 "danger": None,
+                "geometry": _geometry(shape),
             }
         )
         return k
@@ -446,6 +447,19 @@ def _joined(paths) -> np.ndarray:
             rows.append(np.full((1, 2), np.nan))
         rows.append(np.asarray(p, dtype=float).reshape(-1, 2))
     return np.vstack(rows) if rows else np.zeros((0, 2))
+
+
+def _geometry(shape: Any) -> dict[str, Any]:
+    """A shape as plain numbers (for the result's metadata)."""
+    if isinstance(shape, _core.Circle):
+        return {"center": list(shape.center), "radius": shape.radius}
+    if isinstance(shape, _core.Ellipse):
+        return {
+            "center": list(shape.center),
+            "semi_axes": list(shape.semi_axes),
+            "angle": shape.angle,
+        }
+    return {"vertices": np.asarray(shape.vertices).tolist()}
 
 
 def _translated(shape: Any, offset: Sequence[float]) -> Any:
