@@ -82,7 +82,9 @@ _EVENT_KINDS = {
     "formation": {
         "spacing": Num(default=None, gt=0, le=1e12, doc="new δ for every pair, ft"),
         "formation": Matrix(default=None, doc="or a new N×N δ_ij"),
-        "blend": Num(default=0.0, ge=0, le=1e12, doc="seconds over which the change blends"),
+        "blend": Num(
+            default=10.0, ge=0, le=1e12, doc="seconds over which the change blends (0: at once)"
+        ),
     },
     "relocate": {"goal": Point(doc="the new goal; the path is replanned from the SGC")},
     "controller": {
@@ -298,6 +300,8 @@ def _check_events(d: dict[str, Any], n: int) -> None:
                 p,
                 "a controller event needs at least one of " + ", ".join(_EVENT_KINDS["controller"]),
             )
+        if kind == "relocate":
+            _check_goal_clear(d, e["goal"], f"{p}.goal")
         if (
             kind == "relocate"
             and sw["model"] == "kinematic"
@@ -317,6 +321,15 @@ def _check_events(d: dict[str, Any], n: int) -> None:
                     f"δ = {delta} is too large for swarm.c3 = {sw['c3']}: "
                     "c2 = c1·exp(δ²/c3) overflows",
                 )
+
+
+def _check_goal_clear(d: dict[str, Any], goal: list, path: str) -> None:
+    """A relocation's goal may not lie inside a fixed, known obstacle."""
+    for i, o in enumerate(d["obstacle"]):
+        fixed = o["appear_at"] is None and not (o["velocity"] and any(o["velocity"]))
+        if fixed and bool(_shape(o).contains(np.asarray([goal], dtype=float))[0]):
+            name = o["name"] or f"obstacle[{i}]"
+            raise Invalid(path, f"{goal} is inside {name}")
 
 
 def _deltas(e: Mapping) -> list[tuple[str, float]]:

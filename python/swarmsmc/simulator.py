@@ -98,9 +98,11 @@ class Simulator:
         self._obstacles = list(self._meta["obstacles"])
         self._paths = [(0.0, np.asarray(self._meta["path"], dtype=float).reshape(-1, 2), None)]
         self._controller = {k: scenario[f"controller.{k}"] for k in _CONTROLLER_KEYS}
-        # File events handled here, in order: (step, file order, event).
+        # File events handled here, in order: (step, index in the file, event).
         self._pending = sorted(
-            (_step_of(e["at"], self._dt), i, e) for i, e in enumerate(self._meta["events"])
+            (_step_of(e["at"], self._dt), i, e)
+            for i, e in enumerate(scenario["event"])
+            if e["kind"] in ("relocate", "controller")
         )
 
     # -- state ----------------------------------------------------------------------
@@ -260,11 +262,14 @@ class Simulator:
     def _apply_due(self) -> None:
         k = self._core.steps_taken
         while self._pending and self._pending[0][0] <= k:
-            _, _, e = self._pending.pop(0)
-            if e["kind"] == "relocate":
-                self.set_goal(e["goal"])
-            else:
-                self.set_controller(**{c: e[c] for c in _CONTROLLER_KEYS if e[c] is not None})
+            _, i, e = self._pending.pop(0)
+            try:
+                if e["kind"] == "relocate":
+                    self.set_goal(e["goal"])
+                else:
+                    self.set_controller(**{c: e[c] for c in _CONTROLLER_KEYS if e[c] is not None})
+            except _core.ScenarioError as err:
+                raise type(err)(f"{self._scenario.source}: event[{i}].{err}") from None
 
     # -- changes in flight ----------------------------------------------------------
     def fail(self, agent: int) -> None:
@@ -309,6 +314,10 @@ class Simulator:
             "influence": od["influence"] if influence is None else influence,
             "velocity": _pair(velocity, "velocity"),
         }
+        for key in ("eta", "influence"):
+            v = spec[key]
+            if not (isinstance(v, int | float) and not isinstance(v, bool) and 0 < v <= 1e12):
+                raise _core.ScenarioError(f"{key}: must be a number in (0, 1e12], got {v!r}")
         k = self._core.add_obstacle(spec)
         self._obstacles.append(
             {
@@ -337,7 +346,7 @@ class Simulator:
         self._core.set_obstacle_velocity(self._index(obstacle), _pair(velocity, "velocity"))
 
     def set_formation(
-        self, spacing: float | None = None, D: Any = None, blend: float = 0.0
+        self, spacing: float | None = None, D: Any = None, blend: float = 10.0
     ) -> None:
         """A new formation: one `spacing` δ for every pair, or an N×N matrix `D` of
         δ_ij, blended over `blend` seconds (the potential moves as δ² interpolates with
@@ -381,11 +390,18 @@ class Simulator:
         have appeared and not left; moving ones are left to the potential). Returns the
         planning time in ms."""
         g = _pair(goal, "goal")
+        if max(abs(g[0]), abs(g[1])) > 1e12:
+            raise _core.ScenarioError(f"goal: coordinates are limited to ±1e12 ft, got {g}")
         start = self.sgc
         if not np.isfinite(start).all():
             raise _core.SimulationError(f"t = {self.time:.4f} s: no UAV left to relocate")
         t0 = time.perf_counter()
-        wp, path = self._replan(start, np.asarray(g))
+        try:
+            wp, path = self._replan(start, np.asarray(g))
+        except _core.ScenarioError as err:
+            # Planning errors name the planner's own keys; say which argument they are about.
+            msg = str(err).split(": ", 1)[-1] if str(err).startswith("mission.") else str(err)
+            raise type(err)(f"goal: cannot relocate to {g}: {msg}") from None
         ms = (time.perf_counter() - t0) * 1e3
         self._core.relocate(g, wp, self._scenario["planner.turn_radius"])
         self._paths.append((self.time, path, ms))
@@ -404,7 +420,10 @@ class Simulator:
 
     # -- results --------------------------------------------------------------------
     def result(self) -> Result:
-        """The run so far, as a :class:`Result`, ending with a frame at the current state."""
+        """The run so far, as a :class:`Result`, ending with a frame at the current state
+        (the frame the next step records, with the changes due at this step applied)."""
+        if not self._core.done:
+            self._apply_due()
         snap = self._core.snapshot()
         r = snap.recorded()
         labels = [o["label"] for o in self._obstacles]
@@ -443,6 +462,8 @@ def _joined(paths) -> np.ndarray:
     """Every path flown, in order, separated by a row of NaN (matplotlib breaks lines there)."""
     rows: list[np.ndarray] = []
     for p in paths:
+        if not len(p):
+            continue
         if rows:
             rows.append(np.full((1, 2), np.nan))
         rows.append(np.asarray(p, dtype=float).reshape(-1, 2))

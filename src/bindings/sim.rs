@@ -261,7 +261,7 @@ impl PySimulator {
             .enumerate()
             .map(|(k, o)| {
                 let d = PyDict::new(py);
-                let off = o.offset(t);
+                let off = o.displacement(t);
                 let v = o.velocity();
                 d.set_item("offset", (off[0], off[1]))?;
                 d.set_item("velocity", (v[0], v[1]))?;

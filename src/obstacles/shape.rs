@@ -77,6 +77,19 @@ impl Shape {
         }
     }
 
+    /// The same shape moved by `d` (ft).
+    pub fn translated(&self, d: P2) -> crate::Result<Shape> {
+        let m = |p: P2| [p[0] + d[0], p[1] + d[1]];
+        Ok(match self {
+            Shape::Circle(s) => Shape::Circle(Circle::new(m(s.center), s.radius)?),
+            Shape::Polygon(s) => {
+                let v: Vec<P2> = s.vertices().iter().map(|&p| m(p)).collect();
+                Shape::Polygon(Polygon::new(&v)?)
+            }
+            Shape::Ellipse(s) => Shape::Ellipse(Ellipse::new(m(s.center), s.semi_axes, s.angle)?),
+        })
+    }
+
     /// r_max of eq. (36): the largest distance from [`Shape::center`] to a point of the shape.
     pub fn r_max(&self) -> f64 {
         match self {

@@ -242,7 +242,7 @@ impl Simulator {
 
     /// Takes a UAV out of the swarm now (as a `[[failure]]` would).
     pub fn fail(&mut self, agent: usize) -> Result<()> {
-        self.apply(Change::Failure { agent }, "agent").map(|_| ())
+        self.apply(Change::Failure { agent }, "fail").map(|_| ())
     }
 
     /// Applies a change now, between steps, exactly as a change scheduled in the file
@@ -372,11 +372,13 @@ impl Simulator {
     }
 
     /// The run as it stands, with a last frame at the current state if that was not
-    /// recorded yet (its controls as the next step would apply them). `self` is left as it is.
+    /// recorded yet: the frame the next step would record (its timeline applied, its
+    /// controls as they would be applied). `self` is left as it is.
     pub fn snapshot(&self) -> Result<Simulator> {
         let mut s = self.clone();
-        if s.clock.recorded != Some(s.clock.k) && !s.swarm.ids.is_empty() {
+        if s.clock.recorded != Some(s.clock.k) && !s.clock.done {
             let t = s.time();
+            s.schedule(t)?;
             s.sense(t);
             s.law_control(t)?;
             s.record(t);

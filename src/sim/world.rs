@@ -25,6 +25,9 @@ pub struct Obstacle {
     pub detected: bool,
     /// Left for good.
     pub gone: bool,
+    /// How far the shape in `spec` has been moved from where it was given (a moving
+    /// pop-up is re-based where it appears).
+    moved: P2,
     /// Motion: offset `o_c` at time `t_c`, velocity `v`.
     base: P2,
     t_c: f64,
@@ -39,6 +42,7 @@ impl Obstacle {
             detected: !popup,
             popup,
             gone: false,
+            moved: [0.0; 2],
             base: [0.0; 2],
             t_c: t,
             v,
@@ -50,6 +54,12 @@ impl Obstacle {
     pub fn offset(&self, t: f64) -> P2 {
         let dt = t - self.t_c;
         [self.base[0] + self.v[0] * dt, self.base[1] + self.v[1] * dt]
+    }
+
+    /// Translation from where it was given (its scenario or `add_obstacle` shape), ft.
+    pub fn displacement(&self, t: f64) -> P2 {
+        let o = self.offset(t);
+        [self.moved[0] + o[0], self.moved[1] + o[1]]
     }
 
     /// Whether it ever moves.
@@ -205,7 +215,7 @@ impl World {
                 continue;
             }
             if !o.appeared && o.spec.appear_at.unwrap_or(0.0) <= t + eps {
-                self.obstacles[k].appeared = true;
+                self.appear(k, t)?;
             }
             let o = &self.obstacles[k];
             if !o.appeared {
@@ -221,6 +231,26 @@ impl World {
                 }
             }
             self.detect(k, t, pts, sgc, guidance, events)?;
+        }
+        Ok(())
+    }
+
+    /// Pop-up `k` appears at `t`. A moving one is placed where it is now and its motion
+    /// restarts from there, exactly as an obstacle added now with its velocity would be.
+    fn appear(&mut self, k: usize, t: f64) -> Result<()> {
+        let o = &mut self.obstacles[k];
+        o.appeared = true;
+        if o.moves() {
+            let off = o.offset(t);
+            o.spec.shape = o.spec.shape.translated(off)?;
+            if let Some(d) = &o.spec.danger {
+                o.spec.danger = Some(d.translated(off)?);
+            }
+            o.moved = [o.moved[0] + off[0], o.moved[1] + off[1]];
+            o.base = [0.0; 2];
+            o.t_c = t;
+            self.field.replace(k, o.spec.shape.clone());
+            self.field.set_motion(k, [0.0; 2], o.v);
         }
         Ok(())
     }
