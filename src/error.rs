@@ -23,6 +23,13 @@ pub enum Error {
         /// The quantity that went bad.
         what: String,
     },
+    /// An allocation whose size the input decides could not be made.
+    OutOfMemory {
+        /// What was being allocated (an argument or a buffer).
+        what: String,
+        /// How many bytes were asked for.
+        bytes: u128,
+    },
 }
 
 impl Error {
@@ -41,6 +48,9 @@ impl fmt::Display for Error {
             Error::Invalid { key, msg } => write!(f, "{key}: {msg}"),
             Error::Simulation { t, agent, what } => {
                 write!(f, "t = {t:.4} s: agent {agent}: {what}")
+            }
+            Error::OutOfMemory { what, bytes } => {
+                write!(f, "{what}: cannot allocate {:.3e} bytes", *bytes as f64)
             }
         }
     }
@@ -66,5 +76,36 @@ pub fn positive(key: &str, v: f64) -> Result<f64> {
         Ok(v)
     } else {
         Err(Error::invalid(key, format!("must be > 0, got {v}")))
+    }
+}
+
+/// An empty vector with room for `n` elements, or [`Error::OutOfMemory`] naming `what`.
+pub fn try_with_capacity<T>(what: &str, n: usize) -> Result<Vec<T>> {
+    let mut v = Vec::new();
+    v.try_reserve_exact(n).map_err(|_| oom::<T>(what, n))?;
+    Ok(v)
+}
+
+/// `vec![fill; n]`, or [`Error::OutOfMemory`] naming `what`.
+pub fn try_filled<T: Clone>(what: &str, n: usize, fill: T) -> Result<Vec<T>> {
+    let mut v = try_with_capacity(what, n)?;
+    v.resize(n, fill);
+    Ok(v)
+}
+
+/// Grows `v` to length `n` (filled with `fill`) without aborting on exhaustion.
+pub fn try_resize<T: Clone>(what: &str, v: &mut Vec<T>, n: usize, fill: T) -> Result<()> {
+    if n > v.len() {
+        v.try_reserve_exact(n - v.len())
+            .map_err(|_| oom::<T>(what, n))?;
+    }
+    v.resize(n, fill);
+    Ok(())
+}
+
+fn oom<T>(what: &str, n: usize) -> Error {
+    Error::OutOfMemory {
+        what: what.into(),
+        bytes: n as u128 * std::mem::size_of::<T>() as u128,
     }
 }

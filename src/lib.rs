@@ -13,6 +13,7 @@ pub mod control;
 pub mod dynamics;
 pub mod error;
 pub mod guidance;
+pub mod interrupt;
 pub mod obstacles;
 pub mod potential;
 pub mod sim;

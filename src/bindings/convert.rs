@@ -1,7 +1,8 @@
 //! numpy ↔ Rust. Any array-like is accepted; float64 arrays of any layout take the
 //! fast path without a Python-level conversion.
 
-use super::errors::invalid;
+use super::errors::{invalid, IntoPy};
+use crate::error::try_with_capacity;
 use numpy::ndarray::{ArrayD, IxDyn};
 use numpy::{IntoPyArray, PyArrayDyn, PyReadonlyArrayDyn, PyUntypedArrayMethods};
 use pyo3::prelude::*;
@@ -102,7 +103,7 @@ pub(crate) fn points(obj: &Bound<'_, PyAny>, key: &str) -> PyResult<Vec<[f64; 2]
         ));
     }
     let v = a.as_array();
-    let mut out = Vec::with_capacity(shape[0]);
+    let mut out = try_with_capacity(key, shape[0]).py_err()?;
     for row in v.outer_iter() {
         let p = [row[0], row[1]];
         if !(p[0].is_finite() && p[1].is_finite()) {
@@ -142,8 +143,8 @@ pub(crate) fn points_soa(obj: &Bound<'_, PyAny>, key: &str) -> PyResult<(Vec<f64
     }
     let v = a.as_array();
     let n = shape[0];
-    let mut xs = Vec::with_capacity(n);
-    let mut ys = Vec::with_capacity(n);
+    let mut xs = try_with_capacity(key, n).py_err()?;
+    let mut ys = try_with_capacity(key, n).py_err()?;
     for row in v.outer_iter() {
         xs.push(row[0]);
         ys.push(row[1]);
@@ -165,7 +166,8 @@ pub(crate) fn square(obj: &Bound<'_, PyAny>, key: &str) -> PyResult<(usize, Vec<
             ),
         ));
     }
-    let v: Vec<f64> = a.as_array().iter().copied().collect();
+    let mut v: Vec<f64> = try_with_capacity(key, a.len()).py_err()?;
+    v.extend(a.as_array().iter().copied());
     if let Some(k) = v.iter().position(|x| !x.is_finite()) {
         let n = shape[0];
         return Err(invalid(
@@ -189,7 +191,8 @@ pub(crate) fn vector(obj: &Bound<'_, PyAny>, key: &str, n: Option<usize>) -> PyR
             format!("must have shape {want}, got shape {}", shape_str(&shape)),
         ));
     }
-    let v: Vec<f64> = a.as_array().iter().copied().collect();
+    let mut v: Vec<f64> = try_with_capacity(key, a.len()).py_err()?;
+    v.extend(a.as_array().iter().copied());
     check_finite(key, &v)?;
     Ok(v)
 }
@@ -216,9 +219,7 @@ pub(crate) fn points_to_numpy<'py>(
     py: Python<'py>,
     p: &[[f64; 2]],
 ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
-    to_numpy(
-        py,
-        p.iter().flat_map(|q| [q[0], q[1]]).collect(),
-        &[p.len(), 2],
-    )
+    let mut v = try_with_capacity("output", 2 * p.len()).py_err()?;
+    v.extend(p.iter().flat_map(|q| [q[0], q[1]]));
+    to_numpy(py, v, &[p.len(), 2])
 }

@@ -30,6 +30,7 @@ pub(crate) fn to_py(e: Error) -> PyErr {
     match e {
         Error::Invalid { .. } => ScenarioError::new_err(e.to_string()),
         Error::Simulation { .. } => SimulationError::new_err(e.to_string()),
+        Error::OutOfMemory { .. } => pyo3::exceptions::PyMemoryError::new_err(e.to_string()),
     }
 }
 

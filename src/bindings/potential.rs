@@ -2,6 +2,8 @@
 
 use super::convert::{points, points_soa, square, to_numpy, vector, Real};
 use super::errors::{invalid, IntoPy};
+use super::interrupt;
+use crate::error::try_with_capacity;
 use super::shapes::extract_shapes;
 use crate::potential::{Khatib, ObstacleField, Repulsion, SwarmPotential};
 use numpy::PyArrayDyn;
@@ -91,18 +93,17 @@ impl PySwarmPotential {
         let (xs, ys) = points_soa(X, "X")?;
         self.inner.check_count(xs.len()).py_err()?;
         let n = xs.len();
-        let work = || {
-            let (gx, gy) = self.inner.gradient(&xs, &ys);
-            let mut out = Vec::with_capacity(2 * n);
-            for i in 0..n {
-                out.push(gx[i]);
-                out.push(gy[i]);
-            }
-            out
+        let work = || -> crate::Result<Vec<f64>> {
+            let (gx, gy) = self.inner.try_gradient(&xs, &ys)?;
+            Ok(interleave(&gx, &gy)?)
         };
         // Releasing the GIL costs more than the whole gradient for small swarms.
-        let out = if n >= 64 { py.detach(work) } else { work() };
-        to_numpy(py, out, &[n, 2])
+        let out = if n >= 64 {
+            interrupt::detached(py, work)?
+        } else {
+            interrupt::attached(work)?
+        };
+        to_numpy(py, out.py_err()?, &[n, 2])
     }
 
     /// J(x) of eq. (1).
@@ -110,11 +111,11 @@ impl PySwarmPotential {
     fn energy(&self, py: Python<'_>, X: &Bound<'_, PyAny>) -> PyResult<f64> {
         let (xs, ys) = points_soa(X, "X")?;
         self.inner.check_count(xs.len()).py_err()?;
-        Ok(if xs.len() >= 64 {
-            py.detach(|| self.inner.energy(&xs, &ys))
+        if xs.len() >= 64 {
+            interrupt::detached(py, || self.inner.energy(&xs, &ys))
         } else {
-            self.inner.energy(&xs, &ys)
-        })
+            interrupt::attached(|| self.inner.energy(&xs, &ys))
+        }
     }
 
     /// The exact d/dt ∇J for positions X moving with velocities V (NOTES.md).
@@ -139,16 +140,11 @@ impl PySwarmPotential {
         }
         self.inner.check_count(xs.len()).py_err()?;
         let n = xs.len();
-        let (mut ox, mut oy) = (vec![0.0; n], vec![0.0; n]);
-        py.detach(|| {
-            self.inner
-                .gradient_rate_into(&xs, &ys, &vx, &vy, &mut ox, &mut oy)
-        });
-        to_numpy(
-            py,
-            ox.iter().zip(&oy).flat_map(|(a, b)| [*a, *b]).collect(),
-            &[n, 2],
-        )
+        let out = interrupt::detached(py, || -> crate::Result<Vec<f64>> {
+            let (ox, oy) = self.inner.try_gradient_rate(&xs, &ys, &vx, &vy)?;
+            interleave(&ox, &oy)
+        })?;
+        to_numpy(py, out.py_err()?, &[n, 2])
     }
 
     fn __repr__(&self) -> String {
@@ -163,6 +159,13 @@ impl PySwarmPotential {
             ),
         }
     }
+}
+
+/// Rows (x_i, y_i) of an (N, 2) array, without aborting when memory is short.
+fn interleave(xs: &[f64], ys: &[f64]) -> crate::Result<Vec<f64>> {
+    let mut out = try_with_capacity("output", 2 * xs.len())?;
+    out.extend(xs.iter().zip(ys).flat_map(|(a, b)| [*a, *b]));
+    Ok(out)
 }
 
 /// Builds an obstacle field from shapes with one η and ρ0 (or one per shape).
@@ -222,16 +225,20 @@ fn obstacle_potential<'py>(
 ) -> PyResult<ArrayPair<'py>> {
     let pts = points(P, "P")?;
     let field = field_with_defaults(py, obstacles, eta, influence)?;
-    let (e, g) = py.detach(|| {
-        let mut e = Vec::with_capacity(pts.len());
-        let mut g = Vec::with_capacity(2 * pts.len());
+    let (e, g) = interrupt::detached(py, || -> crate::Result<(Vec<f64>, Vec<f64>)> {
+        let mut e = try_with_capacity("energy", pts.len())?;
+        let mut g = try_with_capacity("gradient", 2 * pts.len())?;
         for p in &pts {
+            if crate::interrupt::poll() {
+                break;
+            }
             let mut gg = [0.0, 0.0];
             e.push(field.accumulate(*p, &mut gg, |_, _| {}));
             g.extend_from_slice(&gg);
         }
-        (e, g)
-    });
+        Ok((e, g))
+    })?
+    .py_err()?;
     Ok((
         to_numpy(py, e, &[pts.len()])?,
         to_numpy(py, g, &[pts.len(), 2])?,

@@ -3,19 +3,43 @@
 
 use super::convert::{pair, points, points_to_numpy, to_numpy, Real};
 use super::errors::{invalid, IntoPy};
+use super::interrupt;
+use crate::error::try_with_capacity;
+use numpy::IntoPyArray;
 use crate::obstacles::{Circle, Ellipse, Polygon, Shape};
 use numpy::PyArrayDyn;
 use pyo3::prelude::*;
 use pyo3::types::PyBool;
+
+/// `f` at every row of `p`, with the GIL released, interruptible, and without aborting
+/// when memory is short.
+fn batch<T: Send>(
+    py: Python<'_>,
+    p: &Bound<'_, PyAny>,
+    f: impl Fn([f64; 2]) -> T + Sync,
+) -> PyResult<Vec<T>> {
+    let pts = points(p, "P")?;
+    interrupt::detached(py, || -> crate::Result<Vec<T>> {
+        let mut out = try_with_capacity("output", pts.len())?;
+        for (k, q) in pts.iter().enumerate() {
+            if k % 1024 == 0 && crate::interrupt::poll() {
+                break;
+            }
+            out.push(f(*q));
+        }
+        Ok(out)
+    })?
+    .py_err()
+}
 
 fn batch_distance<'py>(
     py: Python<'py>,
     s: &Shape,
     p: &Bound<'py, PyAny>,
 ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
-    let pts = points(p, "P")?;
-    let d: Vec<f64> = py.detach(|| pts.iter().map(|q| s.distance(*q)).collect());
-    to_numpy(py, d, &[pts.len()])
+    let d = batch(py, p, |q| s.distance(q))?;
+    let n = d.len();
+    to_numpy(py, d, &[n])
 }
 
 fn batch_closest<'py>(
@@ -23,8 +47,7 @@ fn batch_closest<'py>(
     s: &Shape,
     p: &Bound<'py, PyAny>,
 ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
-    let pts = points(p, "P")?;
-    let c: Vec<[f64; 2]> = py.detach(|| pts.iter().map(|q| s.project(*q).closest).collect());
+    let c = batch(py, p, |q| s.project(q).closest)?;
     points_to_numpy(py, &c)
 }
 
@@ -33,10 +56,9 @@ fn batch_contains<'py>(
     s: &Shape,
     p: &Bound<'py, PyAny>,
 ) -> PyResult<Bound<'py, PyAny>> {
-    let pts = points(p, "P")?;
-    let c: Vec<bool> = py.detach(|| pts.iter().map(|q| s.contains(*q)).collect());
-    let np = py.import("numpy")?;
-    np.call_method1("array", (c, "bool"))
+    // Straight into a numpy bool array: no Python list of M objects in between.
+    let c = batch(py, p, |q| s.contains(q))?;
+    Ok(c.into_pyarray(py).into_any())
 }
 
 fn batch_normals<'py>(
@@ -44,8 +66,7 @@ fn batch_normals<'py>(
     s: &Shape,
     p: &Bound<'py, PyAny>,
 ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
-    let pts = points(p, "P")?;
-    let c: Vec<[f64; 2]> = py.detach(|| pts.iter().map(|q| s.project(*q).normal).collect());
+    let c = batch(py, p, |q| s.project(q).normal)?;
     points_to_numpy(py, &c)
 }
 
@@ -143,10 +164,11 @@ impl PyPolygon {
 
 shape_class!(PyPolygon, {
     #[new]
-    fn new(vertices: &Bound<'_, PyAny>) -> PyResult<Self> {
+    fn new(py: Python<'_>, vertices: &Bound<'_, PyAny>) -> PyResult<Self> {
         let v = points(vertices, "vertices")?;
+        let poly = interrupt::detached(py, || Polygon::new(&v))?.py_err()?;
         Ok(Self {
-            inner: Shape::Polygon(Polygon::new(&v).py_err()?),
+            inner: Shape::Polygon(poly),
         })
     }
     /// The vertices, counter-clockwise (K, 2).

@@ -123,6 +123,9 @@ impl Polygon {
         }
         let n = v.len();
         for i in 0..n {
+            if crate::interrupt::poll() {
+                return Err(Error::invalid("vertices", "interrupted"));
+            }
             for j in (i + 1)..n {
                 let adjacent = j == i + 1 || (i == 0 && j == n - 1);
                 let (a, b) = (v[i], v[(i + 1) % n]);

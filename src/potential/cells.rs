@@ -25,6 +25,29 @@ pub(crate) struct Cells {
     gx: Vec<f64>,
     gy: Vec<f64>,
     cell_of: Vec<u32>,
+    fill: Vec<u32>,
+}
+
+impl Cells {
+    /// Room for `n` agents (and the most cells the list ever uses for them), without
+    /// aborting when memory is short.
+    pub(crate) fn try_reserve(&mut self, n: usize) -> crate::Result<()> {
+        let nc = 4 * n + 1024 + 1;
+        let short = |_| crate::Error::OutOfMemory {
+            what: "cell list".into(),
+            bytes: (n as u128) * 40 + nc as u128 * 8,
+        };
+        for v in [&mut self.order, &mut self.cell_of] {
+            v.try_reserve(n.saturating_sub(v.len())).map_err(short)?;
+        }
+        for v in [&mut self.start, &mut self.fill] {
+            v.try_reserve(nc.saturating_sub(v.len())).map_err(short)?;
+        }
+        for v in [&mut self.sx, &mut self.sy, &mut self.gx, &mut self.gy] {
+            v.try_reserve(n.saturating_sub(v.len())).map_err(short)?;
+        }
+        Ok(())
+    }
 }
 
 /// The cutoff distance `r_c` for the largest `c2`.
@@ -86,11 +109,12 @@ pub(crate) fn repulsion_cells(
     }
     cs.order.clear();
     cs.order.resize(n, 0);
-    let mut fill = cs.start.clone();
+    cs.fill.clear();
+    cs.fill.extend_from_slice(&cs.start);
     for i in 0..n {
         let c = cs.cell_of[i] as usize;
-        cs.order[fill[c] as usize] = i as u32;
-        fill[c] += 1;
+        cs.order[cs.fill[c] as usize] = i as u32;
+        cs.fill[c] += 1;
     }
     cs.sx.clear();
     cs.sy.clear();
@@ -129,6 +153,10 @@ pub(crate) fn repulsion_cells(
         }
     };
     for cy in 0..ny {
+        // The result of an interrupted pass is discarded by the caller.
+        if crate::interrupt::poll() {
+            return true;
+        }
         for cx in 0..nx {
             let c = cy * nx + cx;
             let a = cs.start[c] as usize..cs.start[c + 1] as usize;

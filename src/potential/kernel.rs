@@ -248,7 +248,11 @@ fn rate_generic<F: Fn(usize, usize) -> f64>(
 ) {
     let n = p.xs.len();
     let (xs, ys, inv) = (p.xs, p.ys, p.inv_c3);
+    let every = crate::interrupt::rows_per_poll(n);
     for i in 0..n {
+        if i % every == 0 && crate::interrupt::poll() {
+            return;
+        }
         let s = i + 1;
         let m = n - s;
         let (xi, yi, vxi, vyi) = (xs[i], ys[i], vx[i], vy[i]);
@@ -405,7 +409,19 @@ pub(crate) fn run_blocks(
         let (gy, rest) = rest.split_at_mut(n);
         let (d2, rest) = rest.split_at_mut(n);
         let (tx, ty) = rest.split_at_mut(n);
-        rows(level, track, p, r.clone(), &mut Out { gx, gy, d2, tx, ty });
+        let mut o = Out { gx, gy, d2, tx, ty };
+        // Consecutive sub-ranges run the same operations in the same order as the whole
+        // range, so polling between them does not change the result.
+        let step = crate::interrupt::rows_per_poll(n);
+        let mut i = r.start;
+        while i < r.end {
+            if crate::interrupt::poll() {
+                return;
+            }
+            let e = (i + step).min(r.end);
+            rows(level, track, p, i..e, &mut o);
+            i = e;
+        }
     }
 }
 
@@ -478,6 +494,57 @@ pub struct Workspace {
     parts: Vec<f64>,
     pool: Option<Pool>,
     cells: Cells,
+    /// The other threads' block buffers when there is no pool (a formation).
+    others: Vec<Vec<f64>>,
+}
+
+impl Workspace {
+    /// Grows every buffer the kernel needs for `n` agents on `threads` threads, without
+    /// aborting when memory is short: afterwards a gradient of `n` agents allocates
+    /// nothing (worker threads that cannot be started fall back to the caller).
+    /// `uniform` says whether the potential has one `c2` (the pool runs it) or a matrix.
+    pub fn try_reserve(&mut self, n: usize, threads: usize, uniform: bool) -> crate::Result<()> {
+        use crate::error::try_resize;
+        if n <= SMALL_AGENTS {
+            return Ok(());
+        }
+        try_resize("workspace", &mut self.rows, 2 * n, 0.0)?;
+        self.cells.try_reserve(n)?;
+        if n < PAR_MIN_AGENTS {
+            return Ok(());
+        }
+        let k = blocks(n, BLOCKS).len();
+        let t = threads.clamp(1, k);
+        let per = 5usize.saturating_mul(n);
+        let share = |w: usize| (k - w).div_ceil(t).saturating_mul(per);
+        try_resize("workspace", &mut self.parts, share(0), 0.0)?;
+        if t > 1 {
+            if uniform && self.pool.as_ref().is_none_or(|pl| pl.width() != t) {
+                self.pool = Pool::new(t - 1);
+            }
+            if !uniform || self.pool.is_none() {
+                self.others.resize_with(t - 1, Vec::new);
+                for (w, b) in self.others.iter_mut().enumerate() {
+                    try_resize("workspace", b, share(w + 1), 0.0)?;
+                }
+            }
+            if let Some(pool) = self.pool.as_mut() {
+                pool.bufs.resize_with(t - 1, Vec::new);
+                for (w, b) in pool.bufs.iter_mut().enumerate() {
+                    let need = share(w + 1);
+                    if b.capacity() < need {
+                        b.try_reserve_exact(need - b.len()).map_err(|_| {
+                            crate::Error::OutOfMemory {
+                                what: "workspace".into(),
+                                bytes: need as u128 * 8,
+                            }
+                        })?;
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
 }
 
 impl Clone for Workspace {
@@ -586,19 +653,34 @@ pub(crate) fn repulsion(
     if !pooled {
         // No pool (a formation's per-pair c2, one thread, or a worker died): scoped
         // threads, or the caller alone; the same blocks, the same sums.
-        others = assign[1..]
-            .iter()
-            .map(|a| vec![0.0; a.len() * per])
-            .collect();
+        others = std::mem::take(&mut ws.others);
+        others.resize_with(t - 1, Vec::new);
+        for (buf, a) in others.iter_mut().zip(&assign[1..]) {
+            buf.clear();
+            buf.resize(a.len() * per, 0.0);
+        }
         let parts = &mut ws.parts;
         if t > 1 {
             std::thread::scope(|s| {
+                let token = crate::interrupt::token();
+                let mut left = Vec::new();
                 for (w, buf) in others.iter_mut().enumerate() {
                     let blocks = &assign[w + 1];
-                    s.spawn(move || run_blocks(level, track, p, blocks, buf));
+                    // A thread that cannot be started (memory is short): the caller
+                    // runs its blocks, into the same buffer, with the same sums.
+                    let spawned = std::thread::Builder::new().spawn_scoped(s, move || {
+                        crate::interrupt::adopt(token);
+                        run_blocks(level, track, p, blocks, buf)
+                    });
+                    if spawned.is_err() {
+                        left.push(w);
+                    }
                 }
                 run_mine(parts);
-            });
+                left
+            })
+            .into_iter()
+            .for_each(|w| run_blocks(level, track, p, &assign[w + 1], &mut others[w]));
         } else {
             run_mine(parts);
         }
@@ -628,6 +710,8 @@ pub(crate) fn repulsion(
         if let Some(pool) = ws.pool.as_mut() {
             pool.bufs = others;
         }
+    } else {
+        ws.others = others;
     }
 }
 #[cfg(test)]

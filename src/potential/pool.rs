@@ -26,6 +26,8 @@ struct Job {
     level: Simd,
     blocks: Vec<Range<usize>>,
     buf: Vec<f64>,
+    /// The caller's interrupt token ([`crate::interrupt::token`]).
+    token: u64,
 }
 
 /// What the caller and one worker share.
@@ -58,6 +60,7 @@ pub(crate) struct Pool {
 
 fn work(job: Job) -> Vec<f64> {
     let mut buf = job.buf;
+    crate::interrupt::adopt(job.token);
     {
         let p = Pairs {
             xs: &job.xs,
@@ -67,6 +70,7 @@ fn work(job: Job) -> Vec<f64> {
         };
         run_blocks(job.level, job.track, &p, &job.blocks, &mut buf);
     }
+    crate::interrupt::adopt(0);
     buf
 }
 
@@ -162,6 +166,7 @@ impl Pool {
         ys.clear();
         ys.extend_from_slice(p.ys);
         self.seq += 1;
+        let token = crate::interrupt::token();
         for (w, worker) in self.workers.iter().enumerate() {
             let blocks = assign.get(w + 1).cloned().unwrap_or_default();
             let mut buf = self.bufs.pop().unwrap_or_default();
@@ -175,6 +180,7 @@ impl Pool {
                 level,
                 blocks,
                 buf,
+                token,
             };
             *worker.slot.job.lock().ok()? = Some(job);
             *worker.slot.caller.lock().ok()? = Some(std::thread::current());

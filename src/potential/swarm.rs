@@ -2,6 +2,7 @@
 //! `J_ij = c1/2·‖x_i − x_j‖² + c2_ij·c3/2·exp(−‖x_i − x_j‖²/c3)`.
 
 use super::kernel::{rate_rows, repulsion, threads, Pairs, Workspace, C2};
+use crate::error::try_filled;
 use crate::error::{finite, positive, Error, Result};
 
 /// Lower clamp on the exponent `−r²/c3`. `exp(−500) ≈ 7e−218`, so clamping changes
@@ -185,6 +186,10 @@ impl SwarmPotential {
     ///
     /// If `min_d2` is given, `min_d2[i]` is lowered to the smallest squared distance
     /// from agent `i` to any other agent.
+    ///
+    /// On an armed thread the pair loop stops early once [`crate::interrupt::poll`]
+    /// says so; the output is then partial and must be discarded
+    /// ([`crate::interrupt::requested`]). The same holds for every pair kernel here.
     pub fn gradient_into(
         &self,
         xs: &[f64],
@@ -203,10 +208,6 @@ impl SwarmPotential {
         for i in 0..n {
             gx[i] = k * (xs[i] - cx);
             gy[i] = k * (ys[i] - cy);
-        }
-        // One workspace (and worker pool) per calling thread, kept between calls.
-        thread_local! {
-            static WS: std::cell::RefCell<Workspace> = std::cell::RefCell::new(Workspace::default());
         }
         WS.with(|ws| match ws.try_borrow_mut() {
             Ok(mut ws) => self.repulsion_into(xs, ys, gx, gy, min_d2, &mut ws, threads()),
@@ -266,6 +267,39 @@ impl SwarmPotential {
         repulsion(&p, self.c1, gx, gy, min_d2, ws, threads);
     }
 
+    /// [`SwarmPotential::gradient`] that reports exhaustion as [`Error::OutOfMemory`]
+    /// instead of aborting: the outputs and this thread's workspace are reserved first.
+    pub fn try_gradient(&self, xs: &[f64], ys: &[f64]) -> Result<(Vec<f64>, Vec<f64>)> {
+        let n = xs.len();
+        let gx = try_filled("gradient", n, 0.0)?;
+        let gy = try_filled("gradient", n, 0.0)?;
+        let uniform = matches!(self.repulsion, Repulsion::Uniform(_));
+        WS.with(|ws| match ws.try_borrow_mut() {
+            Ok(mut ws) => ws.try_reserve(n, threads(), uniform),
+            Err(_) => Ok(()),
+        })?;
+        let (mut gx, mut gy) = (gx, gy);
+        self.gradient_into(xs, ys, &mut gx, &mut gy, None);
+        Ok((gx, gy))
+    }
+
+    /// [`SwarmPotential::gradient_rate_into`] into fresh vectors, reporting exhaustion
+    /// as [`Error::OutOfMemory`] instead of aborting.
+    pub fn try_gradient_rate(
+        &self,
+        xs: &[f64],
+        ys: &[f64],
+        vx: &[f64],
+        vy: &[f64],
+    ) -> Result<(Vec<f64>, Vec<f64>)> {
+        let n = xs.len();
+        let mut ox = try_filled("gradient_rate", n, 0.0)?;
+        let mut oy = try_filled("gradient_rate", n, 0.0)?;
+        let mut scratch = try_filled("gradient_rate", 2 * n, 0.0)?;
+        self.gradient_rate_with(xs, ys, vx, vy, &mut ox, &mut oy, &mut scratch);
+        Ok((ox, oy))
+    }
+
     /// The gradient as a fresh pair of vectors.
     pub fn gradient(&self, xs: &[f64], ys: &[f64]) -> (Vec<f64>, Vec<f64>) {
         let mut gx = vec![0.0; xs.len()];
@@ -275,12 +309,17 @@ impl SwarmPotential {
     }
 
     /// J(x) of eq. (1) with the pair term of eq. (6), summed over `j = i+1 … N`.
+    /// NaN if the armed caller was interrupted ([`crate::interrupt`]).
     pub fn energy(&self, xs: &[f64], ys: &[f64]) -> f64 {
         let n = xs.len();
         let inv_c3 = 1.0 / self.c3;
         let mut att = 0.0;
         let mut rep = 0.0;
+        let every = crate::interrupt::rows_per_poll(n);
         for i in 0..n {
+            if i % every == 0 && crate::interrupt::poll() {
+                return f64::NAN;
+            }
             let row = self.c2_row(i);
             for j in (i + 1)..n {
                 let dx = xs[i] - xs[j];
@@ -351,12 +390,17 @@ impl SwarmPotential {
     /// β(x) of eq. (19): an upper bound on the norm of every block `∇_{x_j}∇_{x_i} J`.
     /// For j ≠ i the block is `−[g_ij·I + (2·c2_ij/c3)·e_ij·d·dᵀ]`, bounded by
     /// `|g_ij| + 2·c2_ij·e_ij·r²/c3`; the diagonal block is bounded by the sum over j.
+    /// NaN if the armed caller was interrupted ([`crate::interrupt`]).
     pub fn hessian_bound(&self, xs: &[f64], ys: &[f64]) -> f64 {
         let n = xs.len();
         let inv_c3 = 1.0 / self.c3;
         let mut diag = vec![0.0; n];
         let mut beta: f64 = 0.0;
+        let every = crate::interrupt::rows_per_poll(n);
         for i in 0..n {
+            if i % every == 0 && crate::interrupt::poll() {
+                return f64::NAN;
+            }
             let row = self.c2_row(i);
             for j in (i + 1)..n {
                 let dx = xs[i] - xs[j];
@@ -371,6 +415,11 @@ impl SwarmPotential {
         }
         diag.into_iter().fold(beta, f64::max)
     }
+}
+
+thread_local! {
+    /// One workspace (and worker pool) per calling thread, kept between calls.
+    static WS: std::cell::RefCell<Workspace> = std::cell::RefCell::new(Workspace::default());
 }
 
 enum C2Row<'a> {
