@@ -149,7 +149,10 @@ pub fn poll() -> bool {
 #[cold]
 fn ask(t: u64) -> bool {
     let now = Instant::now();
-    let due = LAST.with(|l| l.get().is_none_or(|last| now.duration_since(last) >= PERIOD));
+    let due = LAST.with(|l| {
+        l.get()
+            .is_none_or(|last| now.duration_since(last) >= PERIOD)
+    });
     if !due {
         return false;
     }

@@ -3,8 +3,8 @@
 use super::convert::{points, points_soa, square, to_numpy, vector, Real};
 use super::errors::{invalid, IntoPy};
 use super::interrupt;
-use crate::error::try_with_capacity;
 use super::shapes::extract_shapes;
+use crate::error::try_with_capacity;
 use crate::potential::{Khatib, ObstacleField, Repulsion, SwarmPotential};
 use numpy::PyArrayDyn;
 use pyo3::prelude::*;
@@ -95,7 +95,7 @@ impl PySwarmPotential {
         let n = xs.len();
         let work = || -> crate::Result<Vec<f64>> {
             let (gx, gy) = self.inner.try_gradient(&xs, &ys)?;
-            Ok(interleave(&gx, &gy)?)
+            interleave(&gx, &gy)
         };
         // Releasing the GIL costs more than the whole gradient for small swarms.
         let out = if n >= 64 {

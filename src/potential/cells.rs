@@ -60,20 +60,22 @@ pub(crate) fn cutoff(c1: f64, c2_max: f64, c3: f64) -> f64 {
     }
 }
 
-/// Adds the repulsion into `(gx, gy)` with a cell list, if the swarm is spread out
-/// enough for it to pay (uniform `c2` only). Returns false, doing nothing, otherwise.
-pub(crate) fn repulsion_cells(
-    p: &Pairs<'_>,
-    c1: f64,
-    gx: &mut [f64],
-    gy: &mut [f64],
-    cs: &mut Cells,
-) -> bool {
-    let C2::Uniform(c2) = p.c2 else { return false };
+/// The cells of side `r_c` over the swarm's bounding box.
+struct Grid {
+    x0: f64,
+    y0: f64,
+    rc: f64,
+    nx: usize,
+    ny: usize,
+}
+
+/// The grid the cell list would use, or `None` if it does not pay (or `c2` is a matrix).
+fn grid(p: &Pairs<'_>, c1: f64) -> Option<Grid> {
+    let C2::Uniform(c2) = p.c2 else { return None };
     let n = p.xs.len();
     let rc = cutoff(c1, c2, 1.0 / p.inv_c3);
     if !(rc > 0.0 && rc.is_finite()) {
-        return false;
+        return None;
     }
     let (mut x0, mut x1, mut y0, mut y1) = (
         f64::INFINITY,
@@ -90,8 +92,30 @@ pub(crate) fn repulsion_cells(
     let nx = ((x1 - x0) / rc).floor() as usize + 1;
     let ny = ((y1 - y0) / rc).floor() as usize + 1;
     if nx.saturating_mul(ny) < MIN_CELLS || nx.saturating_mul(ny) > 4 * n + 1024 {
-        return false;
+        return None;
     }
+    Some(Grid { x0, y0, rc, nx, ny })
+}
+
+/// Whether [`repulsion_cells`] would take these positions (for reserving memory).
+pub(crate) fn takes(p: &Pairs<'_>, c1: f64) -> bool {
+    grid(p, c1).is_some()
+}
+
+/// Adds the repulsion into `(gx, gy)` with a cell list, if the swarm is spread out
+/// enough for it to pay (uniform `c2` only). Returns false, doing nothing, otherwise.
+pub(crate) fn repulsion_cells(
+    p: &Pairs<'_>,
+    c1: f64,
+    gx: &mut [f64],
+    gy: &mut [f64],
+    cs: &mut Cells,
+) -> bool {
+    let Some(Grid { x0, y0, rc, nx, ny }) = grid(p, c1) else {
+        return false;
+    };
+    let C2::Uniform(c2) = p.c2 else { return false };
+    let n = p.xs.len();
     let nc = nx * ny;
     // Counting sort of the agents by cell (stable: increasing index within a cell).
     cs.cell_of.clear();

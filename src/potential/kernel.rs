@@ -11,7 +11,7 @@
 //!   work. Each block sums into its own buffer, and the buffers are added in block
 //!   order, so the result does not depend on how many threads ran the blocks.
 
-use super::cells::{repulsion_cells, Cells};
+use super::cells::{repulsion_cells, takes, Cells};
 use super::exp_neg;
 use super::pool::Pool;
 use std::ops::Range;
@@ -502,16 +502,24 @@ impl Workspace {
     /// Grows every buffer the kernel needs for `n` agents on `threads` threads, without
     /// aborting when memory is short: afterwards a gradient of `n` agents allocates
     /// nothing (worker threads that cannot be started fall back to the caller).
-    /// `uniform` says whether the potential has one `c2` (the pool runs it) or a matrix.
-    pub fn try_reserve(&mut self, n: usize, threads: usize, uniform: bool) -> crate::Result<()> {
+    /// Only what the kernel will use for these positions is reserved.
+    pub(crate) fn try_reserve(
+        &mut self,
+        p: &Pairs<'_>,
+        c1: f64,
+        threads: usize,
+    ) -> crate::Result<()> {
         use crate::error::try_resize;
+        let n = p.xs.len();
+        let uniform = matches!(p.c2, C2::Uniform(_));
         if n <= SMALL_AGENTS {
             return Ok(());
         }
-        try_resize("workspace", &mut self.rows, 2 * n, 0.0)?;
-        self.cells.try_reserve(n)?;
+        if n >= CELLS_MIN_AGENTS && cells_enabled() && takes(p, c1) {
+            return self.cells.try_reserve(n);
+        }
         if n < PAR_MIN_AGENTS {
-            return Ok(());
+            return try_resize("workspace", &mut self.rows, 2 * n, 0.0);
         }
         let k = blocks(n, BLOCKS).len();
         let t = threads.clamp(1, k);

@@ -273,9 +273,18 @@ impl SwarmPotential {
         let n = xs.len();
         let gx = try_filled("gradient", n, 0.0)?;
         let gy = try_filled("gradient", n, 0.0)?;
-        let uniform = matches!(self.repulsion, Repulsion::Uniform(_));
+        let c2 = match &self.repulsion {
+            Repulsion::Uniform(c) => C2::Uniform(*c),
+            Repulsion::Pairwise { c2, .. } => C2::Matrix(c2),
+        };
+        let p = Pairs {
+            xs,
+            ys,
+            c2,
+            inv_c3: 1.0 / self.c3,
+        };
         WS.with(|ws| match ws.try_borrow_mut() {
-            Ok(mut ws) => ws.try_reserve(n, threads(), uniform),
+            Ok(mut ws) => ws.try_reserve(&p, self.c1, threads()),
             Err(_) => Ok(()),
         })?;
         let (mut gx, mut gy) = (gx, gy);
