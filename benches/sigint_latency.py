@@ -25,8 +25,13 @@ CASES = {
     "gradient": "sw.SwarmPotential(c3=1e4).gradient(np.vstack([cloud({n}, 50.0)] * 1))",
     "energy": "sw.SwarmPotential(c3=1e4).energy(cloud({n}, 50.0))",
     "gradient_rate": "sw.SwarmPotential(c3=1e4).gradient_rate(cloud({n}, 50.0), cloud({n}, 1.0))",
-    "aggregate": "sw.aggregate(cloud({n}, 30.0 * {n} ** 0.5), sw.SwarmPotential(c3=1e4), steps=10**6 // {n} + 400, dt=0.05)",
-    "obstacle_potential": "sw.obstacle_potential(cloud({n} * 200, 5e3), [sw.Circle((0, 0), 100.0)] * 200)",
+    "aggregate": (
+        "sw.aggregate(cloud({n}, 30.0 * {n} ** 0.5), sw.SwarmPotential(c3=1e4),"
+        " steps=10**6 // {n} + 400, dt=0.05)"
+    ),
+    "obstacle_potential": (
+        "sw.obstacle_potential(cloud({n} * 200, 5e3), [sw.Circle((0, 0), 100.0)] * 200)"
+    ),
 }
 # The one-shot kernels finish before the signal at small N: repeat them.
 LOOP = "for _ in range(10**9):\n    {call}"
