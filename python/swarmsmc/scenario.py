@@ -8,6 +8,7 @@ A :class:`Scenario` is an immutable, validated dictionary. Every key has a defau
 from __future__ import annotations
 
 import copy
+import functools
 import math
 import re
 import tomllib
@@ -253,13 +254,24 @@ def _shape_key(o: Mapping) -> str:
 
 
 def _shape(o: Mapping):
-    """The core shape of an obstacle entry (the critical area for a radar)."""
+    """The core shape of an obstacle entry (the critical area for a radar). Built once
+    per distinct geometry: shapes are immutable, and a concave polygon is expensive."""
     k = o["kind"]
     if k in ("radar", "circle"):
-        return _core.Circle(o["center"], o["radius"])
+        return _built_shape("circle", tuple(o["center"]), o["radius"])
     if k == "polygon":
-        return _core.Polygon(o["vertices"])
-    return _core.Ellipse(o["center"], o["semi_axes"], math.radians(o["angle_deg"]))
+        return _built_shape("polygon", tuple(map(tuple, o["vertices"])))
+    return _built_shape("ellipse", tuple(o["center"]), tuple(o["semi_axes"]), o["angle_deg"])
+
+
+@functools.lru_cache(maxsize=256)
+def _built_shape(kind: str, *args: Any):
+    if kind == "circle":
+        return _core.Circle(*args)
+    if kind == "polygon":
+        return _core.Polygon(args[0])
+    c, axes, angle_deg = args
+    return _core.Ellipse(c, axes, math.radians(angle_deg))
 
 
 def _strip_none(d: Any) -> Any:

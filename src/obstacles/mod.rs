@@ -5,7 +5,7 @@
 pub use self::circle::Circle;
 pub use self::ellipse::Ellipse;
 pub use self::grid::ObstacleGrid;
-pub use self::polygon::Polygon;
+pub use self::polygon::{Polygon, MAX_VERTICES};
 pub use self::shape::{Projection, Shape};
 
 mod circle;

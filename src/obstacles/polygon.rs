@@ -107,10 +107,26 @@ fn to_points(v: &[P2]) -> Vec<Point<f64>> {
     v.iter().map(|p| Point::new(p[0], p[1])).collect()
 }
 
+/// The most vertices a polygon may have. The simplicity check, the ear clipping and
+/// the merge into convex parts cost O(n²) to O(n³) (measured: 0.09 s at 1000 vertices,
+/// 0.7 s at 2000, 2.6 s at 4000), so larger outlines are refused with a clear error
+/// rather than stalling a load; split a larger no-fly zone into several polygons.
+pub const MAX_VERTICES: usize = 2000;
+
 impl Polygon {
     /// A polygon from its vertices (either winding, not closed). It must have at least
-    /// three distinct vertices, a non-zero area and no self-intersection.
+    /// three distinct vertices, a non-zero area, no self-intersection, and at most
+    /// [`MAX_VERTICES`] vertices.
     pub fn new(vertices: &[P2]) -> Result<Self> {
+        if vertices.len() > MAX_VERTICES {
+            return Err(Error::invalid(
+                "vertices",
+                format!(
+                    "at most {MAX_VERTICES} vertices are supported, got {} (split the outline into several polygons)",
+                    vertices.len()
+                ),
+            ));
+        }
         for (i, &p) in vertices.iter().enumerate() {
             check_point(&format!("vertices[{i}]"), p)?;
         }
@@ -418,6 +434,24 @@ mod tests {
             let pr = p.project([0.5, 1.9]);
             assert!(pr.inside && (pr.closest[1] - 2.0).abs() < 1e-12 && pr.normal == [0.0, 1.0]);
         }
+    }
+
+    #[test]
+    fn refuses_more_than_max_vertices() {
+        let star = |n: usize| -> Vec<P2> {
+            (0..n)
+                .map(|k| {
+                    let t = k as f64 * std::f64::consts::TAU / n as f64;
+                    let r = if k % 2 == 0 { 1000.0 } else { 700.0 };
+                    [r * t.cos(), r * t.sin()]
+                })
+                .collect()
+        };
+        // (The largest allowed one is built in tests/python/test_reliability.py, in a
+        // release build: 0.7 s there, half a minute unoptimised.)
+        assert!(Polygon::new(&star(64)).is_ok());
+        let e = Polygon::new(&star(MAX_VERTICES + 2)).unwrap_err().to_string();
+        assert!(e.contains("at most 2000 vertices"), "{e}");
     }
 
     #[test]
