@@ -130,12 +130,15 @@ class Points:
     default: Any = REQUIRED
     min_len: int = 1
     doc: str = ""
+    max_len: int | None = None
 
     def check(self, v: Any, path: str) -> Any:
         if not isinstance(v, list | tuple):
             raise Invalid(path, f"must be a list of [x, y] pairs, got {_show(v)}")
         if len(v) < self.min_len:
             raise Invalid(path, f"needs at least {self.min_len} points, got {len(v)}")
+        if self.max_len is not None and len(v) > self.max_len:
+            raise Invalid(path, f"has at most {self.max_len} points, got {len(v)}")
         return [Point().check(p, f"{path}[{i}]") for i, p in enumerate(v)]
 
 

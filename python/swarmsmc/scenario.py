@@ -19,7 +19,7 @@ from typing import Any
 
 import numpy as np
 
-from . import _core
+from . import _core, _limits
 from ._core import ScenarioError
 from ._schema import (
     REQUIRED,
@@ -117,7 +117,7 @@ SCHEMA: dict[str, Any] = {
                 {"center": Point(default=None), "radius": Num(default=300.0, gt=0, le=1e12)},
                 optional=True,
             ),
-            "positions": Points(default=None),
+            "positions": Points(default=None, max_len=100_000),
             "speed": Num(default=200.0, gt=0),
             "heading_deg": Num(default=None, doc="default: along the first leg of the path"),
             "c1": Num(default=0.01, gt=0),
@@ -242,8 +242,13 @@ def _cross_checks(d: dict[str, Any]) -> None:
         try:
             _shape(o)
         except ScenarioError as e:
-            msg = str(e).split(": ", 1)[-1]
-            raise Invalid(f"{p}.{_shape_key(o)}", msg) from None
+            key, _, msg = str(e).partition(": ")
+            # The core names its argument (radius, semi_axes, vertices[3], ...): report
+            # it under the user's key when it is one, else under the shape's main key.
+            m = re.fullmatch(r"([a-z_]+)(\[\d+\])?", key)
+            if not (m and m.group(1) in o):
+                key, msg = _shape_key(o), str(e).split(": ", 1)[-1]
+            raise Invalid(f"{p}.{key}", msg) from None
     for i, f in enumerate(d["failure"]):
         if f["agent"] >= n:
             raise Invalid(f"failure[{i}].agent", f"must be < swarm.count ({n}), got {f['agent']}")
@@ -315,6 +320,31 @@ def _set_dotted(d: dict, key: str, value: Any) -> None:
             cur = nxt
 
 
+#: Scenario files larger than this are refused (the largest built-in is 5 kB).
+MAX_FILE_BYTES = 16 * 2**20
+
+
+def _read_text(p: Path) -> str:
+    """The UTF-8 text of a scenario file: a regular file of at most MAX_FILE_BYTES."""
+    try:
+        if not p.is_file():
+            what = "a directory" if p.is_dir() else "not a regular file"
+            raise ScenarioError(f"{p}: cannot read: {what}" if p.exists() else f"{p}: not found")
+        with p.open("rb") as f:
+            data = f.read(MAX_FILE_BYTES + 1)
+    except OSError as e:
+        raise ScenarioError(f"{p}: cannot read: {e.strerror or e}") from None
+    if len(data) > MAX_FILE_BYTES:
+        raise ScenarioError(f"{p}: larger than {MAX_FILE_BYTES // 2**20} MB; not a scenario")
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as e:
+        line = data[: e.start].count(b"\n") + 1
+        raise ScenarioError(
+            f"{p}: not UTF-8 text (byte 0x{data[e.start]:02x} at line {line})"
+        ) from None
+
+
 class Scenario:
     """A validated scenario. Build one with :meth:`load`, :meth:`builtin` or :meth:`from_dict`."""
 
@@ -329,10 +359,14 @@ class Scenario:
         """Validates a dict with the TOML schema. Errors name `source` and the key path."""
         if not isinstance(d, Mapping):
             raise ScenarioError(f"{source}: a scenario must be a table, got {type(d).__name__}")
-        raw = copy.deepcopy(dict(d))
+        try:
+            raw = copy.deepcopy(dict(d))
+        except RecursionError:
+            raise ScenarioError(f"{source}: the scenario is nested too deeply") from None
         try:
             data = validate_fields(SCHEMA, raw, "")
             _cross_checks(data)
+            _limits.check(data)
         except Invalid as e:
             raise raise_in(source, e) from None
         return cls(data, source, _strip_none(raw))
@@ -341,14 +375,13 @@ class Scenario:
     def load(cls, path: str | Path) -> Scenario:
         """Reads a TOML file. A syntax error gives the file and the line."""
         p = Path(path)
-        try:
-            text = p.read_text(encoding="utf-8")
-        except OSError as e:
-            raise ScenarioError(f"{p}: cannot read: {e.strerror or e}") from None
+        text = _read_text(p)
         try:
             d = tomllib.loads(text)
         except tomllib.TOMLDecodeError as e:
             raise ScenarioError(f"{p}: TOML syntax error: {e}") from None
+        except RecursionError:
+            raise ScenarioError(f"{p}: TOML nested too deeply") from None
         return cls.from_dict(d, source=str(p.name if p.parent == Path() else p))
 
     @staticmethod
@@ -373,7 +406,8 @@ class Scenario:
     def resolve(cls, name_or_path: str | Path) -> Scenario:
         """A path to a TOML file, or a built-in name."""
         p = Path(name_or_path)
-        if p.suffix == ".toml" or p.exists():
+        # A directory that happens to share a built-in's name does not hide it.
+        if p.suffix == ".toml" or p.is_file() or (p.exists() and str(p) not in cls.builtins()):
             return cls.load(p)
         return cls.builtin(str(name_or_path))
 
