@@ -27,8 +27,6 @@ class Invalid(Exception):
 
 
 def _show(v: Any) -> str:
-    if isinstance(v, str):
-        return repr(v)
     text = repr(v)
     return text if len(text) <= 80 else text[:77] + "..."
 

@@ -20,6 +20,8 @@ from ._core import ScenarioError, SimulationError
 def _parse_value(text: str):
     try:
         return ast.literal_eval(text)
+    except (MemoryError, RecursionError):
+        raise ScenarioError(f"--set value {text[:40]!r}...: nested too deeply") from None
     except (ValueError, SyntaxError):
         low = text.lower()
         if low in ("true", "false"):
@@ -208,6 +210,9 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("swarmsmc: interrupted", file=sys.stderr)
         return 130
+    except MemoryError as e:
+        print(f"swarmsmc: out of memory{': ' + str(e) if str(e) else ''}", file=sys.stderr)
+        return 1
 
 
 if __name__ == "__main__":

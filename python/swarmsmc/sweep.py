@@ -631,9 +631,15 @@ def parse_seeds(text: str) -> list[int]:
             seeds = [int(s) for s in t.split(",")]
         elif ":" in t:
             a, b = t.split(":", 1)
-            seeds = list(range(int(a), int(b)))
+            lo, hi = int(a), int(b)
         else:
-            seeds = list(range(int(t)))
+            lo, hi = 0, int(t)
+        if "," not in t:
+            if hi - lo > 1_000_000:
+                raise OverflowError(hi - lo)
+            seeds = list(range(lo, hi))
+    except OverflowError as e:
+        raise ScenarioError(f"--seeds {text!r}: at most 1000000 seeds, got {e}") from None
     except ValueError:
         raise ScenarioError(
             f"--seeds {text!r}: expected N (seeds 0..N-1), A:B or a list like 1,4,9"
