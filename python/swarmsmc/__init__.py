@@ -6,6 +6,7 @@ mode control": Gazi's swarm potential (eq. 6), SGC guidance (eqs. 8-9), point-ma
 and pop-up ovals (eqs. 34-36). The core is Rust (``swarmsmc._core``).
 """
 
+from . import _env
 from ._core import (
     Circle,
     Ellipse,
@@ -24,6 +25,8 @@ from .result import Event, MinDistances, Result
 from .scenario import Scenario
 from .simulate import Simulator, plan_path, simulate
 from .sweep import SweepTable, sweep
+
+_env.check()
 
 __all__ = [
     "Circle",

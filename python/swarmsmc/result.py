@@ -204,8 +204,11 @@ class Result:
 
     # -- persistence ------------------------------------------------------------------
     def save(self, path: str | Path) -> Path:
-        """Writes every field to a compressed .npz file."""
+        """Writes every field to a compressed .npz file; returns its path (numpy adds
+        ``.npz`` to a name without it, and so does the returned path)."""
         p = Path(path)
+        if p.suffix != ".npz":
+            p = p.with_name(p.name + ".npz")
         p.parent.mkdir(parents=True, exist_ok=True)
         arrays = {k: getattr(self, k) for k in ARRAYS}
         for k in MinDistances.FIELDS:

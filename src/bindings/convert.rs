@@ -18,13 +18,23 @@ impl<'a, 'py> FromPyObject<'a, 'py> for Real {
     type Error = PyErr;
 
     fn extract(obj: pyo3::Borrowed<'a, 'py, PyAny>) -> PyResult<Self> {
-        if obj.is_instance_of::<pyo3::types::PyBool>() {
+        if obj.is_instance_of::<pyo3::types::PyBool>() || is_numpy_bool(&obj) {
             return Err(pyo3::exceptions::PyTypeError::new_err(
                 "expected a real number, got a bool",
             ));
         }
         Ok(Real(obj.extract::<f64>()?))
     }
+}
+
+/// Whether `obj` is a numpy boolean scalar (`np.bool_`), which converts to 0.0/1.0.
+fn is_numpy_bool(obj: &pyo3::Borrowed<'_, '_, PyAny>) -> bool {
+    if obj.is_instance_of::<pyo3::types::PyFloat>() || obj.is_instance_of::<pyo3::types::PyInt>() {
+        return false;
+    }
+    obj.get_type()
+        .fully_qualified_name()
+        .is_ok_and(|n| matches!(n.to_str(), Ok("numpy.bool" | "numpy.bool_")))
 }
 
 /// Reads any array-like of floats into an owned ndarray (float64).

@@ -450,7 +450,9 @@ mod tests {
         // (The largest allowed one is built in tests/python/test_reliability.py, in a
         // release build: 0.7 s there, half a minute unoptimised.)
         assert!(Polygon::new(&star(64)).is_ok());
-        let e = Polygon::new(&star(MAX_VERTICES + 2)).unwrap_err().to_string();
+        let e = Polygon::new(&star(MAX_VERTICES + 2))
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("at most 2000 vertices"), "{e}");
     }
 
