@@ -107,3 +107,19 @@ def test_exhaustion_is_a_memory_error_at_every_limit(name):
     seen = p.stdout.split()
     # The ladder must reach both outcomes, or it tested nothing.
     assert seen == ["MemoryError", "ok"], (seen, p.stderr[-500:])
+
+
+def test_cli_bench_out_of_memory_is_one_line():
+    """Guards issue 19 item 1 for `swarmsmc bench --sizes 100000000` (it aborted with
+    exit 134): under a limit it exits 1 with one line on stderr."""
+    code = PRELUDE + textwrap.dedent(
+        """
+        from swarmsmc.cli import main
+        lim = vm() + 200 * 2**20
+        resource.setrlimit(resource.RLIMIT_AS, (lim, hard))
+        sys.exit(main(["bench", "--sizes", "100000000"]))
+        """
+    )
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert p.returncode == 1, (p.returncode, p.stderr[-1500:])
+    assert p.stderr.startswith("swarmsmc: out of memory") and p.stderr.count("\n") == 1, p.stderr
