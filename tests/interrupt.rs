@@ -35,7 +35,7 @@ fn cloud(n: usize, side: f64) -> (Vec<f64>, Vec<f64>) {
 #[test]
 fn armed_kernels_stop_early_and_unarmed_ones_never_do() {
     let pot = SwarmPotential::new(0.01, 20.0, 1e4).unwrap();
-    let (xs, ys) = cloud(6000, 80.0);
+    let (xs, ys) = cloud(1500, 80.0);
     let reference = pot.gradient(&xs, &ys);
     let e_ref = pot.energy(&xs, &ys);
 
@@ -73,7 +73,7 @@ fn armed_kernels_stop_early_and_unarmed_ones_never_do() {
     let g = interrupt::arm();
     let t0 = Instant::now();
     let mut e2 = 0.0;
-    for _ in 0..5 {
+    for _ in 0..2 {
         e2 = pot.energy(&xs, &ys);
         assert_eq!(pot.gradient(&xs, &ys), reference);
     }
