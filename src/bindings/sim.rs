@@ -42,27 +42,11 @@ fn aggregate<'py>(
     let field = field_with_defaults(py, obstacles.unwrap_or(&none), eta, influence)?;
     let n = x0.len();
     let steps = steps as usize;
-    // Ctrl-C: the loop asks for the GIL every 64 steps (at most every 50 ms) to look.
-    let mut last = std::time::Instant::now();
-    let stop = || {
-        if last.elapsed() < std::time::Duration::from_millis(50) {
-            return false;
-        }
-        last = std::time::Instant::now();
-        Python::attach(|py| {
-            py.check_signals().is_err_and(|e| {
-                e.restore(py);
-                true
-            })
-        })
-    };
-    let (out, stopped) = py
-        .detach(|| core_aggregate(&x0, &potential.inner, v, dt, steps, &field, integ, stop))
-        .py_err()?;
-    if stopped {
-        return Err(PyErr::take(py)
-            .unwrap_or_else(|| pyo3::exceptions::PyKeyboardInterrupt::new_err("interrupted")));
-    }
+    // Ctrl-C: the loop and its kernels look by wall time (crate::interrupt).
+    let (out, _) = super::interrupt::detached(py, || {
+        core_aggregate(&x0, &potential.inner, v, dt, steps, &field, integ, crate::interrupt::poll)
+    })?
+    .py_err()?;
     to_numpy(py, out, &[steps + 1, n, 2])
 }
 
@@ -86,7 +70,7 @@ fn round_path<'py>(
             format!("{spacing} ft is too fine for a path of {} ft", p.length()),
         ));
     }
-    points_to_numpy(py, &p.sample(spacing))
+    points_to_numpy(py, &p.try_sample(spacing).py_err()?)
 }
 
 fn index(k: i64, key: &str) -> PyResult<usize> {
@@ -120,39 +104,9 @@ impl PySimulator {
         if n < 0 {
             return Err(invalid("n", format!("must be ≥ 0, got {n}")));
         }
-        // In chunks, looking for Ctrl-C between them (at most every 50 ms).
+        // Ctrl-C: the core looks by wall time, once per step and inside the kernels.
         let sim = &mut self.inner;
-        let (taken, interrupted) = py
-            .detach(|| -> crate::Result<(u64, bool)> {
-                let mut taken = 0u64;
-                let mut chunk = 256u64;
-                while taken < n as u64 && !sim.is_done() {
-                    let t0 = std::time::Instant::now();
-                    taken += sim.step(chunk.min(n as u64 - taken))?;
-                    let el = t0.elapsed().as_secs_f64();
-                    // Aim for chunks of about 20 ms.
-                    chunk = if el > 0.0 {
-                        ((chunk as f64) * 0.02 / el).clamp(16.0, 1e7) as u64
-                    } else {
-                        chunk * 2
-                    };
-                    if Python::attach(|py| {
-                        py.check_signals().is_err_and(|e| {
-                            e.restore(py);
-                            true
-                        })
-                    }) {
-                        return Ok((taken, true));
-                    }
-                }
-                Ok((taken, false))
-            })
-            .py_err()?;
-        if interrupted {
-            return Err(PyErr::take(py)
-                .unwrap_or_else(|| pyo3::exceptions::PyKeyboardInterrupt::new_err("interrupted")));
-        }
-        Ok(taken)
+        super::interrupt::detached(py, || sim.step(n as u64))?.py_err()
     }
 
     /// Takes a UAV out of the swarm now.

@@ -1,7 +1,7 @@
 //! Stage 3 of a step: the SGC command (eq. 9) and, for point-mass UAVs, the sliding
-//! surface (eq. 15) and the control `u = T(ψ)ᵀ(ẍ_cmd − FF − u0·σ(s))` (NOTES.md's
-//! corrected eq. 22), saturated to the limits. A UAV under outside command switches on
-//! its own surface `s = ẋ_i − v_ref` instead, with `v̇_ref` the commanded acceleration.
+//! surface (eq. 15) and the control `u = T(ψ)ᵀ(ẍ_cmd − FF − u0·σ(s))` (eq. 22 as
+//! corrected in docs/paper.md), saturated to the limits. A UAV under outside command
+//! switches on its own surface `s = ẋ_i − v_ref` instead, with `v̇_ref` the commanded acceleration.
 
 use super::config::Model;
 use super::mission::Mission;

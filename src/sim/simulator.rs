@@ -6,7 +6,7 @@
 //!    ([`Scratch`]), and the per-step measurements: Table 1, collision episodes, near
 //!    misses, danger areas ([`Trackers`]);
 //! 3. **control**: the SGC command (eq. 9) and, for point-mass UAVs, the sliding surface
-//!    (eq. 15) and the control (NOTES.md's corrected eq. 22), saturated ([`Law`],
+//!    (eq. 15) and the control (eq. 22 as corrected in docs/paper.md), saturated ([`Law`],
 //!    [`Mission`]);
 //! 4. **record** the frame if due; stop at the goal or at the end of the duration
 //!    ([`Recorder`]);
@@ -352,20 +352,26 @@ impl Simulator {
     }
 
     /// Advances up to `n` steps; stops early when the run is over. Returns the steps taken.
+    ///
+    /// Interruptible ([`crate::interrupt`]): on an armed thread it looks once per step,
+    /// and a step whose kernels were interrupted is thrown away (the state is that of the
+    /// last whole step).
     pub fn step(&mut self, n: u64) -> Result<u64> {
         let mut taken = 0;
         while taken < n && !self.clock.done {
-            self.step_once()?;
-            if !self.clock.done {
-                taken += 1;
+            if crate::interrupt::poll() {
+                break;
             }
+            let k = self.clock.k;
+            self.step_once()?;
+            taken += self.clock.k - k;
         }
         Ok(taken)
     }
 
-    /// Runs to the end.
+    /// Runs to the end (or until interrupted, see [`Simulator::step`]).
     pub fn run(&mut self) -> Result<()> {
-        while !self.clock.done {
+        while !self.clock.done && !crate::interrupt::poll() {
             self.step_once()?;
         }
         Ok(())
@@ -379,7 +385,9 @@ impl Simulator {
         if s.clock.recorded != Some(s.clock.k) && !s.clock.done {
             let t = s.time();
             s.schedule(t)?;
-            s.sense(t);
+            if !s.sense(t) {
+                return Ok(s);
+            }
             s.law_control(t)?;
             s.record(t);
         }
@@ -404,18 +412,23 @@ impl Simulator {
         Ok(())
     }
 
-    /// Stage 2: the gradient and the per-step measurements.
-    fn sense(&mut self, t: f64) {
+    /// Stage 2: the gradient and the per-step measurements. False if the kernel was
+    /// interrupted (its result is partial: nothing is measured).
+    fn sense(&mut self, t: f64) -> bool {
         let model = self.cfg.model;
         self.sc.gather(&self.swarm, model);
         let with_rate = model == Model::PointMass && self.law.smc.feeds_forward();
         self.sc.sense(&self.swarm, &self.world, with_rate);
+        if crate::interrupt::requested() {
+            return false;
+        }
         let tr = &mut self.trackers;
         let (ids, agents) = (&self.swarm.ids, &self.swarm.agents);
         let (cd, nd) = (self.cfg.collision_distance, self.cfg.near_miss_distance);
         tr.pairs(t, ids, &self.sc.d2, cd, nd, &mut self.events);
         tr.obstacles(t, ids, agents, &self.world, &mut self.events);
         tr.danger(t, ids, agents, &self.world);
+        true
     }
 
     /// Stage 3: the command and the controls.
@@ -552,8 +565,15 @@ impl Simulator {
         }
         let t = self.time();
         self.schedule(t)?;
-        self.sense(t);
+        // An interrupted kernel leaves the step undone; stage 1 is idempotent, so the
+        // step can be taken again from here.
+        if !self.sense(t) {
+            return Ok(());
+        }
         self.law_control(t)?;
+        if crate::interrupt::requested() {
+            return Ok(());
+        }
         if self.record_or_stop(t) {
             return Ok(());
         }
