@@ -207,12 +207,8 @@ impl RoundedPath {
     }
 
     /// Points along the path every `spacing` ft, ending at the path's end.
-    pub fn sample(&self, spacing: f64) -> Vec<P2> {
-        self.try_sample(spacing).unwrap_or_default()
-    }
-
-    /// Like [`RoundedPath::sample`], failing with [`crate::Error::OutOfMemory`] rather
-    /// than aborting when the points cannot be allocated.
+    /// Fails with [`crate::Error::OutOfMemory`] rather than aborting when the points
+    /// cannot be allocated.
     pub fn try_sample(&self, spacing: f64) -> crate::Result<Vec<P2>> {
         let l = self.length();
         let n = ((l / spacing.max(1e-9)).ceil() as usize).clamp(1, 10_000_000);
