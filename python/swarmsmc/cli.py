@@ -65,8 +65,7 @@ def cmd_run(a) -> int:
     npz = res.save(out / "trajectory.npz")
     print(f"wrote {npz}")
     if not a.no_plot:
-        ax = plot.trajectories(res, scenario=sc)
-        ax.set_title(f"{sc.name}: {sc.description}"[:110], fontsize=9)
+        ax = plot.trajectories(res, scenario=sc)  # titled "name: description" (or name)
         plot.save(ax, out / "trajectory.png")
         print(f"wrote {out / 'trajectory.png'}")
         if sc["swarm.model"] == "point-mass":
@@ -125,23 +124,65 @@ def cmd_list(a) -> int:
     return 0
 
 
-def cmd_bench(a) -> int:
+#: The core's cell-list rule (``src/potential/cells.rs``): pairs whose repulsion is below
+#: ``_CUTOFF_RATIO`` of their attraction are skipped, and the list is used when the
+#: swarm's bounding box spans between ``_MIN_CELLS`` and ``4·N + 1024`` cells of side r_c.
+_CUTOFF_RATIO = 1e-16
+_MIN_CELLS = 64
+
+
+def _uses_cells(x: np.ndarray, rc: float) -> bool:
+    import os
+
+    if os.environ.get("SWARMSMC_CELLS", "1") == "0" or not (rc > 0 and np.isfinite(rc)):
+        return False
+    span = x.max(axis=0) - x.min(axis=0)
+    nx, ny = (int(s // rc) + 1 for s in span)
+    return _MIN_CELLS <= nx * ny <= 4 * len(x) + 1024
+
+
+def _bench_rows(sizes: list[int]) -> list[dict]:
+    """Times ``SwarmPotential().gradient`` on a seeded spread-out swarm of each size, and
+    counts the pairs whose repulsion it evaluates: all ``N(N-1)/2`` without the cell
+    list, those within the cutoff r_c with it."""
+    from scipy.spatial import cKDTree
+
     from . import _core
 
     rng = np.random.default_rng(12345)
-    print(f"{'N':>6}  {'gradient µs':>12}  {'ns/pair':>8}")
-    for n in a.sizes:
-        pot = _core.SwarmPotential()
-        x = rng.uniform(0, 50 * np.sqrt(n) * 10, (n, 2))
-        reps = max(3, int(2e7 / max(n * n, 1)))
-        reps = min(reps, 200000)
+    pot = _core.SwarmPotential()
+    rc = float(np.sqrt(pot.c3 * np.log(pot.c2 / (_CUTOFF_RATIO * pot.c1))))
+    rows = []
+    for n in sizes:
+        x = rng.uniform(0, 500 * np.sqrt(n), (n, 2))
+        reps = min(max(3, int(2e7 / max(n * n, 1))), 200000)
         pot.gradient(x)
         t0 = time.perf_counter()
         for _ in range(reps):
             pot.gradient(x)
         dt = (time.perf_counter() - t0) / reps
-        pairs = max(n * (n - 1), 1)
-        print(f"{n:>6}  {dt * 1e6:>12.2f}  {dt * 1e9 / pairs:>8.2f}")
+        cells = _uses_cells(x, rc)
+        pairs = (
+            len(cKDTree(x).query_pairs(rc, output_type="ndarray")) if cells else n * (n - 1) // 2
+        )
+        rows.append({"n": n, "us": dt * 1e6, "cells": cells, "pairs": pairs, "rc": rc})
+    return rows
+
+
+def cmd_bench(a) -> int:
+    rows = _bench_rows(a.sizes)
+    rc = rows[0]["rc"] if rows else 0.0
+    print(
+        "SwarmPotential().gradient, a spread-out swarm (uniform in a square of side 500·sqrt(N)"
+        " ft).\npairs evaluated: all N(N-1)/2 unordered pairs without the cell list; with it"
+        f" (cells = on), only the pairs\nwithin its cutoff r_c = {rc:.0f} ft. ns/pair = time /"
+        " pairs evaluated. SWARMSMC_CELLS=0 turns the cell list off."
+    )
+    print(f"{'N':>6}  {'gradient µs':>12}  {'cells':>5}  {'pairs evaluated':>15}  {'ns/pair':>8}")
+    for r in rows:
+        per = f"{r['us'] * 1e3 / r['pairs']:>8.2f}" if r["pairs"] else f"{'—':>8}"
+        cells = "on" if r["cells"] else "off"
+        print(f"{r['n']:>6}  {r['us']:>12.2f}  {cells:>5}  {r['pairs']:>15}  {per}")
     return 0
 
 
@@ -159,33 +200,69 @@ def cmd_reproduce(a) -> int:
     return 0
 
 
+_HELP = {
+    "scenario": "a TOML file or a built-in name (see `swarmsmc list`)",
+    "out": "directory for the output files (default: out)",
+    "set": (
+        "override a scenario key, e.g. controller.boundary_layer=2.0 or "
+        "swarm.spawn.center=[0,0] (repeatable)"
+    ),
+}
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(
         prog="swarmsmc", description="UAV swarm control with potential functions and sliding modes"
     )
     sub = p.add_subparsers(dest="cmd")
-    r = sub.add_parser("run", help="run a scenario file or built-in (default: tactical)")
-    r.add_argument("scenario", nargs="?", default=None)
-    r.add_argument("--out", default="out")
-    r.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
-    r.add_argument("--no-plot", action="store_true")
+    r = sub.add_parser(
+        "run",
+        help="run a scenario file or built-in (default: tactical)",
+        description=(
+            "Runs a scenario, prints the Table 1 minimum distances and a summary, and writes "
+            "DIR/trajectory.npz and DIR/trajectory.png (and DIR/time_series.png for point-mass "
+            "runs). Exit status 0 on success, 1 if a collision happened, 2 for bad input."
+        ),
+    )
+    r.add_argument(
+        "scenario", nargs="?", default=None, help=_HELP["scenario"] + " (default tactical)"
+    )
+    r.add_argument("--out", default="out", metavar="DIR", help=_HELP["out"])
+    r.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help=_HELP["set"])
+    r.add_argument("--no-plot", action="store_true", help="write no PNG (the .npz only)")
     r.add_argument(
         "--animate", action="store_true", help="also write DIR/trajectory.gif (see plot.animate)"
     )
-    r.add_argument("--no-progress", action="store_true")
-    pl = sub.add_parser("plan", help="print and plot the planned reference path")
-    pl.add_argument("scenario")
-    pl.add_argument("--out", default="out")
-    pl.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
-    pl.add_argument("--no-plot", action="store_true")
+    r.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+    pl = sub.add_parser(
+        "plan",
+        help="print and plot the planned reference path",
+        description=(
+            "Plans the reference path (Voronoi roadmap and A*, corners rounded), prints its "
+            "waypoints and length, and writes DIR/plan.png with the roadmap."
+        ),
+    )
+    pl.add_argument("scenario", help=_HELP["scenario"])
+    pl.add_argument("--out", default="out", metavar="DIR", help=_HELP["out"])
+    pl.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help=_HELP["set"])
+    pl.add_argument("--no-plot", action="store_true", help="print the waypoints only, no PNG")
     rp = sub.add_parser("reproduce", help="regenerate the figures and tables of the paper's §5")
-    rp.add_argument("--out", default="reproduce")
+    rp.add_argument(
+        "--out", default="reproduce", metavar="DIR", help="output directory (default: reproduce)"
+    )
     sub.add_parser("list", help="list the built-in scenarios")
     from .sweep import add_cli as add_sweep_cli
 
     add_sweep_cli(sub)
     b = sub.add_parser("bench", help="time the core gradient for a range of swarm sizes")
-    b.add_argument("--sizes", type=int, nargs="+", default=[6, 100, 1000, 4000])
+    b.add_argument(
+        "--sizes",
+        type=int,
+        nargs="+",
+        default=[6, 100, 1000, 4000],
+        metavar="N",
+        help="swarm sizes (default: 6 100 1000 4000)",
+    )
     a = p.parse_args(argv)
     if a.cmd is None:
         p.print_help()

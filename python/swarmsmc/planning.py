@@ -56,7 +56,8 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 from scipy.spatial import QhullError, Voronoi, cKDTree
 
-from ._core import Circle, Ellipse, Polygon, ScenarioError, round_path
+from ._core import Circle, Ellipse, Polygon, round_path
+from .errors import PlanningError  # defined there so that sw.PlanningError needs no scipy
 
 __all__ = ["PlanningError", "Route", "plan_route", "route_graph"]
 
@@ -66,10 +67,6 @@ _ESCALATION = (1.0, 1.1, 1.25, 1.5)
 _K_NEAREST = 8
 _MAX_TIGHTEN = 40
 _MAX_DP_NODES = 150
-
-
-class PlanningError(ScenarioError):
-    """No reference path can be planned (bad start or goal, walled-in goal, bad input)."""
 
 
 @dataclass(frozen=True, eq=False)

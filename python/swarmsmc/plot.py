@@ -100,8 +100,44 @@ def draw_obstacles(
     return ax
 
 
-def trajectories(result: Result, ax=None, scenario=None, every: int = 1, legend: bool = True):
-    """The UAVs' tracks, the path and the SGC, with start (S) and end (G) marked."""
+def run_title(name: str | None, description: str | None = None) -> str:
+    """``"name: description"``, or just the name when there is no description."""
+    name = (name or "").strip()
+    desc = (description or "").strip()
+    return f"{name}: {desc}" if name and desc else name or desc
+
+
+def _scenario_title(result: Result, scenario) -> str:
+    from .scenario import Scenario
+
+    if isinstance(scenario, Scenario):
+        return run_title(scenario.name, scenario.description)
+    d = scenario if isinstance(scenario, Mapping) else result.scenario or {}
+    return run_title(d.get("name", "scenario"), d.get("description", ""))
+
+
+def _final_active(result: Result, P: np.ndarray) -> np.ndarray:
+    """The last frame's positions of the UAVs still in the swarm (all, if none is)."""
+    act = np.asarray(result.active)
+    if act.ndim == 2 and act.shape[0] and act.shape[1] == P.shape[1] and act[-1].any():
+        return P[-1][act[-1]]
+    return P[-1]
+
+
+def trajectories(
+    result: Result,
+    ax=None,
+    scenario=None,
+    every: int = 1,
+    legend: bool = True,
+    title: str | None = None,
+):
+    """The UAVs' tracks, the path and the SGC, with start (S) and end (G) marked.
+
+    G sits at the mean final position of the UAVs still in the swarm (failed UAVs stop
+    where they fail). `title` defaults to ``"name: description"`` of the run's scenario
+    (the name alone when the description is empty); ``title=""`` draws none.
+    """
     ax = _ax(ax)
     sc = scenario if scenario is not None else (result.scenario or None)
     draw_obstacles(ax, sc, result)
@@ -116,7 +152,7 @@ def trajectories(result: Result, ax=None, scenario=None, every: int = 1, legend:
             P[:, i, 1],
             lw=0.9,
             color=cmap(i % 10),
-            label=f"UAV {i + 1}" if n <= 10 else None,
+            label=f"UAV {i}" if n <= 10 else None,
         )
     ax.plot(*result.sgc.T, color="k", lw=0.6, alpha=0.6, label="SGC")
     ax.scatter(*P[0].T, s=25, facecolors="none", edgecolors="k", zorder=3)
@@ -131,7 +167,7 @@ def trajectories(result: Result, ax=None, scenario=None, every: int = 1, legend:
     )
     ax.annotate(
         "G",
-        P[-1].mean(axis=0),
+        _final_active(result, P).mean(axis=0),
         xytext=(6, 6),
         textcoords="offset points",
         fontsize=10,
@@ -141,6 +177,9 @@ def trajectories(result: Result, ax=None, scenario=None, every: int = 1, legend:
     ax.set_aspect("equal", adjustable="datalim")
     ax.set_xlabel("x (ft)")
     ax.set_ylabel("y (ft)")
+    text = _scenario_title(result, sc) if title is None else title
+    if text:
+        ax.set_title(text[:110], fontsize=9)
     if legend:
         ax.legend(fontsize=7, loc="best")
     return ax
@@ -150,7 +189,7 @@ def zoom(
     result: Result, center, half_width: float, ax=None, scenario=None, title: str | None = None
 ):
     """A close-up of the tracks around `center` (Figs 9 to 12)."""
-    ax = trajectories(result, ax=ax, scenario=scenario, legend=False)
+    ax = trajectories(result, ax=ax, scenario=scenario, legend=False, title="")
     ax.set_aspect("equal", adjustable="box")
     cx, cy = center
     ax.set_xlim(cx - half_width, cx + half_width)
@@ -366,7 +405,7 @@ def compare(
                 fill=not is_ref,
                 edgecolor="0.3" if is_ref else None,
             )
-        ax.set_xticks(x, [str(i + 1) for i in x])
+        ax.set_xticks(x, [str(i) for i in x])
         ax.set_xlabel("UAV")
         ax.set_ylabel(ylabel)
     ax.legend(fontsize=8, loc="best")
@@ -616,6 +655,7 @@ __all__ = [
     "potential_field",
     "save",
     "time_series",
+    "run_title",
     "trajectories",
     "zoom",
 ]

@@ -168,6 +168,9 @@ def reproduce(out: str | Path = "reproduce", progress: bool = False) -> Path:
             "",
             "### Table 1: minimum distances (ft), swarmsmc vs the paper",
             "",
+            "UAVs are numbered from 0, as in `[[failure]] agent` and the events; the paper's "
+            "rows are numbered from 1, so its row k + 1 stands beside our UAV k.",
+            "",
             "| UAV | inter-UAV | paper | known obstacle | paper | pop-up | paper |",
             "|---|---|---|---|---|---|---|",
         ]
@@ -182,7 +185,7 @@ def reproduce(out: str | Path = "reproduce", progress: bool = False) -> Path:
                 return "—" if np.isnan(v) else f"{v:.2f}"
 
             lines.append(
-                f"| {i + 1} | {f(m.inter_uav[i])} | {p('inter_uav')} | {f(m.known_obstacle[i])} | "
+                f"| {i} | {f(m.inter_uav[i])} | {p('inter_uav')} | {f(m.known_obstacle[i])} | "
                 f"{p('known_obstacle')} | {f(m.popup[i])} | {p('popup')} |"
             )
         rng = {k: (min(v), max(v)) for k, v in PAPER_TABLE1.items()}

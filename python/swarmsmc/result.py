@@ -61,7 +61,11 @@ def _event_detail(kind: str, data: list[float], labels: list[str]) -> dict[str, 
 
 class MinDistances:
     """Table 1: per UAV, the smallest distance (ft) seen at any integration step to
-    another UAV, to a known obstacle, and to a pop-up threat. NaN: no such obstacle."""
+    another UAV, to a known obstacle, and to a pop-up threat. NaN: no such obstacle.
+
+    Rows are numbered from 0, like ``Event.agent``, ``[[failure]] agent`` and
+    ``Simulator.fail``: row k is the UAV those call k.
+    """
 
     FIELDS = ("inter_uav", "known_obstacle", "popup")
 
@@ -83,7 +87,7 @@ class MinDistances:
 
     def rows(self) -> list[dict[str, float]]:
         return [
-            {"uav": i + 1, **{k: float(getattr(self, k)[i]) for k in self.FIELDS}}
+            {"uav": i, **{k: float(getattr(self, k)[i]) for k in self.FIELDS}}
             for i in range(len(self))
         ]
 
@@ -98,17 +102,41 @@ class MinDistances:
 
         for i in range(len(self)):
             lines.append(
-                f"{i + 1:>5}  {f(self.inter_uav[i], 15)}  {f(self.known_obstacle[i], 20)}"
+                f"{i:>5}  {f(self.inter_uav[i], 15)}  {f(self.known_obstacle[i], 20)}"
                 f"  {f(self.popup[i], 12)}"
             )
         return "\n".join(lines)
 
     __repr__ = __str__
 
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, MinDistances):
+            return NotImplemented
+        return all(_same(getattr(self, k), getattr(other, k)) for k in self.FIELDS)
 
-@dataclass
+    __hash__ = None  # type: ignore[assignment]
+
+
+def _same(a: Any, b: Any) -> bool:
+    """Equal arrays (same shape and values; NaN equals NaN in float arrays)."""
+    a, b = np.asarray(a), np.asarray(b)
+    nan_ok = a.dtype.kind in "fc" and b.dtype.kind in "fc"
+    return a.shape == b.shape and bool(np.array_equal(a, b, equal_nan=nan_ok))
+
+
+#: Metadata that describes how a run went on this machine, not what it computed.
+_TIMING = ("wall_time",)
+
+
+@dataclass(eq=False, repr=False)
 class Result:
-    """The outcome of :func:`swarmsmc.simulate`. Arrays have a leading time axis T."""
+    """The outcome of :func:`swarmsmc.simulate`. Arrays have a leading time axis T.
+
+    ``==`` compares every array (``np.array_equal``; NaN equals NaN), the events, the
+    Table 1 minima, the scenario and the metadata except the wall time, so two runs of
+    the same scenario and seed compare equal. UAVs are numbered from 0 everywhere
+    (``Event.agent``, the rows of :meth:`min_distances`, the plot legends).
+    """
 
     t: np.ndarray
     positions: np.ndarray
@@ -125,6 +153,30 @@ class Result:
     minima: MinDistances
     scenario: dict[str, Any] = field(default_factory=dict)
     meta: dict[str, Any] = field(default_factory=dict)
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, Result):
+            return NotImplemented
+        if not all(_same(getattr(self, k), getattr(other, k)) for k in ARRAYS):
+            return False
+
+        def meta(r: Result) -> dict[str, Any]:
+            return {k: v for k, v in r.meta.items() if k not in _TIMING}
+
+        return (
+            self.events == other.events
+            and self.minima == other.minima
+            and self.scenario == other.scenario
+            and meta(self) == meta(other)
+        )
+
+    __hash__ = None  # type: ignore[assignment]
+
+    def __repr__(self) -> str:
+        name = self.scenario.get("name", "scenario") if isinstance(self.scenario, dict) else "?"
+        n = self.positions.shape[1] if self.positions.ndim == 3 else 0
+        span = f", t = {self.t[0]:g}..{self.t[-1]:g} s" if self.t.size else ""
+        return f"<Result {name!r}: {n} UAVs, {self.t.size} frames{span}, {len(self.events)} events>"
 
     def min_distances(self) -> MinDistances:
         """Table 1 for this run (minima over every integration step)."""

@@ -74,13 +74,13 @@ def test_run_exits_zero_and_prints_table_and_summary(tracking_run):
     assert len(header) == 1
     assert "known obstacle" in header[0] and "pop-up" in header[0]
     rows = table_rows(proc.stdout)
-    assert sorted(rows) == [1, 2, 3, 4, 5, 6]
+    assert sorted(rows) == [0, 1, 2, 3, 4, 5]  # 0-based, like Event.agent
     # The printed table is the saved run's Table 1.
     res = sw.Result.load(out / "trajectory.npz")
     m = res.min_distances()
     for i, (inter, known, _popup) in rows.items():
-        assert float(inter) == pytest.approx(m.inter_uav[i - 1], abs=0.006)
-        assert float(known) == pytest.approx(m.known_obstacle[i - 1], abs=0.006)
+        assert float(inter) == pytest.approx(m.inter_uav[i], abs=0.006)
+        assert float(known) == pytest.approx(m.known_obstacle[i], abs=0.006)
     assert "goal" in proc.stdout and "collision" in proc.stdout
     assert "Traceback" not in proc.stderr
 
@@ -248,4 +248,43 @@ def test_bench_small_sizes(tmp_path):
     rows = [ln.split() for ln in proc.stdout.splitlines() if re.match(r"^\s*\d+\s", ln)]
     assert [int(r[0]) for r in rows] == [6, 100]
     for r in rows:
-        assert all(float(x) > 0 for x in r[1:])
+        assert r[2] in ("on", "off")
+        assert all(float(x) > 0 for x in (r[1], r[3], r[4]))
+
+
+def test_bench_counts_the_pairs_it_evaluates(monkeypatch):
+    """Regression (12.6): `bench` printed "ns/pair" over all N(N-1) ordered pairs even
+    when the cell list skipped almost all of them (0.08 ns/pair at N = 1000). Each row
+    now names the pairs evaluated: all N(N-1)/2 with the cell list off, and with it on
+    the pairs within r_c, counted here by brute force on the same seeded positions."""
+    from swarmsmc import cli as cli_mod
+
+    rows = cli_mod._bench_rows([6, 1000])
+    rng = np.random.default_rng(12345)
+    pot = sw.SwarmPotential()
+    rc = np.sqrt(pot.c3 * np.log(pot.c2 / (1e-16 * pot.c1)))
+    assert rows[0]["rc"] == pytest.approx(rc) and 660 < rc < 670  # cells.rs: 666 ft
+    for r in rows:
+        x = rng.uniform(0, 500 * np.sqrt(r["n"]), (r["n"], 2))
+        d = np.hypot(*(x[:, None] - x[None]).transpose(2, 0, 1))[np.triu_indices(r["n"], 1)]
+        assert r["pairs"] == (int((d < rc).sum()) if r["cells"] else d.size)
+    assert rows[0]["cells"] is False and rows[1]["cells"] is True
+    monkeypatch.setenv("SWARMSMC_CELLS", "0")
+    off = cli_mod._bench_rows([1000])[0]
+    assert off["cells"] is False and off["pairs"] == 1000 * 999 // 2
+
+
+@pytest.mark.parametrize("cmd", ["run", "plan"])
+def test_help_describes_every_option(tmp_path, cmd):
+    """Regression (12.14): `run --help` and `plan --help` described none of their
+    options. Every option and the positional argument now has a line of help."""
+    proc = cli(cmd, "--help", cwd=tmp_path)
+    assert proc.returncode == 0
+    lines = proc.stdout.splitlines()
+    opts = [ln for ln in lines if re.match(r"^\s{2}(-|scenario)", ln)]
+    assert opts, proc.stdout
+    for ln in opts:
+        # "  --out DIR   directory for ..." : a flag followed by a description
+        assert re.match(r"^\s{2}\S.*\S\s{2,}\S", ln), f"no help text: {ln!r}"
+    for flag in ("--out", "--set", "--no-plot"):
+        assert flag in proc.stdout

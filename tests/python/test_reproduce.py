@@ -87,7 +87,7 @@ def test_table1_equals_the_saved_runs_minima(out, report):
     rows = table1(report)
     assert len(rows) == len(m) == 6
     for i, row in enumerate(rows):
-        assert row[0] == str(i + 1)
+        assert row[0] == str(i)  # 0-based, like Event.agent and [[failure]] agent
         for col, field in ((1, "inter_uav"), (3, "known_obstacle"), (5, "popup")):
             v = float(m[field][i])
             if math.isnan(v):

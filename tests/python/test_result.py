@@ -1,0 +1,142 @@
+"""Result: equality that works on numpy fields, a short repr, and one UAV numbering
+(0-based) shared by Table 1, the events, `[[failure]] agent`, `Simulator.fail` and the
+plot legends (issue 12, items 9, 10 and 13)."""
+
+import re
+
+import matplotlib.pyplot as plt
+import numpy as np
+import pytest
+import swarmsmc as sw
+from swarmsmc import plot
+
+
+def short(**over):
+    """The tracking field for 20 s, recorded every 10 steps; agent 3 fails at 5 s."""
+    sc = sw.Scenario.builtin("tracking").replace(
+        **{"sim.duration": 20.0, "failure": [{"agent": 3, "at": 5.0}], **over}
+    )
+    return sc
+
+
+@pytest.fixture(scope="module")
+def run():
+    return sw.simulate(short())
+
+
+def test_equal_runs_compare_equal(run):
+    """Regression (12.9): `simulate(sc) == simulate(sc)` raised ValueError on the numpy
+    fields; two runs of one scenario are now equal (wall time aside)."""
+    again = sw.simulate(short())
+    assert (run == again) is True
+    assert (run != again) is False
+
+
+def test_a_changed_array_or_event_makes_results_differ(run):
+    """One changed array element, event or minimum is enough for `!=` (array_equal)."""
+    import dataclasses
+
+    pos = run.positions.copy()
+    pos[-1, 0, 0] += 1e-9
+    assert run != dataclasses.replace(run, positions=pos)
+    assert run != dataclasses.replace(run, events=run.events[:-1])
+    inter = run.minima.inter_uav.copy()
+    inter[0] += 1.0
+    mins = sw.MinDistances(inter, run.minima.known_obstacle, run.minima.popup)
+    assert run != dataclasses.replace(run, minima=mins)
+    assert run != sw.simulate(short(**{"sim.seed": 1}))
+    assert run != "not a result"
+
+
+def test_save_load_round_trip_is_equal(run, tmp_path):
+    """A saved and reloaded result equals the original (NaN minima compare equal)."""
+    assert np.isnan(run.minima.popup).all()  # the tracking field has no pop-up
+    assert sw.Result.load(run.save(tmp_path / "r.npz")) == run
+
+
+def test_repr_is_short(run):
+    """Regression (12.9): `repr(Result)` was 16 739 characters of arrays."""
+    text = repr(run)
+    assert len(text) < 200, text
+    assert "tracking" in text and f"{run.positions.shape[1]} UAVs" in text
+    assert f"{run.t.size} frames" in text
+
+
+def test_failure_numbering_is_the_same_in_table_events_and_file(run, capsys):
+    """Regression (12.10): the table said "UAV 1..N" while events and `[[failure]]
+    agent` are 0-based. Failing agent 3 now gives the event "failure UAV 3", row 3 of
+    Table 1 is that UAV (it stops, so its distances freeze), and the legend says UAV 3."""
+    ev = [e for e in run.events if e.kind == "failure"]
+    assert [e.agent for e in ev] == [3]
+    assert "failure UAV 3" in str(ev[0])
+    rows = run.min_distances().rows()
+    assert [r["uav"] for r in rows] == list(range(6))
+    printed = str(run.min_distances()).splitlines()[2:]
+    assert [int(ln.split()[0]) for ln in printed] == list(range(6))
+    # The failed UAV is the one whose recorded speed drops to 0: row 3, not row 4.
+    stopped = np.flatnonzero(run.speeds[-1] == 0.0)
+    assert stopped.tolist() == [3]
+    assert not run.active[-1, 3] and run.active[-1, [0, 1, 2, 4, 5]].all()
+    ax = plot.trajectories(run)
+    labels = [ln.get_label() for ln in ax.lines if ln.get_label().startswith("UAV")]
+    assert labels == [f"UAV {i}" for i in range(6)]
+    plt.close(ax.figure)
+
+
+def test_simulator_fail_uses_the_same_index():
+    """`Simulator.fail(k)` takes out the UAV the table and the events call k."""
+    sim = sw.Simulator(sw.Scenario.builtin("tracking").replace(**{"sim.duration": 3.0}))
+    sim.step(100)
+    sim.fail(4)
+    sim.run()
+    res = sim.result()
+    assert [e.agent for e in res.events if e.kind == "failure"] == [4]
+    assert res.speeds[-1, 4] == 0.0 and not res.active[-1, 4]
+
+
+def test_goal_label_sits_at_the_surviving_uavs(run):
+    """Regression (12.13): after failures, "G" was at the mean of all final positions,
+    the failed UAV's included. It is now the mean of the active UAVs' final positions."""
+    ax = plot.trajectories(run)
+    g = [t for t in ax.texts if t.get_text() == "G"]
+    assert len(g) == 1
+    fin = run.positions[-1]
+    alive = np.array([i for i in range(6) if i != 3])
+    assert np.allclose(g[0].xy, fin[alive].mean(axis=0), atol=1e-9)
+    assert not np.allclose(g[0].xy, fin.mean(axis=0), atol=1.0)
+    plt.close(ax.figure)
+
+
+@pytest.mark.parametrize(
+    ("description", "expect"),
+    [("", "tracking"), ("a test field", "tracking: a test field")],
+)
+def test_trajectories_has_a_title_without_a_dangling_colon(description, expect):
+    """Regression (12.13): `plot.trajectories` drew no title from the API, and the CLI's
+    ended in a colon for an empty description. Both now use "name: description" or the
+    name alone."""
+    sc = short(description=description).replace(**{"sim.duration": 2.0})
+    res = sw.simulate(sc)
+    for kw in ({}, {"scenario": sc}):
+        ax = plot.trajectories(res, **kw)
+        assert ax.get_title() == expect
+        assert not re.search(r":\s*$", ax.get_title())
+        plt.close(ax.figure)
+    ax = plot.trajectories(res, title="")
+    assert ax.get_title() == ""
+    plt.close(ax.figure)
+
+
+def test_planning_error_is_exported():
+    """Regression (12.15): `PlanningError`, raised by `plan_path`, is `sw.PlanningError`."""
+    assert "PlanningError" in sw.__all__
+    assert issubclass(sw.PlanningError, sw.ScenarioError)
+    sc = sw.Scenario.from_dict(
+        {
+            "swarm": {"count": 3},
+            "mission": {"start": [0.0, 0.0], "goal": [10000.0, 0.0]},
+            "obstacle": [{"kind": "circle", "center": [10000.0, 0.0], "radius": 500.0}],
+        }
+    )
+    with pytest.raises(sw.PlanningError, match="mission.goal"):
+        sw.plan_path(sc)
