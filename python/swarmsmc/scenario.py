@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-from . import _core
+from . import _core, derived
 from ._core import ScenarioError
 from ._schema import (
     REQUIRED,
@@ -35,14 +35,20 @@ from ._schema import (
     raise_in,
     validate_fields,
 )
+from .spawn import SpawnError, room_needed, spawn_disc
 
 G0 = 32.174  # ft/s²
 
 _COMMON_OBSTACLE = {
     "kind": Str(choices=("radar", "circle", "polygon", "ellipse")),
     "name": Str(default=None, doc="label used in plots and messages"),
-    "eta": Num(default=None, gt=0, doc="η of eq. (33); default obstacle_defaults.eta"),
-    "influence": Num(default=None, gt=0, le=1e12, doc="ρ0; default obstacle_defaults.influence"),
+    "eta": Num(default=None, gt=0, doc="η of eq. (33); default obstacle_defaults.eta (popup_eta)"),
+    "influence": Num(
+        default=None,
+        gt=0,
+        le=1e12,
+        doc="ρ0; default obstacle_defaults.influence (popup_influence)",
+    ),
     "appear_at": Num(default=None, ge=0, doc="a pop-up: appears at this time, s"),
     "detect_range": Num(default=None, gt=0, le=1e12, doc="pop-up enters the potential this close"),
     "reshape": Bool(default=True, doc="pop-up becomes the oval of eqs. (34)-(36)"),
@@ -113,14 +119,14 @@ SCHEMA: dict[str, Any] = {
             "model": Str(default="point-mass", choices=("point-mass", "kinematic")),
             "count": Num(default=None, integer=True, ge=1, le=100_000),
             "spawn": Table(
-                {"center": Point(default=None), "radius": Num(default=300.0, gt=0, le=1e12)},
+                {"center": Point(default=None), "radius": Num(default=None, gt=0, le=1e12)},
                 optional=True,
             ),
             "positions": Points(default=None),
             "speed": Num(default=200.0, gt=0),
             "heading_deg": Num(default=None, doc="default: along the first leg of the path"),
             "c1": Num(default=0.01, gt=0),
-            "c3": Num(default=2000.0, gt=0),
+            "c3": Num(default=None, gt=0),
             "spacing": Num(default=None, gt=0, le=1e12),
             "c2": Num(default=None, gt=0),
             "formation": Matrix(default=None),
@@ -162,7 +168,12 @@ SCHEMA: dict[str, Any] = {
         }
     ),
     "obstacle_defaults": Table(
-        {"eta": Num(default=1.0e9, gt=0), "influence": Num(default=400.0, gt=0, le=1e12)}
+        {
+            "eta": Num(default=1.0e9, gt=0),
+            "influence": Num(default=400.0, gt=0, le=1e12),
+            "popup_eta": Num(default=3.0e9, gt=0),
+            "popup_influence": Num(default=600.0, gt=0, le=1e12),
+        }
     ),
     "obstacle": TableList(_obstacle_fields),
     "failure": TableList(_failure_fields),
@@ -188,6 +199,8 @@ def _cross_checks(d: dict[str, Any]) -> None:
         )
     if not given:
         sw["spacing"] = 100.0
+    c3_given = sw["c3"] is not None
+    derived.fill_c3(sw)
     if sw["formation"] is not None:
         f = sw["formation"]
         if len(f) != n:
@@ -246,6 +259,8 @@ def _cross_checks(d: dict[str, Any]) -> None:
     for i, f in enumerate(d["failure"]):
         if f["agent"] >= n:
             raise Invalid(f"failure[{i}].agent", f"must be < swarm.count ({n}), got {f['agent']}")
+    derived.check_potential(sw, c3_given)
+    derived.check_mission_speed(d)
 
 
 def _shape_key(o: Mapping) -> str:
@@ -321,9 +336,20 @@ class Scenario:
         try:
             data = validate_fields(SCHEMA, raw, "")
             _cross_checks(data)
+            sc = cls(data, source, _strip_none(raw))
+            sc._check_start()
         except Invalid as e:
             raise raise_in(source, e) from None
-        return cls(data, source, _strip_none(raw))
+        return sc
+
+    def _check_start(self) -> None:
+        """The spawn keeps its spacing and the start state is finite (at load time)."""
+        try:
+            x0 = self.initial_positions()
+        except SpawnError as e:
+            raise Invalid("swarm.spawn.radius", str(e)) from None
+        derived.check_start(self, x0)
+        self._x0 = x0
 
     @classmethod
     def load(cls, path: str | Path) -> Scenario:
@@ -439,9 +465,10 @@ class Scenario:
             e = dict(o)
             e["index"] = i
             e["shape"] = _shape(o)
-            e["eta"] = o["eta"] if o["eta"] is not None else od["eta"]
-            e["influence"] = o["influence"] if o["influence"] is not None else od["influence"]
             e["popup"] = o["appear_at"] is not None
+            pre = "popup_" if e["popup"] else ""  # pop-ups have stronger defaults (docs)
+            e["eta"] = o["eta"] if o["eta"] is not None else od[f"{pre}eta"]
+            e["influence"] = o["influence"] if o["influence"] is not None else od[f"{pre}influence"]
             e["label"] = o["name"] or f"obstacle[{i}]"
             if o["kind"] == "radar" and o["danger_radius"] is not None:
                 e["danger"] = _core.Circle(o["center"], o["danger_radius"])
@@ -451,39 +478,26 @@ class Scenario:
         return out
 
     def initial_positions(self) -> np.ndarray:
-        """Given positions, or a seeded uniform draw in the spawn disc (min spacing δ/2)."""
+        """Given positions, or a seeded uniform draw in the spawn disc in which no two UAVs
+        are closer than half the spacing (δ/2; the smallest δ_ij/2 for a formation).
+        A disc without room for that is refused when the scenario is loaded."""
+        x0 = getattr(self, "_x0", None)
+        if x0 is not None:
+            return x0.copy()
         sw = self._d["swarm"]
         if sw["positions"] is not None:
             return np.asarray(sw["positions"], dtype=float)
-        spawn = sw["spawn"] or {"center": None, "radius": 300.0}
+        spawn = sw["spawn"] or {"center": None, "radius": None}
         c = spawn["center"]
         if c is None:
             m = self._d["mission"]
             c = m["start"] if m is not None and m["start"] is not None else [0.0, 0.0]
-        r = spawn["radius"]
         n = self.count
-        rng = np.random.default_rng(self.seed)
-        delta = self.spacing or 100.0
-        # Keep agents from spawning on top of each other, when the disc has room: redraw
-        # the agents closer than `sep` to an earlier one, a bounded number of times.
-        sep = min(0.5 * delta, 0.8 * r / math.sqrt(n)) if n > 1 else 0.0
-
-        def draw(k: int) -> np.ndarray:
-            a = rng.uniform(0.0, 2 * math.pi, k)
-            rr = r * np.sqrt(rng.uniform(0.0, 1.0, k))
-            return np.asarray(c, float) + np.c_[rr * np.cos(a), rr * np.sin(a)]
-
-        pts = draw(n)
-        if sep > 0:
-            from scipy.spatial import cKDTree
-
-            for _ in range(50):
-                pairs = cKDTree(pts).query_pairs(sep, output_type="ndarray")
-                if len(pairs) == 0:
-                    break
-                bad = np.unique(pairs.max(axis=1))
-                pts[bad] = draw(len(bad))
-        return pts
+        sep = 0.5 * derived.min_spacing(sw)
+        r = spawn["radius"]
+        if r is None:  # 300 ft, widened for a large swarm to leave room for the spacing
+            r = max(300.0, room_needed(n, sep))
+        return spawn_disc(c, r, n, sep, self.seed)
 
     def bounds(self) -> np.ndarray:
         """World bounds [[xmin, ymin], [xmax, ymax]]; default: the box around start, goal,
@@ -524,12 +538,19 @@ MEANING = {
     "swarm.positions": "initial positions, instead of spawn",
     "swarm.speed": "initial speed, ft/s",
     "swarm.c1": "attraction of eq. (6), 1/s",
-    "swarm.c3": "repulsion range of eq. (6), ft²",
-    "swarm.spacing": "δ of eq. (7); sets c2 = c1·exp(δ²/c3)",
+    "swarm.c3": (
+        "repulsion range of eq. (6), ft²; default δ²/ln 2000, so that c2/c1 is the paper's"
+        " 2000 at any spacing (1315.7 for the default δ = 100 ft), max δ_ij²/ln 2000 for a"
+        " formation, 2000 when c2 is given"
+    ),
+    "swarm.spacing": "δ of eq. (7); sets c2 = c1·exp(δ²/c3), with c2/c1 in (1, 10⁶]",
     "swarm.c2": "repulsion magnitude of eq. (6)",
     "swarm.formation": "per-pair δ_ij (Fig. 4b)",
     "swarm.spawn.center": "uniform draw in a disc, seeded",
-    "swarm.spawn.radius": "ft",
+    "swarm.spawn.radius": (
+        "ft; no two UAVs spawn closer than δ/2 (a disc without room is refused); default"
+        " 300, or δ/4·sqrt(N/0.4) when larger"
+    ),
     "vehicle.speed_range": "[V_min, V_max], ft/s, hard limits",
     "vehicle.u1_max_g": "|u1| limit, in g",
     "vehicle.u2_max_g": "|u2| limit, in g",
@@ -541,7 +562,7 @@ MEANING = {
     "controller.epsilon": "ε of eq. (24), ft/s²",
     "mission.start": "start of the reference path",
     "mission.goal": "the run ends when the SGC is within goal_tolerance",
-    "mission.speed": "speed of the virtual target along the path, ft/s",
+    "mission.speed": "speed of the virtual target along the path, ft/s; within vehicle.speed_range",
     "mission.goal_tolerance": "ft",
     "mission.waypoints": "a given path (start and goal added); else planned",
     "mission.v_cmd": "kinematic runs: a constant ẋ_cmd",
@@ -549,6 +570,8 @@ MEANING = {
     "planner.turn_radius": "corner arcs of the reference path, ft",
     "obstacle_defaults.eta": "η of eq. (33), ft³/s",
     "obstacle_defaults.influence": "ρ0 of eq. (33), ft",
+    "obstacle_defaults.popup_eta": "η of a pop-up (an obstacle with appear_at), ft³/s",
+    "obstacle_defaults.popup_influence": "ρ0 of a pop-up, ft",
     "kind": "radar | circle | polygon | ellipse",
     "center": "ft",
     "radius": "ft (a radar's critical area)",
@@ -559,6 +582,34 @@ MEANING = {
     "at": "time of failure, s",
     "half_width": "half the side of the close-up, ft",
 }
+
+
+#: The pop-up defaults and why, for the generated reference (numbers from
+#: ``benches/popup_defaults.py``; 6 UAVs at δ = 100 ft, seeds 0 to 5).
+POPUP_NOTE = [
+    "Pop-ups (an `[[obstacle]]` with `appear_at`) take `obstacle_defaults.popup_eta` =",
+    "3·10⁹ and `popup_influence` = 600 ft, stronger than the 10⁹ and 400 ft of known",
+    "obstacles: a pop-up appears close ahead, and UAVs that cannot fly slower than V_min",
+    "need an early, strong turn to pass it together. With the known-obstacle values the",
+    "swarm splits around the oval and UAVs re-meet behind it: for a 700 ft pop-up on a",
+    "straight route, appearing when the swarm is 4000 ft short of it, the closest pair is",
+    "3.0–48.1 ft (pop-up values: 36.3–62.0 ft); in the built-in `tactical` field 6.2–10.5",
+    "ft (pop-up values: 26.9–30.5 ft). No run had a collision event. Reproduce with",
+    "`python benches/popup_defaults.py`.",
+]
+
+#: What is derived from the swarm keys and checked at load (swarmsmc.derived).
+DERIVED_NOTE = [
+    "Derived and checked when a scenario is loaded or replaced: c2 = c1·exp(δ²/c3) of",
+    "eq. (7) (each c2_ij for a formation) must give 1 < c2/c1 ≤ 10⁶, and stay finite; with",
+    '`controller.gain = "paper"` the bound J̄ of eq. (21) at the spawn must be finite;',
+    "`mission.speed` must lie inside `vehicle.speed_range` (point-mass runs); the spawn",
+    "keeps every pair at least δ/2 apart (the smallest δ_ij/2 for a formation) or is",
+    "refused. Errors name the key you wrote (`swarm.spacing`, `swarm.formation[i][j]`,",
+    "`swarm.c2`, `swarm.spawn.radius`). When `swarm.c3` is left out it is chosen so that",
+    "c2/c1 is the paper's 2000 (c3 = δ²/ln 2000): the potential keeps its shape at any",
+    "spacing. See docs/paper.md.",
+]
 
 
 def schema_markdown() -> str:
@@ -615,6 +666,10 @@ def schema_markdown() -> str:
         "to `mission.start`; `swarm.heading_deg` to the direction of the path's first leg. An",
         "obstacle's `eta` and `influence` default to `[obstacle_defaults]`. A radar's",
         "`danger_radius` is seen by the planner only.",
+        "",
+        *POPUP_NOTE,
+        "",
+        *DERIVED_NOTE,
         "",
     ]
 
