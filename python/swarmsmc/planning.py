@@ -1,6 +1,6 @@
 """Reference-path planning: a Voronoi roadmap, A*, shortcuts and rounded corners.
 
-The planner follows Krozel & Andrisani (NOTES.md, "Reference trajectory"):
+The planner follows Krozel & Andrisani (docs/paper.md, "Reference trajectory"):
 
 1. Points are sampled on the boundaries of every known obstacle (hard and soft) and on
    the edges of the world's bounds, and their Voronoi diagram is built with

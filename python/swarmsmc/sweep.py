@@ -25,6 +25,8 @@ from typing import Any
 
 import numpy as np
 
+from .overrides import normalize
+
 #: The metrics of each row, in column order (summarised by :meth:`SweepTable.summary`).
 METRICS: tuple[str, ...] = (
     "min_inter_uav",
@@ -434,10 +436,10 @@ def _points(grid) -> tuple[list[str], list[dict[str, Any]]]:
                 raise ValueError(
                     f"grid[{k!r}]: give a list of values, e.g. [{v!r}], got {type(v).__name__}"
                 )
-            vals.append([_plain(x) for x in v])
+            vals.append([normalize(k, _plain(x)) for x in v])
         return keys, [dict(zip(keys, c, strict=True)) for c in itertools.product(*vals)]
     # an explicit sequence of grid points
-    points = [{str(k): _plain(v) for k, v in dict(p).items()} for p in grid]
+    points = [{str(k): normalize(str(k), _plain(v)) for k, v in dict(p).items()} for p in grid]
     keys = list(dict.fromkeys(k for p in points for k in p))
     return keys, points
 

@@ -117,7 +117,7 @@ impl PySwarmPotential {
         })
     }
 
-    /// The exact d/dt ∇J for positions X moving with velocities V (NOTES.md).
+    /// The exact d/dt ∇J for positions X moving with velocities V (docs/paper.md).
     #[allow(non_snake_case)]
     fn gradient_rate<'py>(
         &self,

@@ -1,5 +1,5 @@
 //! The sliding-mode controller of eqs. (15) to (24), with the inertial-frame
-//! correction of NOTES.md: `u = T(ψ)ᵀ·(ẍ_cmd − FF − u0·σ(s))`.
+//! correction of docs/paper.md: `u = T(ψ)ᵀ·(ẍ_cmd − FF − u0·σ(s))`.
 
 pub use self::smc::{Gain, Smc};
 pub use self::switching::Switching;

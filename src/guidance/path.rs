@@ -1,5 +1,5 @@
 //! A reference path: a polyline whose corners are rounded into circular arcs, so that
-//! the tangent is continuous and the curvature bounded (NOTES.md, "Reference trajectory").
+//! the tangent is continuous and the curvature bounded (docs/paper.md, "Reference trajectory").
 
 use crate::error::{positive, Error, Result};
 use crate::obstacles::P2;

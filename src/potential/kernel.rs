@@ -232,7 +232,7 @@ pub(crate) fn lane_sum(v: &[f64]) -> f64 {
     ((acc[0] + acc[1]) + (acc[2] + acc[3])) + ((acc[4] + acc[5]) + (acc[6] + acc[7]))
 }
 
-/// The rows of `d/dt ∇J` (NOTES.md): for the pair (i, j),
+/// The rows of `d/dt ∇J` (docs/paper.md): for the pair (i, j),
 /// `f = (v_i − v_j)·w − (x_i − x_j)·(2/c3)·w·((x_i − x_j)·(v_i − v_j))`, `w = c2·e`,
 /// added to agent j and subtracted from agent i. Two passes per row, as above.
 #[inline(always)]

@@ -66,7 +66,7 @@ impl SwarmPotential {
     }
 
     /// A formation: each pair gets its own spacing δ_ij, through `c2_ij = c1·exp(δ_ij²/c3)`
-    /// (NOTES.md, Fig. 4b). `d` is the row-major N×N matrix of δ_ij; it must be
+    /// (docs/paper.md, Fig. 4b). `d` is the row-major N×N matrix of δ_ij; it must be
     /// symmetric with positive off-diagonal entries.
     pub fn formation(d: &[f64], n: usize, c1: f64, c3: f64) -> Result<Self> {
         positive("c1", c1)?;
@@ -180,7 +180,7 @@ impl SwarmPotential {
 
     /// The gradient of eq. (6): row `i` is
     /// `∇_{x_i} J = c1·N·(x_i − x_G) − Σ_{j≠i} (x_i − x_j)·c2_ij·exp(−‖x_i − x_j‖²/c3)`
-    /// (NOTES.md). The attraction goes through the centroid in O(N); the repulsion
+    /// (docs/paper.md). The attraction goes through the centroid in O(N); the repulsion
     /// visits each unordered pair once and applies it to both agents.
     ///
     /// If `min_d2` is given, `min_d2[i]` is lowered to the smallest squared distance
@@ -293,7 +293,7 @@ impl SwarmPotential {
         0.5 * self.c1 * att + 0.5 * self.c3 * rep
     }
 
-    /// The exact time derivative of the gradient along velocities `(vx, vy)` (NOTES.md):
+    /// The exact time derivative of the gradient along velocities `(vx, vy)` (docs/paper.md):
     /// `d/dt ∇_i J = c1·N·(v_i − v_G) − Σ_j [(v_i − v_j)·c2_ij·e_ij
     ///  − (x_i − x_j)·(2·c2_ij/c3)·e_ij·((x_i − x_j)·(v_i − v_j))]`.
     /// This is the feed-forward of the "equivalent" control law.
