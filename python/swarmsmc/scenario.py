@@ -540,7 +540,7 @@ MEANING = {
     "swarm.c1": "attraction of eq. (6), 1/s",
     "swarm.c3": (
         "repulsion range of eq. (6), ft²; default δ²/ln 2000, so that c2/c1 is the paper's"
-        " 2000 at any spacing (1315.7 for the default δ = 100 ft), max δ_ij²/ln 2000 for a"
+        " 2000 at any spacing (1315.6 for the default δ = 100 ft), max δ_ij²/ln 2000 for a"
         " formation, 2000 when c2 is given"
     ),
     "swarm.spacing": "δ of eq. (7); sets c2 = c1·exp(δ²/c3), with c2/c1 in (1, 10⁶]",
