@@ -35,7 +35,7 @@ from ._schema import (
     raise_in,
     validate_fields,
 )
-from .spawn import SpawnError, room_needed, spawn_disc
+from .spawn import DEFAULT_COVER, SpawnError, room_needed, spawn_disc
 
 G0 = 32.174  # ft/s²
 
@@ -496,7 +496,7 @@ class Scenario:
         sep = 0.5 * derived.min_spacing(sw)
         r = spawn["radius"]
         if r is None:  # 300 ft, widened for a large swarm to leave room for the spacing
-            r = max(300.0, room_needed(n, sep))
+            r = max(300.0, room_needed(n, sep, DEFAULT_COVER))
         return spawn_disc(c, r, n, sep, self.seed)
 
     def bounds(self) -> np.ndarray:
@@ -549,7 +549,7 @@ MEANING = {
     "swarm.spawn.center": "uniform draw in a disc, seeded",
     "swarm.spawn.radius": (
         "ft; no two UAVs spawn closer than δ/2 (a disc without room is refused); default"
-        " 300, or δ/4·sqrt(N/0.4) when larger"
+        " 300 ft, or δ/4·sqrt(N/0.2) when larger (room to spare for a large swarm)"
     ),
     "vehicle.speed_range": "[V_min, V_max], ft/s, hard limits",
     "vehicle.u1_max_g": "|u1| limit, in g",

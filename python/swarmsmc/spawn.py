@@ -2,10 +2,13 @@
 
 The scenario promises that spawned UAVs start at least half the swarm spacing apart
 (δ/2; the smallest δ_ij/2 for a formation). :func:`spawn_disc` keeps that promise or
-raises: all points are drawn at once, the later point of every pair that is too close is
-redrawn (up to :data:`BATCH_ROUNDS` times), and any still in conflict are then placed
-one at a time, each with up to :data:`SINGLE_TRIES` draws checked against every point
-placed so far. A disc too small for that (:func:`room_needed`) is refused before drawing.
+raises: all points are drawn at once, and for a small swarm (:data:`SMALL`) the later
+point of every pair that is too close is redrawn, up to :data:`BATCH_ROUNDS` times.
+Any still in conflict (for a larger swarm, any after the first draw) are then placed
+in rounds: each round draws :data:`CANDIDATES` candidates for every unplaced point and
+keeps, per point, one far enough from every placed point and from the others kept (up
+to :data:`PLACE_ROUNDS` rounds). A disc too small for that (:func:`room_needed`) is
+refused before drawing.
 """
 
 from __future__ import annotations
@@ -14,24 +17,31 @@ import math
 
 import numpy as np
 
-#: Rounds in which every point too close to an earlier one is redrawn at once.
+#: Rounds in which every point too close to an earlier one is redrawn at once, for a
+#: swarm of at most SMALL UAVs (each round checks every pair again).
 BATCH_ROUNDS = 50
-#: Draws per point in the one-at-a-time phase.
-SINGLE_TRIES = 2000
+SMALL = 256
+#: Rounds of the second phase, which places the remaining points against the others,
+#: and the candidates drawn per unplaced point in each.
+PLACE_ROUNDS = 1000
+CANDIDATES = 16
 #: Fraction of the disc that discs of diameter `sep` around the points may cover for a
 #: random draw to be expected to succeed. Random sequential packing jams at about 0.547;
 #: this stays well below it.
 MAX_COVER = 0.4
+#: The cover of the default spawn disc of a large swarm (half the largest accepted).
+DEFAULT_COVER = 0.2
 
 
 class SpawnError(ValueError):
     """The disc has no room for the points at the minimum spacing."""
 
 
-def room_needed(n: int, sep: float) -> float:
-    """The smallest radius for which :func:`spawn_disc` accepts `n` points `sep` apart:
-    the discs of diameter `sep` around them cover at most :data:`MAX_COVER` of it."""
-    return 0.5 * sep * math.sqrt(n / MAX_COVER) if n > 1 else 0.0
+def room_needed(n: int, sep: float, cover: float = MAX_COVER) -> float:
+    """The radius at which discs of diameter `sep` around `n` points cover the fraction
+    `cover` of the disc; with the default, the smallest radius :func:`spawn_disc`
+    accepts."""
+    return 0.5 * sep * math.sqrt(n / cover) if n > 1 else 0.0
 
 
 def _draw(rng: np.random.Generator, center: np.ndarray, r: float, k: int) -> np.ndarray:
@@ -65,32 +75,51 @@ def spawn_disc(center, radius: float, n: int, sep: float, seed: int) -> np.ndarr
             f"no room for {n} UAVs at least {sep:g} ft apart in a disc of radius {radius:g} ft;"
             f" give a radius of at least {math.ceil(need):d} ft, or swarm.positions"
         )
-    for _ in range(BATCH_ROUNDS):
-        bad = _too_close(pts, sep)
-        if not bad.size:
+    bad = _too_close(pts, sep)
+    if n <= SMALL:
+        for _ in range(BATCH_ROUNDS):
+            if not bad.size:
+                return pts
+            pts[bad] = _draw(rng, c, radius, len(bad))
+            bad = _too_close(pts, sep)
+    return _place_rest(pts, bad, rng, c, radius, sep)
+
+
+def _place_rest(pts, bad, rng, c, radius, sep) -> np.ndarray:
+    """Places the points `bad` in rounds: each round draws :data:`CANDIDATES` candidates
+    for every point still unplaced, takes each point's first candidate that is at least
+    `sep` from every placed point, and keeps those at least `sep` from the
+    lower-numbered points kept in the same round."""
+    from scipy.spatial import cKDTree
+
+    placed = np.ones(len(pts), dtype=bool)
+    placed[bad] = False
+    todo = np.sort(bad)
+    for _ in range(PLACE_ROUNDS):
+        if not todo.size:
             return pts
-        pts[bad] = _draw(rng, c, radius, len(bad))
-    return _place_one_by_one(pts, _too_close(pts, sep), rng, c, radius, sep)
-
-
-def _place_one_by_one(pts, bad, rng, c, radius, sep) -> np.ndarray:
-    keep = np.ones(len(pts), dtype=bool)
-    keep[bad] = False
-    sep2 = sep * sep
-    for i in bad:
-        placed = pts[keep]
-        for _ in range(SINGLE_TRIES):
-            p = _draw(rng, c, radius, 1)[0]
-            if not placed.size or ((placed - p) ** 2).sum(axis=1).min() >= sep2:
-                pts[i] = p
-                keep[i] = True
-                break
+        cand = _draw(rng, c, radius, len(todo) * CANDIDATES).reshape(len(todo), CANDIDATES, 2)
+        if placed.any():
+            d, _ = cKDTree(pts[placed]).query(cand.reshape(-1, 2), distance_upper_bound=sep)
+            free = (d >= sep).reshape(len(todo), CANDIDATES)
         else:
-            raise SpawnError(
-                f"found no room for {len(pts)} UAVs at least {sep:g} ft apart in a disc of "
-                f"radius {radius:g} ft; give a larger radius, or swarm.positions"
-            )
+            free = np.ones((len(todo), CANDIDATES), dtype=bool)
+        ok = np.flatnonzero(free.any(axis=1))
+        pick = cand[ok, free[ok].argmax(axis=1)]
+        if ok.size > 1:
+            clash = cKDTree(pick).query_pairs(sep, output_type="ndarray")
+            if len(clash):
+                drop = np.unique(clash.max(axis=1))
+                ok, pick = np.delete(ok, drop), np.delete(pick, drop, axis=0)
+        pts[todo[ok]] = pick
+        placed[todo[ok]] = True
+        todo = np.delete(todo, ok)
+    if todo.size:
+        raise SpawnError(
+            f"found no room for {len(pts)} UAVs at least {sep:g} ft apart in a disc of "
+            f"radius {radius:g} ft; give a larger radius, or swarm.positions"
+        )
     return pts
 
 
-__all__ = ["MAX_COVER", "SpawnError", "room_needed", "spawn_disc"]
+__all__ = ["DEFAULT_COVER", "MAX_COVER", "SpawnError", "room_needed", "spawn_disc"]

@@ -167,7 +167,14 @@ def test_spawn_without_room_is_refused(radius):
 
 @pytest.mark.parametrize(
     ("n", "delta", "radius"),
-    [(6, 100.0, 97.0), (6, 100.0, 150.0), (40, 100.0, None), (400, 100.0, None), (50, 60.0, 300.0)],
+    [
+        (6, 100.0, 97.0),
+        (6, 100.0, 150.0),
+        (40, 100.0, None),
+        (400, 100.0, None),
+        (50, 60.0, 300.0),
+        (1000, 100.0, math.ceil(room_needed(1000, 50.0))),  # the tightest disc accepted
+    ],
 )
 def test_spawn_keeps_half_the_spacing(n, delta, radius):
     """Every pair of a spawn, checked by brute force over seeds, is at least δ/2 apart
@@ -176,7 +183,7 @@ def test_spawn_keeps_half_the_spacing(n, delta, radius):
         {"center": [10.0, -5.0]} if radius is None else {"center": [10.0, -5.0], "radius": radius}
     )
     base = {"swarm": {"count": n, "model": "kinematic", "spacing": delta, "spawn": spawn}}
-    r = radius if radius is not None else max(300.0, room_needed(n, delta / 2))
+    r = radius if radius is not None else max(300.0, room_needed(n, delta / 2, 0.2))
     for seed in range(5):
         sc = sw.Scenario.from_dict({**base, "sim": {"seed": seed}})
         x = sc.initial_positions()
