@@ -176,7 +176,9 @@ class Result:
         name = self.scenario.get("name", "scenario") if isinstance(self.scenario, dict) else "?"
         n = self.positions.shape[1] if self.positions.ndim == 3 else 0
         span = f", t = {self.t[0]:g}..{self.t[-1]:g} s" if self.t.size else ""
-        return f"<Result {name!r}: {n} UAVs, {self.t.size} frames{span}, {len(self.events)} events>"
+        ne = len(self.events)
+        events = f"{ne} event" + ("" if ne == 1 else "s")
+        return f"<Result {name!r}: {n} UAVs, {self.t.size} frames{span}, {events}>"
 
     def min_distances(self) -> MinDistances:
         """Table 1 for this run (minima over every integration step)."""
