@@ -87,7 +87,7 @@ def _check_ratio(path: str, what: str, log_ratio: float, c3_hint: str) -> None:
         shown = f"{math.exp(log_ratio):.3g}" if log_ratio < 700 else f"e^{log_ratio:.4g}"
         raise Invalid(
             path,
-            f"{what} gives c2/c1 = {shown}, above the {MAX_RATIO:.0e} the closed loop "
+            f"{what} gives c2/c1 = {shown}, above the {MAX_RATIO:.3g} the closed loop "
             f"tolerates (the paper's is 2000){c3_hint}",
         )
 
