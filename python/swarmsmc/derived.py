@@ -49,6 +49,7 @@ C3_WITH_C2 = 2000.0
 #: grows by half; from 10⁸ on the tracking error is 4-50 times larger and collision
 #: events appear.
 MAX_RATIO = 1.0e6
+_MAX_SHOWN = "10⁶"  # MAX_RATIO as printed in messages
 #: Largest finite magnitude accepted for derived constants and bounds.
 _HUGE = 1.0e300
 
@@ -87,7 +88,7 @@ def _check_ratio(path: str, what: str, log_ratio: float, c3_hint: str) -> None:
         shown = f"{math.exp(log_ratio):.3g}" if log_ratio < 700 else f"e^{log_ratio:.4g}"
         raise Invalid(
             path,
-            f"{what} gives c2/c1 = {shown}, above the {MAX_RATIO:.3g} the closed loop "
+            f"{what} gives c2/c1 = {shown}, above the {_MAX_SHOWN} the closed loop "
             f"tolerates (the paper's is 2000){c3_hint}",
         )
 
