@@ -21,6 +21,7 @@ from ._core import (
     round_path,
     set_threads,
 )
+from .errors import PlanningError
 from .result import Event, MinDistances, Result
 from .scenario import Scenario
 from .simulate import plan_path
@@ -34,6 +35,7 @@ __all__ = [
     "Ellipse",
     "Event",
     "MinDistances",
+    "PlanningError",
     "Polygon",
     "Result",
     "Scenario",

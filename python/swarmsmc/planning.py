@@ -1,6 +1,6 @@
 """Reference-path planning: a Voronoi roadmap, A*, shortcuts and rounded corners.
 
-The planner follows Krozel & Andrisani (NOTES.md, "Reference trajectory"):
+The planner follows Krozel & Andrisani (docs/paper.md, "Reference trajectory"):
 
 1. Points are sampled on the boundaries of every known obstacle (hard and soft) and on
    the edges of the world's bounds, and their Voronoi diagram is built with
@@ -56,7 +56,8 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 from scipy.spatial import QhullError, Voronoi, cKDTree
 
-from ._core import Circle, Ellipse, Polygon, ScenarioError, round_path
+from ._core import Circle, Ellipse, Polygon, round_path
+from .errors import PlanningError  # defined there so that sw.PlanningError needs no scipy
 
 __all__ = ["PlanningError", "Route", "plan_route", "route_graph"]
 
@@ -66,10 +67,6 @@ _ESCALATION = (1.0, 1.1, 1.25, 1.5)
 _K_NEAREST = 8
 _MAX_TIGHTEN = 40
 _MAX_DP_NODES = 150
-
-
-class PlanningError(ScenarioError):
-    """No reference path can be planned (bad start or goal, walled-in goal, bad input)."""
 
 
 @dataclass(frozen=True, eq=False)

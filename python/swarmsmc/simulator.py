@@ -300,7 +300,7 @@ class Simulator:
     ) -> int:
         """A threat enters the potential now (eq. 33; it counts as a pop-up in Table 1).
         `shape` is a :class:`Circle`, :class:`Polygon` or :class:`Ellipse`; η and ρ0
-        default to ``obstacle_defaults``. Returns its index (also usable: its name)."""
+        default to ``obstacle_defaults.popup_eta`` and ``popup_influence``. Returns its index (also usable: its name)."""
         kind = _shape_kind(shape)
         od = self._scenario["obstacle_defaults"]
         label = name if name is not None else f"obstacle[{len(self._obstacles)}]"
@@ -310,8 +310,8 @@ class Simulator:
             raise _core.ScenarioError(f"name: an obstacle named {label!r} exists already")
         spec = {
             "shape": shape,
-            "eta": od["eta"] if eta is None else eta,
-            "influence": od["influence"] if influence is None else influence,
+            "eta": od["popup_eta"] if eta is None else eta,
+            "influence": od["popup_influence"] if influence is None else influence,
             "velocity": _pair(velocity, "velocity"),
         }
         for key in ("eta", "influence"):
