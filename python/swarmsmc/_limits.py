@@ -7,8 +7,8 @@ user wrote.
   point-mass runs a UAV at top speed may move at most a quarter of the spacing δ in
   one step (``v_max·dt ≤ δ/4``): beyond that the fixed-step integration of eq. (10)
   overshoots the potential's wells and the speed limits no longer describe the motion.
-- ``swarm.spacing``, ``swarm.formation``: ``δ²/c3 ≤ 700``, else
-  ``c2 = c1·exp(δ²/c3)`` (eq. 7) overflows a double.
+- (``swarm.spacing`` and ``swarm.formation`` are bounded in :mod:`swarmsmc.derived`:
+  c2/c1 = exp(δ²/c3) ≤ 10⁶, far inside a double's range.)
 - ``mission.speed``: within ``vehicle.speed_range`` (a target faster than the UAVs
   cannot be tracked; far beyond, the control is not finite).
 - ``uncertainty.f*.amplitude``: at most 1e6 ft/s² (31 000 g), so that the feed-forward
@@ -24,8 +24,6 @@ from typing import Any
 
 from ._schema import Invalid
 
-#: δ²/c3 above this makes exp(δ²/c3) overflow (exp(709.78) is the largest double).
-MAX_EXPONENT = 700.0
 #: A UAV may move at most this fraction of the spacing in one step.
 STEP_FRACTION = 0.25
 #: Largest disturbance amplitude, ft/s².
@@ -36,7 +34,6 @@ MAX_ROUTE = 2.5e8
 
 def check(d: dict[str, Any]) -> None:
     """Raises :class:`Invalid` at the first limit the resolved scenario `d` breaks."""
-    _spacing(d)
     _dt(d)
     _mission(d)
     for f in ("f1", "f2"):
@@ -46,27 +43,6 @@ def check(d: dict[str, Any]) -> None:
                 f"uncertainty.{f}.amplitude",
                 f"must be <= {MAX_AMPLITUDE:g} ft/s² ({MAX_AMPLITUDE / 32.174:.0f} g), got {a!r}",
             )
-
-
-def _spacing(d: dict[str, Any]) -> None:
-    sw = d["swarm"]
-    c3 = sw["c3"]
-    if sw["spacing"] is not None and sw["spacing"] ** 2 / c3 > MAX_EXPONENT:
-        raise Invalid(
-            "swarm.spacing",
-            f"δ²/c3 = {sw['spacing'] ** 2 / c3:.4g} with swarm.c3 = {c3:g} must be <= "
-            f"{MAX_EXPONENT:g} (c2 = c1·exp(δ²/c3) overflows); got {sw['spacing']!r}",
-        )
-    f = sw["formation"]
-    if f is not None:
-        for i, row in enumerate(f):
-            for j, v in enumerate(row):
-                if i != j and v**2 / c3 > MAX_EXPONENT:
-                    raise Invalid(
-                        f"swarm.formation[{i}][{j}]",
-                        f"δ²/c3 = {v**2 / c3:.4g} with swarm.c3 = {c3:g} must be <= "
-                        f"{MAX_EXPONENT:g} (c2 = c1·exp(δ²/c3) overflows); got {v!r}",
-                    )
 
 
 def _min_spacing(sw: dict[str, Any]) -> float | None:

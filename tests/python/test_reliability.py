@@ -62,12 +62,13 @@ def test_late_errors_are_load_errors_under_the_users_key(ov, key):
     assert msg.startswith(f"tracking.toml: {key}:"), msg
 
 
-def test_spacing_limit_is_the_exp_overflow():
-    """δ²/c3 = 700 loads (exp(700) is finite), 710 is refused (exp overflows)."""
+def test_spacing_limit_names_the_users_key():
+    """A spacing whose c2/c1 = exp(δ²/c3) (eq. 7) passes 10⁶ (ln 10⁶ = 13.8) is refused
+    at load under swarm.spacing, long before exp overflows; just inside it loads."""
     c3 = TRACK["swarm.c3"]
-    assert math.isfinite(math.exp(700)) and math.exp(700) * 0.01 < 1.8e308
-    TRACK.replace(**{"swarm.spacing": math.sqrt(699 * c3), "sim.dt": 1e-4})
+    TRACK.replace(**{"swarm.spacing": math.sqrt(13.8 * c3), "swarm.spawn.radius": 400.0})
     assert "swarm.spacing" in load_error(**{"swarm.spacing": math.sqrt(710 * c3)})
+    assert "swarm.spacing" in load_error(**{"swarm.spacing": math.sqrt(14.0 * c3)})
 
 
 def test_formation_entry_overflow_is_named_by_its_indices():
@@ -75,7 +76,7 @@ def test_formation_entry_overflow_is_named_by_its_indices():
     d = sc.to_dict()
     f = d["swarm"]["formation"]
     f[1][2] = f[2][1] = 1e6
-    with pytest.raises(sw.ScenarioError, match=r"swarm\.formation\[1\]\[2\]: δ²/c3"):
+    with pytest.raises(sw.ScenarioError, match=r"f\.toml: swarm\.formation\[1\]\[2\]: "):
         sw.Scenario.from_dict(d, source="f.toml")
 
 

@@ -212,7 +212,11 @@ def test_a_moving_obstacle_from_the_start_equals_add_obstacle_with_velocity():
     d["obstacle"].append(moving)
     filed = _run(d)
     sim = _sim(_tracking())
-    sim.add_obstacle(sw.Circle((3000.0, 1500.0), 150.0), name="M", velocity=(0.0, -60.0))
+    # A known obstacle has the known defaults; an added one the pop-up defaults: same here.
+    known = {"eta": d["obstacle_defaults"]["eta"], "influence": d["obstacle_defaults"]["influence"]}
+    sim.add_obstacle(
+        sw.Circle((3000.0, 1500.0), 150.0), name="M", velocity=(0.0, -60.0), **known
+    )
     sim.advance(25.0)
     sim.remove_obstacle("M")
     api = sim.run()
@@ -448,7 +452,7 @@ def test_a_moving_obstacle_pushes_from_where_it_is_now_and_table_1_follows_it():
         }
         sim = _sim(d)
         sim.advance(20.0)
-        sim.add_obstacle(sw.Circle(tuple(cB), rB), name="B")
+        sim.add_obstacle(sw.Circle(tuple(cB), rB), name="B", eta=ETA, influence=RHO0)
         sim.advance(2.0)
         sim.set_obstacle_velocity("B", (0.0, -120.0))
         sim.advance(4.0)
@@ -688,14 +692,15 @@ def test_line_abreast_to_v_blend_keeps_every_pair_apart():
     """Guards the reconfiguration of issue 13 (restarting dropped the closest pair to
     26.7 ft): five UAVs in line abreast (δ = 150 ft) reblend over 15 s to a V whose
     δ_ij are its slots' distances. No pair comes under 0.25 × 150 ft at any step, no
-    collision is reported, and 45 s after the blend ends every pair distance is the
-    V's within 0.01 ft (the V is realisable, hence the potential's global minimum)."""
+    collision is reported, and 75 s after the blend ends every pair distance is the
+    V's within 2 % of the spacing (the V is realisable, hence the potential's global
+    minimum; c3 = 27 000 ft² keeps c2/c1 ≤ 10⁶ for the 600 ft pair, a soft well)."""
     line = [(0, 0), (0, 150), (0, -150), (0, 300), (0, -300)]
     vee = [(0, 0), (-150, 150), (-150, -150), (-300, 300), (-300, -300)]
     DL, DV = _slot_distances(line), _slot_distances(vee)
     # Not exactly collinear: a perfect line cannot bend (every force is along it).
     start = [[float(x) + dx, float(y)] for (x, y), dx in zip(line, (3, -7, 5, -4, 8), strict=True)]
-    d = _straight(5, 80.0, formation=DL.tolist())
+    d = _straight(5, 110.0, formation=DL.tolist(), c1=0.03, c3=27000.0)
     d["swarm"]["positions"] = start
     del d["swarm"]["spawn"]
     sim = _sim(d)
@@ -703,13 +708,13 @@ def test_line_abreast_to_v_blend_keeps_every_pair_apart():
     iu = np.triu_indices(5, 1)
     assert np.abs(_pair_distances(sim.positions[None])[0] - DL[iu]).max() < 1.0
     sim.set_formation(D=DV, blend=15.0)
-    sim.advance(60.0)
+    sim.advance(90.0)
     res = sim.result()
     P = _pair_distances(res.positions)
     assert P[res.t >= 20.0].min() >= 0.25 * 150.0
     assert np.nanmin(res.minima.inter_uav) >= 0.25 * 150.0
     assert not any(e.kind == "collision" for e in res.events)
-    np.testing.assert_allclose(P[-1], DV[iu], atol=0.01)
+    np.testing.assert_allclose(P[-1], DV[iu], atol=0.02 * 150.0)
 
 
 # ---------------------------------------------------------------------------------------
