@@ -20,6 +20,7 @@ from ._core import (
     round_path,
     set_threads,
 )
+from .planning import PlanningError
 from .result import Event, MinDistances, Result
 from .scenario import Scenario
 from .simulate import Simulator, plan_path, simulate
@@ -30,6 +31,7 @@ __all__ = [
     "Ellipse",
     "Event",
     "MinDistances",
+    "PlanningError",
     "Polygon",
     "Result",
     "Scenario",

@@ -68,6 +68,11 @@ class Ellipse(_Shape):
 
 Shape = Circle | Polygon | Ellipse
 
+class SegmentField:
+    def __init__(self, shapes: Sequence[Shape]) -> None: ...
+    def __len__(self) -> int: ...
+    def distances(self, A: ArrayLike, B: ArrayLike, cutoff: ArrayLike) -> NDArray[np.float64]: ...
+
 def aggregate(
     X0: ArrayLike,
     potential: SwarmPotential,

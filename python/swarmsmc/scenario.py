@@ -159,6 +159,7 @@ SCHEMA: dict[str, Any] = {
         {
             "clearance": Num(default=600.0, ge=0, le=1e12),
             "turn_radius": Num(default=800.0, gt=0, le=1e12),
+            "danger_clearance": Num(default=None, ge=0, le=1e12),
         }
     ),
     "obstacle_defaults": Table(
@@ -545,7 +546,10 @@ MEANING = {
     "mission.goal_tolerance": "ft",
     "mission.waypoints": "a given path (start and goal added); else planned",
     "mission.v_cmd": "kinematic runs: a constant ẋ_cmd",
-    "planner.clearance": "kept from known obstacles and danger areas, ft",
+    "planner.clearance": "kept by the swarm's edge from known obstacles (and danger areas), ft",
+    "planner.danger_clearance": (
+        "kept by the swarm's edge from radars' danger areas, ft (default: clearance)"
+    ),
     "planner.turn_radius": "corner arcs of the reference path, ft",
     "obstacle_defaults.eta": "η of eq. (33), ft³/s",
     "obstacle_defaults.influence": "ρ0 of eq. (33), ft",

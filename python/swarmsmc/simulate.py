@@ -14,57 +14,30 @@ from .result import ARRAYS, Event, MinDistances, Result, _event_detail
 from .scenario import Scenario
 
 
-def _known_shapes(sc: Scenario) -> tuple[list, list, list[str]]:
-    hard, soft, names = [], [], []
-    for o in sc.obstacles():
-        if o["popup"]:
-            continue
-        hard.append(o["shape"])
-        names.append(o["label"])
-        if o["danger"] is not None:
-            soft.append(o["danger"])
-    return hard, soft, names
-
-
-def plan_path(sc: Scenario) -> tuple[np.ndarray, np.ndarray]:
+def plan_path(
+    sc: Scenario, start: Any = None, goal: Any = None, obstacles: Any = None
+) -> tuple[np.ndarray, np.ndarray]:
     """The SGC's reference path: ``(waypoints (K,2), smoothed path (M,2))``.
 
-    Given ``mission.waypoints`` are used as they are (start and goal added at the ends);
-    otherwise the path is planned around the known obstacles with a Voronoi diagram
-    and A* (:mod:`swarmsmc.planning`). Corners are rounded to ``planner.turn_radius``.
+    From ``start`` to ``goal`` (default: ``mission.start`` and ``mission.goal``) around
+    ``obstacles`` (default: the scenario's; dicts as :meth:`Scenario.obstacles` returns,
+    pop-ups skipped), so that a run can replan from where the swarm is. Given
+    ``mission.waypoints`` are used as they are (start and goal added at the ends) when
+    all three are defaults; otherwise the path is planned with a Voronoi roadmap and A*
+    (:func:`swarmsmc.planning.plan`, cached). Corners are rounded to
+    ``planner.turn_radius``.
     """
-    wp, path, _ = _plan(sc)
+    wp, path, _ = _plan(sc, start, goal, obstacles)
     return wp, path
 
 
-def _plan(sc: Scenario) -> tuple[np.ndarray, np.ndarray, Any]:
-    m = sc["mission"]
-    if m is None or m["start"] is None or m["goal"] is None:
-        raise _core.ScenarioError(
-            f"{sc.source}: mission: planning needs mission.start and mission.goal"
-        )
-    pl = sc["planner"]
-    start, goal = np.asarray(m["start"], float), np.asarray(m["goal"], float)
-    if m["waypoints"]:
-        wp = np.vstack([start, np.asarray(m["waypoints"], float), goal])
-        return wp, _core.round_path(wp, pl["turn_radius"]), None
-    hard, soft, names = _known_shapes(sc)
-    if not hard and not soft:
-        wp = np.vstack([start, goal])
-        return wp, _core.round_path(wp, pl["turn_radius"]), None
-    from .planning import plan_route
+def _plan(
+    sc: Scenario, start: Any = None, goal: Any = None, obstacles: Any = None
+) -> tuple[np.ndarray, np.ndarray, Any]:
+    from .planning import plan
 
-    route = plan_route(
-        start,
-        goal,
-        hard,
-        soft,
-        bounds=sc.bounds(),
-        clearance=pl["clearance"],
-        turn_radius=pl["turn_radius"],
-        names=names,
-    )
-    return route.waypoints, route.path, route
+    rp = plan(sc, start, goal, obstacles)
+    return rp.waypoints, rp.path, rp.route
 
 
 def build(sc: Scenario) -> tuple[dict[str, Any], dict[str, Any]]:

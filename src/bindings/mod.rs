@@ -5,6 +5,7 @@ use pyo3::prelude::*;
 
 mod convert;
 mod errors;
+mod planning;
 mod potential;
 mod shapes;
 mod sim;
@@ -13,6 +14,7 @@ mod sim;
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     errors::register(m)?;
+    planning::register(m)?;
     potential::register(m)?;
     shapes::register(m)?;
     sim::register(m)?;

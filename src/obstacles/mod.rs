@@ -6,12 +6,14 @@ pub use self::circle::Circle;
 pub use self::ellipse::Ellipse;
 pub use self::grid::ObstacleGrid;
 pub use self::polygon::Polygon;
+pub use self::segment::SegmentField;
 pub use self::shape::{Projection, Shape};
 
 mod circle;
 mod ellipse;
 mod grid;
 mod polygon;
+mod segment;
 mod shape;
 
 /// A 2-D point or vector, `[x, y]`, in ft.

@@ -1,0 +1,189 @@
+"""A scenario's reference route: :func:`plan` (cached), for ``sw.plan_path`` and for
+replanning in flight from the swarm's current position.
+
+The clearances of ``[planner]`` count from the swarm's edge: the SGC's path keeps them
+plus the swarm's half-width, :func:`swarm_half_width`, the largest distance of a UAV from
+the centre in the swarm's equilibrium (found by :func:`swarmsmc.aggregate` from a fixed,
+seed-independent layout, so that seeds share one route).
+
+Plans are cached on everything that decides the route (start, goal, bounds, the
+planner's keys, the half-width and each known obstacle's geometry and name), so a sweep
+over seeds plans once per distinct route. Routes are immutable, so sharing one is safe.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import time
+from collections import OrderedDict
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from .._core import Circle, Ellipse, Polygon, ScenarioError, aggregate, round_path
+from .inputs import PlanningError
+from .route import Route, plan_route
+
+__all__ = ["RoutePlan", "clear_cache", "plan", "swarm_half_width"]
+
+log = logging.getLogger("swarmsmc.planning")
+
+_CACHE: OrderedDict[tuple, Route] = OrderedDict()
+_CACHE_SIZE = 64
+_WIDTH: dict[tuple, float] = {}
+#: Swarms larger than this get the hexagonal-packing estimate of their half-width.
+_AGGREGATE_MAX = 64
+
+
+@dataclass(frozen=True, eq=False)
+class RoutePlan:
+    """A scenario's reference route.
+
+    Attributes
+    ----------
+    waypoints : numpy.ndarray
+        (K, 2) corners, start first, goal last.
+    path : numpy.ndarray
+        (M, 2) samples of the rounded path (``planner.turn_radius``).
+    meta : dict
+        ``source`` ("planned", "given" or "straight"), ``cached``, ``plan_ms`` (this
+        call), and for planned routes the :attr:`Route.meta` entries: ``clearance`` and
+        ``danger_clearance`` kept from the swarm's edge, ``half_width``, ``distances``
+        per shape, ``warnings``.
+    route : Route or None
+        The planner's result (graph, passages), when it planned.
+    """
+
+    waypoints: np.ndarray
+    path: np.ndarray
+    meta: dict = field(default_factory=dict)
+    route: Route | None = None
+
+
+def clear_cache() -> None:
+    """Forgets every cached plan."""
+    _CACHE.clear()
+    _WIDTH.clear()
+
+
+def swarm_half_width(sc: Any) -> float:
+    """Half the swarm's width, ft: the largest UAV distance from the centre at equilibrium."""
+    sw = sc["swarm"]
+    n = sc.count
+    form = sw["formation"]
+    key = (n, sw["c1"], sw["c2"], sw["c3"], sw["spacing"], None if form is None else str(form))
+    if key in _WIDTH:
+        return _WIDTH[key]
+    pot = sc.potential()
+    delta = pot.equilibrium_distance or 100.0
+    if n <= 1:
+        hw = 0.0
+    elif n > _AGGREGATE_MAX:
+        # Hexagonal packing of n discs of diameter δ: area n·(√3/2)·δ² = π·R².
+        hw = delta * math.sqrt(n * math.sqrt(3.0) / (2.0 * math.pi))
+    else:
+        k = np.arange(n)
+        ang = k * math.pi * (3.0 - math.sqrt(5.0))
+        rad = 0.6 * delta * np.sqrt(k + 0.5)
+        x0 = np.column_stack([rad * np.cos(ang), rad * np.sin(ang)])
+        x = np.asarray(aggregate(x0, pot, dt=0.05, steps=4000), dtype=float)[-1]
+        hw = float(np.hypot(*(x - x.mean(axis=0)).T).max())
+    _WIDTH[key] = math.ceil(hw)
+    return _WIDTH[key]
+
+
+def _shape_key(s: Any) -> tuple:
+    if isinstance(s, Circle):
+        return ("circle", s.center, s.radius)
+    if isinstance(s, Polygon):
+        return ("polygon", np.asarray(s.vertices, dtype=float).tobytes())
+    if isinstance(s, Ellipse):
+        return ("ellipse", s.center, s.semi_axes, s.angle)
+    return ("other", id(s))
+
+
+def _known(obstacles: list[dict]) -> tuple[list, list, list[str], list[str]]:
+    hard, soft, names, soft_names = [], [], [], []
+    for o in obstacles:
+        if o.get("popup"):
+            continue
+        hard.append(o["shape"])
+        names.append(o["label"])
+        if o.get("danger") is not None:
+            soft.append(o["danger"])
+            soft_names.append(f"{o['label']} danger area")
+    return hard, soft, names, soft_names
+
+
+def _ends(sc: Any, start: Any, goal: Any) -> tuple[np.ndarray, np.ndarray]:
+    m = sc["mission"]
+    if (start is None or goal is None) and (m is None or m["start"] is None or m["goal"] is None):
+        raise ScenarioError(f"{sc.source}: mission: planning needs mission.start and mission.goal")
+    s = m["start"] if start is None else start
+    g = m["goal"] if goal is None else goal
+    return np.asarray(s, dtype=float), np.asarray(g, dtype=float)
+
+
+def plan(sc: Any, start: Any = None, goal: Any = None, obstacles: Any = None) -> RoutePlan:
+    """The reference route of scenario ``sc``, from ``start`` to ``goal`` (default: the
+    mission's) around ``obstacles`` (default: ``sc.obstacles()``; same dicts; pop-ups are
+    skipped). Given ``mission.waypoints`` are flown as they are when start, goal and
+    obstacles are all defaults. Errors are :class:`PlanningError` naming the file."""
+    t0 = time.perf_counter()
+    s, g = _ends(sc, start, goal)
+    pl = sc["planner"]
+    r = pl["turn_radius"]
+    m = sc["mission"]
+    defaults = start is None and goal is None and obstacles is None
+    if defaults and m["waypoints"]:
+        wp = np.vstack([s, np.asarray(m["waypoints"], float), g])
+        meta = {"source": "given", "cached": False}
+        return RoutePlan(wp, np.asarray(round_path(wp, r), dtype=float), _timed(meta, t0))
+    hard, soft, names, soft_names = _known(sc.obstacles() if obstacles is None else obstacles)
+    if not hard and not soft:
+        wp = np.vstack([s, g])
+        meta = {"source": "straight", "cached": False}
+        return RoutePlan(wp, np.asarray(round_path(wp, r), dtype=float), _timed(meta, t0))
+    route, cached = _planned(sc, s, g, hard, soft, names, soft_names)
+    meta = dict(route.meta, source="planned", cached=cached, compute_ms=route.meta["plan_ms"])
+    return RoutePlan(route.waypoints, route.path, _timed(meta, t0), route)
+
+
+def _timed(meta: dict, t0: float) -> dict:
+    meta["plan_ms"] = 1e3 * (time.perf_counter() - t0)
+    return meta
+
+
+def _planned(sc, s, g, hard, soft, names, soft_names) -> tuple[Route, bool]:
+    pl = sc["planner"]
+    hw = swarm_half_width(sc)
+    dc = pl.get("danger_clearance")
+    kw = dict(
+        bounds=sc.bounds(),
+        clearance=pl["clearance"],
+        danger_clearance=pl["clearance"] if dc is None else dc,
+        turn_radius=pl["turn_radius"],
+        half_width=hw,
+        names=names,
+        soft_names=soft_names,
+    )
+    key = (
+        s.tobytes(), g.tobytes(), np.asarray(kw["bounds"]).tobytes(), kw["clearance"],
+        kw["danger_clearance"], kw["turn_radius"], hw, tuple(names), tuple(soft_names),
+        tuple(_shape_key(x) for x in hard), tuple(_shape_key(x) for x in soft),
+    )  # fmt: skip
+    if key in _CACHE:
+        _CACHE.move_to_end(key)
+        return _CACHE[key], True
+    try:
+        route = plan_route(s, g, hard, soft, **kw)
+    except PlanningError as e:
+        raise PlanningError(f"{sc.source}: {e}") from None
+    for w in route.meta["warnings"]:
+        log.warning("%s: %s", sc.source, w)
+    _CACHE[key] = route
+    while len(_CACHE) > _CACHE_SIZE:
+        _CACHE.popitem(last=False)
+    return route, False
