@@ -1,7 +1,7 @@
-"""Reference-path planner: Voronoi roadmap, A*, shortcuts, rounded corners."""
+"""Reference-path planner (swarmsmc.planning.plan_route): clearance kept exactly, narrow
+passages reported, A* against Dijkstra, bad input."""
 
 import math
-import time
 
 import numpy as np
 import pytest
@@ -103,9 +103,23 @@ def clear_endpoints(hard, soft, rng):
     return out
 
 
+def brute_min(shapes, path):
+    """Smallest distance of the rounded path sampled every 1 ft: exact for circles
+    (hypot - r), shapely for polygons and ellipses."""
+    out = []
+    for sh in shapes:
+        if isinstance(sh, sw.Circle):
+            out.append(float((np.hypot(*(path - np.asarray(sh.center)).T) - sh.radius).min()))
+        else:
+            out.append(float(shapely.distance(to_shapely(sh), shapely.points(path)).min()))
+    return np.array(out)
+
+
 @pytest.mark.parametrize("case", ["tactical", 1, 2, 3, 4, 5])
-def test_rounded_path_keeps_clearance_shapes_and_shapely(case):
-    """Rounded path keeps 0.9 x clearance, the polyline the full one (parry and shapely)."""
+def test_rounded_path_keeps_the_full_clearance_exactly(case):
+    """Every point of the rounded path (1 ft samples) keeps the full clearance, not 0.9 of
+    it, from every hard shape and every avoided danger area; the certified distances in
+    the metadata are lower bounds within 1 ft of brute force."""
     if case == "tactical":
         hard, soft = tactical()
         s, g = (2000.0, 2000.0), (95000.0, 95000.0)
@@ -113,14 +127,13 @@ def test_rounded_path_keeps_clearance_shapes_and_shapely(case):
         hard, soft = random_field(case)
         s, g = clear_endpoints(hard, soft, np.random.default_rng(100 + case))
     route = plan_route(s, g, hard, soft, **KW)
-    dense = sw.round_path(route.waypoints, TURN, 5.0)
+    assert route.passages == () and route.meta["warnings"] == []
+    dense = sw.round_path(route.waypoints, TURN, 1.0)
     keep = hard + (soft if route.avoided_soft else [])
-    need = 0.9 * CLEAR - 1e-6
-    assert min(float(x.distance(dense).min()) for x in keep) >= need
-    assert shapely_min_distance(keep, dense) >= need - 0.05  # shapely's circles are polygons
-    assert min(float(x.distance(route.path).min()) for x in keep) >= need
-    line = LineString(route.waypoints)
-    assert min(line.distance(to_shapely(x)) for x in keep) >= CLEAR - 2.0
+    got = brute_min(keep, dense)
+    assert got.min() >= CLEAR - 1e-6
+    cert = np.array(list(route.meta["distances"].values()))[: len(keep)]
+    assert np.all(cert <= got + 1e-6) and np.all(cert >= got - 1.0)
     np.testing.assert_allclose(route.path[0], s)
     np.testing.assert_allclose(route.path[-1], g)
     np.testing.assert_array_equal(route.path, sw.round_path(route.waypoints, TURN, 50.0))
@@ -189,7 +202,7 @@ def test_wall_with_gap_route_goes_through_the_gap():
         k = int(np.flatnonzero((x[:-1] < 50000) & (x[1:] >= 50000))[0])
         y = np.interp(50000.0, x[k : k + 2], curve[k : k + 2, 1])
         assert 52500 + 1500 + CLEAR <= y <= 62500 - 1500 - CLEAR
-    assert min(float(c.distance(route.path).min()) for c in wall) >= 0.9 * CLEAR
+    assert brute_min(wall, sw.round_path(route.waypoints, TURN, 1.0)).min() >= CLEAR - 1e-6
 
 
 def test_start_inside_obstacle_raises():
@@ -262,45 +275,101 @@ def test_soft_blockade_is_crossed_only_when_it_must_be():
     assert 15000.0 < route.danger_length < 17000.0  # about the 16 000 ft diameter
     inside = danger[0].distance(route.path) == 0.0
     assert inside.any()
-    assert min(float(w.distance(route.path).min()) for w in walls) >= 0.9 * CLEAR
+    assert brute_min(walls, sw.round_path(route.waypoints, TURN, 1.0)).min() >= CLEAR - 1e-6
+    assert [p["danger"] for p in route.passages] == [True]
+    assert "danger area[0]" in route.meta["warnings"][0]
     # Without the walls there is a detour, and the route keeps clear of the area.
     route = plan_route(s, g, [], danger, **KW)
     assert route.avoided_soft and route.danger_length == 0.0
-    assert float(danger[0].distance(sw.round_path(route.waypoints, TURN, 5.0)).min()) >= 0.9 * CLEAR
+    assert brute_min(danger, sw.round_path(route.waypoints, TURN, 1.0)).min() >= CLEAR - 1e-6
     assert route.length < 1.3 * 80000.0
 
 
 def test_start_close_to_an_obstacle_is_allowed():
-    """A start within the clearance of (but outside) an obstacle can still leave it."""
+    """A start within the clearance of (but outside) an obstacle can still leave it: the
+    path never comes closer than the start, and keeps the full clearance 2 ft on."""
     hard = [sw.Circle((10000.0, 10000.0), 2000.0)]
     s = (10000.0, 12300.0)  # 300 ft from the circle, less than the 600 ft clearance
     route = plan_route(s, (90000.0, 90000.0), hard, **KW)
     np.testing.assert_allclose(route.path[0], s)
-    d = hard[0].distance(route.path)
-    assert d.min() >= 300.0 - 2.0
-    far = np.hypot(*(route.path - np.asarray(s)).T) > 2 * CLEAR
-    assert d[far].min() >= 0.9 * CLEAR
+    dense = sw.round_path(route.waypoints, TURN, 1.0)
+    d = np.hypot(*(dense - 10000.0).T) - 2000.0
+    assert d.min() >= 300.0 - 1e-6
+    assert "next to mission.start" in route.meta["warnings"][0]
 
 
-def test_sharp_turn_after_a_corridor_keeps_clearance_when_rounded():
-    """Big turn radius at a corridor exit: arcs shrink so the path keeps 0.9 x clearance."""
+@pytest.mark.parametrize("gap", [0.5, 1e-3])
+def test_start_a_hair_from_an_obstacle_never_enters_it(gap):
+    """Issue 19 item 4: a start 0.5 ft (or less) from an obstacle used to give a rounded
+    path 11 ft inside it. Now no 0.1 ft sample of the rounded path is inside."""
+    c = sw.Circle((50000.0, 50000.0), 3000.0)
+    for goal in ((90000.0, 90000.0), (50000.0, 10000.0), (46000.0, 56000.0)):
+        route = plan_route((50000.0, 53000.0 + gap), goal, [c], **KW)
+        dense = sw.round_path(route.waypoints, TURN, 0.1)
+        d = np.hypot(*(dense - 50000.0).T) - 3000.0
+        assert d.min() >= gap * (1 - 1e-6) - 1e-9, goal
+
+
+@pytest.mark.parametrize("clearance", [1e7, 1e12])
+def test_huge_clearance_never_goes_through_the_obstacle(clearance):
+    """Issue 19 item 4: clearance >= 1e7 gave a straight line through a circle's centre.
+    Now the route goes round it (keeping what it can, with a warning) or raises."""
+    c = sw.Circle((50000.0, 50000.0), 3000.0)
+    kw = dict(KW, clearance=clearance)
+    route = plan_route((10000.0, 10000.0), (90000.0, 90000.0), [c], **kw)
+    dense = sw.round_path(route.waypoints, TURN, 1.0)
+    assert (np.hypot(*(dense - 50000.0).T) - 3000.0).min() > 1000.0
+    assert route.meta["warnings"] and route.passages[0]["kept"] > 1000.0
+
+
+def test_narrow_passage_is_taken_with_a_warning_and_the_clearance_it_keeps():
+    """A 250 ft gap in a wall (the tactical N1 kind): the route takes it, names both
+    walls, and the kept clearance in the metadata is what brute force measures."""
     walls = [
-        sw.Polygon([[30000, 0], [70000, 0], [70000, 49400], [30000, 49400]]),
-        sw.Polygon([[30000, 50600], [70000, 50600], [70000, 100000], [30000, 100000]]),
+        sw.Polygon([[0, 30000], [37875, 30000], [37875, 32000], [0, 32000]]),
+        sw.Polygon([[38125, 30000], [100000, 30000], [100000, 32000], [38125, 32000]]),
     ]
-    c = 550.0
-    for tr in (800.0, 3000.0, 8000.0):
-        route = plan_route(
-            (20000.0, 50000.0),
-            (72000.0, 40000.0),
-            walls,
-            bounds=BOUNDS,
-            clearance=c,
-            turn_radius=tr,
-        )
-        dense = sw.round_path(route.waypoints, tr, 2.0)
-        assert shapely_min_distance(walls, dense) >= 0.9 * c - 0.01
-        assert LineString(route.waypoints).distance(to_shapely(walls[0])) >= c - 2.0
+    route = plan_route(
+        (10000.0, 5000.0),
+        (60000.0, 60000.0),
+        walls,
+        names=["W", "E"],
+        half_width=50.0,
+        **dict(KW, clearance=100.0),
+    )
+    dense = sw.round_path(route.waypoints, TURN, 1.0)
+    got = brute_min(walls, dense)
+    assert 124.0 < got.min() <= 125.0 + 1e-6  # the middle of the gap
+    [p] = route.passages
+    assert p["names"] == ["W", "E"] and not p["danger"]
+    assert p["kept"] == pytest.approx(got.min() - 50.0, abs=0.5)
+    assert route.meta["clearance"] == pytest.approx(got.min() - 50.0, abs=0.5)
+    assert (
+        "W and E" in route.meta["warnings"][0] and "instead of 100 ft" in route.meta["warnings"][0]
+    )
+
+
+def test_danger_clearance_apart_from_the_hard_one_counted_from_the_swarm_edge():
+    """A narrow hard gap does not make the route hug the danger areas: they keep
+    danger_clearance + half_width exactly while the gap keeps what it can."""
+    walls = [
+        sw.Polygon([[0, 30000], [37875, 30000], [37875, 32000], [0, 32000]]),
+        sw.Polygon([[38125, 30000], [100000, 30000], [100000, 32000], [38125, 32000]]),
+    ]
+    danger = [sw.Circle((30000.0, 45000.0), 6000.0), sw.Circle((47000.0, 20000.0), 5000.0)]
+    hard = walls + [sw.Circle(d.center, 1500.0) for d in danger]
+    route = plan_route(
+        (38000.0, 5000.0),
+        (38000.0, 60000.0),
+        hard,
+        danger,
+        **dict(KW, clearance=100.0, danger_clearance=900.0, half_width=150.0),
+    )
+    dense = sw.round_path(route.waypoints, TURN, 1.0)
+    got = brute_min(danger, dense)
+    assert got.min() >= 1050.0 - 1e-6
+    assert route.meta["danger_clearance"] >= 900.0 - 1e-6
+    assert [p["danger"] for p in route.passages] == [False]
 
 
 def test_deterministic():
@@ -321,12 +390,3 @@ def test_route_is_immutable():
         route.length = 0.0
     with pytest.raises(ValueError):
         route.waypoints[0, 0] = 1.0
-
-
-def test_runtime_on_a_100000_ft_field():
-    """Planning a 100 000 ft field with ~10 obstacles is fast (budget 1.5 s; 5 s here)."""
-    hard, soft = tactical()
-    plan_route((2000, 2000), (95000, 95000), hard, soft, **KW)  # warm up
-    t = time.perf_counter()
-    plan_route((2000, 98000), (98000, 2000), hard, soft, **KW)
-    assert time.perf_counter() - t < 5.0

@@ -337,7 +337,7 @@ def _smooth(pb: _Problem, nodes: np.ndarray, d_path: np.ndarray) -> tuple[np.nda
     pairs = np.triu_indices(len(pp), 2)
     dpairs = f.segments(pp[pairs[0]], pp[pairs[1]], 1.5 * need)
     h = min(pb.path_spacing, 10.0)
-    eps = 1e-6 * max(float(need.min()) if len(f) else 1.0, 1.0)
+    eps = f.abs_tol  # collinear to round-off: dropping such a point moves the path by that
 
     def check(w: np.ndarray, lr: np.ndarray) -> list[int]:
         return certify(w, lr, pb.r, f, h, need)[0]
@@ -350,9 +350,14 @@ def _smooth(pb: _Problem, nodes: np.ndarray, d_path: np.ndarray) -> tuple[np.nda
         bad = check(w, lr)
         if not bad:
             return w, lr
+        # Escalating helps only corners between two legs that keep the full requirement.
+        full_legs = np.all(lr >= need * (1.0 - 2e-7), axis=1)
+        helps = any(full_legs[k - 1] and full_legs[k] for k in bad)
         w, lr, bad = tighten(w, lr, bad, pb.r, f, h, check)
         if not bad:
             cands.append((w, lr))
+        if not helps:
+            break
     if not cands:  # pragma: no cover - the polyline itself passes
         raise PlanningError(
             f"planner: could not round the corners of the route from {pb.labels[0]} "
