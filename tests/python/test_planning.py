@@ -103,15 +103,26 @@ def clear_endpoints(hard, soft, rng):
     return out
 
 
-def brute_min(shapes, path):
-    """Smallest distance of the rounded path sampled every 1 ft: exact for circles
-    (hypot - r), shapely for polygons and ellipses."""
+def brute_min(shapes, path, reach=math.inf):
+    """Smallest distance (capped at ``reach``) of the rounded path sampled every 1 ft:
+    exact for circles (hypot - r), shapely for polygons and ellipses."""
     out = []
     for sh in shapes:
-        if isinstance(sh, sw.Circle):
-            out.append(float((np.hypot(*(path - np.asarray(sh.center)).T) - sh.radius).min()))
+        (x0, y0), (x1, y1) = sh.aabb()
+        near = path[
+            (path[:, 0] > x0 - reach)
+            & (path[:, 0] < x1 + reach)
+            & (path[:, 1] > y0 - reach)
+            & (path[:, 1] < y1 + reach)
+        ]
+        if not len(near):
+            out.append(reach)
+        elif isinstance(sh, sw.Circle):
+            d = np.hypot(*(near - np.asarray(sh.center)).T) - sh.radius
+            out.append(min(float(d.min()), reach))
         else:
-            out.append(float(shapely.distance(to_shapely(sh), shapely.points(path)).min()))
+            d = shapely.distance(to_shapely(sh), shapely.points(near))
+            out.append(min(float(d.min()), reach))
     return np.array(out)
 
 
@@ -130,9 +141,10 @@ def test_rounded_path_keeps_the_full_clearance_exactly(case):
     assert route.passages == () and route.meta["warnings"] == []
     dense = sw.round_path(route.waypoints, TURN, 1.0)
     keep = hard + (soft if route.avoided_soft else [])
-    got = brute_min(keep, dense)
+    reach = 3 * CLEAR
+    got = brute_min(keep, dense, reach)
     assert got.min() >= CLEAR - 1e-6
-    cert = np.array(list(route.meta["distances"].values()))[: len(keep)]
+    cert = np.minimum(np.array(list(route.meta["distances"].values()))[: len(keep)], reach)
     assert np.all(cert <= got + 1e-6) and np.all(cert >= got - 1.0)
     np.testing.assert_allclose(route.path[0], s)
     np.testing.assert_allclose(route.path[-1], g)
@@ -166,16 +178,26 @@ def test_astar_cost_equals_dijkstra_and_shortcuts_never_lengthen():
     assert route.length <= polyline_length(route.waypoints) + 1e-6
 
 
-def test_kept_graph_edges_keep_clearance():
-    """Every kept roadmap edge keeps the clearance from hard and (when avoided) soft shapes."""
+def test_graph_edges_cost_their_length_only_when_they_keep_the_clearance():
+    """No kept roadmap edge touches a hard shape; an edge costs its length exactly when
+    it keeps the clearance (41 samples per edge, exact point distances), else more."""
     hard, soft = tactical()
-    route = plan_route((2000, 2000), (95000, 95000), hard, soft, **KW)
-    nodes, e = route.graph_nodes, route.graph_edges
+    route = plan_route((2000, 2000), (95000, 95000), hard, soft, **dict(KW, clearance=6000.0))
+    nodes, e, c = route.graph_nodes, route.graph_edges, route.graph_costs
     t = np.linspace(0.0, 1.0, 41)[:, None, None]
-    pts = (nodes[e[:, 0]][None] * (1 - t) + nodes[e[:, 1]][None] * t).reshape(-1, 2)
+    pts = nodes[e[:, 0]][None] * (1 - t) + nodes[e[:, 1]][None] * t  # (41, E, 2)
     lo, hi = np.asarray(BOUNDS)
     assert np.all((nodes >= lo) & (nodes <= hi))
-    assert min(float(x.distance(pts).min()) for x in hard + soft) >= CLEAR * (1 - 2e-3)
+    flat = pts.reshape(-1, 2)
+    dh = np.min([x.distance(flat) for x in hard], axis=0).reshape(41, -1).min(axis=0)
+    ds = np.min([x.distance(flat) for x in soft], axis=0).reshape(41, -1).min(axis=0)
+    assert dh.min() > 0.0
+    length = np.hypot(*(nodes[e[:, 1]] - nodes[e[:, 0]]).T)
+    far = (dh >= 6000.0 + 1.0) & (ds >= 6000.0 + 1.0)
+    near = (dh < 6000.0 - 1.0) | (ds < 6000.0 - 1.0)
+    assert far.any() and near.any()
+    np.testing.assert_allclose(c[far], length[far], rtol=1e-12)
+    assert np.all(c[near] >= 10.9 * length[near])
 
 
 def test_straight_line_without_obstacles():
