@@ -22,6 +22,7 @@ from pathlib import Path
 
 import numpy as np
 import swarmsmc as sw
+
 simmod = importlib.import_module("swarmsmc.simulate")
 from swarmsmc.planning import clear_cache, plan, swarm_half_width
 
@@ -136,8 +137,10 @@ def main() -> None:
     om, nm = statistics.median(r[0] for r in rows), statistics.median(r[1] for r in rows)
     print(f"planning tactical, warm, {a.repeat} interleaved runs (best / median):")
     print(f"  before {1e3 * ob:8.1f} / {1e3 * om:8.1f} ms")
-    print(f"  after  {1e3 * nb:8.1f} / {1e3 * nm:8.1f} ms   (uncached; ratio {ob / nb:.1f}x best,"
-          f" {om / nm:.1f}x median)")
+    print(
+        f"  after  {1e3 * nb:8.1f} / {1e3 * nm:8.1f} ms   (uncached; ratio {ob / nb:.1f}x best,"
+        f" {om / nm:.1f}x median)"
+    )
     t0 = time.perf_counter()
     plan(sc)
     print(f"  after, cached: {1e6 * (time.perf_counter() - t0):.0f} us")
@@ -145,13 +148,26 @@ def main() -> None:
     r_old = fly(sc, old)
     r_new = sw.simulate(sc)
     for tag, r in (("before", r_old), ("after", r_new)):
-        print(f"flight {tag}: goal {r.reached_goal} at {r.t[-1]:.1f} s, Rust loop "
-              f"{1e3 * r.meta['wall_time']:.0f} ms, collisions {len(r.collisions)}, danger time "
-              f"(recorded frames) {danger_seconds(sc, r):.2f} s, Table 1 "
-              f"inter-UAV {r.min_distances().inter_uav.min():.1f} known "
-              f"{r.min_distances().known_obstacle.min():.1f} popup "
-              f"{r.min_distances().popup.min():.1f} ft")
+        print(
+            f"flight {tag}: goal {r.reached_goal} at {r.t[-1]:.1f} s, Rust loop "
+            f"{1e3 * r.meta['wall_time']:.0f} ms, collisions {len(r.collisions)}, danger time "
+            f"(recorded frames) {danger_seconds(sc, r):.2f} s, Table 1 "
+            f"inter-UAV {r.min_distances().inter_uav.min():.1f} known "
+            f"{r.min_distances().known_obstacle.min():.1f} popup "
+            f"{r.min_distances().popup.min():.1f} ft"
+        )
     print(f"  after: planning (best) / Rust loop = {nb / r_new.meta['wall_time']:.3f}")
+    # Replanning in flight: from the SGC every 100 s to the goal (new start: the route
+    # cache misses; the roadmap of the same obstacles is reused).
+    ts = []
+    for t in range(100, int(r_new.t[-1]), 100):
+        k = int(np.searchsorted(r_new.t, t))
+        t0 = time.perf_counter()
+        plan(sc, start=r_new.sgc[k])
+        ts.append(1e3 * (time.perf_counter() - t0))
+    print(
+        "replan from the SGC at t = 100, 200, ... s: " + ", ".join(f"{x:.1f}" for x in ts) + " ms"
+    )
     c_old, c_new = clearances(sc, r_old), clearances(sc, r_new)
     print("smallest swarm clearance (every UAV, recorded frames), ft:   before     after")
     for k in c_old:

@@ -69,7 +69,7 @@ def test_cache_shares_one_plan_across_seeds_and_is_bit_identical(tactical):
     assert not c.meta["cached"]
     np.testing.assert_array_equal(c.waypoints, a.waypoints)
     np.testing.assert_array_equal(c.path, a.path)
-    d = plan(tactical.replace(**{"planner.danger_clearance": 300.0}))
+    d = plan(tactical.replace(**{"planner.danger_clearance": 500.0}))
     assert not d.meta["cached"]
 
 

@@ -22,9 +22,9 @@ from typing import Any
 
 import numpy as np
 
-from .._core import Circle, Ellipse, Polygon, ScenarioError, aggregate, round_path
+from .._core import ScenarioError, aggregate, round_path
 from .inputs import PlanningError
-from .route import Route, plan_route
+from .route import Route, clear_roadmaps, plan_route, shape_key
 
 __all__ = ["RoutePlan", "clear_cache", "plan", "swarm_half_width"]
 
@@ -63,8 +63,9 @@ class RoutePlan:
 
 
 def clear_cache() -> None:
-    """Forgets every cached plan."""
+    """Forgets every cached plan (and roadmap, and half-width)."""
     _CACHE.clear()
+    clear_roadmaps()
     _WIDTH.clear()
 
 
@@ -92,16 +93,6 @@ def swarm_half_width(sc: Any) -> float:
         hw = float(np.hypot(*(x - x.mean(axis=0)).T).max())
     _WIDTH[key] = math.ceil(hw)
     return _WIDTH[key]
-
-
-def _shape_key(s: Any) -> tuple:
-    if isinstance(s, Circle):
-        return ("circle", s.center, s.radius)
-    if isinstance(s, Polygon):
-        return ("polygon", np.asarray(s.vertices, dtype=float).tobytes())
-    if isinstance(s, Ellipse):
-        return ("ellipse", s.center, s.semi_axes, s.angle)
-    return ("other", id(s))
 
 
 def _known(obstacles: list[dict]) -> tuple[list, list, list[str], list[str]]:
@@ -172,7 +163,7 @@ def _planned(sc, s, g, hard, soft, names, soft_names) -> tuple[Route, bool]:
     key = (
         s.tobytes(), g.tobytes(), np.asarray(kw["bounds"]).tobytes(), kw["clearance"],
         kw["danger_clearance"], kw["turn_radius"], hw, tuple(names), tuple(soft_names),
-        tuple(_shape_key(x) for x in hard), tuple(_shape_key(x) for x in soft),
+        tuple(shape_key(x) for x in hard), tuple(shape_key(x) for x in soft),
     )  # fmt: skip
     if key in _CACHE:
         _CACHE.move_to_end(key)

@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections import OrderedDict
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -31,7 +32,7 @@ from typing import Any
 import numpy as np
 from scipy.sparse import coo_matrix
 
-from .._core import round_path
+from .._core import Circle, Ellipse, Polygon, round_path
 from . import roadmap
 from .clearance import Field
 from .inputs import PlanningError, fmt, number, point
@@ -199,21 +200,58 @@ def _check_ends(pb: _Problem) -> None:
         raise PlanningError(f"{pb.labels[1]}: {fmt(pb.g)} coincides with {pb.labels[0]}")
 
 
+#: Roadmaps by obstacle geometry, bounds and requirement: a replan in flight (new start
+#: or goal, same obstacles) reuses the Voronoi diagram and its edges' distances.
+_ROADMAPS: OrderedDict[tuple, tuple] = OrderedDict()
+_ROADMAPS_SIZE = 8
+
+
+def shape_key(s: Any) -> tuple:
+    """What decides a shape's geometry, hashable."""
+    if isinstance(s, Circle):
+        return ("circle", s.center, s.radius)
+    if isinstance(s, Polygon):
+        return ("polygon", np.asarray(s.vertices, dtype=float).tobytes())
+    if isinstance(s, Ellipse):
+        return ("ellipse", s.center, s.semi_axes, s.angle)
+    return ("other", id(s))
+
+
 def _roadmap(pb: _Problem) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Graph vertices, the kept edges, their owners and their (E, n) distances."""
+    """Graph vertices, the kept edges, their owners and their (E, n) distances (cached)."""
     f = pb.field
+    key = (
+        tuple(shape_key(x) for x in f.shapes),
+        f.n_hard,
+        pb.lo.tobytes(),
+        pb.hi.tobytes(),
+        f.need.tobytes(),
+        pb.sample_spacing,
+    )
+    if key in _ROADMAPS:
+        _ROADMAPS.move_to_end(key)
+        return _ROADMAPS[key]
     perim = sum(roadmap.perimeter(sh) for sh in f.shapes)
     need = float(f.need.min()) if len(f) else 1.0
-    spacing = pb.sample_spacing or max(
-        need / 2.0, perim / 1000.0, 1e-6 * float(pb.hi[0] - pb.lo[0])
-    )
+    spacing = pb.sample_spacing or max(need / 2.0, perim / 700.0, 1e-6 * float(pb.hi[0] - pb.lo[0]))
     if perim / spacing > 200_000:
         raise PlanningError(f"sample_spacing: {spacing:g} ft is too fine for the obstacles")
     xy, owner = roadmap.sites(f.shapes, pb.lo, pb.hi, spacing)
     verts, rv, own = roadmap.voronoi_edges(xy, owner, pb.lo, pb.hi)
     d = f.segments(verts[rv[:, 0]], verts[rv[:, 1]])
     keep = ~f.blocked(d)
-    return verts, rv[keep], own[keep], d[keep]
+    out = (verts, rv[keep], own[keep], d[keep])
+    for a in out:
+        a.setflags(write=False)
+    _ROADMAPS[key] = out
+    while len(_ROADMAPS) > _ROADMAPS_SIZE:
+        _ROADMAPS.popitem(last=False)
+    return out
+
+
+def clear_roadmaps() -> None:
+    """Forgets the cached roadmaps."""
+    _ROADMAPS.clear()
 
 
 def _links(pb: _Problem, nodes: np.ndarray, k: int, ok_soft: bool) -> tuple[np.ndarray, np.ndarray]:
