@@ -22,9 +22,9 @@ from pathlib import Path
 
 import numpy as np
 import swarmsmc as sw
+from swarmsmc.planning import clear_cache, plan, swarm_half_width
 
 simmod = importlib.import_module("swarmsmc.simulate")
-from swarmsmc.planning import clear_cache, plan, swarm_half_width
 
 ROOT = Path(__file__).resolve().parents[1]
 BEFORE = "97b5622"

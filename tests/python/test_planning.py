@@ -10,7 +10,7 @@ import swarmsmc as sw
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 from shapely import affinity
-from shapely.geometry import LineString, Point
+from shapely.geometry import Point
 from shapely.geometry import Polygon as ShPolygon
 from swarmsmc.planning import PlanningError, Route, plan_route, route_graph
 
