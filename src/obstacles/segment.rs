@@ -36,7 +36,10 @@ pub struct SegmentField {
 }
 
 fn seg_box(a: P2, b: P2) -> (P2, P2) {
-    ([a[0].min(b[0]), a[1].min(b[1])], [a[0].max(b[0]), a[1].max(b[1])])
+    (
+        [a[0].min(b[0]), a[1].min(b[1])],
+        [a[0].max(b[0]), a[1].max(b[1])],
+    )
 }
 
 /// The gap between two boxes (0 when they overlap): a lower bound of the distance of
@@ -198,7 +201,7 @@ mod tests {
             ([-300.0, 200.0], [300.0, 250.0]),
             ([700.0, 300.0], [700.0, 800.0]), // into the notch of the concave polygon
             ([-1000.0, -200.0], [-200.0, 700.0]),
-            ([-50.0, -50.0], [50.0, 50.0]), // crosses the circle
+            ([-50.0, -50.0], [50.0, 50.0]),   // crosses the circle
             ([600.0, 200.0], [600.0, 200.0]), // a point inside the polygon
         ];
         for (k, s) in shapes().iter().enumerate() {

@@ -71,15 +71,13 @@ class Field:
         """Whether distances ``d`` keep requirements ``req`` (both (..., n)), per row."""
         return np.all(d >= req * (1.0 - REL_TOL) - self.abs_tol, axis=-1)
 
-    def relaxed(self, d: np.ndarray) -> np.ndarray:
-        """The requirement a piece at distances ``d`` (..., n) sets: the full one where it
-        keeps it, else what it keeps."""
-        return np.minimum(self.need, d)
-
-    def penalty_class(self, d: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Per row of ``d``: closer than required to a hard obstacle, closer than required
-        to a danger area, inside a danger area."""
-        short = d < self.need * (1.0 - REL_TOL) - self.abs_tol
+    def penalty_class(
+        self, d: np.ndarray, need: np.ndarray | None = None
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Per row of ``d``: closer than required (``need``, default :attr:`need`) to a
+        hard obstacle, closer than required to a danger area, inside a danger area."""
+        need = self.need if need is None else need
+        short = d < need * (1.0 - REL_TOL) - self.abs_tol
         near_hard = np.any(short & self.hard, axis=-1)
         near_soft = np.any(short & ~self.hard, axis=-1)
         in_soft = np.any((d <= 0.0) & ~self.hard, axis=-1)

@@ -22,6 +22,7 @@ the route itself could not (narrow passages, such a start or goal): those are li
 
 from __future__ import annotations
 
+import functools
 import math
 import time
 from collections import OrderedDict
@@ -133,10 +134,7 @@ class _Problem:
     def cost(self, d: np.ndarray, length: np.ndarray) -> np.ndarray:
         """Length times ``1 + narrow_penalty`` (closer than required to a hard obstacle)
         ``+ danger_penalty`` (closer than required to a danger area)."""
-        f = self.field
-        short = d < self.need_eff * (1.0 - 2e-7) - f.abs_tol
-        nh = np.any(short & f.hard, axis=-1)
-        ns = np.any(short & ~f.hard, axis=-1)
+        nh, ns, _ = self.field.penalty_class(d, self.need_eff)
         return length * (1.0 + self.penalties[0] * nh + self.penalties[1] * ns)
 
 
@@ -377,9 +375,7 @@ def _smooth(pb: _Problem, nodes: np.ndarray, d_path: np.ndarray) -> tuple[np.nda
     h = min(pb.path_spacing, 10.0)
     eps = f.abs_tol  # collinear to round-off: dropping such a point moves the path by that
 
-    def check(w: np.ndarray, lr: np.ndarray) -> list[int]:
-        return certify(w, lr, pb.r, f, h, need)[0]
-
+    check = functools.partial(_bad_corners, r=pb.r, field=f, h=h, cutoff=need)
     cands = []
     for fac in _ESCALATION:
         full = preq >= need * (1.0 - 2e-7)
@@ -401,12 +397,17 @@ def _smooth(pb: _Problem, nodes: np.ndarray, d_path: np.ndarray) -> tuple[np.nda
             f"planner: could not round the corners of the route from {pb.labels[0]} "
             f"{fmt(pb.s)} to {pb.labels[1]} {fmt(pb.g)} within the clearance"
         )
+    return min(cands, key=functools.partial(_score, r=pb.r))
 
-    def score(c: tuple[np.ndarray, np.ndarray]) -> tuple[float, float]:
-        rmin = min(float(corners(c[0], pb.r)[1].min()), pb.r)
-        return (-round(rmin / pb.r, 6), float(np.hypot(*np.diff(c[0], axis=0).T).sum()))
 
-    return min(cands, key=score)
+def _bad_corners(w: np.ndarray, lr: np.ndarray, *, r, field, h, cutoff) -> list[int]:
+    return certify(w, lr, r, field, h, cutoff)[0]
+
+
+def _score(c: tuple[np.ndarray, np.ndarray], r: float) -> tuple[float, float]:
+    """Prefer the largest smallest arc radius (capped at ``r``), then the shorter."""
+    rmin = min(float(corners(c[0], r)[1].min()), r)
+    return (-round(rmin / r, 6), float(np.hypot(*np.diff(c[0], axis=0).T).sum()))
 
 
 def _passages(pb: _Problem, w: np.ndarray, lr: np.ndarray, low: np.ndarray) -> list[dict]:
@@ -471,6 +472,12 @@ def _outputs(pb: _Problem, res: dict, w: np.ndarray, lr: np.ndarray, t0: float) 
         mid = 0.5 * (path[1:] + path[:-1])
         inside = f.points(mid)[:, soft].min(axis=1) <= 0.0
         danger = float(np.hypot(*np.diff(path, axis=0).T)[inside].sum())
+    if f.hard.any() and low[f.hard].min() <= 0.0:  # pragma: no cover - every leg is checked
+        k = int(np.flatnonzero(f.hard)[np.argmin(low[f.hard])])
+        raise PlanningError(
+            f"planner: the route from {pb.labels[0]} {fmt(pb.s)} to {pb.labels[1]} "
+            f"{fmt(pb.g)} would touch {f.names[k]}"
+        )
     passages = _passages(pb, w, lr, low)
     lo_h = float(low[f.hard].min()) if f.hard.any() else math.inf
     lo_s = float(low[soft].min()) if soft.any() else math.inf
