@@ -112,8 +112,15 @@ def test_replanning_from_anywhere_with_replaced_obstacles(tactical):
 def test_planning_errors_name_the_file_and_are_exported(tactical):
     """A goal inside an obstacle is sw.PlanningError (a ScenarioError) naming the file."""
     assert issubclass(sw.PlanningError, sw.ScenarioError)
-    with pytest.raises(sw.PlanningError, match=r"tactical\.toml: mission\.goal: .* is inside R5"):
+    with pytest.raises(
+        sw.PlanningError, match=r"tactical\.toml: goal: \(80000, 50000\) is inside R5"
+    ):
         plan(tactical, goal=(80000.0, 50000.0))
+    bad = tactical.replace(**{"mission.goal": [80000.0, 50000.0]})
+    with pytest.raises(sw.PlanningError, match=r"tactical\.toml: mission\.goal: .* is inside R5"):
+        sw.plan_path(bad)
+    with pytest.raises(sw.PlanningError, match=r"obstacles\[0\]: must be a dict with a 'shape'"):
+        plan(tactical, obstacles=[sw.Circle((0.0, 0.0), 1.0)])
     with pytest.raises(sw.ScenarioError, match=r"planner\.danger_clearance: must be >= 0"):
         tactical.replace(**{"planner.danger_clearance": -1.0})
 

@@ -97,14 +97,17 @@ def swarm_half_width(sc: Any) -> float:
 
 def _known(obstacles: list[dict]) -> tuple[list, list, list[str], list[str]]:
     hard, soft, names, soft_names = [], [], [], []
-    for o in obstacles:
+    for i, o in enumerate(obstacles):
+        if not isinstance(o, dict) or "shape" not in o:
+            raise PlanningError(f"obstacles[{i}]: must be a dict with a 'shape', got {o!r}")
         if o.get("popup"):
             continue
+        label = o.get("label") or f"obstacle[{i}]"
         hard.append(o["shape"])
-        names.append(o["label"])
+        names.append(label)
         if o.get("danger") is not None:
             soft.append(o["danger"])
-            soft_names.append(f"{o['label']} danger area")
+            soft_names.append(f"{label} danger area")
     return hard, soft, names, soft_names
 
 
@@ -137,7 +140,11 @@ def plan(sc: Any, start: Any = None, goal: Any = None, obstacles: Any = None) ->
         wp = np.vstack([s, g])
         meta = {"source": "straight", "cached": False}
         return RoutePlan(wp, np.asarray(round_path(wp, r), dtype=float), _timed(meta, t0))
-    route, cached = _planned(sc, s, g, hard, soft, names, soft_names)
+    labels = (
+        "mission.start" if start is None else "start",
+        "mission.goal" if goal is None else "goal",
+    )
+    route, cached = _planned(sc, s, g, hard, soft, names, soft_names, labels)
     meta = dict(route.meta, source="planned", cached=cached, compute_ms=route.meta["plan_ms"])
     return RoutePlan(route.waypoints, route.path, _timed(meta, t0), route)
 
@@ -147,7 +154,7 @@ def _timed(meta: dict, t0: float) -> dict:
     return meta
 
 
-def _planned(sc, s, g, hard, soft, names, soft_names) -> tuple[Route, bool]:
+def _planned(sc, s, g, hard, soft, names, soft_names, labels) -> tuple[Route, bool]:
     pl = sc["planner"]
     hw = swarm_half_width(sc)
     dc = pl.get("danger_clearance")
@@ -159,10 +166,12 @@ def _planned(sc, s, g, hard, soft, names, soft_names) -> tuple[Route, bool]:
         half_width=hw,
         names=names,
         soft_names=soft_names,
+        start_label=labels[0],
+        goal_label=labels[1],
     )
     key = (
         s.tobytes(), g.tobytes(), np.asarray(kw["bounds"]).tobytes(), kw["clearance"],
-        kw["danger_clearance"], kw["turn_radius"], hw, tuple(names), tuple(soft_names),
+        kw["danger_clearance"], kw["turn_radius"], hw, tuple(names), tuple(soft_names), labels,
         tuple(shape_key(x) for x in hard), tuple(shape_key(x) for x in soft),
     )  # fmt: skip
     if key in _CACHE:
