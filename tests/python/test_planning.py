@@ -364,6 +364,7 @@ def test_narrow_passage_is_taken_with_a_warning_and_the_clearance_it_keeps():
     assert 124.0 < got.min() <= 125.0 + 1e-6  # the middle of the gap
     [p] = route.passages
     assert p["names"] == ["W", "E"] and not p["danger"]
+    assert abs(p["at"][0] - 38000.0) < 1.0 and 30000.0 <= p["at"][1] <= 32000.0  # in the gap
     assert p["kept"] == pytest.approx(got.min() - 50.0, abs=0.5)
     assert route.meta["clearance"] == pytest.approx(got.min() - 50.0, abs=0.5)
     assert (

@@ -432,7 +432,7 @@ def _passages(pb: _Problem, w: np.ndarray, lr: np.ndarray, low: np.ndarray) -> l
             near = [pb.labels[0]] if leg == 0 and pb.ds[kk].min() < f.need[kk].max() else []
             if end == len(lr) - 1 and pb.dg[kk].min() < f.need[kk].max():
                 near.append(pb.labels[1])
-            mid = 0.5 * (w[leg] + w[end + 1])
+            mid = _narrowest(f, w[leg : end + 2], kk)
             out.append(
                 {
                     "names": [f.names[k] for k in kk],
@@ -446,6 +446,15 @@ def _passages(pb: _Problem, w: np.ndarray, lr: np.ndarray, low: np.ndarray) -> l
             )
         leg = end + 1
     return out
+
+
+def _narrowest(f: Field, w: np.ndarray, kk: np.ndarray) -> np.ndarray:
+    """The point of the polyline ``w`` where the shapes ``kk`` are closest together (the
+    smallest sum of distances to them), from 64 samples per leg."""
+    t = np.arange(64)[:, None, None] / 64.0
+    q = np.vstack([(w[:-1] + t * (w[1:] - w[:-1])).reshape(-1, 2), w[-1:]])
+    d = f.points(q)[:, kk].sum(axis=1)
+    return q[int(np.argmin(d))]
 
 
 def _warning(p: dict) -> str:
