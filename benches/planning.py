@@ -114,6 +114,29 @@ def fly(sc, planner):
         simmod._plan = saved
 
 
+COLD = """
+import sys, time
+sys.path.insert(0, {bench!r})
+t0 = time.perf_counter()
+import swarmsmc as sw
+import planning as bench
+sc = sw.Scenario.builtin("tactical")
+t1 = time.perf_counter()
+if {old}:
+    bench.old_plan(bench.old_planner(), sc)
+else:
+    sw.plan_path(sc)
+print(time.perf_counter() - t1)
+"""
+
+
+def cold(old: bool) -> float:
+    """Planning time in a fresh interpreter (imports of the planner included), s."""
+    code = COLD.format(bench=str(Path(__file__).parent), old=old)
+    out = subprocess.run([sys.executable, "-c", code], check=True, capture_output=True, text=True)
+    return float(out.stdout.split()[-1])
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--seeds", type=int, default=20)
@@ -144,6 +167,11 @@ def main() -> None:
     t0 = time.perf_counter()
     plan(sc)
     print(f"  after, cached: {1e6 * (time.perf_counter() - t0):.0f} us")
+    co = [(cold(True), cold(False)) for _ in range(3)]
+    print(
+        f"  cold (fresh interpreter, best of 3): before {1e3 * min(c[0] for c in co):.0f} ms, "
+        f"after {1e3 * min(c[1] for c in co):.0f} ms"
+    )
 
     r_old = fly(sc, old)
     r_new = sw.simulate(sc)
