@@ -9,6 +9,7 @@ import shapely
 import swarmsmc as sw
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
+from scipy.spatial import cKDTree
 from shapely import affinity
 from shapely.geometry import Point
 from shapely.geometry import Polygon as ShPolygon
@@ -107,7 +108,11 @@ def brute_min(shapes, path, reach=math.inf):
     """Smallest distance (capped at ``reach``) of the rounded path sampled every 1 ft:
     exact for circles (hypot - r), shapely for polygons and ellipses."""
     out = []
+    tree = cKDTree(path)
     for sh in shapes:
+        if isinstance(sh, sw.Circle):  # the nearest sample to the centre
+            out.append(min(float(tree.query(sh.center)[0]) - sh.radius, reach))
+            continue
         (x0, y0), (x1, y1) = sh.aabb()
         near = path[
             (path[:, 0] > x0 - reach)
@@ -413,3 +418,44 @@ def test_route_is_immutable():
         route.length = 0.0
     with pytest.raises(ValueError):
         route.waypoints[0, 0] = 1.0
+
+
+@pytest.mark.parametrize("seed", [13, 16])
+def test_crowded_fields_keep_what_they_promise(seed):
+    """A band of 160 circles across the field (gaps narrower than the clearance), some
+    with danger areas, between start and goal: no 1 ft sample of the rounded path is
+    inside a hard circle; shapes no passage names keep the full clearance from the
+    swarm's edge; the metadata's distances are brute force's, from below."""
+    rng = np.random.default_rng(seed)
+    hard, soft = [], []
+    for _ in range(160):
+        c = np.array([rng.uniform(0, 100000), rng.uniform(45000, 55000)])
+        hard.append(sw.Circle(c, rng.uniform(800, 2000)))
+        if rng.uniform() < 0.2:
+            soft.append(sw.Circle(c, hard[-1].radius * 1.6))
+    hw, cl, dcl = 120.0, 400.0, 900.0
+    s, g = (50000.0, 5000.0), (50000.0, 95000.0)
+    try:
+        route = plan_route(
+            s, g, hard, soft, **dict(KW, clearance=cl, danger_clearance=dcl, half_width=hw)
+        )
+    except PlanningError as e:
+        assert "no route" in str(e)
+        return
+    dense = sw.round_path(route.waypoints, TURN, 1.0)
+    got = brute_min(hard + soft, dense)
+    assert got[: len(hard)].min() > 0.0
+    names = [f"obstacle[{i}]" for i in range(len(hard))] + [
+        f"danger area[{i}]" for i in range(len(soft))
+    ]
+    named = {n for p in route.passages for n in p["names"]}
+    need = np.r_[np.full(len(hard), cl + hw), np.full(len(soft), dcl + hw)]
+    cert = np.array([route.meta["distances"][n] for n in names])
+    assert np.all(cert <= got + 1e-6) and np.all(cert >= got - 1.0)
+    for k, n in enumerate(names):
+        if n not in named and (k < len(hard) or route.avoided_soft):
+            assert got[k] >= need[k] - 1e-6, n
+    for p in route.passages:
+        k = [names.index(n) for n in p["names"]]
+        assert p["kept"] == pytest.approx(got[k].min() - hw, abs=1.0)
+    assert route.passages  # these seeds all have one
