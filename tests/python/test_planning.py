@@ -459,3 +459,39 @@ def test_crowded_fields_keep_what_they_promise(seed):
         k = [names.index(n) for n in p["names"]]
         assert p["kept"] == pytest.approx(got[k].min() - hw, abs=1.0)
     assert route.passages  # these seeds all have one
+
+
+@pytest.mark.parametrize("scale", [1e6, 1e11])
+def test_the_planner_is_scale_free(scale):
+    """The same field at 1e6 and 1e11 ft plans the same shape (round_path's sample cap
+    and the certification's chords scale with the route), keeping the clearance."""
+    s = scale
+    hard = [
+        sw.Circle((s / 2, s / 2), s / 30),
+        sw.Polygon([[s * 0.2, s * 0.6], [s * 0.4, s * 0.6], [s * 0.3, s * 0.8]]),
+        sw.Ellipse((s * 0.7, s * 0.3), (s / 20, s / 60), 0.5),
+    ]
+    route = plan_route(
+        (s * 0.05, s * 0.05),
+        (s * 0.95, s * 0.95),
+        hard,
+        bounds=[[0, 0], [s, s]],
+        clearance=s / 100,
+        turn_radius=s / 50,
+    )
+    d = sw.round_path(route.waypoints, s / 50, s / 1e5)
+    assert min(float(h.distance(d).min()) for h in hard) >= s / 100 * (1 - 1e-6)
+    ref = plan_route(
+        (0.05, 0.05),
+        (0.95, 0.95),
+        [
+            sw.Circle((0.5, 0.5), 1 / 30),
+            sw.Polygon([[0.2, 0.6], [0.4, 0.6], [0.3, 0.8]]),
+            sw.Ellipse((0.7, 0.3), (1 / 20, 1 / 60), 0.5),
+        ],
+        bounds=[[0, 0], [1, 1]],
+        clearance=0.01,
+        turn_radius=0.02,
+        path_spacing=50 / s,
+    )
+    np.testing.assert_allclose(route.waypoints / s, ref.waypoints, atol=1e-6)

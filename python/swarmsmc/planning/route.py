@@ -372,7 +372,7 @@ def _smooth(pb: _Problem, nodes: np.ndarray, d_path: np.ndarray) -> tuple[np.nda
     pd = f.segments(pp[:-1], pp[1:])
     pairs = np.triu_indices(len(pp), 2)
     dpairs = f.segments(pp[pairs[0]], pp[pairs[1]], 1.5 * need)
-    h = min(pb.path_spacing, 10.0)
+    h = _chord(pb, total)
     eps = f.abs_tol  # collinear to round-off: dropping such a point moves the path by that
 
     check = functools.partial(_bad_corners, r=pb.r, field=f, h=h, cutoff=need)
@@ -398,6 +398,12 @@ def _smooth(pb: _Problem, nodes: np.ndarray, d_path: np.ndarray) -> tuple[np.nda
             f"{fmt(pb.s)} to {pb.labels[1]} {fmt(pb.g)} within the clearance"
         )
     return min(cands, key=functools.partial(_score, r=pb.r))
+
+
+def _chord(pb: _Problem, total: float) -> float:
+    """Chord length of the arcs' certification: 10 ft (or path_spacing), at least 1e-5 of
+    the route's length so that a huge route stays a bounded amount of work."""
+    return max(min(pb.path_spacing, 10.0), total / 1e5)
 
 
 def _bad_corners(w: np.ndarray, lr: np.ndarray, *, r, field, h, cutoff) -> list[int]:
@@ -470,9 +476,11 @@ def _warning(p: dict) -> str:
 
 def _outputs(pb: _Problem, res: dict, w: np.ndarray, lr: np.ndarray, t0: float) -> Route:
     f = pb.field
-    h = min(pb.path_spacing, 10.0)
-    path = np.asarray(round_path(w, pb.r, pb.path_spacing), dtype=float)
-    dense = np.asarray(round_path(w, pb.r, h), dtype=float)
+    total = float(np.hypot(*np.diff(w, axis=0).T).sum())
+    h = _chord(pb, total)
+    # At most ~1e6 samples in the path, whatever its length.
+    path = np.asarray(round_path(w, pb.r, max(pb.path_spacing, total / 1e6)), dtype=float)
+    dense = np.asarray(round_path(w, pb.r, max(h, total / 1e6)), dtype=float)
     seg = np.hypot(*np.diff(dense, axis=0).T)
     _, low = certify(w, lr, pb.r, f, h)
     soft = ~f.hard
