@@ -14,6 +14,18 @@ from .result import ARRAYS, Event, MinDistances, Result, _event_detail
 from .scenario import Scenario
 
 
+def _known_shapes(sc: Scenario) -> tuple[list, list, list[str]]:
+    hard, soft, names = [], [], []
+    for o in sc.obstacles():
+        if o["popup"]:
+            continue
+        hard.append(o["shape"])
+        names.append(o["label"])
+        if o["danger"] is not None:
+            soft.append(o["danger"])
+    return hard, soft, names
+
+
 def plan_path(
     sc: Scenario, start: Any = None, goal: Any = None, obstacles: Any = None
 ) -> tuple[np.ndarray, np.ndarray]:
