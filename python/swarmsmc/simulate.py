@@ -8,79 +8,33 @@ from typing import Any
 
 import numpy as np
 
-from . import _core
 from .scenario import Scenario
 
 
-def _known_shapes(sc: Scenario, obstacles: list | None = None) -> tuple[list, list, list[str]]:
-    hard, soft, names = [], [], []
-    for o in sc.obstacles() if obstacles is None else obstacles:
-        # Pop-ups are unknown to the planner; a moving obstacle's place at t = 0 says
-        # nothing about where it will be (the potential handles both).
-        if o["popup"] or o.get("moving"):
-            continue
-        hard.append(o["shape"])
-        names.append(o["label"])
-        if o["danger"] is not None:
-            soft.append(o["danger"])
-    return hard, soft, names
-
-
 def plan_path(
-    sc: Scenario, start: Any = None, goal: Any = None, obstacles: list | None = None
+    sc: Scenario, start: Any = None, goal: Any = None, obstacles: Any = None
 ) -> tuple[np.ndarray, np.ndarray]:
     """The SGC's reference path: ``(waypoints (K,2), smoothed path (M,2))``.
 
-    Given ``mission.waypoints`` are used as they are (start and goal added at the ends);
-    otherwise the path is planned around the known obstacles with a Voronoi diagram
-    and A* (:mod:`swarmsmc.planning`). Corners are rounded to ``planner.turn_radius``.
-    `start`, `goal` and `obstacles` (entries as :meth:`Scenario.obstacles` gives them)
-    replace the scenario's: a replan from anywhere, as a relocation in flight needs.
+    From ``start`` to ``goal`` (default: ``mission.start`` and ``mission.goal``) around
+    ``obstacles`` (default: the scenario's; dicts as :meth:`Scenario.obstacles` returns,
+    pop-ups skipped), so that a run can replan from where the swarm is. Given
+    ``mission.waypoints`` are used as they are (start and goal added at the ends) when
+    all three are defaults; otherwise the path is planned with a Voronoi roadmap and A*
+    (:func:`swarmsmc.planning.plan`, cached). Corners are rounded to
+    ``planner.turn_radius``.
     """
-    wp, path, _ = _plan(sc, start=start, goal=goal, obstacles=obstacles)
+    wp, path, _ = _plan(sc, start, goal, obstacles)
     return wp, path
 
 
 def _plan(
-    sc: Scenario, start: Any = None, goal: Any = None, obstacles: list | None = None
+    sc: Scenario, start: Any = None, goal: Any = None, obstacles: Any = None
 ) -> tuple[np.ndarray, np.ndarray, Any]:
-    m = sc["mission"]
-    if start is None or goal is None:
-        if m is None or m["start"] is None or m["goal"] is None:
-            raise _core.ScenarioError(
-                f"{sc.source}: mission: planning needs mission.start and mission.goal"
-            )
-    pl = sc["planner"]
-    start = np.asarray(m["start"] if start is None else start, float)
-    goal = np.asarray(m["goal"] if goal is None else goal, float)
-    replan = obstacles is not None
-    if m["waypoints"] and not replan:
-        wp = np.vstack([start, np.asarray(m["waypoints"], float), goal])
-        return wp, _core.round_path(wp, pl["turn_radius"]), None
-    hard, soft, names = _known_shapes(sc, obstacles)
-    if not hard and not soft:
-        wp = np.vstack([start, goal])
-        return wp, _core.round_path(wp, pl["turn_radius"]), None
-    from .planning import plan_route
+    from .planning import plan
 
-    route = plan_route(
-        start,
-        goal,
-        hard,
-        soft,
-        bounds=_bounds_with(sc.bounds(), start, goal),
-        clearance=pl["clearance"],
-        turn_radius=pl["turn_radius"],
-        names=names,
-    )
-    return route.waypoints, route.path, route
-
-
-def _bounds_with(b: np.ndarray, *pts: np.ndarray) -> np.ndarray:
-    """The world bounds grown, if need be, to hold `pts` with a 2000 ft margin (a goal
-    relocated in flight may lie outside the scenario's box)."""
-    p = np.vstack(pts)
-    return np.array([np.minimum(b[0], p.min(0) - 2000.0), np.maximum(b[1], p.max(0) + 2000.0)])
+    rp = plan(sc, start, goal, obstacles)
+    return rp.waypoints, rp.path, rp.route
 
 
 def build(sc: Scenario) -> tuple[dict[str, Any], dict[str, Any]]:

@@ -21,7 +21,7 @@ import numpy as np
 from . import _core
 from .result import ARRAYS, Event, MinDistances, Result, _event_detail
 from .scenario import Scenario
-from .simulate import build, plan_path
+from .simulate import build
 
 _CONTROLLER_KEYS = ("gain", "switching", "boundary_layer", "epsilon")
 
@@ -96,7 +96,7 @@ class Simulator:
             self._core.threads = threads
         self._wall = 0.0
         self._obstacles = list(self._meta["obstacles"])
-        self._paths = [(0.0, np.asarray(self._meta["path"], dtype=float).reshape(-1, 2), None)]
+        self._paths = [(0.0, np.asarray(self._meta["path"], dtype=float).reshape(-1, 2), {})]
         self._controller = {k: scenario[f"controller.{k}"] for k in _CONTROLLER_KEYS}
         # File events handled here, in order: (step, index in the file, event).
         self._pending = sorted(
@@ -300,7 +300,8 @@ class Simulator:
     ) -> int:
         """A threat enters the potential now (eq. 33; it counts as a pop-up in Table 1).
         `shape` is a :class:`Circle`, :class:`Polygon` or :class:`Ellipse`; η and ρ0
-        default to ``obstacle_defaults.popup_eta`` and ``popup_influence``. Returns its index (also usable: its name)."""
+        default to ``obstacle_defaults.popup_eta`` and ``popup_influence``. Returns its
+        index (its name works too)."""
         kind = _shape_kind(shape)
         od = self._scenario["obstacle_defaults"]
         label = name if name is not None else f"obstacle[{len(self._obstacles)}]"
@@ -397,26 +398,28 @@ class Simulator:
             raise _core.SimulationError(f"t = {self.time:.4f} s: no UAV left to relocate")
         t0 = time.perf_counter()
         try:
-            wp, path = self._replan(start, np.asarray(g))
+            wp, path, info = self._replan(start, np.asarray(g))
         except _core.ScenarioError as err:
-            # Planning errors name the planner's own keys; say which argument they are about.
-            msg = str(err).split(": ", 1)[-1] if str(err).startswith("mission.") else str(err)
-            raise type(err)(f"goal: cannot relocate to {g}: {msg}") from None
+            raise type(err)(f"goal: cannot relocate to {g}: {err}") from None
         ms = (time.perf_counter() - t0) * 1e3
         self._core.relocate(g, wp, self._scenario["planner.turn_radius"])
-        self._paths.append((self.time, path, ms))
+        self._paths.append((self.time, path, {**info, "plan_ms": ms}))
         return ms
 
-    def _replan(self, start: np.ndarray, goal: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def _replan(self, start: np.ndarray, goal: np.ndarray) -> tuple[np.ndarray, np.ndarray, dict]:
         sc = self._scenario
         if sc["swarm.model"] != "point-mass":
-            return np.vstack([start, goal]), np.vstack([start, goal])
+            return np.vstack([start, goal]), np.vstack([start, goal]), {}
         known = []
         for o, st in zip(self._obstacles, self._core.obstacle_states(), strict=True):
             if st["present"] and st["velocity"] == (0.0, 0.0):
                 shape = _translated(o["shape"], st["offset"])
                 known.append({**o, "popup": False, "moving": False, "shape": shape})
-        return plan_path(sc, start=start, goal=goal, obstacles=known)
+        from .planning import plan  # scipy: only when a relocation plans
+
+        rp = plan(sc, start=start, goal=goal, obstacles=known)
+        keep = ("clearance", "danger_clearance", "half_width", "warnings", "cached")
+        return rp.waypoints, rp.path, {k: rp.meta[k] for k in keep if k in rp.meta}
 
     # -- results --------------------------------------------------------------------
     def result(self) -> Result:
@@ -441,7 +444,7 @@ class Simulator:
             "guidance": self._meta["guidance"],
             "steps": self._core.steps_taken,
             "waypoints": np.asarray(self._meta["waypoints"]).tolist(),
-            "paths": [{"t": t, "points": p.tolist(), "plan_ms": ms} for t, p, ms in self._paths],
+            "paths": [{"t": t, "points": p.tolist(), **info} for t, p, info in self._paths],
             "stats": stats,
             "obstacles": [
                 {k: v for k, v in o.items() if k not in ("shape", "danger")}

@@ -7,6 +7,7 @@ mod config;
 mod convert;
 mod errors;
 mod interrupt;
+mod planning;
 mod potential;
 mod shapes;
 mod sim;
@@ -16,6 +17,7 @@ mod sim;
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     errors::register(m)?;
     interrupt::install();
+    planning::register(m)?;
     potential::register(m)?;
     shapes::register(m)?;
     sim::register(m)?;

@@ -214,9 +214,7 @@ def test_a_moving_obstacle_from_the_start_equals_add_obstacle_with_velocity():
     sim = _sim(_tracking())
     # A known obstacle has the known defaults; an added one the pop-up defaults: same here.
     known = {"eta": d["obstacle_defaults"]["eta"], "influence": d["obstacle_defaults"]["influence"]}
-    sim.add_obstacle(
-        sw.Circle((3000.0, 1500.0), 150.0), name="M", velocity=(0.0, -60.0), **known
-    )
+    sim.add_obstacle(sw.Circle((3000.0, 1500.0), 150.0), name="M", velocity=(0.0, -60.0), **known)
     sim.advance(25.0)
     sim.remove_obstacle("M")
     api = sim.run()
