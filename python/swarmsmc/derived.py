@@ -116,7 +116,7 @@ def check_potential(sw: dict[str, Any], c3_given: bool) -> None:
         d = sw["spacing"]
         lr = d * d / c3
         _check_ratio("swarm.spacing", f"δ = {d:g} ft with c3 = {c3:g} ft²", lr, hint)
-    if not c1 * math.exp(lr) < _HUGE:
+    if not (lr < 709.0 and c1 * math.exp(lr) < _HUGE):
         raise Invalid("swarm.c1", f"c1 = {c1:g} makes c2 = c1·exp(δ²/c3) overflow")
 
 

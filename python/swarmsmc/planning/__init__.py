@@ -1,4 +1,4 @@
-"""Reference-path planning around known obstacles (Krozel & Andrisani, NOTES.md).
+"""Reference-path planning around known obstacles (Krozel & Andrisani; docs/paper.md).
 
 A package of parts that are each testable alone:
 

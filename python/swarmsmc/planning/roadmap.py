@@ -2,7 +2,7 @@
 boundaries of the obstacles (hard and danger areas) and of the world's bounds.
 
 Its edges run where the sampled boundaries are farthest apart (Krozel & Andrisani,
-NOTES.md "Reference trajectory"); each edge remembers the two shapes whose samples it
+docs/paper.md, "Reference trajectory"); each edge remembers the two shapes whose samples it
 separates, which names a narrow passage.
 """
 
