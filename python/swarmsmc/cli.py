@@ -7,7 +7,6 @@ Exit status: 0 on success, 1 if a run had a collision, 2 for bad input.
 from __future__ import annotations
 
 import argparse
-import ast
 import sys
 import time
 from pathlib import Path
@@ -15,16 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from ._core import ScenarioError, SimulationError
-
-
-def _parse_value(text: str):
-    try:
-        return ast.literal_eval(text)
-    except (ValueError, SyntaxError):
-        low = text.lower()
-        if low in ("true", "false"):
-            return low == "true"
-        return text
+from ._values import parse_value as _parse_value
 
 
 def _overrides(items: list[str]) -> dict:
@@ -47,17 +37,38 @@ def _load(name: str | None, sets: list[str]):
     return sc.replace(**ov) if ov else sc
 
 
+def _run_partial(sim, progress: bool):
+    """``sim.run()``; after Ctrl-C, the run so far (and True)."""
+    try:
+        return sim.run(progress=progress), False
+    except KeyboardInterrupt:
+        import signal
+
+        signal.signal(signal.SIGINT, signal.SIG_IGN)  # the partial result is written now
+        print(f"swarmsmc: interrupted at t = {sim.time:.2f} s", file=sys.stderr)
+        return sim.result(), True
+
+
 def cmd_run(a) -> int:
     from . import plot
-    from .simulate import simulate
+    from .simulate import Simulator
 
     sc = _load(a.scenario, a.set)
     out = Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
     print(f"swarmsmc: running {sc.name!r} ({sc.count} UAVs) from {sc.source}", file=sys.stderr)
     t0 = time.perf_counter()
-    res = simulate(sc, progress=not a.no_progress and sys.stderr.isatty())
+    res, interrupted = _run_partial(
+        Simulator(sc), progress=not a.no_progress and sys.stderr.isatty()
+    )
+    res.meta["overrides"] = _overrides(a.set)
     wall = time.perf_counter() - t0
+    if interrupted:
+        res.meta["interrupted"] = True
+        npz = res.save(out / "trajectory.npz")
+        print(res.summary())
+        print(f"wrote {npz} (the partial run, to t = {res.t[-1] if res.t.size else 0:.2f} s)")
+        return 130
     print(res.min_distances())
     print()
     print(res.summary())
@@ -146,7 +157,7 @@ def cmd_bench(a) -> int:
 
 
 def _cmd_sweep(a) -> int:
-    from .sweep import cmd_sweep
+    from .sweep.cli import cmd_sweep
 
     return cmd_sweep(a)
 
@@ -181,7 +192,7 @@ def main(argv: list[str] | None = None) -> int:
     rp = sub.add_parser("reproduce", help="regenerate the figures and tables of the paper's §5")
     rp.add_argument("--out", default="reproduce")
     sub.add_parser("list", help="list the built-in scenarios")
-    from .sweep import add_cli as add_sweep_cli
+    from .sweep.cli import add_cli as add_sweep_cli
 
     add_sweep_cli(sub)
     b = sub.add_parser("bench", help="time the core gradient for a range of swarm sizes")

@@ -12,9 +12,11 @@ from concurrent.futures import ProcessPoolExecutor, ThreadPoolExecutor
 import numpy as np
 import pytest
 import swarmsmc as sw
-from swarmsmc.sweep import METRICS, SweepTable, add_cli, cmd_sweep, parse_grid, parse_seeds
+from swarmsmc.sweep import METRICS, SweepTable
+from swarmsmc.sweep.cli import add_cli, cmd_sweep, parse_grid, parse_seeds
 
-sweep_mod = importlib.import_module("swarmsmc.sweep")  # (sw.sweep is the function)
+sweep_mod = importlib.import_module("swarmsmc.sweep._engine")  # (sw.sweep is the function)
+task_mod = importlib.import_module("swarmsmc.sweep._task")
 
 KEY = "controller.boundary_layer"
 GRID = {KEY: [1.0, 5.0]}
@@ -80,7 +82,7 @@ def test_serial_rows(serial):
 
 def test_row_metrics_match_the_result(sc):
     """control effort and chattering from the recorded controls and dt·record_every."""
-    row = sweep_mod.run_row(sc.to_dict(), {KEY: 1.0}, 2, sc.source)
+    row = task_mod.run_row(sc.to_dict(), {KEY: 1.0}, 2, sc.source)
     res = sw.simulate(sc.replace(**{KEY: 1.0, "sim.seed": 2}))
     u = res.controls
     n = u.shape[1]
@@ -102,27 +104,47 @@ def test_process_pool_gives_identical_rows(sc, serial):
     assert_rows_equal(serial.to_records(), pooled.to_records())
 
 
-def test_default_executor_is_a_local_pool(sc, serial, monkeypatch):
+def test_default_executor_picks_the_pool_only_where_it_pays(sc, serial, monkeypatch):
+    """executor=None: a local pool when the timed first runs say it saves time, else
+    serial (no pool at all); the rows are the same either way."""
     made = []
 
-    class Recording(ProcessPoolExecutor):
-        def __init__(self, *a, **kw):
-            made.append(kw)
-            super().__init__(*a, **kw)
+    class Recording(sweep_mod.Pool):
+        def __init__(self, n):
+            made.append(n)
+            super().__init__(n)
 
-    monkeypatch.setattr(sweep_mod, "ProcessPoolExecutor", Recording)
+    monkeypatch.setattr(sweep_mod, "Pool", Recording)
     monkeypatch.setattr(sweep_mod, "_cpu_count", lambda: 2)
-    t = sw.sweep(sc, seeds=SEEDS, grid=GRID)  # executor=None
+    monkeypatch.setattr(sweep_mod, "POOL_START_S", 0.0)  # a free pool always pays
+    t = sw.sweep(sc, seeds=SEEDS, grid=GRID)
     assert_rows_equal(serial.to_records(), t.to_records())
-    assert len(made) == 1 and made[0]["max_workers"] == 2
-    assert made[0]["mp_context"].get_start_method() in ("forkserver", "spawn")
+    assert made == [2]
+    monkeypatch.setattr(sweep_mod, "POOL_START_S", 1e9)  # a pool that never pays
+    assert_rows_equal(serial.to_records(), sw.sweep(sc, seeds=SEEDS, grid=GRID).to_records())
+    monkeypatch.setattr(sweep_mod, "POOL_START_S", 0.0)
     # one task, one CPU, workers=1 or "serial": in-process, no pool
     sw.sweep(sc, seeds=[0], grid=None)
     sw.sweep(sc, seeds=SEEDS, grid=GRID, workers=1)
     sw.sweep(sc, seeds=SEEDS, grid=GRID, executor="serial")
     monkeypatch.setattr(sweep_mod, "_cpu_count", lambda: 1)
     sw.sweep(sc, seeds=SEEDS, grid=GRID)
-    assert len(made) == 1
+    assert made == [2]
+
+
+def test_pool_pays_break_even():
+    """pool_pays: the pool's start-up against the time it saves, S + n(r + o)/w < n r."""
+    s, o = sweep_mod.POOL_START_S, sweep_mod.POOL_TASK_S
+    r = 0.05
+    n_even = s / (r - (r + o) / 2)  # where the two costs meet with 2 workers
+    assert not sweep_mod.pool_pays(r, math.floor(n_even * 0.99), 2)
+    assert sweep_mod.pool_pays(r, math.ceil(n_even * 1.01), 2)
+    assert not sweep_mod.pool_pays(10.0, 100, 1)  # one worker never beats this process
+
+
+def test_process_executor_is_the_own_pool(sc, serial):
+    t = sw.sweep(sc, seeds=SEEDS, grid=GRID, executor="process", workers=2)
+    assert_rows_equal(serial.to_records(), t.to_records())
 
 
 def test_dask_local_cluster_gives_identical_rows(sc, serial):
@@ -237,13 +259,13 @@ def with_popup(sc):
 def test_jitter_popups(sc):
     pop = with_popup(sc)
     shifted = [
-        sweep_mod._jitter_popups(pop, s, 3.0).to_dict()["obstacle"][-1]["appear_at"]
+        task_mod._jitter_popups(pop, s, 3.0).to_dict()["obstacle"][-1]["appear_at"]
         for s in range(20)
     ]
     assert all(2.0 <= a <= 8.0 for a in shifted) and len(set(shifted)) == 20
-    again = sweep_mod._jitter_popups(pop, 7, 3.0).to_dict()["obstacle"][-1]["appear_at"]
+    again = task_mod._jitter_popups(pop, 7, 3.0).to_dict()["obstacle"][-1]["appear_at"]
     assert again == shifted[7]
-    early = sweep_mod._jitter_popups(pop, 0, 100.0).to_dict()["obstacle"][-1]["appear_at"]
+    early = task_mod._jitter_popups(pop, 0, 100.0).to_dict()["obstacle"][-1]["appear_at"]
     assert early >= 0.0
 
     plain = sw.sweep(pop, seeds=[0, 1], executor="serial").to_records()

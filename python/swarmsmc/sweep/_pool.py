@@ -1,0 +1,160 @@
+"""The default local pool: worker processes of swarmsmc's own.
+
+Each worker is ``python -c BOOT``: a fresh interpreter with the parent's ``sys.path``
+that imports :mod:`swarmsmc.sweep._worker` and never the user's main module, so a script
+without an ``if __name__ == "__main__":`` guard, code fed on standard input, a notebook
+and ``python -m`` all work alike. A worker runs one task at a time, so when one dies
+(killed, out of memory) the parent knows which run it took with it: that run becomes an
+error row, a new worker takes its place, and the sweep goes on.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import os
+import queue
+import signal
+import subprocess
+import sys
+import threading
+from collections import deque
+from collections.abc import Callable
+
+from ._task import _blank_row
+from ._worker import recv, send
+
+BOOT = (
+    "import json,os,sys;sys.path[:]=json.loads(os.environ.pop('SWARMSMC_SWEEP_PATH'));"
+    "from swarmsmc.sweep._worker import main;main()"
+)
+#: Consecutive workers that die before they are ready, after which the pool gives up.
+MAX_FAILED_STARTS = 3
+
+
+class PoolError(RuntimeError):
+    """The workers cannot start (each died before it was ready)."""
+
+
+def _how(rc: int) -> str:
+    if rc < 0:
+        try:
+            name = signal.Signals(-rc).name
+        except ValueError:
+            name = f"signal {-rc}"
+        extra = " (out of memory, or killed)" if -rc == getattr(signal, "SIGKILL", 9) else ""
+        return f"killed by {name}{extra}"
+    return f"exited with status {rc}"
+
+
+class _Worker:
+    def __init__(self, q: queue.Queue):
+        env = dict(os.environ)
+        env["SWARMSMC_SWEEP_PATH"] = json.dumps(sys.path)
+        env.setdefault("SWARMSMC_THREADS", "1")  # the pool is the parallelism
+        self.proc = subprocess.Popen(
+            [sys.executable, "-c", BOOT],
+            stdin=subprocess.PIPE,
+            stdout=subprocess.PIPE,
+            env=env,
+            start_new_session=os.name == "posix",  # Ctrl-C is the parent's to handle
+        )
+        self.task: int | None = None
+        self.ready = False
+        threading.Thread(target=self._read, args=(q,), daemon=True).start()
+
+    def _read(self, q: queue.Queue) -> None:
+        try:
+            while (msg := recv(self.proc.stdout)) is not None:
+                q.put((self, msg))
+        except (OSError, ValueError, EOFError, ImportError, AttributeError):
+            pass  # a stream cut mid-message: the worker is gone
+        q.put((self, None))
+
+    def give(self, i: int, args: tuple) -> bool:
+        try:
+            send(self.proc.stdin, (i, args))
+        except OSError:  # it died meanwhile; its end of file is on the way
+            return False
+        self.task = i
+        return True
+
+    def stop(self, kill: bool) -> None:
+        with contextlib.suppress(OSError):
+            self.proc.stdin.close()  # the worker exits at end of input
+        if kill:
+            with contextlib.suppress(OSError):
+                self.proc.kill()
+
+    def wait(self, timeout: float) -> None:
+        try:
+            self.proc.wait(timeout)
+        except subprocess.TimeoutExpired:
+            self.proc.kill()
+            self.proc.wait()
+        with contextlib.suppress(OSError):
+            self.proc.stdout.close()
+
+
+class Pool:
+    """`n` workers; :meth:`run` hands them tasks one at a time."""
+
+    def __init__(self, n: int):
+        self.n = n
+        self.q: queue.Queue = queue.Queue()
+        self.workers: list[_Worker] = []
+        self._failed_starts = 0
+        for _ in range(n):
+            self.workers.append(_Worker(self.q))
+
+    def run(self, todo: list[tuple[int, tuple]], on_row: Callable[[int, dict], None]) -> None:
+        """Runs every ``(index, run_row args)``; calls ``on_row(index, row)`` in this
+        thread as each finishes (a dead worker's task gets an error row)."""
+        args = dict(todo)
+        pending = deque(i for i, _ in todo)
+        while pending or any(w.task is not None for w in self.workers):
+            try:
+                w, msg = self.q.get(timeout=0.25)
+            except queue.Empty:
+                continue
+            if msg is None:
+                self._died(w, args, pending, on_row)
+                continue
+            if msg[0] == "ready":
+                w.ready, self._failed_starts = True, 0
+            elif msg[0] == "row":
+                w.task = None
+                on_row(msg[1], msg[2])
+            while w.ready and w.task is None and pending and w in self.workers:
+                i = pending.popleft()
+                if not w.give(i, args[i]):
+                    pending.appendleft(i)
+                    break
+
+    def _died(self, w: _Worker, args, pending, on_row) -> None:
+        if w not in self.workers:
+            return
+        self.workers.remove(w)
+        w.wait(5.0)
+        rc = w.proc.returncode
+        if w.task is not None:
+            _, overrides, seed, _, _ = args[w.task]
+            msg = f"the worker process (pid {w.proc.pid}) running this run {_how(rc)}"
+            on_row(w.task, _blank_row(overrides, seed, f"WorkerDied: {msg}"))
+        elif not w.ready:
+            self._failed_starts += 1
+            if self._failed_starts >= MAX_FAILED_STARTS:
+                raise PoolError(
+                    f"sweep: the worker processes cannot start ({sys.executable} -c ... "
+                    f"{_how(rc)}; its error is above); executor='serial' runs in this process"
+                )
+        if pending and len(self.workers) < self.n:
+            self.workers.append(_Worker(self.q))
+
+    def close(self, kill: bool = False) -> None:
+        """Stops every worker (at once with `kill`) and waits for them to exit."""
+        for w in self.workers:
+            w.stop(kill)
+        for w in self.workers:
+            w.wait(0.5 if kill else 10.0)
+        self.workers = []

@@ -1,0 +1,207 @@
+"""The ``out=`` file of a sweep: checked before any run starts, one line appended and
+flushed per finished run, completed in grid-then-seed order.
+
+A CSV is written in place. A Parquet file cannot be appended to, so its rows go to a
+journal, ``FILE.partial.csv``, and the Parquet file is written from it when the sweep
+ends, however it ends (completed, interrupted, or stopped by a write error); a
+journal left by a killed process is picked up by ``resume``.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import signal
+import threading
+from pathlib import Path
+
+from .._core import ScenarioError
+from . import _codec
+from ._codec import Cells, csv_line
+from ._task import PROVENANCE
+
+_STOP_SIGNALS = tuple(s for s in (signal.SIGINT, getattr(signal, "SIGTERM", None)) if s)
+
+
+class WriteError(OSError):
+    """Writing a row to the sweep file failed (a full disk, a file size limit)."""
+
+
+@contextlib.contextmanager
+def deferred_signals():
+    """Holds SIGINT and SIGTERM back while a line is written, so that an interrupt never
+    leaves half a line: a signal that comes meanwhile is handled right after."""
+    if not hasattr(signal, "pthread_sigmask") or threading.current_thread() is not (
+        threading.main_thread()
+    ):
+        yield
+        return
+    old = signal.pthread_sigmask(signal.SIG_BLOCK, _STOP_SIGNALS)
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, old)
+
+
+def _first_file(p: Path) -> Path | None:
+    for a in [p, *p.parents]:
+        if a.exists() and not a.is_dir():
+            return a
+    return None
+
+
+def _bad(path: Path, what: str) -> ScenarioError:
+    return ScenarioError(f"{path}: cannot write the sweep file: {what}")
+
+
+class SweepFile:
+    """The sweep's rows on disk. `idents` are the (grid key cells, seed cell) of every
+    run of the sweep in grid-then-seed order; :attr:`done` maps those already in the
+    file (``resume=True``) to their cells."""
+
+    def __init__(self, path, keys, prov, idents, resume=False, overwrite=False):
+        self.path = Path(path)
+        self.parquet = self.path.suffix == ".parquet"
+        self.journal = (
+            self.path.with_name(self.path.name + ".partial.csv") if self.parquet else self.path
+        )
+        self.columns = _codec.header(list(keys))
+        self.nkey = len(keys) + 1  # the key cells and the seed
+        self.prov = _codec.row_cells({}, list(keys), prov)[len(self.columns) - len(PROVENANCE) :]
+        self.idents = list(idents)
+        self.done: dict[tuple, list[str]] = {}
+        self.new: dict[tuple, list[str]] = {}
+        self._appended: list[tuple] = []
+        self._fd: int | None = None
+        self._check_path()
+        old = self._existing()
+        if old is not None and old.lines and not resume and not overwrite:
+            raise _bad(
+                self.path,
+                f"it already holds {len(old.lines)} row(s); resume=True (--resume) completes "
+                "it, overwrite=True (--overwrite) starts again",
+            )
+        if resume and old is not None:
+            self._take(old)
+        self._open(fresh=not (resume and old is not None and self.journal_ok))
+
+    # -- before anything runs -------------------------------------------------------
+    def _check_path(self) -> None:
+        p = self.path
+        if p.is_dir():
+            raise _bad(p, f"it is a directory; give a file name such as {p / 'sweep.csv'}")
+        f = _first_file(p.parent)
+        if f is not None:
+            raise _bad(p, f"{f} is a file, not a folder")
+        try:
+            p.parent.mkdir(parents=True, exist_ok=True)
+        except OSError as e:
+            raise _bad(p, f"cannot create its folder: {e.strerror or e}") from None
+        if self.parquet and _codec.pyarrow_or_none() is None:
+            raise _bad(p, "Parquet needs pyarrow: pip install 'swarmsmc[parquet]', or use .csv")
+
+    def _existing(self) -> Cells | None:
+        """The rows already there (the Parquet file plus its journal), or None."""
+        parts = []
+        self.journal_ok = False
+        for f in dict.fromkeys([self.path, self.journal]):
+            if not f.is_file() or f.stat().st_size == 0:
+                continue
+            try:
+                c = _codec.read_cells(f)
+            except ValueError as e:
+                if f == self.journal and b"\n" not in f.read_bytes():
+                    continue  # a cut header: nothing was written
+                raise ScenarioError(f"{e}; it cannot be resumed or overwritten as it is") from None
+            if c.columns != self.columns:
+                raise _bad(
+                    f,
+                    f"its columns {c.columns} are not this sweep's {self.columns} "
+                    "(another grid): use another file",
+                )
+            if f == self.journal:
+                self.journal_ok, self._good = True, c.good_size
+            parts.append(c)
+        if not parts:
+            return None
+        return Cells(self.columns, [line for c in parts for line in c.lines])
+
+    def _take(self, old: Cells) -> None:
+        wanted = set(self.idents)
+        pn = len(self.prov)
+        for line in old.lines:
+            if line[-pn:] != self.prov:
+                got = dict(zip(self.columns[-pn:], line[-pn:], strict=True))
+                want = dict(zip(self.columns[-pn:], self.prov, strict=True))
+                diff = {k: (got[k], want[k]) for k in got if got[k] != want[k]}
+                raise _bad(
+                    self.path,
+                    f"its rows come from another sweep ({diff}, file vs now); "
+                    "resume with the same scenario, jitter and swarmsmc version",
+                )
+            ident = tuple(line[: self.nkey])
+            if ident not in wanted:
+                cells = dict(zip(self.columns[: self.nkey], ident, strict=True))
+                raise _bad(
+                    self.path,
+                    f"it has a row that is not in this sweep ({cells}); resume with the "
+                    "same grid and seeds (more seeds are fine)",
+                )
+            self.done.setdefault(ident, line)
+
+    def _open(self, fresh: bool) -> None:
+        j = self.journal
+        try:
+            flags = os.O_WRONLY | os.O_CREAT | os.O_APPEND | (os.O_TRUNC if fresh else 0)
+            self._fd = os.open(j, flags, 0o644)
+            if not fresh and os.fstat(self._fd).st_size > self._good:
+                os.ftruncate(self._fd, self._good)  # a line cut by a crash: run it again
+            self._size = os.fstat(self._fd).st_size
+            if fresh:
+                self._append(csv_line(self.columns))
+        except (OSError, WriteError) as e:
+            self.close()
+            raise _bad(j, e.strerror or str(e)) from None
+
+    # -- while it runs --------------------------------------------------------------
+    def _append(self, data: bytes) -> None:
+        assert self._fd is not None
+        with deferred_signals():
+            pos = self._size
+            try:
+                view = memoryview(data)
+                while view:
+                    view = view[os.write(self._fd, view) :]
+            except OSError as e:
+                with contextlib.suppress(OSError):
+                    os.ftruncate(self._fd, pos)  # never leave half a line
+                raise WriteError(e.errno, f"cannot write {self.journal}: {e.strerror}") from None
+            self._size = pos + len(data)
+
+    def write(self, cells: list[str]) -> None:
+        ident = tuple(cells[: self.nkey])
+        self._append(csv_line(cells))
+        self.new[ident] = cells
+        self._appended.append(ident)
+
+    # -- at the end -----------------------------------------------------------------
+    def close(self) -> None:
+        if self._fd is not None:
+            with contextlib.suppress(OSError):
+                os.fsync(self._fd)
+            os.close(self._fd)
+            self._fd = None
+
+    def finish(self, complete: bool) -> None:
+        """Closes the file. A complete sweep's file is rewritten in grid-then-seed order
+        (unless it already is); a Parquet file is written from its journal."""
+        self.close()
+        have = {**self.done, **self.new}
+        order = [i for i in self.idents if i in have]
+        if not self.parquet:
+            in_order = not self.done and self._appended == order
+            if complete and not in_order and self.path.is_file():
+                _codec.write_cells(self.path, Cells(self.columns, [have[i] for i in order]), False)
+            return
+        _codec.write_cells(self.path, Cells(self.columns, [have[i] for i in order]), True)
+        self.journal.unlink(missing_ok=True)

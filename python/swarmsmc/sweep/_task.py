@@ -1,0 +1,145 @@
+"""One task of a sweep: a run's row (overrides, seed, metrics or the error)."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+
+#: The metrics of each row, in column order (summarised by :meth:`SweepTable.summary`).
+METRICS: tuple[str, ...] = (
+    "min_inter_uav",
+    "min_known_obstacle",
+    "min_popup",
+    "collisions",
+    "time_to_goal",
+    "tracking_rms",
+    "control_effort",
+    "chattering",
+)
+#: Further per-run columns, not summarised as metrics.
+EXTRAS: tuple[str, ...] = ("reached_goal", "t_end")
+#: Metrics whose worst case is the smallest value (distances); the others' is the largest.
+WORST_IS_MIN = frozenset({"min_inter_uav", "min_known_obstacle", "min_popup"})
+#: Columns of every sweep file after the rows' own: where the rows came from.
+PROVENANCE: tuple[str, ...] = ("swarmsmc_version", "scenario", "scenario_sha256", "jitter_popups")
+_RESERVED = frozenset({"seed", "error", *METRICS, *EXTRAS, *PROVENANCE})
+
+# Entropy tag of the pop-up jitter stream: independent of the spawn draw
+# (default_rng(seed)) and of the uncertainty phases (default_rng([seed, 1])).
+_JITTER_STREAM = 0x706F70  # "pop"
+
+
+# -- one run ----------------------------------------------------------------------------
+def _plain(v: Any) -> Any:
+    """numpy scalars and arrays as plain Python values (they pickle, print and validate
+    like TOML values)."""
+    if isinstance(v, np.generic):
+        return v.item()
+    if isinstance(v, np.ndarray):
+        return v.tolist()
+    if isinstance(v, tuple | list):
+        return [_plain(x) for x in v]
+    return v
+
+
+def _min_or_nan(a: np.ndarray) -> float:
+    a = np.asarray(a, dtype=float)
+    fin = a[np.isfinite(a)]
+    return float(fin.min()) if fin.size else math.nan
+
+
+def _blank_row(overrides: Mapping[str, Any], seed: Any, error: str | None) -> dict[str, Any]:
+    row: dict[str, Any] = {**overrides, "seed": seed, "error": error}
+    for m in METRICS:
+        row[m] = math.nan
+    row["reached_goal"] = None
+    row["t_end"] = math.nan
+    return row
+
+
+def _jitter_popups(sc, seed: int, jitter: float):
+    """`sc` with each pop-up's ``appear_at`` shifted by a seeded uniform draw in
+    ±`jitter` s (clipped at 0). One draw per pop-up, in obstacle order."""
+    from ..scenario import Scenario
+
+    d = sc.to_dict()
+    obstacles = d.get("obstacle") or []
+    if not any(o.get("appear_at") is not None for o in obstacles):
+        return sc
+    rng = np.random.default_rng([seed, _JITTER_STREAM])
+    for o in obstacles:
+        if o.get("appear_at") is not None:
+            o["appear_at"] = max(0.0, float(o["appear_at"]) + rng.uniform(-jitter, jitter))
+    return Scenario.from_dict(d, source=sc.source)
+
+
+def metrics(result, record_interval: float) -> dict[str, Any]:
+    """The metrics of one :class:`Result` (the metric columns of a sweep row).
+
+    ``control_effort`` and ``chattering`` are over the *recorded* frames: the effort is
+    the left Riemann sum of ‖u_i‖ with the recording interval ``dt·record_every``, the
+    chattering index the total variation Σ_k ‖u_i(t_k+1) − u_i(t_k)‖; both are averaged
+    over the UAVs (a failed UAV contributes u = 0 from its failure on).
+    """
+    m = result.min_distances()
+    u = np.asarray(result.controls, dtype=float)  # (T, N, 2)
+    n = u.shape[1] if u.ndim == 3 else 0
+    if u.ndim == 3 and u.shape[0] > 1 and n:
+        norms = np.hypot(u[..., 0], u[..., 1])  # (T, N)
+        effort = float(norms[:-1].sum() * record_interval / n)
+        du = np.diff(u, axis=0)
+        chatter = float(np.hypot(du[..., 0], du[..., 1]).sum() / n)
+    else:
+        effort = chatter = 0.0
+    ttg = result.time_to_goal
+    return {
+        "min_inter_uav": _min_or_nan(m.inter_uav),
+        "min_known_obstacle": _min_or_nan(m.known_obstacle),
+        "min_popup": _min_or_nan(m.popup),
+        "collisions": len(result.collisions),
+        "time_to_goal": float(ttg) if ttg is not None else math.nan,
+        "tracking_rms": float(result.tracking_rms()),
+        "control_effort": effort,
+        "chattering": chatter,
+        "reached_goal": ttg is not None,
+        "t_end": float(result.t[-1]) if len(result.t) else 0.0,
+    }
+
+
+def run_row(
+    scenario: dict[str, Any],
+    overrides: dict[str, Any],
+    seed: int,
+    source: str = "<dict>",
+    jitter_popups: float = 0.0,
+) -> dict[str, Any]:
+    """One task of a sweep: the overrides, the seed and the metrics, or the error.
+
+    `scenario` is a plain dict (``Scenario.to_dict()``); the run is
+    ``Scenario.from_dict(scenario).replace(**overrides, **{"sim.seed": seed})``, with
+    pop-up times jittered when ``jitter_popups > 0``. A failure of any kind (an invalid
+    override, a simulation error) comes back as the row's ``error``; it never raises.
+    The same arguments give the same row in any process.
+    """
+    from ..scenario import Scenario
+    from ..simulate import simulate
+
+    row = _blank_row(overrides, seed, None)
+    try:
+        sc = Scenario.from_dict(scenario, source=source)
+        sc = sc.replace(**overrides, **{"sim.seed": seed})
+        if jitter_popups > 0:
+            sc = _jitter_popups(sc, seed, jitter_popups)
+        r = simulate(sc)
+        row.update(metrics(r, sc["sim.dt"] * sc["sim.record_every"]))
+    except Exception as e:  # a failed run is a row with its error, not a failed sweep
+        row["error"] = error_text(e)
+    return row
+
+
+def error_text(e: BaseException) -> str:
+    """``"Type: message"`` on one line (a sweep file holds one row per line)."""
+    return " ".join(f"{type(e).__name__}: {e}".splitlines())
