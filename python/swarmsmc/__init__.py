@@ -23,7 +23,7 @@ from ._core import (
 from .result import Event, MinDistances, Result
 from .scenario import Scenario
 from .simulate import Simulator, plan_path, simulate
-from .sweep import SweepTable, sweep
+from .sweep import SweepAborted, SweepInterrupted, SweepTable, sweep
 
 __all__ = [
     "Circle",
@@ -37,6 +37,8 @@ __all__ = [
     "SimulationError",
     "Simulator",
     "SwarmPotential",
+    "SweepAborted",
+    "SweepInterrupted",
     "SweepTable",
     "__version__",
     "aggregate",

@@ -214,6 +214,7 @@ class Result:
             "events": [[e.t, e.kind, e.agent, e.detail] for e in self.events],
             "scenario": self.scenario,
             "meta": self.meta,
+            "provenance": self.provenance,
         }
         arrays["json"] = np.array(json.dumps(doc))
         np.savez_compressed(p, **arrays)
@@ -234,6 +235,77 @@ class Result:
                 f"{path}: not a swarmsmc result file ({type(e).__name__}: {e})"
             ) from None
         events = [Event(float(t), k, a, d) for t, k, a, d in doc["events"]]
-        return cls(
-            **arrays, events=events, minima=minima, scenario=doc["scenario"], meta=doc["meta"]
+        meta = doc["meta"]
+        if "provenance" in doc:  # files from before swarmsmc 0.1.0's provenance have none
+            meta = {**meta, "provenance": doc["provenance"]}
+        return cls(**arrays, events=events, minima=minima, scenario=doc["scenario"], meta=meta)
+
+    # -- provenance and tables --------------------------------------------------------
+    @property
+    def provenance(self) -> dict[str, Any]:
+        """Where this run came from: ``swarmsmc_version``, ``scenario`` (name),
+        ``scenario_sha256`` (of :attr:`scenario`), ``seed`` and ``overrides`` (the
+        ``--set`` values of ``swarmsmc run``, where known). For a loaded file, the
+        provenance it was saved with."""
+        if "provenance" in self.meta:
+            return dict(self.meta["provenance"])
+        from ._provenance import provenance
+
+        return provenance(self.scenario, self.meta.get("overrides"))
+
+    def to_frame(self):
+        """The trajectories as a long-format ``pandas.DataFrame``, one row per recorded
+        frame and UAV: ``t``, ``agent``, ``x``, ``y``, ``V`` (speed), ``psi`` (heading),
+        ``u1``, ``u2`` (controls as applied), ``s1``, ``s2`` (sliding variables) and
+        ``active``. ``df.attrs["provenance"]`` holds :attr:`provenance`. Needs pandas
+        (``pip install 'swarmsmc[pandas]'``)."""
+        try:
+            import pandas as pd
+        except ImportError:
+            raise ImportError(
+                "Result.to_frame needs pandas: pip install 'swarmsmc[pandas]'"
+            ) from None
+        t_n, n = self.speeds.shape if self.speeds.ndim == 2 else (len(self.t), 0)
+
+        def flat(a: np.ndarray, k: int | None = None) -> np.ndarray:
+            a = np.asarray(a)
+            return (a if k is None else a[..., k]).reshape(t_n * n)
+
+        df = pd.DataFrame(
+            {
+                "t": np.repeat(np.asarray(self.t, dtype=float), n),
+                "agent": np.tile(np.arange(n), t_n),
+                "x": flat(self.positions, 0),
+                "y": flat(self.positions, 1),
+                "V": flat(self.speeds),
+                "psi": flat(self.headings),
+                "u1": flat(self.controls, 0),
+                "u2": flat(self.controls, 1),
+                "s1": flat(self.sliding, 0),
+                "s2": flat(self.sliding, 1),
+                "active": flat(self.active).astype(bool),
+            }
         )
+        df.attrs["provenance"] = self.provenance
+        return df
+
+    def to_parquet(self, path: str | Path) -> Path:
+        """:meth:`to_frame` as a Parquet file, with the provenance and the scenario as JSON
+        in its key-value metadata (needs pyarrow: ``pip install 'swarmsmc[parquet]'``)."""
+        try:
+            import pyarrow as pa
+            import pyarrow.parquet as pq
+        except ImportError:
+            raise ImportError(
+                "Result.to_parquet needs pyarrow: pip install 'swarmsmc[parquet]'"
+            ) from None
+        p = Path(path)
+        p.parent.mkdir(parents=True, exist_ok=True)
+        df = self.to_frame()
+        df.attrs = {}
+        tbl = pa.Table.from_pandas(df, preserve_index=False)
+        meta = dict(tbl.schema.metadata or {})
+        meta[b"swarmsmc.provenance"] = json.dumps(self.provenance).encode()
+        meta[b"swarmsmc.scenario"] = json.dumps(self.scenario, default=repr).encode()
+        pq.write_table(tbl.replace_schema_metadata(meta), p)
+        return p

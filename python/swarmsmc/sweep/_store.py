@@ -74,8 +74,9 @@ class SweepFile:
         self._appended: list[tuple] = []
         self._fd: int | None = None
         self._check_path()
-        old = self._existing()
-        if old is not None and old.lines and not resume and not overwrite:
+        self.journal_ok = False
+        old = None if overwrite and not resume else self._existing()
+        if old is not None and old.lines and not resume:
             raise _bad(
                 self.path,
                 f"it already holds {len(old.lines)} row(s); resume=True (--resume) completes "
@@ -83,7 +84,7 @@ class SweepFile:
             )
         if resume and old is not None:
             self._take(old)
-        self._open(fresh=not (resume and old is not None and self.journal_ok))
+        self._open(fresh=not (resume and self.journal_ok))
 
     # -- before anything runs -------------------------------------------------------
     def _check_path(self) -> None:
@@ -103,7 +104,6 @@ class SweepFile:
     def _existing(self) -> Cells | None:
         """The rows already there (the Parquet file plus its journal), or None."""
         parts = []
-        self.journal_ok = False
         for f in dict.fromkeys([self.path, self.journal]):
             if not f.is_file() or f.stat().st_size == 0:
                 continue
@@ -112,21 +112,23 @@ class SweepFile:
             except ValueError as e:
                 if f == self.journal and b"\n" not in f.read_bytes():
                     continue  # a cut header: nothing was written
-                raise ScenarioError(f"{e}; it cannot be resumed or overwritten as it is") from None
-            if c.columns != self.columns:
-                raise _bad(
-                    f,
-                    f"its columns {c.columns} are not this sweep's {self.columns} "
-                    "(another grid): use another file",
-                )
+                raise ScenarioError(f"{e}; overwrite=True (--overwrite) replaces it") from None
             if f == self.journal:
                 self.journal_ok, self._good = True, c.good_size
             parts.append(c)
         if not parts:
             return None
-        return Cells(self.columns, [line for c in parts for line in c.lines])
+        if any(c.columns != parts[0].columns for c in parts):
+            raise _bad(self.path, f"{self.journal} has other columns than the file")
+        return Cells(parts[0].columns, [line for c in parts for line in c.lines])
 
     def _take(self, old: Cells) -> None:
+        if old.columns != self.columns:
+            raise _bad(
+                self.path,
+                f"its columns {old.columns} are not this sweep's {self.columns} "
+                "(another grid): resume with the same --set keys, or use another file",
+            )
         wanted = set(self.idents)
         pn = len(self.prov)
         for line in old.lines:

@@ -49,13 +49,14 @@ def parse_seeds(text: str) -> list[int]:
         else:
             a, _, b = t.rpartition(":") if ":" in t else ("0", "", t)
             lo, hi = int(a), int(b)
-            if hi - lo > MAX_RUNS:
-                raise ScenarioError(f"--seeds {text!r}: {hi - lo} seeds, at most {MAX_RUNS}")
-            seeds = list(range(lo, hi))
+            seeds = range(lo, hi)
     except ValueError:
         raise ScenarioError(
             f"--seeds {text!r}: expected N (seeds 0..N-1), A:B or a list like 1,4,9"
         ) from None
+    if len(seeds) > MAX_RUNS:
+        raise ScenarioError(f"--seeds {text!r}: {len(seeds)} seeds, at most {MAX_RUNS}")
+    seeds = list(seeds)
     if not seeds or min(seeds) < 0:
         raise ScenarioError(f"--seeds {text!r}: need at least one seed, all >= 0")
     if len(set(seeds)) != len(seeds):
