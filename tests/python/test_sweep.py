@@ -110,9 +110,9 @@ def test_default_executor_picks_the_pool_only_where_it_pays(sc, serial, monkeypa
     made = []
 
     class Recording(sweep_mod.Pool):
-        def __init__(self, n):
+        def start(self, n):
             made.append(n)
-            super().__init__(n)
+            super().start(n)
 
     monkeypatch.setattr(sweep_mod, "Pool", Recording)
     monkeypatch.setattr(sweep_mod, "_cpu_count", lambda: 2)

@@ -349,8 +349,15 @@ def _auto(tasks, todo, n_pool: int, on_row) -> None:
 
 
 def _pooled(tasks, todo, n: int, on_row) -> None:
-    pool = Pool(n)
+    if os.name != "posix":  # no pipes in select(): the standard pool (needs a main guard)
+        from concurrent.futures import ProcessPoolExecutor
+
+        with ProcessPoolExecutor(n) as ex:
+            _on_executor(tasks, todo, ex, on_row)
+        return
+    pool = Pool()
     try:
+        pool.start(n)
         pool.run([(i, tasks[i]) for i in todo], on_row)
     except BaseException:
         with _shielded():

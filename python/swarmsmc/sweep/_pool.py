@@ -5,7 +5,8 @@ that imports :mod:`swarmsmc.sweep._worker` and never the user's main module, so 
 without an ``if __name__ == "__main__":`` guard, code fed on standard input, a notebook
 and ``python -m`` all work alike. A worker runs one task at a time, so when one dies
 (killed, out of memory) the parent knows which run it took with it: that run becomes an
-error row, a new worker takes its place, and the sweep goes on.
+error row, a new worker takes its place, and the sweep goes on. POSIX only (pipes in
+``select``); elsewhere the default executor is a ``ProcessPoolExecutor``.
 """
 
 from __future__ import annotations
@@ -13,16 +14,16 @@ from __future__ import annotations
 import contextlib
 import json
 import os
-import queue
+import pickle
+import selectors
 import signal
 import subprocess
 import sys
-import threading
 from collections import deque
 from collections.abc import Callable
 
 from ._task import _blank_row
-from ._worker import recv, send
+from ._worker import _LEN, send
 
 BOOT = (
     "import json,os,sys;sys.path[:]=json.loads(os.environ.pop('SWARMSMC_SWEEP_PATH'));"
@@ -48,7 +49,7 @@ def _how(rc: int) -> str:
 
 
 class _Worker:
-    def __init__(self, q: queue.Queue):
+    def __init__(self):
         env = dict(os.environ)
         env["SWARMSMC_SWEEP_PATH"] = json.dumps(sys.path)
         env.setdefault("SWARMSMC_THREADS", "1")  # the pool is the parallelism
@@ -57,19 +58,33 @@ class _Worker:
             stdin=subprocess.PIPE,
             stdout=subprocess.PIPE,
             env=env,
-            start_new_session=os.name == "posix",  # Ctrl-C is the parent's to handle
+            start_new_session=True,  # Ctrl-C in a terminal is the parent's to handle
         )
+        self.fd = self.proc.stdout.fileno()
+        os.set_blocking(self.fd, False)
+        self.buf = bytearray()
         self.task: int | None = None
         self.ready = False
-        threading.Thread(target=self._read, args=(q,), daemon=True).start()
 
-    def _read(self, q: queue.Queue) -> None:
+    def messages(self) -> list | None:
+        """What the worker sent since last time; None once it is gone (end of file)."""
         try:
-            while (msg := recv(self.proc.stdout)) is not None:
-                q.put((self, msg))
-        except (OSError, ValueError, EOFError, ImportError, AttributeError):
-            pass  # a stream cut mid-message: the worker is gone
-        q.put((self, None))
+            data = os.read(self.fd, 1 << 20)
+        except BlockingIOError:
+            return []
+        except OSError:
+            data = b""
+        if not data:
+            return None
+        self.buf += data
+        out = []
+        while len(self.buf) >= _LEN.size:
+            n = _LEN.unpack_from(self.buf)[0]
+            if len(self.buf) < _LEN.size + n:
+                break
+            out.append(pickle.loads(bytes(self.buf[_LEN.size : _LEN.size + n])))
+            del self.buf[: _LEN.size + n]
+        return out
 
     def give(self, i: int, args: tuple) -> bool:
         try:
@@ -97,15 +112,27 @@ class _Worker:
 
 
 class Pool:
-    """`n` workers; :meth:`run` hands them tasks one at a time."""
+    """:meth:`start` `n` workers; :meth:`run` hands them tasks one at a time;
+    :meth:`close` ends them (those started so far, if interrupted while starting).
 
-    def __init__(self, n: int):
-        self.n = n
-        self.q: queue.Queue = queue.Queue()
+    The parent waits in ``select`` on the workers' pipes, in its own thread: a signal
+    interrupts the wait cleanly (no lock or reader thread is left in a half state)."""
+
+    def __init__(self):
+        self.n = 0
+        self.sel = selectors.DefaultSelector()
         self.workers: list[_Worker] = []
         self._failed_starts = 0
+
+    def _spawn(self) -> None:
+        w = _Worker()
+        self.workers.append(w)
+        self.sel.register(w.fd, selectors.EVENT_READ, w)
+
+    def start(self, n: int) -> None:
+        self.n = n
         for _ in range(n):
-            self.workers.append(_Worker(self.q))
+            self._spawn()
 
     def run(self, todo: list[tuple[int, tuple]], on_row: Callable[[int, dict], None]) -> None:
         """Runs every ``(index, run_row args)``; calls ``on_row(index, row)`` in this
@@ -113,27 +140,26 @@ class Pool:
         args = dict(todo)
         pending = deque(i for i, _ in todo)
         while pending or any(w.task is not None for w in self.workers):
-            try:
-                w, msg = self.q.get(timeout=0.25)
-            except queue.Empty:
-                continue
-            if msg is None:
-                self._died(w, args, pending, on_row)
-                continue
-            if msg[0] == "ready":
-                w.ready, self._failed_starts = True, 0
-            elif msg[0] == "row":
-                w.task = None
-                on_row(msg[1], msg[2])
-            while w.ready and w.task is None and pending and w in self.workers:
-                i = pending.popleft()
-                if not w.give(i, args[i]):
-                    pending.appendleft(i)
-                    break
+            for key, _ in self.sel.select(timeout=1.0):
+                w = key.data
+                msgs = w.messages()
+                if msgs is None:
+                    self._died(w, args, pending, on_row)
+                    continue
+                for msg in msgs:
+                    if msg[0] == "ready":
+                        w.ready, self._failed_starts = True, 0
+                    elif msg[0] == "row":
+                        w.task = None
+                        on_row(msg[1], msg[2])
+                while w.ready and w.task is None and pending and w in self.workers:
+                    i = pending.popleft()
+                    if not w.give(i, args[i]):
+                        pending.appendleft(i)
+                        break
 
     def _died(self, w: _Worker, args, pending, on_row) -> None:
-        if w not in self.workers:
-            return
+        self.sel.unregister(w.fd)
         self.workers.remove(w)
         w.wait(5.0)
         rc = w.proc.returncode
@@ -149,7 +175,7 @@ class Pool:
                     f"{_how(rc)}; its error is above); executor='serial' runs in this process"
                 )
         if pending and len(self.workers) < self.n:
-            self.workers.append(_Worker(self.q))
+            self._spawn()
 
     def close(self, kill: bool = False) -> None:
         """Stops every worker (at once with `kill`) and waits for them to exit."""
@@ -158,3 +184,4 @@ class Pool:
         for w in self.workers:
             w.wait(0.5 if kill else 10.0)
         self.workers = []
+        self.sel.close()

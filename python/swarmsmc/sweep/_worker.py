@@ -54,7 +54,10 @@ def main() -> None:
     os.dup2(2, 1)  # ... so that anything printed goes to stderr, not into the protocol
     from ._task import run_row
 
-    send(out, ("ready", os.getpid()))
-    while (msg := recv(tasks)) is not None:
-        i, args = msg
-        send(out, ("row", i, run_row(*args)))
+    try:
+        send(out, ("ready", os.getpid()))
+        while (msg := recv(tasks)) is not None:
+            i, args = msg
+            send(out, ("row", i, run_row(*args)))
+    except OSError:  # the parent closed the pipes (it stopped the sweep): nothing to say
+        os._exit(0)
