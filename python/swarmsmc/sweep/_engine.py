@@ -24,10 +24,11 @@ from ._store import SweepFile, WriteError
 from ._task import _RESERVED, _blank_row, _plain, error_text, run_row
 from .table import SweepTable
 
-#: Seconds a local pool needs before its workers run (start-up, imports, first run's
-#: warm-up), measured by ``benches/sweep_executors.py``; the default executor starts a
-#: pool only when the runs left would take longer than this saves (docs/sweeps.md).
-POOL_START_S = 0.6
+#: Seconds a local pool of 2 needs before its workers run (interpreter start, imports,
+#: the first run's warm-up: 1.5 s measured by ``benches/sweep_executors.py`` on the
+#: 2-CPU development machine under load); the default executor starts a pool only when
+#: the runs left would take longer than it saves (docs/sweeps.md).
+POOL_START_S = 1.5
 #: Seconds a pool adds to each run (sending the task, pickling the row).
 POOL_TASK_S = 0.002
 _STOP_SIGNALS = tuple(s for s in (signal.SIGINT, getattr(signal, "SIGTERM", None)) if s)
