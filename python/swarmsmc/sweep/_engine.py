@@ -20,7 +20,7 @@ import numpy as np
 from .._provenance import scenario_sha256, version
 from ._codec import ROW_TAIL, decode, encode, row_cells
 from ._pool import Pool, PoolError
-from ._store import SweepFile, WriteError
+from ._store import SweepFile, WriteError, deferred_signals
 from ._task import _RESERVED, _blank_row, _plain, error_text, run_row
 from .table import SweepTable
 
@@ -43,6 +43,7 @@ class _Partial:
         self.total = total
         self.missing = total - len(table)
         self.out = out  #: the ``out`` file holding every finished row (or None)
+        self.reason = ""  #: "interrupted by SIGINT", "stopped (WriteError: ...)", ...
 
 
 class SweepInterrupted(_Partial, KeyboardInterrupt):
@@ -257,9 +258,10 @@ def _run(sc, tasks, todo, rows, keys, prov, store, executor, workers, progress) 
     def on_row(i: int, row: dict[str, Any]) -> None:
         # With explicit grid points, a point may leave some keys out: their cells are None.
         row = {**{k: row.get(k) for k in keys}, **row}
-        if store is not None:
-            store.write(row_cells(row, keys, prov))
-        rows[i] = row
+        with deferred_signals():  # a row is in both the file and the table, or in neither
+            if store is not None:
+                store.write(row_cells(row, keys, prov))
+            rows[i] = row
         if bar is not None:
             bar.update()
 
@@ -277,6 +279,7 @@ def _run(sc, tasks, todo, rows, keys, prov, store, executor, workers, progress) 
         text = f"{message}: {n_done} of {len(tasks)} run(s) finished{where}; {left} missing"
         exc = exc_type(text + (again if left else ""), *args)
         exc._fill(table, len(tasks), None if store is None else store.path)
+        exc.reason = message.removeprefix("sweep ")
         return exc
 
     try:
@@ -294,9 +297,18 @@ def _run(sc, tasks, todo, rows, keys, prov, store, executor, workers, progress) 
     finally:
         if bar is not None:
             bar.close()
+    table = SweepTable(rows, keys, prov)  # type: ignore[arg-type]
     if store is not None:
-        store.finish(complete=True)
-    return SweepTable(rows, keys, prov)  # type: ignore[arg-type]
+        try:
+            store.finish(complete=True)
+        except OSError as e:  # every row is in the file, only not yet in grid order
+            exc = SweepAborted(
+                f"all {len(rows)} run(s) finished and are in {store.path}, but putting them "
+                f"in grid order failed ({error_text(e)}); resume=True does it"
+            )
+            exc._fill(table, len(rows), store.path)
+            raise exc from e
+    return table
 
 
 # -- executors -------------------------------------------------------------------------

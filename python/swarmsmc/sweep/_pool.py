@@ -44,7 +44,7 @@ def _how(rc: int) -> str:
         except ValueError:
             name = f"signal {-rc}"
         extra = " (out of memory, or killed)" if -rc == getattr(signal, "SIGKILL", 9) else ""
-        return f"killed by {name}{extra}"
+        return f"was killed by {name}{extra}"
     return f"exited with status {rc}"
 
 

@@ -154,10 +154,12 @@ def _check(args, sc, grid: dict, seeds: list[int]) -> list[tuple[str, str]]:
 def _stopped(e: SweepInterrupted | SweepAborted) -> int:
     """Says what a stopped sweep kept; the exit status."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # a further Ctrl-C changes nothing now
-    what = f"interrupted by {e.signal}" if isinstance(e, SweepInterrupted) else str(e)
+    if not e.reason:  # not a stop with rows to count (e.g. the final reordering failed)
+        print(f"swarmsmc: {e}", file=sys.stderr)
+        return 1
     where = f", in {e.out}" if e.out is not None else ""
     print(
-        f"swarmsmc: sweep {what}: {e.done} of {e.total} run(s) finished{where}; "
+        f"swarmsmc: sweep {e.reason}: {e.done} of {e.total} run(s) finished{where}; "
         f"{e.missing} missing",
         file=sys.stderr,
     )
