@@ -6,6 +6,7 @@ import argparse
 import importlib
 import math
 import multiprocessing
+import sys
 import time
 from concurrent.futures import ProcessPoolExecutor, ThreadPoolExecutor
 
@@ -430,3 +431,22 @@ def test_cli_value_parsing():
     assert parse_seeds("4,1,9") == [4, 1, 9]
     with pytest.raises(sw.ScenarioError, match="given twice"):
         parse_grid(["a=1", "a=2"])
+
+
+def test_a_pool_that_cannot_start_is_a_sweep_aborted(sc, monkeypatch, tmp_path):
+    """No usable interpreter for the workers: SweepAborted naming the cause and the way
+    out, the rows done so far kept (none here), not an OSError from deep inside."""
+    monkeypatch.setattr(sys, "executable", str(tmp_path / "no-python"))
+    with pytest.raises(sw.SweepAborted, match="executor='serial'") as ei:
+        sw.sweep(sc, seeds=SEEDS, executor="process", out=tmp_path / "s.csv")
+    assert ei.value.done == 0 and ei.value.missing == 3
+    assert len(SweepTable.read_csv(tmp_path / "s.csv")) == 0
+
+
+def test_workers_that_die_before_ready_stop_the_sweep(sc, monkeypatch):
+    """Workers that cannot even start (each exits at once) are not replaced for ever:
+    after three in a row the sweep stops with SweepAborted."""
+    pool = importlib.import_module("swarmsmc.sweep._pool")
+    monkeypatch.setattr(pool, "BOOT", "import sys; sys.exit(3)")
+    with pytest.raises(sw.SweepAborted, match="cannot start.*exited with status 3"):
+        sw.sweep(sc, seeds=SEEDS, executor="process", workers=2)

@@ -107,8 +107,9 @@ class _Worker:
         except subprocess.TimeoutExpired:
             self.proc.kill()
             self.proc.wait()
-        with contextlib.suppress(OSError):
-            self.proc.stdout.close()
+        for f in (self.proc.stdin, self.proc.stdout):
+            with contextlib.suppress(OSError):
+                f.close()
 
 
 class Pool:
@@ -125,7 +126,13 @@ class Pool:
         self._failed_starts = 0
 
     def _spawn(self) -> None:
-        w = _Worker()
+        try:
+            w = _Worker()
+        except OSError as e:  # no usable sys.executable (an embedded interpreter), ...
+            raise PoolError(
+                f"sweep: cannot start a worker process ({sys.executable!r}: {e}); "
+                "executor='serial' runs in this process"
+            ) from e
         self.workers.append(w)
         self.sel.register(w.fd, selectors.EVENT_READ, w)
 
