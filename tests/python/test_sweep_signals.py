@@ -7,7 +7,6 @@ partial result. Every wait is bounded."""
 
 import json
 import os
-import resource
 import signal
 import subprocess
 import sys
@@ -132,6 +131,14 @@ def worker_pids(parent):
     return pids
 
 
+def busy(pid):
+    """The process is running (state R), i.e. inside a run, not waiting for a task."""
+    try:
+        return (Path("/proc") / str(pid) / "stat").read_text().rsplit(")", 1)[1].split()[0] == "R"
+    except OSError:
+        return False
+
+
 # -- Ctrl-C, resume ---------------------------------------------------------------------
 @pytest.mark.parametrize("executor", ["process", "serial"])
 def test_sigint_keeps_the_rows_and_resume_gives_the_uninterrupted_file(
@@ -216,9 +223,9 @@ def test_a_killed_worker_costs_its_own_run_only(tmp_path, reference):
     out, tag = tmp_path / "s.csv", uuid.uuid4().hex
     p = start([sys.executable, str(script(tmp_path)), "process", str(out), "8"], tag)
     end = time.monotonic() + 60
-    while not (pids := worker_pids(p.pid)) or rows_in(out) < 1:
+    while not (pids := [w for w in worker_pids(p.pid) if busy(w)]) or rows_in(out) < 1:
         assert p.poll() is None and time.monotonic() < end, p.communicate()
-        time.sleep(0.02)
+        time.sleep(0.01)
     os.kill(pids[0], signal.SIGKILL)
     rc, so, err = finish(p)
     assert rc == 0, err
@@ -261,10 +268,13 @@ def test_a_full_disk_leaves_whole_lines(tmp_path):
     limit = len(lines[0]) + len(lines[1]) + len(lines[2]) + len(lines[3]) // 2
     out = tmp_path / "s.csv"
 
-    def cap():
-        resource.setrlimit(resource.RLIMIT_FSIZE, (limit, limit))
-
-    p = start(cli(out, "--workers", "1"), tag, preexec_fn=cap)
+    # the limit is set by a launcher that then execs the sweep (no preexec_fn: this
+    # process may have threads)
+    launch = (
+        "import os, resource, sys; resource.setrlimit(resource.RLIMIT_FSIZE, (int(sys.argv[1]),"
+        " int(sys.argv[1]))); os.execv(sys.argv[2], sys.argv[2:])"
+    )
+    p = start([sys.executable, "-c", launch, str(limit), *cli(out, "--workers", "1")], tag)
     rc, _, err = finish(p)
     assert rc == 1, err
     assert "File too large" in err and "2 of 8 run(s) finished" in err, err
