@@ -6,7 +6,10 @@ import argparse
 import importlib
 import math
 import multiprocessing
+import os
+import signal
 import sys
+import threading
 import time
 from concurrent.futures import ProcessPoolExecutor, ThreadPoolExecutor
 
@@ -450,3 +453,20 @@ def test_workers_that_die_before_ready_stop_the_sweep(sc, monkeypatch):
     monkeypatch.setattr(pool, "BOOT", "import sys; sys.exit(3)")
     with pytest.raises(sw.SweepAborted, match="cannot start.*exited with status 3"):
         sw.sweep(sc, seeds=SEEDS, executor="process", workers=2)
+
+
+def test_a_broken_executor_of_yours_is_a_sweep_aborted(sc, tmp_path):
+    """Your ProcessPoolExecutor loses a worker (SIGKILL): no run can finish on it any
+    more, so the sweep stops with SweepAborted, its finished rows all in the file, and a
+    message that does not blame a missing __main__ guard (issue 19)."""
+    slow = sc.replace(**{"sim.duration": 100.0, "sim.dt": 0.002})
+    out = tmp_path / "s.csv"
+    with ProcessPoolExecutor(max_workers=2, mp_context=ctx()) as ex:
+        ex.submit(int).result()  # a worker is up
+        pid = next(iter(ex._processes))
+        threading.Timer(0.5, os.kill, (pid, signal.SIGKILL)).start()
+        with pytest.raises(sw.SweepAborted, match="a worker process died") as ei:
+            sw.sweep(slow, seeds=12, executor=ex, out=out)
+    e = ei.value
+    assert "__main__" not in str(e) and e.missing > 0
+    assert_rows_equal(SweepTable.read_csv(out).to_records(), e.table.to_records())

@@ -234,6 +234,11 @@ def test_read_csv_of_empty_and_foreign_files(tmp_path):
     with pytest.raises(ValueError, match="line 2"):
         SweepTable.read_csv(_write(tmp_path / "g.csv", b"seed,error\n1,,x\n"))
     assert len(SweepTable.read_csv(_write(tmp_path / "h.csv", b"seed,error\n"))) == 0
+    with pytest.raises(ValueError, match="not a regular file"):
+        SweepTable.read_csv(tmp_path)
+    if Path("/dev/zero").exists():
+        with pytest.raises(ValueError, match="not a regular file"):
+            SweepTable.read_csv("/dev/zero")  # would read for ever
 
 
 def test_seeds_and_runs_are_bounded(tmp_path):

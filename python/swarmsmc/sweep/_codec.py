@@ -90,6 +90,8 @@ class Cells:
 def read_cells(path: Path) -> Cells:
     """Reads a sweep file (CSV, or Parquet by suffix). Raises ValueError naming the file
     for a file that is not a sweep table."""
+    if path.exists() and not path.is_file():  # a directory, /dev/zero: never read for ever
+        raise ValueError(f"{path}: not a regular file, not a sweep table")
     if path.suffix == ".parquet":
         return _read_parquet(path)
     try:
