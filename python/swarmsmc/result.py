@@ -24,6 +24,20 @@ ARRAYS = (
 )
 
 
+#: Result.to_frame's columns after t and agent: (name, array, component or None).
+_FRAME_COLUMNS = (
+    ("x", "positions", 0),
+    ("y", "positions", 1),
+    ("V", "speeds", None),
+    ("psi", "headings", None),
+    ("u1", "controls", 0),
+    ("u2", "controls", 1),
+    ("s1", "sliding", 0),
+    ("s2", "sliding", 1),
+    ("active", "active", None),
+)
+
+
 @dataclass(frozen=True)
 class Event:
     """Something that happened: kind is "popup", "collision", "goal" or "failure"."""
@@ -266,26 +280,15 @@ class Result:
                 "Result.to_frame needs pandas: pip install 'swarmsmc[pandas]'"
             ) from None
         t_n, n = self.speeds.shape if self.speeds.ndim == 2 else (len(self.t), 0)
-
-        def flat(a: np.ndarray, k: int | None = None) -> np.ndarray:
-            a = np.asarray(a)
-            return (a if k is None else a[..., k]).reshape(t_n * n)
-
-        df = pd.DataFrame(
-            {
-                "t": np.repeat(np.asarray(self.t, dtype=float), n),
-                "agent": np.tile(np.arange(n), t_n),
-                "x": flat(self.positions, 0),
-                "y": flat(self.positions, 1),
-                "V": flat(self.speeds),
-                "psi": flat(self.headings),
-                "u1": flat(self.controls, 0),
-                "u2": flat(self.controls, 1),
-                "s1": flat(self.sliding, 0),
-                "s2": flat(self.sliding, 1),
-                "active": flat(self.active).astype(bool),
-            }
-        )
+        cols = {
+            "t": np.repeat(np.asarray(self.t, dtype=float), n),
+            "agent": np.tile(np.arange(n), t_n),
+        }
+        for name, arr, k in _FRAME_COLUMNS:
+            a = np.asarray(getattr(self, arr))
+            cols[name] = (a if k is None else a[..., k]).reshape(t_n * n)
+        cols["active"] = cols["active"].astype(bool)
+        df = pd.DataFrame(cols)
         df.attrs["provenance"] = self.provenance
         return df
 

@@ -247,6 +247,57 @@ def sweep(
     return _run(sc, tasks, todo, rows, keys, prov, store, executor, workers, progress)
 
 
+class _Rows:
+    """The sweep's rows as they come in: into the table and the out file together."""
+
+    def __init__(self, rows, keys, prov, store: SweepFile | None, bar):
+        self.rows, self.keys, self.prov, self.store, self.bar = rows, keys, prov, store, bar
+
+    def add(self, i: int, row: dict[str, Any]) -> None:
+        # With explicit grid points, a point may leave some keys out: their cells are None.
+        row = {**{k: row.get(k) for k in self.keys}, **row}
+        with deferred_signals():  # a row is in both the file and the table, or in neither
+            if self.store is not None:
+                self.store.write(row_cells(row, self.keys, self.prov))
+            self.rows[i] = row
+        if self.bar is not None:
+            self.bar.update()
+
+    def stopped(self, exc_type, message: str, *args):
+        """The exception for a stopped sweep, with the finished rows (file closed)."""
+        store, total = self.store, len(self.rows)
+        table = SweepTable([r for r in self.rows if r is not None], self.keys, self.prov)
+        where = ""
+        if store is not None:
+            try:
+                store.finish(complete=False)
+                where = f" and are in {store.path}"
+            except Exception as e:  # e.g. the disk that stopped the sweep is still full
+                where = f"; writing {store.path} failed too ({error_text(e)})"
+        left = total - len(table)
+        again = "; resume=True (--resume) runs only those" if store is not None and left else ""
+        text = f"{message}: {len(table)} of {total} run(s) finished{where}; {left} missing"
+        exc = exc_type(text + again, *args)
+        exc._fill(table, total, None if store is None else store.path)
+        exc.reason = message.removeprefix("sweep ")
+        return exc
+
+    def finish(self) -> SweepTable:
+        """The complete table; the out file put in grid-then-seed order."""
+        table = SweepTable(self.rows, self.keys, self.prov)
+        if self.store is not None:
+            try:
+                self.store.finish(complete=True)
+            except OSError as e:  # every row is in the file, only not yet in grid order
+                exc = SweepAborted(
+                    f"all {len(table)} run(s) finished and are in {self.store.path}, but "
+                    f"putting them in grid order failed ({error_text(e)}); resume=True does it"
+                )
+                exc._fill(table, len(table), self.store.path)
+                raise exc from e
+        return table
+
+
 def _run(sc, tasks, todo, rows, keys, prov, store, executor, workers, progress) -> SweepTable:
     bar = None
     if progress:
@@ -254,61 +305,23 @@ def _run(sc, tasks, todo, rows, keys, prov, store, executor, workers, progress) 
 
         bar = tqdm(total=len(tasks), initial=len(tasks) - len(todo), unit="run")
         bar.set_description(f"sweep {sc.name}")
-
-    def on_row(i: int, row: dict[str, Any]) -> None:
-        # With explicit grid points, a point may leave some keys out: their cells are None.
-        row = {**{k: row.get(k) for k in keys}, **row}
-        with deferred_signals():  # a row is in both the file and the table, or in neither
-            if store is not None:
-                store.write(row_cells(row, keys, prov))
-            rows[i] = row
-        if bar is not None:
-            bar.update()
-
-    def partial(exc_type, message: str, *args):
-        table = SweepTable([r for r in rows if r is not None], keys, prov)
-        n_done, where = len(table), ""
-        if store is not None:
-            try:
-                store.finish(complete=False)
-                where = f" and are in {store.path}"
-            except Exception as e:  # e.g. the disk that stopped the sweep is still full
-                where = f"; writing {store.path} failed too ({error_text(e)})"
-        left = len(tasks) - n_done
-        again = "; resume=True (--resume) runs only those" if store is not None else ""
-        text = f"{message}: {n_done} of {len(tasks)} run(s) finished{where}; {left} missing"
-        exc = exc_type(text + (again if left else ""), *args)
-        exc._fill(table, len(tasks), None if store is None else store.path)
-        exc.reason = message.removeprefix("sweep ")
-        return exc
-
+    got = _Rows(rows, keys, prov, store, bar)
     try:
         with _sigterm_stops():
-            _execute(tasks, todo, executor, workers, on_row)
+            _execute(tasks, todo, executor, workers, got.add)
     except KeyboardInterrupt as e:
         name = "SIGTERM" if isinstance(e, _Terminated) else "SIGINT"
         with _shielded():
-            exc = partial(SweepInterrupted, f"sweep interrupted by {name}", name)
+            exc = got.stopped(SweepInterrupted, f"sweep interrupted by {name}", name)
         raise exc from None
     except (WriteError, PoolError, BrokenExecutor) as e:
         with _shielded():
-            exc = partial(SweepAborted, f"sweep stopped ({error_text(e)})")
+            exc = got.stopped(SweepAborted, f"sweep stopped ({error_text(e)})")
         raise exc from e
     finally:
         if bar is not None:
             bar.close()
-    table = SweepTable(rows, keys, prov)  # type: ignore[arg-type]
-    if store is not None:
-        try:
-            store.finish(complete=True)
-        except OSError as e:  # every row is in the file, only not yet in grid order
-            exc = SweepAborted(
-                f"all {len(rows)} run(s) finished and are in {store.path}, but putting them "
-                f"in grid order failed ({error_text(e)}); resume=True does it"
-            )
-            exc._fill(table, len(rows), store.path)
-            raise exc from e
-    return table
+    return got.finish()
 
 
 # -- executors -------------------------------------------------------------------------
