@@ -26,7 +26,7 @@ from .result import Event, MinDistances, Result
 from .scenario import Scenario
 from .simulate import plan_path
 from .simulator import Simulator, simulate
-from .sweep import SweepTable, sweep
+from .sweep import SweepAborted, SweepInterrupted, SweepTable, sweep
 
 _env.check()
 
@@ -43,6 +43,8 @@ __all__ = [
     "SimulationError",
     "Simulator",
     "SwarmPotential",
+    "SweepAborted",
+    "SweepInterrupted",
     "SweepTable",
     "__version__",
     "aggregate",
