@@ -214,8 +214,9 @@ def _same(a: Any, b: Any) -> bool:
     return a.shape == b.shape and bool(np.array_equal(a, b, equal_nan=nan_ok))
 
 
-#: Metadata that describes how a run went on this machine, not what it computed.
-_TIMING = ("wall_time",)
+#: Metadata that describes how a run went on this machine, or where a file came from,
+#: not what it computed.
+_TIMING = ("wall_time", "provenance")
 
 
 @dataclass(eq=False, repr=False)

@@ -44,7 +44,16 @@ fn aggregate<'py>(
     let steps = steps as usize;
     // Ctrl-C: the loop and its kernels look by wall time (crate::interrupt).
     let (out, _) = super::interrupt::detached(py, || {
-        core_aggregate(&x0, &potential.inner, v, dt, steps, &field, integ, crate::interrupt::poll)
+        core_aggregate(
+            &x0,
+            &potential.inner,
+            v,
+            dt,
+            steps,
+            &field,
+            integ,
+            crate::interrupt::poll,
+        )
     })?
     .py_err()?;
     to_numpy(py, out, &[steps + 1, n, 2])

@@ -549,6 +549,7 @@ impl Workspace {
                         })?;
                     }
                 }
+                pool.try_reserve_positions(n)?;
             }
         }
         Ok(())

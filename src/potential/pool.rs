@@ -140,6 +140,21 @@ impl Pool {
         })
     }
 
+    /// Room for `n` shared positions, so that [`Pool::run`] does not allocate them.
+    pub(crate) fn try_reserve_positions(&mut self, n: usize) -> crate::Result<()> {
+        for v in [&mut self.xs, &mut self.ys] {
+            let v = Arc::make_mut(v);
+            if v.capacity() < n {
+                v.try_reserve_exact(n - v.len())
+                    .map_err(|_| crate::Error::OutOfMemory {
+                        what: "workspace".into(),
+                        bytes: n as u128 * 8,
+                    })?;
+            }
+        }
+        Ok(())
+    }
+
     /// Number of threads including the caller.
     pub(crate) fn width(&self) -> usize {
         self.workers.len() + 1

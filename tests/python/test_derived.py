@@ -272,7 +272,8 @@ def test_sweep_with_a_bad_derived_grid_value_exits_2_before_running(tmp_path):
 def test_sweep_grid_values_take_the_schema_types(tmp_path):
     """Regression (12.12): `--set controller.boundary_layer=1,5` gave ints in the CSV,
     the API's [1.0, 5.0] floats. Both now give floats, and the CSV reads back floats."""
-    from swarmsmc.sweep import _points, parse_grid
+    from swarmsmc.sweep._engine import _points
+    from swarmsmc.sweep.cli import parse_grid
 
     sc = sw.Scenario.builtin("tracking").replace(**{"sim.duration": 1.0})
     cli_grid = parse_grid(["controller.boundary_layer=1,5", "sim.record_every=5.0"])

@@ -13,7 +13,7 @@ import pytest
 import swarmsmc as sw
 from swarmsmc import _env
 from swarmsmc.cli import main as cli_main
-from swarmsmc.sweep import parse_seeds
+from swarmsmc.sweep.cli import parse_seeds
 
 TRACK = sw.Scenario.builtin("tracking")
 
@@ -122,7 +122,7 @@ def test_cli_values_that_exhaust_the_parser_are_one_line_errors(capsys):
     err = capsys.readouterr().err
     assert rc == 2 and err.count("\n") == 1 and err.startswith("swarmsmc: error:"), err
     for t in ("0:1000000000000", "99999999999999999999"):
-        with pytest.raises(sw.ScenarioError, match="at most 1000000 seeds"):
+        with pytest.raises(sw.ScenarioError, match="at most 10000000"):
             parse_seeds(t)
     assert parse_seeds("3:6") == [3, 4, 5]
 

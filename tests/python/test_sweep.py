@@ -85,16 +85,18 @@ def test_serial_rows(serial):
 
 
 def test_row_metrics_match_the_result(sc):
-    """control effort and chattering from the recorded controls and dt·record_every."""
+    """Control effort and chattering are taken over every step (not the frames): they
+    equal the left Riemann sum and total variation of the controls recorded at every
+    step (record_every = 1; the last frame is not integrated)."""
     row = task_mod.run_row(sc.to_dict(), {KEY: 1.0}, 2, sc.source)
     res = sw.simulate(sc.replace(**{KEY: 1.0, "sim.seed": 2}))
-    u = res.controls
+    every = sw.simulate(sc.replace(**{KEY: 1.0, "sim.seed": 2, "sim.record_every": 1}))
+    u = every.controls[:-1]
     n = u.shape[1]
-    interval = sc["sim.dt"] * sc["sim.record_every"]
     norms = np.linalg.norm(u, axis=2)
-    assert row["control_effort"] == pytest.approx(norms[:-1].sum() * interval / n, rel=1e-12)
+    assert row["control_effort"] == pytest.approx(norms.sum() * sc["sim.dt"] / n, rel=1e-9)
     tv = np.linalg.norm(np.diff(u, axis=0), axis=2).sum() / n
-    assert row["chattering"] == pytest.approx(tv, rel=1e-12)
+    assert row["chattering"] == pytest.approx(tv, rel=1e-9)
     md = res.min_distances()
     assert row["min_inter_uav"] == np.nanmin(md.inter_uav)
     assert row["min_known_obstacle"] == np.nanmin(md.known_obstacle)

@@ -54,8 +54,9 @@ def parse_seeds(text: str) -> list[int]:
         raise ScenarioError(
             f"--seeds {text!r}: expected N (seeds 0..N-1), A:B or a list like 1,4,9"
         ) from None
-    if len(seeds) > MAX_RUNS:
-        raise ScenarioError(f"--seeds {text!r}: {len(seeds)} seeds, at most {MAX_RUNS}")
+    count = len(seeds) if isinstance(seeds, list) else max(0, seeds.stop - seeds.start)
+    if count > MAX_RUNS:
+        raise ScenarioError(f"--seeds {text!r}: {count} seeds, at most {MAX_RUNS}")
     seeds = list(seeds)
     if not seeds or min(seeds) < 0:
         raise ScenarioError(f"--seeds {text!r}: need at least one seed, all >= 0")
