@@ -1,5 +1,6 @@
 """The ``swarmsmc`` command: run, plan, list, bench, reproduce (see ``swarmsmc --help``).
-``swarmsmc run ... --animate`` also writes ``DIR/trajectory.gif``.
+``swarmsmc run ... --animate`` also writes ``DIR/trajectory.gif``, ``--html`` an offline
+replay ``DIR/trajectory.html``; ``swarmsmc view run.npz`` writes one for a saved run.
 
 Exit status: 0 on success, 1 if a run had a collision, 2 for bad input.
 """
@@ -76,6 +77,8 @@ def cmd_run(a) -> int:
     if a.animate:
         gif = plot.animate(res, out / "trajectory.gif", scenario=sc)
         print(f"wrote {gif}")
+    if a.html:
+        print(f"wrote {res.to_html(out / 'trajectory.html')}")
     return 1 if res.collisions else 0
 
 
@@ -151,6 +154,24 @@ def _cmd_sweep(a) -> int:
     return cmd_sweep(a)
 
 
+def cmd_view(a) -> int:
+    """A saved run (.npz) as a replay page, or a sweep's CSV as its report."""
+    src = Path(a.file)
+    if src.suffix == ".csv":
+        from .sweep import SweepTable
+        from .viewer import sweep_report
+
+        if not src.is_file():
+            raise ScenarioError(f"{src}: no such file")
+        out = sweep_report(SweepTable.read_csv(src), a.out or src.with_suffix(".html"))
+    else:
+        from .result import Result
+
+        out = Result.load(src).to_html(a.out or src.with_suffix(".html"))
+    print(f"wrote {out}")
+    return 0
+
+
 def cmd_reproduce(a) -> int:
     from .reproduce import reproduce
 
@@ -173,6 +194,12 @@ def main(argv: list[str] | None = None) -> int:
         "--animate", action="store_true", help="also write DIR/trajectory.gif (see plot.animate)"
     )
     r.add_argument("--no-progress", action="store_true")
+    r.add_argument(
+        "--html", action="store_true", help="also write DIR/trajectory.html (an offline replay)"
+    )
+    v = sub.add_parser("view", help="write a saved run (.npz) or sweep (.csv) as an HTML page")
+    v.add_argument("file", help="a run's trajectory.npz, or a sweep's CSV")
+    v.add_argument("--out", default=None, help="the HTML file (default: FILE with .html)")
     pl = sub.add_parser("plan", help="print and plot the planned reference path")
     pl.add_argument("scenario")
     pl.add_argument("--out", default="out")
@@ -198,6 +225,7 @@ def main(argv: list[str] | None = None) -> int:
             "bench": cmd_bench,
             "reproduce": cmd_reproduce,
             "sweep": _cmd_sweep,
+            "view": cmd_view,
         }[a.cmd](a)
     except ScenarioError as e:
         print(f"swarmsmc: error: {e}", file=sys.stderr)

@@ -202,6 +202,13 @@ class Result:
             parts.append(f"Simulated {self.meta.get('steps', 0)} steps in {wall:.2f} s wall time.")
         return " ".join(p for p in parts if p)
 
+    def to_html(self, path: str | Path, title: str | None = None) -> Path:
+        """Writes one self-contained HTML file that replays this run offline in a
+        browser (see :func:`swarmsmc.viewer.to_html`). Returns the path."""
+        from .viewer import to_html
+
+        return to_html(self, path, title=title)
+
     # -- persistence ------------------------------------------------------------------
     def save(self, path: str | Path) -> Path:
         """Writes every field to a compressed .npz file."""

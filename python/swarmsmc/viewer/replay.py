@@ -1,0 +1,190 @@
+"""A run as one offline HTML page: a hand-written canvas viewer (``replay.html``) fed
+with the run's arrays as base64 float32 in the page itself. Nothing is fetched."""
+
+from __future__ import annotations
+
+import base64
+import html
+import json
+import math
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .. import _core
+from .tracks import obstacle_tracks
+
+G0 = 32.174
+SPEEDS = (0.25, 0.5, 1, 2, 5, 10, 20, 50, 100)
+
+
+def _b64(a: np.ndarray, dtype) -> str:
+    return base64.b64encode(np.ascontiguousarray(a, dtype=dtype).tobytes()).decode("ascii")
+
+
+def _shape_json(shape) -> dict[str, Any]:
+    if isinstance(shape, _core.Circle):
+        return {"type": "circle", "c": list(shape.center), "r": shape.radius}
+    if isinstance(shape, _core.Ellipse):
+        return {
+            "type": "ellipse",
+            "c": list(shape.center),
+            "ab": list(shape.semi_axes),
+            "angle": shape.angle,
+        }
+    v = np.asarray(shape.vertices, dtype=float)
+    return {"type": "polygon", "v": v.tolist(), "c": v.mean(axis=0).tolist()}
+
+
+def _obstacles(result) -> tuple[list[dict[str, Any]], list[np.ndarray]]:
+    """The obstacles for the page, and their outlines' corners over the run (for the
+    initial view)."""
+    out, corners = [], []
+    for o in obstacle_tracks(result):
+        off = np.asarray(o["offset"], dtype=float).reshape(-1, 2)
+        vis = np.asarray(o["visible"], dtype=bool)
+        (x0, y0), (x1, y1) = o["shape"].aabb()
+        reach = max(o["danger_radius"] or 0.0, 0.0)
+        cx, cy = (x0 + x1) / 2, (y0 + y1) / 2
+        x0, x1 = min(x0, cx - reach), max(x1, cx + reach)
+        y0, y1 = min(y0, cy - reach), max(y1, cy + reach)
+        if off.size:
+            corners.append(np.array([[x0, y0], [x1, y1]]) + off.min(axis=0))
+            corners.append(np.array([[x0, y0], [x1, y1]]) + off.max(axis=0))
+        moving = bool(np.any(off != 0.0))
+        out.append(
+            {
+                "label": str(o["label"]),
+                "kind": str(o["kind"]),
+                "shape": _shape_json(o["shape"]),
+                "size": float(max(x1 - x0, y1 - y0)),
+                "danger_radius": o["danger_radius"],
+                "popup": bool(o["popup"]),
+                "offset": _b64(off, "<f4") if moving else None,
+                "visible": None if vis.all() else _b64(vis, "u1"),
+            }
+        )
+    return out, corners
+
+
+def _limits(result) -> dict[str, Any]:
+    sc = result.scenario or {}
+    veh = sc.get("vehicle", {})
+    g = float(sc.get("world", {}).get("g", G0)) if isinstance(sc.get("world"), dict) else G0
+    ctl = sc.get("controller", {})
+    phi = ctl.get("boundary_layer") if ctl.get("switching") in ("sat", "tanh") else None
+    return {
+        "u1": veh.get("u1_max_g", 1.5) * g,
+        "u2": veh.get("u2_max_g", 3.0) * g,
+        "V": list(veh.get("speed_range", (100.0, 300.0))),
+        "s": phi,
+    }
+
+
+def _events(result) -> tuple[list[dict[str, Any]], list[dict[str, Any]]]:
+    events, ovals = [], []
+    for e in result.events:
+        who = f" UAV {e.agent + 1}" if e.agent is not None else ""
+        d = e.detail
+        if e.kind == "popup":
+            what = f" {d.get('name', '')} detected"
+            ovals.append(
+                {
+                    "t": e.t,
+                    "cx": d["center"][0],
+                    "cy": d["center"][1],
+                    "a": d["semi_axes"][0],
+                    "b": d["semi_axes"][1],
+                    "angle": d["angle"],
+                    "reshaped": bool(d["reshaped"]),
+                }
+            )
+        elif e.kind == "collision":
+            what = f" with {d.get('name') or d.get('with', '')}"
+        elif e.kind == "goal":
+            what = f" reached (distance {d.get('distance', math.nan):.0f} ft)"
+        else:
+            what = ""
+        events.append({"t": e.t, "kind": e.kind, "text": f"t = {e.t:.2f} s  {e.kind}{who}{what}"})
+    return events, ovals
+
+
+def _bounds(result, corners: list[np.ndarray]) -> list[float]:
+    pts = [result.positions.reshape(-1, 2), result.reference, result.path.reshape(-1, 2)]
+    pts += corners
+    p = np.concatenate([np.asarray(a, dtype=float).reshape(-1, 2) for a in pts if np.size(a)])
+    p = p[np.isfinite(p).all(axis=1)]
+    if not p.size:
+        return [-1.0, -1.0, 1.0, 1.0]
+    lo, hi = p.min(axis=0), p.max(axis=0)
+    return [float(lo[0]), float(lo[1]), float(hi[0]), float(hi[1])]
+
+
+def page_data(result, title: str | None = None) -> dict[str, Any]:
+    """Everything the page draws, as JSON-ready values (arrays base64-encoded)."""
+    T, N = result.positions.shape[:2]
+    if T == 0:
+        raise _core.ScenarioError("to_html: the run has no recorded frame")
+    sc = result.scenario or {}
+    obstacles, corners = _obstacles(result)
+    events, ovals = _events(result)
+    dur = float(result.t[-1] - result.t[0])
+    speed = min(SPEEDS, key=lambda s: abs(s - dur / 60.0)) if dur > 0 else 1
+    s = np.hypot(result.sliding[..., 0], result.sliding[..., 1])
+    name = sc.get("name", "swarmsmc run")
+    return {
+        "title": title or f"{name}: {N} UAVs, {T} frames",
+        "subtitle": result.summary(),
+        "T": int(T),
+        "N": int(N),
+        "t": _b64(result.t, "<f8"),
+        "pos": _b64(result.positions, "<f4"),
+        "heading": _b64(result.headings, "<f4"),
+        "V": _b64(result.speeds, "<f4"),
+        "u1": _b64(result.controls[..., 0], "<f4"),
+        "u2": _b64(result.controls[..., 1], "<f4"),
+        "s": _b64(s, "<f4"),
+        "active": _b64(result.active, "u1"),
+        "sgc": _b64(result.sgc, "<f4"),
+        "ref": _b64(result.reference, "<f4"),
+        "path": np.asarray(result.path, dtype=float).reshape(-1, 2).tolist(),
+        "obstacles": obstacles,
+        "ovals": ovals,
+        "events": events,
+        "limits": _limits(result),
+        "bounds": _bounds(result, corners),
+        "speed": speed,
+        "spacing": _spacing(sc),
+    }
+
+
+def _spacing(sc: dict[str, Any]) -> float | None:
+    try:
+        from ..scenario import Scenario
+
+        return Scenario.from_dict(sc).spacing if sc else None
+    except Exception:  # noqa: BLE001 - only sizes the UAV markers
+        return None
+
+
+def render(result, title: str | None = None) -> str:
+    """The page as a string."""
+    d = page_data(result, title)
+    data = json.dumps(d, allow_nan=False, separators=(",", ":"))
+    tpl = resources.files(__package__).joinpath("replay.html").read_text(encoding="utf-8")
+    return tpl.replace("__TITLE__", html.escape(d["title"])).replace(
+        "__DATA__", data.replace("</", "<\\/")
+    )
+
+
+def to_html(result, path: str | Path, title: str | None = None) -> Path:
+    """Writes the run as one self-contained HTML file that replays it offline: play,
+    pause, speed and a timeline; pan and zoom to scale; obstacles, danger areas,
+    pop-ups and their ovals; trails, SGC and reference point; ‖s‖, u1, u2 and V with
+    their limits; the events as links; per-UAV details on hover. Returns the path."""
+    p = Path(path)
+    p.parent.mkdir(parents=True, exist_ok=True)
+    p.write_text(render(result, title), encoding="utf-8")
+    return p

@@ -1,0 +1,338 @@
+"""The HTML replay and the sweep report, opened in a real browser (Debian's headless
+chromium through chromedriver and selenium): no JavaScript error, nothing fetched, a
+drawing that is not blank and puts each UAV where the .npz says, and a timeline that
+shows the .npz's positions at the time it is moved to."""
+
+from __future__ import annotations
+
+import copy
+import io
+import math
+import shutil
+import time
+
+import numpy as np
+import pytest
+import swarmsmc as sw
+from selenium import webdriver
+from selenium.webdriver.chrome.service import Service
+from selenium.webdriver.common.action_chains import ActionChains
+from selenium.webdriver.common.actions.wheel_input import ScrollOrigin
+from selenium.webdriver.common.by import By
+from selenium.webdriver.common.keys import Keys
+from selenium.webdriver.support.ui import WebDriverWait
+from swarmsmc import cli
+from swarmsmc.result import Result
+from swarmsmc.sweep import METRICS
+from swarmsmc.viewer import obstacle_tracks, sweep_report
+
+PALETTE = ["#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b"]
+
+
+def _binary(*names: str) -> str:
+    for n in names:
+        p = shutil.which(n)
+        if p:
+            return p
+    pytest.fail(f"none of {names} on PATH: .ci/run installs Debian's chromium and chromium-driver")
+
+
+@pytest.fixture(scope="module")
+def browser():
+    opts = webdriver.ChromeOptions()
+    opts.binary_location = _binary("chromium", "chromium-browser")
+    for a in ("--headless=new", "--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage"):
+        opts.add_argument(a)
+    opts.add_argument("--window-size=1400,1000")
+    opts.add_argument("--force-device-scale-factor=1")
+    opts.set_capability("goog:loggingPrefs", {"browser": "ALL"})
+    drv = webdriver.Chrome(service=Service(_binary("chromedriver")), options=opts)
+    yield drv
+    drv.quit()
+
+
+@pytest.fixture(scope="module")
+def run(tmp_path_factory):
+    """Tactical up to just after the second pop-up (both pop-ups, their ovals), saved to
+    .npz and written as HTML by `swarmsmc view`; the .npz is the oracle."""
+    d = tmp_path_factory.mktemp("viewer")
+    sc = sw.Scenario.builtin("tactical").replace(**{"sim.duration": 560.0})
+    npz = sw.simulate(sc).save(d / "run.npz")
+    html = d / "run.html"
+    assert cli.main(["view", str(npz), "--out", str(html)]) == 0
+    return Result.load(npz), html
+
+
+def _open(browser, path):
+    browser.get_log("browser")  # drop what an earlier page logged
+    browser.get(path.as_uri())
+    WebDriverWait(browser, 30).until(
+        lambda b: b.execute_script("return document.body.dataset.ready === '1'")
+    )
+    return browser
+
+
+def _severe(browser) -> list[str]:
+    return [e["message"] for e in browser.get_log("browser") if e["level"] == "SEVERE"]
+
+
+def _pixels(browser, element_id: str) -> np.ndarray:
+    from matplotlib import image
+
+    png = browser.find_element(By.ID, element_id).screenshot_as_png
+    return (image.imread(io.BytesIO(png))[..., :3] * 255).round()
+
+
+def _rgb(hexcolor: str) -> np.ndarray:
+    return np.array([int(hexcolor[i : i + 2], 16) for i in (1, 3, 5)], dtype=float)
+
+
+def _near(img: np.ndarray, xy, rgb: np.ndarray, r: int = 3, tol: float = 40.0) -> bool:
+    x, y = round(xy[0]), round(xy[1])
+    patch = img[max(y - r, 0) : y + r + 1, max(x - r, 0) : x + r + 1].reshape(-1, 3)
+    return bool(np.any(np.abs(patch - rgb).max(axis=1) <= tol))
+
+
+def _screen(browser, p) -> list[float]:
+    js = "return window.swarmViewer.toScreen(arguments[0], arguments[1])"
+    return browser.execute_script(js, float(p[0]), float(p[1]))
+
+
+def _zoom_onto(browser, p, px_per_ft: float) -> None:
+    """Zooms with the mouse wheel, over world point `p`, until the page draws at least
+    `px_per_ft` (the wheel zooms about the cursor, so `p` stays under it)."""
+    canvas = browser.find_element(By.ID, "map")
+    w, h = canvas.size["width"], canvas.size["height"]
+    for _ in range(40):
+        if browser.execute_script("return window.swarmViewer.scale()") >= px_per_ft:
+            return
+        x, y = _screen(browser, p)
+        origin = ScrollOrigin.from_element(canvas, round(x - w / 2), round(y - h / 2))
+        ActionChains(browser).scroll_from_origin(origin, 0, -400).perform()
+    pytest.fail(f"the wheel did not zoom to {px_per_ft} px/ft")
+
+
+def _table_positions(browser) -> np.ndarray:
+    rows = browser.find_elements(By.CSS_SELECTOR, "#uavs tbody tr")
+    return np.array(
+        [[float(td.text) for td in r.find_elements(By.TAG_NAME, "td")[1:3]] for r in rows]
+    )
+
+
+def _expected_frame(t: np.ndarray, time_s: float) -> int:
+    """The recorded frame nearest to `time_s` (the later one on a tie)."""
+    d = np.abs(t - time_s)
+    return int(np.flatnonzero(d == d.min())[-1])
+
+
+def test_replay_opens_without_errors_and_fetches_nothing(browser, run):
+    """No JavaScript error (console or window.onerror), no resource loaded: the page is
+    self-contained."""
+    res, html = run
+    _open(browser, html)
+    assert _severe(browser) == []
+    assert browser.execute_script("return window.__errors") == []
+    assert browser.execute_script("return performance.getEntriesByType('resource').length") == 0
+    text = html.read_text(encoding="utf-8")
+    assert "<link" not in text and " src=" not in text
+    assert (
+        browser.execute_script("return document.querySelectorAll('#uavs tbody tr').length")
+        == (res.positions.shape[1])
+    )
+
+
+def test_drawing_is_not_blank_and_puts_uavs_where_the_npz_says(browser, run):
+    """The field has content, the time-series panel has curves, and at a chosen frame
+    each UAV's marker colour is found at the .npz position mapped to the screen."""
+    res, html = run
+    _open(browser, html)
+    k = _expected_frame(res.t, 300.0)
+    browser.execute_script("window.swarmViewer.seek(arguments[0])", float(res.t[k]))
+    img = _pixels(browser, "map")
+    nonwhite = np.mean(np.abs(img - 255).max(axis=-1) > 10)
+    assert nonwhite > 0.01, f"only {nonwhite:.2%} of the field is drawn on"
+    assert len(np.unique(img.reshape(-1, 3), axis=0)) > 20
+    _zoom_onto(browser, res.positions[k].mean(axis=0), px_per_ft=0.4)
+    img = _pixels(browser, "map")
+    for i, p in enumerate(res.positions[k]):
+        xy = browser.execute_script(
+            "return window.swarmViewer.toScreen(arguments[0], arguments[1])", *map(float, p)
+        )
+        assert _near(img, xy, _rgb(PALETTE[i])), f"UAV {i + 1} not drawn at {p}"
+    plots = _pixels(browser, "series")
+    assert np.mean(np.abs(plots - 255).max(axis=-1) > 10) > 0.02
+
+
+@pytest.mark.parametrize("time_s", [0.0, 123.4, 250.05, 555.0])
+def test_goto_time_shows_the_npz_positions(browser, run, time_s):
+    """Typing a time in the page's 'go to t' box shows the frame nearest that time, and
+    the positions the page lists are the .npz's at that frame (2 decimals shown)."""
+    res, html = run
+    _open(browser, html)
+    box = browser.find_element(By.ID, "goto")
+    box.clear()
+    box.send_keys(f"{time_s}", Keys.ENTER)
+    k = _expected_frame(res.t, time_s)
+    clock = browser.find_element(By.ID, "clock")
+    assert int(clock.get_attribute("data-frame")) == k
+    assert float(clock.get_attribute("data-t")) == pytest.approx(res.t[k], abs=1e-9)
+    np.testing.assert_allclose(_table_positions(browser), res.positions[k], atol=0.006)
+    assert _severe(browser) == []
+
+
+def test_timeline_keyboard_moves_to_its_ends(browser, run):
+    """The timeline slider, moved with the keyboard, shows the first and last frames."""
+    res, html = run
+    _open(browser, html)
+    slider = browser.find_element(By.ID, "timeline")
+    slider.send_keys(Keys.END)
+    np.testing.assert_allclose(_table_positions(browser), res.positions[-1], atol=0.006)
+    slider.send_keys(Keys.HOME, Keys.ARROW_RIGHT, Keys.ARROW_RIGHT)
+    np.testing.assert_allclose(_table_positions(browser), res.positions[2], atol=0.006)
+
+
+def test_event_links_jump_to_their_times(browser, run):
+    """Each pop-up event is listed, and clicking it shows the frame at its time."""
+    res, html = run
+    _open(browser, html)
+    pops = [(n, e) for n, e in enumerate(res.events) if e.kind == "popup"]
+    assert len(pops) == 2
+    for n, e in pops:
+        link = browser.find_element(By.ID, f"event-{n}")
+        assert "popup" in link.text and e.detail["name"] in link.text
+        link.click()
+        clock = browser.find_element(By.ID, "clock")
+        assert int(clock.get_attribute("data-frame")) == _expected_frame(res.t, e.t)
+
+
+def test_popup_appears_at_its_time_with_its_oval(browser, run):
+    """Pop-up P1 is not drawn before its appear_at and is drawn (its fill colour at its
+    centre) after; its oval's outline passes through the oval's end point."""
+    res, html = run
+    _open(browser, html)
+    p1 = next(o for o in res.meta["obstacles"] if o["name"] == "P1")
+    ev = next(e for e in res.events if e.kind == "popup" and e.detail["name"] == "P1")
+    fill = np.array([214, 39, 40]) * 0.45 + 255 * 0.55
+
+    def at(time_s):
+        browser.execute_script("window.swarmViewer.seek(arguments[0])", time_s)
+        return _pixels(browser, "map")
+
+    def screen(x, y):
+        return browser.execute_script(
+            "return window.swarmViewer.toScreen(arguments[0], arguments[1])", x, y
+        )
+
+    before = at(p1["appear_at"] - 20.0)
+    assert not _near(before, screen(*p1["center"]), fill, r=1, tol=12)
+    after = at(ev.t + 5.0)
+    assert _near(after, screen(*p1["center"]), fill, r=1, tol=12)
+    (cx, cy), (a, _), th = ev.detail["center"], ev.detail["semi_axes"], ev.detail["angle"]
+    tip = screen(cx + a * math.cos(th), cy + a * math.sin(th))
+    assert _near(after, tip, _rgb("#d62728"), r=3, tol=60)
+
+
+def test_hover_shows_that_uavs_details(browser, run):
+    """Moving the mouse onto UAV 1 shows a tooltip with its .npz position and speed."""
+    res, html = run
+    _open(browser, html)
+    k = _expected_frame(res.t, 100.0)
+    browser.execute_script("window.swarmViewer.seek(arguments[0])", float(res.t[k]))
+    _zoom_onto(browser, res.positions[k, 0], px_per_ft=0.4)
+    x, y = _screen(browser, res.positions[k, 0])
+    canvas = browser.find_element(By.ID, "map")
+    w, h = canvas.size["width"], canvas.size["height"]
+    ActionChains(browser).move_to_element_with_offset(
+        canvas, round(x - w / 2), round(y - h / 2)
+    ).perform()
+    tip = browser.find_element(By.ID, "tip")
+    assert tip.is_displayed()
+    assert tip.text.startswith("UAV 1")
+    assert f"x = {res.positions[k, 0, 0]:.1f} ft" in tip.text
+    assert f"V = {res.speeds[k, 0]:.1f} ft/s" in tip.text
+
+
+def test_play_advances_and_pause_stops(browser, run):
+    """Play moves the frame forward; pause holds it."""
+    res, html = run
+    _open(browser, html)
+    browser.find_element(By.ID, "play").click()
+    time.sleep(0.5)
+    browser.find_element(By.ID, "play").click()
+    k = int(browser.find_element(By.ID, "clock").get_attribute("data-frame"))
+    assert k > 0
+    time.sleep(0.3)
+    assert int(browser.find_element(By.ID, "clock").get_attribute("data-frame")) == k
+
+
+def _over(bg: np.ndarray, rgb, alpha: float) -> np.ndarray:
+    return np.asarray(rgb, dtype=float) * alpha + bg * (1 - alpha)
+
+
+def test_moving_obstacle_is_drawn_where_its_track_says(browser, run, tmp_path):
+    """With run-time tracks (the `obstacle_tracks()` contract), a radar is drawn at its
+    scenario position plus that frame's offset, and no longer where it started."""
+    res, _ = run
+    moving = copy.copy(res)
+    tracks = obstacle_tracks(res)
+    i = next(n for n, o in enumerate(tracks) if o["kind"] == "radar")
+    off = np.zeros((len(res.t), 2))
+    off[:, 0] = np.linspace(0.0, 8000.0, len(res.t))
+    tracks[i] = {**tracks[i], "offset": off}
+    moving.obstacle_tracks = lambda: tracks
+    html = moving.to_html(tmp_path / "moving.html")
+    _open(browser, html)
+    k = len(res.t) - 1
+    browser.execute_script("window.swarmViewer.setFrame(arguments[0])", k)
+    img = _pixels(browser, "map")
+    sh = tracks[i]["shape"]
+    p = np.asarray(sh.center) + [0.0, 0.5 * sh.radius]  # off the label at the centre
+    # white, under the danger area's orange at 0.10, under the radar's red at 0.30
+    fill = _over(_over(np.full(3, 255.0), (255, 160, 0), 0.10), (214, 39, 40), 0.30)
+    assert _near(img, _screen(browser, p + off[k]), fill, r=1, tol=12)
+    assert not _near(img, _screen(browser, p), fill, r=1, tol=12)
+
+
+def test_static_tracks_follow_the_scenario():
+    """The fallback tracks: the scenario's shapes, zero offsets, a pop-up visible from
+    its appear_at on and a known obstacle always."""
+    sc = sw.Scenario.builtin("tactical").replace(**{"sim.duration": 250.0})
+    res = sw.simulate(sc)
+    tracks = obstacle_tracks(res)
+    obs = sc.obstacles()
+    assert [o["label"] for o in tracks] == [o["label"] for o in obs]
+    for tr, o in zip(tracks, obs, strict=True):
+        assert np.ravel(tr["shape"].aabb()) == pytest.approx(np.ravel(o["shape"].aabb()))
+        assert tr["offset"].shape == (len(res.t), 2) and not tr["offset"].any()
+        want = res.t >= o["appear_at"] if o["popup"] else np.ones(len(res.t), bool)
+        np.testing.assert_array_equal(tr["visible"], want)
+
+
+def test_sweep_report_table_and_plots(browser, tmp_path):
+    """The sweep report lists one summary row per grid point whose mean matches the
+    mean of the records computed here, has a plot per (grid key, finite metric), and
+    opens without JavaScript errors."""
+    sc = sw.Scenario.builtin("tracking").replace(**{"sim.duration": 20.0})
+    table = sw.sweep(sc, seeds=2, grid={"controller.boundary_layer": [1.0, 3.0]}, executor="serial")
+    html = sweep_report(table, tmp_path / "sweep.html")
+    _open_plain(browser, html)
+    assert _severe(browser) == []
+    rows = browser.find_elements(By.CSS_SELECTOR, "#summary tbody tr")
+    assert len(rows) == 2
+    head = [th.text for th in browser.find_elements(By.CSS_SELECTOR, "#summary th")]
+    col = head.index("tracking_rms")
+    recs = table.to_records()
+    for r, phi in zip(rows, (1.0, 3.0), strict=True):
+        cell = r.find_elements(By.TAG_NAME, "td")[col].text
+        want = np.mean([x["tracking_rms"] for x in recs if x["controller.boundary_layer"] == phi])
+        assert float(cell.split(" ± ")[0]) == pytest.approx(want, rel=1e-3)
+    finite = [m for m in METRICS if np.isfinite([float(x[m]) for x in recs]).any()]
+    assert len(browser.find_elements(By.CSS_SELECTOR, ".plots svg")) == len(finite)
+
+
+def _open_plain(browser, path):
+    browser.get_log("browser")
+    browser.get(path.as_uri())
+    WebDriverWait(browser, 30).until(
+        lambda b: b.execute_script("return document.readyState") == "complete"
+    )
