@@ -7,6 +7,7 @@ import base64
 import html
 import json
 import math
+import zlib
 from importlib import resources
 from pathlib import Path
 from typing import Any
@@ -20,8 +21,33 @@ G0 = 32.174
 SPEEDS = (0.25, 0.5, 1, 2, 5, 10, 20, 50, 100)
 
 
-def _b64(a: np.ndarray, dtype) -> str:
-    return base64.b64encode(np.ascontiguousarray(a, dtype=dtype).tobytes()).decode("ascii")
+def _b64(a: np.ndarray, dtype) -> dict[str, Any]:
+    """An array for the page: raw little-endian bytes, base64 (the page decodes it)."""
+    b = np.ascontiguousarray(a, dtype=dtype).tobytes()
+    return {"dtype": np.dtype(dtype).str[1:], "b64": base64.b64encode(b).decode("ascii")}
+
+
+def _packed(a: np.ndarray) -> dict[str, Any]:
+    """A (T, ...) float32 array for the page, lossless and small: each column's int32
+    bit patterns differenced along time (when that packs smaller), the four byte planes
+    split apart, then zlib. The page undoes the three steps (DecompressionStream)."""
+    x = np.ascontiguousarray(a, dtype="<f4").reshape(len(a), -1)
+    bits = x.view("<i4")
+    best = None
+    for delta in (False, True):
+        v = np.diff(bits, axis=0, prepend=np.zeros((1, bits.shape[1]), "<i4")) if delta else bits
+        planes = np.ascontiguousarray(v.view(np.uint8).reshape(-1, 4).T).tobytes()
+        z = zlib.compress(planes, 6)
+        if best is None or len(z) < len(best[1]):
+            best = (delta, z)
+    delta, z = best
+    return {
+        "dtype": "f4",
+        "z": True,
+        "delta": delta,
+        "cols": int(x.shape[1]),
+        "b64": base64.b64encode(z).decode("ascii"),
+    }
 
 
 def _shape_json(shape) -> dict[str, Any]:
@@ -62,7 +88,7 @@ def _obstacles(result) -> tuple[list[dict[str, Any]], list[np.ndarray]]:
                 "size": float(max(x1 - x0, y1 - y0)),
                 "danger_radius": o["danger_radius"],
                 "popup": bool(o["popup"]),
-                "offset": _b64(off, "<f4") if moving else None,
+                "offset": _packed(off) if moving else None,
                 "visible": None if vis.all() else _b64(vis, "u1"),
             }
         )
@@ -140,15 +166,15 @@ def page_data(result, title: str | None = None) -> dict[str, Any]:
         "T": int(T),
         "N": int(N),
         "t": _b64(result.t, "<f8"),
-        "pos": _b64(result.positions, "<f4"),
-        "heading": _b64(result.headings, "<f4"),
-        "V": _b64(result.speeds, "<f4"),
-        "u1": _b64(result.controls[..., 0], "<f4"),
-        "u2": _b64(result.controls[..., 1], "<f4"),
-        "s": _b64(s, "<f4"),
+        "pos": _packed(result.positions),
+        "heading": _packed(result.headings),
+        "V": _packed(result.speeds),
+        "u1": _packed(result.controls[..., 0]),
+        "u2": _packed(result.controls[..., 1]),
+        "s": _packed(s),
         "active": _b64(result.active, "u1"),
-        "sgc": _b64(result.sgc, "<f4"),
-        "ref": _b64(result.reference, "<f4"),
+        "sgc": _packed(result.sgc),
+        "ref": _packed(result.reference),
         "path": np.asarray(result.path, dtype=float).reshape(-1, 2).tolist(),
         "obstacles": obstacles,
         "ovals": ovals,
