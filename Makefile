@@ -4,7 +4,7 @@ VENV ?= .venv
 VPY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: test test-rust test-python lint bench bench-python fuzz fmt venv install clean
+.PHONY: test test-rust test-python lint bench bench-python fuzz fmt venv install clean docs wheel wheel-check
 
 $(VPY):
 	$(PY) -m venv $(VENV)
@@ -12,7 +12,8 @@ $(VPY):
 
 # Reinstall when the Rust or packaging sources change.
 $(STAMP): $(VPY) pyproject.toml Cargo.toml $(shell find src -name '*.rs')
-	$(VPY) -m pip install -q -e ".[test,dev]"
+	rm -f python/swarmsmc/_core.cpython-*.so  # a pre-abi3 build would shadow _core.abi3.so
+	$(VPY) -m pip install -q -e ".[test,dev,docs]"
 	touch $(STAMP)
 
 venv: $(STAMP)
@@ -47,6 +48,28 @@ fuzz:
 
 bench-python: $(STAMP)
 	$(VPY) benches/compare.py
+
+# The docs site (mkdocs + material + mkdocstrings) into target/site; warnings are errors.
+docs: $(STAMP)
+	NO_MKDOCS_2_WARNING=1 $(VENV)/bin/mkdocs build --strict
+
+# One abi3 wheel (cp311-abi3: every CPython >= 3.11) into target/wheels.
+wheel: $(VPY)
+	$(VPY) -m pip install -q "maturin>=1.9,<2"
+	rm -f target/wheels/swarmsmc-*.whl
+	$(VENV)/bin/maturin build --release --strip --out target/wheels
+	@ls -l target/wheels/swarmsmc-*.whl
+
+# Audits that wheel for symbols outside the 3.11 limited API (abi3audit), installs it in
+# a fresh venv and flies a scenario with it.
+wheel-check: wheel
+	$(VPY) -m pip install -q "abi3audit>=0.0.20"
+	$(VENV)/bin/abi3audit --strict --summary target/wheels/swarmsmc-*-cp311-abi3-*.whl
+	rm -rf target/wheel-venv
+	$(PY) -m venv target/wheel-venv
+	target/wheel-venv/bin/pip install -q target/wheels/swarmsmc-*-cp311-abi3-*.whl
+	cd target && wheel-venv/bin/python -c "import swarmsmc as sw; r = sw.simulate('tracking'); \
+	    print(sw._core.__file__); print(r.summary()); print(r.to_html('wheel-check.html'))"
 
 clean:
 	rm -rf $(VENV) target

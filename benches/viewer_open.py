@@ -56,7 +56,9 @@ def _open_ms(drv, path: Path) -> float:
 def _fps(drv) -> float:
     n0 = drv.execute_script("window.swarmViewer.play(); return window.swarmViewer.drawn()")
     time.sleep(2.0)
-    n1 = drv.execute_script("const n = window.swarmViewer.drawn(); window.swarmViewer.pause(); return n")
+    n1 = drv.execute_script(
+        "const n = window.swarmViewer.drawn(); window.swarmViewer.pause(); return n"
+    )
     return (n1 - n0) / 2.0
 
 
@@ -76,13 +78,17 @@ def main() -> None:
         files[name] = (p, time.perf_counter() - t0, res.positions.shape)
     drv = _browser()
     try:
-        print(f"{'run':14} {'UAVs':>5} {'frames':>7} {'size MB':>8} {'write s':>8} "
-              f"{'open ms (median)':>17} {'open ms (max)':>14} {'play fps':>9}")
+        print(
+            f"{'run':14} {'UAVs':>5} {'frames':>7} {'size MB':>8} {'write s':>8} "
+            f"{'open ms (median)':>17} {'open ms (max)':>14} {'play fps':>9}"
+        )
         for name, (p, wt, (T, N, _)) in files.items():
             ms = [_open_ms(drv, p) for _ in range(a.rounds)]
             fps = _fps(drv)
-            print(f"{name:14} {N:>5} {T:>7} {p.stat().st_size / 1e6:>8.2f} {wt:>8.2f} "
-                  f"{statistics.median(ms):>17.0f} {max(ms):>14.0f} {fps:>9.0f}")
+            print(
+                f"{name:14} {N:>5} {T:>7} {p.stat().st_size / 1e6:>8.2f} {wt:>8.2f} "
+                f"{statistics.median(ms):>17.0f} {max(ms):>14.0f} {fps:>9.0f}"
+            )
     finally:
         drv.quit()
 

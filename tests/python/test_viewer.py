@@ -336,3 +336,44 @@ def _open_plain(browser, path):
     WebDriverWait(browser, 30).until(
         lambda b: b.execute_script("return document.readyState") == "complete"
     )
+
+
+def _page_json(html) -> dict:
+    import json
+    import re
+
+    text = html.read_text(encoding="utf-8")
+    m = re.search(r'<script id="swarm-data" type="application/json">(.*?)</script>', text, re.S)
+    return json.loads(m.group(1).replace("<\\/", "</"))
+
+
+def test_cli_run_html_writes_the_replay_of_that_run(tmp_path):
+    """`swarmsmc run ... --html` writes out/trajectory.html for the run it saved."""
+    out = tmp_path / "out"
+    argv = ["run", "tracking", "--set", "sim.duration=12", "--out", str(out)]
+    assert cli.main([*argv, "--no-plot", "--no-progress", "--html"]) == 0
+    res = Result.load(out / "trajectory.npz")
+    d = _page_json(out / "trajectory.html")
+    assert (d["T"], d["N"]) == res.positions.shape[:2]
+    assert d["limits"]["u1"] == pytest.approx(1.5 * 32.174)  # tracking: the default limits
+    assert d["limits"]["V"] == [100.0, 300.0]
+
+
+def test_cli_view_bad_file_is_a_clear_error(tmp_path, capsys):
+    """`swarmsmc view` on a file that is not a result exits 2 and names the file."""
+    bad = tmp_path / "nope.npz"
+    bad.write_text("not a zip")
+    assert cli.main(["view", str(bad)]) == 2
+    assert "nope.npz" in capsys.readouterr().err
+    assert cli.main(["view", str(tmp_path / "missing.csv")]) == 2
+    assert "missing.csv" in capsys.readouterr().err
+
+
+def test_cli_view_sweep_csv_writes_its_report(tmp_path):
+    """`swarmsmc view sweep.csv` writes the report beside it, one summary row per point."""
+    sc = sw.Scenario.builtin("tracking").replace(**{"sim.duration": 10.0})
+    table = sw.sweep(sc, seeds=2, grid={"swarm.speed": [180.0, 200.0]}, executor="serial")
+    csv = table.to_csv(tmp_path / "sweep.csv")
+    assert cli.main(["view", str(csv)]) == 0
+    text = (tmp_path / "sweep.html").read_text(encoding="utf-8")
+    assert text.count("<tr>") == 2 + len(table.summary()) + len(table)  # 2 header rows

@@ -17,7 +17,6 @@ import numpy as np
 from .. import _core
 from .tracks import obstacle_tracks
 
-G0 = 32.174
 SPEEDS = (0.25, 0.5, 1, 2, 5, 10, 20, 50, 100)
 
 
@@ -95,16 +94,29 @@ def _obstacles(result) -> tuple[list[dict[str, Any]], list[np.ndarray]]:
     return out, corners
 
 
-def _limits(result) -> dict[str, Any]:
-    sc = result.scenario or {}
-    veh = sc.get("vehicle", {})
-    g = float(sc.get("world", {}).get("g", G0)) if isinstance(sc.get("world"), dict) else G0
-    ctl = sc.get("controller", {})
-    phi = ctl.get("boundary_layer") if ctl.get("switching") in ("sat", "tanh") else None
+def _scenario(result):
+    """The run's scenario, resolved (defaults filled in), or None for a Result built
+    without one."""
+    from ..scenario import Scenario
+
+    if not result.scenario:
+        return None
+    try:
+        return Scenario.from_dict(result.scenario)
+    except _core.ScenarioError:
+        return None
+
+
+def _limits(sc) -> dict[str, Any]:
+    """The limits drawn on the panel (None: not drawn)."""
+    if sc is None:
+        return {"u1": None, "u2": None, "V": None, "s": None}
+    g = sc.g
+    phi = sc["controller.boundary_layer"] if sc["controller.switching"] in ("sat", "tanh") else None
     return {
-        "u1": veh.get("u1_max_g", 1.5) * g,
-        "u2": veh.get("u2_max_g", 3.0) * g,
-        "V": list(veh.get("speed_range", (100.0, 300.0))),
+        "u1": sc["vehicle.u1_max_g"] * g,
+        "u2": sc["vehicle.u2_max_g"] * g,
+        "V": list(sc["vehicle.speed_range"]),
         "s": phi,
     }
 
@@ -153,13 +165,13 @@ def page_data(result, title: str | None = None) -> dict[str, Any]:
     T, N = result.positions.shape[:2]
     if T == 0:
         raise _core.ScenarioError("to_html: the run has no recorded frame")
-    sc = result.scenario or {}
+    sc = _scenario(result)
     obstacles, corners = _obstacles(result)
     events, ovals = _events(result)
     dur = float(result.t[-1] - result.t[0])
     speed = min(SPEEDS, key=lambda s: abs(s - dur / 60.0)) if dur > 0 else 1
     s = np.hypot(result.sliding[..., 0], result.sliding[..., 1])
-    name = sc.get("name", "swarmsmc run")
+    name = sc.name if sc is not None else "swarmsmc run"
     return {
         "title": title or f"{name}: {N} UAVs, {T} frames",
         "subtitle": result.summary(),
@@ -179,20 +191,11 @@ def page_data(result, title: str | None = None) -> dict[str, Any]:
         "obstacles": obstacles,
         "ovals": ovals,
         "events": events,
-        "limits": _limits(result),
+        "limits": _limits(sc),
         "bounds": _bounds(result, corners),
         "speed": speed,
-        "spacing": _spacing(sc),
+        "spacing": sc.spacing if sc is not None else None,
     }
-
-
-def _spacing(sc: dict[str, Any]) -> float | None:
-    try:
-        from ..scenario import Scenario
-
-        return Scenario.from_dict(sc).spacing if sc else None
-    except Exception:  # noqa: BLE001 - only sizes the UAV markers
-        return None
 
 
 def render(result, title: str | None = None) -> str:
