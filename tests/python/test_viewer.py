@@ -293,11 +293,11 @@ def test_moving_obstacle_is_drawn_where_its_track_says(browser, run, tmp_path):
     assert not _near(img, _screen(browser, p), fill, r=1, tol=12)
 
 
-def test_static_tracks_follow_the_scenario():
-    """The fallback tracks: the scenario's shapes, zero offsets, a pop-up visible from
-    its appear_at on and a known obstacle always."""
-    sc = sw.Scenario.builtin("tactical").replace(**{"sim.duration": 250.0})
-    res = sw.simulate(sc)
+def test_static_tracks_follow_the_scenario(run):
+    """The fallback tracks of a loaded .npz: the scenario's shapes, zero offsets, a
+    pop-up visible from its appear_at on and a known obstacle always."""
+    res, _ = run
+    sc = sw.Scenario.from_dict(res.scenario)
     tracks = obstacle_tracks(res)
     obs = sc.obstacles()
     assert [o["label"] for o in tracks] == [o["label"] for o in obs]
