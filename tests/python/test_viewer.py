@@ -191,6 +191,37 @@ def test_timeline_keyboard_moves_to_its_ends(browser, run):
     np.testing.assert_allclose(_table_positions(browser), res.positions[2], atol=0.006)
 
 
+def test_panel_cursor_follows_the_timeline(browser, run):
+    """The panel's cursor moves with the timeline, in proportion to time: against the
+    picture at a reference time, the picture at each of four other times differs in
+    two column clusters only (the two cursors), and the cursors' columns are an
+    affine function of the frame times (within a pixel), increasing."""
+    res, html = run
+    _open(browser, html)
+
+    def at(ts):
+        browser.execute_script("window.swarmViewer.seek(arguments[0])", float(ts))
+        return _pixels(browser, "series")
+
+    ref_t = 0.1 * res.t[-1]
+    ref = at(ref_t)
+    times = [f * res.t[-1] for f in (0.3, 0.5, 0.7, 0.9)]
+    diffs = [set(np.flatnonzero(np.abs(at(ts) - ref).max(axis=(0, 2)) > 0)) for ts in times]
+    common = set.intersection(*diffs)  # the reference cursor's columns
+    assert common and max(common) - min(common) <= 3
+    xs = []
+    for d in diffs:
+        cols = sorted(d - common)
+        assert cols and cols[-1] - cols[0] <= 3, cols  # one thin cursor, nothing else
+        xs.append(np.mean(cols))
+    ts = np.array([res.t[_expected_frame(res.t, x)] for x in times])
+    b, a = np.polyfit(ts, xs, 1)
+    assert b > 0
+    assert np.abs(a + b * ts - xs).max() <= 1.0
+    t_ref = res.t[_expected_frame(res.t, ref_t)]
+    assert abs(a + b * t_ref - np.mean(sorted(common))) <= 1.5
+
+
 def test_event_links_jump_to_their_times(browser, run):
     """Each pop-up event is listed, and clicking it shows the frame at its time."""
     res, html = run
