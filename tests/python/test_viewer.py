@@ -408,3 +408,15 @@ def test_cli_view_sweep_csv_writes_its_report(tmp_path):
     assert cli.main(["view", str(csv)]) == 0
     text = (tmp_path / "sweep.html").read_text(encoding="utf-8")
     assert text.count("<tr>") == 2 + len(table.summary()) + len(table)  # 2 header rows
+
+
+def test_sweep_report_without_a_grid_plots_against_the_seed(tmp_path):
+    """A seeds-only sweep still gets one plot per finite metric (against the seed) and
+    a one-row summary."""
+    sc = sw.Scenario.builtin("tracking").replace(**{"sim.duration": 10.0})
+    table = sw.sweep(sc, seeds=3, executor="serial")
+    text = sweep_report(table, tmp_path / "seeds.html").read_text(encoding="utf-8")
+    recs = table.to_records()
+    finite = [m for m in METRICS if np.isfinite([float(x[m]) for x in recs]).any()]
+    assert text.count("<svg") == len(finite)
+    assert text.count("<tr>") == 2 + 1 + len(recs)

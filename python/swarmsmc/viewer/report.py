@@ -75,6 +75,22 @@ def _plot(records: list[dict[str, Any]], summary, key: str, metric: str) -> str 
     plt = _plt()
     fig, ax = plt.subplots(figsize=(4.2, 3.0), dpi=90)
     ax.plot(xs, y, "o", ms=3, alpha=0.5, color="tab:blue", label="runs")
+    if all(key in s for s in summary):
+        _mean_std_bars(ax, summary, key, metric, labels)
+    if labels:
+        ax.set_xticks(range(len(labels)), labels, fontsize=7)
+    ax.set_xlabel(key)
+    ax.set_ylabel(metric)
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    buf = io.StringIO()
+    fig.savefig(buf, format="svg")
+    plt.close(fig)
+    svg = buf.getvalue()
+    return svg[svg.index("<svg") :]
+
+
+def _mean_std_bars(ax, summary, key: str, metric: str, labels: list[str] | None) -> None:
     sx = [labels.index(str(s[key])) if labels else s[key] for s in summary]
     ax.errorbar(
         np.array(sx, dtype=float),
@@ -88,17 +104,6 @@ def _plot(records: list[dict[str, Any]], summary, key: str, metric: str) -> str 
         capsize=3,
         label="mean ± std",
     )
-    if labels:
-        ax.set_xticks(range(len(labels)), labels, fontsize=7)
-    ax.set_xlabel(key)
-    ax.set_ylabel(metric)
-    ax.legend(fontsize=7)
-    fig.tight_layout()
-    buf = io.StringIO()
-    fig.savefig(buf, format="svg")
-    plt.close(fig)
-    svg = buf.getvalue()
-    return svg[svg.index("<svg") :]
 
 
 def render(table, title: str = "swarmsmc sweep") -> str:
@@ -118,7 +123,9 @@ def render(table, title: str = "swarmsmc sweep") -> str:
     ]
     cols = list(dict.fromkeys(k for r in records for k in r))
     rrows = [[_fmt(r.get(c)) for c in cols] for r in records]
-    plots = [svg for k in keys for m in shown if (svg := _plot(records, summary, k, m)) is not None]
+    # against each grid key; against the seed for a sweep without a grid
+    pairs = [(k, m) for k in keys or ["seed"] for m in shown]
+    plots = [svg for k, m in pairs if (svg := _plot(records, summary, k, m)) is not None]
     nerr = sum(r.get("error") is not None for r in records)
     return (
         f"<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'>"
@@ -135,7 +142,8 @@ def render(table, title: str = "swarmsmc sweep") -> str:
 
 def sweep_report(table, path: str | Path, title: str = "swarmsmc sweep") -> Path:
     """Writes the HTML report of a :class:`~swarmsmc.sweep.SweepTable`: the summary
-    table, one plot per metric against each grid key, and every run's row."""
+    table, one plot per metric against each grid key (against the seed when the sweep
+    has no grid), and every run's row."""
     p = Path(path)
     p.parent.mkdir(parents=True, exist_ok=True)
     p.write_text(render(table, title), encoding="utf-8")
