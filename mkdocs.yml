@@ -38,6 +38,7 @@ nav:
       - A Monte Carlo sweep with pandas: tutorials/montecarlo.md
   - Guides:
       - Sweeps and Monte Carlo: sweeps.md
+      - Changing a run in flight: runtime.md
       - The HTML viewer: viewer.md
   - Reference:
       - Scenario files: scenario.md
