@@ -231,12 +231,13 @@ def reproduce(out: str | Path = "reproduce", progress: bool = False) -> Path:
             f"(paper {rng['popup'][0]}–{rng['popup'][1]}). Minima are over every integration step.",
             "",
             "Where the numbers differ: the pop-up distances are larger than the paper's because "
-            "the tactical pop-ups push harder and from further out (η = 3·10⁹, ρ0 = 600 ft, against "
-            "10⁹ and 400 ft for the radars). With the default η and ρ0 the swarm splits around the "
-            "oval and two UAVs re-meet behind it within 2 to 16 ft of each other (seeds 0 to 3); "
-            "with the stronger pop-up field the closest pair over seeds 0 to 5 is 26.9–30.5 ft, "
-            "above the quarter spacing (25 ft) but a little under the paper's 32.97 ft. The "
-            "known-obstacle minima come from the 250 ft passages, whose walls use η = 5·10⁷.",
+            "the tactical pop-ups push harder and from further out (η = 3·10⁹, ρ0 = 600 ft, the "
+            "pop-up defaults, against 10⁹ and 400 ft for the radars; docs/scenario.md gives the "
+            "measured effect), and the route keeps `planner.danger_clearance` from the radars' "
+            "danger areas, counted from the swarm's edge. The known-obstacle minima come from "
+            "the 250 ft passages N1 and N2 (walls with η = 5·10⁷), narrower than the planner's "
+            "clearance: the planner takes them and says so. "
+            f"Time with a UAV inside a danger area: {res.stats.get('danger_time', 0.0):.1f} s.",
             "",
             "![Fig. 8](fig8_tactical.png)",
             "",

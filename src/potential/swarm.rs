@@ -254,17 +254,21 @@ impl SwarmPotential {
         ws: &mut Workspace,
         threads: usize,
     ) {
+        repulsion(&self.pairs(xs, ys), self.c1, gx, gy, min_d2, ws, threads);
+    }
+
+    /// The pair kernel's view of this potential at `(xs, ys)`.
+    fn pairs<'a>(&'a self, xs: &'a [f64], ys: &'a [f64]) -> Pairs<'a> {
         let c2 = match &self.repulsion {
             Repulsion::Uniform(c) => C2::Uniform(*c),
             Repulsion::Pairwise { c2, .. } => C2::Matrix(c2),
         };
-        let p = Pairs {
+        Pairs {
             xs,
             ys,
             c2,
             inv_c3: 1.0 / self.c3,
-        };
-        repulsion(&p, self.c1, gx, gy, min_d2, ws, threads);
+        }
     }
 
     /// [`SwarmPotential::gradient`] that reports exhaustion as [`Error::OutOfMemory`]
@@ -273,16 +277,7 @@ impl SwarmPotential {
         let n = xs.len();
         let gx = try_filled("gradient", n, 0.0)?;
         let gy = try_filled("gradient", n, 0.0)?;
-        let c2 = match &self.repulsion {
-            Repulsion::Uniform(c) => C2::Uniform(*c),
-            Repulsion::Pairwise { c2, .. } => C2::Matrix(c2),
-        };
-        let p = Pairs {
-            xs,
-            ys,
-            c2,
-            inv_c3: 1.0 / self.c3,
-        };
+        let p = self.pairs(xs, ys);
         WS.with(|ws| match ws.try_borrow_mut() {
             Ok(mut ws) => ws.try_reserve(&p, self.c1, threads()),
             Err(_) => Ok(()),
