@@ -752,8 +752,8 @@ POPUP_NOTE = [
     "need an early, strong turn to pass it together. With the known-obstacle values the",
     "swarm splits around the oval and UAVs re-meet behind it: for a 700 ft pop-up on a",
     "straight route, appearing when the swarm is 4000 ft short of it, the closest pair is",
-    "3.0–48.1 ft (pop-up values: 36.3–62.0 ft); in the built-in `tactical` field 6.2–10.5",
-    "ft (pop-up values: 26.9–30.5 ft). No run had a collision event. Reproduce with",
+    "3.0–48.1 ft (pop-up values: 36.3–62.0 ft); in the built-in `tactical` field 29.6–34.5",
+    "ft (pop-up values: 30.5–39.2 ft). No run had a collision event. Reproduce with",
     "`python benches/popup_defaults.py`.",
 ]
 
