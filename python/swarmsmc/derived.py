@@ -108,7 +108,8 @@ def check_potential(sw: dict[str, Any], c3_given: bool) -> None:
                     d * d / c3,
                     hint,
                 )
-        lr = max((f[i][j] ** 2 / c3 for i in range(len(f)) for j in range(len(f))), default=0)
+        n = len(f)
+        lr = max((f[i][j] * f[i][j] / c3 for i in range(n) for j in range(n) if i != j), default=0)
     elif sw["c2"] is not None:
         lr = math.log(sw["c2"] / c1)
         _check_ratio("swarm.c2", f"c2 = {sw['c2']:g} with c1 = {c1:g}", lr, "")
