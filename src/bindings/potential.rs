@@ -62,7 +62,7 @@ impl PySwarmPotential {
     fn c2(&self) -> Option<f64> {
         match self.inner.repulsion {
             Repulsion::Uniform(c) => Some(c),
-            Repulsion::Pairwise { .. } => None,
+            Repulsion::Pairwise { .. } | Repulsion::Lattice(_) => None,
         }
     }
 
@@ -70,7 +70,7 @@ impl PySwarmPotential {
     #[getter]
     fn c2_matrix<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyArrayDyn<f64>>>> {
         match &self.inner.repulsion {
-            Repulsion::Uniform(_) => Ok(None),
+            Repulsion::Uniform(_) | Repulsion::Lattice(_) => Ok(None),
             Repulsion::Pairwise { n, c2 } => Ok(Some(to_numpy(py, c2.clone(), &[*n, *n])?)),
         }
     }
@@ -160,6 +160,10 @@ impl PySwarmPotential {
             Repulsion::Pairwise { n, .. } => format!(
                 "SwarmPotential.formation(<{n}×{n}>, c1={}, c3={})",
                 self.inner.c1, self.inner.c3
+            ),
+            Repulsion::Lattice(l) => format!(
+                "SwarmPotential.lattice(d={}, r={}, h={}, epsilon={}, a={}, b={})",
+                l.d, l.r, l.h, l.eps, l.a, l.b
             ),
         }
     }

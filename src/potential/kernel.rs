@@ -478,6 +478,8 @@ pub struct Workspace {
     parts: Vec<f64>,
     pool: Option<Pool>,
     cells: Cells,
+    /// The cell list of a finite-range potential (the α-lattice).
+    pub(crate) grid: super::grid::Grid,
 }
 
 impl Clone for Workspace {

@@ -1,5 +1,5 @@
 //! Artificial potentials: Gazi's swarm attraction/repulsion (eqs. 1, 6, 7) and the
-//! Khatib obstacle potential (eq. 33).
+//! Khatib obstacle potential (eq. 33), and Olfati-Saber's α-lattice (finite range).
 //!
 //! Positions are passed in structure-of-arrays form (`xs`, `ys`), so that the pair
 //! loops vectorise.
@@ -9,12 +9,16 @@ pub use self::fastexp::exp_neg;
 pub use self::kernel::{
     available_simd, set_threads, simd_level, threads, Simd, Workspace, BLOCKS, PAR_MIN_AGENTS,
 };
+pub use self::grid::Grid;
+pub use self::lattice::Lattice;
 pub use self::khatib::{Khatib, ObstacleField, KHATIB_FLOOR_FRACTION};
 pub use self::swarm::{centroid as swarm_centroid, Repulsion, SwarmPotential, EXP_CLAMP};
 
 mod cells;
 mod fastexp;
+mod grid;
 mod kernel;
 mod khatib;
+mod lattice;
 mod pool;
 mod swarm;

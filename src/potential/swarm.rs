@@ -1,7 +1,9 @@
 //! Gazi's swarm potential, eq. (6):
 //! `J_ij = c1/2·‖x_i − x_j‖² + c2_ij·c3/2·exp(−‖x_i − x_j‖²/c3)`.
 
+use super::grid::Grid;
 use super::kernel::{rate_rows, repulsion, threads, Pairs, Workspace, C2};
+use super::lattice::Lattice;
 use crate::error::{finite, positive, Error, Result};
 
 /// Lower clamp on the exponent `−r²/c3`. `exp(−500) ≈ 7e−218`, so clamping changes
@@ -21,6 +23,9 @@ pub enum Repulsion {
         /// Row-major N×N `c2_ij`.
         c2: Vec<f64>,
     },
+    /// Not eq. (6): Olfati-Saber's α-lattice ([`Lattice`]), finite range, whose spacing
+    /// does not depend on N. `c1` and `c3` are then unused (no global attraction).
+    Lattice(Lattice),
 }
 
 /// The swarm potential of eq. (6) with attraction `c1`, repulsion `c2` and range `c3`.
@@ -123,11 +128,33 @@ impl SwarmPotential {
         })
     }
 
-    /// Eq. (7): `δ = sqrt(c3·ln(c2/c1))`, the distance at which a pair is in equilibrium.
-    /// `None` for a formation (each pair has its own), or when `c2 ≤ c1` (no repulsion zone).
+    /// The α-lattice of Olfati-Saber (2006) instead of eq. (6) (`c1`, `c3` are kept
+    /// only for what reads them; they do not act).
+    pub fn lattice(lattice: Lattice, c1: f64, c3: f64) -> Self {
+        Self {
+            c1,
+            c3,
+            repulsion: Repulsion::Lattice(lattice),
+        }
+    }
+
+    /// The lattice, if this is one.
+    pub fn as_lattice(&self) -> Option<&Lattice> {
+        match &self.repulsion {
+            Repulsion::Lattice(l) => Some(l),
+            _ => None,
+        }
+    }
+
+    /// Eq. (7): `δ = sqrt(c3·ln(c2/c1))`, the distance at which a pair is in equilibrium
+    /// (the lattice's `d`). `None` for a formation (each pair has its own), or when
+    /// `c2 ≤ c1` (no repulsion zone).
     pub fn equilibrium_distance(&self) -> Option<f64> {
-        match self.repulsion {
-            Repulsion::Uniform(c2) if c2 > self.c1 => Some((self.c3 * (c2 / self.c1).ln()).sqrt()),
+        match &self.repulsion {
+            Repulsion::Uniform(c2) if *c2 > self.c1 => {
+                Some((self.c3 * (c2 / self.c1).ln()).sqrt())
+            }
+            Repulsion::Lattice(l) => Some(l.d),
             _ => None,
         }
     }
@@ -146,7 +173,7 @@ impl SwarmPotential {
     /// The potential restricted to the agents in `ids` (for a swarm that lost members).
     pub fn subset(&self, ids: &[usize]) -> SwarmPotential {
         match &self.repulsion {
-            Repulsion::Uniform(_) => self.clone(),
+            Repulsion::Uniform(_) | Repulsion::Lattice(_) => self.clone(),
             Repulsion::Pairwise { n, c2 } => {
                 let m = ids.len();
                 let mut s = vec![0.0; m * m];
@@ -169,10 +196,11 @@ impl SwarmPotential {
         match &self.repulsion {
             Repulsion::Uniform(c) => C2Row::Uniform(*c),
             Repulsion::Pairwise { n, c2 } => C2Row::Row(&c2[i * n..(i + 1) * n]),
+            Repulsion::Lattice(_) => C2Row::Uniform(0.0),
         }
     }
 
-    /// `c2_ij` for the pair (i, j).
+    /// `c2_ij` for the pair (i, j) (0 for the lattice, which has none).
     #[inline]
     pub fn c2(&self, i: usize, j: usize) -> f64 {
         self.c2_row(i).get(j)
@@ -198,21 +226,21 @@ impl SwarmPotential {
         if n == 0 {
             return;
         }
-        let (cx, cy) = centroid(xs, ys);
-        let k = self.c1 * n as f64;
-        for i in 0..n {
-            gx[i] = k * (xs[i] - cx);
-            gy[i] = k * (ys[i] - cy);
-        }
         // One workspace (and worker pool) per calling thread, kept between calls.
         thread_local! {
             static WS: std::cell::RefCell<Workspace> = std::cell::RefCell::new(Workspace::default());
         }
         WS.with(|ws| match ws.try_borrow_mut() {
-            Ok(mut ws) => self.repulsion_into(xs, ys, gx, gy, min_d2, &mut ws, threads()),
-            Err(_) => {
-                self.repulsion_into(xs, ys, gx, gy, min_d2, &mut Workspace::default(), threads())
-            }
+            Ok(mut ws) => self.gradient_with(xs, ys, gx, gy, min_d2, &mut ws, threads()),
+            Err(_) => self.gradient_with(
+                xs,
+                ys,
+                gx,
+                gy,
+                min_d2,
+                &mut Workspace::default(),
+                threads(),
+            ),
         });
     }
 
@@ -231,6 +259,10 @@ impl SwarmPotential {
     ) {
         let n = xs.len();
         if n == 0 {
+            return;
+        }
+        if let Repulsion::Lattice(l) = &self.repulsion {
+            l.gradient_into(xs, ys, gx, gy, min_d2, &mut ws.grid);
             return;
         }
         let (cx, cy) = centroid(xs, ys);
@@ -256,6 +288,7 @@ impl SwarmPotential {
         let c2 = match &self.repulsion {
             Repulsion::Uniform(c) => C2::Uniform(*c),
             Repulsion::Pairwise { c2, .. } => C2::Matrix(c2),
+            Repulsion::Lattice(_) => return, // handled by gradient_with
         };
         let p = Pairs {
             xs,
@@ -276,6 +309,9 @@ impl SwarmPotential {
 
     /// J(x) of eq. (1) with the pair term of eq. (6), summed over `j = i+1 … N`.
     pub fn energy(&self, xs: &[f64], ys: &[f64]) -> f64 {
+        if let Repulsion::Lattice(l) = &self.repulsion {
+            return l.energy(xs, ys);
+        }
         let n = xs.len();
         let inv_c3 = 1.0 / self.c3;
         let mut att = 0.0;
@@ -329,6 +365,9 @@ impl SwarmPotential {
         if n == 0 {
             return;
         }
+        if let Repulsion::Lattice(l) = &self.repulsion {
+            return with_grid(|g| l.rate_into(xs, ys, vx, vy, out_x, out_y, g));
+        }
         let (cvx, cvy) = centroid(vx, vy);
         let k = self.c1 * n as f64;
         for i in 0..n {
@@ -343,6 +382,7 @@ impl SwarmPotential {
         let c2 = match &self.repulsion {
             Repulsion::Uniform(c) => C2::Uniform(*c),
             Repulsion::Pairwise { c2, .. } => C2::Matrix(c2),
+            Repulsion::Lattice(_) => return, // handled above
         };
         let p = Pairs { xs, ys, c2, inv_c3 };
         rate_rows(&p, vx, vy, out_x, out_y, tx, ty);
@@ -352,6 +392,9 @@ impl SwarmPotential {
     /// For j ≠ i the block is `−[g_ij·I + (2·c2_ij/c3)·e_ij·d·dᵀ]`, bounded by
     /// `|g_ij| + 2·c2_ij·e_ij·r²/c3`; the diagonal block is bounded by the sum over j.
     pub fn hessian_bound(&self, xs: &[f64], ys: &[f64]) -> f64 {
+        if let Repulsion::Lattice(l) = &self.repulsion {
+            return with_grid(|g| l.hessian_bound(xs, ys, g));
+        }
         let n = xs.len();
         let inv_c3 = 1.0 / self.c3;
         let mut diag = vec![0.0; n];
@@ -386,6 +429,17 @@ impl C2Row<'_> {
             C2Row::Row(r) => r[j],
         }
     }
+}
+
+/// Runs `f` with this thread's cell list (a fresh one if it is in use).
+fn with_grid<R>(f: impl FnOnce(&mut Grid) -> R) -> R {
+    thread_local! {
+        static GRID: std::cell::RefCell<Grid> = std::cell::RefCell::new(Grid::default());
+    }
+    GRID.with(|g| match g.try_borrow_mut() {
+        Ok(mut g) => f(&mut g),
+        Err(_) => f(&mut Grid::default()),
+    })
 }
 
 /// The mean of the points, eq. (8).

@@ -44,6 +44,8 @@ fn c2_of(full: &SwarmPotential) -> C2s {
     match &full.repulsion {
         Repulsion::Uniform(c) => C2s::Uniform(*c),
         Repulsion::Pairwise { c2, .. } => C2s::Matrix(c2.clone()),
+        // Refused by Blend::new before it gets here.
+        Repulsion::Lattice(_) => C2s::Uniform(f64::NAN),
     }
 }
 
@@ -69,6 +71,13 @@ impl Blend {
         t0: f64,
         duration: f64,
     ) -> Result<Self> {
+        if full.as_lattice().is_some() {
+            return Err(Error::invalid(
+                "event.kind",
+                "a formation change needs swarm.potential = \"gazi\" (the lattice's \
+                 spacing is fixed for the run)",
+            ));
+        }
         let to = match spacing {
             Spacing::Uniform(d) => C2s::Uniform(c2_for("spacing", *d, full.c1, full.c3)?),
             Spacing::Matrix(d) => {
@@ -142,7 +151,7 @@ impl Blend {
         let m = ids.len();
         let mut c2 = match std::mem::replace(&mut pot.repulsion, Repulsion::Uniform(0.0)) {
             Repulsion::Pairwise { c2, .. } => c2,
-            Repulsion::Uniform(_) => Vec::new(),
+            Repulsion::Uniform(_) | Repulsion::Lattice(_) => Vec::new(),
         };
         c2.resize(m * m, 0.0);
         self.rate.resize(m * m, 0.0);
