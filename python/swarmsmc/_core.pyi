@@ -18,6 +18,17 @@ class SwarmPotential:
     def with_spacing(delta: float, c1: float = 0.01, c3: float = 1e4) -> SwarmPotential: ...
     @staticmethod
     def formation(D: ArrayLike, c1: float = 0.01, c3: float = 1e4) -> SwarmPotential: ...
+    @staticmethod
+    def lattice(
+        d: float,
+        r: float | None = None,
+        h: float | None = None,
+        epsilon: float | None = None,
+        a: float | None = None,
+        b: float | None = None,
+    ) -> SwarmPotential: ...
+    @property
+    def lattice_parameters(self) -> list[float] | None: ...
     @property
     def c1(self) -> float: ...
     @property

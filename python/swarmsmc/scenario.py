@@ -20,6 +20,7 @@ import numpy as np
 
 from . import _core
 from ._core import ScenarioError
+from .physics import LATTICE_FIELDS, check_physics, lattice_potential
 from ._schema import (
     REQUIRED,
     Bool,
@@ -153,6 +154,8 @@ SCHEMA: dict[str, Any] = {
     "swarm": Table(
         {
             "model": Str(default="point-mass", choices=("point-mass", "kinematic")),
+            "potential": Str(default="gazi", choices=("gazi", "lattice")),
+            "lattice": Table(dict(LATTICE_FIELDS)),
             "count": Num(default=None, integer=True, ge=1, le=100_000),
             "spawn": Table(
                 {"center": Point(default=None), "radius": Num(default=300.0, gt=0, le=1e12)},
@@ -232,6 +235,7 @@ def _cross_checks(d: dict[str, Any]) -> None:
         )
     if not given:
         sw["spacing"] = 100.0
+    check_physics(d)
     if sw["formation"] is not None:
         _check_formation(sw["formation"], n, "swarm.formation")
     lo, hi = d["vehicle"]["speed_range"]
@@ -514,6 +518,8 @@ class Scenario:
     def potential(self) -> _core.SwarmPotential:
         """The swarm potential of eq. (6) this scenario uses."""
         sw = self._d["swarm"]
+        if sw["potential"] == "lattice":
+            return lattice_potential(sw)
         if sw["formation"] is not None:
             return _core.SwarmPotential.formation(np.asarray(sw["formation"]), sw["c1"], sw["c3"])
         if sw["c2"] is not None:
@@ -619,6 +625,12 @@ MEANING = {
     "swarm.count": "number of UAVs",
     "swarm.positions": "initial positions, instead of spawn",
     "swarm.speed": "initial speed, ft/s",
+    "swarm.potential": 'eq. (6) ("gazi"), or Olfati-Saber\'s finite-range α-lattice ("lattice")',
+    "swarm.lattice.range": "r, ft: no interaction beyond; default 1.2·spacing",
+    "swarm.lattice.h": "bump parameter h of ρ_h; default 0.2",
+    "swarm.lattice.epsilon": "σ-norm ε, positions in units of spacing/7; default 1",
+    "swarm.lattice.a": "attraction a, ft/s; default spacing/100",
+    "swarm.lattice.b": "repulsion b ≥ a, ft/s; default spacing/10",
     "swarm.c1": "attraction of eq. (6), 1/s",
     "swarm.c3": "repulsion range of eq. (6), ft²",
     "swarm.spacing": "δ of eq. (7); sets c2 = c1·exp(δ²/c3)",

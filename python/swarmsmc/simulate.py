@@ -142,6 +142,7 @@ def build(sc: Scenario) -> tuple[dict[str, Any], dict[str, Any]]:
         "c1": sw["c1"],
         "c3": sw["c3"],
         "c2": pot.c2,
+        "lattice": pot.lattice_parameters,  # [d, r, h, ε, a, b], or None for eq. (6)
         "formation": np.asarray(sw["formation"]) if sw["formation"] is not None else None,
         "v_min": veh["speed_range"][0],
         "v_max": veh["speed_range"][1],

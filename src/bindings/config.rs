@@ -7,7 +7,7 @@ use super::shapes::extract_shape;
 use crate::control::{Gain, Smc, Switching};
 use crate::dynamics::{Integrator, Limits, Uncertainty};
 use crate::guidance::{Guidance, RoundedPath};
-use crate::potential::{Khatib, SwarmPotential};
+use crate::potential::{Khatib, Lattice, SwarmPotential};
 use crate::sim::{Change, Failure, Model, ObstacleSpec, Scheduled, SimConfig, Spacing};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
@@ -229,6 +229,12 @@ fn parse_failures(d: &Bound<'_, PyDict>) -> PyResult<Vec<Failure>> {
 fn parse_potential(d: &Bound<'_, PyDict>) -> PyResult<SwarmPotential> {
     let c1 = get_f64(d, "c1")?;
     let c3 = get_f64(d, "c3")?;
+    if let Some(l) = get_opt(d, "lattice")? {
+        // [d, r, h, ε, a, b], resolved by the scenario layer (swarm.potential = "lattice").
+        let v = vector(&l, "swarm.lattice", Some(6))?;
+        let lat = Lattice::new(v[0], v[1], v[2], v[3], v[4], v[5]).py_err()?;
+        return Ok(SwarmPotential::lattice(lat, c1, c3));
+    }
     match get_opt(d, "formation")? {
         Some(f) => {
             let (m, dm) = square(&f, "swarm.formation")?;

@@ -3,7 +3,7 @@
 use super::convert::{points, points_soa, square, to_numpy, vector, Real};
 use super::errors::{invalid, IntoPy};
 use super::shapes::extract_shapes;
-use crate::potential::{Khatib, ObstacleField, Repulsion, SwarmPotential};
+use crate::potential::{Khatib, Lattice, ObstacleField, Repulsion, SwarmPotential};
 use numpy::PyArrayDyn;
 use pyo3::prelude::*;
 
@@ -33,6 +33,43 @@ impl PySwarmPotential {
         Ok(Self {
             inner: SwarmPotential::with_spacing(delta, c1, c3).py_err()?,
         })
+    }
+
+    /// Olfati-Saber's α-lattice with spacing `d`, range `r` (ft), bump `h`, σ-norm
+    /// `epsilon`, attraction `a` and repulsion `b` (ft/s); None: the documented defaults.
+    #[staticmethod]
+    #[pyo3(signature = (d, r = None, h = None, epsilon = None, a = None, b = None))]
+    fn lattice(
+        d: Real,
+        r: Option<Real>,
+        h: Option<Real>,
+        epsilon: Option<Real>,
+        a: Option<Real>,
+        b: Option<Real>,
+    ) -> PyResult<Self> {
+        let d = d.0;
+        let base = Lattice::with_spacing(d).py_err()?;
+        let pick = |v: Option<Real>, dflt: f64| v.map_or(dflt, |x| x.0);
+        let lat = Lattice::new(
+            d,
+            pick(r, base.r),
+            pick(h, base.h),
+            pick(epsilon, base.eps),
+            pick(a, base.a),
+            pick(b, base.b),
+        )
+        .py_err()?;
+        Ok(Self {
+            inner: SwarmPotential::lattice(lat, 0.01, 2000.0),
+        })
+    }
+
+    /// The lattice's [d, r, h, epsilon, a, b], or None for eq. (6).
+    #[getter]
+    fn lattice_parameters(&self) -> Option<Vec<f64>> {
+        self.inner
+            .as_lattice()
+            .map(|l| vec![l.d, l.r, l.h, l.eps, l.a, l.b])
     }
 
     /// A formation with per-pair spacings `D` (N×N, symmetric).

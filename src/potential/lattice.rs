@@ -14,8 +14,8 @@
 //!   term of Algorithm 1 (eq. 23): `−∇_i V = Σ_j φ_α(‖x_j − x_i‖_σ)·σ_ε(x_j − x_i)`.
 //!
 //! Units. The σ-norm is taken of positions measured in units of `ℓ = d/7` (the paper's
-//! Section VIII example has d = 7, r = 1.2·d, ε = 0.1, h = 0.2), so that the shape is
-//! the paper's at every spacing; `a`, `b` are in ft/s. With `u_ij = (x_i − x_j)/ℓ` and
+//! Section VIII example has d = 7, r = 1.2·d, h = 0.2), so that the shape is the same
+//! at every spacing; `a`, `b` are in ft/s. Defaults: see the constants below. With `u_ij = (x_i − x_j)/ℓ` and
 //! `s_ij = ‖u_ij‖_σ`, this module's potential and gradient are
 //! `J = ℓ·Σ_{i<j} ψ_α(s_ij)` and `∇_i J = Σ_{j≠i} φ_α(s_ij)·σ_ε(u_ij)` (ft/s), so that
 //! the kinematic law `ẋ_i = −∇_i J + ẋ_cmd` is Algorithm 1's gradient term. Pairs
@@ -31,12 +31,16 @@ pub const D_UNITS: f64 = 7.0;
 pub const LATTICE_KAPPA: f64 = 1.2;
 /// Default bump parameter h (the paper's φ_α uses h = 0.2).
 pub const LATTICE_H: f64 = 0.2;
-/// Default σ-norm parameter ε (the paper's 0.1).
-pub const LATTICE_EPSILON: f64 = 0.1;
-/// Default attraction `a = d/LATTICE_A_PER` ft/s (1.25 ft/s at d = 100 ft).
-pub const LATTICE_A_PER: f64 = 80.0;
-/// Default repulsion `b = d/LATTICE_B_PER` ft/s (6.25 ft/s at d = 100 ft).
-pub const LATTICE_B_PER: f64 = 16.0;
+/// Default σ-norm parameter ε. The paper's example uses 0.1; with it, two UAVs squeezed
+/// together (a dense start) can stay merged, because `ψ_α(0)` is finite and
+/// `σ_ε(z) → 0` as `z → 0`: the pair's repulsion near contact is weaker than its
+/// neighbours' pull. ε = 1 keeps the σ-norm's gradient near 1 at every range.
+pub const LATTICE_EPSILON: f64 = 1.0;
+/// Default attraction `a = d/LATTICE_A_PER` ft/s (1 ft/s at d = 100 ft).
+pub const LATTICE_A_PER: f64 = 100.0;
+/// Default repulsion `b = d/LATTICE_B_PER` ft/s (10 ft/s at d = 100 ft): b ≫ a keeps
+/// a pair's repulsion near contact stronger than the neighbours' bonds.
+pub const LATTICE_B_PER: f64 = 10.0;
 
 /// The α-lattice of Olfati-Saber (2006) with spacing `d` and range `r` (ft).
 #[derive(Debug, Clone, PartialEq)]
@@ -109,8 +113,8 @@ impl Lattice {
         })
     }
 
-    /// The documented defaults at spacing `d`: r = 1.2·d, h = 0.2, ε = 0.1,
-    /// a = d/80 ft/s, b = d/16 ft/s.
+    /// The documented defaults at spacing `d`: r = 1.2·d, h = 0.2, ε = 1,
+    /// a = d/100 ft/s, b = d/10 ft/s.
     pub fn with_spacing(d: f64) -> Result<Self> {
         Self::new(
             d,

@@ -1,0 +1,66 @@
+"""Physics options (SPEC "Physics options", issue 14): the α-lattice potential.
+
+`swarm.potential = "lattice"` replaces Gazi's eq. (6) by Olfati-Saber's α-lattice
+(R. Olfati-Saber, "Flocking for multi-agent dynamic systems: algorithms and theory",
+IEEE TAC 51(3), 2006): a finite-range attraction/repulsion whose equilibrium spacing
+`swarm.spacing` = d does not depend on the swarm size. `[swarm.lattice]` sets its
+constants; each defaults to a value proportional to the spacing, so that the shape is
+the same at every spacing (see `src/potential/lattice.rs`).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from . import _core
+from ._core import ScenarioError
+from ._schema import Invalid, Num
+
+#: `[swarm.lattice]`: every key defaults to the documented value at the spacing d.
+LATTICE_FIELDS = {
+    "range": Num(default=None, gt=0, le=1e12, doc="r, ft: no interaction beyond; default 1.2·d"),
+    "h": Num(default=None, gt=0, le=1, doc="bump parameter h of ρ_h; default 0.2"),
+    "epsilon": Num(default=None, gt=0, doc="σ-norm parameter ε (positions in units of d/7); default 1"),
+    "a": Num(default=None, gt=0, doc="attraction a, ft/s; default d/100"),
+    "b": Num(default=None, gt=0, doc="repulsion b ≥ a, ft/s; default d/10"),
+}
+
+
+def lattice_potential(sw: dict[str, Any]) -> _core.SwarmPotential:
+    """The α-lattice of a validated `[swarm]` table."""
+    lt = sw["lattice"] or {}
+    return _core.SwarmPotential.lattice(
+        sw["spacing"],
+        r=lt.get("range"),
+        h=lt.get("h"),
+        epsilon=lt.get("epsilon"),
+        a=lt.get("a"),
+        b=lt.get("b"),
+    )
+
+
+def check_physics(d: dict[str, Any]) -> None:
+    """Cross-checks of the physics options, at load time (after the spacing default)."""
+    sw = d["swarm"]
+    lt = sw["lattice"] or {}
+    if sw["potential"] != "lattice":
+        for k, v in lt.items():
+            if v is not None:
+                raise Invalid(f"swarm.lattice.{k}", 'only applies with swarm.potential = "lattice"')
+        return
+    for k in ("c2", "formation"):
+        if sw[k] is not None:
+            raise Invalid(
+                f"swarm.{k}", 'does not apply with swarm.potential = "lattice" (give swarm.spacing)'
+            )
+    for i, e in enumerate(d["event"]):
+        if e["kind"] == "formation":
+            raise Invalid(
+                f"event[{i}].kind",
+                'a formation change needs swarm.potential = "gazi" (the lattice keeps its spacing)',
+            )
+    try:
+        lattice_potential(sw)
+    except ScenarioError as e:
+        key, _, msg = str(e).partition(": ")
+        raise Invalid(key, msg) from None

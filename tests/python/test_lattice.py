@@ -1,0 +1,141 @@
+"""swarm.potential = "lattice": Olfati-Saber's α-lattice (issue 14, item 1).
+
+The oracle is the paper's equations written out again here in NumPy (σ-norm, bump ρ_h,
+action function φ_α), not the Rust code; the rate and the closed loop are checked
+against finite differences and against the spacing the lattice is asked for.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from scipy.spatial import cKDTree
+
+import swarmsmc as sw
+
+
+def _paper_gradient(X: np.ndarray, d: float, r: float, h: float, eps: float, a: float, b: float):
+    """∇_i J = Σ_j φ_α(‖u_ij‖_σ)·σ_ε(u_ij), u = (x_i − x_j)/(d/7) (Olfati-Saber 2006)."""
+    ell = d / 7.0
+
+    def sn(z2):
+        return (np.sqrt(1 + eps * z2) - 1) / eps
+
+    d_a, r_a = sn((d / ell) ** 2), sn((r / ell) ** 2)
+    c = abs(a - b) / math.sqrt(4 * a * b)
+
+    def rho(z):
+        out = np.where(z < h, 1.0, 0.5 * (1 + np.cos(np.pi * (z - h) / (1 - h))))
+        return np.where(z > 1, 0.0, out)
+
+    def phi(z):
+        s1 = (z + c) / np.sqrt(1 + (z + c) ** 2)
+        return 0.5 * ((a + b) * s1 + (a - b))
+
+    U = (X[:, None, :] - X[None, :, :]) / ell
+    q = (U**2).sum(-1)
+    s = sn(q)
+    w = rho(s / r_a) * phi(s - d_a) / np.sqrt(1 + eps * q)
+    np.fill_diagonal(w, 0.0)
+    return (w[:, :, None] * U).sum(1)
+
+
+def _cloud(n: int, side: float, seed: int) -> np.ndarray:
+    return np.random.default_rng(seed).uniform(0, side, (n, 2))
+
+
+@pytest.mark.parametrize("params", [(100.0, None, None, None, None, None), (80, 110, 0.3, 0.2, 2, 9)])
+def test_gradient_is_the_papers_formula(params):
+    """Guards the α-lattice's gradient against the paper's equations, defaults included."""
+    pot = sw.SwarmPotential.lattice(*params)
+    d, r, h, eps, a, b = pot.lattice_parameters
+    assert (r, h, eps, a, b) == pytest.approx(
+        [params[k] if params[k] is not None else v for k, v in
+         enumerate([d, 1.2 * d, 0.2, 1.0, d / 100, d / 10])][1:]
+    )
+    X = _cloud(60, 600.0, 1)
+    want = _paper_gradient(X, d, r, h, eps, a, b)
+    assert np.abs(want).max() > 0.1
+    np.testing.assert_allclose(pot.gradient(X), want, rtol=1e-9, atol=1e-9)
+    assert pot.equilibrium_distance == d
+    assert pot.c2 is None
+
+
+def test_gradient_rate_is_the_time_derivative_of_the_gradient():
+    """Guards the exact d/dt ∇J feed-forward of the "equivalent" law with the lattice."""
+    pot = sw.SwarmPotential.lattice(100.0)
+    X = _cloud(40, 400.0, 2)
+    V = np.random.default_rng(3).normal(0, 5, X.shape)
+    h = 1e-5
+    fd = (pot.gradient(X + h * V) - pot.gradient(X - h * V)) / (2 * h)
+    np.testing.assert_allclose(pot.gradient_rate(X, V), fd, rtol=1e-5, atol=1e-6)
+
+
+def test_gradient_is_minus_the_energys_slope():
+    """Guards the energy (eq. 16's ψ_α by quadrature) against the gradient."""
+    pot = sw.SwarmPotential.lattice(100.0)
+    X = _cloud(12, 250.0, 4)
+    g = pot.gradient(X)
+    h = 1e-4
+    for i, k in [(0, 0), (5, 1), (11, 0)]:
+        E = np.zeros(2)
+        for m, s in enumerate((h, -h)):
+            Y = X.copy()
+            Y[i, k] += s
+            E[m] = pot.energy(Y)
+        assert (E[0] - E[1]) / (2 * h) == pytest.approx(g[i, k], rel=1e-6, abs=1e-8)
+
+
+@pytest.mark.parametrize(
+    ("over", "key"),
+    [
+        ({"swarm.lattice.range": 90.0}, "swarm.lattice.range"),
+        ({"swarm.lattice": {"a": 5.0, "b": 2.0}}, "swarm.lattice.b"),
+        ({"swarm.c2": 20.0, "swarm.spacing": None}, "swarm.c2"),
+        ({"event": [{"kind": "formation", "at": 1.0, "spacing": 200.0}]}, "event[0].kind"),
+    ],
+)
+def test_bad_lattice_input_names_the_key(over, key):
+    """Guards load-time errors: the key the user wrote, not a Rust panic or a default."""
+    base = sw.Scenario.builtin("tracking").replace(**{"swarm.potential": "lattice"})
+    with pytest.raises(sw.ScenarioError, match=key.replace("[", r"\[").replace("]", r"\]")):
+        base.replace(**over)
+
+
+def test_lattice_keys_need_the_lattice():
+    """Guards against a [swarm.lattice] key silently ignored under eq. (6)."""
+    with pytest.raises(sw.ScenarioError, match="swarm.lattice.a"):
+        sw.Scenario.builtin("tracking").replace(**{"swarm.lattice.a": 1.0})
+
+
+def test_kinematic_aggregation_settles_at_the_spacing():
+    """Guards the spacing at N = 50: median NN within 10% of δ, minimum ≥ 0.6 δ."""
+    n = 50
+    sc = sw.Scenario.builtin("aggregation").replace(
+        **{
+            "swarm.count": n,
+            "swarm.potential": "lattice",
+            "swarm.c2": None,
+            "swarm.spacing": 100.0,
+            "swarm.spawn.radius": 0.5 * 100.0 * math.sqrt(n),
+            "sim.duration": 100.0,
+        }
+    )
+    X = sw.simulate(sc).positions[-1]
+    nn = cKDTree(X).query(X, k=2)[0][:, 1]
+    assert abs(np.median(nn) / 100.0 - 1) < 0.1
+    assert nn.min() >= 60.0
+
+
+@pytest.mark.parametrize("gain", ["equivalent", "paper"])
+def test_point_mass_swarm_flies_with_the_lattice(gain):
+    """Guards the closed loop (feed-forward or the paper's β bound) with the lattice."""
+    sc = sw.Scenario.builtin("tracking").replace(
+        **{"swarm.potential": "lattice", "controller.gain": gain, "sim.duration": 20.0}
+    )
+    res = sw.simulate(sc)
+    assert np.isfinite(res.positions).all()
+    assert not [e for e in res.events if e.kind == "collision"]
+    assert np.nanmin(res.min_distances().inter_uav) > 40.0
