@@ -20,7 +20,9 @@ from ._schema import Invalid, Num
 LATTICE_FIELDS = {
     "range": Num(default=None, gt=0, le=1e12, doc="r, ft: no interaction beyond; default 1.2·d"),
     "h": Num(default=None, gt=0, le=1, doc="bump parameter h of ρ_h; default 0.2"),
-    "epsilon": Num(default=None, gt=0, doc="σ-norm parameter ε (positions in units of d/7); default 1"),
+    "epsilon": Num(
+        default=None, gt=0, doc="σ-norm parameter ε (positions in units of d/7); default 1"
+    ),
     "a": Num(default=None, gt=0, doc="attraction a, ft/s; default d/100"),
     "b": Num(default=None, gt=0, doc="repulsion b ≥ a, ft/s; default d/10"),
 }

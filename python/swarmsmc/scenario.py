@@ -20,7 +20,6 @@ import numpy as np
 
 from . import _core
 from ._core import ScenarioError
-from .physics import LATTICE_FIELDS, check_physics, lattice_potential
 from ._schema import (
     REQUIRED,
     Bool,
@@ -36,6 +35,7 @@ from ._schema import (
     raise_in,
     validate_fields,
 )
+from .physics import LATTICE_FIELDS, check_physics, lattice_potential
 
 G0 = 32.174  # ft/s²
 

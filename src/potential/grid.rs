@@ -54,10 +54,7 @@ impl Grid {
 
     /// The sorted range of agents in cell `(cy, cx)` (empty if none).
     fn cell(&self, cy: u64, cx: u64) -> std::ops::Range<usize> {
-        match self
-            .runs
-            .binary_search_by(|r| (r.0, r.1).cmp(&(cy, cx)))
-        {
+        match self.runs.binary_search_by(|r| (r.0, r.1).cmp(&(cy, cx))) {
             Ok(k) => self.runs[k].2 as usize..self.runs[k].3 as usize,
             Err(_) => 0..0,
         }
@@ -104,7 +101,9 @@ mod tests {
     fn every_close_pair_is_visited_exactly_once() {
         let mut s = 12345u64;
         let mut next = || {
-            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
             (s >> 11) as f64 / (1u64 << 53) as f64
         };
         let n = 700;

@@ -201,7 +201,11 @@ impl Lattice {
         let (_, root, _, _) = self.pair(dx, dy);
         let s = ((root - 1.0) / self.eps).min(self.r_alpha);
         let knee = self.h * self.r_alpha;
-        let mut pts = vec![self.d_alpha, s, knee.clamp(s.min(self.d_alpha), s.max(self.d_alpha))];
+        let mut pts = [
+            self.d_alpha,
+            s,
+            knee.clamp(s.min(self.d_alpha), s.max(self.d_alpha)),
+        ];
         pts.sort_by(f64::total_cmp);
         let mut sum = 0.0;
         for w in pts.windows(2) {
@@ -381,11 +385,12 @@ fn nearest_beyond(xs: &[f64], ys: &[f64], rr: f64, d2: &mut [f64]) {
 mod tests {
     use super::*;
 
-
     fn cloud(n: usize, side: f64) -> (Vec<f64>, Vec<f64>) {
         let mut s = 99u64;
         let mut next = || {
-            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
             (s >> 11) as f64 / (1u64 << 53) as f64
         };
         (0..n).map(|_| (side * next(), side * next())).unzip()
@@ -398,7 +403,10 @@ mod tests {
         let n = xs.len();
         let (mut gx, mut gy) = (vec![0.0; n], vec![0.0; n]);
         l.gradient_into(&xs, &ys, &mut gx, &mut gy, None, &mut Grid::default());
-        assert!(gx.iter().any(|v| v.abs() > 0.1), "the test needs interacting pairs");
+        assert!(
+            gx.iter().any(|v| v.abs() > 0.1),
+            "the test needs interacting pairs"
+        );
         let h = 1e-4;
         for i in [0, 7, 19, 33] {
             let x0 = xs[i];
@@ -408,7 +416,11 @@ mod tests {
             let em = l.energy(&xs, &ys);
             xs[i] = x0;
             let f = (ep - em) / (2.0 * h);
-            assert!((f - gx[i]).abs() < 1e-6 * (1.0 + f.abs()), "{i}: {f} vs {}", gx[i]);
+            assert!(
+                (f - gx[i]).abs() < 1e-6 * (1.0 + f.abs()),
+                "{i}: {f} vs {}",
+                gx[i]
+            );
         }
         // Newton's third law: the forces sum to zero.
         assert!(gx.iter().sum::<f64>().abs() < 1e-9 && gy.iter().sum::<f64>().abs() < 1e-9);
@@ -420,7 +432,14 @@ mod tests {
         let (xs, ys) = cloud(600, 4000.0);
         let n = xs.len();
         let (mut gx, mut gy, mut d2) = (vec![0.0; n], vec![0.0; n], vec![f64::INFINITY; n]);
-        l.gradient_into(&xs, &ys, &mut gx, &mut gy, Some(&mut d2), &mut Grid::default());
+        l.gradient_into(
+            &xs,
+            &ys,
+            &mut gx,
+            &mut gy,
+            Some(&mut d2),
+            &mut Grid::default(),
+        );
         let vx: Vec<f64> = (0..n).map(|i| (i % 7) as f64 - 3.0).collect();
         let vy: Vec<f64> = (0..n).map(|i| (i % 5) as f64 - 2.0).collect();
         let (mut rx, mut ry) = (vec![0.0; n], vec![0.0; n]);
@@ -459,12 +478,26 @@ mod tests {
     fn the_pair_gradient_is_the_derivative_of_the_pair_energy() {
         let l = Lattice::new(80.0, 110.0, 0.3, 0.2, 2.0, 9.0).unwrap();
         let h = 1e-4;
-        for &(dx, dy) in &[(30.0, 10.0), (-55.0, 40.0), (70.0, -20.0), (5.0, 90.0), (1.0, 2.0)] {
+        for &(dx, dy) in &[
+            (30.0, 10.0),
+            (-55.0, 40.0),
+            (70.0, -20.0),
+            (5.0, 90.0),
+            (1.0, 2.0),
+        ] {
             let g = l.pair_gradient(dx, dy);
             let fx = (l.pair_energy(dx + h, dy) - l.pair_energy(dx - h, dy)) / (2.0 * h);
             let fy = (l.pair_energy(dx, dy + h) - l.pair_energy(dx, dy - h)) / (2.0 * h);
-            assert!((fx - g[0]).abs() < 1e-6 * (1.0 + g[0].abs()), "{fx} vs {}", g[0]);
-            assert!((fy - g[1]).abs() < 1e-6 * (1.0 + g[1].abs()), "{fy} vs {}", g[1]);
+            assert!(
+                (fx - g[0]).abs() < 1e-6 * (1.0 + g[0].abs()),
+                "{fx} vs {}",
+                g[0]
+            );
+            assert!(
+                (fy - g[1]).abs() < 1e-6 * (1.0 + g[1].abs()),
+                "{fy} vs {}",
+                g[1]
+            );
         }
     }
 
@@ -494,6 +527,7 @@ mod tests {
         let h = 1e-5;
         for &(dx, dy) in &[(30.0, 10.0), (-75.0, 40.0), (90.0, 30.0), (2.0, 1.0)] {
             let mut m = [[0.0; 2]; 2];
+            #[allow(clippy::needless_range_loop)]
             for c in 0..2 {
                 let e = if c == 0 { [h, 0.0] } else { [0.0, h] };
                 let p = l.pair_gradient(dx + e[0], dy + e[1]);

@@ -6,12 +6,12 @@
 
 pub use self::cells::CUTOFF_RATIO;
 pub use self::fastexp::exp_neg;
+pub use self::grid::Grid;
 pub use self::kernel::{
     available_simd, set_threads, simd_level, threads, Simd, Workspace, BLOCKS, PAR_MIN_AGENTS,
 };
-pub use self::grid::Grid;
-pub use self::lattice::Lattice;
 pub use self::khatib::{Khatib, ObstacleField, KHATIB_FLOOR_FRACTION};
+pub use self::lattice::Lattice;
 pub use self::swarm::{centroid as swarm_centroid, Repulsion, SwarmPotential, EXP_CLAMP};
 
 mod cells;

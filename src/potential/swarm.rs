@@ -151,9 +151,7 @@ impl SwarmPotential {
     /// `c2 ≤ c1` (no repulsion zone).
     pub fn equilibrium_distance(&self) -> Option<f64> {
         match &self.repulsion {
-            Repulsion::Uniform(c2) if *c2 > self.c1 => {
-                Some((self.c3 * (c2 / self.c1).ln()).sqrt())
-            }
+            Repulsion::Uniform(c2) if *c2 > self.c1 => Some((self.c3 * (c2 / self.c1).ln()).sqrt()),
             Repulsion::Lattice(l) => Some(l.d),
             _ => None,
         }
@@ -232,15 +230,9 @@ impl SwarmPotential {
         }
         WS.with(|ws| match ws.try_borrow_mut() {
             Ok(mut ws) => self.gradient_with(xs, ys, gx, gy, min_d2, &mut ws, threads()),
-            Err(_) => self.gradient_with(
-                xs,
-                ys,
-                gx,
-                gy,
-                min_d2,
-                &mut Workspace::default(),
-                threads(),
-            ),
+            Err(_) => {
+                self.gradient_with(xs, ys, gx, gy, min_d2, &mut Workspace::default(), threads())
+            }
         });
     }
 

@@ -11,9 +11,8 @@ import math
 
 import numpy as np
 import pytest
-from scipy.spatial import cKDTree
-
 import swarmsmc as sw
+from scipy.spatial import cKDTree
 
 
 def _paper_gradient(X: np.ndarray, d: float, r: float, h: float, eps: float, a: float, b: float):
@@ -46,14 +45,18 @@ def _cloud(n: int, side: float, seed: int) -> np.ndarray:
     return np.random.default_rng(seed).uniform(0, side, (n, 2))
 
 
-@pytest.mark.parametrize("params", [(100.0, None, None, None, None, None), (80, 110, 0.3, 0.2, 2, 9)])
+@pytest.mark.parametrize(
+    "params", [(100.0, None, None, None, None, None), (80, 110, 0.3, 0.2, 2, 9)]
+)
 def test_gradient_is_the_papers_formula(params):
     """Guards the α-lattice's gradient against the paper's equations, defaults included."""
     pot = sw.SwarmPotential.lattice(*params)
     d, r, h, eps, a, b = pot.lattice_parameters
     assert (r, h, eps, a, b) == pytest.approx(
-        [params[k] if params[k] is not None else v for k, v in
-         enumerate([d, 1.2 * d, 0.2, 1.0, d / 100, d / 10])][1:]
+        [
+            params[k] if params[k] is not None else v
+            for k, v in enumerate([d, 1.2 * d, 0.2, 1.0, d / 100, d / 10])
+        ][1:]
     )
     X = _cloud(60, 600.0, 1)
     want = _paper_gradient(X, d, r, h, eps, a, b)
