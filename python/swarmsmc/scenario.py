@@ -627,7 +627,7 @@ MEANING = {
     "swarm.speed": "initial speed, ft/s",
     "swarm.potential": 'eq. (6) ("gazi"), or Olfati-Saber\'s finite-range α-lattice ("lattice")',
     "swarm.lattice.range": "r, ft: no interaction beyond; default 1.2·spacing",
-    "swarm.lattice.h": "bump parameter h of ρ_h; default 0.2",
+    "swarm.lattice.h": "bump parameter h of ρ_h; default 0.9",
     "swarm.lattice.epsilon": "σ-norm ε, positions in units of spacing/7; default 1",
     "swarm.lattice.a": "attraction a, ft/s; default spacing/100",
     "swarm.lattice.b": "repulsion b ≥ a, ft/s; default spacing/10",

@@ -29,8 +29,11 @@ use crate::error::{Error, Result};
 pub const D_UNITS: f64 = 7.0;
 /// Default range `r = LATTICE_KAPPA·d` (the paper's κ = 1.2).
 pub const LATTICE_KAPPA: f64 = 1.2;
-/// Default bump parameter h (the paper's φ_α uses h = 0.2).
-pub const LATTICE_H: f64 = 0.2;
+/// Default bump parameter h. The paper's φ_α uses h = 0.2 (and 0.9 for its β-agents);
+/// with 0.2 the bump has fallen to ρ_h ≈ 0.13 at the spacing itself, so the lattice
+/// settles slowly and stays compressed (median spacing 0.90·d at N = 1000 after 150 s,
+/// against 0.93·d with 0.9). With 0.9, ρ_h = 1 up to past d and falls to 0 at r.
+pub const LATTICE_H: f64 = 0.9;
 /// Default σ-norm parameter ε. The paper's example uses 0.1; with it, two UAVs squeezed
 /// together (a dense start) can stay merged, because `ψ_α(0)` is finite and
 /// `σ_ε(z) → 0` as `z → 0`: the pair's repulsion near contact is weaker than its
@@ -113,7 +116,7 @@ impl Lattice {
         })
     }
 
-    /// The documented defaults at spacing `d`: r = 1.2·d, h = 0.2, ε = 1,
+    /// The documented defaults at spacing `d`: r = 1.2·d, h = 0.9, ε = 1,
     /// a = d/100 ft/s, b = d/10 ft/s.
     pub fn with_spacing(d: f64) -> Result<Self> {
         Self::new(

@@ -55,7 +55,7 @@ def test_gradient_is_the_papers_formula(params):
     assert (r, h, eps, a, b) == pytest.approx(
         [
             params[k] if params[k] is not None else v
-            for k, v in enumerate([d, 1.2 * d, 0.2, 1.0, d / 100, d / 10])
+            for k, v in enumerate([d, 1.2 * d, 0.9, 1.0, d / 100, d / 10])
         ][1:]
     )
     X = _cloud(60, 600.0, 1)
