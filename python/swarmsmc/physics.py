@@ -1,4 +1,5 @@
-"""Physics options (SPEC "Physics options", issue 14): the α-lattice potential.
+"""Physics options (SPEC "Physics options", issue 14): the α-lattice potential, and
+loitering at the goal (`mission.arrival = "loiter"`, `mission.loiter_radius`).
 
 `swarm.potential = "lattice"` replaces Gazi's eq. (6) by Olfati-Saber's α-lattice
 (R. Olfati-Saber, "Flocking for multi-agent dynamic systems: algorithms and theory",
@@ -41,8 +42,27 @@ def lattice_potential(sw: dict[str, Any]) -> _core.SwarmPotential:
     )
 
 
+def _check_arrival(d: dict[str, Any]) -> None:
+    m = d["mission"]
+    if m is None or m["arrival"] != "loiter":
+        return
+    if d["swarm"]["model"] != "point-mass":
+        raise Invalid("mission.arrival", '"loiter" needs swarm.model = "point-mass"')
+    if m["goal"] is None:
+        raise Invalid("mission.arrival", '"loiter" needs mission.goal')
+    u2 = d["vehicle"]["u2_max_g"] * d["world"]["g"]
+    r_min = m["speed"] ** 2 / u2
+    if m["loiter_radius"] < r_min:
+        raise Invalid(
+            "mission.loiter_radius",
+            f"must be ≥ V²/u2_max = {r_min:.1f} ft (the tightest turn at mission.speed "
+            f"{m['speed']} ft/s), got {m['loiter_radius']}",
+        )
+
+
 def check_physics(d: dict[str, Any]) -> None:
     """Cross-checks of the physics options, at load time (after the spacing default)."""
+    _check_arrival(d)
     sw = d["swarm"]
     lt = sw["lattice"] or {}
     if sw["potential"] != "lattice":

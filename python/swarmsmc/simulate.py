@@ -158,6 +158,8 @@ def build(sc: Scenario) -> tuple[dict[str, Any], dict[str, Any]]:
         "guidance": guidance,
         "goal": goal,
         "goal_tolerance": m["goal_tolerance"] if m is not None else 500.0,
+        "arrival": m["arrival"] if m is not None else "stop",
+        "loiter_radius": m["loiter_radius"] if m is not None else 1500.0,
         "obstacles": [_core_obstacle(o) for o in obstacles],
         "failures": [(f["agent"], f["at"]) for f in d["failure"]],
         "collision_distance": d["sim"]["collision_distance"],

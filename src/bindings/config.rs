@@ -8,7 +8,7 @@ use crate::control::{Gain, Smc, Switching};
 use crate::dynamics::{Integrator, Limits, Uncertainty};
 use crate::guidance::{Guidance, RoundedPath};
 use crate::potential::{Khatib, Lattice, SwarmPotential};
-use crate::sim::{Change, Failure, Model, ObstacleSpec, Scheduled, SimConfig, Spacing};
+use crate::sim::{Arrival, Change, Failure, Model, ObstacleSpec, Scheduled, SimConfig, Spacing};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
@@ -251,6 +251,26 @@ fn parse_model(d: &Bound<'_, PyDict>) -> PyResult<Model> {
         s => Err(invalid(
             "swarm.model",
             format!("must be \"point-mass\" or \"kinematic\", got {s:?}"),
+        )),
+    }
+}
+
+/// `mission.arrival` ("stop" when absent) and `mission.loiter_radius`.
+pub(crate) fn parse_arrival(d: &Bound<'_, PyDict>) -> PyResult<Arrival> {
+    let Some(a) = get_opt(d, "arrival")? else {
+        return Ok(Arrival::Stop);
+    };
+    let a: String = a
+        .extract()
+        .map_err(|_| invalid("mission.arrival", "must be a string"))?;
+    match a.as_str() {
+        "stop" => Ok(Arrival::Stop),
+        "loiter" => Ok(Arrival::Loiter {
+            radius: get_f64(d, "loiter_radius")?,
+        }),
+        s => Err(invalid(
+            "mission.arrival",
+            format!("must be \"stop\" or \"loiter\", got {s:?}"),
         )),
     }
 }

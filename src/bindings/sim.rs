@@ -1,6 +1,6 @@
 //! `aggregate` (eq. 9), `round_path`, and the closed-loop `Simulator`.
 
-use super::config::{parse_config, parse_obstacle, parse_smc, parse_spacing};
+use super::config::{parse_arrival, parse_config, parse_obstacle, parse_smc, parse_spacing};
 use super::convert::{pair, points, points_to_numpy, to_numpy, Real};
 use super::errors::{invalid, IntoPy};
 use super::potential::{field_with_defaults, PySwarmPotential};
@@ -110,9 +110,10 @@ impl PySimulator {
     #[new]
     fn new(config: &Bound<'_, PyDict>) -> PyResult<Self> {
         let cfg = parse_config(config)?;
-        Ok(Self {
-            inner: Simulator::new(cfg).py_err()?,
-        })
+        let arrival = parse_arrival(config)?;
+        let mut inner = Simulator::new(cfg).py_err()?;
+        inner.set_arrival(arrival).py_err()?;
+        Ok(Self { inner })
     }
 
     /// Advances up to `n` steps (fewer if the run ends); returns the steps taken.

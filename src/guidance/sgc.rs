@@ -54,7 +54,7 @@ pub enum Guidance {
 
 /// `c = sat_m(k·e)` and its time derivative for `ė`: `k·ė` inside the cap, else
 /// `m·(I − ê·êᵀ)·ė/‖e‖`.
-fn saturated(k: f64, e: P2, ed: P2, m: f64) -> (P2, P2) {
+pub(crate) fn saturated(k: f64, e: P2, ed: P2, m: f64) -> (P2, P2) {
     let l = e[0].hypot(e[1]);
     if k * l <= m || l == 0.0 {
         return ([k * e[0], k * e[1]], [k * ed[0], k * ed[1]]);

@@ -3,8 +3,20 @@
 
 use super::events::{Event, EventKind};
 use crate::error::{Error, Result};
-use crate::guidance::{Command, Guidance, RoundedPath};
+use crate::guidance::{Command, Guidance, Orbit, RoundedPath};
 use crate::obstacles::P2;
+
+/// What the swarm does once the SGC is within the goal tolerance.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Arrival {
+    /// The run ends there (the paper).
+    Stop,
+    /// It circles the goal at this radius (ft) until the duration ends ([`Orbit`]).
+    Loiter {
+        /// ft.
+        radius: f64,
+    },
+}
 
 /// Guidance, goal and the SGC's last command.
 #[derive(Debug, Clone)]
@@ -21,6 +33,10 @@ pub struct Mission {
     pub sgc: P2,
     /// The command at this step.
     pub cmd: Command,
+    /// What to do at the goal.
+    pub arrival: Arrival,
+    /// The orbit flown since arriving (loiter only).
+    pub loiter: Option<Orbit>,
 }
 
 impl Mission {
@@ -37,7 +53,40 @@ impl Mission {
                 v: [0.0; 2],
                 a: [0.0; 2],
             },
+            arrival: Arrival::Stop,
+            loiter: None,
         }
+    }
+
+    /// Whether the swarm loiters at the goal (and the run goes on).
+    pub fn loiters(&self) -> bool {
+        matches!(self.arrival, Arrival::Loiter { .. })
+    }
+
+    /// Whether it is loitering now (it has arrived).
+    pub fn loitering(&self) -> bool {
+        self.loiter.is_some()
+    }
+
+    /// The swarm has arrived at `t`: with `Arrival::Loiter`, the orbit starts on the
+    /// circle straight ahead of the SGC's command ([`Orbit::start`]).
+    pub fn arrive(&mut self, t: f64) -> Result<()> {
+        let (Arrival::Loiter { radius }, Some(goal)) = (self.arrival, self.goal) else {
+            return Ok(());
+        };
+        let (speed, gain, cap) = match &self.guidance {
+            Guidance::Path {
+                speed,
+                gain,
+                max_correction,
+                ..
+            } => (*speed, *gain, *max_correction),
+            Guidance::Goal { speed, gain, .. } => (*speed, *gain, *speed),
+            Guidance::Constant { .. } => return Ok(()),
+        };
+        let o = Orbit::start(goal, radius, speed, gain, cap, t, self.sgc, self.cmd.v)?;
+        self.loiter = Some(o);
+        Ok(())
     }
 
     /// The guidance's own time at run time `t`.
@@ -48,7 +97,10 @@ impl Mission {
     /// Forms the command for an SGC at `x` moving with `v` at time `t`.
     pub fn command(&mut self, t: f64, x: P2, v: P2) -> Command {
         self.sgc = x;
-        self.cmd = self.guidance.command(self.local_time(t), x, v);
+        self.cmd = match &self.loiter {
+            Some(o) => o.command(t, x, v),
+            None => self.guidance.command(self.local_time(t), x, v),
+        };
         self.cmd
     }
 
@@ -82,6 +134,7 @@ impl Mission {
             }
         }
         self.goal = Some(goal);
+        self.loiter = None;
         events.push(Event::new(
             t,
             EventKind::Relocate,

@@ -7,7 +7,7 @@ pub use self::change::{Change, Scheduled, Spacing};
 pub use self::config::{Failure, Model, ObstacleSpec, SimConfig};
 pub use self::events::{Event, EventKind};
 pub use self::kinematic::{aggregate, aggregate_until, kinematic_rhs};
-pub use self::mission::Mission;
+pub use self::mission::{Arrival, Mission};
 pub use self::popup::oval;
 pub use self::recorder::Recorder;
 pub use self::simulator::{MinDistances, Simulator};

@@ -19,7 +19,7 @@ use super::change::{check_spacing, Change, Scheduled, Spacing};
 use super::config::{Model, SimConfig};
 use super::events::{Event, EventKind};
 use super::law::Law;
-use super::mission::Mission;
+use super::mission::{Arrival, Mission};
 use super::recorder::Recorder;
 use super::sense::Scratch;
 use super::swarm::Swarm;
@@ -137,6 +137,43 @@ impl Simulator {
                 .collect(),
             cfg,
         })
+    }
+
+    /// What the swarm does at the goal (`mission.arrival`); set before the first step.
+    /// Loitering needs point-mass UAVs and a goal, and a radius they can turn on:
+    /// `R ≥ V²/u2_max` at the mission speed V.
+    pub fn set_arrival(&mut self, arrival: Arrival) -> Result<()> {
+        if let Arrival::Loiter { radius } = arrival {
+            if self.cfg.model != Model::PointMass {
+                return Err(Error::invalid(
+                    "mission.arrival",
+                    "\"loiter\" needs swarm.model = \"point-mass\"",
+                ));
+            }
+            if self.mission.goal.is_none() {
+                return Err(Error::invalid(
+                    "mission.arrival",
+                    "\"loiter\" needs mission.goal",
+                ));
+            }
+            let v = match &self.mission.guidance {
+                crate::guidance::Guidance::Path { speed, .. }
+                | crate::guidance::Guidance::Goal { speed, .. } => *speed,
+                crate::guidance::Guidance::Constant { .. } => 0.0,
+            };
+            let r_min = v * v / self.cfg.limits.u2_max;
+            if !(radius.is_finite() && radius >= r_min && radius > 0.0) {
+                return Err(Error::invalid(
+                    "mission.loiter_radius",
+                    format!(
+                        "must be ≥ V²/u2_max = {r_min:.1} ft (the tightest turn at the mission \
+                         speed {v} ft/s), got {radius}"
+                    ),
+                ));
+            }
+        }
+        self.mission.arrival = arrival;
+        Ok(())
     }
 
     /// Threads for the pair kernel (large swarms only). Results do not depend on it.
@@ -442,13 +479,20 @@ impl Simulator {
         let dist = self.mission.goal_distance();
         let at_goal = dist.is_some_and(|d| d <= self.mission.goal_tolerance);
         let at_end = self.clock.k >= self.clock.n_steps;
-        let last = at_goal || at_end || self.swarm.ids.is_empty();
+        // A loitering swarm arrives once and flies on until the duration ends.
+        let loiters = self.mission.loiters();
+        let arrives = at_goal && !self.mission.loitering();
+        let last = (at_goal && !loiters) || at_end || self.swarm.ids.is_empty();
         if (due || last) && self.clock.recorded != Some(self.clock.k) {
             self.record(t);
         }
-        if at_goal {
+        if arrives {
             let data = vec![dist.unwrap_or(f64::NAN)];
             self.events.push(Event::new(t, EventKind::Goal, None, data));
+            if loiters {
+                // Radius and speed were checked by set_arrival.
+                self.mission.arrive(t).ok();
+            }
         }
         if last {
             self.clock.done = true;

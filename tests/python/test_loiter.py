@@ -1,0 +1,69 @@
+"""mission.arrival = "loiter" (issue 14, item 4): the swarm orbits the goal.
+
+Oracles: the circle asked for (radius R about the goal) and its angular speed V/R.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import swarmsmc as sw
+
+
+@pytest.fixture(scope="module")
+def loiter_run():
+    sc = sw.Scenario.builtin("tracking").replace(
+        **{"mission.arrival": "loiter", "mission.loiter_radius": 1500.0, "sim.duration": 280.0}
+    )
+    return sc, sw.simulate(sc)
+
+
+def test_arrival_is_marked_once_and_the_run_goes_on(loiter_run):
+    """Guards the "goal" event (arrival) and that the run no longer ends there."""
+    _, res = loiter_run
+    goals = [e for e in res.events if e.kind == "goal"]
+    assert len(goals) == 1
+    assert res.t[-1] == pytest.approx(280.0)
+    assert goals[0].t < 200.0
+
+
+def test_the_swarm_circles_the_goal_at_the_radius_and_speed(loiter_run):
+    """Guards the orbit: distance R from the goal, angular speed V/R, after settling."""
+    sc, res = loiter_run
+    g = np.asarray(sc["mission.goal"], float)
+    late = res.t > 220.0
+    rel = res.sgc[late] - g
+    r = np.hypot(rel[:, 0], rel[:, 1])
+    assert np.abs(r - 1500.0).max() < 0.03 * 1500.0
+    theta = np.unwrap(np.arctan2(rel[:, 1], rel[:, 0]))
+    w = np.polyfit(res.t[late], theta, 1)[0]
+    assert abs(w) == pytest.approx(sc["mission.speed"] / 1500.0, rel=0.03)
+    assert not [e for e in res.events if e.kind == "collision"]
+
+
+def test_stop_still_ends_the_run_at_the_goal():
+    """Guards the default: "stop" ends the run at arrival, as the paper's runs do."""
+    sc = sw.Scenario.builtin("tracking").replace(**{"sim.duration": 280.0})
+    res = sw.simulate(sc)
+    goal = [e for e in res.events if e.kind == "goal"]
+    assert len(goal) == 1 and res.t[-1] == pytest.approx(goal[0].t)
+
+
+@pytest.mark.parametrize(
+    ("over", "key"),
+    [
+        ({"mission.arrival": "loiter", "mission.loiter_radius": 300.0}, "mission.loiter_radius"),
+        ({"mission.arrival": "orbit"}, "mission.arrival"),
+    ],
+)
+def test_bad_loiter_input_names_the_key(over, key):
+    """Guards load-time errors: a radius tighter than the vehicles can turn, a bad name."""
+    with pytest.raises(sw.ScenarioError, match=key):
+        sw.Scenario.builtin("tracking").replace(**over)
+
+
+def test_kinematic_swarms_cannot_loiter():
+    """Guards the kinematic case: refused with the key, not silently ignored."""
+    sc = sw.Scenario.builtin("aggregation")
+    with pytest.raises(sw.ScenarioError, match="mission.arrival"):
+        sc.replace(**{"mission": {"arrival": "loiter", "v_cmd": [10.0, 0.0]}})
