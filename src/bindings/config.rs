@@ -229,6 +229,8 @@ fn parse_failures(d: &Bound<'_, PyDict>) -> PyResult<Vec<Failure>> {
 fn parse_potential(d: &Bound<'_, PyDict>) -> PyResult<SwarmPotential> {
     let c1 = get_f64(d, "c1")?;
     let c3 = get_f64(d, "c3")?;
+    // Required (None for eq. 6), so that a config that forgot it is refused by name.
+    get(d, "lattice")?;
     if let Some(l) = get_opt(d, "lattice")? {
         // [d, r, h, ε, a, b], resolved by the scenario layer (swarm.potential = "lattice").
         let v = vector(&l, "swarm.lattice", Some(6))?;
@@ -255,19 +257,20 @@ fn parse_model(d: &Bound<'_, PyDict>) -> PyResult<Model> {
     }
 }
 
-/// `mission.arrival` ("stop" when absent) and `mission.loiter_radius`.
+/// `mission.arrival` and `mission.loiter_radius` (both required; the radius is only
+/// used by "loiter").
 pub(crate) fn parse_arrival(d: &Bound<'_, PyDict>) -> PyResult<Arrival> {
-    let Some(a) = get_opt(d, "arrival")? else {
-        return Ok(Arrival::Stop);
-    };
-    let a: String = a
-        .extract()
-        .map_err(|_| invalid("mission.arrival", "must be a string"))?;
+    let a = get_str(d, "arrival")?;
+    let radius = get_f64(d, "loiter_radius")?;
+    if radius <= 0.0 {
+        return Err(invalid(
+            "mission.loiter_radius",
+            format!("must be > 0, got {radius}"),
+        ));
+    }
     match a.as_str() {
         "stop" => Ok(Arrival::Stop),
-        "loiter" => Ok(Arrival::Loiter {
-            radius: get_f64(d, "loiter_radius")?,
-        }),
+        "loiter" => Ok(Arrival::Loiter { radius }),
         s => Err(invalid(
             "mission.arrival",
             format!("must be \"stop\" or \"loiter\", got {s:?}"),
