@@ -142,7 +142,6 @@ def build(sc: Scenario) -> tuple[dict[str, Any], dict[str, Any]]:
         "c1": sw["c1"],
         "c3": sw["c3"],
         "c2": pot.c2,
-        "lattice": pot.lattice_parameters,  # [d, r, h, ε, a, b], or None for eq. (6)
         "formation": np.asarray(sw["formation"]) if sw["formation"] is not None else None,
         "v_min": veh["speed_range"][0],
         "v_max": veh["speed_range"][1],
@@ -158,8 +157,6 @@ def build(sc: Scenario) -> tuple[dict[str, Any], dict[str, Any]]:
         "guidance": guidance,
         "goal": goal,
         "goal_tolerance": m["goal_tolerance"] if m is not None else 500.0,
-        "arrival": m["arrival"] if m is not None else "stop",
-        "loiter_radius": m["loiter_radius"] if m is not None else 1500.0,
         "obstacles": [_core_obstacle(o) for o in obstacles],
         "failures": [(f["agent"], f["at"]) for f in d["failure"]],
         "collision_distance": d["sim"]["collision_distance"],
@@ -168,6 +165,12 @@ def build(sc: Scenario) -> tuple[dict[str, Any], dict[str, Any]]:
         # controller changes go through the Python Simulator (they plan, or merge).
         "events": [e for e in d["event"] if e["kind"] in ("formation", "failure")],
     }
+    # Physics options (issue 14), only when used: a config without them is the paper's.
+    if pot.lattice_parameters is not None:
+        cfg["lattice"] = pot.lattice_parameters  # [d, r, h, ε, a, b]
+    if m is not None and m["arrival"] == "loiter":
+        cfg["arrival"] = "loiter"
+        cfg["loiter_radius"] = m["loiter_radius"]
     meta = {
         "waypoints": waypoints,
         "path": path,

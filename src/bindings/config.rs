@@ -229,8 +229,7 @@ fn parse_failures(d: &Bound<'_, PyDict>) -> PyResult<Vec<Failure>> {
 fn parse_potential(d: &Bound<'_, PyDict>) -> PyResult<SwarmPotential> {
     let c1 = get_f64(d, "c1")?;
     let c3 = get_f64(d, "c3")?;
-    // Required (None for eq. 6), so that a config that forgot it is refused by name.
-    get(d, "lattice")?;
+    // Present only for swarm.potential = "lattice" (absent or None: eq. 6).
     if let Some(l) = get_opt(d, "lattice")? {
         // [d, r, h, ε, a, b], resolved by the scenario layer (swarm.potential = "lattice").
         let v = vector(&l, "swarm.lattice", Some(6))?;
@@ -257,9 +256,12 @@ fn parse_model(d: &Bound<'_, PyDict>) -> PyResult<Model> {
     }
 }
 
-/// `mission.arrival` and `mission.loiter_radius` (both required; the radius is only
-/// used by "loiter").
+/// `mission.arrival` ("stop" when absent) and `mission.loiter_radius` (required with
+/// "loiter").
 pub(crate) fn parse_arrival(d: &Bound<'_, PyDict>) -> PyResult<Arrival> {
+    if get_opt(d, "arrival")?.is_none() {
+        return Ok(Arrival::Stop);
+    }
     let a = get_str(d, "arrival")?;
     let radius = get_f64(d, "loiter_radius")?;
     if radius <= 0.0 {

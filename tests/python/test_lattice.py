@@ -142,3 +142,16 @@ def test_point_mass_swarm_flies_with_the_lattice(gain):
     assert np.isfinite(res.positions).all()
     assert not [e for e in res.events if e.kind == "collision"]
     assert np.nanmin(res.min_distances().inter_uav) > 40.0
+
+
+@pytest.mark.parametrize("bad", ["x", [100.0, 120.0], [100.0, 90.0, 0.9, 1.0, 1.0, 10.0]])
+def test_core_config_with_a_bad_lattice_is_refused(bad):
+    """Guards the core config: a malformed or invalid lattice entry is a ScenarioError."""
+    from swarmsmc import _core
+    from swarmsmc.simulate import build
+
+    cfg, _ = build(sw.Scenario.builtin("tracking").replace(**{"swarm.potential": "lattice"}))
+    assert len(cfg["lattice"]) == 6
+    cfg["lattice"] = bad
+    with pytest.raises(sw.ScenarioError, match="lattice"):
+        _core.Simulator(cfg)

@@ -67,3 +67,19 @@ def test_kinematic_swarms_cannot_loiter():
     sc = sw.Scenario.builtin("aggregation")
     with pytest.raises(sw.ScenarioError, match="mission.arrival"):
         sc.replace(**{"mission": {"arrival": "loiter", "v_cmd": [10.0, 0.0]}})
+
+
+@pytest.mark.parametrize("bad", [None, "x", {"a": 1}, -5.0, float("nan")])
+def test_core_config_with_a_bad_loiter_radius_is_refused_by_name(bad):
+    """Guards the core config: "loiter" with a missing or bad radius names the key."""
+    from swarmsmc import _core
+    from swarmsmc.simulate import build
+
+    cfg, _ = build(sw.Scenario.builtin("tracking").replace(**{"mission.arrival": "loiter"}))
+    assert cfg["arrival"] == "loiter"
+    if bad is None:
+        del cfg["loiter_radius"]
+    else:
+        cfg["loiter_radius"] = bad
+    with pytest.raises(sw.ScenarioError, match="loiter_radius"):
+        _core.Simulator(cfg)
