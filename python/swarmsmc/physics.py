@@ -60,9 +60,24 @@ def _check_arrival(d: dict[str, Any]) -> None:
         )
 
 
+def _check_slots(d: dict[str, Any]) -> None:
+    sw = d["swarm"]
+    slots = sw["formation_slots"]
+    if slots is None:
+        return
+    n = sw["count"] if sw["count"] is not None else len(sw["positions"])
+    if len(slots) != n:
+        raise Invalid(
+            "swarm.formation_slots", f"needs one [along, cross] per UAV ({n}), got {len(slots)}"
+        )
+    if sw["model"] != "point-mass":
+        raise Invalid("swarm.formation_slots", 'needs swarm.model = "point-mass"')
+
+
 def check_physics(d: dict[str, Any]) -> None:
     """Cross-checks of the physics options, at load time (after the spacing default)."""
     _check_arrival(d)
+    _check_slots(d)
     sw = d["swarm"]
     lt = sw["lattice"] or {}
     if sw["potential"] != "lattice":

@@ -169,6 +169,8 @@ SCHEMA: dict[str, Any] = {
             "spacing": Num(default=None, gt=0, le=1e12),
             "c2": Num(default=None, gt=0),
             "formation": Matrix(default=None),
+            "formation_slots": Points(default=None),
+            "slot_gain": Num(default=0.5, gt=0),
         }
     ),
     "vehicle": Table(
@@ -635,6 +637,8 @@ MEANING = {
     "swarm.lattice.b": "repulsion b ≥ a, ft/s; default spacing/10",
     "mission.arrival": "stop at the goal (the run ends), or loiter: orbit it to the end",
     "mission.loiter_radius": "ft; at least V²/u2_max (the tightest turn at mission.speed)",
+    "swarm.formation_slots": "per UAV (along, cross) offsets in the path frame around the SGC, ft",
+    "swarm.slot_gain": "k of the slot term (k/2)·Σ‖x_i − x̄ − R(θ)·o_i‖², 1/s",
     "swarm.c1": "attraction of eq. (6), 1/s",
     "swarm.c3": "repulsion range of eq. (6), ft²",
     "swarm.spacing": "δ of eq. (7); sets c2 = c1·exp(δ²/c3)",

@@ -168,6 +168,9 @@ def build(sc: Scenario) -> tuple[dict[str, Any], dict[str, Any]]:
     # Physics options (issue 14), only when used: a config without them is the paper's.
     if pot.lattice_parameters is not None:
         cfg["lattice"] = pot.lattice_parameters  # [d, r, h, ε, a, b]
+    if sw["formation_slots"] is not None:
+        cfg["formation_slots"] = np.asarray(sw["formation_slots"], dtype=float)
+        cfg["slot_gain"] = sw["slot_gain"]
     if m is not None and m["arrival"] == "loiter":
         cfg["arrival"] = "loiter"
         cfg["loiter_radius"] = m["loiter_radius"]

@@ -8,7 +8,9 @@ use crate::control::{Gain, Smc, Switching};
 use crate::dynamics::{Integrator, Limits, Uncertainty};
 use crate::guidance::{Guidance, RoundedPath};
 use crate::potential::{Khatib, Lattice, SwarmPotential};
-use crate::sim::{Arrival, Change, Failure, Model, ObstacleSpec, Scheduled, SimConfig, Spacing};
+use crate::sim::{
+    Arrival, Change, Failure, Model, ObstacleSpec, Scheduled, SimConfig, Slots, Spacing,
+};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
@@ -278,6 +280,18 @@ pub(crate) fn parse_arrival(d: &Bound<'_, PyDict>) -> PyResult<Arrival> {
             format!("must be \"stop\" or \"loiter\", got {s:?}"),
         )),
     }
+}
+
+/// `formation_slots` (N×2, along/cross) and `slot_gain`, present only when used.
+pub(crate) fn parse_slots(d: &Bound<'_, PyDict>) -> PyResult<Option<Slots>> {
+    let Some(o) = get_opt(d, "formation_slots")? else {
+        return Ok(None);
+    };
+    let offsets = points(&o, "swarm.formation_slots")?;
+    let n = offsets.len();
+    Ok(Some(
+        Slots::new(offsets, get_f64(d, "slot_gain")?, n).py_err()?,
+    ))
 }
 
 /// The whole configuration dict.

@@ -1,6 +1,8 @@
 //! `aggregate` (eq. 9), `round_path`, and the closed-loop `Simulator`.
 
-use super::config::{parse_arrival, parse_config, parse_obstacle, parse_smc, parse_spacing};
+use super::config::{
+    parse_arrival, parse_config, parse_obstacle, parse_slots, parse_smc, parse_spacing,
+};
 use super::convert::{pair, points, points_to_numpy, to_numpy, Real};
 use super::errors::{invalid, IntoPy};
 use super::potential::{field_with_defaults, PySwarmPotential};
@@ -113,6 +115,9 @@ impl PySimulator {
         let arrival = parse_arrival(config)?;
         let mut inner = Simulator::new(cfg).py_err()?;
         inner.set_arrival(arrival).py_err()?;
+        if let Some(s) = parse_slots(config)? {
+            inner.set_slots(s).py_err()?;
+        }
         Ok(Self { inner })
     }
 

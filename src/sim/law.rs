@@ -82,7 +82,8 @@ impl Law {
             sc.vy.iter().sum::<f64>() * inv,
         ];
         let cmd = mission.command(t, sgc, vsgc);
-        let j_bar = self.feed_forward(swarm, world, sc, cmd.v);
+        let heading = swarm.slots.as_ref().and_then(|_| mission.heading(t));
+        let j_bar = self.feed_forward(swarm, world, sc, cmd.v, heading);
         let f_bar = unc.bound();
         let u0 = self.smc.u0(f_bar, j_bar);
         let u0_own = f_bar + self.smc.epsilon;
@@ -120,7 +121,14 @@ impl Law {
     /// The feed-forward `d/dt ∇J` into `(fx, fy)` for the "equivalent" law (with the
     /// explicit time term while a formation blends), or zero and J̄ of eq. (21) for
     /// the "paper" gain. Returns J̄ (0 unless "paper").
-    fn feed_forward(&mut self, swarm: &Swarm, world: &World, sc: &mut Scratch, vc: P2) -> f64 {
+    fn feed_forward(
+        &mut self,
+        swarm: &Swarm,
+        world: &World,
+        sc: &mut Scratch,
+        vc: P2,
+        heading: Option<(P2, f64)>,
+    ) -> f64 {
         let n = swarm.ids.len();
         if self.smc.feeds_forward() {
             swarm.pot.gradient_rate_with(
@@ -138,6 +146,9 @@ impl Law {
             }
             if let Some(b) = &swarm.blend {
                 b.add_time_term(swarm.pot.c3, &sc.xs, &sc.ys, &mut sc.fx, &mut sc.fy);
+            }
+            if let (Some(s), Some((hd, w))) = (&swarm.slots, heading) {
+                s.add_rate(&swarm.ids, &sc.vx, &sc.vy, hd, w, [&mut sc.fx, &mut sc.fy]);
             }
             return 0.0;
         }
@@ -159,7 +170,9 @@ impl Law {
         let beta_obs = (0..n)
             .map(|a| field.hessian_bound_at([sc.xs[a], sc.ys[a]]))
             .fold(0.0, f64::max);
-        let beta = swarm.pot.hessian_bound(&sc.xs, &sc.ys) + beta_obs;
+        // The slot term's Hessian blocks are k·(1 − 1/N)·I and −(k/N)·I: at most k.
+        let beta_slots = swarm.slots.as_ref().map_or(0.0, |s| s.gain);
+        let beta = swarm.pot.hessian_bound(&sc.xs, &sc.ys) + beta_obs + beta_slots;
         n as f64 * beta * (k + alpha + vc[0].hypot(vc[1]))
     }
 }

@@ -58,6 +58,42 @@ impl Mission {
         }
     }
 
+    /// The heading of the reference at run time `t`, as the unit tangent
+    /// `(cos θ, sin θ)`, and its rate θ̇ (rad/s): the path's tangent at the virtual
+    /// target (θ̇ = V·(t̂ × κn̂) while it moves), the orbit's, or the constant command's.
+    /// `None` for goal guidance (no path to turn with).
+    pub fn heading(&self, t: f64) -> Option<(P2, f64)> {
+        if let Some(o) = &self.loiter {
+            let w = o.sense * o.speed / o.radius;
+            let th = o.theta0 + w * (t - o.t0);
+            return Some(([-o.sense * th.sin(), o.sense * th.cos()], w));
+        }
+        match &self.guidance {
+            Guidance::Path { path, speed, .. } => {
+                let s = speed * self.local_time(t);
+                let pp = path.eval(s);
+                let w = if s < path.length() {
+                    speed * (pp.t[0] * pp.kn[1] - pp.t[1] * pp.kn[0])
+                } else {
+                    0.0
+                };
+                Some((pp.t, w))
+            }
+            Guidance::Constant { v, .. } => {
+                let l = v[0].hypot(v[1]);
+                Some((
+                    if l > 0.0 {
+                        [v[0] / l, v[1] / l]
+                    } else {
+                        [1.0, 0.0]
+                    },
+                    0.0,
+                ))
+            }
+            Guidance::Goal { .. } => None,
+        }
+    }
+
     /// Whether the swarm loiters at the goal (and the run goes on).
     pub fn loiters(&self) -> bool {
         matches!(self.arrival, Arrival::Loiter { .. })

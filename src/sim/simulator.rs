@@ -22,6 +22,7 @@ use super::law::Law;
 use super::mission::{Arrival, Mission};
 use super::recorder::Recorder;
 use super::sense::Scratch;
+use super::slots::Slots;
 use super::swarm::Swarm;
 use super::timeline::Timeline;
 use super::trackers::Trackers;
@@ -173,6 +174,26 @@ impl Simulator {
             }
         }
         self.mission.arrival = arrival;
+        Ok(())
+    }
+
+    /// Formation slots that turn with the path ([`Slots`]); set before the first step.
+    /// Point-mass UAVs, with path (or constant) guidance.
+    pub fn set_slots(&mut self, slots: Slots) -> Result<()> {
+        if self.cfg.model != Model::PointMass {
+            return Err(Error::invalid(
+                "swarm.formation_slots",
+                "needs swarm.model = \"point-mass\"",
+            ));
+        }
+        if self.mission.heading(0.0).is_none() {
+            return Err(Error::invalid(
+                "swarm.formation_slots",
+                "needs a path to turn with (this run's guidance flies straight at the goal)",
+            ));
+        }
+        let slots = Slots::new(slots.offsets, slots.gain, self.swarm.len())?;
+        self.swarm.slots = Some(slots);
         Ok(())
     }
 
@@ -445,6 +466,16 @@ impl Simulator {
         self.sc.gather(&self.swarm, model);
         let with_rate = model == Model::PointMass && self.law.smc.feeds_forward();
         self.sc.sense(&self.swarm, &self.world, with_rate);
+        if let (Some(s), Some((hd, _))) = (&self.swarm.slots, self.mission.heading(t)) {
+            let sc = &mut self.sc;
+            s.add_gradient(
+                &self.swarm.ids,
+                &sc.xs,
+                &sc.ys,
+                hd,
+                [&mut sc.gx, &mut sc.gy],
+            );
+        }
         let tr = &mut self.trackers;
         let (ids, agents) = (&self.swarm.ids, &self.swarm.agents);
         let (cd, nd) = (self.cfg.collision_distance, self.cfg.near_miss_distance);

@@ -3,6 +3,7 @@
 
 use super::change::Spacing;
 use super::formation::Blend;
+use super::slots::Slots;
 use crate::dynamics::{Limits, PointMass};
 use crate::error::Result;
 use crate::obstacles::P2;
@@ -37,6 +38,8 @@ pub struct Swarm {
     pub blend: Option<Blend>,
     /// Outside commands, per UAV.
     pub commanded: Vec<Option<Commanded>>,
+    /// Formation slots in the path frame (`swarm.formation_slots`).
+    pub slots: Option<Slots>,
 }
 
 impl Swarm {
@@ -53,6 +56,7 @@ impl Swarm {
             full,
             blend: None,
             commanded: vec![None; n],
+            slots: None,
         }
     }
 
