@@ -36,6 +36,7 @@ from ._schema import (
     raise_in,
     validate_fields,
 )
+from .physics import LATTICE_FIELDS, check_physics, lattice_potential
 from .spawn import DEFAULT_COVER, SpawnError, room_needed, spawn_disc
 
 G0 = 32.174  # ft/s²
@@ -162,6 +163,8 @@ SCHEMA: dict[str, Any] = {
     "swarm": Table(
         {
             "model": Str(default="point-mass", choices=("point-mass", "kinematic")),
+            "potential": Str(default="gazi", choices=("gazi", "lattice")),
+            "lattice": Table(dict(LATTICE_FIELDS)),
             "count": Num(default=None, integer=True, ge=1, le=100_000),
             "spawn": Table(
                 {"center": Point(default=None), "radius": Num(default=None, gt=0, le=1e12)},
@@ -175,6 +178,8 @@ SCHEMA: dict[str, Any] = {
             "spacing": Num(default=None, gt=0, le=1e12),
             "c2": Num(default=None, gt=0),
             "formation": Matrix(default=None),
+            "formation_slots": Points(default=None),
+            "slot_gain": Num(default=0.5, gt=0),
         }
     ),
     "vehicle": Table(
@@ -203,6 +208,8 @@ SCHEMA: dict[str, Any] = {
             "tracking_gain": Num(default=0.1, ge=0, doc="k of the SGC law, 1/s"),
             "max_correction": Num(default=50.0, gt=0, doc="cap on ‖k·(p_ref − x_SGC)‖, ft/s"),
             "v_cmd": Point(default=None, doc="kinematic runs: constant command"),
+            "arrival": Str(default="stop", choices=("stop", "loiter")),
+            "loiter_radius": Num(default=1500.0, gt=0, le=1e12),
         },
         optional=True,
     ),
@@ -249,6 +256,7 @@ def _cross_checks(d: dict[str, Any]) -> None:
         sw["spacing"] = 100.0
     c3_given = sw["c3"] is not None
     derived.fill_c3(sw)
+    check_physics(d)
     if sw["formation"] is not None:
         _check_formation(sw["formation"], n, "swarm.formation")
     lo, hi = d["vehicle"]["speed_range"]
@@ -600,6 +608,8 @@ class Scenario:
     def potential(self) -> _core.SwarmPotential:
         """The swarm potential of eq. (6) this scenario uses."""
         sw = self._d["swarm"]
+        if sw["potential"] == "lattice":
+            return lattice_potential(sw)
         if sw["formation"] is not None:
             return _core.SwarmPotential.formation(np.asarray(sw["formation"]), sw["c1"], sw["c3"])
         if sw["c2"] is not None:
@@ -693,6 +703,16 @@ MEANING = {
     "swarm.count": "number of UAVs",
     "swarm.positions": "initial positions, instead of spawn",
     "swarm.speed": "initial speed, ft/s",
+    "swarm.potential": 'eq. (6) ("gazi"), or Olfati-Saber\'s finite-range α-lattice ("lattice")',
+    "swarm.lattice.range": "r, ft: no interaction beyond; default 1.2·spacing",
+    "swarm.lattice.h": "bump parameter h of ρ_h; default 0.9",
+    "swarm.lattice.epsilon": "σ-norm ε, positions in units of spacing/7; default 1",
+    "swarm.lattice.a": "attraction a, ft/s; default spacing/100",
+    "swarm.lattice.b": "repulsion b ≥ a, ft/s; default spacing/10",
+    "mission.arrival": "stop at the goal (the run ends), or loiter: orbit it to the end",
+    "mission.loiter_radius": "ft; at least V²/u2_max (the tightest turn at mission.speed)",
+    "swarm.formation_slots": "per UAV (along, cross) offsets in the path frame around the SGC, ft",
+    "swarm.slot_gain": "k of the slot term (k/2)·Σ‖x_i − x̄ − R(θ)·o_i‖², 1/s",
     "swarm.c1": "attraction of eq. (6), 1/s",
     "swarm.c3": (
         "repulsion range of eq. (6), ft²; default δ²/ln 2000, so that c2/c1 is the paper's"

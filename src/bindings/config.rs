@@ -7,8 +7,10 @@ use super::shapes::extract_shape;
 use crate::control::{Gain, Smc, Switching};
 use crate::dynamics::{Integrator, Limits, Uncertainty};
 use crate::guidance::{Guidance, RoundedPath};
-use crate::potential::{Khatib, SwarmPotential};
-use crate::sim::{Change, Failure, Model, ObstacleSpec, Scheduled, SimConfig, Spacing};
+use crate::potential::{Khatib, Lattice, SwarmPotential};
+use crate::sim::{
+    Arrival, Change, Failure, Model, ObstacleSpec, Scheduled, SimConfig, Slots, Spacing,
+};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
@@ -229,6 +231,13 @@ fn parse_failures(d: &Bound<'_, PyDict>) -> PyResult<Vec<Failure>> {
 fn parse_potential(d: &Bound<'_, PyDict>) -> PyResult<SwarmPotential> {
     let c1 = get_f64(d, "c1")?;
     let c3 = get_f64(d, "c3")?;
+    // Present only for swarm.potential = "lattice" (absent or None: eq. 6).
+    if let Some(l) = get_opt(d, "lattice")? {
+        // [d, r, h, ε, a, b], resolved by the scenario layer (swarm.potential = "lattice").
+        let v = vector(&l, "swarm.lattice", Some(6))?;
+        let lat = Lattice::new(v[0], v[1], v[2], v[3], v[4], v[5]).py_err()?;
+        return Ok(SwarmPotential::lattice(lat, c1, c3));
+    }
     match get_opt(d, "formation")? {
         Some(f) => {
             let (m, dm) = square(&f, "swarm.formation")?;
@@ -247,6 +256,42 @@ fn parse_model(d: &Bound<'_, PyDict>) -> PyResult<Model> {
             format!("must be \"point-mass\" or \"kinematic\", got {s:?}"),
         )),
     }
+}
+
+/// `mission.arrival` ("stop" when absent) and `mission.loiter_radius` (required with
+/// "loiter").
+pub(crate) fn parse_arrival(d: &Bound<'_, PyDict>) -> PyResult<Arrival> {
+    if get_opt(d, "arrival")?.is_none() {
+        return Ok(Arrival::Stop);
+    }
+    let a = get_str(d, "arrival")?;
+    let radius = get_f64(d, "loiter_radius")?;
+    if radius <= 0.0 {
+        return Err(invalid(
+            "mission.loiter_radius",
+            format!("must be > 0, got {radius}"),
+        ));
+    }
+    match a.as_str() {
+        "stop" => Ok(Arrival::Stop),
+        "loiter" => Ok(Arrival::Loiter { radius }),
+        s => Err(invalid(
+            "mission.arrival",
+            format!("must be \"stop\" or \"loiter\", got {s:?}"),
+        )),
+    }
+}
+
+/// `formation_slots` (N×2, along/cross) and `slot_gain`, present only when used.
+pub(crate) fn parse_slots(d: &Bound<'_, PyDict>) -> PyResult<Option<Slots>> {
+    let Some(o) = get_opt(d, "formation_slots")? else {
+        return Ok(None);
+    };
+    let offsets = points(&o, "swarm.formation_slots")?;
+    let n = offsets.len();
+    Ok(Some(
+        Slots::new(offsets, get_f64(d, "slot_gain")?, n).py_err()?,
+    ))
 }
 
 /// The whole configuration dict.

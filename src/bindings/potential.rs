@@ -5,7 +5,7 @@ use super::errors::{invalid, IntoPy};
 use super::interrupt;
 use super::shapes::extract_shapes;
 use crate::error::try_with_capacity;
-use crate::potential::{Khatib, ObstacleField, Repulsion, SwarmPotential};
+use crate::potential::{Khatib, Lattice, ObstacleField, Repulsion, SwarmPotential};
 use numpy::PyArrayDyn;
 use pyo3::prelude::*;
 
@@ -37,6 +37,43 @@ impl PySwarmPotential {
         })
     }
 
+    /// Olfati-Saber's α-lattice with spacing `d`, range `r` (ft), bump `h`, σ-norm
+    /// `epsilon`, attraction `a` and repulsion `b` (ft/s); None: the documented defaults.
+    #[staticmethod]
+    #[pyo3(signature = (d, r = None, h = None, epsilon = None, a = None, b = None))]
+    fn lattice(
+        d: Real,
+        r: Option<Real>,
+        h: Option<Real>,
+        epsilon: Option<Real>,
+        a: Option<Real>,
+        b: Option<Real>,
+    ) -> PyResult<Self> {
+        let d = d.0;
+        let base = Lattice::with_spacing(d).py_err()?;
+        let pick = |v: Option<Real>, dflt: f64| v.map_or(dflt, |x| x.0);
+        let lat = Lattice::new(
+            d,
+            pick(r, base.r),
+            pick(h, base.h),
+            pick(epsilon, base.eps),
+            pick(a, base.a),
+            pick(b, base.b),
+        )
+        .py_err()?;
+        Ok(Self {
+            inner: SwarmPotential::lattice(lat, 0.01, 2000.0),
+        })
+    }
+
+    /// The lattice's [d, r, h, epsilon, a, b], or None for eq. (6).
+    #[getter]
+    fn lattice_parameters(&self) -> Option<Vec<f64>> {
+        self.inner
+            .as_lattice()
+            .map(|l| vec![l.d, l.r, l.h, l.eps, l.a, l.b])
+    }
+
     /// A formation with per-pair spacings `D` (N×N, symmetric).
     #[staticmethod]
     #[pyo3(signature = (D, c1 = Real(0.01), c3 = Real(1e4)))]
@@ -64,7 +101,7 @@ impl PySwarmPotential {
     fn c2(&self) -> Option<f64> {
         match self.inner.repulsion {
             Repulsion::Uniform(c) => Some(c),
-            Repulsion::Pairwise { .. } => None,
+            Repulsion::Pairwise { .. } | Repulsion::Lattice(_) => None,
         }
     }
 
@@ -72,7 +109,7 @@ impl PySwarmPotential {
     #[getter]
     fn c2_matrix<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyArrayDyn<f64>>>> {
         match &self.inner.repulsion {
-            Repulsion::Uniform(_) => Ok(None),
+            Repulsion::Uniform(_) | Repulsion::Lattice(_) => Ok(None),
             Repulsion::Pairwise { n, c2 } => Ok(Some(to_numpy(py, c2.clone(), &[*n, *n])?)),
         }
     }
@@ -156,6 +193,10 @@ impl PySwarmPotential {
             Repulsion::Pairwise { n, .. } => format!(
                 "SwarmPotential.formation(<{n}×{n}>, c1={}, c3={})",
                 self.inner.c1, self.inner.c3
+            ),
+            Repulsion::Lattice(l) => format!(
+                "SwarmPotential.lattice(d={}, r={}, h={}, epsilon={}, a={}, b={})",
+                l.d, l.r, l.h, l.eps, l.a, l.b
             ),
         }
     }
