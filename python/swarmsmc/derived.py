@@ -135,6 +135,8 @@ def check_start(sc: Any, x0: np.ndarray) -> None:
     if d["controller"]["gain"] != "paper" or sw["model"] != "point-mass" or len(x0) < 2:
         return
     pot = sc.potential()
+    if pot.c2 is None and pot.c2_matrix is None:
+        return  # the lattice: its own finite Hessian bound (src/potential/lattice.rs)
     with np.errstate(all="ignore"):
         alpha = float(np.hypot(*pot.gradient(x0).T).max())
     c2m = pot.c2 if pot.c2 is not None else float(np.max(pot.c2_matrix))
