@@ -5,9 +5,11 @@
 
 pub use self::change::{Change, Scheduled, Spacing};
 pub use self::config::{Failure, Model, ObstacleSpec, SimConfig};
+pub use self::episode::{Ending, Episode, RewardWeights, StepOut};
 pub use self::events::{Event, EventKind};
 pub use self::kinematic::{aggregate, aggregate_until, kinematic_rhs};
 pub use self::mission::Mission;
+pub use self::observe::{observe, ObserveSpec};
 pub use self::popup::oval;
 pub use self::recorder::Recorder;
 pub use self::simulator::{MinDistances, Simulator};
@@ -17,11 +19,13 @@ pub use self::world::{Obstacle, World};
 
 mod change;
 mod config;
+mod episode;
 mod events;
 mod formation;
 mod kinematic;
 mod law;
 mod mission;
+mod observe;
 mod popup;
 mod recorder;
 mod sense;

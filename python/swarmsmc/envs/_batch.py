@@ -1,0 +1,179 @@
+"""What the three environments share: the scenario turned into a core `Batch`, the
+options checked, the action mapped onto inertial accelerations, and the seeded spawn.
+
+Not public: use :class:`~swarmsmc.envs.SwarmParallelEnv`, :class:`~swarmsmc.envs.SwarmEnv`
+or :class:`~swarmsmc.envs.SwarmVectorEnv`.
+"""
+
+from __future__ import annotations
+
+import math
+import operator
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from .. import _core
+from ..scenario import Scenario
+from ..simulate import build
+
+#: The default reward weights (see docs/envs.md): per ft of progress along the
+#: mission, per collision, per second inside a danger area.
+DEFAULT_REWARD: dict[str, float] = {"progress": 0.01, "collision": 10.0, "danger": 1.0}
+
+ACTIONS = ("accel", "raw")
+
+
+def _err(what: str, msg: str) -> _core.ScenarioError:
+    return _core.ScenarioError(f"{what}: {msg}")
+
+
+def _positive(v: Any, what: str) -> float:
+    try:
+        x = float(v)
+    except (TypeError, ValueError):
+        raise _err(what, f"must be a number, got {v!r}") from None
+    if isinstance(v, bool) or not (math.isfinite(x) and x > 0):
+        raise _err(what, f"must be finite and > 0, got {v!r}")
+    return x
+
+
+def _count(v: Any, what: str) -> int:
+    try:
+        k = operator.index(v)
+    except TypeError:
+        raise _err(what, f"must be an integer, got {v!r}") from None
+    if k < 0:
+        raise _err(what, f"must be ≥ 0, got {k}")
+    return k
+
+
+def _reward(reward: Mapping[str, float] | None) -> dict[str, float]:
+    out = dict(DEFAULT_REWARD)
+    for k, v in (reward or {}).items():
+        if k not in out:
+            raise _err("reward", f"unknown weight {k!r} (weights: {', '.join(out)})")
+        x = float(v)
+        if not math.isfinite(x):
+            raise _err(f"reward.{k}", f"must be finite, got {v!r}")
+        out[k] = x
+    return out
+
+
+@dataclass(frozen=True)
+class Options:
+    """The environment options, checked (see :func:`make_batch`)."""
+
+    decision_dt: float
+    repeat: int
+    neighbours: int
+    obstacles: int
+    action: str
+    accel_scale: float
+    u_max: tuple[float, float]
+    reward: dict[str, float]
+    spawn_jitter: float
+    pos_scale: float
+    vel_scale: float
+
+
+def _config(sc: Scenario) -> tuple[dict[str, Any], Scenario]:
+    if sc["swarm.model"] != "point-mass":
+        raise _core.ScenarioError(
+            f"{sc.source}: swarm.model: an environment needs point-mass UAVs (a kinematic "
+            f"agent has no acceleration to command), got {sc['swarm.model']!r}"
+        )
+    cfg, meta = build(sc)
+    if meta["events"]:
+        kinds = sorted({e["kind"] for e in meta["events"]})
+        raise _core.ScenarioError(
+            f"{sc.source}: event: an environment does not run {' or '.join(kinds)} events "
+            "(they replan in Python); remove them or step a swarmsmc.Simulator"
+        )
+    # Two frames suffice (the environment reads the state, not the record): memory stays
+    # flat over K copies of a long episode.
+    steps = max(1, round(cfg["duration"] / cfg["dt"]))
+    cfg["record_every"] = steps
+    return cfg, sc
+
+
+def make_batch(
+    scenario: Scenario | str,
+    copies: int,
+    *,
+    decision_dt: float = 0.1,
+    neighbours: int = 3,
+    obstacles: int = 2,
+    action: str = "accel",
+    accel_scale: float | None = None,
+    reward: Mapping[str, float] | None = None,
+    spawn_jitter: float = 0.0,
+    pos_scale: float = 1000.0,
+    vel_scale: float | None = None,
+    threads: int | None = None,
+) -> tuple[Any, dict[str, Any], Options]:
+    """The core batch of `copies` episodes of `scenario`, its configuration, and the options."""
+    sc = scenario if isinstance(scenario, Scenario) else Scenario.resolve(scenario)
+    cfg, sc = _config(sc)
+    if action not in ACTIONS:
+        raise _err("action", f"must be one of {', '.join(map(repr, ACTIONS))}, got {action!r}")
+    dt = float(cfg["dt"])
+    ddt = _positive(decision_dt, "decision_dt")
+    repeat = max(1, round(ddt / dt))
+    u_max = (float(cfg["u1_max"]), float(cfg["u2_max"]))
+    opts = Options(
+        decision_dt=repeat * dt,
+        repeat=repeat,
+        neighbours=_count(neighbours, "neighbours"),
+        obstacles=_count(obstacles, "obstacles"),
+        action=action,
+        accel_scale=max(u_max) if accel_scale is None else _positive(accel_scale, "accel_scale"),
+        u_max=u_max,
+        reward=_reward(reward),
+        spawn_jitter=0.0 if spawn_jitter == 0 else _positive(spawn_jitter, "spawn_jitter"),
+        pos_scale=_positive(pos_scale, "pos_scale"),
+        vel_scale=float(cfg["v_max"]) if vel_scale is None else _positive(vel_scale, "vel_scale"),
+    )
+    try:
+        batch = _core.Batch(
+            cfg,
+            _count(copies, "copies"),
+            opts.repeat,
+            opts.neighbours,
+            opts.obstacles,
+            opts.pos_scale,
+            opts.vel_scale,
+            opts.reward["progress"],
+            opts.reward["collision"],
+            opts.reward["danger"],
+            threads=threads,
+        )
+    except _core.ScenarioError as e:
+        raise _core.ScenarioError(f"{sc.source}: {e}") from None
+    return batch, cfg, opts
+
+
+def to_accel(a: np.ndarray, headings: np.ndarray, opts: Options) -> np.ndarray:
+    """Actions in [-1, 1] (clipped) as inertial accelerations, ft/s² (float64, C order).
+
+    ``accel``: ``a · accel_scale``. ``raw``: ``u = a · (u1_max, u2_max)`` mapped through
+    ``T(ψ)`` (eq. 10: ``u1`` along the velocity, ``u2`` across it), the inertial
+    acceleration that control would give; the UAV's SMC then tracks it.
+    """
+    a = np.clip(np.asarray(a, dtype=np.float64), -1.0, 1.0)
+    if opts.action == "accel":
+        return np.ascontiguousarray(a * opts.accel_scale)
+    u1 = a[..., 0] * opts.u_max[0]
+    u2 = a[..., 1] * opts.u_max[1]
+    c, s = np.cos(headings), np.sin(headings)
+    return np.ascontiguousarray(np.stack([u1 * c - u2 * s, u1 * s + u2 * c], axis=-1))
+
+
+def spawn(cfg: dict[str, Any], rng: np.random.Generator, opts: Options) -> np.ndarray | None:
+    """Initial positions jittered uniformly by ±`spawn_jitter` ft (None: as the scenario has them)."""
+    if opts.spawn_jitter == 0.0:
+        return None
+    x0 = np.asarray(cfg["positions"], dtype=float)
+    return x0 + rng.uniform(-opts.spawn_jitter, opts.spawn_jitter, x0.shape)

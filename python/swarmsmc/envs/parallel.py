@@ -1,0 +1,96 @@
+"""`SwarmParallelEnv`: a PettingZoo ``ParallelEnv`` with one agent per UAV."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+from gymnasium import spaces
+from pettingzoo import ParallelEnv
+
+from ..scenario import Scenario
+from ._batch import make_batch, spawn, to_accel
+
+
+class SwarmParallelEnv(ParallelEnv):
+    """Every UAV of `scenario` is an agent (``"uav_0"`` …), stepped together.
+
+    Each agent observes (float32, see docs/envs.md) its own velocity, heading and speed,
+    the SGC reference of eq. (9) relative to it and its velocity, its `neighbours`
+    nearest neighbours (relative position and velocity, present flag) and the nearest
+    points of its `obstacles` nearest obstacles (relative, present flag). Its action in
+    [-1, 1]² is a commanded inertial acceleration (× `accel_scale`, ft/s²) that the UAV
+    tracks through its own sliding-mode controller within the vehicle's limits, held
+    for `decision_dt` seconds; ``action="raw"`` takes (u1, u2) / (u1_max, u2_max)
+    instead (mapped as ``T(ψ)·u``). An agent terminates when it fails or collides (it
+    leaves ``agents``); all terminate when the SGC reaches the goal and are truncated
+    when the duration is used up. Rewards: see ``DEFAULT_REWARD`` and docs/envs.md.
+    """
+
+    metadata = {"name": "swarmsmc_parallel_v0", "render_modes": []}
+
+    def __init__(self, scenario: Scenario | str, **options: Any):
+        self._batch, self._cfg, self.options = make_batch(scenario, 1, **options)
+        n, d = self._batch.n_agents, self._batch.obs_dim
+        self.possible_agents = [f"uav_{i}" for i in range(n)]
+        self._index = {a: i for i, a in enumerate(self.possible_agents)}
+        obs = spaces.Box(-np.inf, np.inf, (d,), np.float32)
+        act = spaces.Box(-1.0, 1.0, (2,), np.float32)
+        self.observation_spaces = {a: obs for a in self.possible_agents}
+        self.action_spaces = {a: act for a in self.possible_agents}
+        self.agents: list[str] = []
+        self.render_mode = None
+        self._rng = np.random.default_rng()
+        self._obs = np.zeros((n, d), np.float32)
+
+    def observation_space(self, agent: str) -> spaces.Box:
+        return self.observation_spaces[agent]
+
+    def action_space(self, agent: str) -> spaces.Box:
+        return self.action_spaces[agent]
+
+    @property
+    def time(self) -> float:
+        """Simulated time, s."""
+        return self._batch.times()[0]
+
+    @property
+    def positions(self) -> np.ndarray:
+        """Every UAV's position (N, 2), ft (failed ones frozen)."""
+        return self._batch.positions()[0]
+
+    def reset(
+        self, seed: int | None = None, options: Mapping[str, Any] | None = None
+    ) -> tuple[dict[str, np.ndarray], dict[str, dict]]:
+        if seed is not None:
+            self._rng = np.random.default_rng(seed)
+        self._batch.reset(0, spawn(self._cfg, self._rng, self.options))
+        self.agents = list(self.possible_agents)
+        self._obs = self._batch.observe()[0]
+        return {a: self._obs[i] for a, i in self._index.items()}, {a: {} for a in self.agents}
+
+    def step(self, actions: Mapping[str, Any]):
+        n = len(self.possible_agents)
+        a = np.zeros((1, n, 2))
+        for agent, act in actions.items():
+            a[0, self._index[agent]] = act
+        accel = to_accel(a, self._batch.headings(), self.options)
+        obs, rew, term, hit, ending = self._batch.step(accel)
+        self._obs = obs[0]
+        end = int(ending[0])
+        live = self.agents
+        observations = {x: self._obs[self._index[x]] for x in live}
+        rewards = {x: float(rew[0, self._index[x]]) for x in live}
+        terminations = {x: bool(term[0, self._index[x]]) or end == 1 for x in live}
+        truncations = {x: end == 2 and not terminations[x] for x in live}
+        infos = {x: {"collided": bool(hit[0, self._index[x]])} for x in live}
+        self.agents = [x for x in live if not (terminations[x] or truncations[x])]
+        return observations, rewards, terminations, truncations, infos
+
+    def state(self) -> np.ndarray:
+        """Every UAV's observation, stacked (N × obs_dim; zeros for failed UAVs)."""
+        return self._obs.reshape(-1).copy()
+
+    def close(self) -> None:
+        pass

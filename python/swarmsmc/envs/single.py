@@ -1,0 +1,96 @@
+"""`SwarmEnv`: a Gymnasium ``Env`` in which one policy commands the whole swarm, or its SGC."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from .. import _core
+from ..scenario import Scenario
+from ._batch import make_batch, spawn, to_accel
+
+CONTROLS = ("swarm", "sgc")
+
+
+def swarm_spaces(n: int, d: int, control: str) -> tuple[spaces.Box, spaces.Box]:
+    """The observation space (N, obs_dim + 1: each UAV's observation and whether it is
+    still in the swarm) and the action space ((N, 2) per UAV, or (2,) for the SGC)."""
+    obs = spaces.Box(-np.inf, np.inf, (n, d + 1), np.float32)
+    shape = (n, 2) if control == "swarm" else (2,)
+    return obs, spaces.Box(-1.0, 1.0, shape, np.float32)
+
+
+def swarm_obs(obs: np.ndarray, active: np.ndarray) -> np.ndarray:
+    """(K, N, D) observations and (K, N) active flags as (K, N, D + 1)."""
+    return np.concatenate([obs, active[..., None].astype(np.float32)], axis=-1)
+
+
+def per_uav(action: Any, k: int, n: int, control: str) -> np.ndarray:
+    """A batch of actions (K, N, 2) or (K, 2) as (K, N, 2)."""
+    a = np.asarray(action, dtype=np.float64)
+    want = (k, n, 2) if control == "swarm" else (k, 2)
+    if a.shape != want:
+        raise _core.ScenarioError(f"action: must have shape {want}, got {a.shape}")
+    return a if control == "swarm" else np.repeat(a[:, None, :], n, axis=1)
+
+
+def check_control(control: str) -> str:
+    if control not in CONTROLS:
+        raise _core.ScenarioError(
+            f"control: must be one of {', '.join(map(repr, CONTROLS))}, got {control!r}"
+        )
+    return control
+
+
+class SwarmEnv(gym.Env):
+    """The whole swarm of `scenario` as one Gymnasium environment.
+
+    ``control="swarm"`` (default): the action (N, 2) in [-1, 1] commands each UAV's
+    inertial acceleration, as in :class:`SwarmParallelEnv`. ``control="sgc"``: the
+    action (2,) is the acceleration asked of the SGC; every UAV still in the swarm is
+    commanded that same acceleration (so the SGC, their mean, follows it while they
+    track it). The observation (N, obs_dim + 1) is each UAV's observation of
+    :class:`SwarmParallelEnv` and a last column that is 1 while it is in the swarm. The
+    reward is the sum of the UAVs' rewards; the episode terminates when the SGC reaches
+    the goal or no UAV is left, and truncates at the duration. Options as for
+    :class:`SwarmParallelEnv`.
+    """
+
+    metadata = {"render_modes": []}
+
+    def __init__(self, scenario: Scenario | str, control: str = "swarm", **options: Any):
+        self.control = check_control(control)
+        self._batch, self._cfg, self.options = make_batch(scenario, 1, **options)
+        n, d = self._batch.n_agents, self._batch.obs_dim
+        self.observation_space, self.action_space = swarm_spaces(n, d, control)
+        self._n = n
+
+    @property
+    def time(self) -> float:
+        """Simulated time, s."""
+        return self._batch.times()[0]
+
+    @property
+    def positions(self) -> np.ndarray:
+        """Every UAV's position (N, 2), ft (failed ones frozen)."""
+        return self._batch.positions()[0]
+
+    def reset(
+        self, *, seed: int | None = None, options: Mapping[str, Any] | None = None
+    ) -> tuple[np.ndarray, dict[str, Any]]:
+        super().reset(seed=seed)
+        self._batch.reset(0, spawn(self._cfg, self.np_random, self.options))
+        return swarm_obs(self._batch.observe(), self._batch.active())[0], {}
+
+    def step(self, action: Any):
+        a = per_uav(np.asarray(action)[None], 1, self._n, self.control)
+        accel = to_accel(a, self._batch.headings(), self.options)
+        obs, rew, term, hit, ending = self._batch.step(accel)
+        end = int(ending[0])
+        info = {"agent_rewards": rew[0], "terminated_agents": term[0], "collided": hit[0]}
+        ob = swarm_obs(obs, self._batch.active())[0]
+        return ob, float(rew[0].sum()), end == 1, end == 2, info

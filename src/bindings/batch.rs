@@ -1,0 +1,400 @@
+//! `Batch`: K independent episodes of one configuration, stepped in one call with the
+//! GIL released and the copies spread over `std::thread::scope` threads. Each copy is
+//! stepped by one thread alone, so the results do not depend on the thread count.
+
+use super::config::parse_config;
+use super::convert::points;
+use super::errors::{invalid, IntoPy};
+use crate::obstacles::P2;
+use crate::sim::{
+    observe, Ending, Episode, ObserveSpec, RewardWeights, SimConfig, Simulator, StepOut,
+};
+use numpy::ndarray::{ArrayD, IxDyn};
+use numpy::{IntoPyArray, PyArrayDyn, PyReadonlyArrayDyn, PyUntypedArrayMethods};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+/// The per-copy outputs of one batched step, row-major (K × N × ...).
+struct Outputs {
+    obs: Vec<f32>,
+    reward: Vec<f64>,
+    terminated: Vec<bool>,
+    collided: Vec<bool>,
+    ending: Vec<i8>,
+}
+
+fn ending_code(e: Ending) -> i8 {
+    match e {
+        Ending::Running => 0,
+        Ending::Terminated => 1,
+        Ending::Truncated => 2,
+    }
+}
+
+/// K episodes of one scenario.
+#[pyclass(name = "Batch", module = "swarmsmc._core")]
+pub(crate) struct PyBatch {
+    base: SimConfig,
+    eps: Vec<Episode>,
+    spec: ObserveSpec,
+    weights: RewardWeights,
+    repeat: u64,
+    threads: usize,
+}
+
+fn positive_count(v: i64, key: &str) -> PyResult<usize> {
+    usize::try_from(v)
+        .ok()
+        .filter(|&k| k >= 1)
+        .ok_or_else(|| invalid(key, format!("must be ≥ 1, got {v}")))
+}
+
+fn finite_pos(v: f64, key: &str) -> PyResult<f64> {
+    if v.is_finite() && v > 0.0 {
+        Ok(v)
+    } else {
+        Err(invalid(key, format!("must be finite and > 0, got {v}")))
+    }
+}
+
+fn new_episode(cfg: SimConfig) -> PyResult<Episode> {
+    let mut sim = Simulator::new(cfg).py_err()?;
+    // One thread per copy: the batch spreads copies over threads instead.
+    sim.set_threads(1);
+    Ok(Episode::new(sim))
+}
+
+impl PyBatch {
+    fn n(&self) -> usize {
+        self.base.positions.len()
+    }
+
+    fn copy_index(&self, k: i64) -> PyResult<usize> {
+        usize::try_from(k)
+            .ok()
+            .filter(|&k| k < self.eps.len())
+            .ok_or_else(|| invalid("copy", format!("must be in 0..{}, got {k}", self.eps.len())))
+    }
+
+    fn accel(&self, a: &Bound<'_, PyAny>) -> PyResult<Vec<P2>> {
+        let arr: PyReadonlyArrayDyn<'_, f64> = a
+            .extract()
+            .map_err(|_| invalid("action", "must be a float64 array"))?;
+        let want = [self.eps.len(), self.n(), 2];
+        if arr.shape() != want {
+            return Err(invalid(
+                "action",
+                format!("must have shape {want:?}, got {:?}", arr.shape()),
+            ));
+        }
+        let v = arr.as_array();
+        let flat: Vec<f64> = v.iter().copied().collect();
+        if let Some(i) = flat.iter().position(|x| !x.is_finite()) {
+            return Err(invalid(
+                "action",
+                format!("must be finite, got {} at flat index {i}", flat[i]),
+            ));
+        }
+        Ok(flat.chunks_exact(2).map(|c| [c[0], c[1]]).collect())
+    }
+
+    /// Steps every copy that is still running; fills `out`.
+    fn step_all(&mut self, accel: &[P2], skip: &[bool], out: &mut Outputs) -> crate::Result<()> {
+        let (n, d) = (self.n(), self.spec.dim());
+        let per = self.eps.len().div_ceil(self.threads.max(1));
+        let (spec, w, repeat) = (self.spec, self.weights, self.repeat);
+        std::thread::scope(|s| {
+            let jobs = self
+                .eps
+                .chunks_mut(per)
+                .zip(accel.chunks(per * n))
+                .zip(out.obs.chunks_mut(per * n * d))
+                .zip(out.reward.chunks_mut(per * n))
+                .zip(out.terminated.chunks_mut(per * n))
+                .zip(out.collided.chunks_mut(per * n))
+                .zip(out.ending.chunks_mut(per))
+                .zip(skip.chunks(per));
+            let handles: Vec<_> = jobs
+                .map(|(((((((eps, acc), obs), rew), term), col), end), skip)| {
+                    s.spawn(move || -> crate::Result<()> {
+                        for (c, ep) in eps.iter_mut().enumerate() {
+                            let r = c * n..(c + 1) * n;
+                            if !skip[c] && ep.ending() == Ending::Running {
+                                let o = StepOut {
+                                    reward: &mut rew[r.clone()],
+                                    terminated: &mut term[r.clone()],
+                                    collided: &mut col[r.clone()],
+                                };
+                                ep.step(&acc[r], repeat, &w, o)?;
+                            }
+                            end[c] = ending_code(ep.ending());
+                            observe(&ep.sim, &spec, &mut obs[c * n * d..(c + 1) * n * d]);
+                        }
+                        Ok(())
+                    })
+                })
+                .collect();
+            handles
+                .into_iter()
+                .map(|h| h.join().expect("a batch thread panicked"))
+                .collect::<crate::Result<Vec<()>>>()
+        })
+        .map(|_| ())
+    }
+}
+
+fn arr<'py, T: numpy::Element>(
+    py: Python<'py>,
+    v: Vec<T>,
+    shape: &[usize],
+) -> PyResult<Bound<'py, PyArrayDyn<T>>> {
+    let a = ArrayD::from_shape_vec(IxDyn(shape), v)
+        .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))?;
+    Ok(a.into_pyarray(py))
+}
+
+type StepResult<'py> = (
+    Bound<'py, PyArrayDyn<f32>>,
+    Bound<'py, PyArrayDyn<f64>>,
+    Bound<'py, PyArrayDyn<bool>>,
+    Bound<'py, PyArrayDyn<bool>>,
+    Bound<'py, PyArrayDyn<i8>>,
+);
+
+#[pymethods]
+impl PyBatch {
+    #[new]
+    #[pyo3(signature = (config, copies, repeat, neighbours, obstacles, pos_scale, vel_scale, progress, collision, danger, threads = None))]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        config: &Bound<'_, PyDict>,
+        copies: i64,
+        repeat: i64,
+        neighbours: i64,
+        obstacles: i64,
+        pos_scale: f64,
+        vel_scale: f64,
+        progress: f64,
+        collision: f64,
+        danger: f64,
+        threads: Option<i64>,
+    ) -> PyResult<Self> {
+        let base = parse_config(config)?;
+        let k = positive_count(copies, "copies")?;
+        let repeat = positive_count(repeat, "repeat")? as u64;
+        let count = |v: i64, key: &str| {
+            usize::try_from(v).map_err(|_| invalid(key, format!("must be ≥ 0, got {v}")))
+        };
+        let spec = ObserveSpec {
+            neighbours: count(neighbours, "neighbours")?,
+            obstacles: count(obstacles, "obstacles")?,
+            pos_scale: finite_pos(pos_scale, "pos_scale")?,
+            vel_scale: finite_pos(vel_scale, "vel_scale")?,
+        };
+        for (v, key) in [
+            (progress, "reward.progress"),
+            (collision, "reward.collision"),
+            (danger, "reward.danger"),
+        ] {
+            if !v.is_finite() {
+                return Err(invalid(key, format!("must be finite, got {v}")));
+            }
+        }
+        let threads = match threads {
+            Some(t) => positive_count(t, "threads")?,
+            None => crate::potential::threads(),
+        }
+        .min(k);
+        let ep = new_episode(base.clone())?;
+        Ok(Self {
+            eps: vec![ep; k],
+            base,
+            spec,
+            weights: RewardWeights {
+                progress,
+                collision,
+                danger,
+            },
+            repeat,
+            threads,
+        })
+    }
+
+    /// Copies in the batch.
+    #[getter]
+    fn copies(&self) -> usize {
+        self.eps.len()
+    }
+
+    /// UAVs per copy.
+    #[getter]
+    fn n_agents(&self) -> usize {
+        self.n()
+    }
+
+    /// Floats per UAV observation.
+    #[getter]
+    fn obs_dim(&self) -> usize {
+        self.spec.dim()
+    }
+
+    /// Core steps per environment step.
+    #[getter]
+    fn repeat(&self) -> u64 {
+        self.repeat
+    }
+
+    /// Threads the copies are spread over.
+    #[getter]
+    fn threads(&self) -> usize {
+        self.threads
+    }
+
+    /// Copy `copy` starts over from the configuration, with these initial positions
+    /// ((N, 2), ft) and headings ((N,), rad) if given.
+    #[pyo3(signature = (copy, positions = None, headings = None))]
+    fn reset(
+        &mut self,
+        copy: i64,
+        positions: Option<&Bound<'_, PyAny>>,
+        headings: Option<Vec<f64>>,
+    ) -> PyResult<()> {
+        let k = self.copy_index(copy)?;
+        let mut cfg = self.base.clone();
+        if let Some(p) = positions {
+            let p = points(p, "positions")?;
+            if p.len() != self.n() {
+                return Err(invalid(
+                    "positions",
+                    format!("need {} rows, got {}", self.n(), p.len()),
+                ));
+            }
+            cfg.positions = p;
+        }
+        if let Some(h) = headings {
+            if h.len() != self.n() || h.iter().any(|x| !x.is_finite()) {
+                return Err(invalid(
+                    "headings",
+                    format!("need {} finite angles", self.n()),
+                ));
+            }
+            cfg.headings = h;
+        }
+        self.eps[k] = new_episode(cfg)?;
+        Ok(())
+    }
+
+    /// Every UAV's observation, (K, N, obs_dim) float32.
+    fn observe<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArrayDyn<f32>>> {
+        let (n, d) = (self.n(), self.spec.dim());
+        let mut out = vec![0f32; self.eps.len() * n * d];
+        for (ep, o) in self.eps.iter().zip(out.chunks_exact_mut(n * d)) {
+            observe(&ep.sim, &self.spec, o);
+        }
+        arr(py, out, &[self.eps.len(), n, d])
+    }
+
+    /// Every active UAV of every running copy tracks `action[k, i]` (ft/s², inertial)
+    /// for `repeat` core steps. Returns (obs (K, N, D) float32, reward (K, N),
+    /// terminated (K, N), collided (K, N), ending (K,): 0 running, 1 terminated,
+    /// 2 truncated). Copies that had ended, and those where `skip` (K,) is true, are
+    /// left as they are (reward 0; their observation is returned).
+    #[pyo3(signature = (action, skip = None))]
+    fn step<'py>(
+        &mut self,
+        py: Python<'py>,
+        action: &Bound<'py, PyAny>,
+        skip: Option<Vec<bool>>,
+    ) -> PyResult<StepResult<'py>> {
+        let accel = self.accel(action)?;
+        let (k, n, d) = (self.eps.len(), self.n(), self.spec.dim());
+        let skip = skip.unwrap_or_else(|| vec![false; k]);
+        if skip.len() != k {
+            return Err(invalid(
+                "skip",
+                format!("need one flag per copy ({k}), got {}", skip.len()),
+            ));
+        }
+        let mut out = Outputs {
+            obs: vec![0.0; k * n * d],
+            reward: vec![0.0; k * n],
+            terminated: vec![false; k * n],
+            collided: vec![false; k * n],
+            ending: vec![0; k],
+        };
+        py.detach(|| self.step_all(&accel, &skip, &mut out))
+            .py_err()?;
+        Ok((
+            arr(py, out.obs, &[k, n, d])?,
+            arr(py, out.reward, &[k, n])?,
+            arr(py, out.terminated, &[k, n])?,
+            arr(py, out.collided, &[k, n])?,
+            arr(py, out.ending, &[k])?,
+        ))
+    }
+
+    /// Which UAVs are still in the swarm, (K, N).
+    fn active<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArrayDyn<bool>>> {
+        let v: Vec<bool> = self
+            .eps
+            .iter()
+            .flat_map(|e| e.sim.active().to_vec())
+            .collect();
+        arr(py, v, &[self.eps.len(), self.n()])
+    }
+
+    /// Positions, (K, N, 2) ft.
+    fn positions<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let v: Vec<f64> = self
+            .eps
+            .iter()
+            .flat_map(|e| e.sim.agents().iter().flat_map(|a| [a.x, a.y]))
+            .collect();
+        arr(py, v, &[self.eps.len(), self.n(), 2])
+    }
+
+    /// Headings, (K, N) rad.
+    fn headings<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let v: Vec<f64> = self
+            .eps
+            .iter()
+            .flat_map(|e| e.sim.agents().iter().map(|a| a.psi))
+            .collect();
+        arr(py, v, &[self.eps.len(), self.n()])
+    }
+
+    /// Speeds, (K, N) ft/s.
+    fn speeds<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let v: Vec<f64> = self
+            .eps
+            .iter()
+            .flat_map(|e| e.sim.agents().iter().map(|a| a.v))
+            .collect();
+        arr(py, v, &[self.eps.len(), self.n()])
+    }
+
+    /// Seconds each UAV spent inside danger areas, (K, N).
+    fn danger_time<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let v: Vec<f64> = self
+            .eps
+            .iter()
+            .flat_map(|e| e.sim.trackers().danger_time.clone())
+            .collect();
+        arr(py, v, &[self.eps.len(), self.n()])
+    }
+
+    /// Core steps taken by each copy, (K,).
+    fn steps_taken(&self) -> Vec<u64> {
+        self.eps.iter().map(|e| e.sim.steps_taken()).collect()
+    }
+
+    /// Simulated time of each copy, s.
+    fn times(&self) -> Vec<f64> {
+        self.eps.iter().map(|e| e.sim.time()).collect()
+    }
+}
+
+pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<PyBatch>()?;
+    Ok(())
+}

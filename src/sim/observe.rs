@@ -1,0 +1,191 @@
+//! What a learning agent sees of a running [`Simulator`], per UAV, as plain floats:
+//! its own state, the reference of eq. (9), its `k` nearest neighbours (relative) and
+//! the nearest points of its `m` nearest obstacles (relative). Free of PyO3; the
+//! environments in `swarmsmc.envs` read these through `_core.Batch`.
+
+use super::simulator::Simulator;
+use crate::guidance::{Command, Guidance};
+use crate::obstacles::P2;
+
+/// What each observation holds, and the scales that make it O(1).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ObserveSpec {
+    /// Nearest neighbours listed (padded with zeros when fewer are left).
+    pub neighbours: usize,
+    /// Nearest obstacles listed (padded with zeros when fewer are present).
+    pub obstacles: usize,
+    /// Positions are divided by this, ft.
+    pub pos_scale: f64,
+    /// Velocities are divided by this, ft/s.
+    pub vel_scale: f64,
+}
+
+/// Floats before the neighbours: velocity (2), cos ψ and sin ψ (2), speed (1), the
+/// reference position relative to the UAV (2) and the reference velocity (2).
+pub const OWN_DIM: usize = 9;
+/// Floats per neighbour: relative position (2), relative velocity (2), present (1).
+pub const NEIGHBOUR_DIM: usize = 5;
+/// Floats per obstacle: the nearest point of its own shape, relative (2), present (1).
+pub const OBSTACLE_DIM: usize = 3;
+
+impl ObserveSpec {
+    /// Floats per UAV.
+    pub fn dim(&self) -> usize {
+        OWN_DIM + NEIGHBOUR_DIM * self.neighbours + OBSTACLE_DIM * self.obstacles
+    }
+}
+
+/// The SGC (eq. 8) of the active UAVs and its velocity; `None` when none is left.
+pub fn sgc(sim: &Simulator) -> Option<(P2, P2)> {
+    let (mut x, mut v, mut n) = ([0.0; 2], [0.0; 2], 0.0);
+    for (a, _) in sim.agents().iter().zip(sim.active()).filter(|(_, &on)| on) {
+        let w = a.velocity();
+        x = [x[0] + a.x, x[1] + a.y];
+        v = [v[0] + w[0], v[1] + w[1]];
+        n += 1.0;
+    }
+    (n > 0.0).then(|| ([x[0] / n, x[1] / n], [v[0] / n, v[1] / n]))
+}
+
+/// The reference of eq. (9) now, formed from the current SGC (not the last step's).
+pub fn reference(sim: &Simulator) -> Option<Command> {
+    let (x, v) = sgc(sim)?;
+    let m = sim.mission();
+    Some(m.guidance.command(m.local_time(sim.time()), x, v))
+}
+
+/// How far UAV `i` has come along the mission, ft: the arc length of the path point
+/// nearest to it (path guidance), minus its distance to the goal (goal guidance), or
+/// its position along the constant command (constant guidance; 0 if that is zero).
+pub fn progress(sim: &Simulator, i: usize) -> f64 {
+    let a = &sim.agents()[i];
+    match &sim.mission().guidance {
+        Guidance::Path { path, .. } => path.nearest([a.x, a.y]),
+        Guidance::Goal { goal, .. } => -(goal[0] - a.x).hypot(goal[1] - a.y),
+        Guidance::Constant { v, .. } => {
+            let s = v[0].hypot(v[1]);
+            if s > 0.0 {
+                (a.x * v[0] + a.y * v[1]) / s
+            } else {
+                0.0
+            }
+        }
+    }
+}
+
+/// Writes the observation of every UAV into `out` (N × `spec.dim()`), zeros for a
+/// failed one.
+pub fn observe(sim: &Simulator, spec: &ObserveSpec, out: &mut [f32]) {
+    let d = spec.dim();
+    debug_assert_eq!(out.len(), sim.agents().len() * d);
+    out.fill(0.0);
+    let cmd = reference(sim);
+    let mut scratch = Vec::new();
+    for (i, row) in out.chunks_exact_mut(d).enumerate() {
+        if !sim.active()[i] {
+            continue;
+        }
+        let (own, rest) = row.split_at_mut(OWN_DIM);
+        own_state(sim, spec, i, cmd.as_ref(), own);
+        let (nb, ob) = rest.split_at_mut(NEIGHBOUR_DIM * spec.neighbours);
+        neighbours(sim, spec, i, nb, &mut scratch);
+        obstacles(sim, spec, i, ob, &mut scratch);
+    }
+}
+
+fn own_state(
+    sim: &Simulator,
+    spec: &ObserveSpec,
+    i: usize,
+    cmd: Option<&Command>,
+    out: &mut [f32],
+) {
+    let a = &sim.agents()[i];
+    let v = a.velocity();
+    let (s, c) = a.psi.sin_cos();
+    let (ps, vs) = (spec.pos_scale, spec.vel_scale);
+    let (r, rv) = cmd.map_or(([a.x, a.y], [0.0; 2]), |c| (c.p_ref, c.v));
+    let vals = [
+        v[0] / vs,
+        v[1] / vs,
+        c,
+        s,
+        a.v / vs,
+        (r[0] - a.x) / ps,
+        (r[1] - a.y) / ps,
+        rv[0] / vs,
+        rv[1] / vs,
+    ];
+    for (o, x) in out.iter_mut().zip(vals) {
+        *o = x as f32;
+    }
+}
+
+/// The `k` nearest active neighbours of UAV `i`, nearest first (ties: lower index).
+fn neighbours(
+    sim: &Simulator,
+    spec: &ObserveSpec,
+    i: usize,
+    out: &mut [f32],
+    by: &mut Vec<(f64, usize)>,
+) {
+    let ags = sim.agents();
+    let me = &ags[i];
+    by.clear();
+    for (j, a) in ags.iter().enumerate() {
+        if j != i && sim.active()[j] {
+            by.push(((a.x - me.x).powi(2) + (a.y - me.y).powi(2), j));
+        }
+    }
+    by.sort_by(|p, q| p.0.total_cmp(&q.0).then(p.1.cmp(&q.1)));
+    let (ps, vs) = (spec.pos_scale, spec.vel_scale);
+    let mv = me.velocity();
+    for (slot, &(_, j)) in out.chunks_exact_mut(NEIGHBOUR_DIM).zip(by.iter()) {
+        let a = &ags[j];
+        let v = a.velocity();
+        let vals = [
+            (a.x - me.x) / ps,
+            (a.y - me.y) / ps,
+            (v[0] - mv[0]) / vs,
+            (v[1] - mv[1]) / vs,
+            1.0,
+        ];
+        for (o, x) in slot.iter_mut().zip(vals) {
+            *o = x as f32;
+        }
+    }
+}
+
+/// The nearest points of the `m` nearest present obstacles (their own shapes, where
+/// they are now), nearest first (ties: lower index).
+fn obstacles(
+    sim: &Simulator,
+    spec: &ObserveSpec,
+    i: usize,
+    out: &mut [f32],
+    by: &mut Vec<(f64, usize)>,
+) {
+    if spec.obstacles == 0 {
+        return;
+    }
+    let a = &sim.agents()[i];
+    let t = sim.time();
+    let mut pts: Vec<P2> = Vec::new();
+    by.clear();
+    for o in sim.world().obstacles.iter().filter(|o| o.present()) {
+        let off = o.offset(t);
+        let pr = o.spec.shape.project([a.x - off[0], a.y - off[1]]);
+        let q = [pr.closest[0] + off[0], pr.closest[1] + off[1]];
+        by.push((if pr.inside { 0.0 } else { pr.distance }, pts.len()));
+        pts.push(q);
+    }
+    by.sort_by(|p, q| p.0.total_cmp(&q.0).then(p.1.cmp(&q.1)));
+    let ps = spec.pos_scale;
+    for (slot, &(_, k)) in out.chunks_exact_mut(OBSTACLE_DIM).zip(by.iter()) {
+        let q = pts[k];
+        let vals = [(q[0] - a.x) / ps, (q[1] - a.y) / ps, 1.0];
+        for (o, x) in slot.iter_mut().zip(vals) {
+            *o = x as f32;
+        }
+    }
+}
