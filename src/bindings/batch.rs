@@ -238,6 +238,12 @@ impl PyBatch {
         self.spec.dim()
     }
 
+    /// Observed values are clamped to ±this.
+    #[getter]
+    fn obs_bound(&self) -> f64 {
+        crate::sim::OBS_BOUND
+    }
+
     /// Core steps per environment step.
     #[getter]
     fn repeat(&self) -> u64 {

@@ -9,7 +9,7 @@ pub use self::episode::{Ending, Episode, RewardWeights, StepOut};
 pub use self::events::{Event, EventKind};
 pub use self::kinematic::{aggregate, aggregate_until, kinematic_rhs};
 pub use self::mission::Mission;
-pub use self::observe::{observe, ObserveSpec};
+pub use self::observe::{observe, ObserveSpec, OBS_BOUND};
 pub use self::popup::oval;
 pub use self::recorder::Recorder;
 pub use self::simulator::{MinDistances, Simulator};

@@ -20,6 +20,16 @@ pub struct ObserveSpec {
     pub vel_scale: f64,
 }
 
+/// Every observed value is clamped to ±this (scaled units): a Box space needs finite
+/// bounds, and 10⁴ × `pos_scale` is beyond any battlefield.
+pub const OBS_BOUND: f64 = 1e4;
+
+fn put(out: &mut [f32], vals: &[f64]) {
+    for (o, x) in out.iter_mut().zip(vals) {
+        *o = x.clamp(-OBS_BOUND, OBS_BOUND) as f32;
+    }
+}
+
 /// Floats before the neighbours: velocity (2), cos ψ and sin ψ (2), speed (1), the
 /// reference position relative to the UAV (2) and the reference velocity (2).
 pub const OWN_DIM: usize = 9;
@@ -116,9 +126,7 @@ fn own_state(
         rv[0] / vs,
         rv[1] / vs,
     ];
-    for (o, x) in out.iter_mut().zip(vals) {
-        *o = x as f32;
-    }
+    put(out, &vals);
 }
 
 /// The `k` nearest active neighbours of UAV `i`, nearest first (ties: lower index).
@@ -150,9 +158,7 @@ fn neighbours(
             (v[1] - mv[1]) / vs,
             1.0,
         ];
-        for (o, x) in slot.iter_mut().zip(vals) {
-            *o = x as f32;
-        }
+        put(slot, &vals);
     }
 }
 
@@ -184,8 +190,6 @@ fn obstacles(
     for (slot, &(_, k)) in out.chunks_exact_mut(OBSTACLE_DIM).zip(by.iter()) {
         let q = pts[k];
         let vals = [(q[0] - a.x) / ps, (q[1] - a.y) / ps, 1.0];
-        for (o, x) in slot.iter_mut().zip(vals) {
-            *o = x as f32;
-        }
+        put(slot, &vals);
     }
 }

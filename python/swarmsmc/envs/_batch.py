@@ -172,7 +172,8 @@ def to_accel(a: np.ndarray, headings: np.ndarray, opts: Options) -> np.ndarray:
 
 
 def spawn(cfg: dict[str, Any], rng: np.random.Generator, opts: Options) -> np.ndarray | None:
-    """Initial positions jittered uniformly by ±`spawn_jitter` ft (None: as the scenario has them)."""
+    """Initial positions jittered uniformly by ±`spawn_jitter` ft (None: as the scenario
+    has them)."""
     if opts.spawn_jitter == 0.0:
         return None
     x0 = np.asarray(cfg["positions"], dtype=float)

@@ -35,7 +35,8 @@ class SwarmParallelEnv(ParallelEnv):
         n, d = self._batch.n_agents, self._batch.obs_dim
         self.possible_agents = [f"uav_{i}" for i in range(n)]
         self._index = {a: i for i, a in enumerate(self.possible_agents)}
-        obs = spaces.Box(-np.inf, np.inf, (d,), np.float32)
+        b = self._batch.obs_bound
+        obs = spaces.Box(-b, b, (d,), np.float32)
         act = spaces.Box(-1.0, 1.0, (2,), np.float32)
         self.observation_spaces = {a: obs for a in self.possible_agents}
         self.action_spaces = {a: act for a in self.possible_agents}

@@ -16,10 +16,10 @@ from ._batch import make_batch, spawn, to_accel
 CONTROLS = ("swarm", "sgc")
 
 
-def swarm_spaces(n: int, d: int, control: str) -> tuple[spaces.Box, spaces.Box]:
+def swarm_spaces(n: int, d: int, bound: float, control: str) -> tuple[spaces.Box, spaces.Box]:
     """The observation space (N, obs_dim + 1: each UAV's observation and whether it is
     still in the swarm) and the action space ((N, 2) per UAV, or (2,) for the SGC)."""
-    obs = spaces.Box(-np.inf, np.inf, (n, d + 1), np.float32)
+    obs = spaces.Box(-bound, bound, (n, d + 1), np.float32)
     shape = (n, 2) if control == "swarm" else (2,)
     return obs, spaces.Box(-1.0, 1.0, shape, np.float32)
 
@@ -66,7 +66,9 @@ class SwarmEnv(gym.Env):
         self.control = check_control(control)
         self._batch, self._cfg, self.options = make_batch(scenario, 1, **options)
         n, d = self._batch.n_agents, self._batch.obs_dim
-        self.observation_space, self.action_space = swarm_spaces(n, d, control)
+        self.observation_space, self.action_space = swarm_spaces(
+            n, d, self._batch.obs_bound, control
+        )
         self._n = n
 
     @property

@@ -43,7 +43,7 @@ class SwarmVectorEnv(VectorEnv):
         )
         self.num_envs = self._batch.copies
         self._n = self._batch.n_agents
-        obs, act = swarm_spaces(self._n, self._batch.obs_dim, control)
+        obs, act = swarm_spaces(self._n, self._batch.obs_dim, self._batch.obs_bound, control)
         self.single_observation_space, self.single_action_space = obs, act
         self.observation_space = batch_space(obs, self.num_envs)
         self.action_space = batch_space(act, self.num_envs)
