@@ -7,11 +7,10 @@ import math
 
 import numpy as np
 import pytest
+import swarmsmc as sw
 from gymnasium.utils.env_checker import check_env
 from pettingzoo.test import parallel_api_test
 from shapely.geometry import Point
-
-import swarmsmc as sw
 from swarmsmc.envs import DEFAULT_REWARD, SwarmEnv, SwarmParallelEnv, SwarmVectorEnv
 from swarmsmc.simulate import build
 
