@@ -98,49 +98,100 @@ impl PyBatch {
         Ok(flat.chunks_exact(2).map(|c| [c[0], c[1]]).collect())
     }
 
-    /// Steps every copy that is still running; fills `out`.
+    /// Steps every copy that is still running; fills `out`. The copies are cut into
+    /// `threads` chunks: the calling thread steps the first, spawned threads the rest
+    /// (so one copy, or one thread, spawns nothing).
     fn step_all(&mut self, accel: &[P2], skip: &[bool], out: &mut Outputs) -> crate::Result<()> {
         let (n, d) = (self.n(), self.spec.dim());
         let per = self.eps.len().div_ceil(self.threads.max(1));
-        let (spec, w, repeat) = (self.spec, self.weights, self.repeat);
+        let how = How {
+            spec: self.spec,
+            weights: self.weights,
+            repeat: self.repeat,
+            n,
+            d,
+        };
+        let mut chunks: Vec<Chunk<'_>> = self
+            .eps
+            .chunks_mut(per)
+            .zip(accel.chunks(per * n))
+            .zip(out.obs.chunks_mut(per * n * d))
+            .zip(out.reward.chunks_mut(per * n))
+            .zip(out.terminated.chunks_mut(per * n))
+            .zip(out.collided.chunks_mut(per * n))
+            .zip(out.ending.chunks_mut(per))
+            .zip(skip.chunks(per))
+            .map(
+                |(((((((eps, accel), obs), reward), terminated), collided), ending), skip)| Chunk {
+                    eps,
+                    accel,
+                    obs,
+                    reward,
+                    terminated,
+                    collided,
+                    ending,
+                    skip,
+                },
+            )
+            .collect();
+        let Some(first) = chunks.pop() else {
+            return Ok(());
+        };
         std::thread::scope(|s| {
-            let jobs = self
-                .eps
-                .chunks_mut(per)
-                .zip(accel.chunks(per * n))
-                .zip(out.obs.chunks_mut(per * n * d))
-                .zip(out.reward.chunks_mut(per * n))
-                .zip(out.terminated.chunks_mut(per * n))
-                .zip(out.collided.chunks_mut(per * n))
-                .zip(out.ending.chunks_mut(per))
-                .zip(skip.chunks(per));
-            let handles: Vec<_> = jobs
-                .map(|(((((((eps, acc), obs), rew), term), col), end), skip)| {
-                    s.spawn(move || -> crate::Result<()> {
-                        for (c, ep) in eps.iter_mut().enumerate() {
-                            let r = c * n..(c + 1) * n;
-                            if !skip[c] && ep.ending() == Ending::Running {
-                                let o = StepOut {
-                                    reward: &mut rew[r.clone()],
-                                    terminated: &mut term[r.clone()],
-                                    collided: &mut col[r.clone()],
-                                };
-                                ep.step(&acc[r], repeat, &w, o)?;
-                            }
-                            end[c] = ending_code(ep.ending());
-                            observe(&ep.sim, &spec, &mut obs[c * n * d..(c + 1) * n * d]);
-                        }
-                        Ok(())
-                    })
-                })
+            let handles: Vec<_> = chunks
+                .into_iter()
+                .map(|c| s.spawn(move || run_chunk(c, &how)))
                 .collect();
+            let mine = run_chunk(first, &how);
             handles
                 .into_iter()
-                .map(|h| h.join().expect("a batch thread panicked"))
+                .map(|h| h.join().unwrap_or_else(|p| std::panic::resume_unwind(p)))
+                .chain(std::iter::once(mine))
                 .collect::<crate::Result<Vec<()>>>()
         })
         .map(|_| ())
     }
+}
+
+/// What every copy of a step shares.
+#[derive(Clone, Copy)]
+struct How {
+    spec: ObserveSpec,
+    weights: RewardWeights,
+    repeat: u64,
+    n: usize,
+    d: usize,
+}
+
+/// Consecutive copies and their rows of the outputs.
+struct Chunk<'a> {
+    eps: &'a mut [Episode],
+    accel: &'a [P2],
+    obs: &'a mut [f32],
+    reward: &'a mut [f64],
+    terminated: &'a mut [bool],
+    collided: &'a mut [bool],
+    ending: &'a mut [i8],
+    skip: &'a [bool],
+}
+
+/// Steps the running copies of `c` (those not skipped) and observes all of them.
+fn run_chunk(c: Chunk<'_>, how: &How) -> crate::Result<()> {
+    let (n, d) = (how.n, how.d);
+    for (k, ep) in c.eps.iter_mut().enumerate() {
+        let r = k * n..(k + 1) * n;
+        if !c.skip[k] && ep.ending() == Ending::Running {
+            let o = StepOut {
+                reward: &mut c.reward[r.clone()],
+                terminated: &mut c.terminated[r.clone()],
+                collided: &mut c.collided[r.clone()],
+            };
+            ep.step(&c.accel[r], how.repeat, &how.weights, o)?;
+        }
+        c.ending[k] = ending_code(ep.ending());
+        observe(&ep.sim, &how.spec, &mut c.obs[k * n * d..(k + 1) * n * d]);
+    }
+    Ok(())
 }
 
 fn arr<'py, T: numpy::Element>(
