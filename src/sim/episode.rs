@@ -10,7 +10,7 @@
 //! is taken out of the swarm, as a failure is.
 
 use super::events::EventKind;
-use super::observe::progress;
+use super::observe::{progress, sgc};
 use super::simulator::Simulator;
 use crate::error::Result;
 use crate::obstacles::P2;
@@ -90,6 +90,19 @@ impl Episode {
         }
     }
 
+    /// Whether the core will end the run at its next step: the duration is used up,
+    /// or the SGC of the active UAVs is within the goal tolerance (as the core tests).
+    fn over(&self) -> bool {
+        if self.sim.steps_taken() >= self.sim.steps_total() {
+            return true;
+        }
+        let m = self.sim.mission();
+        match (m.goal, sgc(&self.sim)) {
+            (Some(g), Some((x, _))) => (g[0] - x[0]).hypot(g[1] - x[1]) <= m.goal_tolerance,
+            _ => false,
+        }
+    }
+
     /// Every active UAV tracks `accel[i]` (ft/s², inertial) through its own SMC for
     /// `repeat` steps (fewer if the run ends); then rewards and terminations go to `out`.
     pub fn step(
@@ -109,6 +122,12 @@ impl Episode {
                 }
             }
             self.sim.step(repeat)?;
+            if self.over() {
+                // The core flags the end at the start of its next step (which senses
+                // the last state, records it, and integrates nothing): take it now, so
+                // the last decision is not an empty one.
+                self.sim.step(1)?;
+            }
         }
         out.collided.fill(false);
         for e in &self.sim.events()[self.events_seen..] {

@@ -4,6 +4,7 @@
 //! environments in `swarmsmc.envs` read these through `_core.Batch`.
 
 use super::simulator::Simulator;
+use crate::dynamics::PointMass;
 use crate::guidance::{Command, Guidance};
 use crate::obstacles::P2;
 
@@ -45,16 +46,29 @@ impl ObserveSpec {
     }
 }
 
-/// The SGC (eq. 8) of the active UAVs and its velocity; `None` when none is left.
+/// The SGC (eq. 8) of the active UAVs and its velocity, summed in index order and
+/// scaled by 1/n exactly as the control law forms them; `None` when none is left.
 pub fn sgc(sim: &Simulator) -> Option<(P2, P2)> {
-    let (mut x, mut v, mut n) = ([0.0; 2], [0.0; 2], 0.0);
-    for (a, _) in sim.agents().iter().zip(sim.active()).filter(|(_, &on)| on) {
-        let w = a.velocity();
-        x = [x[0] + a.x, x[1] + a.y];
-        v = [v[0] + w[0], v[1] + w[1]];
-        n += 1.0;
+    let on: Vec<&PointMass> = sim
+        .agents()
+        .iter()
+        .zip(sim.active())
+        .filter_map(|(a, &on)| on.then_some(a))
+        .collect();
+    if on.is_empty() {
+        return None;
     }
-    (n > 0.0).then(|| ([x[0] / n, x[1] / n], [v[0] / n, v[1] / n]))
+    let inv = 1.0 / on.len() as f64;
+    let vel: Vec<P2> = on.iter().map(|a| a.velocity()).collect();
+    let x = [
+        on.iter().map(|a| a.x).sum::<f64>() * inv,
+        on.iter().map(|a| a.y).sum::<f64>() * inv,
+    ];
+    let v = [
+        vel.iter().map(|v| v[0]).sum::<f64>() * inv,
+        vel.iter().map(|v| v[1]).sum::<f64>() * inv,
+    ];
+    Some((x, v))
 }
 
 /// The reference of eq. (9) now, formed from the current SGC (not the last step's).
