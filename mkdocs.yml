@@ -39,6 +39,8 @@ nav:
   - Guides:
       - Sweeps and Monte Carlo: sweeps.md
       - Changing a run in flight: runtime.md
+      - Physics options (lattice, loiter, slots): physics.md
+      - Learning environments: envs.md
       - The HTML viewer: viewer.md
   - Reference:
       - Scenario files: scenario.md
