@@ -4,71 +4,28 @@
 // Fixtures in an integration test may unwrap: a failure here is a failed test.
 #![allow(clippy::unwrap_used)]
 
-use swarmsmc::control::{Gain, Smc, Switching};
-use swarmsmc::dynamics::{Integrator, Limits, Uncertainty};
-use swarmsmc::guidance::{Guidance, RoundedPath};
-use swarmsmc::obstacles::{Circle, Shape, P2};
-use swarmsmc::potential::{Khatib, SwarmPotential};
+use swarmsmc::dynamics::Uncertainty;
+use swarmsmc::guidance::Guidance;
+use swarmsmc::obstacles::P2;
 use swarmsmc::sim::{
-    observe, Ending, Episode, Model, ObserveSpec, ObstacleSpec, RewardWeights, SimConfig,
-    Simulator, StepOut,
+    observe, Ending, Episode, ObserveSpec, RewardWeights, SimConfig, Simulator, StepOut,
 };
 
-const G: f64 = 32.174;
+mod common;
+use common::circle;
 
+/// UAVs at `positions` on a rounded two-leg path past two circles; a frame per 10 s.
 fn config(positions: Vec<P2>, duration: f64) -> SimConfig {
-    let n = positions.len();
-    let path = RoundedPath::new(&[[0.0, 0.0], [6000.0, 0.0], [6000.0, 6000.0]], 1500.0).unwrap();
-    let circle = |c: P2, r: f64| ObstacleSpec {
-        shape: Shape::Circle(Circle::new(c, r).unwrap()),
-        khatib: Khatib::new(1e9, 400.0).unwrap(),
-        appear_at: None,
-        detect_range: None,
-        reshape: false,
-        velocity: [0.0, 0.0],
-        disappear_at: None,
-        danger: None,
-    };
-    SimConfig {
-        model: Model::PointMass,
-        integrator: Integrator::Rk4,
-        dt: 0.01,
-        duration,
-        record_every: 1000,
-        positions,
-        speeds: vec![200.0; n],
-        headings: vec![0.0; n],
-        potential: SwarmPotential::with_spacing(100.0, 0.01, 2000.0).unwrap(),
-        limits: Limits {
-            v_min: 100.0,
-            v_max: 300.0,
-            u1_max: 1.5 * G,
-            u2_max: 3.0 * G,
-        },
-        uncertainty: Uncertainty::default(),
-        phases: vec![[0.0, 0.0]; n],
-        controller: Smc {
-            gain: Gain::Equivalent,
-            switching: Switching::Sat(5.0),
-            epsilon: 20.0,
-        },
-        guidance: Guidance::Path {
-            path,
-            speed: 200.0,
-            gain: 0.1,
-            max_correction: 50.0,
-        },
-        goal: Some([6000.0, 6000.0]),
-        goal_tolerance: 300.0,
-        obstacles: vec![
-            circle([3000.0, 700.0], 300.0),
-            circle([-2000.0, -900.0], 500.0),
-        ],
-        failures: vec![],
-        collision_distance: 5.0,
-        near_miss_distance: 25.0,
-        changes: vec![],
-    }
+    let legs = [[0.0, 0.0], [6000.0, 0.0], [6000.0, 6000.0]];
+    let mut c = common::point_mass(positions, &legs, 1500.0, duration);
+    c.record_every = 1000;
+    c.uncertainty = Uncertainty::default();
+    c.collision_distance = 5.0;
+    c.obstacles = vec![
+        circle([3000.0, 700.0], 300.0, [0.0, 0.0]),
+        circle([-2000.0, -900.0], 500.0, [0.0, 0.0]),
+    ];
+    c
 }
 
 const SPEC: ObserveSpec = ObserveSpec {

@@ -6,76 +6,20 @@
 #![allow(clippy::unwrap_used)]
 
 use swarmsmc::control::{Gain, Smc, Switching};
-use swarmsmc::dynamics::{Integrator, Limits, Uncertainty};
-use swarmsmc::guidance::{Guidance, RoundedPath};
-use swarmsmc::obstacles::{Circle, Shape, P2};
-use swarmsmc::potential::{Khatib, SwarmPotential};
-use swarmsmc::sim::{
-    Change, Event, ObstacleSpec, Recorder, Scheduled, SimConfig, Simulator, Spacing,
-};
+use swarmsmc::obstacles::P2;
+use swarmsmc::sim::{Change, Event, Recorder, Scheduled, SimConfig, Simulator, Spacing};
 
-const G: f64 = 32.174;
-
-fn circle(c: P2, r: f64, velocity: P2) -> ObstacleSpec {
-    ObstacleSpec {
-        shape: Shape::Circle(Circle::new(c, r).unwrap()),
-        khatib: Khatib::new(1e9, 400.0).unwrap(),
-        appear_at: None,
-        detect_range: None,
-        reshape: false,
-        velocity,
-        disappear_at: None,
-        danger: None,
-    }
-}
+mod common;
+use common::circle;
 
 /// Four UAVs flying east along a straight path; a circle crossing it at 200 ft/s.
 fn config() -> SimConfig {
-    let n = 4;
-    let positions: Vec<P2> = (0..n)
+    let positions: Vec<P2> = (0..4)
         .map(|i| [(i % 2) as f64 * 100.0 - 50.0, (i / 2) as f64 * 100.0 - 50.0])
         .collect();
-    let path = RoundedPath::new(&[[0.0, 0.0], [30000.0, 0.0]], 800.0).unwrap();
-    SimConfig {
-        model: swarmsmc::sim::Model::PointMass,
-        integrator: Integrator::Rk4,
-        dt: 0.01,
-        duration: 20.0,
-        record_every: 1,
-        positions,
-        speeds: vec![200.0; n],
-        headings: vec![0.0; n],
-        potential: SwarmPotential::with_spacing(100.0, 0.01, 2000.0).unwrap(),
-        limits: Limits {
-            v_min: 100.0,
-            v_max: 300.0,
-            u1_max: 1.5 * G,
-            u2_max: 3.0 * G,
-        },
-        uncertainty: Uncertainty {
-            amplitude: [0.1, 0.1],
-            omega: [0.2, 0.2],
-        },
-        phases: vec![[0.0, 0.0]; n],
-        controller: Smc {
-            gain: Gain::Equivalent,
-            switching: Switching::Sat(5.0),
-            epsilon: 20.0,
-        },
-        guidance: Guidance::Path {
-            path,
-            speed: 200.0,
-            gain: 0.1,
-            max_correction: 50.0,
-        },
-        goal: Some([30000.0, 0.0]),
-        goal_tolerance: 300.0,
-        obstacles: vec![circle([3500.0, -3000.0], 150.0, [0.0, 200.0])],
-        failures: vec![],
-        collision_distance: 1.0,
-        near_miss_distance: 25.0,
-        changes: vec![],
-    }
+    let mut c = common::point_mass(positions, &[[0.0, 0.0], [30000.0, 0.0]], 800.0, 20.0);
+    c.obstacles = vec![circle([3500.0, -3000.0], 150.0, [0.0, 200.0])];
+    c
 }
 
 /// Every kind of change, with the step it is due at (whole steps: `at = step·dt`).

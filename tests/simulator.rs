@@ -3,14 +3,11 @@
 // Fixtures in an integration test may unwrap: a failure here is a failed test.
 #![allow(clippy::unwrap_used)]
 
-use swarmsmc::control::{Gain, Smc, Switching};
-use swarmsmc::dynamics::{Integrator, Limits, Uncertainty};
-use swarmsmc::guidance::{Guidance, RoundedPath};
-use swarmsmc::obstacles::{Circle, Shape, P2};
-use swarmsmc::potential::{Khatib, SwarmPotential};
-use swarmsmc::sim::{EventKind, Model, ObstacleSpec, SimConfig, Simulator};
+use swarmsmc::obstacles::P2;
+use swarmsmc::sim::{EventKind, SimConfig, Simulator};
 
-const G: f64 = 32.174;
+mod common;
+use common::G;
 
 /// `n` UAVs on a 100 ft grid, a rounded two-leg path, one circle near the first leg.
 fn config(n: usize) -> SimConfig {
@@ -23,56 +20,10 @@ fn config(n: usize) -> SimConfig {
             ]
         })
         .collect();
-    let path = RoundedPath::new(&[[0.0, 0.0], [6000.0, 0.0], [6000.0, 6000.0]], 1500.0).unwrap();
-    SimConfig {
-        model: Model::PointMass,
-        integrator: Integrator::Rk4,
-        dt: 0.01,
-        duration: 120.0,
-        record_every: 1,
-        positions,
-        speeds: vec![200.0; n],
-        headings: vec![0.0; n],
-        potential: SwarmPotential::with_spacing(100.0, 0.01, 2000.0).unwrap(),
-        limits: Limits {
-            v_min: 100.0,
-            v_max: 300.0,
-            u1_max: 1.5 * G,
-            u2_max: 3.0 * G,
-        },
-        uncertainty: Uncertainty {
-            amplitude: [0.1, 0.1],
-            omega: [0.2, 0.2],
-        },
-        phases: vec![[0.0, 0.0]; n],
-        controller: Smc {
-            gain: Gain::Equivalent,
-            switching: Switching::Sat(5.0),
-            epsilon: 20.0,
-        },
-        guidance: Guidance::Path {
-            path,
-            speed: 200.0,
-            gain: 0.1,
-            max_correction: 50.0,
-        },
-        goal: Some([6000.0, 6000.0]),
-        goal_tolerance: 300.0,
-        obstacles: vec![ObstacleSpec {
-            shape: Shape::Circle(Circle::new([3000.0, 700.0], 300.0).unwrap()),
-            khatib: Khatib::new(1e9, 400.0).unwrap(),
-            appear_at: None,
-            detect_range: None,
-            reshape: false,
-            velocity: [0.0, 0.0],
-            disappear_at: None,
-            danger: None,
-        }],
-        failures: vec![],
-        collision_distance: 1.0,
-        near_miss_distance: 25.0,
-        changes: vec![],
-    }
+    let legs = [[0.0, 0.0], [6000.0, 0.0], [6000.0, 6000.0]];
+    let mut c = common::point_mass(positions, &legs, 1500.0, 120.0);
+    c.obstacles = vec![common::circle([3000.0, 700.0], 300.0, [0.0, 0.0])];
+    c
 }
 
 #[test]
