@@ -126,7 +126,10 @@ def mutated_scenarios(draw):
             # Same type, hostile value: negated, scaled to extremes, or made non-finite.
             if isinstance(old, int | float) and not isinstance(old, bool):
                 f = draw(st.sampled_from([-1, 0, 1e-300, 1e300, math.nan, math.inf, 10**20]))
-                parent[key] = old * f if f != 0 else 0 * old
+                try:
+                    parent[key] = old * f if f != 0 else 0 * old
+                except OverflowError:  # an int already scaled to 10**20, times 1e300
+                    parent[key] = math.copysign(math.inf, old)
             else:
                 parent[key] = draw(st.floats(allow_nan=True, allow_infinity=True))
         elif op == "list":
