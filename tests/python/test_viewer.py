@@ -158,7 +158,7 @@ def test_drawing_is_not_blank_and_puts_uavs_where_the_npz_says(browser, run):
         xy = browser.execute_script(
             "return window.swarmViewer.toScreen(arguments[0], arguments[1])", *map(float, p)
         )
-        assert _near(img, xy, _rgb(PALETTE[i])), f"UAV {i + 1} not drawn at {p}"
+        assert _near(img, xy, _rgb(PALETTE[i])), f"UAV {i} not drawn at {p}"
     plots = _pixels(browser, "series")
     assert np.mean(np.abs(plots - 255).max(axis=-1) > 10) > 0.02
 
@@ -264,7 +264,8 @@ def test_popup_appears_at_its_time_with_its_oval(browser, run):
 
 
 def test_hover_shows_that_uavs_details(browser, run):
-    """Moving the mouse onto UAV 1 shows a tooltip with its .npz position and speed."""
+    """Moving the mouse onto UAV 0 shows a tooltip with its .npz position and speed (UAVs
+    are numbered from 0 everywhere, as in the events and `[[failure]] agent`)."""
     res, html = run
     _open(browser, html)
     k = _expected_frame(res.t, 100.0)
@@ -278,7 +279,7 @@ def test_hover_shows_that_uavs_details(browser, run):
     ).perform()
     tip = browser.find_element(By.ID, "tip")
     assert tip.is_displayed()
-    assert tip.text.startswith("UAV 1")
+    assert tip.text.startswith("UAV 0")
     assert f"x = {res.positions[k, 0, 0]:.1f} ft" in tip.text
     assert f"V = {res.speeds[k, 0]:.1f} ft/s" in tip.text
 
