@@ -261,33 +261,19 @@ impl Lattice {
         mut min_d2: Option<&mut [f64]>,
         grid: &mut Grid,
     ) {
-        let n = xs.len();
-        gx[..n].fill(0.0);
-        gy[..n].fill(0.0);
-        if n < 2 {
-            return;
-        }
-        grid.build(xs, ys, self.r);
         let rr = self.r * self.r;
-        let g = &*grid;
-        g.for_each_pair(|a, b| {
-            let (i, j) = (g.order[a] as usize, g.order[b] as usize);
-            let (dx, dy) = (g.sx[a] - g.sx[b], g.sy[a] - g.sy[b]);
+        self.sum_pairs(xs, ys, gx, gy, grid, |i, j, dx, dy| {
             let r2 = dx * dx + dy * dy;
             if let Some(d) = min_d2.as_deref_mut() {
                 d[i] = d[i].min(r2);
                 d[j] = d[j].min(r2);
             }
-            if r2 < rr {
-                let f = self.pair_gradient(dx, dy);
-                gx[i] += f[0];
-                gy[i] += f[1];
-                gx[j] -= f[0];
-                gy[j] -= f[1];
-            }
+            (r2 < rr).then(|| self.pair_gradient(dx, dy))
         });
         if let Some(d) = min_d2 {
-            nearest_beyond(xs, ys, rr, d);
+            if xs.len() >= 2 {
+                nearest_beyond(xs, ys, rr, d);
+            }
         }
     }
 
@@ -305,6 +291,24 @@ impl Lattice {
         oy: &mut [f64],
         grid: &mut Grid,
     ) {
+        let rr = self.r * self.r;
+        self.sum_pairs(xs, ys, ox, oy, grid, |i, j, dx, dy| {
+            (dx * dx + dy * dy < rr).then(|| self.pair_rate(dx, dy, vx[i] - vx[j], vy[i] - vy[j]))
+        });
+    }
+
+    /// Zeroes `(ox, oy)`, then for every pair (i, j) the cell list visits, with
+    /// `(dx, dy) = x_i − x_j`, adds `term(i, j, dx, dy)` to agent i and subtracts it from
+    /// agent j (Newton's third law: each unordered pair once).
+    fn sum_pairs(
+        &self,
+        xs: &[f64],
+        ys: &[f64],
+        ox: &mut [f64],
+        oy: &mut [f64],
+        grid: &mut Grid,
+        mut term: impl FnMut(usize, usize, f64, f64) -> Option<[f64; 2]>,
+    ) {
         let n = xs.len();
         ox[..n].fill(0.0);
         oy[..n].fill(0.0);
@@ -312,13 +316,11 @@ impl Lattice {
             return;
         }
         grid.build(xs, ys, self.r);
-        let rr = self.r * self.r;
         let g = &*grid;
         g.for_each_pair(|a, b| {
             let (i, j) = (g.order[a] as usize, g.order[b] as usize);
             let (dx, dy) = (g.sx[a] - g.sx[b], g.sy[a] - g.sy[b]);
-            if dx * dx + dy * dy < rr {
-                let f = self.pair_rate(dx, dy, vx[i] - vx[j], vy[i] - vy[j]);
+            if let Some(f) = term(i, j, dx, dy) {
                 ox[i] += f[0];
                 oy[i] += f[1];
                 ox[j] -= f[0];

@@ -62,6 +62,22 @@ def _reward(reward: Mapping[str, float] | None) -> dict[str, float]:
     return out
 
 
+class OneCopy:
+    """State of an environment over copy 0 of its ``_batch`` (the single-copy envs)."""
+
+    _batch: Any
+
+    @property
+    def time(self) -> float:
+        """Simulated time, s."""
+        return self._batch.times()[0]
+
+    @property
+    def positions(self) -> np.ndarray:
+        """Every UAV's position (N, 2), ft (failed ones frozen)."""
+        return self._batch.positions()[0]
+
+
 @dataclass(frozen=True)
 class Options:
     """The environment options, checked (see :func:`make_batch`)."""

@@ -10,10 +10,10 @@ from gymnasium import spaces
 from pettingzoo import ParallelEnv
 
 from ..scenario import Scenario
-from ._batch import make_batch, spawn, to_accel
+from ._batch import OneCopy, make_batch, spawn, to_accel
 
 
-class SwarmParallelEnv(ParallelEnv):
+class SwarmParallelEnv(OneCopy, ParallelEnv):
     """Every UAV of `scenario` is an agent (``"uav_0"`` …), stepped together.
 
     Each agent observes (float32, see docs/envs.md) its own velocity, heading and speed,
@@ -50,16 +50,6 @@ class SwarmParallelEnv(ParallelEnv):
 
     def action_space(self, agent: str) -> spaces.Box:
         return self.action_spaces[agent]
-
-    @property
-    def time(self) -> float:
-        """Simulated time, s."""
-        return self._batch.times()[0]
-
-    @property
-    def positions(self) -> np.ndarray:
-        """Every UAV's position (N, 2), ft (failed ones frozen)."""
-        return self._batch.positions()[0]
 
     def reset(
         self, seed: int | None = None, options: Mapping[str, Any] | None = None

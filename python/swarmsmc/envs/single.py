@@ -11,7 +11,7 @@ from gymnasium import spaces
 
 from .. import _core
 from ..scenario import Scenario
-from ._batch import make_batch, spawn, to_accel
+from ._batch import OneCopy, make_batch, spawn, to_accel
 
 CONTROLS = ("swarm", "sgc")
 
@@ -46,7 +46,7 @@ def check_control(control: str) -> str:
     return control
 
 
-class SwarmEnv(gym.Env):
+class SwarmEnv(OneCopy, gym.Env):
     """The whole swarm of `scenario` as one Gymnasium environment.
 
     ``control="swarm"`` (default): the action (N, 2) in [-1, 1] commands each UAV's
@@ -70,16 +70,6 @@ class SwarmEnv(gym.Env):
             n, d, self._batch.obs_bound, control
         )
         self._n = n
-
-    @property
-    def time(self) -> float:
-        """Simulated time, s."""
-        return self._batch.times()[0]
-
-    @property
-    def positions(self) -> np.ndarray:
-        """Every UAV's position (N, 2), ft (failed ones frozen)."""
-        return self._batch.positions()[0]
 
     def reset(
         self, *, seed: int | None = None, options: Mapping[str, Any] | None = None
