@@ -4,6 +4,8 @@ measurements, seeded determinism (single and batched), and a scripted policy tha
 beats a random one."""
 
 import math
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -341,3 +343,15 @@ def test_bad_action_shape_is_a_scenario_error():
         env.step(np.zeros(3))
     with pytest.raises(sw.ScenarioError, match="action"):
         env.step(np.full((6, 2), np.nan))
+
+
+def test_without_the_extra_the_import_names_it():
+    """Guards the first thing a user without `swarmsmc[envs]` sees: one ImportError that
+    names the missing package and the extra, not a bare ModuleNotFoundError."""
+    code = (
+        "import sys; sys.modules['gymnasium'] = None\n"
+        "try:\n    import swarmsmc.envs\n"
+        "except ImportError as e:\n    print(e)\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True).stdout
+    assert "gymnasium is missing" in out and "swarmsmc[envs]" in out, out

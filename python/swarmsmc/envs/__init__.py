@@ -9,9 +9,18 @@ Built from any point-mass scenario: ``SwarmParallelEnv(sc)``, ``SwarmEnv(sc)``. 
 docs/envs.md for the observation layout, the actions and the default reward.
 """
 
-from ._batch import DEFAULT_REWARD
-from .parallel import SwarmParallelEnv
-from .single import SwarmEnv
-from .vector import SwarmVectorEnv
+try:
+    import gymnasium  # noqa: F401
+    import pettingzoo  # noqa: F401
+except ImportError as e:
+    raise ImportError(
+        f"swarmsmc.envs needs gymnasium and pettingzoo ({e.name} is missing): "
+        "pip install 'swarmsmc[envs]'"
+    ) from e
+
+from ._batch import DEFAULT_REWARD  # noqa: E402
+from .parallel import SwarmParallelEnv  # noqa: E402
+from .single import SwarmEnv  # noqa: E402
+from .vector import SwarmVectorEnv  # noqa: E402
 
 __all__ = ["DEFAULT_REWARD", "SwarmEnv", "SwarmParallelEnv", "SwarmVectorEnv"]
