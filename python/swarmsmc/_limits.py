@@ -4,9 +4,10 @@ and 6): each one would otherwise surface late, under an internal name (``delta:`
 user wrote.
 
 - ``sim.dt``: at most ``sim.duration`` (else the run would take no step), and for
-  point-mass runs a UAV at top speed may move at most a quarter of the spacing δ in
-  one step (``v_max·dt ≤ δ/4``): beyond that the fixed-step integration of eq. (10)
-  overshoots the potential's wells and the speed limits no longer describe the motion.
+  point-mass and double-integrator runs a UAV at top speed may move at most a quarter
+  of the spacing δ in one step (``v_max·dt ≤ δ/4``): beyond that the fixed-step
+  integration overshoots the potential's wells and the speed limits no longer describe
+  the motion.
 - (``swarm.spacing`` and ``swarm.formation`` are bounded in :mod:`swarmsmc.derived`:
   c2/c1 = exp(δ²/c3) ≤ 10⁶, far inside a double's range.)
 - ``mission.speed``: within ``vehicle.speed_range`` (a target faster than the UAVs
@@ -23,6 +24,7 @@ import math
 from typing import Any
 
 from ._schema import Invalid
+from .physics import SECOND_ORDER
 
 #: A UAV may move at most this fraction of the spacing in one step.
 STEP_FRACTION = 0.25
@@ -61,7 +63,7 @@ def _dt(d: dict[str, Any]) -> None:
     if duration > 0 and dt > duration:
         raise Invalid("sim.dt", f"must be <= sim.duration ({duration:g} s), got {dt!r}")
     sw = d["swarm"]
-    if sw["model"] != "point-mass":
+    if sw["model"] not in SECOND_ORDER:
         return
     delta = _min_spacing(sw)
     v_max = d["vehicle"]["speed_range"][1]
@@ -79,7 +81,7 @@ def _mission(d: dict[str, Any]) -> None:
     if m is None:
         return
     lo, hi = d["vehicle"]["speed_range"]
-    if d["swarm"]["model"] == "point-mass" and not m["speed"] <= hi:
+    if d["swarm"]["model"] in SECOND_ORDER and not m["speed"] <= hi:
         raise Invalid(
             "mission.speed",
             f"must be <= vehicle.speed_range max ({hi:g} ft/s): the UAVs could not keep up; "

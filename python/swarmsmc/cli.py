@@ -80,7 +80,7 @@ def cmd_run(a) -> int:
         ax = plot.trajectories(res, scenario=sc)  # titled "name: description" (or name)
         plot.save(ax, out / "trajectory.png")
         print(f"wrote {out / 'trajectory.png'}")
-        if sc["swarm.model"] == "point-mass":
+        if sc["swarm.model"] != "kinematic":
             axes = plot.time_series(res, g=sc.g)
             plot.save(axes, out / "time_series.png")
             print(f"wrote {out / 'time_series.png'}")

@@ -38,6 +38,7 @@ from typing import Any
 import numpy as np
 
 from ._schema import Invalid
+from .physics import SECOND_ORDER
 
 #: The paper's c2/c1 = 20/0.01 (§5.1). With c3 left out, c3 = δ²/ln(PAPER_RATIO).
 PAPER_RATIO = 2000.0
@@ -132,7 +133,7 @@ def check_start(sc: Any, x0: np.ndarray) -> None:
     """For ``controller.gain = "paper"``: the bound J̄ of eq. (21) at the spawn is finite."""
     d = sc._d
     sw = d["swarm"]
-    if d["controller"]["gain"] != "paper" or sw["model"] != "point-mass" or len(x0) < 2:
+    if d["controller"]["gain"] != "paper" or sw["model"] not in SECOND_ORDER or len(x0) < 2:
         return
     pot = sc.potential()
     if pot.c2 is None and pot.c2_matrix is None:
@@ -153,9 +154,10 @@ def check_start(sc: Any, x0: np.ndarray) -> None:
 
 
 def check_mission_speed(d: dict[str, Any]) -> None:
-    """A point-mass swarm's virtual target moves at a speed inside the vehicle's range."""
+    """A point-mass (or double-integrator) swarm's virtual target moves at a speed inside
+    the vehicle's range."""
     m = d["mission"]
-    if d["swarm"]["model"] != "point-mass" or m is None:
+    if d["swarm"]["model"] not in SECOND_ORDER or m is None:
         return
     lo, hi = d["vehicle"]["speed_range"]
     if not lo <= m["speed"] <= hi:

@@ -1,5 +1,6 @@
-"""Physics options (SPEC "Physics options", issue 14): the α-lattice potential, and
-loitering at the goal (`mission.arrival = "loiter"`, `mission.loiter_radius`).
+"""Physics options (SPEC "Physics options", issue 14): the α-lattice potential, the
+double-integrator vehicle, and loitering at the goal (`mission.arrival = "loiter"`,
+`mission.loiter_radius`).
 
 `swarm.potential = "lattice"` replaces Gazi's eq. (6) by Olfati-Saber's α-lattice
 (R. Olfati-Saber, "Flocking for multi-agent dynamic systems: algorithms and theory",
@@ -16,6 +17,17 @@ from typing import Any
 from . import _core
 from ._core import ScenarioError
 from ._schema import Invalid, Num
+
+#: The models that fly under the sliding-mode law: a velocity state, bounded controls.
+SECOND_ORDER = ("point-mass", "double-integrator")
+
+#: `[vehicle]` keys per model, with their defaults: eq. (10)'s fixed-wing limits of
+#: §5.2, and one acceleration limit and a speed range from 0 for the double integrator.
+VEHICLE_KEYS = {
+    "point-mass": {"speed_range": [100.0, 300.0], "u1_max_g": 1.5, "u2_max_g": 3.0},
+    "kinematic": {"speed_range": [100.0, 300.0], "u1_max_g": 1.5, "u2_max_g": 3.0},
+    "double-integrator": {"speed_range": [0.0, 300.0], "accel_max_g": 1.5},
+}
 
 #: `[swarm.lattice]`: every key defaults to the documented value at the spacing d.
 LATTICE_FIELDS = {
@@ -42,14 +54,58 @@ def lattice_potential(sw: dict[str, Any]) -> _core.SwarmPotential:
     )
 
 
+def fill_vehicle(d: dict[str, Any]) -> None:
+    """Fills the `[vehicle]` defaults of the swarm's model; a key of another model is an
+    error (it would do nothing), and so is a speed range a model cannot fly."""
+    model = d["swarm"]["model"]
+    veh, mine = d["vehicle"], VEHICLE_KEYS[model]
+    for k in veh:
+        if veh[k] is None:
+            veh[k] = mine.get(k)
+        elif k not in mine:
+            keys = ", ".join(f"vehicle.{m}" for m in mine)
+            raise Invalid(f"vehicle.{k}", f"does not apply to swarm.model = {model!r} ({keys} do)")
+    lo, hi = veh["speed_range"]
+    if model == "double-integrator":
+        if not 0 == lo < hi:
+            raise Invalid(
+                "vehicle.speed_range",
+                f"a double integrator may hover: needs [0, v_max] with v_max > 0, got {[lo, hi]}",
+            )
+    elif not 0 < lo < hi:
+        raise Invalid("vehicle.speed_range", f"needs 0 < min < max, got {[lo, hi]}")
+    m = d["mission"]
+    if m is not None and m["loiter_radius"] is None:
+        m["loiter_radius"] = 1500.0
+    elif m is not None and model == "double-integrator":
+        raise Invalid(
+            "mission.loiter_radius",
+            'does not apply to a double integrator (with arrival = "loiter" it hovers at the goal)',
+        )
+
+
+def accel_limits(d: dict[str, Any]) -> tuple[float, float]:
+    """(u1_max, u2_max) in ft/s²: a double integrator's ‖u‖ limit is both."""
+    veh, g = d["vehicle"], d["world"]["g"]
+    if d["swarm"]["model"] == "double-integrator":
+        return veh["accel_max_g"] * g, veh["accel_max_g"] * g
+    return veh["u1_max_g"] * g, veh["u2_max_g"] * g
+
+
 def _check_arrival(d: dict[str, Any]) -> None:
     m = d["mission"]
     if m is None or m["arrival"] != "loiter":
         return
-    if d["swarm"]["model"] != "point-mass":
-        raise Invalid("mission.arrival", '"loiter" needs swarm.model = "point-mass"')
+    model = d["swarm"]["model"]
+    if model not in SECOND_ORDER:
+        raise Invalid(
+            "mission.arrival",
+            '"loiter" needs swarm.model = "point-mass" (orbit) or "double-integrator" (hover)',
+        )
     if m["goal"] is None:
         raise Invalid("mission.arrival", '"loiter" needs mission.goal')
+    if model == "double-integrator":
+        return  # it hovers at the goal
     u2 = d["vehicle"]["u2_max_g"] * d["world"]["g"]
     r_min = m["speed"] ** 2 / u2
     if m["loiter_radius"] < r_min:
@@ -70,8 +126,10 @@ def _check_slots(d: dict[str, Any]) -> None:
         raise Invalid(
             "swarm.formation_slots", f"needs one [along, cross] per UAV ({n}), got {len(slots)}"
         )
-    if sw["model"] != "point-mass":
-        raise Invalid("swarm.formation_slots", 'needs swarm.model = "point-mass"')
+    if sw["model"] not in SECOND_ORDER:
+        raise Invalid(
+            "swarm.formation_slots", 'needs swarm.model = "point-mass" or "double-integrator"'
+        )
 
 
 def check_physics(d: dict[str, Any]) -> None:

@@ -249,23 +249,31 @@ def zoom(
 def time_series(
     result: Result, axes: Sequence | None = None, g: float = 32.174, limits: dict | None = None
 ):
-    """‖s‖, u1, u2 and V against time, with the limits marked. Returns the 4 Axes."""
+    """‖s‖, u1, u2 and V against time, with the limits marked. Returns the 4 Axes.
+    For a double integrator the controls are the inertial (u_x, u_y), and the limit
+    drawn is a_max (‖u‖ ≤ a_max)."""
     plt = _plt()
     if axes is None:
         _, axes = plt.subplots(4, 1, figsize=(9, 9), dpi=110, sharex=True)
-    lim = {"u1": 1.5 * g, "u2": 3.0 * g, "v": (100.0, 300.0)}
-    sc = result.scenario or {}
-    veh = sc.get("vehicle", {}) if isinstance(sc, dict) else {}
-    if veh:
-        lim["u1"] = veh.get("u1_max_g", 1.5) * g
-        lim["u2"] = veh.get("u2_max_g", 3.0) * g
-        lim["v"] = tuple(veh.get("speed_range", (100.0, 300.0)))
+    sc = result.scenario if isinstance(result.scenario, dict) else {}
+    veh = sc.get("vehicle") or {}
+    if (sc.get("swarm") or {}).get("model") == "double-integrator":
+        a = veh.get("accel_max_g", 1.5) * g
+        lim = {"u1": a, "u2": a, "v": tuple(veh.get("speed_range", (0.0, 300.0)))}
+        names = ("u_x (ft/s²)", "u_y (ft/s²)")
+    else:
+        lim = {
+            "u1": veh.get("u1_max_g", 1.5) * g,
+            "u2": veh.get("u2_max_g", 3.0) * g,
+            "v": tuple(veh.get("speed_range", (100.0, 300.0))),
+        }
+        names = ("u1 (ft/s²)", "u2 (ft/s²)")
     lim.update(limits or {})
     t = result.t
     s = np.hypot(result.sliding[..., 0], result.sliding[..., 1])
     axes[0].semilogy(t, np.maximum(s, 1e-6), lw=0.7)
     axes[0].set_ylabel("‖s‖ (ft/s)")
-    for k, (name, key) in enumerate((("u1 (ft/s²)", "u1"), ("u2 (ft/s²)", "u2"))):
+    for k, (name, key) in enumerate(zip(names, ("u1", "u2"), strict=True)):
         a = axes[1 + k]
         a.plot(t, result.controls[..., k], lw=0.7)
         for sgn in (-1, 1):

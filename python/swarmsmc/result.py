@@ -386,10 +386,14 @@ class Result:
         if not st.get("uav_steps") or self.meta.get("guidance") != "path":
             return ""
         f = [st[k] * 100 for k in ("at_u1_limit", "at_u2_limit", "at_v_min", "at_v_max")]
-        text = (
-            f"Time at the limits: |u1| {f[0]:.1f}%, |u2| {f[1]:.1f}%, V_min {f[2]:.1f}%, "
-            f"V_max {f[3]:.1f}% of UAV-steps."
-        )
+        if self.meta.get("model") == "double-integrator":
+            # One limit on ‖u‖ (counted as u1's); V_min = 0 is hovering, not a limit.
+            text = f"Time at the limits: ‖u‖ {f[0]:.1f}%, V_max {f[3]:.1f}% of UAV-steps."
+        else:
+            text = (
+                f"Time at the limits: |u1| {f[0]:.1f}%, |u2| {f[1]:.1f}%, V_min {f[2]:.1f}%, "
+                f"V_max {f[3]:.1f}% of UAV-steps."
+            )
         if any(o.get("danger") or o.get("danger_radius") for o in self.meta.get("obstacles", [])):
             text += f" Time with a UAV inside a danger area: {st.get('danger_time', 0.0):.1f} s."
         return text

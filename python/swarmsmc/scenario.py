@@ -36,7 +36,13 @@ from ._schema import (
     raise_in,
     validate_fields,
 )
-from .physics import LATTICE_FIELDS, check_physics, lattice_potential
+from .physics import (
+    LATTICE_FIELDS,
+    SECOND_ORDER,
+    check_physics,
+    fill_vehicle,
+    lattice_potential,
+)
 from .spawn import DEFAULT_COVER, SpawnError, room_needed, spawn_disc
 
 G0 = 32.174  # ft/s²
@@ -162,7 +168,9 @@ SCHEMA: dict[str, Any] = {
     ),
     "swarm": Table(
         {
-            "model": Str(default="point-mass", choices=("point-mass", "kinematic")),
+            "model": Str(
+                default="point-mass", choices=("point-mass", "kinematic", "double-integrator")
+            ),
             "potential": Str(default="gazi", choices=("gazi", "lattice")),
             "lattice": Table(dict(LATTICE_FIELDS)),
             "count": Num(default=None, integer=True, ge=1, le=100_000),
@@ -171,7 +179,9 @@ SCHEMA: dict[str, Any] = {
                 optional=True,
             ),
             "positions": Points(default=None, max_len=100_000),
-            "speed": Num(default=200.0, gt=0),
+            "speed": Num(
+                default=200.0, ge=0, doc="initial speed, ft/s; within vehicle.speed_range"
+            ),
             "heading_deg": Num(default=None, doc="default: along the first leg of the path"),
             "c1": Num(default=0.01, gt=0),
             "c3": Num(default=None, gt=0),
@@ -184,9 +194,16 @@ SCHEMA: dict[str, Any] = {
     ),
     "vehicle": Table(
         {
-            "speed_range": Point(default=[100.0, 300.0]),
-            "u1_max_g": Num(default=1.5, gt=0),
-            "u2_max_g": Num(default=3.0, gt=0),
+            "speed_range": Point(
+                default=None,
+                doc="[V_min, V_max], ft/s; default [100, 300] (point-mass), [0, 300] "
+                "(double-integrator)",
+            ),
+            "u1_max_g": Num(default=None, gt=0, doc="point-mass: |u1| limit, g; default 1.5"),
+            "u2_max_g": Num(default=None, gt=0, doc="point-mass: |u2| limit, g; default 3"),
+            "accel_max_g": Num(
+                default=None, gt=0, doc="double-integrator: ‖u‖ limit, g; default 1.5"
+            ),
         }
     ),
     "controller": Table(
@@ -209,7 +226,9 @@ SCHEMA: dict[str, Any] = {
             "max_correction": Num(default=50.0, gt=0, doc="cap on ‖k·(p_ref − x_SGC)‖, ft/s"),
             "v_cmd": Point(default=None, doc="kinematic runs: constant command"),
             "arrival": Str(default="stop", choices=("stop", "loiter")),
-            "loiter_radius": Num(default=1500.0, gt=0, le=1e12),
+            "loiter_radius": Num(
+                default=None, gt=0, le=1e12, doc="point-mass orbit radius, ft; default 1500"
+            ),
         },
         optional=True,
     ),
@@ -255,24 +274,23 @@ def _cross_checks(d: dict[str, Any]) -> None:
     if not given:
         sw["spacing"] = 100.0
     c3_given = sw["c3"] is not None
+    fill_vehicle(d)
     derived.fill_c3(sw)
     check_physics(d)
     if sw["formation"] is not None:
         _check_formation(sw["formation"], n, "swarm.formation")
     lo, hi = d["vehicle"]["speed_range"]
-    if not 0 < lo < hi:
-        raise Invalid("vehicle.speed_range", f"needs 0 < min < max, got {[lo, hi]}")
-    if sw["model"] == "point-mass" and not lo <= sw["speed"] <= hi:
+    if sw["model"] in SECOND_ORDER and not lo <= sw["speed"] <= hi:
         raise Invalid(
             "swarm.speed", f"must be within vehicle.speed_range {[lo, hi]}, got {sw['speed']!r}"
         )
     m = d["mission"]
-    if sw["model"] == "point-mass":
+    if sw["model"] in SECOND_ORDER:
         if m is None:
-            raise Invalid("mission", "is required for point-mass runs (start and goal)")
+            raise Invalid("mission", f"is required for {sw['model']} runs (start and goal)")
         for k in ("start", "goal"):
             if m[k] is None:
-                raise Invalid(f"mission.{k}", "is required for point-mass runs")
+                raise Invalid(f"mission.{k}", f"is required for {sw['model']} runs")
     if m is not None and m["v_cmd"] is not None and m["goal"] is not None:
         raise Invalid("mission.v_cmd", "give either mission.v_cmd or mission.goal, not both")
     b = d["world"]["bounds"]
@@ -699,7 +717,8 @@ MEANING = {
     "sim.integrator": "fixed-step scheme; the control is held over each step",
     "sim.record_every": "keep every k-th step (Table 1 minima use every step)",
     "sim.seed": "spawn draw, random phases, sweep jitter",
-    "swarm.model": "eq. (10) under SMC, or the kinematic eq. (9)",
+    "swarm.model": "eq. (10) under SMC, the kinematic eq. (9), or the double integrator "
+    "ẍ = u + f under the same SMC (holonomic; may hover)",
     "swarm.count": "number of UAVs",
     "swarm.positions": "initial positions, instead of spawn",
     "swarm.speed": "initial speed, ft/s",
@@ -709,8 +728,10 @@ MEANING = {
     "swarm.lattice.epsilon": "σ-norm ε, positions in units of spacing/7; default 1",
     "swarm.lattice.a": "attraction a, ft/s; default spacing/100",
     "swarm.lattice.b": "repulsion b ≥ a, ft/s; default spacing/10",
-    "mission.arrival": "stop at the goal (the run ends), or loiter: orbit it to the end",
-    "mission.loiter_radius": "ft; at least V²/u2_max (the tightest turn at mission.speed)",
+    "mission.arrival": "stop at the goal (the run ends), or loiter: orbit it (point-mass) "
+    "or hover there (double-integrator) to the end",
+    "mission.loiter_radius": "point-mass orbit, ft (default 1500); at least V²/u2_max (the "
+    "tightest turn at mission.speed)",
     "swarm.formation_slots": "per UAV (along, cross) offsets in the path frame around the SGC, ft",
     "swarm.slot_gain": "k of the slot term (k/2)·Σ‖x_i − x̄ − R(θ)·o_i‖², 1/s",
     "swarm.c1": "attraction of eq. (6), 1/s",
@@ -727,9 +748,11 @@ MEANING = {
         "ft; no two UAVs spawn closer than δ/2 (a disc without room is refused); default"
         " 300 ft, or δ/4·sqrt(N/0.2) when larger (room to spare for a large swarm)"
     ),
-    "vehicle.speed_range": "[V_min, V_max], ft/s, hard limits",
-    "vehicle.u1_max_g": "|u1| limit, in g",
-    "vehicle.u2_max_g": "|u2| limit, in g",
+    "vehicle.speed_range": "[V_min, V_max], ft/s, hard limits; default [100, 300], or "
+    "[0, 300] for a double integrator (its V_min must be 0)",
+    "vehicle.u1_max_g": "point-mass |u1| limit, in g (default 1.5)",
+    "vehicle.u2_max_g": "point-mass |u2| limit, in g (default 3)",
+    "vehicle.accel_max_g": "double-integrator ‖u‖ limit, in g (default 1.5)",
     "controller.gain": (
         "u0 of eq. (24): the paper's bound, the exact feed-forward with f̄ + ε, or a constant"
     ),

@@ -8,6 +8,7 @@ from typing import Any
 
 import numpy as np
 
+from .physics import accel_limits
 from .scenario import Scenario
 
 
@@ -43,11 +44,10 @@ def build(sc: Scenario) -> tuple[dict[str, Any], dict[str, Any]]:
     sw, m, veh, ctl, unc = d["swarm"], d["mission"], d["vehicle"], d["controller"], d["uncertainty"]
     n = sc.count
     x0 = sc.initial_positions()
-    g = sc.g
     model = sw["model"]
     path = np.zeros((0, 2))
     waypoints = np.zeros((0, 2))
-    if model == "point-mass":
+    if model != "kinematic":
         waypoints, path, _ = _plan(sc)
         guidance = {
             "kind": "path",
@@ -99,8 +99,8 @@ def build(sc: Scenario) -> tuple[dict[str, Any], dict[str, Any]]:
         "formation": np.asarray(sw["formation"]) if sw["formation"] is not None else None,
         "v_min": veh["speed_range"][0],
         "v_max": veh["speed_range"][1],
-        "u1_max": veh["u1_max_g"] * g,
-        "u2_max": veh["u2_max_g"] * g,
+        "u1_max": accel_limits(d)[0],
+        "u2_max": accel_limits(d)[1],
         "f_amplitude": [unc["f1"]["amplitude"], unc["f2"]["amplitude"]],
         "f_omega": [unc["f1"]["omega"], unc["f2"]["omega"]],
         "phases": phases,
@@ -127,7 +127,8 @@ def build(sc: Scenario) -> tuple[dict[str, Any], dict[str, Any]]:
         cfg["slot_gain"] = sw["slot_gain"]
     if m is not None and m["arrival"] == "loiter":
         cfg["arrival"] = "loiter"
-        cfg["loiter_radius"] = m["loiter_radius"]
+        if m["loiter_radius"] is not None:  # a double integrator hovers: no radius
+            cfg["loiter_radius"] = m["loiter_radius"]
     meta = {
         "waypoints": waypoints,
         "path": path,

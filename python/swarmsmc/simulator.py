@@ -408,7 +408,7 @@ class Simulator:
 
     def _replan(self, start: np.ndarray, goal: np.ndarray) -> tuple[np.ndarray, np.ndarray, dict]:
         sc = self._scenario
-        if sc["swarm.model"] != "point-mass":
+        if sc["swarm.model"] == "kinematic":
             return np.vstack([start, goal]), np.vstack([start, goal]), {}
         known = []
         for o, st in zip(self._obstacles, self._core.obstacle_states(), strict=True):
@@ -442,6 +442,7 @@ class Simulator:
             "wall_time": self._wall,
             "has_goal": self.goal is not None,
             "guidance": self._meta["guidance"],
+            "model": self._scenario["swarm.model"],
             "steps": self._core.steps_taken,
             "waypoints": np.asarray(self._meta["waypoints"]).tolist(),
             "paths": [{"t": t, "points": p.tolist(), **info} for t, p, info in self._paths],

@@ -251,30 +251,34 @@ fn parse_model(d: &Bound<'_, PyDict>) -> PyResult<Model> {
     match get_str(d, "model")?.as_str() {
         "point-mass" => Ok(Model::PointMass),
         "kinematic" => Ok(Model::Kinematic),
+        "double-integrator" => Ok(Model::DoubleIntegrator),
         s => Err(invalid(
             "swarm.model",
-            format!("must be \"point-mass\" or \"kinematic\", got {s:?}"),
+            format!("must be \"point-mass\", \"kinematic\" or \"double-integrator\", got {s:?}"),
         )),
     }
 }
 
-/// `mission.arrival` ("stop" when absent) and `mission.loiter_radius` (required with
-/// "loiter").
+/// `mission.arrival` ("stop" when absent) and `mission.loiter_radius`: "loiter" with a
+/// radius orbits, without one hovers (the simulator checks the model can).
 pub(crate) fn parse_arrival(d: &Bound<'_, PyDict>) -> PyResult<Arrival> {
     if get_opt(d, "arrival")?.is_none() {
         return Ok(Arrival::Stop);
     }
     let a = get_str(d, "arrival")?;
-    let radius = get_f64(d, "loiter_radius")?;
-    if radius <= 0.0 {
+    let radius = match get_opt(d, "loiter_radius")? {
+        Some(_) => Some(get_f64(d, "loiter_radius")?),
+        None => None,
+    };
+    if let Some(r) = radius.filter(|r| r.is_nan() || *r <= 0.0) {
         return Err(invalid(
             "mission.loiter_radius",
-            format!("must be > 0, got {radius}"),
+            format!("must be > 0, got {r}"),
         ));
     }
     match a.as_str() {
         "stop" => Ok(Arrival::Stop),
-        "loiter" => Ok(Arrival::Loiter { radius }),
+        "loiter" => Ok(radius.map_or(Arrival::Hover, |radius| Arrival::Loiter { radius })),
         s => Err(invalid(
             "mission.arrival",
             format!("must be \"stop\" or \"loiter\", got {s:?}"),

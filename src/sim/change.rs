@@ -130,7 +130,7 @@ impl Scheduled {
                 if model == Model::Kinematic {
                     return Err(Error::invalid(
                         key,
-                        "an outside command needs point-mass UAVs (a kinematic agent has no acceleration)",
+                        "an outside command needs point-mass or double-integrator UAVs (a kinematic agent has no acceleration)",
                     ));
                 }
                 finite(&format!("{key}.accel[0]"), accel[0])?;

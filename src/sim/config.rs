@@ -16,6 +16,19 @@ pub enum Model {
     PointMass,
     /// Eq. (9): `ẋ_i = −∇_i J + ẋ_cmd`.
     Kinematic,
+    /// `ẍ = u + f(t)`, `‖u‖ ≤ a_max`, `‖ẋ‖ ≤ v_max` under the same sliding surface
+    /// (eq. 15), with the law in the inertial frame: a holonomic vehicle that may hover
+    /// ([`crate::dynamics::double_integrator`]). Its `a_max` is carried as both
+    /// `Limits::u1_max` and `Limits::u2_max`, and `Limits::v_min` is 0.
+    DoubleIntegrator,
+}
+
+impl Model {
+    /// Whether the agents have a velocity state and fly under the sliding-mode law
+    /// (everything but the kinematic swarm).
+    pub fn is_second_order(self) -> bool {
+        self != Model::Kinematic
+    }
 }
 
 /// One obstacle of the scenario.
@@ -113,6 +126,40 @@ pub struct SimConfig {
 }
 
 impl SimConfig {
+    /// The vehicle's limits: `0 < V_min < V_max` for the point mass (eq. 10 divides by
+    /// V), `V_min = 0 < V_max` and `u1_max = u2_max = a_max` for the double integrator.
+    fn validate_limits(&self) -> Result<()> {
+        let l = &self.limits;
+        if self.model == Model::DoubleIntegrator {
+            if l.v_min != 0.0 || !(l.v_max.is_finite() && l.v_max > 0.0) {
+                return Err(Error::invalid(
+                    "vehicle.speed_range",
+                    format!(
+                        "a double integrator needs [0, v_max] with v_max > 0, got [{}, {}]",
+                        l.v_min, l.v_max
+                    ),
+                ));
+            }
+            positive("vehicle.accel_max_g", l.u1_max)?;
+            if l.u2_max != l.u1_max {
+                return Err(Error::invalid(
+                    "vehicle.accel_max_g",
+                    "a double integrator has one acceleration limit (u1_max = u2_max)",
+                ));
+            }
+            return Ok(());
+        }
+        positive("vehicle.speed_range[0]", l.v_min)?;
+        if !(l.v_max.is_finite() && l.v_max > l.v_min) {
+            return Err(Error::invalid(
+                "vehicle.speed_range",
+                format!("need 0 < min < max, got [{}, {}]", l.v_min, l.v_max),
+            ));
+        }
+        positive("vehicle.u1_max_g", l.u1_max)?;
+        positive("vehicle.u2_max_g", l.u2_max).map(|_| ())
+    }
+
     /// Checks the configuration; the error names the field.
     pub fn validate(&self) -> Result<()> {
         let n = self.positions.len();
@@ -139,17 +186,9 @@ impl SimConfig {
             crate::obstacles::check_point(&format!("swarm.positions[{i}]"), *p)?;
         }
         self.potential.check_count(n)?;
+        self.validate_limits()?;
         let l = &self.limits;
-        positive("vehicle.speed_range[0]", l.v_min)?;
-        if !(l.v_max.is_finite() && l.v_max > l.v_min) {
-            return Err(Error::invalid(
-                "vehicle.speed_range",
-                format!("need 0 < min < max, got [{}, {}]", l.v_min, l.v_max),
-            ));
-        }
-        positive("vehicle.u1_max_g", l.u1_max)?;
-        positive("vehicle.u2_max_g", l.u2_max)?;
-        if self.model == Model::PointMass {
+        if self.model.is_second_order() {
             for (i, &v) in self.speeds.iter().enumerate() {
                 if !(v >= l.v_min && v <= l.v_max) {
                     return Err(Error::invalid(

@@ -1,6 +1,7 @@
 //! Stage 3 of a step: the SGC command (eq. 9) and, for point-mass UAVs, the sliding
 //! surface (eq. 15) and the control `u = T(ψ)ᵀ(ẍ_cmd − FF − u0·σ(s))` (eq. 22 as
-//! corrected in docs/paper.md), saturated to the limits. A UAV under outside command
+//! corrected in docs/paper.md), saturated to the limits. A double integrator has the
+//! same surface and law with `T = I` (the inertial frame), saturated to `‖u‖ ≤ a_max`. A UAV under outside command
 //! switches on its own surface `s = ẋ_i − v_ref` instead, with `v̇_ref` the commanded acceleration.
 
 use super::config::Model;
@@ -9,7 +10,7 @@ use super::sense::Scratch;
 use super::swarm::Swarm;
 use super::world::World;
 use crate::control::{Gain, Smc};
-use crate::dynamics::{Limits, Uncertainty};
+use crate::dynamics::{double_integrator, Limits, Uncertainty};
 use crate::error::{Error, Result};
 use crate::obstacles::P2;
 
@@ -87,9 +88,11 @@ impl Law {
         let f_bar = unc.bound();
         let u0 = self.smc.u0(f_bar, j_bar);
         let u0_own = f_bar + self.smc.epsilon;
+        // The double integrator is driven in the inertial frame: T(ψ) = I.
+        let holonomic = model == Model::DoubleIntegrator;
         for (a, &i) in swarm.ids.iter().enumerate() {
             let v = [sc.vx[a], sc.vy[a]];
-            let psi = swarm.agents[i].psi;
+            let psi = if holonomic { 0.0 } else { swarm.agents[i].psi };
             let (s, u) = match swarm.commanded[i] {
                 Some(c) => {
                     let s = [v[0] - c.v_ref[0], v[1] - c.v_ref[1]];
@@ -100,7 +103,11 @@ impl Law {
                     (s, self.smc.control(psi, s, cmd.a, [sc.fx[a], sc.fy[a]], u0))
                 }
             };
-            let u = lim.saturate(u);
+            let u = if holonomic {
+                double_integrator::saturate_norm(u, lim.u1_max)
+            } else {
+                lim.saturate(u)
+            };
             if !(u[0].is_finite() && u[1].is_finite()) {
                 return Err(Error::Simulation {
                     t,

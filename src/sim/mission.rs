@@ -16,6 +16,9 @@ pub enum Arrival {
         /// ft.
         radius: f64,
     },
+    /// It holds at the goal until the duration ends: the guidance goes on (a path's
+    /// virtual target waits at its end), and a vehicle that can hover stops there.
+    Hover,
 }
 
 /// Guidance, goal and the SGC's last command.
@@ -37,6 +40,8 @@ pub struct Mission {
     pub arrival: Arrival,
     /// The orbit flown since arriving (loiter only).
     pub loiter: Option<Orbit>,
+    /// It has arrived (and loiters or hovers since).
+    arrived: bool,
 }
 
 impl Mission {
@@ -55,6 +60,7 @@ impl Mission {
             },
             arrival: Arrival::Stop,
             loiter: None,
+            arrived: false,
         }
     }
 
@@ -94,19 +100,20 @@ impl Mission {
         }
     }
 
-    /// Whether the swarm loiters at the goal (and the run goes on).
+    /// Whether the swarm loiters or hovers at the goal (and the run goes on).
     pub fn loiters(&self) -> bool {
-        matches!(self.arrival, Arrival::Loiter { .. })
+        self.arrival != Arrival::Stop
     }
 
-    /// Whether it is loitering now (it has arrived).
+    /// Whether it is loitering or hovering now (it has arrived).
     pub fn loitering(&self) -> bool {
-        self.loiter.is_some()
+        self.arrived
     }
 
     /// The swarm has arrived at `t`: with `Arrival::Loiter`, the orbit starts on the
     /// circle straight ahead of the SGC's command ([`Orbit::start`]).
     pub fn arrive(&mut self, t: f64) -> Result<()> {
+        self.arrived = self.loiters();
         let (Arrival::Loiter { radius }, Some(goal)) = (self.arrival, self.goal) else {
             return Ok(());
         };
@@ -171,6 +178,7 @@ impl Mission {
         }
         self.goal = Some(goal);
         self.loiter = None;
+        self.arrived = false;
         events.push(Event::new(
             t,
             EventKind::Relocate,

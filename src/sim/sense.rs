@@ -102,7 +102,7 @@ impl Scratch {
             let s = &swarm.agents[i];
             self.xs[a] = s.x;
             self.ys[a] = s.y;
-            if model == Model::PointMass {
+            if model.is_second_order() {
                 let v = s.velocity();
                 self.vx[a] = v[0];
                 self.vy[a] = v[1];

@@ -28,7 +28,7 @@ use super::timeline::Timeline;
 use super::trackers::Trackers;
 use super::world::World;
 use crate::control::{Gain, Smc, Switching};
-use crate::dynamics::PointMass;
+use crate::dynamics::{double_integrator, PointMass};
 use crate::error::{Error, Result};
 use crate::obstacles::P2;
 use crate::potential::{threads, ObstacleField};
@@ -141,22 +141,35 @@ impl Simulator {
     }
 
     /// What the swarm does at the goal (`mission.arrival`); set before the first step.
-    /// Loitering needs point-mass UAVs and a goal, and a radius they can turn on:
-    /// `R ≥ V²/u2_max` at the mission speed V.
+    /// Loitering needs a goal; point-mass UAVs orbit it on a radius they can turn on
+    /// (`R ≥ V²/u2_max` at the mission speed V), and a double integrator's loiter is
+    /// [`Arrival::Hover`].
     pub fn set_arrival(&mut self, arrival: Arrival) -> Result<()> {
+        if arrival != Arrival::Stop && self.mission.goal.is_none() {
+            return Err(Error::invalid(
+                "mission.arrival",
+                "\"loiter\" needs mission.goal",
+            ));
+        }
+        let arrival = match (arrival, self.cfg.model) {
+            (Arrival::Loiter { .. }, Model::DoubleIntegrator) => Arrival::Hover,
+            (Arrival::Loiter { .. }, Model::PointMass) | (Arrival::Stop, _) => arrival,
+            (Arrival::Hover, Model::DoubleIntegrator) => arrival,
+            (Arrival::Hover, Model::PointMass) => {
+                return Err(Error::invalid(
+                    "mission.loiter_radius",
+                    "point-mass UAVs cannot hover: \"loiter\" needs an orbit radius",
+                ))
+            }
+            _ => {
+                return Err(Error::invalid(
+                    "mission.arrival",
+                    "\"loiter\" needs swarm.model = \"point-mass\" (orbit) or \
+                     \"double-integrator\" (hover)",
+                ))
+            }
+        };
         if let Arrival::Loiter { radius } = arrival {
-            if self.cfg.model != Model::PointMass {
-                return Err(Error::invalid(
-                    "mission.arrival",
-                    "\"loiter\" needs swarm.model = \"point-mass\"",
-                ));
-            }
-            if self.mission.goal.is_none() {
-                return Err(Error::invalid(
-                    "mission.arrival",
-                    "\"loiter\" needs mission.goal",
-                ));
-            }
             let v = match &self.mission.guidance {
                 crate::guidance::Guidance::Path { speed, .. }
                 | crate::guidance::Guidance::Goal { speed, .. } => *speed,
@@ -180,10 +193,10 @@ impl Simulator {
     /// Formation slots that turn with the path ([`Slots`]); set before the first step.
     /// Point-mass UAVs, with path (or constant) guidance.
     pub fn set_slots(&mut self, slots: Slots) -> Result<()> {
-        if self.cfg.model != Model::PointMass {
+        if !self.cfg.model.is_second_order() {
             return Err(Error::invalid(
                 "swarm.formation_slots",
-                "needs swarm.model = \"point-mass\"",
+                "needs swarm.model = \"point-mass\" or \"double-integrator\"",
             ));
         }
         if self.mission.heading(0.0).is_none() {
@@ -475,7 +488,7 @@ impl Simulator {
     fn sense(&mut self, t: f64) -> bool {
         let model = self.cfg.model;
         self.sc.gather(&self.swarm, model);
-        let with_rate = model == Model::PointMass && self.law.smc.feeds_forward();
+        let with_rate = model.is_second_order() && self.law.smc.feeds_forward();
         self.sc.sense(&self.swarm, &self.world, with_rate);
         if crate::interrupt::requested() {
             return false;
@@ -557,7 +570,7 @@ impl Simulator {
             let (sp, hd) = if !sw.active[i] {
                 // A failed UAV has stopped: speed 0, consistent with its zero velocity.
                 (0.0, a.psi)
-            } else if model == Model::PointMass {
+            } else if model.is_second_order() {
                 (a.v, a.psi)
             } else {
                 let v = sw.vel[i];
@@ -583,13 +596,19 @@ impl Simulator {
         tr.accrue(dt, &sw.ids);
         tr.controls(dt, &sw.ids, &self.law.u, &sw.agents, &c.limits, c.model);
         match c.model {
-            Model::PointMass => {
+            Model::PointMass | Model::DoubleIntegrator => {
                 let trig = c.uncertainty.trig(t, dt);
+                let di = c.model == Model::DoubleIntegrator;
                 for &i in &sw.ids {
                     let a = &mut sw.agents[i];
                     let before = [a.x, a.y];
                     let f = c.uncertainty.stages(&trig, self.phase_cs[i]);
-                    a.step(self.law.u[i], &f, dt, &c.limits, c.integrator);
+                    let u = self.law.u[i];
+                    if di {
+                        double_integrator::step(a, u, &f, dt, &c.limits, c.integrator);
+                    } else {
+                        a.step(u, &f, dt, &c.limits, c.integrator);
+                    }
                     tr.travel[i] += hyp(before, [a.x, a.y]);
                 }
                 sw.advance_commands(dt, &c.limits);

@@ -298,11 +298,16 @@ impl Trackers {
             let c = &mut self.limits;
             c.steps += 1;
             let ui = u[i];
-            if model != Model::Kinematic {
-                c.u1 += at_limit(ui[0], lim.u1_max) as u64;
-                c.u2 += at_limit(ui[1], lim.u2_max) as u64;
+            match model {
+                Model::PointMass => {
+                    c.u1 += at_limit(ui[0], lim.u1_max) as u64;
+                    c.u2 += at_limit(ui[1], lim.u2_max) as u64;
+                }
+                // One limit, on ‖u‖: counted as u1's.
+                Model::DoubleIntegrator => c.u1 += at_limit(ui[0].hypot(ui[1]), lim.u1_max) as u64,
+                Model::Kinematic => {}
             }
-            if model == Model::PointMass {
+            if model.is_second_order() {
                 let v = agents[i].v;
                 c.v_min += (v <= lim.v_min * (1.0 + 1e-12)) as u64;
                 c.v_max += (v >= lim.v_max * (1.0 - 1e-12)) as u64;

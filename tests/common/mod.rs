@@ -76,3 +76,34 @@ pub fn point_mass(
         changes: vec![],
     }
 }
+
+/// One double integrator at rest at the origin (heading 0), ‖u‖ ≤ `a_max`, ‖ẋ‖ ≤ 50 ft/s,
+/// told to fly at the constant `v_cmd` under sign switching with ε = `epsilon` and the
+/// disturbance `amplitude` (ω = 0.7, 1.3 rad/s); every frame recorded.
+pub fn double_integrator(v_cmd: P2, a_max: f64, epsilon: f64, amplitude: P2) -> SimConfig {
+    SimConfig {
+        model: Model::DoubleIntegrator,
+        speeds: vec![0.0],
+        limits: Limits {
+            v_min: 0.0,
+            v_max: 50.0,
+            u1_max: a_max,
+            u2_max: a_max,
+        },
+        uncertainty: Uncertainty {
+            amplitude,
+            omega: [0.7, 1.3],
+        },
+        controller: Smc {
+            gain: Gain::Equivalent,
+            switching: Switching::Sign,
+            epsilon,
+        },
+        guidance: Guidance::Constant {
+            v: v_cmd,
+            origin: [0.0, 0.0],
+        },
+        goal: None,
+        ..point_mass(vec![[0.0, 0.0]], &[[0.0, 0.0], [1000.0, 0.0]], 100.0, 10.0)
+    }
+}

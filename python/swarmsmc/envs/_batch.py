@@ -93,13 +93,15 @@ class Options:
     spawn_jitter: float
     pos_scale: float
     vel_scale: float
+    #: A double integrator: (u1, u2) are inertial, not along/across the velocity.
+    holonomic: bool = False
 
 
 def _config(sc: Scenario) -> tuple[dict[str, Any], Scenario]:
-    if sc["swarm.model"] != "point-mass":
+    if sc["swarm.model"] == "kinematic":
         raise _core.ScenarioError(
-            f"{sc.source}: swarm.model: an environment needs point-mass UAVs (a kinematic "
-            f"agent has no acceleration to command), got {sc['swarm.model']!r}"
+            f"{sc.source}: swarm.model: an environment needs point-mass or double-integrator "
+            "UAVs (a kinematic agent has no acceleration to command), got 'kinematic'"
         )
     cfg, meta = build(sc)
     if meta["events"]:
@@ -151,6 +153,7 @@ def make_batch(
         spawn_jitter=0.0 if spawn_jitter == 0 else _positive(spawn_jitter, "spawn_jitter"),
         pos_scale=_positive(pos_scale, "pos_scale"),
         vel_scale=float(cfg["v_max"]) if vel_scale is None else _positive(vel_scale, "vel_scale"),
+        holonomic=cfg["model"] == "double-integrator",
     )
     try:
         batch = _core.Batch(
@@ -176,13 +179,16 @@ def to_accel(a: np.ndarray, headings: np.ndarray, opts: Options) -> np.ndarray:
 
     ``accel``: ``a · accel_scale``. ``raw``: ``u = a · (u1_max, u2_max)`` mapped through
     ``T(ψ)`` (eq. 10: ``u1`` along the velocity, ``u2`` across it), the inertial
-    acceleration that control would give; the UAV's SMC then tracks it.
+    acceleration that control would give; the UAV's SMC then tracks it. For a double
+    integrator ``raw`` is already inertial: ``u = a · a_max``.
     """
     a = np.clip(np.asarray(a, dtype=np.float64), -1.0, 1.0)
     if opts.action == "accel":
         return np.ascontiguousarray(a * opts.accel_scale)
     u1 = a[..., 0] * opts.u_max[0]
     u2 = a[..., 1] * opts.u_max[1]
+    if opts.holonomic:
+        return np.ascontiguousarray(np.stack([u1, u2], axis=-1))
     c, s = np.cos(headings), np.sin(headings)
     return np.ascontiguousarray(np.stack([u1 * c - u2 * s, u1 * s + u2 * c], axis=-1))
 

@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 
 from .. import _core
+from ..physics import accel_limits
 from .tracks import obstacle_tracks
 
 SPEEDS = (0.25, 0.5, 1, 2, 5, 10, 20, 50, 100)
@@ -111,11 +112,10 @@ def _limits(sc) -> dict[str, Any]:
     """The limits drawn on the panel (None: not drawn)."""
     if sc is None:
         return {"u1": None, "u2": None, "V": None, "s": None}
-    g = sc.g
     phi = sc["controller.boundary_layer"] if sc["controller.switching"] in ("sat", "tanh") else None
     return {
-        "u1": sc["vehicle.u1_max_g"] * g,
-        "u2": sc["vehicle.u2_max_g"] * g,
+        "u1": accel_limits(sc._d)[0],
+        "u2": accel_limits(sc._d)[1],
         "V": list(sc["vehicle.speed_range"]),
         "s": phi,
     }

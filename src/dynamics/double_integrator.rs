@@ -1,0 +1,173 @@
+//! The double integrator of issue 14: `ẍ = u + f(t)` in the inertial frame, with
+//! `‖u‖ ≤ a_max` and `‖ẋ‖ ≤ v_max`. A holonomic vehicle (quadrotor, satellite, mobile
+//! robot: the paper's conclusion) that may hover.
+//!
+//! The state shares [`PointMass`]'s fields: position, speed `V = ‖ẋ‖` and `ψ`, the
+//! direction of `ẋ` (kept as it was while the vehicle hovers, `V = 0`). The step itself
+//! runs in Cartesian coordinates, where the model is linear and has no singularity at
+//! `V = 0`.
+
+use super::{Integrator, Limits, PointMass};
+
+/// `[x, y, ẋ, ẏ]`.
+type State = [f64; 4];
+
+/// `ẋ` and `ẍ = u + f`, with the speed limit as a hard limit: at `‖ẋ‖ = v_max` the
+/// outward part of the acceleration is dropped (the speed does not grow further).
+#[inline]
+fn deriv(s: &State, u: [f64; 2], f: [f64; 2], v_max: f64) -> State {
+    let mut a = [u[0] + f[0], u[1] + f[1]];
+    let v2 = s[2] * s[2] + s[3] * s[3];
+    let out = a[0] * s[2] + a[1] * s[3];
+    if out > 0.0 && v2 >= v_max * v_max {
+        a[0] -= out / v2 * s[2];
+        a[1] -= out / v2 * s[3];
+    }
+    [s[2], s[3], a[0], a[1]]
+}
+
+#[inline]
+fn add(s: &State, d: &State, h: f64) -> State {
+    [0, 1, 2, 3].map(|k| s[k] + h * d[k])
+}
+
+/// Saturates `u` to the disc `‖u‖ ≤ a_max` (its direction kept).
+#[inline]
+pub fn saturate_norm(u: [f64; 2], a_max: f64) -> [f64; 2] {
+    let m = u[0].hypot(u[1]);
+    if m > a_max {
+        let k = a_max / m;
+        [u[0] * k, u[1] * k]
+    } else {
+        u
+    }
+}
+
+/// Advances `s` one step of `dt` under `ẍ = u + f` with `u` held (zero-order hold);
+/// `f` is the uncertainty at `t`, `t + dt/2` and `t + dt` (inertial components). The
+/// speed is brought back to `lim.v_max` after the step if the scheme overshot it.
+pub fn step(
+    s: &mut PointMass,
+    u: [f64; 2],
+    f: &[[f64; 2]; 3],
+    dt: f64,
+    lim: &Limits,
+    integ: Integrator,
+) {
+    let v = s.velocity();
+    let y: State = [s.x, s.y, v[0], v[1]];
+    let vm = lim.v_max;
+    let next = match integ {
+        Integrator::Euler => add(&y, &deriv(&y, u, f[0], vm), dt),
+        Integrator::Rk4 => {
+            let k1 = deriv(&y, u, f[0], vm);
+            let k2 = deriv(&add(&y, &k1, 0.5 * dt), u, f[1], vm);
+            let k3 = deriv(&add(&y, &k2, 0.5 * dt), u, f[1], vm);
+            let k4 = deriv(&add(&y, &k3, dt), u, f[2], vm);
+            let d = [0, 1, 2, 3].map(|k| (k1[k] + 2.0 * k2[k] + 2.0 * k3[k] + k4[k]) / 6.0);
+            add(&y, &d, dt)
+        }
+    };
+    s.x = next[0];
+    s.y = next[1];
+    let speed = next[2].hypot(next[3]);
+    if speed > 0.0 {
+        s.psi = next[3].atan2(next[2]);
+    }
+    s.v = speed.min(vm);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const LIM: Limits = Limits {
+        v_min: 0.0,
+        v_max: 60.0,
+        u1_max: 16.0,
+        u2_max: 16.0,
+    };
+
+    fn at_rest() -> PointMass {
+        PointMass {
+            x: 0.0,
+            y: 0.0,
+            v: 0.0,
+            psi: 0.3,
+        }
+    }
+
+    #[test]
+    fn constant_acceleration_gives_the_parabola() {
+        // x(t) = a·t²/2, ẋ = a·t: RK4 is exact for a quadratic.
+        let mut s = at_rest();
+        let a = [3.0, -4.0];
+        let dt = 0.01;
+        for _ in 0..500 {
+            step(&mut s, a, &[[0.0; 2]; 3], dt, &LIM, Integrator::Rk4);
+        }
+        let t: f64 = 5.0;
+        assert!((s.x - 0.5 * a[0] * t * t).abs() < 1e-9, "{}", s.x);
+        assert!((s.y - 0.5 * a[1] * t * t).abs() < 1e-9, "{}", s.y);
+        assert!((s.v - 5.0 * t).abs() < 1e-9, "{}", s.v);
+        assert!((s.psi - (-4.0f64).atan2(3.0)).abs() < 1e-12);
+    }
+
+    #[test]
+    fn zero_control_hovers_and_keeps_its_heading() {
+        let mut s = at_rest();
+        for _ in 0..100 {
+            step(
+                &mut s,
+                [0.0; 2],
+                &[[0.0; 2]; 3],
+                0.01,
+                &LIM,
+                Integrator::Rk4,
+            );
+        }
+        assert_eq!((s.x, s.y, s.v, s.psi), (0.0, 0.0, 0.0, 0.3));
+    }
+
+    #[test]
+    fn speed_stays_under_v_max_and_turns_freely_there() {
+        let mut s = PointMass {
+            x: 0.0,
+            y: 0.0,
+            v: 59.0,
+            psi: 0.0,
+        };
+        for _ in 0..1000 {
+            step(
+                &mut s,
+                [16.0, 0.0],
+                &[[0.0; 2]; 3],
+                0.01,
+                &LIM,
+                Integrator::Rk4,
+            );
+            assert!(s.v <= LIM.v_max);
+        }
+        assert!((s.v - LIM.v_max).abs() < 1e-9);
+        // A sideways push at top speed turns it without speeding it up.
+        for _ in 0..100 {
+            step(
+                &mut s,
+                [0.0, 16.0],
+                &[[0.0; 2]; 3],
+                0.01,
+                &LIM,
+                Integrator::Euler,
+            );
+            assert!(s.v <= LIM.v_max);
+        }
+        assert!(s.psi > 0.2, "{}", s.psi);
+    }
+
+    #[test]
+    fn saturation_keeps_the_direction() {
+        let u = saturate_norm([30.0, 40.0], 10.0);
+        assert!((u[0] - 6.0).abs() < 1e-12 && (u[1] - 8.0).abs() < 1e-12);
+        assert_eq!(saturate_norm([3.0, 4.0], 10.0), [3.0, 4.0]);
+    }
+}

@@ -1,0 +1,187 @@
+"""swarm.model = "double-integrator" (issue 14, item 3): ẍ = u + f, ‖u‖ ≤ a_max,
+‖ẋ‖ ≤ v_max, under the sliding surface of eq. (15) with the law in the inertial frame,
+and the built-in `hover` scenario.
+
+Oracles: the closed-form motion under a held acceleration (x + v·dt + u·dt²/2), the
+equilibrium spacing of eq. (6) (√(c3·ln(c2/c1)), computed here from c1 and c2), the
+sliding-mode property that the boundary layer |s_k| ≤ Φ is invariant once reached when
+the law feeds d/dt ∇J forward and u0 > f̄ (eqs. 15–24), and the limits the issue asks for.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import swarmsmc as sw
+
+
+@pytest.fixture(scope="module")
+def hover():
+    sc = sw.Scenario.builtin("hover")
+    return sc, sw.simulate(sc)
+
+
+def _a_max(sc) -> float:
+    return sc["vehicle.accel_max_g"] * sc.g
+
+
+def test_hover_arrives_and_holds_at_the_goal(hover):
+    """Guards arrival and the hold: one "goal" event, the run goes on to the duration,
+    and the SGC stays within 5 ft of the goal while the vehicles come to rest."""
+    sc, res = hover
+    goals = [e for e in res.events if e.kind == "goal"]
+    assert len(goals) == 1
+    assert res.t[-1] == pytest.approx(sc["sim.duration"])
+    late = res.t > goals[0].t + 150.0
+    assert late.sum() > 100
+    err = np.hypot(*(res.sgc[late] - np.asarray(sc["mission.goal"])).T)
+    assert err.max() < 5.0, err.max()
+    assert res.speeds[late].max() < 1.0  # hovering: a fixed wing could not
+    assert not res.collisions
+
+
+def test_hover_keeps_its_limits(hover):
+    """Guards ‖u‖ ≤ a_max (a disc, not the point mass's box) and 0 ≤ V ≤ v_max at every
+    recorded frame, and that the summary reports the double integrator's own limits."""
+    sc, res = hover
+    a_max = _a_max(sc)
+    lo, hi = sc["vehicle.speed_range"]
+    u = np.hypot(res.controls[..., 0], res.controls[..., 1])
+    assert u.max() <= a_max * (1 + 1e-12)
+    assert res.speeds.min() >= lo and res.speeds.max() <= hi * (1 + 1e-12)
+    v = np.hypot(res.velocities[..., 0], res.velocities[..., 1])
+    np.testing.assert_allclose(v, res.speeds, rtol=1e-9, atol=1e-9)
+    text = res.summary()
+    assert "‖u‖" in text and "|u2|" not in text
+
+
+def test_motion_is_the_closed_form_of_a_held_acceleration():
+    """Guards the integration: with f = 0, each step is x + v·dt + u·dt²/2 and
+    v + u·dt exactly (RK4 is exact for a constant acceleration), in the inertial frame."""
+    sc = sw.Scenario.builtin("hover").replace(
+        **{
+            "swarm.count": 1,
+            "swarm.spawn": None,
+            "swarm.positions": [[0.0, 0.0]],
+            "uncertainty.f1.amplitude": 0.0,
+            "uncertainty.f2.amplitude": 0.0,
+            "sim.duration": 40.0,
+            "sim.record_every": 1,
+        }
+    )
+    res = sw.simulate(sc)
+    dt = sc["sim.dt"]
+    x, v, u = res.positions[:, 0], res.velocities[:, 0], res.controls[:, 0]
+    assert np.hypot(*v.T).max() < sc["vehicle.speed_range"][1]  # the cap never acts
+    np.testing.assert_allclose(x[1:], x[:-1] + v[:-1] * dt + 0.5 * u[:-1] * dt**2, atol=1e-8)
+    np.testing.assert_allclose(v[1:], v[:-1] + u[:-1] * dt, atol=1e-9)
+    assert np.abs(u).max() > 1.0  # it did accelerate
+
+
+def test_the_boundary_layer_is_invariant_once_reached(hover):
+    """Guards the law: ṡ = −u0·σ(s) + f with u0 = f̄ + ε > f̄ holds only if the surface
+    and the exact feed-forward are right; then every |s_k| stays ≤ Φ once inside, for
+    as long as ẋ_cmd is continuous. It is not where the virtual target stops at the
+    path's end (ẋ_cmd drops by the mission speed): the layer is reached again after."""
+    sc, res = hover
+    phi = sc["controller.boundary_layer"]
+    u = np.hypot(res.controls[..., 0], res.controls[..., 1])
+    assert u.max() < _a_max(sc)  # never saturated: the theorem applies
+    worst = np.abs(res.sliding).max(axis=(1, 2))
+    first = int(np.argmax(worst <= phi))
+    assert worst[first] <= phi and res.t[first] < 30.0
+    ref = res.reference
+    stop = int(np.flatnonzero(np.any(ref != ref[-1], axis=1))[-1]) + 1  # the target waits
+    assert 0.5 * res.t[-1] < res.t[stop] < res.t[-1] - 100.0
+    assert worst[first:stop].max() <= phi * (1 + 1e-9)
+    assert worst[stop] > phi  # the jump is real (else this test would not see one)
+    back = int(np.argmax(worst[stop:] <= phi)) + stop
+    assert res.t[back] - res.t[stop] < 20.0
+    assert worst[back:].max() <= phi * (1 + 1e-9)
+
+
+def test_a_pair_settles_at_the_spacing_of_eq_6_and_hovers():
+    """Guards the swarm term on the surface: sliding, ẋ_i = ẋ_cmd − ∇_i J, so two
+    vehicles hovering at the goal sit √(c3·ln(c2/c1)) apart."""
+    c1, c2, c3 = 0.01, 1.5, 2000.0
+    sc = sw.Scenario.builtin("hover").replace(
+        **{
+            "swarm.count": 2,
+            "swarm.spawn": None,
+            "swarm.positions": [[0.0, 0.0], [40.0, 30.0]],
+            "swarm.spacing": None,
+            "swarm.c3": c3,
+            "swarm.c2": c2,
+            "swarm.c1": c1,
+            "mission.waypoints": None,
+            "mission.goal": [3000.0, 0.0],
+            "obstacle": [],
+            "sim.duration": 400.0,
+        }
+    )
+    res = sw.simulate(sc)
+    d = np.hypot(*(res.positions[-1, 0] - res.positions[-1, 1]))
+    assert d == pytest.approx(math.sqrt(c3 * math.log(c2 / c1)), rel=1e-3)
+    assert res.speeds[-1].max() < 0.5
+
+
+def test_same_seed_gives_identical_arrays(hover):
+    """Guards determinism of the new model."""
+    sc, res = hover
+    again = sw.simulate(sc)
+    for k in ("positions", "velocities", "controls", "sliding", "speeds", "headings"):
+        assert np.array_equal(getattr(res, k), getattr(again, k)), k
+
+
+@pytest.mark.parametrize(
+    ("over", "key"),
+    [
+        ({"vehicle.speed_range": [10.0, 50.0]}, "vehicle.speed_range"),
+        ({"vehicle.u1_max_g": 1.0}, "vehicle.u1_max_g"),
+        ({"vehicle.u2_max_g": 1.0}, "vehicle.u2_max_g"),
+        ({"mission.loiter_radius": 2000.0}, "mission.loiter_radius"),
+        ({"mission.speed": 60.0}, "mission.speed"),
+        ({"swarm.speed": 51.0}, "swarm.speed"),
+        ({"vehicle.accel_max_g": 0.0}, "vehicle.accel_max_g"),
+    ],
+)
+def test_bad_double_integrator_input_names_the_key(over, key):
+    """Guards load-time errors: keys of the other model, a speed range that cannot
+    hover, a target or a start faster than v_max."""
+    with pytest.raises(sw.ScenarioError, match=key.replace(".", r"\.")):
+        sw.Scenario.builtin("hover").replace(**over)
+
+
+def test_a_point_mass_scenario_refuses_the_double_integrators_key():
+    """Guards against a silently ignored key: accel_max_g does nothing for eq. (10)."""
+    with pytest.raises(sw.ScenarioError, match=r"vehicle\.accel_max_g"):
+        sw.Scenario.builtin("tracking").replace(**{"vehicle.accel_max_g": 1.0})
+
+
+def test_environments_take_a_double_integrator():
+    """Guards the envs on the new model: Gymnasium's and PettingZoo's checkers pass."""
+    pytest.importorskip("gymnasium")
+    from gymnasium.utils.env_checker import check_env
+    from pettingzoo.test import parallel_api_test
+    from swarmsmc.envs import SwarmEnv, SwarmParallelEnv
+
+    sc = sw.Scenario.builtin("hover").replace(**{"sim.duration": 5.0})
+    check_env(SwarmEnv(sc, action="raw"), skip_render_check=True)
+    parallel_api_test(SwarmParallelEnv(sc), num_cycles=50)
+
+
+def test_raw_action_is_inertial_for_a_double_integrator():
+    """Guards action="raw": (0, 1) is a_max along +y whatever the heading (no T(ψ)), so
+    vehicles at rest heading along the path's first leg (+x) gain speed along +y."""
+    pytest.importorskip("gymnasium")
+    from swarmsmc.envs import SwarmEnv
+
+    sc = sw.Scenario.builtin("hover").replace(**{"sim.duration": 10.0, "obstacle": []})
+    env = SwarmEnv(sc, action="raw", control="sgc")
+    env.reset()
+    for _ in range(20):
+        env.step(np.array([0.0, 1.0], np.float32))
+    h = env._batch.headings()[0]
+    assert np.all(np.abs(h - np.pi / 2) < 0.2), h
