@@ -185,3 +185,18 @@ def test_raw_action_is_inertial_for_a_double_integrator():
         env.step(np.array([0.0, 1.0], np.float32))
     h = env._batch.headings()[0]
     assert np.all(np.abs(h - np.pi / 2) < 0.2), h
+
+
+def test_a_relocation_while_hovering_flies_on_and_hovers_at_the_new_goal():
+    """Guards Arrival::Hover across a relocation: the hover ends, the swarm flies the
+    replanned path, arrives again (a second "goal" event) and stops there."""
+    sc = sw.Scenario.builtin("hover").replace(**{"sim.duration": 1500.0})
+    sim = sw.Simulator(sc)
+    sim.advance(1100.0)
+    new = (24000.0, 16000.0)
+    sim.set_goal(new)
+    res = sim.run()
+    goals = [e.t for e in res.events if e.kind == "goal"]
+    assert len(goals) == 2 and 1100.0 < goals[1] < 1400.0
+    assert np.hypot(*(res.sgc[-1] - new)) < 5.0
+    assert res.speeds[-1].max() < 1.0
