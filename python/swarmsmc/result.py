@@ -398,6 +398,28 @@ class Result:
             text += f" Time with a UAV inside a danger area: {st.get('danger_time', 0.0):.1f} s."
         return text
 
+    def _tracking(self) -> str:
+        """RMS and max of ‖SGC − reference‖; for a swarm that loiters or hovers at the
+        goal, until the arrival and after it apart (the orbit starts ahead of the SGC)."""
+        err = self.tracking_error()
+        ok = np.isfinite(err)
+        if not ok.any():
+            return ""
+        ttg = self.time_to_goal
+
+        def stat(m: np.ndarray) -> str:
+            e = err[m & ok]
+            return f"RMS {float(np.sqrt(np.mean(e**2))):.1f} ft, max {e.max():.1f} ft"
+
+        after = self.t > ttg if ttg is not None else np.zeros(err.shape, bool)
+        if not (after & ok).any():
+            return f"SGC tracking error: {stat(ok)}."
+        how = "hovering" if self.meta.get("model") == "double-integrator" else "loitering"
+        return (
+            f"SGC tracking error: {stat(~after)} until the goal; {stat(after)} while {how} "
+            f"there ({float(self.t[-1] - ttg):.1f} s)."
+        )
+
     def summary(self) -> str:
         """One paragraph: arrival, collisions and near misses, tracking error, time at the
         limits (all taken over every integration step where it says so)."""
@@ -408,14 +430,9 @@ class Result:
             if ncol == 0
             else f"{ncol} collision episode(s)"
         )
-        err = self.tracking_error()
-        ok = np.isfinite(err)
         parts = [
             f"{self._arrival()}, with {col}.",
-            f"SGC tracking error: RMS {float(np.sqrt(np.mean(err[ok] ** 2))):.1f} ft, "
-            f"max {err[ok].max():.1f} ft."
-            if ok.any()
-            else "",
+            self._tracking(),
             self._separation(),
             self._limits(),
         ]

@@ -83,3 +83,16 @@ def test_core_config_with_a_bad_loiter_radius_is_refused_by_name(bad):
         cfg["loiter_radius"] = bad
     with pytest.raises(sw.ScenarioError, match="loiter_radius"):
         _core.Simulator(cfg)
+
+
+def test_summary_reports_tracking_before_and_after_arrival_apart(loiter_run):
+    """Guards the summary of a loitering run: the orbit starts ahead of the SGC, so one
+    RMS over the whole run would mix the jump into the path's tracking; each phase's
+    numbers must be those of the recorded error over that phase."""
+    _, res = loiter_run
+    err, ttg = res.tracking_error(), res.time_to_goal
+    before, after = err[res.t <= ttg], err[res.t > ttg]
+    text = res.summary()
+    for e, what in ((before, "until the goal"), (after, "while loitering")):
+        rms = float(np.sqrt(np.mean(e**2)))
+        assert f"RMS {rms:.1f} ft, max {e.max():.1f} ft {what}" in text, text
