@@ -376,7 +376,12 @@ class Result:
         if near:
             ep = int(sum(st.get("near_miss_episodes", [])))
             secs = float(np.sum(st.get("near_miss_time", [])))
-            text += f"; near misses (closer than {near:.1f} ft): " + (
+            given = ((self.scenario or {}).get("sim") or {}).get("near_miss_distance")
+            reformed = any(e.kind == "formation" for e in self.events)
+            # The default threshold comes from the spacing at the start; say so where
+            # the formation changed since (it is not rescaled).
+            why = ", a quarter of the spacing at the start" if reformed and given is None else ""
+            text += f"; near misses (closer than {near:.1f} ft{why}): " + (
                 f"{ep} episode(s), {secs:.1f} UAV-s in all" if ep else "none"
             )
         return text + "."
