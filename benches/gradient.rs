@@ -7,12 +7,16 @@
 //! ordered pairs per call, so criterion's "elem/s" reads as pairs/s: ns per ordered pair
 //! is 1e9 / that figure.
 //!
+//! `feed_forward` times what one feed-forward step asks of eq. (6) at N = 200 (the
+//! gradient with each agent's nearest distance, and d/dt ∇J): `two_passes` as two
+//! kernel calls, `fused` as the one pair pass of `gradient_and_rate_with`.
+//!
 //! `cargo bench --bench gradient`
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use std::hint::black_box;
 use std::time::Duration;
-use swarmsmc::potential::SwarmPotential;
+use swarmsmc::potential::{SwarmPotential, Workspace};
 
 /// Unwraps a fixture: a bench cannot run without it, so a failure aborts the run.
 #[allow(clippy::panic)]
@@ -82,5 +86,39 @@ fn gradient(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, gradient);
+fn feed_forward(c: &mut Criterion) {
+    let pot = ok(SwarmPotential::with_spacing(100.0, 0.01, 2000.0));
+    let mut group = c.benchmark_group("feed_forward");
+    group
+        .sample_size(20)
+        .warm_up_time(Duration::from_millis(500))
+        .measurement_time(Duration::from_secs(2));
+    let n = 200;
+    let [(_, xs, ys), _] = states(&pot, n);
+    let vx: Vec<f64> = (0..n).map(|i| 200.0 + (i % 7) as f64).collect();
+    let vy: Vec<f64> = (0..n).map(|i| (i % 5) as f64 - 2.0).collect();
+    let mut ws = Workspace::default();
+    let (mut gx, mut gy, mut d2) = (vec![0.0; n], vec![0.0; n], vec![f64::INFINITY; n]);
+    let (mut rx, mut ry, mut scratch) = (vec![0.0; n], vec![0.0; n], Vec::new());
+    group.throughput(Throughput::Elements((n * (n - 1) / 2) as u64));
+    group.bench_function(BenchmarkId::new("two_passes", n), |b| {
+        b.iter(|| {
+            let (x, y) = (black_box(&xs), black_box(&ys));
+            pot.gradient_with(x, y, &mut gx, &mut gy, Some(&mut d2), &mut ws, 1);
+            pot.gradient_rate_with(x, y, &vx, &vy, &mut rx, &mut ry, &mut scratch);
+            black_box((&gx, &rx, &d2));
+        })
+    });
+    group.bench_function(BenchmarkId::new("fused", n), |b| {
+        b.iter(|| {
+            let (x, y) = (black_box(&xs), black_box(&ys));
+            let (g, r) = ((&mut gx[..], &mut gy[..]), (&mut rx[..], &mut ry[..]));
+            pot.gradient_and_rate_with(x, y, &vx, &vy, g, r, &mut d2, &mut ws, 1);
+            black_box((&gx, &rx, &d2));
+        })
+    });
+    group.finish();
+}
+
+criterion_group!(benches, gradient, feed_forward);
 criterion_main!(benches);

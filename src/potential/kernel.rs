@@ -558,6 +558,17 @@ impl Workspace {
     }
 }
 
+impl Workspace {
+    /// `len` values of row scratch for the fused pass ([`super::fused`]; N < 256, so a
+    /// few kB).
+    pub(crate) fn fused_rows(&mut self, len: usize) -> &mut [f64] {
+        if self.rows.len() < len {
+            self.rows.resize(len, 0.0);
+        }
+        &mut self.rows[..len]
+    }
+}
+
 impl Clone for Workspace {
     fn clone(&self) -> Self {
         Workspace::default()

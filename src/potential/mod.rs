@@ -16,6 +16,7 @@ pub use self::swarm::{centroid as swarm_centroid, Repulsion, SwarmPotential, EXP
 
 mod cells;
 mod fastexp;
+mod fused;
 mod grid;
 mod kernel;
 mod khatib;

@@ -1,8 +1,11 @@
 //! Gazi's swarm potential, eq. (6):
 //! `J_ij = c1/2·‖x_i − x_j‖² + c2_ij·c3/2·exp(−‖x_i − x_j‖²/c3)`.
 
+use super::fused::{gradient_rate_rows, Fused, Vel};
 use super::grid::Grid;
-use super::kernel::{rate_rows, repulsion, threads, Pairs, Workspace, C2};
+use super::kernel::{
+    rate_rows, repulsion, threads, Pairs, Workspace, C2, PAR_MIN_AGENTS, SMALL_AGENTS,
+};
 use super::lattice::Lattice;
 use crate::error::try_filled;
 use crate::error::{finite, positive, Error, Result};
@@ -425,6 +428,58 @@ impl SwarmPotential {
         };
         let p = Pairs { xs, ys, c2, inv_c3 };
         rate_rows(&p, vx, vy, out_x, out_y, tx, ty);
+    }
+
+    /// The gradient ([`SwarmPotential::gradient_with`], with each agent's smallest
+    /// squared distance lowered into `min_d2`) and its exact rate along `(vx, vy)`
+    /// ([`SwarmPotential::gradient_rate_with`]) into `(rx, ry)`, in one pair pass where
+    /// the kernel has one (eq. 6 with `SMALL_AGENTS < N < PAR_MIN_AGENTS`,
+    /// [`super::fused`]); the results are bit-identical to the two calls. Returns
+    /// whether the rate was computed (`false`: only the gradient was, and the caller
+    /// computes the rate itself).
+    #[allow(clippy::too_many_arguments)]
+    pub fn gradient_and_rate_with(
+        &self,
+        xs: &[f64],
+        ys: &[f64],
+        vx: &[f64],
+        vy: &[f64],
+        g: (&mut [f64], &mut [f64]),
+        r: (&mut [f64], &mut [f64]),
+        min_d2: &mut [f64],
+        ws: &mut Workspace,
+        threads: usize,
+    ) -> bool {
+        let n = xs.len();
+        let (gx, gy) = g;
+        let Some(p) = self
+            .pairs(xs, ys)
+            .filter(|_| n > SMALL_AGENTS && n < PAR_MIN_AGENTS)
+        else {
+            self.gradient_with(xs, ys, gx, gy, Some(min_d2), ws, threads);
+            return false;
+        };
+        let (rx, ry) = r;
+        let k = self.c1 * n as f64;
+        let (cx, cy) = centroid(xs, ys);
+        let (cvx, cvy) = centroid(vx, vy);
+        for i in 0..n {
+            gx[i] = k * (xs[i] - cx);
+            gy[i] = k * (ys[i] - cy);
+            rx[i] = k * (vx[i] - cvx);
+            ry[i] = k * (vy[i] - cvy);
+        }
+        let t = ws.fused_rows(5 * n);
+        let mut o = Fused {
+            gx,
+            gy,
+            rx,
+            ry,
+            d2: min_d2,
+            t,
+        };
+        gradient_rate_rows(&p, Vel { vx, vy }, &mut o);
+        true
     }
 
     /// β(x) of eq. (19): an upper bound on the norm of every block `∇_{x_j}∇_{x_i} J`.

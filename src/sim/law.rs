@@ -138,15 +138,17 @@ impl Law {
     ) -> f64 {
         let n = swarm.ids.len();
         if self.smc.feeds_forward() {
-            swarm.pot.gradient_rate_with(
-                &sc.xs,
-                &sc.ys,
-                &sc.vx,
-                &sc.vy,
-                &mut sc.fx,
-                &mut sc.fy,
-                &mut sc.rate,
-            );
+            if !sc.rate_ready {
+                swarm.pot.gradient_rate_with(
+                    &sc.xs,
+                    &sc.ys,
+                    &sc.vx,
+                    &sc.vy,
+                    &mut sc.fx,
+                    &mut sc.fy,
+                    &mut sc.rate,
+                );
+            }
             for a in 0..n {
                 sc.fx[a] += sc.ox[a];
                 sc.fy[a] += sc.oy[a];

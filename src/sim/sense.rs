@@ -42,6 +42,9 @@ pub struct Scratch {
     pub(crate) ws: Workspace,
     pub(crate) rate: Vec<f64>,
     pub(crate) threads: usize,
+    /// `(fx, fy)` already hold the swarm's d/dt ∇J: the gradient's pair pass computed
+    /// it too ([`crate::potential::SwarmPotential::gradient_and_rate_with`]).
+    pub(crate) rate_ready: bool,
 }
 
 impl Scratch {
@@ -65,6 +68,7 @@ impl Scratch {
             ws: Workspace::default(),
             rate: Vec::new(),
             threads: threads(),
+            rate_ready: false,
         }
     }
 
@@ -111,18 +115,33 @@ impl Scratch {
     }
 
     /// The total gradient at the gathered state; with `with_rate`, also the exact
-    /// d/dt ∇J_obs into `(ox, oy)`.
+    /// d/dt ∇J_obs into `(ox, oy)`, and the swarm's d/dt ∇J into `(fx, fy)` where the
+    /// same pair pass gives it (`rate_ready`).
     pub fn sense(&mut self, swarm: &Swarm, world: &World, with_rate: bool) {
         self.d2.iter_mut().for_each(|d| *d = f64::INFINITY);
-        swarm.pot.gradient_with(
-            &self.xs,
-            &self.ys,
-            &mut self.gx,
-            &mut self.gy,
-            Some(&mut self.d2),
-            &mut self.ws,
-            self.threads,
-        );
+        self.rate_ready = with_rate
+            && swarm.pot.gradient_and_rate_with(
+                &self.xs,
+                &self.ys,
+                &self.vx,
+                &self.vy,
+                (&mut self.gx, &mut self.gy),
+                (&mut self.fx, &mut self.fy),
+                &mut self.d2,
+                &mut self.ws,
+                self.threads,
+            );
+        if !with_rate {
+            swarm.pot.gradient_with(
+                &self.xs,
+                &self.ys,
+                &mut self.gx,
+                &mut self.gy,
+                Some(&mut self.d2),
+                &mut self.ws,
+                self.threads,
+            );
+        }
         let field = world.field();
         if field.is_empty() {
             if with_rate {
