@@ -155,3 +155,39 @@ def test_core_config_with_a_bad_lattice_is_refused(bad):
     cfg["lattice"] = bad
     with pytest.raises(sw.ScenarioError, match="lattice"):
         _core.Simulator(cfg)
+
+
+def _tracking_200(**over) -> sw.Result:
+    """Issue 14's case: N = 200, lattice, the tracking field, spawn radius 0.5·δ·√N."""
+    n = 200
+    base = {
+        "swarm.count": n,
+        "swarm.potential": "lattice",
+        "swarm.spawn.radius": 0.5 * 100.0 * math.sqrt(n),
+    }
+    return sw.simulate(sw.Scenario.builtin("tracking").replace(**base, **over))
+
+
+def test_two_hundred_uavs_past_the_obstacles_on_the_planned_route_stay_apart():
+    """Guards issue 14's criterion (closest pair ≥ 0.4·δ, no collision, goal reached)
+    where the vehicles can meet it: on the planner's route round T1–T3. A lattice whose
+    repulsion is too weak (e.g. b = a) merges pairs here (closest ≈ 1 ft)."""
+    res = _tracking_200(**{"mission.waypoints": None})
+    assert not res.collisions
+    assert res.reached_goal
+    assert np.nanmin(res.min_distances().inter_uav) >= 0.4 * 100.0
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="issue 14, open: the hand-set path takes a swarm ~700 ft in radius 400 ft from T1 "
+    "(70.8 ft from T2); the obstacles' push (50-90 ft/s where pairs merge) beats the lattice's "
+    "bounded repulsion (≤ 9.1 ft/s), and a contact barrier strong enough to resist it asks "
+    "more than the vehicles' 3 g; see docs/physics.md",
+)
+def test_two_hundred_uavs_on_the_hand_set_path_past_t1_stay_apart():
+    """Issue 14's criterion on the hand-set path, through the T1 pass (45 s). Strict:
+    when a change meets it, this turns red and should become a plain test."""
+    res = _tracking_200(**{"sim.duration": 45.0})
+    assert not res.collisions
+    assert np.nanmin(res.min_distances().inter_uav) >= 0.4 * 100.0
