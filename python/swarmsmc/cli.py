@@ -253,7 +253,8 @@ def main(argv: list[str] | None = None) -> int:
         description=(
             "Runs a scenario, prints the Table 1 minimum distances and a summary, and writes "
             "DIR/trajectory.npz and DIR/trajectory.png (and DIR/time_series.png for point-mass "
-            "runs). Exit status 0 on success, 1 if a collision happened, 2 for bad input."
+            "and double-integrator runs). Exit status 0 on success, 1 if a collision "
+            "happened, 2 for bad input."
         ),
     )
     r.add_argument(

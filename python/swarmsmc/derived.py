@@ -25,7 +25,8 @@ Checks (raising :class:`~swarmsmc._schema.Invalid` at the key path):
   eq. (19) over all pair distances (:func:`beta_max`; an infinite J̄ would make
   ``u0·σ(s)`` NaN where s = 0). This is the swarm part of the bound; the obstacle term
   of eq. (19) is the simulator's;
-- ``mission.speed`` lies inside ``vehicle.speed_range`` for point-mass runs (the virtual
+- ``mission.speed`` lies inside ``vehicle.speed_range`` for point-mass and
+  double-integrator runs (the virtual
   target must move at a speed the UAVs can fly);
 - the spawn keeps its promised minimum spacing (:mod:`swarmsmc.spawn`).
 """

@@ -75,9 +75,11 @@ def fill_vehicle(d: dict[str, Any]) -> None:
     elif not 0 < lo < hi:
         raise Invalid("vehicle.speed_range", f"needs 0 < min < max, got {[lo, hi]}")
     m = d["mission"]
-    if m is not None and m["loiter_radius"] is None:
+    if m is None:
+        return
+    if model != "double-integrator" and m["loiter_radius"] is None:
         m["loiter_radius"] = 1500.0
-    elif m is not None and model == "double-integrator":
+    elif model == "double-integrator" and m["loiter_radius"] is not None:
         raise Invalid(
             "mission.loiter_radius",
             'does not apply to a double integrator (with arrival = "loiter" it hovers at the goal)',

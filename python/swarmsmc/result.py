@@ -303,7 +303,9 @@ class Result:
     def stats(self) -> dict[str, Any]:
         """The measurements taken at every integration step (not only at the recorded
         frames): fractions of UAV-steps at each hard limit (``at_u1_limit``,
-        ``at_u2_limit``, ``at_v_min``, ``at_v_max``), per-UAV ``effort`` (Σ‖u‖·dt) and
+        ``at_u2_limit``, ``at_v_min``, ``at_v_max``; for a double integrator
+        ``at_u1_limit`` is ``‖u‖ = a_max``, and ``at_u2_limit`` and ``at_v_min`` are NaN:
+        it has no such limits), per-UAV ``effort`` (Σ‖u‖·dt) and
         ``chattering`` (Σ‖Δu‖), ``danger_time`` (s with any UAV inside a danger area),
         near misses, and the collision and near-miss distances used."""
         return self.meta.get("stats", {})
@@ -410,20 +412,30 @@ class Result:
         ok = np.isfinite(err)
         if not ok.any():
             return ""
-        ttg = self.time_to_goal
 
         def stat(m: np.ndarray) -> str:
             e = err[m & ok]
             return f"RMS {float(np.sqrt(np.mean(e**2))):.1f} ft, max {e.max():.1f} ft"
 
-        after = self.t > ttg if ttg is not None else np.zeros(err.shape, bool)
-        if not (after & ok).any():
+        at_goal = self._at_goal()
+        if not (at_goal & ok).any() or not (~at_goal & ok).any():
             return f"SGC tracking error: {stat(ok)}."
         how = "hovering" if self.meta.get("model") == "double-integrator" else "loitering"
+        dt = np.diff(self.t, append=self.t[-1])
         return (
-            f"SGC tracking error: {stat(~after)} until the goal; {stat(after)} while {how} "
-            f"there ({float(self.t[-1] - ttg):.1f} s)."
+            f"SGC tracking error: {stat(~at_goal)} on the way; {stat(at_goal)} while {how} "
+            f"at the goal ({float(dt[at_goal].sum()):.1f} s)."
         )
+
+    def _at_goal(self) -> np.ndarray:
+        """Frames after an arrival and before the next relocation (loiter or hover)."""
+        mask = np.zeros(self.t.shape, bool)
+        marks = sorted((e.t, e.kind) for e in self.events if e.kind in ("goal", "relocate"))
+        for k, (t0, kind) in enumerate(marks):
+            if kind == "goal":
+                t1 = next((t for t, w in marks[k + 1 :] if w == "relocate"), np.inf)
+                mask |= (self.t > t0) & (self.t <= t1)
+        return mask
 
     def summary(self) -> str:
         """One paragraph: arrival, collisions and near misses, tracking error, time at the

@@ -2,7 +2,8 @@
 
 A :class:`Scenario` is an immutable, validated dictionary. Every key has a default
 (listed in ``docs/scenario.md`` and below) except ``swarm.count`` (or
-``swarm.positions``) and ``mission`` for point-mass runs. Unknown keys are errors.
+``swarm.positions``) and ``mission`` for point-mass and double-integrator runs. Unknown
+keys are errors.
 """
 
 from __future__ import annotations
@@ -199,10 +200,12 @@ SCHEMA: dict[str, Any] = {
                 doc="[V_min, V_max], ft/s; default [100, 300] (point-mass), [0, 300] "
                 "(double-integrator)",
             ),
-            "u1_max_g": Num(default=None, gt=0, doc="point-mass: |u1| limit, g; default 1.5"),
-            "u2_max_g": Num(default=None, gt=0, doc="point-mass: |u2| limit, g; default 3"),
+            "u1_max_g": Num(
+                default=None, gt=0, le=1e4, doc="point-mass: |u1| limit, g; default 1.5"
+            ),
+            "u2_max_g": Num(default=None, gt=0, le=1e4, doc="point-mass: |u2| limit, g; default 3"),
             "accel_max_g": Num(
-                default=None, gt=0, doc="double-integrator: ‖u‖ limit, g; default 1.5"
+                default=None, gt=0, le=1e4, doc="double-integrator: ‖u‖ limit, g; default 1.5"
             ),
         }
     ),
@@ -805,7 +808,8 @@ DERIVED_NOTE = [
     "Derived and checked when a scenario is loaded or replaced: c2 = c1·exp(δ²/c3) of",
     "eq. (7) (each c2_ij for a formation) must give 1 < c2/c1 ≤ 10⁶, and stay finite; with",
     '`controller.gain = "paper"` the bound J̄ of eq. (21) at the spawn must be finite;',
-    "`mission.speed` must lie inside `vehicle.speed_range` (point-mass runs); the spawn",
+    "`mission.speed` must lie inside `vehicle.speed_range` (point-mass and double-integrator",
+    "runs); the spawn",
     "keeps every pair at least δ/2 apart (the smallest δ_ij/2 for a formation) or is",
     "refused. Errors name the key you wrote (`swarm.spacing`, `swarm.formation[i][j]`,",
     "`swarm.c2`, `swarm.spawn.radius`). When `swarm.c3` is left out it is chosen so that",
@@ -862,9 +866,10 @@ def schema_markdown() -> str:
         "An unknown key is an error. `—` means absent by default (see the notes).",
         "",
         "Notes: `swarm.count` (or `swarm.positions`) is required, and `mission.start` and",
-        "`mission.goal` for point-mass runs. Give at most one of `swarm.c2`, `swarm.spacing`,",
-        "`swarm.formation` (default: spacing 100 ft). `world.bounds` defaults to the box around",
-        "start, goal, spawn and obstacles plus 10% (≥ 2000 ft). `swarm.spawn.center` defaults",
+        "`mission.goal` for point-mass and double-integrator runs. Give at most one of",
+        "`swarm.c2`, `swarm.spacing`, `swarm.formation` (default: spacing 100 ft).",
+        "`world.bounds` defaults to the box around start, goal, spawn and obstacles plus 10%",
+        "(≥ 2000 ft). `swarm.spawn.center` defaults",
         "to `mission.start`; `swarm.heading_deg` to the direction of the path's first leg. An",
         "obstacle's `eta` and `influence` default to `[obstacle_defaults]`. A radar's",
         "`danger_radius` is seen by the planner only.",

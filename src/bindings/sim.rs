@@ -9,7 +9,7 @@ use super::potential::{field_with_defaults, PySwarmPotential};
 use super::shapes::shape_to_py;
 use crate::dynamics::Integrator;
 use crate::guidance::RoundedPath;
-use crate::sim::{aggregate_until as core_aggregate, Change, Simulator};
+use crate::sim::{aggregate_until as core_aggregate, Change, Model, Simulator};
 use numpy::PyArrayDyn;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -256,9 +256,13 @@ impl PySimulator {
             }
         };
         d.set_item("uav_steps", l.steps)?;
+        // A double integrator has one limit on ‖u‖ (counted as u1's) and V_min = 0 is
+        // hovering, not a limit: those two are not numbers for it.
+        let di = self.inner.config().model == Model::DoubleIntegrator;
+        let not_di = |c: u64| if di { f64::NAN } else { frac(c) };
         d.set_item("at_u1_limit", frac(l.u1))?;
-        d.set_item("at_u2_limit", frac(l.u2))?;
-        d.set_item("at_v_min", frac(l.v_min))?;
+        d.set_item("at_u2_limit", not_di(l.u2))?;
+        d.set_item("at_v_min", not_di(l.v_min))?;
         d.set_item("at_v_max", frac(l.v_max))?;
         d.set_item("effort", to_numpy(py, tr.effort.clone(), &[n])?)?;
         d.set_item("chattering", to_numpy(py, tr.chatter.clone(), &[n])?)?;

@@ -12,18 +12,26 @@ use super::{Integrator, Limits, PointMass};
 /// `[x, y, ẋ, ẏ]`.
 type State = [f64; 4];
 
-/// `ẋ` and `ẍ = u + f`, with the speed limit as a hard limit: at `‖ẋ‖ = v_max` the
-/// outward part of the acceleration is dropped (the speed does not grow further).
+/// `ẋ` and `ẍ = u + f`, with the speed limit as a hard limit: at `‖ẋ‖ = v_max` (to
+/// within round-off: the state comes back from `(V, ψ)`) the outward part of the
+/// acceleration is dropped, and a stage state that overshoots the disc moves at
+/// `v_max`, so no stage, and no step, moves faster than `v_max`.
 #[inline]
 fn deriv(s: &State, u: [f64; 2], f: [f64; 2], v_max: f64) -> State {
     let mut a = [u[0] + f[0], u[1] + f[1]];
     let v2 = s[2] * s[2] + s[3] * s[3];
+    let cap = v_max * v_max * (1.0 - 1e-12);
     let out = a[0] * s[2] + a[1] * s[3];
-    if out > 0.0 && v2 >= v_max * v_max {
+    if out > 0.0 && v2 >= cap {
         a[0] -= out / v2 * s[2];
         a[1] -= out / v2 * s[3];
     }
-    [s[2], s[3], a[0], a[1]]
+    let k = if v2 > v_max * v_max {
+        v_max / v2.sqrt()
+    } else {
+        1.0
+    };
+    [k * s[2], k * s[3], a[0], a[1]]
 }
 
 #[inline]
@@ -162,6 +170,34 @@ mod tests {
             assert!(s.v <= LIM.v_max);
         }
         assert!(s.psi > 0.2, "{}", s.psi);
+    }
+
+    #[test]
+    fn no_step_moves_faster_than_v_max() {
+        // At top speed and pushed outward, every step's displacement is ≤ v_max·dt
+        // (regression: RK4's stage states left the disc and moved the position faster).
+        for (k, psi) in [0.0, 0.4, 1.1, 2.0, -2.9].into_iter().enumerate() {
+            let mut s = PointMass {
+                x: 0.0,
+                y: 0.0,
+                v: LIM.v_max,
+                psi,
+            };
+            let u = [16.0 * (psi + 0.3).cos(), 16.0 * (psi + 0.3).sin()];
+            for _ in 0..200 {
+                let (x0, y0) = (s.x, s.y);
+                step(
+                    &mut s,
+                    u,
+                    &[[0.1 * k as f64; 2]; 3],
+                    0.01,
+                    &LIM,
+                    Integrator::Rk4,
+                );
+                let d = (s.x - x0).hypot(s.y - y0);
+                assert!(d <= LIM.v_max * 0.01 * (1.0 + 1e-12), "{d}");
+            }
+        }
     }
 
     #[test]

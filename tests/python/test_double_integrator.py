@@ -11,6 +11,7 @@ the law feeds d/dt ∇J forward and u0 > f̄ (eqs. 15–24), and the limits the 
 from __future__ import annotations
 
 import math
+import re
 
 import numpy as np
 import pytest
@@ -200,3 +201,48 @@ def test_a_relocation_while_hovering_flies_on_and_hovers_at_the_new_goal():
     assert len(goals) == 2 and 1100.0 < goals[1] < 1400.0
     assert np.hypot(*(res.sgc[-1] - new)) < 5.0
     assert res.speeds[-1].max() < 1.0
+    # The summary's time at the goal excludes the flight between the two goals.
+    held = (1100.0 - goals[0]) + (res.t[-1] - goals[1])
+    m = re.search(r"while hovering at the goal \(([0-9.]+) s\)", res.summary())
+    assert m and abs(float(m.group(1)) - held) < 0.5, res.summary()
+
+
+def test_no_step_moves_faster_than_v_max():
+    """Guards the speed cap inside the RK4 stages: flying at v_max, no recorded step's
+    displacement exceeds v_max·dt (the stages once moved the position faster)."""
+    sc = sw.Scenario.builtin("hover").replace(
+        **{
+            "mission.speed": 50.0,
+            "mission.max_correction": 10.0,
+            "sim.duration": 120.0,
+            "sim.record_every": 1,
+        }
+    )
+    res = sw.simulate(sc)
+    dt, v_max = sc["sim.dt"], sc["vehicle.speed_range"][1]
+    step = np.hypot(*np.diff(res.positions, axis=0).transpose(2, 0, 1))
+    assert res.speeds.max() == pytest.approx(v_max)  # it does fly at the cap
+    assert step.max() <= v_max * dt * (1 + 1e-9), step.max() / dt
+
+
+def test_stats_have_no_box_limits_for_a_double_integrator(hover):
+    """Guards Result.stats: a double integrator has no |u2| limit and V_min = 0 is
+    hovering, so those fractions are NaN, not a misleading 0."""
+    _, res = hover
+    st = res.stats
+    assert math.isnan(st["at_u2_limit"]) and math.isnan(st["at_v_min"])
+    assert 0.0 <= st["at_u1_limit"] <= 1.0 and 0.0 <= st["at_v_max"] <= 1.0
+
+
+def test_raw_action_keeps_to_the_disc():
+    """Guards action="raw" for a double integrator: the corner (1, 1) of the action box
+    asks for a_max along 45°, not √2·a_max."""
+    pytest.importorskip("gymnasium")
+    from swarmsmc.envs import SwarmEnv
+    from swarmsmc.envs._batch import to_accel
+
+    env = SwarmEnv(sw.Scenario.builtin("hover").replace(**{"sim.duration": 5.0}), action="raw")
+    a = to_accel(np.ones((6, 2)), np.zeros(6), env.options)
+    a_max = env.options.u_max[0]
+    np.testing.assert_allclose(np.hypot(a[:, 0], a[:, 1]), a_max, rtol=1e-12)
+    np.testing.assert_allclose(a[:, 0], a[:, 1])

@@ -93,6 +93,6 @@ def test_summary_reports_tracking_before_and_after_arrival_apart(loiter_run):
     err, ttg = res.tracking_error(), res.time_to_goal
     before, after = err[res.t <= ttg], err[res.t > ttg]
     text = res.summary()
-    for e, what in ((before, "until the goal"), (after, "while loitering")):
+    for e, what in ((before, "on the way"), (after, "while loitering at the goal")):
         rms = float(np.sqrt(np.mean(e**2)))
         assert f"RMS {rms:.1f} ft, max {e.max():.1f} ft {what}" in text, text

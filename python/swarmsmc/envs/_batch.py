@@ -180,15 +180,18 @@ def to_accel(a: np.ndarray, headings: np.ndarray, opts: Options) -> np.ndarray:
     ``accel``: ``a · accel_scale``. ``raw``: ``u = a · (u1_max, u2_max)`` mapped through
     ``T(ψ)`` (eq. 10: ``u1`` along the velocity, ``u2`` across it), the inertial
     acceleration that control would give; the UAV's SMC then tracks it. For a double
-    integrator ``raw`` is already inertial: ``u = a · a_max``.
+    integrator ``raw`` is already inertial, the box onto the disc:
+    ``u = a · a_max / max(1, ‖a‖)``.
     """
     a = np.clip(np.asarray(a, dtype=np.float64), -1.0, 1.0)
     if opts.action == "accel":
         return np.ascontiguousarray(a * opts.accel_scale)
+    if opts.holonomic:
+        # The box [-1, 1]² onto the disc ‖u‖ ≤ a_max: its corners would ask for √2·a_max.
+        scale = opts.u_max[0] / np.maximum(1.0, np.hypot(a[..., 0], a[..., 1]))
+        return np.ascontiguousarray(a * scale[..., None])
     u1 = a[..., 0] * opts.u_max[0]
     u2 = a[..., 1] * opts.u_max[1]
-    if opts.holonomic:
-        return np.ascontiguousarray(np.stack([u1, u2], axis=-1))
     c, s = np.cos(headings), np.sin(headings)
     return np.ascontiguousarray(np.stack([u1 * c - u2 * s, u1 * s + u2 * c], axis=-1))
 

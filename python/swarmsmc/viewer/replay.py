@@ -195,6 +195,10 @@ def page_data(result, title: str | None = None) -> dict[str, Any]:
         "bounds": _bounds(result, corners),
         "speed": speed,
         "spacing": sc.spacing if sc is not None else None,
+        # A double integrator's controls are the inertial (u_x, u_y).
+        "controls": ["u_x", "u_y"]
+        if sc is not None and sc["swarm.model"] == "double-integrator"
+        else ["u1", "u2"],
     }
 
 
