@@ -29,6 +29,11 @@ def plan_path(
     return wp, path
 
 
+#: A double integrator's virtual target brakes at this fraction of a_max (the rest is
+#: left for the swarm and obstacle terms and the disturbance).
+BRAKE_FRACTION = 0.25
+
+
 def _plan(
     sc: Scenario, start: Any = None, goal: Any = None, obstacles: Any = None
 ) -> tuple[np.ndarray, np.ndarray, Any]:
@@ -57,6 +62,10 @@ def build(sc: Scenario) -> tuple[dict[str, Any], dict[str, Any]]:
             "gain": m["tracking_gain"],
             "max_correction": m["max_correction"],
         }
+        if model == "double-integrator":
+            # A vehicle that can hover: the virtual target brakes to a stop at the path's
+            # end (ẋ_cmd stays continuous), using a quarter of a_max.
+            guidance["brake"] = BRAKE_FRACTION * accel_limits(d)[0]
         goal = m["goal"]
     elif m is not None and m["goal"] is not None:
         guidance = {

@@ -115,6 +115,7 @@ fn parse_guidance(g: &Bound<'_, PyDict>) -> PyResult<Guidance> {
                 speed: get_f64(g, "speed")?,
                 gain: get_f64(g, "gain")?,
                 max_correction: get_f64(g, "max_correction")?,
+                brake: get_opt_f64(g, "brake", "guidance.brake")?,
             }
         }
         s => return Err(invalid("guidance.kind", format!("unknown guidance {s:?}"))),

@@ -3,7 +3,7 @@
 
 pub use self::orbit::Orbit;
 pub use self::path::{PathPoint, RoundedPath};
-pub use self::sgc::{Command, Guidance};
+pub use self::sgc::{target, Command, Guidance};
 
 mod orbit;
 mod path;

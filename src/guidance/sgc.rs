@@ -36,7 +36,7 @@ pub enum Guidance {
     },
     /// Track a path: a virtual target moves along it at `speed`;
     /// `ẋ_cmd = v·t̂ + sat_c(k·(p_ref − x_SGC))` and `ẍ_cmd` its exact derivative,
-    /// `v²·κ·n̂ + k·(v·t̂ − ẋ_SGC)` while the correction is below `max_correction` = c.
+    /// `v̇·t̂ + v²·κ·n̂ + k·(v·t̂ − ẋ_SGC)` while the correction is below `max_correction` = c.
     /// The cap keeps a swarm that fell behind (around a pop-up, say) from being
     /// dragged faster than the vehicles can fly. After the end, the target waits there
     /// and the cap becomes `max(max_correction, speed)`.
@@ -49,7 +49,38 @@ pub enum Guidance {
         gain: f64,
         /// Largest correction speed ‖k·(p_ref − x_SGC)‖, ft/s.
         max_correction: f64,
+        /// `Some(a)`: the target brakes at `a` ft/s² to a stop at the path's end, so that
+        /// `ẋ_cmd` stays continuous (vehicles that hover); `None`: it stops at once
+        /// (the paper's fixed wing, which cannot stop anyway). See [`target`].
+        brake: Option<f64>,
     },
+}
+
+/// The virtual target at time `t` on a path of length `len`: its arc length, speed and
+/// rate of speed `(s, v, v̇)`. At `speed` until the end, or, with `brake = Some(a)`, at
+/// `v0 = min(speed, √(2·a·len))` until `len − v0²/(2a)`, then slowing at `a` to a stop at
+/// the end. `s` may run past `len` (the path clamps it); `v = 0` once there.
+pub fn target(len: f64, speed: f64, brake: Option<f64>, t: f64) -> (f64, f64, f64) {
+    let Some(a) = brake.filter(|a| *a > 0.0) else {
+        let s = speed * t;
+        return (s, if s < len { speed } else { 0.0 }, 0.0);
+    };
+    let v0 = speed.min((2.0 * a * len).sqrt());
+    if v0.is_nan() || v0 <= 0.0 {
+        return (len, 0.0, 0.0);
+    }
+    let sb = len - v0 * v0 / (2.0 * a);
+    let tb = sb / v0;
+    if t <= tb {
+        return (v0 * t, v0, 0.0);
+    }
+    let tau = t - tb;
+    let v = v0 - a * tau;
+    if v > 0.0 {
+        (sb + v0 * tau - 0.5 * a * tau * tau, v, -a)
+    } else {
+        (len, 0.0, 0.0)
+    }
 }
 
 /// `c = sat_m(k·e)` and its time derivative for `ė`: `k·ė` inside the cap, else
@@ -106,15 +137,17 @@ impl Guidance {
                 speed,
                 gain,
                 max_correction,
+                brake,
             } => {
-                let s = speed * t;
-                let moving = s < path.length();
+                let (s, vt, at) = target(path.length(), *speed, *brake, t);
+                let moving = vt > 0.0;
                 let pp = path.eval(s);
                 let (vf, af) = if moving {
-                    (
-                        [speed * pp.t[0], speed * pp.t[1]],
-                        [speed * speed * pp.kn[0], speed * speed * pp.kn[1]],
-                    )
+                    let mut af = [vt * vt * pp.kn[0], vt * vt * pp.kn[1]];
+                    if at != 0.0 {
+                        af = [af[0] + at * pp.t[0], af[1] + at * pp.t[1]];
+                    }
+                    ([vt * pp.t[0], vt * pp.t[1]], af)
                 } else {
                     ([0.0, 0.0], [0.0, 0.0])
                 };
@@ -160,6 +193,57 @@ mod tests {
     use super::*;
 
     #[test]
+    fn braking_target_stops_at_the_end_with_a_continuous_speed() {
+        // Closed forms: cruise at v0, then v = v0 − a·τ, s = L at v = 0.
+        let (len, v0, a) = (3000.0, 30.0, 4.0);
+        let t_stop = (len - v0 * v0 / (2.0 * a)) / v0 + v0 / a;
+        let (s, v, _) = target(len, v0, Some(a), t_stop - 1e-9);
+        assert!((len - s).abs() < 1e-6 && v.abs() < 1e-6, "{s} {v}");
+        assert_eq!(target(len, v0, Some(a), t_stop + 1.0), (len, 0.0, 0.0));
+        let mut last = v0;
+        for k in 0..2000 {
+            let (_, v, _) = target(len, v0, Some(a), 0.1 * k as f64);
+            assert!(
+                (v - last).abs() <= a * 0.1 + 1e-12,
+                "speed jumps at {}",
+                0.1 * k as f64
+            );
+            last = v;
+        }
+        // A path shorter than the braking distance: it brakes from the start.
+        let (s, v, dv) = target(50.0, 30.0, Some(4.0), 0.5);
+        assert!((s - 9.5).abs() < 1e-12 && (v - 18.0).abs() < 1e-12 && dv == -4.0);
+    }
+
+    #[test]
+    fn braking_command_derivative_matches_finite_difference() {
+        let path = RoundedPath::new(&[[0.0, 0.0], [400.0, 0.0], [400.0, 400.0]], 150.0).unwrap();
+        let g = Guidance::Path {
+            path,
+            speed: 30.0,
+            gain: 0.1,
+            max_correction: 15.0,
+            brake: Some(4.0),
+        };
+        // The target brakes over the last 112.5 ft, on the arc and the last leg.
+        let x = |t: f64| [10.0 + 28.0 * t, -5.0 + 3.0 * t];
+        let v = [28.0, 3.0];
+        for t in [3.0, 12.0, 18.0, 21.0, 23.0] {
+            let h = 1e-5;
+            let (cp, cm) = (g.command(t + h, x(t + h), v), g.command(t - h, x(t - h), v));
+            let c = g.command(t, x(t), v);
+            for k in 0..2 {
+                let fd = (cp.v[k] - cm.v[k]) / (2.0 * h);
+                assert!(
+                    (fd - c.a[k]).abs() < 1e-4,
+                    "t={t} k={k}: {fd} vs {}",
+                    c.a[k]
+                );
+            }
+        }
+    }
+
+    #[test]
     fn path_command_derivative_matches_finite_difference() {
         let path = RoundedPath::new(&[[0.0, 0.0], [2000.0, 0.0], [2000.0, 2000.0]], 500.0).unwrap();
         let g = Guidance::Path {
@@ -167,6 +251,7 @@ mod tests {
             speed: 200.0,
             gain: 0.1,
             max_correction: 50.0,
+            brake: None,
         };
         // An SGC moving on a straight line; compare d/dt of ẋ_cmd with ẍ_cmd. At the
         // late times the SGC is far from the target, so the correction is capped.

@@ -3,7 +3,7 @@
 
 use super::events::{Event, EventKind};
 use crate::error::{Error, Result};
-use crate::guidance::{Command, Guidance, Orbit, RoundedPath};
+use crate::guidance::{target, Command, Guidance, Orbit, RoundedPath};
 use crate::obstacles::P2;
 
 /// What the swarm does once the SGC is within the goal tolerance.
@@ -75,11 +75,13 @@ impl Mission {
             return Some(([-o.sense * th.sin(), o.sense * th.cos()], w));
         }
         match &self.guidance {
-            Guidance::Path { path, speed, .. } => {
-                let s = speed * self.local_time(t);
+            Guidance::Path {
+                path, speed, brake, ..
+            } => {
+                let (s, v, _) = target(path.length(), *speed, *brake, self.local_time(t));
                 let pp = path.eval(s);
-                let w = if s < path.length() {
-                    speed * (pp.t[0] * pp.kn[1] - pp.t[1] * pp.kn[0])
+                let w = if v > 0.0 {
+                    v * (pp.t[0] * pp.kn[1] - pp.t[1] * pp.kn[0])
                 } else {
                     0.0
                 };

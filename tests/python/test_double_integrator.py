@@ -83,9 +83,10 @@ def test_motion_is_the_closed_form_of_a_held_acceleration():
 
 def test_the_boundary_layer_is_invariant_once_reached(hover):
     """Guards the law: ṡ = −u0·σ(s) + f with u0 = f̄ + ε > f̄ holds only if the surface
-    and the exact feed-forward are right; then every |s_k| stays ≤ Φ once inside, for
-    as long as ẋ_cmd is continuous. It is not where the virtual target stops at the
-    path's end (ẋ_cmd drops by the mission speed): the layer is reached again after."""
+    and the exact feed-forward are right; then every |s_k| stays ≤ Φ once inside, as
+    long as ẋ_cmd is continuous. It is, because the virtual target brakes to a stop at
+    the path's end (once it stopped at once: ẋ_cmd dropped by the mission speed and s
+    left the layer for 7 s), so the bound holds to the end of the run."""
     sc, res = hover
     phi = sc["controller.boundary_layer"]
     u = np.hypot(res.controls[..., 0], res.controls[..., 1])
@@ -93,14 +94,22 @@ def test_the_boundary_layer_is_invariant_once_reached(hover):
     worst = np.abs(res.sliding).max(axis=(1, 2))
     first = int(np.argmax(worst <= phi))
     assert worst[first] <= phi and res.t[first] < 30.0
-    ref = res.reference
-    stop = int(np.flatnonzero(np.any(ref != ref[-1], axis=1))[-1]) + 1  # the target waits
-    assert 0.5 * res.t[-1] < res.t[stop] < res.t[-1] - 100.0
-    assert worst[first:stop].max() <= phi * (1 + 1e-9)
-    assert worst[stop] > phi  # the jump is real (else this test would not see one)
-    back = int(np.argmax(worst[stop:] <= phi)) + stop
-    assert res.t[back] - res.t[stop] < 20.0
-    assert worst[back:].max() <= phi * (1 + 1e-9)
+    assert worst[first:].max() <= phi * (1 + 1e-9)
+
+
+def test_the_target_brakes_to_a_stop_at_the_goal(hover):
+    """Guards the braking profile: the reference slows at a_max/4 (closed form: from the
+    mission speed V to 0 over V²/(2a) ft) and stops at the path's end, the goal."""
+    sc, res = hover
+    ref, t = res.reference, res.t
+    speed = np.hypot(*np.diff(ref, axis=0).T) / np.diff(t)
+    a = 0.25 * _a_max(sc)
+    v = sc["mission.speed"]
+    assert np.abs(np.diff(speed)).max() <= a * (t[1] - t[0]) * (1 + 1e-6) + 1e-9
+    stop = int(np.flatnonzero(speed > 0)[-1]) + 1
+    np.testing.assert_allclose(ref[stop], sc["mission.goal"], atol=1e-6)
+    start = int(np.flatnonzero(speed >= v * (1 - 1e-3))[-1])  # the last frame at speed
+    assert t[stop] - t[start] == pytest.approx(v / a, abs=2 * (t[1] - t[0]))
 
 
 def test_a_pair_settles_at_the_spacing_of_eq_6_and_hovers():
