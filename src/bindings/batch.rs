@@ -425,7 +425,15 @@ impl PyBatch {
         let v: Vec<f64> = self
             .eps
             .iter()
-            .flat_map(|e| e.sim.agents().iter().map(|a| a.v))
+            .flat_map(|e| {
+                let on = e.sim.active();
+                // A failed UAV has stopped (as its velocity and the frames say).
+                e.sim
+                    .agents()
+                    .iter()
+                    .zip(on)
+                    .map(|(a, &on)| if on { a.v } else { 0.0 })
+            })
             .collect();
         arr(py, v, &[self.eps.len(), self.n()])
     }

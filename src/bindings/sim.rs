@@ -324,10 +324,18 @@ impl PySimulator {
         points_to_numpy(py, &p)
     }
 
-    /// Current speeds (N,).
+    /// Current speeds (N,); 0 for a failed UAV (it has stopped, as its velocity and the
+    /// recorded frames say).
     #[getter]
     fn speeds<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
-        let v: Vec<f64> = self.inner.agents().iter().map(|a| a.v).collect();
+        let on = self.inner.active();
+        let v: Vec<f64> = self
+            .inner
+            .agents()
+            .iter()
+            .zip(on)
+            .map(|(a, &on)| if on { a.v } else { 0.0 })
+            .collect();
         let n = v.len();
         to_numpy(py, v, &[n])
     }

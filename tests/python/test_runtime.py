@@ -1007,3 +1007,15 @@ def test_collision_events_are_bounded_and_the_rest_counted():
         end = k + int(np.argmin(close[k:]))
         assert e.t == res.t[k] and e.detail["until"] == res.t[end]
         assert e.detail["distance"] == pytest.approx(dist[k:end].min(), rel=1e-12)
+
+
+def test_a_failed_uavs_live_speed_is_zero_like_its_velocity():
+    """Guards Simulator.speeds after a failure: the UAV has stopped, so its speed is 0,
+    as its velocity and the recorded frames say (it once kept its last V)."""
+    sc = sw.Scenario.builtin("tracking").replace(**{"failure": [{"agent": 2, "at": 1.0}]})
+    sim = sw.Simulator(sc)
+    sim.advance(2.0)
+    assert sim.speeds[2] == 0.0 and np.all(sim.velocities[2] == 0.0)
+    assert np.all(sim.speeds[[0, 1, 3, 4, 5]] > 0.0)
+    res = sim.result()
+    assert res.speeds[-1, 2] == 0.0
