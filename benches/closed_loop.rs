@@ -4,6 +4,10 @@
 //! Cases: N = 6 with 20 circles beside the path, N = 50 and N = 200 without obstacles.
 //! Each iteration steps a fresh copy of the same initial simulator (the copy is not
 //! timed); the throughput is the number of steps, so "elem/s" reads as steps/s.
+//! Group `closed_loop_lattice`: the same loop with `swarm.potential = "lattice"`
+//! (finite range, cell list) at N = 100, 1000, 10 000 on the 100 ft grid; its
+//! throughput is UAV-steps, so "elem/s" reads as UAV-steps/s and should barely move
+//! with N (issue 14: the per-UAV cost within 2× across the three).
 //!
 //! `cargo bench --bench closed_loop`
 
@@ -16,7 +20,7 @@ use swarmsmc::control::{Gain, Smc, Switching};
 use swarmsmc::dynamics::{Integrator, Limits, Uncertainty};
 use swarmsmc::guidance::{Guidance, RoundedPath};
 use swarmsmc::obstacles::{Circle, Shape, P2};
-use swarmsmc::potential::{Khatib, SwarmPotential};
+use swarmsmc::potential::{Khatib, Lattice, SwarmPotential};
 use swarmsmc::sim::{Model, ObstacleSpec, SimConfig, Simulator};
 
 const G: f64 = 32.174;
@@ -144,5 +148,30 @@ fn closed_loop(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, closed_loop);
+fn closed_loop_lattice(c: &mut Criterion) {
+    let mut group = c.benchmark_group("closed_loop_lattice");
+    group
+        .sample_size(10)
+        .warm_up_time(Duration::from_millis(300))
+        .measurement_time(Duration::from_secs(2))
+        .sampling_mode(SamplingMode::Flat);
+    let lattice = ok(Lattice::with_spacing(100.0));
+    // (N, steps per iteration): about 10⁴ UAV-steps each.
+    for (n, steps) in [(100usize, 100u64), (1000, 10), (10_000, 1)] {
+        let mut cfg = config(n, &[]);
+        cfg.potential = SwarmPotential::lattice(lattice.clone(), 0.01, 2000.0);
+        let sim0 = ok(Simulator::new(cfg));
+        group.throughput(Throughput::Elements(n as u64 * steps));
+        group.bench_with_input(BenchmarkId::new("n", n), &steps, |b, &steps| {
+            b.iter_batched_ref(
+                || sim0.clone(),
+                |s| black_box(ok(s.step(steps))),
+                BatchSize::PerIteration,
+            )
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, closed_loop, closed_loop_lattice);
 criterion_main!(benches);

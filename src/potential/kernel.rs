@@ -496,8 +496,6 @@ pub struct Workspace {
     cells: Cells,
     /// The other threads' block buffers when there is no pool (a formation).
     others: Vec<Vec<f64>>,
-    /// The cell list of a finite-range potential (the α-lattice).
-    pub(crate) grid: super::grid::Grid,
 }
 
 impl Workspace {

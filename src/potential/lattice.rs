@@ -22,7 +22,7 @@
 //! farther apart than `r` do not interact at all (`ρ_h = 0`), so a cell list of side
 //! `r` visits every interacting pair and the cost is O(N).
 
-use super::grid::Grid;
+use super::grid::{CellList, Grid, Sorted};
 use crate::error::{Error, Result};
 
 /// The paper's example spacing, in its units: `ℓ = d/D_UNITS`.
@@ -258,22 +258,36 @@ impl Lattice {
         ys: &[f64],
         gx: &mut [f64],
         gy: &mut [f64],
-        mut min_d2: Option<&mut [f64]>,
+        min_d2: Option<&mut [f64]>,
         grid: &mut Grid,
     ) {
+        let n = xs.len();
+        if n < 2 {
+            gx[..n].fill(0.0);
+            gy[..n].fill(0.0);
+            return;
+        }
         let rr = self.r * self.r;
-        self.sum_pairs(xs, ys, gx, gy, grid, |i, j, dx, dy| {
+        grid.build(xs, ys, self.r);
+        let Grid { list, work } = grid;
+        let Sorted { ax, ay, d2, .. } = work;
+        let track = min_d2.is_some();
+        if let Some(d) = &min_d2 {
+            gather(&list.order, d, d2);
+        }
+        sum_pairs(list, ax, ay, |a, b, dx, dy| {
             let r2 = dx * dx + dy * dy;
-            if let Some(d) = min_d2.as_deref_mut() {
-                d[i] = d[i].min(r2);
-                d[j] = d[j].min(r2);
+            if track {
+                d2[a] = d2[a].min(r2);
+                d2[b] = d2[b].min(r2);
             }
             (r2 < rr).then(|| self.pair_gradient(dx, dy))
         });
+        scatter(&list.order, ax, gx);
+        scatter(&list.order, ay, gy);
         if let Some(d) = min_d2 {
-            if xs.len() >= 2 {
-                nearest_beyond(xs, ys, rr, d);
-            }
+            list.nearest_beyond(rr, d2);
+            scatter(&list.order, d2, d);
         }
     }
 
@@ -291,42 +305,30 @@ impl Lattice {
         oy: &mut [f64],
         grid: &mut Grid,
     ) {
-        let rr = self.r * self.r;
-        self.sum_pairs(xs, ys, ox, oy, grid, |i, j, dx, dy| {
-            (dx * dx + dy * dy < rr).then(|| self.pair_rate(dx, dy, vx[i] - vx[j], vy[i] - vy[j]))
-        });
-    }
-
-    /// Zeroes `(ox, oy)`, then for every pair (i, j) the cell list visits, with
-    /// `(dx, dy) = x_i − x_j`, adds `term(i, j, dx, dy)` to agent i and subtracts it from
-    /// agent j (Newton's third law: each unordered pair once).
-    fn sum_pairs(
-        &self,
-        xs: &[f64],
-        ys: &[f64],
-        ox: &mut [f64],
-        oy: &mut [f64],
-        grid: &mut Grid,
-        mut term: impl FnMut(usize, usize, f64, f64) -> Option<[f64; 2]>,
-    ) {
         let n = xs.len();
-        ox[..n].fill(0.0);
-        oy[..n].fill(0.0);
         if n < 2 {
+            ox[..n].fill(0.0);
+            oy[..n].fill(0.0);
             return;
         }
+        let rr = self.r * self.r;
         grid.build(xs, ys, self.r);
-        let g = &*grid;
-        g.for_each_pair(|a, b| {
-            let (i, j) = (g.order[a] as usize, g.order[b] as usize);
-            let (dx, dy) = (g.sx[a] - g.sx[b], g.sy[a] - g.sy[b]);
-            if let Some(f) = term(i, j, dx, dy) {
-                ox[i] += f[0];
-                oy[i] += f[1];
-                ox[j] -= f[0];
-                oy[j] -= f[1];
-            }
+        let Grid { list, work } = grid;
+        let Sorted {
+            ax,
+            ay,
+            vx: svx,
+            vy: svy,
+            ..
+        } = work;
+        gather(&list.order, vx, svx);
+        gather(&list.order, vy, svy);
+        sum_pairs(list, ax, ay, |a, b, dx, dy| {
+            (dx * dx + dy * dy < rr)
+                .then(|| self.pair_rate(dx, dy, svx[a] - svx[b], svy[a] - svy[b]))
         });
+        scatter(&list.order, ax, ox);
+        scatter(&list.order, ay, oy);
     }
 
     /// β(x) of eq. (19) for the lattice: the largest pair-block bound
@@ -339,19 +341,22 @@ impl Lattice {
         }
         grid.build(xs, ys, self.r);
         let rr = self.r * self.r;
-        let mut diag = vec![0.0; n];
+        let Grid { list, work } = grid;
+        let diag = &mut work.ax;
+        diag.clear();
+        diag.resize(n, 0.0);
         let mut beta: f64 = 0.0;
-        let g = &*grid;
-        g.for_each_pair(|a, b| {
-            let (dx, dy) = (g.sx[a] - g.sx[b], g.sy[a] - g.sy[b]);
+        let (sx, sy) = (&list.sx, &list.sy);
+        list.for_each_pair(|a, b| {
+            let (dx, dy) = (sx[a] - sx[b], sy[a] - sy[b]);
             if dx * dx + dy * dy < rr {
                 let h = self.pair_hessian_bound(dx, dy);
                 beta = beta.max(h);
-                diag[g.order[a] as usize] += h;
-                diag[g.order[b] as usize] += h;
+                diag[a] += h;
+                diag[b] += h;
             }
         });
-        diag.into_iter().fold(beta, f64::max)
+        diag.iter().copied().fold(beta, f64::max)
     }
 
     /// `J = ℓ·Σ_{i<j} ψ_α(s_ij)` over every pair (O(N²); for tests and diagnostics).
@@ -367,22 +372,42 @@ impl Lattice {
     }
 }
 
-/// For every agent whose `d2` is still above `rr` (no neighbour within range), its
-/// exact smallest squared distance to any other agent.
-fn nearest_beyond(xs: &[f64], ys: &[f64], rr: f64, d2: &mut [f64]) {
-    let n = xs.len();
-    for i in 0..n {
-        if d2[i] <= rr {
-            continue;
+/// Zeroes `(ax, ay)` (one per sorted agent), then for every pair `(a, b)` the cell list
+/// visits, with `(dx, dy) = x_a − x_b`, adds `term(a, b, dx, dy)` to agent a and
+/// subtracts it from agent b (Newton's third law: each unordered pair once). Indices are
+/// in the list's sorted order, so the loop walks memory in cell order.
+fn sum_pairs(
+    list: &CellList,
+    ax: &mut Vec<f64>,
+    ay: &mut Vec<f64>,
+    mut term: impl FnMut(usize, usize, f64, f64) -> Option<[f64; 2]>,
+) {
+    let n = list.order.len();
+    for v in [&mut *ax, &mut *ay] {
+        v.clear();
+        v.resize(n, 0.0);
+    }
+    let (sx, sy) = (&list.sx, &list.sy);
+    list.for_each_pair(|a, b| {
+        if let Some(f) = term(a, b, sx[a] - sx[b], sy[a] - sy[b]) {
+            ax[a] += f[0];
+            ay[a] += f[1];
+            ax[b] -= f[0];
+            ay[b] -= f[1];
         }
-        let mut m = d2[i];
-        for j in 0..n {
-            if j != i {
-                let (dx, dy) = (xs[i] - xs[j], ys[i] - ys[j]);
-                m = m.min(dx * dx + dy * dy);
-            }
-        }
-        d2[i] = m;
+    });
+}
+
+/// `to[a] = from[order[a]]`.
+fn gather(order: &[u32], from: &[f64], to: &mut Vec<f64>) {
+    to.clear();
+    to.extend(order.iter().map(|&i| from[i as usize]));
+}
+
+/// `to[order[a]] = from[a]`.
+fn scatter(order: &[u32], from: &[f64], to: &mut [f64]) {
+    for (&i, &v) in order.iter().zip(from) {
+        to[i as usize] = v;
     }
 }
 

@@ -258,8 +258,9 @@ impl SwarmPotential {
             return;
         }
         if let Repulsion::Lattice(l) = &self.repulsion {
-            l.gradient_into(xs, ys, gx, gy, min_d2, &mut ws.grid);
-            return;
+            // This thread's cell list, which the rate (the feed-forward) then finds
+            // built for the same positions.
+            return with_grid(|g| l.gradient_into(xs, ys, gx, gy, min_d2, g));
         }
         let (cx, cy) = centroid(xs, ys);
         let k = self.c1 * n as f64;
