@@ -32,6 +32,10 @@ pub(crate) struct Sorted {
     pub(crate) ax: Vec<f64>,
     /// Sums, y.
     pub(crate) ay: Vec<f64>,
+    /// Second sums (the rate, in the joint pass), x.
+    pub(crate) bx: Vec<f64>,
+    /// Second sums, y.
+    pub(crate) by: Vec<f64>,
     /// Velocities gathered into sorted order.
     pub(crate) vx: Vec<f64>,
     /// Velocities gathered into sorted order.

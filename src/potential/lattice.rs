@@ -188,6 +188,22 @@ impl Lattice {
         [k * u[0] + w * ud[0], k * u[1] + w * ud[1]]
     }
 
+    /// [`Lattice::pair_gradient`] and [`Lattice::pair_rate`] at once, sharing the
+    /// σ-norm and φ_α (bit-identical to the two calls).
+    #[inline(always)]
+    fn pair_both(&self, dx: f64, dy: f64, dvx: f64, dvy: f64) -> ([f64; 2], [f64; 2]) {
+        let (u, root, p, dp) = self.pair(dx, dy);
+        let w = p / root;
+        let ud = [dvx * self.inv_ell, dvy * self.inv_ell];
+        let q = u[0] * ud[0] + u[1] * ud[1];
+        let r2 = root * root;
+        let k = q * (dp / r2 - self.eps * p / (r2 * root));
+        (
+            [w * u[0], w * u[1]],
+            [k * u[0] + w * ud[0], k * u[1] + w * ud[1]],
+        )
+    }
+
     /// A bound on the norm of the pair's Hessian block `∇_{x_j}∇_{x_i} J`:
     /// `(1/ℓ)·(|φ_α'|·‖σ_ε(u)‖² + |φ_α|/root)` (the matrix `I/root − ε·u·uᵀ/root³` has
     /// eigenvalues `1/root` and `1/root³`).
@@ -329,6 +345,68 @@ impl Lattice {
         });
         scatter(&list.order, ax, ox);
         scatter(&list.order, ay, oy);
+    }
+
+    /// [`Lattice::gradient_into`] (with `min_d2`) into `g` and [`Lattice::rate_into`]
+    /// into `r` in one pass over the pairs, each pair's σ-norm and φ_α computed once.
+    /// Bit-identical to the two calls: the same pairs are summed in the same order.
+    #[allow(clippy::too_many_arguments)]
+    pub fn gradient_and_rate_into(
+        &self,
+        xs: &[f64],
+        ys: &[f64],
+        vx: &[f64],
+        vy: &[f64],
+        g: (&mut [f64], &mut [f64]),
+        r: (&mut [f64], &mut [f64]),
+        min_d2: &mut [f64],
+        grid: &mut Grid,
+    ) {
+        let n = xs.len();
+        if n < 2 {
+            for o in [g.0, g.1, r.0, r.1] {
+                o[..n].fill(0.0);
+            }
+            return;
+        }
+        let rr = self.r * self.r;
+        grid.build(xs, ys, self.r);
+        let Grid { list, work } = grid;
+        let Sorted {
+            ax,
+            ay,
+            bx,
+            by,
+            vx: svx,
+            vy: svy,
+            d2,
+        } = work;
+        gather(&list.order, vx, svx);
+        gather(&list.order, vy, svy);
+        gather(&list.order, min_d2, d2);
+        for v in [&mut *ax, &mut *ay, &mut *bx, &mut *by] {
+            v.clear();
+            v.resize(n, 0.0);
+        }
+        let (sx, sy) = (&list.sx, &list.sy);
+        list.for_each_pair(|a, b| {
+            let (dx, dy) = (sx[a] - sx[b], sy[a] - sy[b]);
+            let r2 = dx * dx + dy * dy;
+            d2[a] = d2[a].min(r2);
+            d2[b] = d2[b].min(r2);
+            if r2 < rr {
+                let (f, h) = self.pair_both(dx, dy, svx[a] - svx[b], svy[a] - svy[b]);
+                (ax[a], ay[a], ax[b], ay[b]) =
+                    (ax[a] + f[0], ay[a] + f[1], ax[b] - f[0], ay[b] - f[1]);
+                (bx[a], by[a], bx[b], by[b]) =
+                    (bx[a] + h[0], by[a] + h[1], bx[b] - h[0], by[b] - h[1]);
+            }
+        });
+        for (from, to) in [(&*ax, g.0), (&*ay, g.1), (&*bx, r.0), (&*by, r.1)] {
+            scatter(&list.order, from, to);
+        }
+        list.nearest_beyond(rr, d2);
+        scatter(&list.order, d2, min_d2);
     }
 
     /// β(x) of eq. (19) for the lattice: the largest pair-block bound
@@ -489,6 +567,51 @@ mod tests {
             assert!((ax - gx[i]).abs() < 1e-12 * (1.0 + ax.abs()) && (ay - gy[i]).abs() < 1e-9);
             assert!((bx - rx[i]).abs() < 1e-9 && (by - ry[i]).abs() < 1e-9);
             assert_eq!(m, d2[i], "nearest neighbour of {i}");
+        }
+    }
+
+    #[test]
+    fn the_joint_pass_gives_the_bits_of_the_gradient_and_the_rate_apart() {
+        let l = Lattice::with_spacing(100.0).unwrap();
+        // Spread enough that some agents have no neighbour within range.
+        let (xs, ys) = cloud(900, 5000.0);
+        let n = xs.len();
+        let vx: Vec<f64> = (0..n).map(|i| ((i * 37) % 11) as f64 - 5.3).collect();
+        let vy: Vec<f64> = (0..n).map(|i| ((i * 17) % 13) as f64 - 6.1).collect();
+        let (mut gx, mut gy, mut d2) = (vec![0.0; n], vec![0.0; n], vec![f64::INFINITY; n]);
+        let mut grid = Grid::default();
+        l.gradient_into(&xs, &ys, &mut gx, &mut gy, Some(&mut d2), &mut grid);
+        let (mut rx, mut ry) = (vec![0.0; n], vec![0.0; n]);
+        l.rate_into(&xs, &ys, &vx, &vy, &mut rx, &mut ry, &mut Grid::default());
+        let (mut jgx, mut jgy, mut jd2) = (vec![1.0; n], vec![1.0; n], vec![f64::INFINITY; n]);
+        let (mut jrx, mut jry) = (vec![1.0; n], vec![1.0; n]);
+        l.gradient_and_rate_into(
+            &xs,
+            &ys,
+            &vx,
+            &vy,
+            (&mut jgx, &mut jgy),
+            (&mut jrx, &mut jry),
+            &mut jd2,
+            &mut Grid::default(),
+        );
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        assert!(
+            d2.iter().any(|&d| d > l.r * l.r),
+            "the test needs isolated agents"
+        );
+        assert!(
+            rx.iter().any(|v| v.abs() > 1e-3),
+            "the test needs interacting pairs"
+        );
+        for (a, b) in [
+            (&gx, &jgx),
+            (&gy, &jgy),
+            (&rx, &jrx),
+            (&ry, &jry),
+            (&d2, &jd2),
+        ] {
+            assert_eq!(bits(a), bits(b));
         }
     }
 

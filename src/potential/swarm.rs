@@ -435,7 +435,7 @@ impl SwarmPotential {
     /// squared distance lowered into `min_d2`) and its exact rate along `(vx, vy)`
     /// ([`SwarmPotential::gradient_rate_with`]) into `(rx, ry)`, in one pair pass where
     /// the kernel has one (eq. 6 with `SMALL_AGENTS < N < PAR_MIN_AGENTS`,
-    /// [`super::fused`]); the results are bit-identical to the two calls. Returns
+    /// [`super::fused`]; the α-lattice at every N, [`Lattice::gradient_and_rate_into`]); the results are bit-identical to the two calls. Returns
     /// whether the rate was computed (`false`: only the gradient was, and the caller
     /// computes the rate itself).
     #[allow(clippy::too_many_arguments)]
@@ -452,6 +452,10 @@ impl SwarmPotential {
         threads: usize,
     ) -> bool {
         let n = xs.len();
+        if let Repulsion::Lattice(l) = &self.repulsion {
+            with_grid(|grid| l.gradient_and_rate_into(xs, ys, vx, vy, g, r, min_d2, grid));
+            return true;
+        }
         let (gx, gy) = g;
         let Some(p) = self
             .pairs(xs, ys)
