@@ -40,30 +40,40 @@ def aggregation(sizes: list[int]) -> None:
                     "swarm.c3": 2000.0,
                     "swarm.spawn.radius": r0,
                 }
-                d = nn(sw.simulate(base.replace(**over)).positions[-1]) / DELTA
+                try:
+                    sc = base.replace(**over)
+                except sw.ScenarioError as e:  # the spawn keeps δ/2 or refuses
+                    print(f"{n:>6} {r0:>8.0f} {pot:>9}  refused: {e}", flush=True)
+                    continue
+                d = nn(sw.simulate(sc).positions[-1]) / DELTA
                 print(
                     f"{n:>6} {r0:>8.0f} {pot:>9} {np.median(d):>9.3f} {d.min():>7.3f}", flush=True
                 )
 
 
-def tracking(n: int) -> None:
+def tracking(n: int, seeds: int = 5) -> None:
     base = sw.Scenario.builtin("tracking")
-    print(f"\npoint-mass swarm, N = {n}, tracking field, spawn r = 0.5·δ·√N")
-    for pot in ("gazi", "lattice"):
-        over = {
-            "swarm.count": n,
-            "swarm.potential": pot,
-            "swarm.spawn.radius": 0.5 * DELTA * math.sqrt(n),
-        }
-        res = sw.simulate(base.replace(**over))
-        closest = float(np.nanmin(res.min_distances().inter_uav))
-        cols = sum(e.kind == "collision" for e in res.events)
-        goal = any(e.kind == "goal" for e in res.events)
-        print(
-            f"  {pot:>8}: closest pair {closest:.1f} ft ({closest / DELTA:.3f} δ), "
-            f"{cols} collision events, goal reached: {goal}",
-            flush=True,
-        )
+    print(f"\npoint-mass swarm, N = {n}, tracking field, spawn r = 0.5·δ·√N, seeds 0-{seeds - 1}")
+    for route, way in (("hand-set path", {}), ("planned route", {"mission.waypoints": None})):
+        for pot in ("gazi", "lattice"):
+            rows = []
+            for seed in range(seeds):
+                over = {
+                    "swarm.count": n,
+                    "swarm.potential": pot,
+                    "swarm.spawn.radius": 0.5 * DELTA * math.sqrt(n),
+                    "sim.seed": seed,
+                    **way,
+                }
+                res = sw.simulate(base.replace(**over))
+                closest = float(np.nanmin(res.min_distances().inter_uav))
+                rows.append((closest, len(res.collisions), res.reached_goal))
+            pairs = ", ".join(f"{c:.1f}" for c, _, _ in rows)
+            print(
+                f"  {route}, {pot:>8}: closest pair {pairs} ft; collision episodes "
+                f"{[k for _, k, _ in rows]}; goal reached {sum(g for _, _, g in rows)}/{seeds}",
+                flush=True,
+            )
 
 
 def step_cost(pot: str, n: int, steps: int) -> float:
@@ -88,7 +98,7 @@ def main() -> None:
     aggregation([50, 200] if a.quick else [50, 200, 1000])
     tracking(200)
     print("\nclosed-loop step, point mass, tracking field (1 process, side by side)")
-    for n, steps in ((100, 400), (1000, 100), (10_000, 10)):
+    for n, steps in ((100, 400), (1000, 100), (10_000, 50)):
         us = step_cost("lattice", n, steps)
         print(
             f"  lattice N = {n:>6}: {us:9.1f} µs/step = {us / n:.3f} µs per UAV per step",
