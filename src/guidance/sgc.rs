@@ -226,9 +226,15 @@ mod tests {
             brake: Some(4.0),
         };
         // The target brakes over the last 112.5 ft, on the arc and the last leg.
-        let x = |t: f64| [10.0 + 28.0 * t, -5.0 + 3.0 * t];
-        let v = [28.0, 3.0];
-        for t in [3.0, 12.0, 18.0, 21.0, 23.0] {
+        let line = ([10.0, -5.0], [28.0, 3.0]);
+        rate_matches_finite_difference(&g, line, &[3.0, 12.0, 18.0, 21.0, 23.0]);
+    }
+
+    /// d/dt of ẋ_cmd by a central difference equals ẍ_cmd at `times`, for an SGC on
+    /// the line `x0 + v·t`.
+    fn rate_matches_finite_difference(g: &Guidance, (x0, v): (P2, P2), times: &[f64]) {
+        let x = |t: f64| [x0[0] + v[0] * t, x0[1] + v[1] * t];
+        for &t in times {
             let h = 1e-5;
             let (cp, cm) = (g.command(t + h, x(t + h), v), g.command(t - h, x(t - h), v));
             let c = g.command(t, x(t), v);
@@ -255,21 +261,7 @@ mod tests {
         };
         // An SGC moving on a straight line; compare d/dt of ẋ_cmd with ẍ_cmd. At the
         // late times the SGC is far from the target, so the correction is capped.
-        let x = |t: f64| [30.0 + 190.0 * t, -20.0 + 15.0 * t];
-        let v = [190.0, 15.0];
-        for t in [2.0, 9.0, 11.0, 30.0, 60.0] {
-            let h = 1e-5;
-            let cp = g.command(t + h, x(t + h), v);
-            let cm = g.command(t - h, x(t - h), v);
-            let c = g.command(t, x(t), v);
-            for k in 0..2 {
-                let fd = (cp.v[k] - cm.v[k]) / (2.0 * h);
-                assert!(
-                    (fd - c.a[k]).abs() < 1e-4,
-                    "t={t} k={k}: {fd} vs {}",
-                    c.a[k]
-                );
-            }
-        }
+        let line = ([30.0, -20.0], [190.0, 15.0]);
+        rate_matches_finite_difference(&g, line, &[2.0, 9.0, 11.0, 30.0, 60.0]);
     }
 }

@@ -15,7 +15,7 @@
 //! runs the two passes.
 
 use super::exp_neg;
-use super::kernel::{lane_sum, simd_level, Pairs, Simd, C2};
+use super::kernel::{lane_sum, rate_term, simd_level, Pairs, Simd, C2};
 
 /// The outputs, each of length N: `g` and `r` already hold the attraction parts (and
 /// receive the pair parts), `d2` the running minimum; `t` is scratch of 5·N.
@@ -74,11 +74,8 @@ fn rows_c2<F: Fn(usize, usize) -> f64>(p: &Pairs<'_>, v: Vel<'_>, o: &mut Fused<
                 gy[q] += fy;
                 bx[q] = fx;
                 by[q] = fy;
-                let dvx = vxi - cvx[q];
-                let dvy = vyi - cvy[q];
-                let h = 2.0 * inv * w * (dx * dvx + dy * dvy);
-                let ex = dvx * w - dx * h;
-                let ey = dvy * w - dy * h;
+                let dv = [vxi - cvx[q], vyi - cvy[q]];
+                let [ex, ey] = rate_term([dx, dy], dv, w, inv);
                 rx[q] += ex;
                 ry[q] += ey;
                 cx2[q] = ex;

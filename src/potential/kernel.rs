@@ -232,6 +232,15 @@ pub(crate) fn lane_sum(v: &[f64]) -> f64 {
     ((acc[0] + acc[1]) + (acc[2] + acc[3])) + ((acc[4] + acc[5]) + (acc[6] + acc[7]))
 }
 
+/// One pair's term of `d/dt ∇J` for `d = x_i − x_j`, `dv = v_i − v_j` and
+/// `w = c2·e^{−r²/c3}`: `dv·w − d·(2/c3)·w·(d·dv)` (shared by the rate rows and the fused
+/// pass, so that both give the same bits).
+#[inline(always)]
+pub(crate) fn rate_term(d: [f64; 2], dv: [f64; 2], w: f64, inv_c3: f64) -> [f64; 2] {
+    let h = 2.0 * inv_c3 * w * (d[0] * dv[0] + d[1] * dv[1]);
+    [dv[0] * w - d[0] * h, dv[1] * w - d[1] * h]
+}
+
 /// The rows of `d/dt ∇J` (docs/paper.md): for the pair (i, j),
 /// `f = (v_i − v_j)·w − (x_i − x_j)·(2/c3)·w·((x_i − x_j)·(v_i − v_j))`, `w = c2·e`,
 /// added to agent j and subtracted from agent i. Two passes per row, as above.
@@ -267,9 +276,7 @@ fn rate_generic<F: Fn(usize, usize) -> f64>(
                 let dvy = vyi - cvy[q];
                 let r2 = dx * dx + dy * dy;
                 let w = c2_of(i, s + q) * exp_neg(-r2 * inv);
-                let h = 2.0 * inv * w * (dx * dvx + dy * dvy);
-                let fx = dvx * w - dx * h;
-                let fy = dvy * w - dy * h;
+                let [fx, fy] = rate_term([dx, dy], [dvx, dvy], w, inv);
                 gx[q] += fx;
                 gy[q] += fy;
                 bx[q] = fx;
