@@ -36,6 +36,7 @@ nav:
       - Formations: tutorials/formations.md
       - Step-wise control and run-time changes: tutorials/runtime.md
       - A Monte Carlo sweep with pandas: tutorials/montecarlo.md
+      - Big swarms and vehicles that hover: tutorials/physics.md
   - Guides:
       - Sweeps and Monte Carlo: sweeps.md
       - Changing a run in flight: runtime.md
