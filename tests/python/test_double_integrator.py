@@ -255,3 +255,16 @@ def test_raw_action_keeps_to_the_disc():
     a_max = env.options.u_max[0]
     np.testing.assert_allclose(np.hypot(a[:, 0], a[:, 1]), a_max, rtol=1e-12)
     np.testing.assert_allclose(a[:, 0], a[:, 1])
+
+
+def test_the_viewer_names_the_inertial_controls(hover, tmp_path):
+    """Guards the viewer's labels: a double integrator's controls are (u_x, u_y), not
+    the point mass's (u1, u2) along and across the velocity."""
+    import json
+    import re
+
+    _, res = hover
+    text = res.to_html(tmp_path / "hover.html").read_text(encoding="utf-8")
+    data = json.loads(re.search(r'id="swarm-data"[^>]*>(.*?)</script>', text, re.S).group(1))
+    assert data["controls"] == ["u_x", "u_y"]
+    assert data["limits"]["u1"] == data["limits"]["u2"]
