@@ -421,3 +421,17 @@ def test_sweep_report_without_a_grid_plots_against_the_seed(tmp_path):
     finite = [m for m in METRICS if np.isfinite([float(x[m]) for x in recs]).any()]
     assert text.count("<svg") == len(finite)
     assert text.count("<tr>") == 2 + 1 + len(recs)
+
+
+def test_a_double_integrators_replay_names_its_inertial_controls(browser, tmp_path):
+    """In a real browser: a hover run opens without errors and its table and panels say
+    u_x and u_y (inertial), not the point mass's u1 and u2."""
+    sc = sw.Scenario.builtin("hover").replace(**{"sim.duration": 60.0})
+    html = sw.simulate(sc).to_html(tmp_path / "hover.html")
+    _open(browser, html)
+    assert _severe(browser) == []
+    assert browser.execute_script("return window.__errors") == []
+    heads = browser.execute_script(
+        "return [...document.querySelectorAll('#uavs thead th')].map(h => h.textContent)"
+    )
+    assert heads[5:7] == ["u_x", "u_y"]
