@@ -281,14 +281,15 @@ class Result:
 
     @property
     def reached_goal(self) -> bool:
-        return any(e.kind == "goal" for e in self.events)
+        """Whether the swarm reached its goal: after a relocation, the new one."""
+        return self.time_to_goal is not None
 
     @property
     def time_to_goal(self) -> float | None:
-        for e in self.events:
-            if e.kind == "goal":
-                return e.t
-        return None
+        """When the SGC first came within the goal tolerance of the goal it was last
+        given (after a relocation, the new goal; an earlier arrival does not count)."""
+        set_at = max((e.t for e in self.events if e.kind == "relocate"), default=-math.inf)
+        return next((e.t for e in self.events if e.kind == "goal" and e.t >= set_at), None)
 
     def tracking_error(self) -> np.ndarray:
         """‖SGC − reference‖ at each recorded frame, ft (NaN once no UAV is left)."""
@@ -361,12 +362,14 @@ class Result:
             t_last = max((e.t for e in self.events if e.kind == "failure"), default=self.t[-1])
             return f"All {n} UAVs failed (the last at t = {t_last:.1f} s); no UAV reached the goal"
         who = f"{n} UAVs" if not failed else f"{n - failed} of {n} UAVs ({failed} failed)"
+        moved = max((e.t for e in self.events if e.kind == "relocate"), default=None)
+        goal = "the goal" if moved is None else f"the new goal (set at t = {moved:.1f} s)"
         if ttg is not None:
-            return f"{who} reached the goal at t = {ttg:.1f} s"
+            return f"{who} reached {goal} at t = {ttg:.1f} s"
         if not self.t.size:
             return f"{who}: the run did not start"
         if self.meta.get("has_goal"):
-            return f"{who} did not reach the goal within {self.t[-1]:.1f} s"
+            return f"{who} did not reach {goal} within {self.t[-1]:.1f} s"
         return f"{who} flew for {self.t[-1]:.1f} s"
 
     def _separation(self) -> str:
@@ -382,7 +385,11 @@ class Result:
             reformed = any(e.kind == "formation" for e in self.events)
             # The default threshold comes from the spacing at the start; say so where
             # the formation changed since (it is not rescaled).
-            why = ", a quarter of the spacing at the start" if reformed and given is None else ""
+            why = (
+                ", a quarter of the smallest spacing at the start"
+                if reformed and given is None
+                else ""
+            )
             text += f"; near misses (closer than {near:.1f} ft{why}): " + (
                 f"{ep} episode(s), {secs:.1f} UAV-s in all" if ep else "none"
             )
@@ -421,20 +428,26 @@ class Result:
         if not (at_goal & ok).any() or not (~at_goal & ok).any():
             return f"SGC tracking error: {stat(ok)}."
         how = "hovering" if self.meta.get("model") == "double-integrator" else "loitering"
-        dt = np.diff(self.t, append=self.t[-1])
+        held = sum(min(t1, float(self.t[-1])) - t0 for t0, t1 in self._goal_spans())
         return (
             f"SGC tracking error: {stat(~at_goal)} on the way; {stat(at_goal)} while {how} "
-            f"at the goal ({float(dt[at_goal].sum()):.1f} s)."
+            f"at the goal ({held:.1f} s)."
         )
+
+    def _goal_spans(self) -> list[tuple[float, float]]:
+        """(arrival, next relocation or +∞) for each arrival: the spans at a goal."""
+        marks = sorted((e.t, e.kind) for e in self.events if e.kind in ("goal", "relocate"))
+        return [
+            (t0, next((t for t, w in marks[k + 1 :] if w == "relocate"), math.inf))
+            for k, (t0, kind) in enumerate(marks)
+            if kind == "goal"
+        ]
 
     def _at_goal(self) -> np.ndarray:
         """Frames after an arrival and before the next relocation (loiter or hover)."""
         mask = np.zeros(self.t.shape, bool)
-        marks = sorted((e.t, e.kind) for e in self.events if e.kind in ("goal", "relocate"))
-        for k, (t0, kind) in enumerate(marks):
-            if kind == "goal":
-                t1 = next((t for t, w in marks[k + 1 :] if w == "relocate"), np.inf)
-                mask |= (self.t > t0) & (self.t <= t1)
+        for t0, t1 in self._goal_spans():
+            mask |= (self.t > t0) & (self.t <= t1)
         return mask
 
     def summary(self) -> str:

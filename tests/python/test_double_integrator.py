@@ -213,7 +213,22 @@ def test_a_relocation_while_hovering_flies_on_and_hovers_at_the_new_goal():
     # The summary's time at the goal excludes the flight between the two goals.
     held = (1100.0 - goals[0]) + (res.t[-1] - goals[1])
     m = re.search(r"while hovering at the goal \(([0-9.]+) s\)", res.summary())
-    assert m and abs(float(m.group(1)) - held) < 0.5, res.summary()
+    assert m and abs(float(m.group(1)) - held) < 0.05, res.summary()
+    assert res.time_to_goal == goals[1]  # the goal it was last given
+    assert f"reached the new goal (set at t = 1100.0 s) at t = {goals[1]:.1f} s" in res.summary()
+
+
+def test_a_relocation_that_is_not_reached_is_not_reported_as_arrived():
+    """Guards the summary, time_to_goal and reached_goal after a relocation: reaching
+    the first goal does not count once the goal has moved."""
+    sc = sw.Scenario.builtin("hover").replace(**{"sim.duration": 1110.0})
+    sim = sw.Simulator(sc)
+    sim.advance(1100.0)
+    sim.set_goal((24000.0, 16000.0))
+    res = sim.run()
+    assert [e.kind for e in res.events if e.kind in ("goal", "relocate")] == ["goal", "relocate"]
+    assert res.time_to_goal is None and not res.reached_goal
+    assert "did not reach the new goal (set at t = 1100.0 s) within 1110.0 s" in res.summary()
 
 
 def test_no_step_moves_faster_than_v_max():

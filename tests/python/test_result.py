@@ -148,7 +148,7 @@ def test_near_miss_threshold_says_where_it_came_from_after_a_formation_change():
     a threshold the user set is theirs and needs no note."""
     sc = sw.Scenario.builtin("reconfigure").replace(**{"sim.duration": 80.0})
     text = sw.simulate(sc).summary()
-    assert "(closer than 37.5 ft, a quarter of the spacing at the start)" in text
+    assert "(closer than 37.5 ft, a quarter of the smallest spacing at the start)" in text
     mine = sw.simulate(sc.replace(**{"sim.near_miss_distance": 20.0})).summary()
     assert "(closer than 20.0 ft)" in mine
     plain = sw.simulate(sw.Scenario.builtin("tracking")).summary()
