@@ -95,7 +95,7 @@ fn config(n: usize, circles: &[(f64, f64, f64)]) -> SimConfig {
             speed: 200.0,
             gain: 0.2,
             max_correction: 50.0,
-            brake: None,
+            ramp: None,
         },
         goal: None,
         goal_tolerance: 500.0,

@@ -29,9 +29,9 @@ def plan_path(
     return wp, path
 
 
-#: A double integrator's virtual target brakes at this fraction of a_max (the rest is
-#: left for the swarm and obstacle terms and the disturbance).
-BRAKE_FRACTION = 0.25
+#: A double integrator's virtual target speeds up and slows down at this fraction of
+#: a_max (the rest is left for the swarm and obstacle terms and the disturbance).
+RAMP_FRACTION = 0.25
 
 
 def _plan(
@@ -63,9 +63,11 @@ def build(sc: Scenario) -> tuple[dict[str, Any], dict[str, Any]]:
             "max_correction": m["max_correction"],
         }
         if model == "double-integrator":
-            # A vehicle that can hover: the virtual target brakes to a stop at the path's
-            # end (ẋ_cmd stays continuous), using a quarter of a_max.
-            guidance["brake"] = BRAKE_FRACTION * accel_limits(d)[0]
+            # A vehicle that can hover: the virtual target speeds up from the swarm's
+            # start speed and slows to a stop at the path's end (ẋ_cmd stays
+            # continuous), at a quarter of a_max.
+            guidance["ramp"] = RAMP_FRACTION * accel_limits(d)[0]
+            guidance["v_start"] = min(sw["speed"], m["speed"])
         goal = m["goal"]
     elif m is not None and m["goal"] is not None:
         guidance = {

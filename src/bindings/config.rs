@@ -6,7 +6,7 @@ use super::errors::{invalid, IntoPy};
 use super::shapes::extract_shape;
 use crate::control::{Gain, Smc, Switching};
 use crate::dynamics::{Integrator, Limits, Uncertainty};
-use crate::guidance::{Guidance, RoundedPath};
+use crate::guidance::{Guidance, Ramp, RoundedPath};
 use crate::potential::{Khatib, Lattice, SwarmPotential};
 use crate::sim::{
     Arrival, Change, Failure, Model, ObstacleSpec, Scheduled, SimConfig, Slots, Spacing,
@@ -115,7 +115,13 @@ fn parse_guidance(g: &Bound<'_, PyDict>) -> PyResult<Guidance> {
                 speed: get_f64(g, "speed")?,
                 gain: get_f64(g, "gain")?,
                 max_correction: get_f64(g, "max_correction")?,
-                brake: get_opt_f64(g, "brake", "guidance.brake")?,
+                ramp: match get_opt_f64(g, "ramp", "guidance.ramp")? {
+                    Some(accel) => Some(Ramp {
+                        accel,
+                        v_start: get_opt_f64(g, "v_start", "guidance.v_start")?.unwrap_or(0.0),
+                    }),
+                    None => None,
+                },
             }
         }
         s => return Err(invalid("guidance.kind", format!("unknown guidance {s:?}"))),

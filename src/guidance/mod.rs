@@ -3,8 +3,10 @@
 
 pub use self::orbit::Orbit;
 pub use self::path::{PathPoint, RoundedPath};
-pub use self::sgc::{target, Command, Guidance};
+pub use self::ramp::{target, Ramp};
+pub use self::sgc::{Command, Guidance};
 
 mod orbit;
 mod path;
+mod ramp;
 mod sgc;

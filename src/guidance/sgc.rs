@@ -1,6 +1,6 @@
 //! The SGC command of eq. (9).
 
-use super::RoundedPath;
+use super::{target, Ramp, RoundedPath};
 use crate::obstacles::P2;
 
 /// What the swarm is told: where the SGC should be, and the velocity and acceleration
@@ -49,38 +49,12 @@ pub enum Guidance {
         gain: f64,
         /// Largest correction speed ‖k·(p_ref − x_SGC)‖, ft/s.
         max_correction: f64,
-        /// `Some(a)`: the target brakes at `a` ft/s² to a stop at the path's end, so that
-        /// `ẋ_cmd` stays continuous (vehicles that hover); `None`: it stops at once
-        /// (the paper's fixed wing, which cannot stop anyway). See [`target`].
-        brake: Option<f64>,
+        /// `Some(ramp)`: the target speeds up from `ramp.v_start` and slows to a stop at
+        /// the path's end at `ramp.accel`, so that `ẋ_cmd` stays continuous (vehicles
+        /// that hover); `None`: it moves at `speed` from the start and stops at once
+        /// (the paper's fixed wing, which can neither start nor stop). See [`target`].
+        ramp: Option<Ramp>,
     },
-}
-
-/// The virtual target at time `t` on a path of length `len`: its arc length, speed and
-/// rate of speed `(s, v, v̇)`. At `speed` until the end, or, with `brake = Some(a)`, at
-/// `v0 = min(speed, √(2·a·len))` until `len − v0²/(2a)`, then slowing at `a` to a stop at
-/// the end. `s` may run past `len` (the path clamps it); `v = 0` once there.
-pub fn target(len: f64, speed: f64, brake: Option<f64>, t: f64) -> (f64, f64, f64) {
-    let Some(a) = brake.filter(|a| *a > 0.0) else {
-        let s = speed * t;
-        return (s, if s < len { speed } else { 0.0 }, 0.0);
-    };
-    let v0 = speed.min((2.0 * a * len).sqrt());
-    if v0.is_nan() || v0 <= 0.0 {
-        return (len, 0.0, 0.0);
-    }
-    let sb = len - v0 * v0 / (2.0 * a);
-    let tb = sb / v0;
-    if t <= tb {
-        return (v0 * t, v0, 0.0);
-    }
-    let tau = t - tb;
-    let v = v0 - a * tau;
-    if v > 0.0 {
-        (sb + v0 * tau - 0.5 * a * tau * tau, v, -a)
-    } else {
-        (len, 0.0, 0.0)
-    }
 }
 
 /// `c = sat_m(k·e)` and its time derivative for `ė`: `k·ė` inside the cap, else
@@ -137,10 +111,11 @@ impl Guidance {
                 speed,
                 gain,
                 max_correction,
-                brake,
+                ramp,
             } => {
-                let (s, vt, at) = target(path.length(), *speed, *brake, t);
-                let moving = vt > 0.0;
+                let (s, vt, at) = target(path.length(), *speed, *ramp, t);
+                // Under way until the end (a target ramping up from rest has vt = 0).
+                let moving = s < path.length();
                 let pp = path.eval(s);
                 let (vf, af) = if moving {
                     let mut af = [vt * vt * pp.kn[0], vt * vt * pp.kn[1]];
@@ -193,29 +168,6 @@ mod tests {
     use super::*;
 
     #[test]
-    fn braking_target_stops_at_the_end_with_a_continuous_speed() {
-        // Closed forms: cruise at v0, then v = v0 − a·τ, s = L at v = 0.
-        let (len, v0, a) = (3000.0, 30.0, 4.0);
-        let t_stop = (len - v0 * v0 / (2.0 * a)) / v0 + v0 / a;
-        let (s, v, _) = target(len, v0, Some(a), t_stop - 1e-9);
-        assert!((len - s).abs() < 1e-6 && v.abs() < 1e-6, "{s} {v}");
-        assert_eq!(target(len, v0, Some(a), t_stop + 1.0), (len, 0.0, 0.0));
-        let mut last = v0;
-        for k in 0..2000 {
-            let (_, v, _) = target(len, v0, Some(a), 0.1 * k as f64);
-            assert!(
-                (v - last).abs() <= a * 0.1 + 1e-12,
-                "speed jumps at {}",
-                0.1 * k as f64
-            );
-            last = v;
-        }
-        // A path shorter than the braking distance: it brakes from the start.
-        let (s, v, dv) = target(50.0, 30.0, Some(4.0), 0.5);
-        assert!((s - 9.5).abs() < 1e-12 && (v - 18.0).abs() < 1e-12 && dv == -4.0);
-    }
-
-    #[test]
     fn braking_command_derivative_matches_finite_difference() {
         let path = RoundedPath::new(&[[0.0, 0.0], [400.0, 0.0], [400.0, 400.0]], 150.0).unwrap();
         let g = Guidance::Path {
@@ -223,11 +175,15 @@ mod tests {
             speed: 30.0,
             gain: 0.1,
             max_correction: 15.0,
-            brake: Some(4.0),
+            ramp: Some(Ramp {
+                accel: 4.0,
+                v_start: 5.0,
+            }),
         };
-        // The target brakes over the last 112.5 ft, on the arc and the last leg.
+        // It speeds up over the first 6.25 s (109.4 ft), brakes over the last 112.5 ft,
+        // on the arc and the last leg.
         let line = ([10.0, -5.0], [28.0, 3.0]);
-        rate_matches_finite_difference(&g, line, &[3.0, 12.0, 18.0, 21.0, 23.0]);
+        rate_matches_finite_difference(&g, line, &[1.0, 5.0, 12.0, 18.0, 21.0, 23.0]);
     }
 
     /// d/dt of ẋ_cmd by a central difference equals ẍ_cmd at `times`, for an SGC on
@@ -257,7 +213,7 @@ mod tests {
             speed: 200.0,
             gain: 0.1,
             max_correction: 50.0,
-            brake: None,
+            ramp: None,
         };
         // An SGC moving on a straight line; compare d/dt of ẋ_cmd with ẍ_cmd. At the
         // late times the SGC is far from the target, so the correction is capped.

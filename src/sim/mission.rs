@@ -76,9 +76,9 @@ impl Mission {
         }
         match &self.guidance {
             Guidance::Path {
-                path, speed, brake, ..
+                path, speed, ramp, ..
             } => {
-                let (s, v, _) = target(path.length(), *speed, *brake, self.local_time(t));
+                let (s, v, _) = target(path.length(), *speed, *ramp, self.local_time(t));
                 let pp = path.eval(s);
                 let w = if v > 0.0 {
                     v * (pp.t[0] * pp.kn[1] - pp.t[1] * pp.kn[0])
@@ -165,9 +165,17 @@ impl Mission {
         turn_radius: f64,
         events: &mut Vec<Event>,
     ) -> Result<()> {
+        let lt = self.local_time(t);
         match &mut self.guidance {
-            Guidance::Path { path, .. } => {
-                *path = RoundedPath::new(waypoints, turn_radius)?;
+            Guidance::Path {
+                path, speed, ramp, ..
+            } => {
+                let new = RoundedPath::new(waypoints, turn_radius)?;
+                if let Some(r) = ramp {
+                    // The new path's target starts at the speed the old one had now.
+                    r.v_start = target(path.length(), *speed, Some(*r), lt).1;
+                }
+                *path = new;
                 self.t0 = t;
             }
             Guidance::Goal { goal: g, .. } => *g = goal,

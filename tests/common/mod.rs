@@ -66,7 +66,7 @@ pub fn point_mass(
             speed: 200.0,
             gain: 0.1,
             max_correction: 50.0,
-            brake: None,
+            ramp: None,
         },
         goal: waypoints.last().copied(),
         goal_tolerance: 300.0,

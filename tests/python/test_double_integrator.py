@@ -97,15 +97,20 @@ def test_the_boundary_layer_is_invariant_once_reached(hover):
     assert worst[first:].max() <= phi * (1 + 1e-9)
 
 
-def test_the_target_brakes_to_a_stop_at_the_goal(hover):
-    """Guards the braking profile: the reference slows at a_max/4 (closed form: from the
-    mission speed V to 0 over V²/(2a) ft) and stops at the path's end, the goal."""
+def test_the_target_ramps_up_and_brakes_to_a_stop_at_the_goal(hover):
+    """Guards the speed ramp: the reference starts from rest, speeds up and slows at
+    a_max/4 (closed form: V/a seconds each way) and stops at the path's end, the goal."""
     sc, res = hover
     ref, t = res.reference, res.t
     speed = np.hypot(*np.diff(ref, axis=0).T) / np.diff(t)
     a = 0.25 * _a_max(sc)
     v = sc["mission.speed"]
     assert np.abs(np.diff(speed)).max() <= a * (t[1] - t[0]) * (1 + 1e-6) + 1e-9
+    # It starts from rest (the vehicles do) and speeds up at a.
+    assert speed[0] <= a * (t[1] - t[0]) * (1 + 1e-6)
+    assert np.flatnonzero(speed >= v * (1 - 1e-3))[0] * (t[1] - t[0]) == pytest.approx(
+        v / a, abs=2 * (t[1] - t[0])
+    )
     stop = int(np.flatnonzero(speed > 0)[-1]) + 1
     np.testing.assert_allclose(ref[stop], sc["mission.goal"], atol=1e-6)
     start = int(np.flatnonzero(speed >= v * (1 - 1e-3))[-1])  # the last frame at speed
@@ -215,6 +220,11 @@ def test_a_relocation_while_hovering_flies_on_and_hovers_at_the_new_goal():
     m = re.search(r"while hovering at the goal \(([0-9.]+) s\)", res.summary())
     assert m and abs(float(m.group(1)) - held) < 0.05, res.summary()
     assert res.time_to_goal == goals[1]  # the goal it was last given
+    # The new path's target starts from rest, as the swarm is: the sliding mode holds
+    # through the relocation (regression: it once started at the mission speed, and
+    # |s| jumped to 40 ft/s).
+    after = res.t >= 1100.0
+    assert np.abs(res.sliding[after]).max() <= sc["controller.boundary_layer"]
     assert f"reached the new goal (set at t = 1100.0 s) at t = {goals[1]:.1f} s" in res.summary()
 
 
