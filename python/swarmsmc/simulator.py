@@ -148,10 +148,9 @@ class Simulator:
 
     @property
     def velocities(self) -> np.ndarray:
-        """Inertial velocities (N, 2), ft/s, from speed and heading (0 for failed UAVs)."""
-        v = self.speeds[:, None] * np.stack([np.cos(self.headings), np.sin(self.headings)], 1)
-        v[~self.active] = 0.0
-        return v
+        """Inertial velocities (N, 2), ft/s, from speed and heading (0 for failed UAVs,
+        whose speed is 0)."""
+        return self.speeds[:, None] * np.stack([np.cos(self.headings), np.sin(self.headings)], 1)
 
     @property
     def active(self) -> np.ndarray:

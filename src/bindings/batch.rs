@@ -415,7 +415,7 @@ impl PyBatch {
         let v: Vec<f64> = self
             .eps
             .iter()
-            .flat_map(|e| e.sim.agents().iter().map(|a| a.psi))
+            .flat_map(|e| e.sim.speeds_headings().map(|(_, h)| h))
             .collect();
         arr(py, v, &[self.eps.len(), self.n()])
     }
@@ -425,15 +425,7 @@ impl PyBatch {
         let v: Vec<f64> = self
             .eps
             .iter()
-            .flat_map(|e| {
-                let on = e.sim.active();
-                // A failed UAV has stopped (as its velocity and the frames say).
-                e.sim
-                    .agents()
-                    .iter()
-                    .zip(on)
-                    .map(|(a, &on)| if on { a.v } else { 0.0 })
-            })
+            .flat_map(|e| e.sim.speeds_headings().map(|(s, _)| s))
             .collect();
         arr(py, v, &[self.eps.len(), self.n()])
     }

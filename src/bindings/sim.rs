@@ -324,26 +324,18 @@ impl PySimulator {
         points_to_numpy(py, &p)
     }
 
-    /// Current speeds (N,); 0 for a failed UAV (it has stopped, as its velocity and the
-    /// recorded frames say).
+    /// Current speeds (N,), as the frames record them: 0 for a failed UAV.
     #[getter]
     fn speeds<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
-        let on = self.inner.active();
-        let v: Vec<f64> = self
-            .inner
-            .agents()
-            .iter()
-            .zip(on)
-            .map(|(a, &on)| if on { a.v } else { 0.0 })
-            .collect();
+        let v: Vec<f64> = self.inner.speeds_headings().map(|(s, _)| s).collect();
         let n = v.len();
         to_numpy(py, v, &[n])
     }
 
-    /// Current headings (N,).
+    /// Current headings (N,), as the frames record them.
     #[getter]
     fn headings<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
-        let v: Vec<f64> = self.inner.agents().iter().map(|a| a.psi).collect();
+        let v: Vec<f64> = self.inner.speeds_headings().map(|(_, h)| h).collect();
         let n = v.len();
         to_numpy(py, v, &[n])
     }

@@ -142,8 +142,8 @@ impl Simulator {
 
     /// What the swarm does at the goal (`mission.arrival`); set before the first step.
     /// Loitering needs a goal; point-mass UAVs orbit it on a radius they can turn on
-    /// (`R ≥ V²/u2_max` at the mission speed V), and a double integrator's loiter is
-    /// [`Arrival::Hover`].
+    /// (`R ≥ V²/u2_max` at the mission speed V), and a double integrator hovers there
+    /// ([`Arrival::Hover`], a loiter without a radius).
     pub fn set_arrival(&mut self, arrival: Arrival) -> Result<()> {
         if arrival != Arrival::Stop && self.mission.goal.is_none() {
             return Err(Error::invalid(
@@ -151,24 +151,30 @@ impl Simulator {
                 "\"loiter\" needs mission.goal",
             ));
         }
-        let arrival = match (arrival, self.cfg.model) {
-            (Arrival::Loiter { .. }, Model::DoubleIntegrator) => Arrival::Hover,
-            (Arrival::Loiter { .. }, Model::PointMass) | (Arrival::Stop, _) => arrival,
-            (Arrival::Hover, Model::DoubleIntegrator) => arrival,
+        match (arrival, self.cfg.model) {
+            (Arrival::Stop, _)
+            | (Arrival::Loiter { .. }, Model::PointMass)
+            | (Arrival::Hover, Model::DoubleIntegrator) => {}
             (Arrival::Hover, Model::PointMass) => {
                 return Err(Error::invalid(
                     "mission.loiter_radius",
                     "point-mass UAVs cannot hover: \"loiter\" needs an orbit radius",
                 ))
             }
-            _ => {
+            (Arrival::Loiter { .. }, Model::DoubleIntegrator) => {
+                return Err(Error::invalid(
+                    "mission.loiter_radius",
+                    "does not apply to a double integrator (it hovers at the goal)",
+                ))
+            }
+            (_, Model::Kinematic) => {
                 return Err(Error::invalid(
                     "mission.arrival",
                     "\"loiter\" needs swarm.model = \"point-mass\" (orbit) or \
                      \"double-integrator\" (hover)",
                 ))
             }
-        };
+        }
         if let Arrival::Loiter { radius } = arrival {
             let v = match &self.mission.guidance {
                 crate::guidance::Guidance::Path { speed, .. }
@@ -249,6 +255,12 @@ impl Simulator {
     /// Current UAV states (failed UAVs are frozen where they stopped).
     pub fn agents(&self) -> &[PointMass] {
         &self.swarm.agents
+    }
+
+    /// Each UAV's speed and heading now, as the frames record them
+    /// ([`Swarm::speed_heading`]).
+    pub fn speeds_headings(&self) -> impl Iterator<Item = (f64, f64)> + '_ {
+        (0..self.swarm.len()).map(|i| self.swarm.speed_heading(i, self.cfg.model))
     }
 
     /// Whether each UAV is still in the swarm.
@@ -567,15 +579,8 @@ impl Simulator {
         for (i, a) in sw.agents.iter().enumerate() {
             r.positions.extend_from_slice(&[a.x, a.y]);
             r.velocities.extend_from_slice(&sw.vel[i]);
-            let (sp, hd) = if !sw.active[i] {
-                // A failed UAV has stopped: speed 0, consistent with its zero velocity.
-                (0.0, a.psi)
-            } else if model.is_second_order() {
-                (a.v, a.psi)
-            } else {
-                let v = sw.vel[i];
-                (v[0].hypot(v[1]), v[1].atan2(v[0]))
-            };
+            // A failed UAV has stopped: speed 0, consistent with its zero velocity.
+            let (sp, hd) = sw.speed_heading(i, model);
             r.speeds.push(sp);
             r.headings.push(hd);
             r.controls.extend_from_slice(&law.u[i]);

@@ -2,6 +2,7 @@
 //! active ones, a formation change in progress, and the UAVs under outside command.
 
 use super::change::Spacing;
+use super::config::Model;
 use super::formation::Blend;
 use super::slots::Slots;
 use crate::dynamics::{Limits, PointMass};
@@ -43,6 +44,21 @@ pub struct Swarm {
 }
 
 impl Swarm {
+    /// UAV `i`'s speed and heading as the frames record them: 0 (and its last heading)
+    /// once failed, `(V, ψ)` for a vehicle with a velocity state, those of `ẋ` for a
+    /// kinematic agent.
+    pub fn speed_heading(&self, i: usize, model: Model) -> (f64, f64) {
+        let a = &self.agents[i];
+        if !self.active[i] {
+            (0.0, a.psi)
+        } else if model.is_second_order() {
+            (a.v, a.psi)
+        } else {
+            let v = self.vel[i];
+            (v[0].hypot(v[1]), v[1].atan2(v[0]))
+        }
+    }
+
     /// N UAVs at rest in `full`'s potential.
     pub fn new(agents: Vec<PointMass>, full: SwarmPotential) -> Self {
         let n = agents.len();

@@ -1019,3 +1019,17 @@ def test_a_failed_uavs_live_speed_is_zero_like_its_velocity():
     assert np.all(sim.speeds[[0, 1, 3, 4, 5]] > 0.0)
     res = sim.result()
     assert res.speeds[-1, 2] == 0.0
+
+
+def test_a_kinematic_agents_live_speed_and_heading_are_those_of_its_velocity():
+    """Guards Simulator.speeds/headings for kinematic agents: they are those of ẋ over
+    the last step taken, as that step's frame records them (they once stayed at the
+    scenario's initial swarm.speed and heading)."""
+    sc = sw.Scenario.builtin("aggregation").replace(**{"sim.record_every": 1})
+    sim = sw.Simulator(sc)
+    sim.step(50)
+    res = sim.result()
+    k = int(np.flatnonzero(np.isclose(res.t, 49 * sc["sim.dt"]))[0])
+    np.testing.assert_array_equal(sim.speeds, res.speeds[k])
+    np.testing.assert_array_equal(sim.headings, res.headings[k])
+    assert np.ptp(sim.speeds) > 0.0  # they differ from agent to agent
