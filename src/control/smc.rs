@@ -41,6 +41,16 @@ impl Smc {
         }
     }
 
+    /// The (unsaturated) inertial acceleration the law asks for,
+    /// `ẍ_cmd − ff − u0·σ(s)`: a double integrator's control as it is.
+    #[inline]
+    pub fn inertial(&self, s: [f64; 2], a_cmd: [f64; 2], ff: [f64; 2], u0: f64) -> [f64; 2] {
+        [
+            a_cmd[0] - ff[0] - u0 * self.switching.apply(s[0]),
+            a_cmd[1] - ff[1] - u0 * self.switching.apply(s[1]),
+        ]
+    }
+
     /// The (unsaturated) control `u = T(ψ)ᵀ·(ẍ_cmd − ff − u0·σ(s))` in the body frame.
     #[inline]
     pub fn control(
@@ -51,8 +61,7 @@ impl Smc {
         ff: [f64; 2],
         u0: f64,
     ) -> [f64; 2] {
-        let wx = a_cmd[0] - ff[0] - u0 * self.switching.apply(s[0]);
-        let wy = a_cmd[1] - ff[1] - u0 * self.switching.apply(s[1]);
+        let [wx, wy] = self.inertial(s, a_cmd, ff, u0);
         let (sn, cs) = psi.sin_cos();
         [cs * wx + sn * wy, -sn * wx + cs * wy]
     }

@@ -92,21 +92,26 @@ impl Law {
         let holonomic = model == Model::DoubleIntegrator;
         for (a, &i) in swarm.ids.iter().enumerate() {
             let v = [sc.vx[a], sc.vy[a]];
-            let psi = if holonomic { 0.0 } else { swarm.agents[i].psi };
-            let (s, u) = match swarm.commanded[i] {
-                Some(c) => {
-                    let s = [v[0] - c.v_ref[0], v[1] - c.v_ref[1]];
-                    (s, self.smc.control(psi, s, c.accel, [0.0; 2], u0_own))
-                }
-                None => {
-                    let s = [v[0] + sc.gx[a] - cmd.v[0], v[1] + sc.gy[a] - cmd.v[1]];
-                    (s, self.smc.control(psi, s, cmd.a, [sc.fx[a], sc.fy[a]], u0))
-                }
+            let (s, a_cmd, ff, k) = match swarm.commanded[i] {
+                Some(c) => (
+                    [v[0] - c.v_ref[0], v[1] - c.v_ref[1]],
+                    c.accel,
+                    [0.0; 2],
+                    u0_own,
+                ),
+                None => (
+                    [v[0] + sc.gx[a] - cmd.v[0], v[1] + sc.gy[a] - cmd.v[1]],
+                    cmd.a,
+                    [sc.fx[a], sc.fy[a]],
+                    u0,
+                ),
             };
             let u = if holonomic {
-                double_integrator::saturate_norm(u, lim.u1_max)
+                let w = self.smc.inertial(s, a_cmd, ff, k);
+                double_integrator::saturate_norm(w, lim.u1_max)
             } else {
-                lim.saturate(u)
+                let psi = swarm.agents[i].psi;
+                lim.saturate(self.smc.control(psi, s, a_cmd, ff, k))
             };
             if !(u[0].is_finite() && u[1].is_finite()) {
                 return Err(Error::Simulation {
