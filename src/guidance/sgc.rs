@@ -118,11 +118,13 @@ impl Guidance {
                 let moving = s < path.length();
                 let pp = path.eval(s);
                 let (vf, af) = if moving {
-                    let mut af = [vt * vt * pp.kn[0], vt * vt * pp.kn[1]];
-                    if at != 0.0 {
-                        af = [af[0] + at * pp.t[0], af[1] + at * pp.t[1]];
-                    }
-                    ([vt * pp.t[0], vt * pp.t[1]], af)
+                    (
+                        [vt * pp.t[0], vt * pp.t[1]],
+                        [
+                            vt * vt * pp.kn[0] + at * pp.t[0],
+                            vt * vt * pp.kn[1] + at * pp.t[1],
+                        ],
+                    )
                 } else {
                     ([0.0, 0.0], [0.0, 0.0])
                 };

@@ -119,8 +119,8 @@ impl Scratch {
     /// same pair pass gives it (`rate_ready`).
     pub fn sense(&mut self, swarm: &Swarm, world: &World, with_rate: bool) {
         self.d2.iter_mut().for_each(|d| *d = f64::INFINITY);
-        self.rate_ready = with_rate
-            && swarm.pot.gradient_and_rate_with(
+        self.rate_ready = if with_rate {
+            swarm.pot.gradient_and_rate_with(
                 &self.xs,
                 &self.ys,
                 &self.vx,
@@ -130,8 +130,8 @@ impl Scratch {
                 &mut self.d2,
                 &mut self.ws,
                 self.threads,
-            );
-        if !with_rate {
+            )
+        } else {
             swarm.pot.gradient_with(
                 &self.xs,
                 &self.ys,
@@ -141,7 +141,8 @@ impl Scratch {
                 &mut self.ws,
                 self.threads,
             );
-        }
+            false
+        };
         let field = world.field();
         if field.is_empty() {
             if with_rate {
