@@ -23,9 +23,10 @@ SECOND_ORDER = ("point-mass", "double-integrator")
 
 #: `[vehicle]` keys per model, with their defaults: eq. (10)'s fixed-wing limits of
 #: §5.2, and one acceleration limit and a speed range from 0 for the double integrator.
+_FIXED_WING = {"speed_range": [100.0, 300.0], "u1_max_g": 1.5, "u2_max_g": 3.0}
 VEHICLE_KEYS = {
-    "point-mass": {"speed_range": [100.0, 300.0], "u1_max_g": 1.5, "u2_max_g": 3.0},
-    "kinematic": {"speed_range": [100.0, 300.0], "u1_max_g": 1.5, "u2_max_g": 3.0},
+    "point-mass": _FIXED_WING,
+    "kinematic": _FIXED_WING,
     "double-integrator": {"speed_range": [0.0, 300.0], "accel_max_g": 1.5},
 }
 
@@ -84,6 +85,12 @@ def fill_vehicle(d: dict[str, Any]) -> None:
             "mission.loiter_radius",
             'does not apply to a double integrator (with arrival = "loiter" it hovers at the goal)',
         )
+
+
+def control_names(model: str | None) -> tuple[str, str]:
+    """The two components of `controls`: along and across the velocity for eq. (10),
+    the inertial (u_x, u_y) for a double integrator."""
+    return ("u_x", "u_y") if model == "double-integrator" else ("u1", "u2")
 
 
 def accel_limits(d: dict[str, Any]) -> tuple[float, float]:

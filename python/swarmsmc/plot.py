@@ -252,21 +252,18 @@ def time_series(
     """‖s‖, u1, u2 and V against time, with the limits marked. Returns the 4 Axes.
     For a double integrator the controls are the inertial (u_x, u_y), and the limit
     drawn is a_max (‖u‖ ≤ a_max)."""
+    from .physics import accel_limits, control_names
+
     plt = _plt()
     if axes is None:
         _, axes = plt.subplots(4, 1, figsize=(9, 9), dpi=110, sharex=True)
-    sc = result.scenario if isinstance(result.scenario, dict) else {}
-    veh = sc.get("vehicle") or {}
-    if (sc.get("swarm") or {}).get("model") == "double-integrator":
-        a = veh.get("accel_max_g", 1.5) * g
-        lim = {"u1": a, "u2": a, "v": tuple(veh.get("speed_range", (0.0, 300.0)))}
-        names = ("u_x (ft/s²)", "u_y (ft/s²)")
-    else:
-        lim = {
-            "u1": veh.get("u1_max_g", 1.5) * g,
-            "u2": veh.get("u2_max_g", 3.0) * g,
-            "v": tuple(veh.get("speed_range", (100.0, 300.0))),
-        }
+    sc = result._resolved_scenario()
+    if sc is not None:
+        u1, u2 = accel_limits(sc._d)
+        lim = {"u1": u1, "u2": u2, "v": tuple(sc["vehicle.speed_range"])}
+        names = tuple(f"{c} (ft/s²)" for c in control_names(sc["swarm.model"]))
+    else:  # the paper's limits (§5.2)
+        lim = {"u1": 1.5 * g, "u2": 3.0 * g, "v": (100.0, 300.0)}
         names = ("u1 (ft/s²)", "u2 (ft/s²)")
     lim.update(limits or {})
     t = result.t

@@ -319,6 +319,19 @@ class Result:
         parts = (q[~np.isnan(q[:, 0])] for q in np.split(p, cut))
         return [q for q in parts if len(q)]
 
+    def _resolved_scenario(self):
+        """The run's scenario, resolved (defaults filled in), or None for a Result built
+        without one (or with one this version no longer accepts)."""
+        from . import _core
+        from .scenario import Scenario
+
+        if not self.scenario:
+            return None
+        try:
+            return Scenario.from_dict(self.scenario)
+        except _core.ScenarioError:
+            return None
+
     def obstacle_tracks(self) -> list[dict[str, Any]]:
         """Every obstacle over the recorded frames: ``label``, ``kind``, ``shape`` (at its
         own position), ``danger_radius``, ``popup``, ``offset`` (T, 2), its translation

@@ -50,6 +50,7 @@ def build(sc: Scenario) -> tuple[dict[str, Any], dict[str, Any]]:
     n = sc.count
     x0 = sc.initial_positions()
     model = sw["model"]
+    u_max = accel_limits(d)
     path = np.zeros((0, 2))
     waypoints = np.zeros((0, 2))
     if model != "kinematic":
@@ -66,7 +67,7 @@ def build(sc: Scenario) -> tuple[dict[str, Any], dict[str, Any]]:
             # A vehicle that can hover: the virtual target speeds up from the swarm's
             # start speed and slows to a stop at the path's end (ẋ_cmd stays
             # continuous), at a quarter of a_max.
-            guidance["ramp"] = RAMP_FRACTION * accel_limits(d)[0]
+            guidance["ramp"] = RAMP_FRACTION * u_max[0]
             guidance["v_start"] = min(sw["speed"], m["speed"])
         goal = m["goal"]
     elif m is not None and m["goal"] is not None:
@@ -110,8 +111,8 @@ def build(sc: Scenario) -> tuple[dict[str, Any], dict[str, Any]]:
         "formation": np.asarray(sw["formation"]) if sw["formation"] is not None else None,
         "v_min": veh["speed_range"][0],
         "v_max": veh["speed_range"][1],
-        "u1_max": accel_limits(d)[0],
-        "u2_max": accel_limits(d)[1],
+        "u1_max": u_max[0],
+        "u2_max": u_max[1],
         "f_amplitude": [unc["f1"]["amplitude"], unc["f2"]["amplitude"]],
         "f_omega": [unc["f1"]["omega"], unc["f2"]["omega"]],
         "phases": phases,

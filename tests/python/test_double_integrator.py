@@ -293,26 +293,3 @@ def test_the_viewer_names_the_inertial_controls(hover, tmp_path):
     data = json.loads(re.search(r'id="swarm-data"[^>]*>(.*?)</script>', text, re.S).group(1))
     assert data["controls"] == ["u_x", "u_y"]
     assert data["limits"]["u1"] == data["limits"]["u2"]
-
-
-def test_env_accel_action_is_the_simulators_command_for_a_double_integrator():
-    """Guards the envs on the new model through an independent path: the env's action
-    × accel_scale, held for the decision interval, is exactly `Simulator.command`
-    (positions bit for bit)."""
-    pytest.importorskip("gymnasium")
-    from swarmsmc.envs import SwarmEnv
-
-    sc = sw.Scenario.builtin("hover").replace(**{"sim.duration": 20.0})
-    env = SwarmEnv(sc, accel_scale=5.0, decision_dt=0.05)
-    env.reset()
-    sim = sw.Simulator(sc)
-    rng = np.random.default_rng(0)
-    for _ in range(40):
-        a = rng.uniform(-1, 1, (6, 2)).astype(np.float32)
-        env.step(a)
-        for i in range(6):
-            sim.command(i, np.float64(a[i]) * 5.0)
-        sim.step(env.options.repeat)
-    assert env.time == sim.time
-    np.testing.assert_array_equal(env.positions, sim.positions)
-    assert np.hypot(*sim.velocities.T).max() > 1.0  # it did move

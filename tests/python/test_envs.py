@@ -108,11 +108,12 @@ def test_failed_uav_leaves_and_neighbour_slots_pad():
 
 
 # -- actions --------------------------------------------------------------------------
-def test_accel_action_is_the_simulators_command():
+@pytest.mark.parametrize(("name", "scale"), [("tracking", 20.0), ("hover", 5.0)])
+def test_accel_action_is_the_simulators_command(name, scale):
     """The env's action × accel_scale is exactly `Simulator.command` held for the
-    decision interval: positions bit for bit."""
-    sc = short("tracking", 3.0)
-    env = SwarmEnv(sc, accel_scale=20.0, decision_dt=0.05)
+    decision interval: positions bit for bit (a point mass, and a double integrator)."""
+    sc = short(name, 3.0)
+    env = SwarmEnv(sc, accel_scale=scale, decision_dt=0.05)
     env.reset()
     sim = sw.Simulator(sc)
     rng = np.random.default_rng(0)
@@ -120,10 +121,11 @@ def test_accel_action_is_the_simulators_command():
         a = rng.uniform(-1, 1, (6, 2)).astype(np.float32)
         env.step(a)
         for i in range(6):
-            sim.command(i, np.float64(a[i]) * 20.0)
+            sim.command(i, np.float64(a[i]) * scale)
         sim.step(env.options.repeat)
     assert env.time == sim.time
     np.testing.assert_array_equal(env.positions, sim.positions)
+    assert np.hypot(*sim.velocities.T).max() > 1.0  # it did move
 
 
 def test_raw_action_maps_u1_along_the_heading():

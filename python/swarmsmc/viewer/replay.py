@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 
 from .. import _core
-from ..physics import accel_limits
+from ..physics import accel_limits, control_names
 from .tracks import obstacle_tracks
 
 SPEEDS = (0.25, 0.5, 1, 2, 5, 10, 20, 50, 100)
@@ -95,19 +95,6 @@ def _obstacles(result) -> tuple[list[dict[str, Any]], list[np.ndarray]]:
     return out, corners
 
 
-def _scenario(result):
-    """The run's scenario, resolved (defaults filled in), or None for a Result built
-    without one."""
-    from ..scenario import Scenario
-
-    if not result.scenario:
-        return None
-    try:
-        return Scenario.from_dict(result.scenario)
-    except _core.ScenarioError:
-        return None
-
-
 def _limits(sc) -> dict[str, Any]:
     """The limits drawn on the panel (None: not drawn)."""
     if sc is None:
@@ -165,7 +152,7 @@ def page_data(result, title: str | None = None) -> dict[str, Any]:
     T, N = result.positions.shape[:2]
     if T == 0:
         raise _core.ScenarioError("to_html: the run has no recorded frame")
-    sc = _scenario(result)
+    sc = result._resolved_scenario()
     obstacles, corners = _obstacles(result)
     events, ovals = _events(result)
     dur = float(result.t[-1] - result.t[0])
@@ -195,10 +182,7 @@ def page_data(result, title: str | None = None) -> dict[str, Any]:
         "bounds": _bounds(result, corners),
         "speed": speed,
         "spacing": sc.spacing if sc is not None else None,
-        # A double integrator's controls are the inertial (u_x, u_y).
-        "controls": ["u_x", "u_y"]
-        if sc is not None and sc["swarm.model"] == "double-integrator"
-        else ["u1", "u2"],
+        "controls": list(control_names(sc["swarm.model"] if sc is not None else None)),
     }
 
 
