@@ -104,6 +104,10 @@ fn config(n: usize, circles: &[(f64, f64, f64)]) -> SimConfig {
         collision_distance: 1.0,
         near_miss_distance: 25.0,
         changes: vec![],
+        seed: 0,
+        sensing: Default::default(),
+        communication: Default::default(),
+        zones: vec![],
     }
 }
 

@@ -594,4 +594,9 @@ def straight_line_config(
         "collision_distance": 1.0,
         "near_miss_distance": 25.0,
         "events": [],
+        # The paper's information: every UAV knows every other and the SGC exactly.
+        "seed": 0,
+        "sensing": {},
+        "communication": {},
+        "zones": [],
     }

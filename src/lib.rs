@@ -10,6 +10,7 @@
 //! `python` feature, which maturin turns on.
 
 pub mod control;
+pub mod decentral;
 pub mod dynamics;
 pub mod error;
 pub mod guidance;

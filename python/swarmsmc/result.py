@@ -24,6 +24,9 @@ ARRAYS = (
     "path",
 )
 
+#: Arrays added after the first file format: loaded when present.
+OPTIONAL_ARRAYS = ("sgc_estimates", "components")
+
 
 #: Event kinds that the summary counts.
 _CHANGE_KINDS = (
@@ -34,6 +37,9 @@ _CHANGE_KINDS = (
     "formation",
     "controller",
     "command",
+    "sensing",
+    "communication",
+    "zone",
 )
 
 #: Result.to_frame's columns after t and agent: (name, array, component or None).
@@ -110,6 +116,35 @@ def _event_detail(kind: str, data: list[float], labels: list[str]) -> dict[str, 
         if data[0] > 0:
             return {"engaged": True, "accel": [data[1], data[2]]}
         return {"engaged": False}
+    return _decentral_detail(kind, data)
+
+
+def _finite_or_none(v: float) -> float | None:
+    return v if math.isfinite(v) else None
+
+
+def _decentral_detail(kind: str, data: list[float]) -> dict[str, Any]:
+    """Details of the sensing, communication, zone, split and join events."""
+    if kind == "sensing":
+        return {
+            "range": _finite_or_none(data[0]),
+            "position_noise": data[1],
+            "velocity_noise": data[2],
+            "rate": _finite_or_none(data[3]),
+        }
+    if kind == "communication":
+        return {
+            "sgc": "consensus" if data[0] > 0 else "exact",
+            "range": _finite_or_none(data[1]),
+            "latency": data[2],
+            "loss": data[3],
+            "rate": _finite_or_none(data[4]),
+        }
+    if kind == "zone":
+        action = ("added", "removed", "appeared", "disappeared")[int(data[1])]
+        return {"zone": int(data[0]), "action": action}
+    if kind in ("split", "join"):
+        return {"groups": int(data[0])}
     return {}
 
 
@@ -244,11 +279,16 @@ class Result:
     minima: MinDistances
     scenario: dict[str, Any] = field(default_factory=dict)
     meta: dict[str, Any] = field(default_factory=dict)
+    #: (T, N, 2): each UAV's own SGC estimate (the true SGC under "exact"; NaN out of
+    #: the swarm). None for a file saved before it existed.
+    sgc_estimates: np.ndarray | None = None
+    #: (T,): connected groups of the sensing graph (1 with an unlimited range).
+    components: np.ndarray | None = None
 
     def __eq__(self, other: object) -> bool:
         if not isinstance(other, Result):
             return NotImplemented
-        if not all(_same(getattr(self, k), getattr(other, k)) for k in ARRAYS):
+        if not all(_same(getattr(self, k), getattr(other, k)) for k in ARRAYS + OPTIONAL_ARRAYS):
             return False
 
         def meta(r: Result) -> dict[str, Any]:
@@ -518,6 +558,9 @@ class Result:
             p = p.with_name(p.name + ".npz")
         p.parent.mkdir(parents=True, exist_ok=True)
         arrays = {k: getattr(self, k) for k in ARRAYS}
+        arrays.update(
+            {k: getattr(self, k) for k in OPTIONAL_ARRAYS if getattr(self, k) is not None}
+        )
         for k in MinDistances.FIELDS:
             arrays[f"min_{k}"] = getattr(self.minima, k)
         doc = {
@@ -538,6 +581,7 @@ class Result:
         try:
             with np.load(Path(path), allow_pickle=False) as z:
                 arrays = {k: z[k] for k in ARRAYS}
+                arrays.update({k: z[k] for k in OPTIONAL_ARRAYS if k in z.files})
                 minima = MinDistances(*(z[f"min_{k}"] for k in MinDistances.FIELDS))
                 doc = json.loads(str(z["json"]))
         except (OSError, EOFError, KeyError, ValueError) as e:

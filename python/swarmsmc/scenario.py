@@ -46,6 +46,36 @@ from .physics import (
 )
 from .spawn import DEFAULT_COVER, SpawnError, room_needed, spawn_disc
 
+#: `[sensing]`: what each UAV measures of the others and of the obstacles (docs/decentralized.md).
+SENSING_FIELDS: dict[str, Any] = {
+    "range": Num(
+        default=None, gt=0, le=1e12, doc="ft: farther UAVs and obstacles act on nothing; unlimited"
+    ),
+    "position_noise": Num(default=0.0, ge=0, le=1e9, doc="ft, 1-sigma per axis, seeded"),
+    "velocity_noise": Num(default=0.0, ge=0, le=1e9, doc="ft/s, 1-sigma per axis, seeded"),
+    "rate": Num(default=None, gt=0, doc="Hz: sampled and held in between; every step"),
+}
+
+#: `[communication]`: how each UAV learns the SGC.
+COMMUNICATION_FIELDS: dict[str, Any] = {
+    "sgc": Str(default="exact", choices=("exact", "consensus")),
+    "range": Num(default=None, gt=0, le=1e12, doc="ft: a link exists within it; unlimited"),
+    "latency": Num(default=0.0, ge=0, le=3600, doc="s: a message is read this late (whole steps)"),
+    "loss": Num(default=0.0, ge=0, le=1, doc="probability that one message is lost, seeded"),
+    "rate": Num(default=None, gt=0, doc="Hz: rounds of messages; every step"),
+    "leak": Num(default=0.2, gt=0, doc="γ of the estimator, 1/s"),
+    "kp": Num(default=20.0, gt=0, doc="kP of the estimator, 1/s"),
+    "ki": Num(default=10.0, ge=0, doc="kI of the estimator, 1/s"),
+}
+
+
+def _opt(spec: Any) -> Any:
+    """`spec` with no default (an event's key that is not given keeps its value)."""
+    import dataclasses
+
+    return dataclasses.replace(spec, default=None)
+
+
 G0 = 32.174  # ft/s²
 
 _COMMON_OBSTACLE = {
@@ -109,7 +139,33 @@ _EVENT_KINDS = {
         "epsilon": Num(default=None, gt=0),
     },
     "failure": {"agent": Num(integer=True, ge=0, doc="the UAV, 0-based")},
+    # The keys of [sensing] and [communication]; unset ones keep their values.
+    "sensing": {k: _opt(v) for k, v in SENSING_FIELDS.items()},
+    "communication": {k: _opt(v) for k, v in COMMUNICATION_FIELDS.items()},
 }
+
+
+_ZONE_COMMON = {
+    "effect": Str(choices=("jamming", "gps_denied")),
+    "kind": Str(choices=("circle", "polygon", "ellipse")),
+    "name": Str(default=None, doc="label used in plots and messages"),
+    "position_noise": Num(
+        default=None, ge=0, le=1e9, doc="gps_denied: ft, 1-sigma per axis; default 100"
+    ),
+    "appear_at": Num(default=None, ge=0, doc="acts from this time, s"),
+    "disappear_at": Num(default=None, ge=0, doc="stops acting at this time, s"),
+    "velocity": Point(default=None, doc="ft/s; the shape is where the zone is at t = 0"),
+}
+
+
+def _zone_fields(item: Mapping, path: str) -> dict[str, Any]:
+    kind = item.get("kind", None)
+    if kind is None:
+        raise Invalid(f"{path}.kind", "is required (circle | polygon | ellipse)")
+    Str(choices=("circle", "polygon", "ellipse")).check(kind, f"{path}.kind")
+    if "effect" not in item:
+        raise Invalid(f"{path}.effect", "is required (jamming | gps_denied)")
+    return {**_ZONE_COMMON, **_OBSTACLE_KINDS[kind]}
 
 
 def _event_fields(item: Mapping, path: str) -> dict[str, Any]:
@@ -252,6 +308,11 @@ SCHEMA: dict[str, Any] = {
     ),
     "obstacle": TableList(_obstacle_fields),
     "failure": TableList(_failure_fields),
+    # Decentralized in fact (docs/decentralized.md): defaults are the paper's exact,
+    # centralised information.
+    "sensing": Table(dict(SENSING_FIELDS)),
+    "communication": Table(dict(COMMUNICATION_FIELDS)),
+    "zone": TableList(_zone_fields),
     # Changes in flight, at their times (see docs/runtime.md).
     "event": TableList(_event_fields),
     # Extension: named close-ups for the plots (Figs 9 to 12), e.g. a narrow passage.
@@ -337,6 +398,68 @@ def _cross_checks(d: dict[str, Any]) -> None:
     derived.check_potential(sw, c3_given)
     derived.check_mission_speed(d)
     _check_events(d, n)
+    _check_decentral(d)
+
+
+def _check_decentral(d: dict[str, Any]) -> None:
+    """Sensing for oneself and estimating the SGC need a vehicle with a velocity state
+    (not the kinematic swarm), do not combine with formation slots yet, and take rates
+    of at most one sample per step."""
+    sw, dt = d["swarm"], d["sim"]["dt"]
+    used = [
+        ("sensing", any(d["sensing"][k] != v.default for k, v in SENSING_FIELDS.items())),
+        ("communication.sgc", d["communication"]["sgc"] == "consensus"),
+    ]
+    for i, e in enumerate(d["event"]):
+        if e["kind"] in ("sensing", "communication"):
+            used.append((f"event[{i}]", True))
+    for key, on in used:
+        if on and sw["model"] == "kinematic":
+            raise Invalid(
+                key,
+                'needs swarm.model = "point-mass" or "double-integrator" (the kinematic '
+                "swarm of eq. 9 knows every UAV exactly)",
+            )
+        if on and sw["formation_slots"] is not None:
+            raise Invalid(
+                key,
+                "does not combine with swarm.formation_slots yet (the slots are placed "
+                "around the true SGC)",
+            )
+    tables = [("sensing", d["sensing"]), ("communication", d["communication"])]
+    tables += [
+        (f"event[{i}]", e)
+        for i, e in enumerate(d["event"])
+        if e["kind"] in ("sensing", "communication")
+    ]
+    for key, t in tables:
+        r = t.get("rate")
+        if r is not None and r * dt > 1 + 1e-9:
+            raise Invalid(
+                f"{key}.rate",
+                f"{r:g} Hz is faster than the step (sim.dt = {dt:g} s allows at most "
+                f"{1 / dt:g} Hz)",
+            )
+        consensus = d["communication"]["sgc"] == "consensus" or t.get("sgc") == "consensus"
+        for g in ("leak", "kp"):
+            v = t.get(g)
+            if consensus and v is not None and v * dt > 1:
+                raise Invalid(
+                    f"{key}.{g}", f"{v:g}/s is too fast for sim.dt = {dt:g} s (need {g}·dt ≤ 1)"
+                )
+    for i, z in enumerate(d["zone"]):
+        p = f"zone[{i}]"
+        if z["effect"] != "gps_denied" and z["position_noise"] is not None:
+            raise Invalid(f"{p}.position_noise", 'only applies to effect = "gps_denied"')
+        if z["kind"] == "ellipse" and min(z["semi_axes"]) <= 0:
+            raise Invalid(f"{p}.semi_axes", f"must both be > 0, got {z['semi_axes']}")
+        a, g = z["appear_at"], z["disappear_at"]
+        if g is not None and g < (a or 0.0):
+            raise Invalid(f"{p}.disappear_at", f"must be >= appear_at ({a}), got {g}")
+        try:
+            _shape(z)
+        except ScenarioError as e:
+            raise Invalid(f"{p}.{_shape_key(z)}", str(e).split(": ", 1)[-1]) from None
 
 
 def _check_events(d: dict[str, Any], n: int) -> None:
@@ -350,6 +473,10 @@ def _check_events(d: dict[str, Any], n: int) -> None:
             raise Invalid(
                 p,
                 "a controller event needs at least one of " + ", ".join(_EVENT_KINDS["controller"]),
+            )
+        if kind in ("sensing", "communication") and all(e[k] is None for k in _EVENT_KINDS[kind]):
+            raise Invalid(
+                p, f"a {kind} event needs at least one of " + ", ".join(_EVENT_KINDS[kind])
             )
         if kind == "relocate":
             _check_goal_clear(d, e["goal"], f"{p}.goal")
@@ -684,6 +811,17 @@ class Scenario:
         if r is None:  # 300 ft, widened for a large swarm to leave room for the spacing
             r = max(300.0, room_needed(n, sep, DEFAULT_COVER))
         return spawn_disc(c, r, n, sep, self.seed)
+
+    def zones(self) -> list[dict[str, Any]]:
+        """Each ``[[zone]]`` entry with its core shape and label."""
+        out = []
+        for i, z in enumerate(self._d["zone"]):
+            e = dict(z)
+            e["index"] = i
+            e["shape"] = _shape(z)
+            e["label"] = z["name"] or f"zone[{i}]"
+            out.append(e)
+        return out
 
     def bounds(self) -> np.ndarray:
         """World bounds [[xmin, ymin], [xmax, ymax]]; default: the box around start, goal,

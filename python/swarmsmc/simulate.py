@@ -130,6 +130,11 @@ def build(sc: Scenario) -> tuple[dict[str, Any], dict[str, Any]]:
         # Formation changes and failures run on the Rust timeline; relocations and
         # controller changes go through the Python Simulator (they plan, or merge).
         "events": [e for e in d["event"] if e["kind"] in ("formation", "failure")],
+        # Decentralized in fact (docs/decentralized.md); the defaults are exact.
+        "seed": sc.seed,
+        "sensing": dict(d["sensing"]),
+        "communication": dict(d["communication"]),
+        "zones": [_core_zone(z) for z in sc.zones()],
     }
     # Physics options (issue 14), only when used: a config without them is the paper's.
     if pot.lattice_parameters is not None:
@@ -145,9 +150,27 @@ def build(sc: Scenario) -> tuple[dict[str, Any], dict[str, Any]]:
         "waypoints": waypoints,
         "path": path,
         "obstacles": obstacles,
-        "events": [e for e in d["event"] if e["kind"] in ("relocate", "controller")],
+        "events": [e for e in d["event"] if e["kind"] in PYTHON_EVENTS],
+        "zones": sc.zones(),
     }
     return cfg, meta
+
+
+#: File events that the Python Simulator applies through its own API (they plan, or
+#: merge with the settings in force); the others run on the core's timeline.
+PYTHON_EVENTS = ("relocate", "controller", "sensing", "communication")
+
+
+def _core_zone(z: dict[str, Any]) -> dict[str, Any]:
+    """A zone entry of :meth:`Scenario.zones` as the core takes it."""
+    return {
+        "shape": z["shape"],
+        "effect": z["effect"],
+        "position_noise": z.get("position_noise"),
+        "appear_at": z.get("appear_at"),
+        "disappear_at": z.get("disappear_at"),
+        "velocity": z.get("velocity"),
+    }
 
 
 def _core_obstacle(o: dict[str, Any]) -> dict[str, Any]:

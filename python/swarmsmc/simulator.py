@@ -21,7 +21,7 @@ import numpy as np
 from . import _core
 from .result import ARRAYS, Event, MinDistances, Result, _event_detail
 from .scenario import Scenario
-from .simulate import build
+from .simulate import PYTHON_EVENTS, build
 
 _CONTROLLER_KEYS = ("gain", "switching", "boundary_layer", "epsilon")
 
@@ -79,6 +79,9 @@ class Simulator:
         "_controller",
         "_pending",
         "_dt",
+        "_sensing",
+        "_communication",
+        "_zones",
     )
 
     def __init__(self, scenario: Scenario, threads: int | None = None):
@@ -98,11 +101,14 @@ class Simulator:
         self._obstacles = list(self._meta["obstacles"])
         self._paths = [(0.0, np.asarray(self._meta["path"], dtype=float).reshape(-1, 2), {})]
         self._controller = {k: scenario[f"controller.{k}"] for k in _CONTROLLER_KEYS}
+        self._sensing = dict(scenario["sensing"])
+        self._communication = dict(scenario["communication"])
+        self._zones = list(self._meta["zones"])
         # File events handled here, in order: (step, index in the file, event).
         self._pending = sorted(
             (_step_of(e["at"], self._dt), i, e)
             for i, e in enumerate(scenario["event"])
-            if e["kind"] in ("relocate", "controller")
+            if e["kind"] in PYTHON_EVENTS
         )
 
     # -- state ----------------------------------------------------------------------
@@ -263,10 +269,16 @@ class Simulator:
         while self._pending and self._pending[0][0] <= k:
             _, i, e = self._pending.pop(0)
             try:
-                if e["kind"] == "relocate":
+                kind = e["kind"]
+                keys = {c: v for c, v in e.items() if c not in ("at", "kind") and v is not None}
+                if kind == "relocate":
                     self.set_goal(e["goal"])
+                elif kind == "controller":
+                    self.set_controller(**keys)
+                elif kind == "sensing":
+                    self.set_sensing(**keys)
                 else:
-                    self.set_controller(**{c: e[c] for c in _CONTROLLER_KEYS if e[c] is not None})
+                    self.set_communication(**keys)
             except _core.ScenarioError as err:
                 raise type(err)(f"{self._scenario.source}: event[{i}].{err}") from None
 
@@ -374,6 +386,120 @@ class Simulator:
         self._core.set_controller(merged)
         self._controller = merged
 
+    @property
+    def sensing(self) -> dict[str, Any]:
+        """The ``[sensing]`` settings now (``range`` and ``rate`` None: unlimited, every
+        step)."""
+        return dict(self._sensing)
+
+    @property
+    def communication(self) -> dict[str, Any]:
+        """The ``[communication]`` settings now."""
+        return dict(self._communication)
+
+    @property
+    def sgc_estimates(self) -> np.ndarray:
+        """Each UAV's own estimate of the SGC now (N, 2): the true SGC with
+        ``communication.sgc = "exact"``; NaN for a UAV out of the swarm (and before the
+        first step)."""
+        return np.asarray(self._core.sgc_estimates)
+
+    def _decentral(self, table: str, current: dict[str, Any], settings: dict[str, Any]) -> dict:
+        """`settings` merged into `current` and checked as the schema checks
+        ``[table]``, naming the key; ``range`` and ``rate`` may be None (unlimited,
+        every step)."""
+        known = tuple(current)
+        bad = [k for k in settings if k not in known]
+        if bad:
+            raise _core.ScenarioError(
+                f"set_{table}: unknown key {bad[0]!r} (keys: {', '.join(known)})"
+            )
+        if not settings:
+            raise _core.ScenarioError(f"set_{table}: give at least one of {', '.join(known)}")
+        merged = {**current, **settings}
+        sc = self._scenario.replace(**{f"{table}.{k}": v for k, v in merged.items()})
+        return dict(sc[table])
+
+    def set_sensing(self, **settings: Any) -> None:
+        """New ``[sensing]`` settings from now on (``range``, ``position_noise``,
+        ``velocity_noise``, ``rate``; None restores an unlimited range or every-step
+        sampling); the others keep their values. The next step takes a fresh sample."""
+        merged = self._decentral("sensing", self._sensing, settings)
+        self._core.set_sensing(merged)
+        self._sensing = merged
+
+    def set_communication(self, **settings: Any) -> None:
+        """New ``[communication]`` settings from now on (``sgc``, ``range``, ``latency``,
+        ``loss``, ``rate``, and the estimator's ``leak``, ``kp``, ``ki``); the others keep
+        their values. Switching ``sgc`` to "consensus" starts every UAV's estimator
+        afresh from what it senses; messages in flight are kept."""
+        merged = self._decentral("communication", self._communication, settings)
+        self._core.set_communication(merged)
+        self._communication = merged
+
+    def add_zone(
+        self,
+        shape: Any,
+        effect: str,
+        position_noise: float | None = None,
+        velocity: Sequence[float] = (0.0, 0.0),
+        name: str | None = None,
+    ) -> int:
+        """An area that jams links (``effect="jamming"``) or denies GPS
+        (``"gps_denied"``, with ``position_noise`` ft, default 100) acts from now on; it
+        pushes nothing. `shape` is where it is now; it moves at `velocity`. Returns its
+        index (its name works too)."""
+        kind = _shape_kind(shape)
+        if effect not in ("jamming", "gps_denied"):
+            raise _core.ScenarioError(f'effect: must be "jamming" or "gps_denied", got {effect!r}')
+        if position_noise is not None and effect != "gps_denied":
+            raise _core.ScenarioError('position_noise: only applies to effect="gps_denied"')
+        label = name if name is not None else f"zone[{len(self._zones)}]"
+        if not isinstance(label, str):
+            raise _core.ScenarioError(f"name: must be a string, got {name!r}")
+        if any(z["label"] == label for z in self._zones):
+            raise _core.ScenarioError(f"name: a zone named {label!r} exists already")
+        if position_noise is not None:
+            v = position_noise
+            if not (isinstance(v, int | float) and not isinstance(v, bool) and 0 <= v <= 1e9):
+                raise _core.ScenarioError(
+                    f"position_noise: must be a number in [0, 1e9], got {v!r}"
+                )
+        spec = {
+            "shape": shape,
+            "effect": effect,
+            "position_noise": position_noise,
+            "velocity": _pair(velocity, "velocity"),
+        }
+        k = self._core.add_zone(spec)
+        self._zones.append(
+            {
+                "index": k,
+                "label": label,
+                "kind": kind,
+                "effect": effect,
+                "shape": shape,
+                "added_at": self.time,
+                "velocity": list(spec["velocity"]),
+                "position_noise": position_noise,
+                "geometry": _geometry(shape),
+            }
+        )
+        return k
+
+    def remove_zone(self, zone: int | str) -> None:
+        """Zone `zone` (index or name) stops acting for good."""
+        if isinstance(zone, str):
+            k = next((z["index"] for z in self._zones if z["label"] == zone), None)
+            if k is None:
+                names = ", ".join(repr(z["label"]) for z in self._zones) or "none"
+                raise _core.ScenarioError(f"zone: no zone named {zone!r} (known: {names})")
+        else:
+            if isinstance(zone, bool):
+                raise _core.ScenarioError(f"zone: must be an index or a name, got {zone!r}")
+            k = operator.index(zone)
+        self._core.remove_zone(k)
+
     def command(self, agent: int, accel: Sequence[float]) -> None:
         """UAV `agent` tracks the inertial acceleration `accel` (ft/s²) through its own
         sliding-mode controller, within the vehicle's limits, until :meth:`release`.
@@ -450,9 +576,17 @@ class Simulator:
                 {k: v for k, v in o.items() if k not in ("shape", "danger")}
                 for o in self._obstacles
             ],
+            "zones": [
+                {**{k: v for k, v in z.items() if k != "shape"}, "geometry": _geometry(z["shape"])}
+                for z in self._zones
+            ],
+            "sensing_range": self._sensing["range"],
+            "communication_range": self._communication["range"],
         }
         return Result(
             **{k: r[k] for k in ARRAYS if k != "path"},
+            sgc_estimates=r["sgc_estimates"],
+            components=r["components"],
             path=_joined(p for _, p, _ in self._paths),
             events=events,
             minima=MinDistances(mins["inter_uav"], mins["known_obstacle"], mins["popup"]),

@@ -2,6 +2,7 @@
 //! [`SimConfig`], and the run-time changes into [`Change`]s. Conversion only.
 
 use super::convert::{pair, points, square, vector, Real};
+use super::decentral::{parse_communication, parse_sensing, parse_zone};
 use super::errors::{invalid, IntoPy};
 use super::shapes::extract_shape;
 use crate::control::{Gain, Smc, Switching};
@@ -51,7 +52,10 @@ pub(crate) fn get_str(d: &Bound<'_, PyDict>, key: &str) -> PyResult<String> {
         .map_err(|_| invalid(key, "must be a string"))
 }
 
-fn dict<'a, 'py>(obj: &'a Bound<'py, PyAny>, key: &str) -> PyResult<&'a Bound<'py, PyDict>> {
+pub(crate) fn dict<'a, 'py>(
+    obj: &'a Bound<'py, PyAny>,
+    key: &str,
+) -> PyResult<&'a Bound<'py, PyDict>> {
     obj.cast::<PyDict>()
         .map_err(|_| invalid(key, "must be a dict"))
 }
@@ -358,5 +362,11 @@ pub(crate) fn parse_config(d: &Bound<'_, PyDict>) -> PyResult<SimConfig> {
         collision_distance: get_f64(d, "collision_distance")?,
         near_miss_distance: get_f64(d, "near_miss_distance")?,
         changes: parse_list(d, "events", "event", parse_event)?,
+        seed: get(d, "seed")?
+            .extract::<u64>()
+            .map_err(|_| invalid("sim.seed", "must be an integer ≥ 0"))?,
+        sensing: parse_sensing(dict(&get(d, "sensing")?, "sensing")?)?,
+        communication: parse_communication(dict(&get(d, "communication")?, "communication")?)?,
+        zones: parse_list(d, "zones", "zone", parse_zone)?,
     })
 }

@@ -6,6 +6,7 @@ use pyo3::prelude::*;
 mod batch;
 mod config;
 mod convert;
+mod decentral;
 mod errors;
 mod interrupt;
 mod planning;

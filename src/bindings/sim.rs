@@ -180,6 +180,48 @@ impl PySimulator {
         self.apply(Change::Release { agent }, "release")
     }
 
+    /// New `[sensing]` settings (a whole resolved dict) from now on.
+    fn set_sensing(&mut self, d: &Bound<'_, PyDict>) -> PyResult<()> {
+        let s = super::decentral::parse_sensing(d)?;
+        self.apply(Change::Sensing(s), "set_sensing")
+    }
+
+    /// New `[communication]` settings (a whole resolved dict) from now on.
+    fn set_communication(&mut self, d: &Bound<'_, PyDict>) -> PyResult<()> {
+        let c = super::decentral::parse_communication(d)?;
+        self.apply(Change::Communication(c), "set_communication")
+    }
+
+    /// A zone (a dict as in the configuration's `zones`) acts from now on; returns its
+    /// index.
+    fn add_zone(&mut self, d: &Bound<'_, PyDict>) -> PyResult<usize> {
+        let z = super::decentral::parse_zone(d, "zone")?;
+        let k = self
+            .inner
+            .apply(Change::AddZone(Box::new(z)), "add_zone")
+            .py_err()?;
+        Ok(k.unwrap_or(usize::MAX))
+    }
+
+    /// Zone `k` stops acting for good.
+    fn remove_zone(&mut self, k: i64) -> PyResult<()> {
+        let k = index(k, "zone")?;
+        self.apply(Change::RemoveZone(k), "remove_zone")
+    }
+
+    /// Each UAV's estimate of the SGC now (N, 2); NaN out of the swarm.
+    #[getter]
+    fn sgc_estimates<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let e: Vec<[f64; 2]> = self
+            .inner
+            .comms()
+            .estimates
+            .iter()
+            .map(|z| [z[0], z[1]])
+            .collect();
+        points_to_numpy(py, &e)
+    }
+
     /// Relocation: a new goal and the path to it (waypoints from the SGC now).
     fn relocate(
         &mut self,
@@ -276,6 +318,30 @@ impl PySimulator {
         d.set_item("unlisted_collisions", tr.unlisted_collisions)?;
         d.set_item("near_miss_distance", self.inner.config().near_miss_distance)?;
         d.set_item("collision_distance", self.inner.config().collision_distance)?;
+        let c = self.inner.comms();
+        let e = c.stats;
+        let rms = if e.count > 0 {
+            (e.sum2 / e.count as f64).sqrt()
+        } else {
+            f64::NAN
+        };
+        d.set_item("sgc_estimate_rms", rms)?;
+        d.set_item(
+            "sgc_estimate_max",
+            if e.count > 0 { e.max } else { f64::NAN },
+        )?;
+        let iso = if e.steps > 0 {
+            e.isolated as f64 / e.steps as f64
+        } else {
+            0.0
+        };
+        d.set_item("sgc_isolated", iso)?;
+        let m = c.links.counts;
+        d.set_item("messages_sent", m.sent)?;
+        d.set_item("messages_delivered", m.delivered)?;
+        d.set_item("messages_lost", m.lost)?;
+        d.set_item("messages_jammed", m.jammed)?;
+        d.set_item("components_max", self.inner.perception().groups_max)?;
         Ok(d)
     }
 
@@ -368,6 +434,14 @@ impl PySimulator {
             .call_method1("array", (r.active.clone(), "bool"))?
             .call_method1("reshape", ((t, n),))?;
         d.set_item("active", act)?;
+        d.set_item(
+            "sgc_estimates",
+            to_numpy(py, r.estimates.clone(), &[t, n, 2])?,
+        )?;
+        let comp = np
+            .call_method1("array", (r.components.clone(), "int64"))?
+            .call_method1("reshape", ((t,),))?;
+        d.set_item("components", comp)?;
         Ok(d)
     }
 

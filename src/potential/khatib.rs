@@ -330,6 +330,32 @@ impl ObstacleField {
         });
     }
 
+    /// Adds `∇J_obs` at `p` into `g`, counting only the obstacles within `range` of
+    /// `p` (a UAV that senses no farther), and with `gd`, their exact rate for
+    /// velocity `v` into it.
+    #[inline]
+    pub fn accumulate_within(&self, p: P2, v: P2, range: f64, g: &mut P2, gd: Option<&mut P2>) {
+        let mut rate = [0.0, 0.0];
+        let with_rate = gd.is_some();
+        self.near(p, |k, kh, pr| {
+            if pr.distance <= kh.rho0 && pr.distance <= range {
+                let d = kh.gradient(pr);
+                g[0] += d[0];
+                g[1] += d[1];
+                if with_rate {
+                    let w = self.velocity[k];
+                    let r = kh.gradient_rate(pr, p, [v[0] - w[0], v[1] - w[1]]);
+                    rate[0] += r[0];
+                    rate[1] += r[1];
+                }
+            }
+        });
+        if let Some(gd) = gd {
+            gd[0] += rate[0];
+            gd[1] += rate[1];
+        }
+    }
+
     /// `d/dt ∇J_obs` for a UAV at `p` moving with velocity `v`: the Hessian times `v`,
     /// by a central directional difference with a step of `h` ft along `v` (a check
     /// on [`ObstacleField::accumulate_with_rate`]).

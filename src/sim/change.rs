@@ -6,6 +6,7 @@
 
 use super::config::{Model, ObstacleSpec};
 use crate::control::Smc;
+use crate::decentral::{Communication, Sensing, ZoneSpec};
 use crate::error::{finite, positive, Error, Result};
 use crate::obstacles::P2;
 
@@ -53,6 +54,14 @@ pub enum Change {
         /// The UAV.
         agent: usize,
     },
+    /// New `[sensing]` settings from now on.
+    Sensing(Sensing),
+    /// New `[communication]` settings from now on.
+    Communication(Communication),
+    /// A zone (jamming, GPS denied) acts from now on.
+    AddZone(Box<ZoneSpec>),
+    /// A zone stops acting for good.
+    RemoveZone(usize),
     /// Relocation: a new goal and the path planned to it from where the SGC is now.
     Route {
         /// The path's waypoints (the first is the SGC now).
@@ -115,8 +124,9 @@ pub fn check_spacing(key: &str, s: &Spacing, n: usize) -> Result<()> {
 }
 
 impl Scheduled {
-    /// Checks the change for a run of `n` UAVs of `model`; the error names `key`.
-    pub fn validate(&self, key: &str, n: usize, model: Model) -> Result<()> {
+    /// Checks the change for a run of `n` UAVs of `model` stepped at `dt`; the error
+    /// names `key`.
+    pub fn validate(&self, key: &str, n: usize, model: Model, dt: f64) -> Result<()> {
         if !(self.at.is_finite() && self.at >= 0.0) {
             return Err(Error::invalid(
                 format!("{key}.at"),
@@ -164,7 +174,32 @@ impl Scheduled {
                 }
                 Ok(())
             }
-            Change::AddObstacle(_) | Change::RemoveObstacle(_) | Change::Controller(_) => Ok(()),
+            Change::Sensing(s) => {
+                check_decentral(key, model, !s.is_exact())?;
+                s.validate(key, dt)
+            }
+            Change::Communication(c) => {
+                check_decentral(key, model, c.consensus())?;
+                c.validate(key, dt)
+            }
+            Change::AddZone(z) => z.validate(key),
+            Change::AddObstacle(_)
+            | Change::RemoveObstacle(_)
+            | Change::Controller(_)
+            | Change::RemoveZone(_) => Ok(()),
         }
     }
+}
+
+/// Sensing for itself and estimating the SGC need UAVs with a velocity state under the
+/// sliding-mode law (the kinematic swarm of eq. 9 is the paper's idealisation).
+pub fn check_decentral(key: &str, model: Model, used: bool) -> Result<()> {
+    if used && model == Model::Kinematic {
+        return Err(Error::invalid(
+            key,
+            "needs swarm.model = \"point-mass\" or \"double-integrator\" (the kinematic \
+             swarm of eq. 9 knows every UAV exactly)",
+        ));
+    }
+    Ok(())
 }

@@ -1,8 +1,9 @@
 //! Everything a run needs, as plain data. The Python scenario layer validates the TOML
 //! and builds this; [`SimConfig::validate`] checks it again on the Rust side.
 
-use super::change::Scheduled;
+use super::change::{check_decentral, Scheduled};
 use crate::control::Smc;
+use crate::decentral::{Communication, Sensing, ZoneSpec};
 use crate::dynamics::{Integrator, Limits, Uncertainty};
 use crate::error::{positive, Error, Result};
 use crate::guidance::Guidance;
@@ -123,6 +124,14 @@ pub struct SimConfig {
     pub near_miss_distance: f64,
     /// Changes scheduled in the scenario file (`[[event]]`), applied at their times.
     pub changes: Vec<Scheduled>,
+    /// The run's seed (measurement noise, message losses).
+    pub seed: u64,
+    /// What each UAV measures (`[sensing]`; default exact).
+    pub sensing: Sensing,
+    /// How each UAV learns the SGC (`[communication]`; default exact).
+    pub communication: Communication,
+    /// Areas that jam links or deny GPS (`[[zone]]`).
+    pub zones: Vec<ZoneSpec>,
 }
 
 impl SimConfig {
@@ -250,7 +259,14 @@ impl SimConfig {
             }
         }
         for (i, c) in self.changes.iter().enumerate() {
-            c.validate(&format!("event[{i}]"), n, self.model)?;
+            c.validate(&format!("event[{i}]"), n, self.model, self.dt)?;
+        }
+        self.sensing.validate("sensing", self.dt)?;
+        self.communication.validate("communication", self.dt)?;
+        check_decentral("sensing", self.model, !self.sensing.is_exact())?;
+        check_decentral("communication", self.model, self.communication.consensus())?;
+        for (i, z) in self.zones.iter().enumerate() {
+            z.validate(&format!("zone[{i}]"))?;
         }
         Ok(())
     }

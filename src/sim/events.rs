@@ -21,6 +21,16 @@ pub enum EventKind {
     Controller,
     /// A UAV came under an outside command, or was released from it.
     Command,
+    /// The `[sensing]` settings changed.
+    Sensing,
+    /// The `[communication]` settings changed.
+    Communication,
+    /// A zone was added, removed, appeared or disappeared.
+    Zone,
+    /// The sensing graph split into several groups.
+    Split,
+    /// The sensing graph is one group again.
+    Join,
 }
 
 impl EventKind {
@@ -36,6 +46,11 @@ impl EventKind {
             EventKind::Formation => "formation",
             EventKind::Controller => "controller",
             EventKind::Command => "command",
+            EventKind::Sensing => "sensing",
+            EventKind::Communication => "communication",
+            EventKind::Zone => "zone",
+            EventKind::Split => "split",
+            EventKind::Join => "join",
         }
     }
 }
@@ -52,6 +67,10 @@ impl EventKind {
 /// - controller: `[gain, u0, switching, boundary_layer, epsilon]`, gain 0 equivalent,
 ///   1 paper, 2 constant u0; switching 0 sign, 1 sat, 2 tanh
 /// - command: `[1, ax, ay]` engaged, `[0]` released
+/// - sensing: `[range, position_noise, velocity_noise, rate]` (∞ unlimited, NaN every step)
+/// - communication: `[sgc, range, latency, loss, rate]`, sgc 0 exact, 1 consensus
+/// - zone: `[k, code]`, code 0 added, 1 removed, 2 appeared, 3 disappeared
+/// - split: `[groups]` of the sensing graph; join: `[1]`
 #[derive(Debug, Clone, PartialEq)]
 pub struct Event {
     /// Time, s.

@@ -169,6 +169,15 @@ impl Blend {
         pot.repulsion = Repulsion::Pairwise { n: m, c2 };
     }
 
+    /// `ċ2` of the pair of active UAVs `(a, b)` of `m` at the current step.
+    pub fn c2_rate(&self, a: usize, b: usize, m: usize) -> f64 {
+        match self.rate.len() {
+            0 => 0.0,
+            1 => self.rate[0],
+            _ => self.rate.get(a * m + b).copied().unwrap_or(0.0),
+        }
+    }
+
     /// Adds the explicit time term `∂/∂t ∇_i J = −Σ_j ċ2_ij·e_ij·(x_i − x_j)` of the
     /// active UAVs at `(xs, ys)` into `(fx, fy)`: O(N²), only while blending.
     pub fn add_time_term(&self, c3: f64, xs: &[f64], ys: &[f64], fx: &mut [f64], fy: &mut [f64]) {

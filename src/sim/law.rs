@@ -62,6 +62,7 @@ impl Law {
         sc: &mut Scratch,
         lim: &Limits,
         unc: &Uncertainty,
+        estimates: Option<&[[f64; 4]]>,
     ) -> Result<()> {
         let inv = 1.0 / swarm.ids.len().max(1) as f64;
         let sgc = [
@@ -99,12 +100,19 @@ impl Law {
                     [0.0; 2],
                     u0_own,
                 ),
-                None => (
-                    [v[0] + sc.gx[a] - cmd.v[0], v[1] + sc.gy[a] - cmd.v[1]],
-                    cmd.a,
-                    [sc.fx[a], sc.fy[a]],
-                    u0,
-                ),
+                None => {
+                    // Each UAV's own command from its own estimate of the SGC (eq. 9).
+                    let c = match estimates {
+                        Some(e) => mission.command_at(t, [e[i][0], e[i][1]], [e[i][2], e[i][3]]),
+                        None => cmd,
+                    };
+                    (
+                        [v[0] + sc.gx[a] - c.v[0], v[1] + sc.gy[a] - c.v[1]],
+                        c.a,
+                        [sc.fx[a], sc.fy[a]],
+                        u0,
+                    )
+                }
             };
             let u = if holonomic {
                 let w = self.smc.inertial(s, a_cmd, ff, k);
@@ -158,7 +166,7 @@ impl Law {
                 sc.fx[a] += sc.ox[a];
                 sc.fy[a] += sc.oy[a];
             }
-            if let Some(b) = &swarm.blend {
+            if let (Some(b), false) = (&swarm.blend, sc.sensed) {
                 b.add_time_term(swarm.pot.c3, &sc.xs, &sc.ys, &mut sc.fx, &mut sc.fy);
             }
             if let (Some(s), Some((hd, w))) = (&swarm.slots, heading) {

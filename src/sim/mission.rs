@@ -142,11 +142,17 @@ impl Mission {
     /// Forms the command for an SGC at `x` moving with `v` at time `t`.
     pub fn command(&mut self, t: f64, x: P2, v: P2) -> Command {
         self.sgc = x;
-        self.cmd = match &self.loiter {
+        self.cmd = self.command_at(t, x, v);
+        self.cmd
+    }
+
+    /// The command for an SGC believed at `x` moving with `v` at time `t` (a UAV's
+    /// own estimate), leaving the mission's record as it is.
+    pub fn command_at(&self, t: f64, x: P2, v: P2) -> Command {
+        match &self.loiter {
             Some(o) => o.command(t, x, v),
             None => self.guidance.command(self.local_time(t), x, v),
-        };
-        self.cmd
+        }
     }
 
     /// Distance from the SGC to the goal, if there is one.

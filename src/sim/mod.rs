@@ -4,12 +4,14 @@
 //! flight (moving and added obstacles, formation changes, relocation, outside commands).
 
 pub use self::change::{Change, Scheduled, Spacing};
+pub use self::communicate::{Comms, EstimateStats};
 pub use self::config::{Failure, Model, ObstacleSpec, SimConfig};
 pub use self::episode::{Ending, Episode, RewardWeights, StepOut};
 pub use self::events::{Event, EventKind};
 pub use self::kinematic::{aggregate, aggregate_until, kinematic_rhs};
 pub use self::mission::{Arrival, Mission};
 pub use self::observe::{observe, ObserveSpec, OBS_BOUND};
+pub use self::perceive::Perception;
 pub use self::popup::oval;
 pub use self::recorder::Recorder;
 pub use self::simulator::{MinDistances, Simulator};
@@ -19,6 +21,7 @@ pub use self::trackers::{LimitCounts, Trackers, MAX_COLLISION_EVENTS};
 pub use self::world::{Obstacle, World};
 
 mod change;
+mod communicate;
 mod config;
 mod episode;
 mod events;
@@ -27,6 +30,7 @@ mod kinematic;
 mod law;
 mod mission;
 mod observe;
+mod perceive;
 mod popup;
 mod recorder;
 mod sense;

@@ -27,6 +27,10 @@ pub struct Recorder {
     pub reference: Vec<f64>,
     /// (T, N), whether each UAV is still in the swarm.
     pub active: Vec<bool>,
+    /// (T, N, 2): each UAV's own estimate of the SGC (NaN out of the swarm).
+    pub estimates: Vec<f64>,
+    /// (T,): connected groups of the sensing graph.
+    pub components: Vec<u32>,
 }
 
 fn reserve<T>(v: &mut Vec<T>, n: usize) -> Result<()> {
@@ -41,7 +45,7 @@ fn reserve<T>(v: &mut Vec<T>, n: usize) -> Result<()> {
 impl Recorder {
     /// Room for `frames` frames of `n` UAVs, allocated now so that the loop never allocates.
     pub fn with_capacity(n: usize, frames: usize) -> Result<Self> {
-        let bytes = (frames as f64) * (n as f64) * 11.0 * 8.0;
+        let bytes = (frames as f64) * (n as f64) * 13.0 * 8.0;
         if bytes > 16e9 {
             return Err(Error::invalid(
                 "sim.record_every",
@@ -62,6 +66,8 @@ impl Recorder {
         reserve(&mut r.sgc, frames * 2)?;
         reserve(&mut r.reference, frames * 2)?;
         reserve(&mut r.active, frames * n)?;
+        reserve(&mut r.estimates, frames * n * 2)?;
+        reserve(&mut r.components, frames)?;
         Ok(r)
     }
 

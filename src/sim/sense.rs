@@ -45,6 +45,10 @@ pub struct Scratch {
     /// `(fx, fy)` already hold the swarm's d/dt ∇J: the gradient's pair pass computed
     /// it too ([`crate::potential::SwarmPotential::gradient_and_rate_with`]).
     pub(crate) rate_ready: bool,
+    /// `(gx, gy)`, `(fx, fy)` and `(ox, oy)` came from the UAVs' own measurements
+    /// ([`super::perceive::Perception`]): the swarm's rate, a blend's time term
+    /// included, is complete and must not be recomputed from the true state.
+    pub(crate) sensed: bool,
 }
 
 impl Scratch {
@@ -69,6 +73,7 @@ impl Scratch {
             rate: Vec::new(),
             threads: threads(),
             rate_ready: false,
+            sensed: false,
         }
     }
 
@@ -118,6 +123,7 @@ impl Scratch {
     /// d/dt ∇J_obs into `(ox, oy)`, and the swarm's d/dt ∇J into `(fx, fy)` where the
     /// same pair pass gives it (`rate_ready`).
     pub fn sense(&mut self, swarm: &Swarm, world: &World, with_rate: bool) {
+        self.sensed = false;
         self.d2.iter_mut().for_each(|d| *d = f64::INFINITY);
         self.rate_ready = if with_rate {
             swarm.pot.gradient_and_rate_with(

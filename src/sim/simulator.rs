@@ -15,11 +15,13 @@
 //! A change made through [`Simulator::apply`] between steps goes through the same code
 //! as one scheduled in the file for that step, so the two give the same bits.
 
-use super::change::{check_spacing, Change, Scheduled, Spacing};
+use super::change::{check_decentral, check_spacing, Change, Scheduled, Spacing};
+use super::communicate::Comms;
 use super::config::{Model, SimConfig};
 use super::events::{Event, EventKind};
 use super::law::Law;
 use super::mission::{Arrival, Mission};
+use super::perceive::Perception;
 use super::recorder::Recorder;
 use super::sense::Scratch;
 use super::slots::Slots;
@@ -71,6 +73,8 @@ pub struct Simulator {
     rec: Recorder,
     sc: Scratch,
     phase_cs: Vec<[(f64, f64); 2]>,
+    perception: Perception,
+    comms: Comms,
 }
 
 fn hyp(a: P2, b: P2) -> f64 {
@@ -131,6 +135,13 @@ impl Simulator {
             events: Vec::new(),
             rec: Recorder::with_capacity(n, frames)?,
             sc: Scratch::new(n),
+            perception: Perception::new(cfg.sensing, cfg.seed, n),
+            comms: Comms::new(
+                cfg.communication,
+                crate::decentral::Zones::new(&cfg.zones),
+                cfg.seed,
+                n,
+            ),
             phase_cs: cfg
                 .phases
                 .iter()
@@ -209,6 +220,13 @@ impl Simulator {
             return Err(Error::invalid(
                 "swarm.formation_slots",
                 "needs a path to turn with (this run's guidance flies straight at the goal)",
+            ));
+        }
+        if !self.perception.exact() || self.comms.consensus() {
+            return Err(Error::invalid(
+                "swarm.formation_slots",
+                "does not combine with [sensing] or communication.sgc = \"consensus\" yet \
+                 (the slots are placed around the true SGC)",
             ));
         }
         let slots = Slots::new(slots.offsets, slots.gain, self.swarm.len())?;
@@ -304,6 +322,16 @@ impl Simulator {
         self.world.field()
     }
 
+    /// What the UAVs sense, and the sensing graph's groups.
+    pub fn perception(&self) -> &Perception {
+        &self.perception
+    }
+
+    /// What the UAVs hear: estimates, message counts, zones.
+    pub fn comms(&self) -> &Comms {
+        &self.comms
+    }
+
     /// The world now.
     pub fn world(&self) -> &World {
         &self.world
@@ -336,7 +364,7 @@ impl Simulator {
             at: self.time(),
             change,
         };
-        s.validate(key, self.swarm.len(), self.cfg.model)?;
+        s.validate(key, self.swarm.len(), self.cfg.model, self.cfg.dt)?;
         self.apply_at(s.change, key)
     }
 
@@ -403,8 +431,49 @@ impl Simulator {
                 turn_radius,
                 goal,
             } => self.relocate(goal, &waypoints, turn_radius)?,
+            Change::Sensing(sensing) => {
+                self.check_no_slots(key, !sensing.is_exact())?;
+                self.perception.set(sensing);
+                let s = sensing;
+                let rate = s.rate.unwrap_or(f64::NAN);
+                let data = vec![s.range, s.position_noise, s.velocity_noise, rate];
+                self.events
+                    .push(Event::new(t, EventKind::Sensing, None, data));
+            }
+            Change::Communication(comm) => {
+                self.check_no_slots(key, comm.consensus())?;
+                self.comms.set(comm);
+                let c = comm;
+                let data = vec![
+                    f64::from(u8::from(c.consensus())),
+                    c.range,
+                    c.latency,
+                    c.loss,
+                    c.rate.unwrap_or(f64::NAN),
+                ];
+                self.events
+                    .push(Event::new(t, EventKind::Communication, None, data));
+            }
+            Change::AddZone(z) => {
+                return Ok(Some(self.comms.zones.add(*z, t, &mut self.events)));
+            }
+            Change::RemoveZone(k) => self.comms.zones.remove(k, t, key, &mut self.events)?,
         }
         Ok(None)
+    }
+
+    /// Formation slots sit around the true SGC: they do not combine with sensing or
+    /// estimating for oneself.
+    fn check_no_slots(&self, key: &str, used: bool) -> Result<()> {
+        check_decentral(key, self.cfg.model, used)?;
+        if used && self.swarm.slots.is_some() {
+            return Err(Error::invalid(
+                key,
+                "does not combine with swarm.formation_slots yet (the slots are placed \
+                 around the true SGC)",
+            ));
+        }
+        Ok(())
     }
 
     fn command(&mut self, agent: usize, accel: P2, key: &str) -> Result<()> {
@@ -484,6 +553,7 @@ impl Simulator {
             self.apply_at(c, "event")?;
         }
         self.world.place(t);
+        self.comms.zones.update(t, eps, &mut self.events);
         let n = self.swarm.ids.len().max(1) as f64;
         let sx: f64 = self.swarm.ids.iter().map(|&i| self.swarm.agents[i].x).sum();
         let sy: f64 = self.swarm.ids.iter().map(|&i| self.swarm.agents[i].y).sum();
@@ -501,10 +571,31 @@ impl Simulator {
         let model = self.cfg.model;
         self.sc.gather(&self.swarm, model);
         let with_rate = model.is_second_order() && self.law.smc.feeds_forward();
-        self.sc.sense(&self.swarm, &self.world, with_rate);
+        if self.perception.exact() {
+            self.sc.sense(&self.swarm, &self.world, with_rate);
+        } else {
+            let (k, dt) = (self.clock.k, self.cfg.dt);
+            let z = &self.comms.zones;
+            let p = &mut self.perception;
+            p.sense(
+                k,
+                t,
+                dt,
+                &self.swarm,
+                &self.world,
+                z,
+                &mut self.sc,
+                with_rate,
+            );
+        }
         if crate::interrupt::requested() {
             return false;
         }
+        let m = self.swarm.ids.len();
+        self.perception.track_groups(t, m, &mut self.events);
+        let range = self.perception.sensing.range;
+        let (k, dt) = (self.clock.k, self.cfg.dt);
+        self.comms.step(k, t, dt, &self.swarm, &self.sc, range);
         if let (Some(s), Some((hd, _))) = (&self.swarm.slots, self.mission.heading(t)) {
             let sc = &mut self.sc;
             s.add_gradient(
@@ -536,6 +627,7 @@ impl Simulator {
             &mut self.sc,
             &c.limits,
             &c.uncertainty,
+            self.comms.consensus().then_some(&self.comms.estimates[..]),
         )?;
         if self.swarm.ids.is_empty() {
             // No UAV left: there is no SGC (not the origin).
@@ -586,7 +678,10 @@ impl Simulator {
             r.controls.extend_from_slice(&law.u[i]);
             r.sliding.extend_from_slice(&law.s[i]);
             r.active.push(sw.active[i]);
+            let e = self.comms.estimates[i];
+            r.estimates.extend_from_slice(&[e[0], e[1]]);
         }
+        r.components.push(self.perception.groups as u32);
         r.sgc.extend_from_slice(&self.mission.sgc);
         r.reference.extend_from_slice(&self.mission.cmd.p_ref);
         self.clock.recorded = Some(self.clock.k);

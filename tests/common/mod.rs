@@ -75,6 +75,10 @@ pub fn point_mass(
         collision_distance: 1.0,
         near_miss_distance: 25.0,
         changes: vec![],
+        seed: 0,
+        sensing: Default::default(),
+        communication: Default::default(),
+        zones: vec![],
     }
 }
 

@@ -997,6 +997,9 @@ def test_simulator_survives_failing_every_uav_and_stepping_past_the_end():
     none_left = ~rec["active"].any(axis=1)
     assert none_left[-1] and np.isnan(rec["sgc"][none_left]).all()
     rec["sgc"] = rec["sgc"][~none_left]
+    # A UAV out of the swarm has no SGC estimate: NaN exactly there.
+    est = rec.pop("sgc_estimates")
+    assert np.isfinite(est[rec["active"]]).all() and np.isnan(est[~rec["active"]]).all()
     for k, v in rec.items():
         if v.dtype.kind == "f":
             assert np.all(np.isfinite(v)), k
