@@ -513,11 +513,14 @@ class Result:
             if ncol == 0
             else f"{ncol} collision episode(s)"
         )
+        from ._information import information_summary
+
         parts = [
             f"{self._arrival()}, with {col}.",
             self._tracking(),
             self._separation(),
             self._limits(),
+            information_summary(self),
         ]
         if self.meta.get("guidance") == "goal":
             parts[1] = ""

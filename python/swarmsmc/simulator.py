@@ -580,8 +580,8 @@ class Simulator:
                 {**{k: v for k, v in z.items() if k != "shape"}, "geometry": _geometry(z["shape"])}
                 for z in self._zones
             ],
-            "sensing_range": self._sensing["range"],
-            "communication_range": self._communication["range"],
+            "sensing": dict(self._sensing),
+            "communication": dict(self._communication),
         }
         return Result(
             **{k: r[k] for k in ARRAYS if k != "path"},

@@ -15,6 +15,7 @@ pub struct Neighbours {
     /// Squared distance from each agent to its nearest other (∞ when alone).
     pub nearest_d2: Vec<f64>,
     pairs: Vec<(u32, u32)>,
+    fill: Vec<usize>,
     grid: Grid,
     xs: Vec<f64>,
     ys: Vec<f64>,
@@ -43,7 +44,6 @@ impl Neighbours {
                 near[j] = near[j].min(d2);
                 if d2 <= r2 {
                     pairs.push((i as u32, j as u32));
-                    pairs.push((j as u32, i as u32));
                 }
             });
             // A UAV with nobody within range: its nearest lies farther away.
@@ -63,22 +63,35 @@ impl Neighbours {
                     self.nearest_d2[j] = self.nearest_d2[j].min(d2);
                     if d2 <= r2 {
                         self.pairs.push((i as u32, j as u32));
-                        self.pairs.push((j as u32, i as u32));
                     }
                 }
             }
         }
-        self.pairs.sort_unstable();
+        // Compressed rows by counting: each unordered pair in both rows, then each
+        // (short) row sorted.
         self.start.clear();
         self.start.resize(n + 1, 0);
-        for &(i, _) in &self.pairs {
+        for &(i, j) in &self.pairs {
             self.start[i as usize + 1] += 1;
+            self.start[j as usize + 1] += 1;
         }
         for a in 0..n {
             self.start[a + 1] += self.start[a];
         }
         self.list.clear();
-        self.list.extend(self.pairs.iter().map(|&(_, j)| j));
+        self.list.resize(self.start[n], 0);
+        self.fill.clear();
+        self.fill.extend_from_slice(&self.start[..n]);
+        for &(i, j) in &self.pairs {
+            let (i, j) = (i as usize, j as usize);
+            self.list[self.fill[i]] = j as u32;
+            self.fill[i] += 1;
+            self.list[self.fill[j]] = i as u32;
+            self.fill[j] += 1;
+        }
+        for a in 0..n {
+            self.list[self.start[a]..self.start[a + 1]].sort_unstable();
+        }
     }
 
     /// Agents listed.

@@ -16,7 +16,7 @@ use super::swarm::Swarm;
 use super::world::World;
 use crate::decentral::{components, normals, Neighbours, Sensing, Stream, Zones};
 use crate::obstacles::P2;
-use crate::potential::{Repulsion, EXP_CLAMP};
+use crate::potential::{exp_neg, Repulsion};
 
 /// What the sensing stage keeps between steps.
 #[derive(Debug, Clone)]
@@ -161,7 +161,7 @@ impl Perception {
                 _ => {
                     let c2 = pot.c2(a, b);
                     let r2 = d[0] * d[0] + d[1] * d[1];
-                    let e = (-r2 * inv_c3).max(EXP_CLAMP).exp();
+                    let e = exp_neg(-r2 * inv_c3);
                     let w = c1 - c2 * e;
                     (g[0], g[1]) = (g[0] + w * d[0], g[1] + w * d[1]);
                     if with_rate {

@@ -23,6 +23,14 @@ METRICS: tuple[str, ...] = (
     "at_u2_limit",
     "at_v_min",
     "at_v_max",
+    # What the UAVs knew (docs/decentralized.md): 0 and 1 with exact information.
+    "sgc_estimate_rms",
+    "sgc_estimate_max",
+    "sgc_isolated",
+    "messages_lost_fraction",
+    "messages_jammed",
+    "components_max",
+    "splits",
 )
 #: Further per-run columns, not summarised as metrics.
 EXTRAS: tuple[str, ...] = ("reached_goal", "t_end")
@@ -116,8 +124,26 @@ def metrics(result, record_interval: float) -> dict[str, Any]:
         "chattering": chatter,
         "danger_time": float(st.get("danger_time", math.nan)),
         **limits,
+        **_information(result),
         "reached_goal": ttg is not None,
         "t_end": float(result.t[-1]) if len(result.t) else 0.0,
+    }
+
+
+def _information(result) -> dict[str, Any]:
+    """The decentralized metrics: SGC estimate error (ft), the fraction of UAV-steps
+    that heard nobody, the fraction of messages lost at random, those lost to jamming,
+    the most groups the sensing graph split into, and how often it split."""
+    st = result.stats
+    sent = int(st.get("messages_sent", 0))
+    return {
+        "sgc_estimate_rms": float(st.get("sgc_estimate_rms", math.nan)),
+        "sgc_estimate_max": float(st.get("sgc_estimate_max", math.nan)),
+        "sgc_isolated": float(st.get("sgc_isolated", math.nan)),
+        "messages_lost_fraction": st.get("messages_lost", 0) / sent if sent else 0.0,
+        "messages_jammed": int(st.get("messages_jammed", 0)),
+        "components_max": int(st.get("components_max", 1)),
+        "splits": sum(e.kind == "split" for e in result.events),
     }
 
 

@@ -1,0 +1,74 @@
+"""The summary's sentence on what the UAVs knew: the sensing range and the splits of
+the sensing graph, and, under ``communication.sgc = "consensus"``, how far the SGC
+estimates were off and what became of the messages (docs/decentralized.md)."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+
+def _ft(v: Any) -> str:
+    return "unlimited" if v is None or not math.isfinite(v) else f"{v:g} ft"
+
+
+def _episodes(events: list, t_end: float) -> str:
+    """'split into 2 groups at t = 519.5 s, one again at t = 530.2 s; ...'."""
+    marks = sorted((e.t, e.kind, e.detail.get("groups", 0)) for e in events)
+    parts, t_split = [], None
+    for t, kind, groups in marks:
+        if kind == "split":
+            t_split = t
+            parts.append(f"split into {groups} groups at t = {t:.1f} s")
+        elif kind == "join" and t_split is not None:
+            parts[-1] += f", one again at t = {t:.1f} s"
+            t_split = None
+    if t_split is not None:
+        parts[-1] += f", still split at the end (t = {t_end:.1f} s)"
+    shown = parts[:4]
+    more = f" and {len(parts) - 4} more" if len(parts) > 4 else ""
+    return "; ".join(shown) + more
+
+
+def information_summary(res: Any) -> str:
+    """The sentence, or "" for a run with the paper's exact information throughout."""
+    st = res.stats
+    meta = res.meta
+    sensing = meta.get("sensing") or {}
+    comm = meta.get("communication") or {}
+    kinds = {e.kind for e in res.events}
+    consensus = comm.get("sgc") == "consensus" or st.get("messages_sent", 0) > 0
+    limited = sensing.get("range") is not None or "split" in kinds
+    noisy = bool(sensing.get("position_noise") or sensing.get("velocity_noise"))
+    changed = bool(kinds & {"sensing", "communication", "zone"}) or bool(meta.get("zones"))
+    if not (consensus or limited or noisy or changed):
+        return ""
+    t_end = float(res.t[-1]) if res.t.size else 0.0
+    now = "" if not (kinds & {"sensing", "communication"}) else " (settings at the end)"
+    text = f"Sensing{now}: range {_ft(sensing.get('range'))}"
+    if noisy:
+        text += (
+            f", noise {sensing.get('position_noise', 0):g} ft and "
+            f"{sensing.get('velocity_noise', 0):g} ft/s (1-σ)"
+        )
+    if sensing.get("rate"):
+        text += f", sampled at {sensing['rate']:g} Hz"
+    splits = [e for e in res.events if e.kind in ("split", "join")]
+    if splits:
+        text += f"; the sensing graph {_episodes(splits, t_end)}"
+    elif limited:
+        text += "; the sensing graph stayed connected"
+    text += "."
+    if consensus:
+        rms, mx = st.get("sgc_estimate_rms", math.nan), st.get("sgc_estimate_max", math.nan)
+        sent = int(st.get("messages_sent", 0))
+        lost, jam = int(st.get("messages_lost", 0)), int(st.get("messages_jammed", 0))
+        text += (
+            f" SGC estimated by consensus (links {_ft(comm.get('range'))}, latency "
+            f"{comm.get('latency', 0):g} s, loss {100 * comm.get('loss', 0):g}%): error RMS "
+            f"{rms:.2f} ft, max {mx:.2f} ft over every UAV-step; "
+            f"{100 * st.get('sgc_isolated', 0.0):.2f}% of UAV-steps heard nobody; "
+            f"messages: {sent} sent, {int(st.get('messages_delivered', 0))} delivered, "
+            f"{lost} lost, {jam} jammed."
+        )
+    return text
