@@ -21,7 +21,7 @@ from ._core import (
     round_path,
     set_threads,
 )
-from .errors import PlanningError
+from .errors import PlanningError, WriteError
 from .result import Event, MinDistances, Result
 from .scenario import Scenario
 from .simulate import plan_path
@@ -46,6 +46,7 @@ __all__ = [
     "SweepAborted",
     "SweepInterrupted",
     "SweepTable",
+    "WriteError",
     "__version__",
     "aggregate",
     "get_threads",

@@ -2,7 +2,10 @@
 ``swarmsmc run ... --animate`` also writes ``DIR/trajectory.gif``, ``--html`` an offline
 replay ``DIR/trajectory.html``; ``swarmsmc view run.npz`` writes one for a saved run.
 
-Exit status: 0 on success, 1 if a run had a collision, 2 for bad input.
+Exit status: 0 on success, 1 if a run had a collision or could not be completed (the
+simulation failed, out of memory, an output file could not be written), 2 for bad input,
+130 after Ctrl-C. Every output file is written whole or not at all: on a full disk the
+file there before is left as it was, and the error is one line on stderr.
 """
 
 from __future__ import annotations
@@ -16,6 +19,7 @@ import numpy as np
 
 from ._core import ScenarioError, SimulationError
 from ._values import parse_value as _parse_value
+from .errors import WriteError
 
 
 def _overrides(items: list[str]) -> dict:
@@ -50,13 +54,22 @@ def _run_partial(sim, progress: bool):
         return sim.result(), True
 
 
+def _out_dir(d: str) -> Path:
+    """The --out folder, made now (bad input before anything runs)."""
+    out = Path(d)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise ScenarioError(f"--out {d}: cannot make the folder: {e.strerror or e}") from None
+    return out
+
+
 def cmd_run(a) -> int:
     from . import plot
     from .simulator import Simulator
 
     sc = _load(a.scenario, a.set)
-    out = Path(a.out)
-    out.mkdir(parents=True, exist_ok=True)
+    out = _out_dir(a.out)
     print(f"swarmsmc: running {sc.name!r} ({sc.count} UAVs) from {sc.source}", file=sys.stderr)
     t0 = time.perf_counter()
     res, interrupted = _run_partial(
@@ -106,8 +119,7 @@ def cmd_plan(a) -> int:
     for i, p in enumerate(wp):
         print(f"  {i:3d}  {p[0]:10.1f}  {p[1]:10.1f}")
     if not a.no_plot:
-        out = Path(a.out)
-        out.mkdir(parents=True, exist_ok=True)
+        out = _out_dir(a.out)
         plt = plot._plt()
         fig, ax = plt.subplots(figsize=(9, 8), dpi=110)
         plot.draw_obstacles(ax, sc)
@@ -254,7 +266,7 @@ def main(argv: list[str] | None = None) -> int:
             "Runs a scenario, prints the Table 1 minimum distances and a summary, and writes "
             "DIR/trajectory.npz and DIR/trajectory.png (and DIR/time_series.png for point-mass "
             "and double-integrator runs). Exit status 0 on success, 1 if a collision "
-            "happened, 2 for bad input."
+            "happened or an output could not be written, 2 for bad input."
         ),
     )
     r.add_argument(
@@ -321,6 +333,9 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     except SimulationError as e:
         print(f"swarmsmc: simulation failed: {e}", file=sys.stderr)
+        return 1
+    except WriteError as e:  # a full disk, a file size limit: the old file is unchanged
+        print(f"swarmsmc: {e}", file=sys.stderr)
         return 1
     except KeyboardInterrupt:
         print("swarmsmc: interrupted", file=sys.stderr)

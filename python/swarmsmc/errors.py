@@ -11,4 +11,15 @@ class PlanningError(ScenarioError):
     """No reference path can be planned (bad start or goal, walled-in goal, bad input)."""
 
 
-__all__ = ["PlanningError"]
+class WriteError(OSError):
+    """An output file could not be written (a full disk, a file size limit, no
+    permission, a FIFO or a device in its place). The message names the file and says
+    that what was there before is unchanged: every file is written to a temporary file
+    beside it and renamed over it only when complete (``swarmsmc._io``). ``swarmsmc``
+    prints it on one line and exits with status 1."""
+
+    def __str__(self) -> str:
+        return str(self.strerror if self.strerror is not None else super().__str__())
+
+
+__all__ = ["PlanningError", "WriteError"]

@@ -679,8 +679,9 @@ def animate(
         writer = _gif_writer(fps, _rgba(fig)[..., :3])
     else:
         writer = animation.FFMpegWriter(fps=fps)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    with writer.saving(fig, str(path), dpi=dpi):
+    from ._io import replacing
+
+    with replacing(path) as tmp, writer.saving(fig, str(tmp), dpi=dpi):
         for k, i in enumerate(idx):
             sel = idx[max(0, k - trail) : k + 1] if trail else idx[k : k + 1]
             show(k, float(result.t[i]), sel)
@@ -689,14 +690,23 @@ def animate(
 
 
 def save(fig_or_ax, path) -> None:
-    """Saves the figure that holds `fig_or_ax` and closes it."""
+    """Saves the figure that holds `fig_or_ax` and closes it. The file is written whole
+    or not at all (a :class:`swarmsmc.WriteError` leaves the old one unchanged); its
+    format comes from the suffix of `path`."""
+    from ._io import replacing
+
     plt = _plt()
     fig = getattr(fig_or_ax, "figure", fig_or_ax)
     if isinstance(fig_or_ax, np.ndarray | list | tuple):
         fig = np.ravel(fig_or_ax)[0].figure
-    fig.tight_layout()
-    fig.savefig(path)
-    plt.close(fig)
+    try:
+        fig.tight_layout()
+        # the temporary file has the same suffix; without one, matplotlib's default format
+        fmt = Path(path).suffix[1:].lower() or plt.rcParams["savefig.format"]
+        with replacing(path) as tmp:
+            fig.savefig(tmp, format=fmt)
+    finally:
+        plt.close(fig)
 
 
 __all__ = [

@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from . import _core, plot
+from ._io import write_text
 from .result import Result
 from .scenario import Scenario
 from .simulator import simulate
@@ -287,5 +288,5 @@ def reproduce(out: str | Path = "reproduce", progress: bool = False) -> Path:
         "",
     ]
     report = out / "report.md"
-    report.write_text("\n".join(lines), encoding="utf-8")
+    write_text(report, "\n".join(lines))
     return report

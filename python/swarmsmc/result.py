@@ -512,11 +512,14 @@ class Result:
     # -- persistence ------------------------------------------------------------------
     def save(self, path: str | Path) -> Path:
         """Writes every field to a compressed .npz file; returns its path (numpy adds
-        ``.npz`` to a name without it, and so does the returned path)."""
+        ``.npz`` to a name without it, and so does the returned path). The file is
+        written whole or not at all: on a full disk the file there before is unchanged
+        and the error is a :class:`swarmsmc.WriteError` (an OSError) naming it."""
+        from ._io import replacing
+
         p = Path(path)
         if p.suffix != ".npz":
             p = p.with_name(p.name + ".npz")
-        p.parent.mkdir(parents=True, exist_ok=True)
         arrays = {k: getattr(self, k) for k in ARRAYS}
         for k in MinDistances.FIELDS:
             arrays[f"min_{k}"] = getattr(self.minima, k)
@@ -527,7 +530,8 @@ class Result:
             "provenance": self.provenance,
         }
         arrays["json"] = np.array(json.dumps(doc))
-        np.savez_compressed(p, **arrays)
+        with replacing(p) as tmp:
+            np.savez_compressed(tmp, **arrays)
         return p
 
     @classmethod
@@ -598,13 +602,15 @@ class Result:
             raise ImportError(
                 "Result.to_parquet needs pyarrow: pip install 'swarmsmc[parquet]'"
             ) from None
+        from ._io import replacing
+
         p = Path(path)
-        p.parent.mkdir(parents=True, exist_ok=True)
         df = self.to_frame()
         df.attrs = {}
         tbl = pa.Table.from_pandas(df, preserve_index=False)
         meta = dict(tbl.schema.metadata or {})
         meta[b"swarmsmc.provenance"] = json.dumps(self.provenance).encode()
         meta[b"swarmsmc.scenario"] = json.dumps(self.scenario, default=repr).encode()
-        pq.write_table(tbl.replace_schema_metadata(meta), p)
+        with replacing(p) as tmp:
+            pq.write_table(tbl.replace_schema_metadata(meta), tmp)
         return p

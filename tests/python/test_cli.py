@@ -288,3 +288,41 @@ def test_help_describes_every_option(tmp_path, cmd):
         assert re.match(r"^\s{2}\S.*\S\s{2,}\S", ln), f"no help text: {ln!r}"
     for flag in ("--out", "--set", "--no-plot"):
         assert flag in proc.stdout
+
+
+def test_run_over_a_file_size_limit_keeps_the_old_outputs(tmp_path):
+    """Issue 23, item 12: `swarmsmc run` again under a 20 kB file size limit. Before,
+    trajectory.npz was cut to 20 000 bytes (from ~115 kB) and the run ended in an
+    OSError traceback with exit 1; now every output keeps its bytes, stderr holds one
+    line naming the file, the exit status is 1 (not 2: the input was fine) and no
+    temporary file is left."""
+    import resource
+
+    args = ["run", "tracking", "--set", "sim.duration=20", "--no-progress", "--html"]
+    first = cli(*args, "--out", "res", cwd=tmp_path)
+    assert first.returncode == 0, first.stderr
+    out = tmp_path / "res"
+    good = {p.name: p.read_bytes() for p in out.iterdir()}
+    assert set(good) >= {"trajectory.npz", "trajectory.png", "trajectory.html"}
+    cmd = [str(SCRIPT)] if SCRIPT.exists() else [sys.executable, "-m", "swarmsmc.cli"]
+
+    def limit():
+        hard = resource.getrlimit(resource.RLIMIT_FSIZE)[1]
+        resource.setrlimit(resource.RLIMIT_FSIZE, (20_000, hard))
+
+    proc = subprocess.run(
+        [*cmd, *args, "--out", "res"],
+        cwd=tmp_path,
+        env=dict(os.environ, MPLBACKEND="Agg"),
+        capture_output=True,
+        text=True,
+        timeout=120,
+        preexec_fn=limit,
+    )
+    assert proc.returncode == 1
+    err = [ln for ln in proc.stderr.splitlines() if not ln.startswith("swarmsmc: running")]
+    assert "Traceback" not in proc.stderr and len(err) == 1, proc.stderr
+    assert re.fullmatch(
+        r"swarmsmc: cannot write \S*trajectory\.npz: File too large; .* unchanged", err[0]
+    )
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == good

@@ -153,3 +153,26 @@ def test_near_miss_threshold_says_where_it_came_from_after_a_formation_change():
     assert "(closer than 20.0 ft)" in mine
     plain = sw.simulate(sw.Scenario.builtin("tracking")).summary()
     assert "spacing at the start" not in plain
+
+
+def test_save_on_a_full_disk_leaves_the_old_file(run, tmp_path, monkeypatch):
+    """Issue 23, item 12: numpy's writer fails with ENOSPC after writing a third of the
+    archive. Before, the good .npz was replaced by the cut one; now a WriteError names
+    it, the file loads as before and no temporary file is left."""
+    import errno
+
+    p = run.save(tmp_path / "run.npz")
+    good = p.read_bytes()
+    real = np.savez_compressed
+
+    def full_disk(file, **arrays):
+        real(file, **arrays)
+        with open(file, "r+b") as f:
+            f.truncate(len(good) // 3)
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    monkeypatch.setattr(np, "savez_compressed", full_disk)
+    with pytest.raises(sw.WriteError, match=f"cannot write {re.escape(str(p))}: No space"):
+        run.save(p)
+    assert p.read_bytes() == good and sorted(tmp_path.iterdir()) == [p]
+    assert sw.Result.load(p) == run

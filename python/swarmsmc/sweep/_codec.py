@@ -10,7 +10,6 @@ import csv
 import io
 import json
 import math
-import os
 import warnings
 from dataclasses import dataclass
 from pathlib import Path
@@ -92,7 +91,7 @@ def read_cells(path: Path) -> Cells:
     for a file that is not a sweep table."""
     if path.exists() and not path.is_file():  # a directory, /dev/zero: never read for ever
         raise ValueError(f"{path}: not a regular file, not a sweep table")
-    if path.suffix == ".parquet":
+    if is_parquet(path):
         return _read_parquet(path)
     try:
         data = path.read_bytes()
@@ -140,41 +139,30 @@ def read_table(path: Path, cls):
     return table_from_cells(read_cells(path), path, cls)
 
 
+def is_parquet(path: Path | str) -> bool:
+    """Whether `path` names a Parquet file: its suffix is ``.parquet`` in any case."""
+    return Path(path).suffix.lower() == ".parquet"
+
+
 def write_table(path: Path, table, parquet: bool | None = None) -> Path:
-    """Writes a whole table (atomically where `path` is a regular file or new)."""
+    """Writes a whole table, whole or not at all (:func:`swarmsmc._io.replacing`)."""
     cells = Cells(
         header(table.keys), [row_cells(r, table.keys, table.provenance) for r in table.rows]
     )
-    write_cells(path, cells, path.suffix == ".parquet" if parquet is None else parquet)
+    write_cells(path, cells, is_parquet(path) if parquet is None else parquet)
     return path
 
 
 def write_cells(path: Path, cells: Cells, parquet: bool) -> None:
-    if path.parent != Path():
-        path.parent.mkdir(parents=True, exist_ok=True)
+    """Writes `cells` to `path` through a temporary file renamed over it; a
+    :class:`~swarmsmc.WriteError` leaves the file there before unchanged."""
+    from .._io import replacing, write_bytes
+
     if parquet:
-        data = None
-    else:
-        data = csv_line(cells.columns) + b"".join(csv_line(c) for c in cells.lines)
-    if path.exists() and not path.is_file():  # /dev/null, a pipe: write through
-        if parquet:
-            _write_parquet(path, cells)
-        else:
-            with path.open("wb") as f:
-                f.write(data)  # type: ignore[arg-type]
-        return
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    try:
-        if parquet:
+        with replacing(path) as tmp:
             _write_parquet(tmp, cells)
-        else:
-            with tmp.open("wb") as f:
-                f.write(data)  # type: ignore[arg-type]
-                f.flush()
-                os.fsync(f.fileno())
-        os.replace(tmp, path)
-    finally:
-        tmp.unlink(missing_ok=True)
+    else:
+        write_bytes(path, csv_line(cells.columns) + b"".join(csv_line(c) for c in cells.lines))
 
 
 # -- Parquet ---------------------------------------------------------------------------

@@ -201,7 +201,6 @@ def to_html(result, path: str | Path, title: str | None = None) -> Path:
     pause, speed and a timeline; pan and zoom to scale; obstacles, danger areas,
     pop-ups and their ovals; trails, SGC and reference point; ‖s‖, u1, u2 and V with
     their limits; the events as links; per-UAV details on hover. Returns the path."""
-    p = Path(path)
-    p.parent.mkdir(parents=True, exist_ok=True)
-    p.write_text(render(result, title), encoding="utf-8")
-    return p
+    from .._io import write_text
+
+    return write_text(Path(path), render(result, title))

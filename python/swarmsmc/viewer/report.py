@@ -144,7 +144,6 @@ def sweep_report(table, path: str | Path, title: str = "swarmsmc sweep") -> Path
     """Writes the HTML report of a :class:`~swarmsmc.sweep.SweepTable`: the summary
     table, one plot per metric against each grid key (against the seed when the sweep
     has no grid), and every run's row."""
-    p = Path(path)
-    p.parent.mkdir(parents=True, exist_ok=True)
-    p.write_text(render(table, title), encoding="utf-8")
-    return p
+    from .._io import write_text
+
+    return write_text(Path(path), render(table, title))
