@@ -7,6 +7,7 @@ import importlib
 import math
 import multiprocessing
 import os
+import re
 import signal
 import sys
 import threading
@@ -233,6 +234,42 @@ def test_bad_arguments_raise_before_running(sc):
     with pytest.raises(ValueError, match="executor"):
         sw.sweep(sc, seeds=[0], executor="threads")
     assert len(sw.sweep(sc, seeds=2, executor="serial")) == 2  # an int n means range(n)
+
+
+@pytest.mark.parametrize(
+    "seeds, match",
+    [
+        ([1.5], "1.5"),  # ran seed 1
+        (-3, "n >= 1"),  # an empty sweep, 0 rows
+        (0, "n >= 1"),
+        ([], "none given"),
+        ([0, -1], "-1"),
+        ([True], "True"),
+        (2.0, "an int n or a list"),
+        ("3", "an int n or a list"),
+    ],
+)
+def test_seeds_must_be_integers_at_least_one(sc, seeds, match, monkeypatch):
+    """Issue 23, item 17: seeds=[1.5] ran seed 1 and seeds=-3 gave a sweep of 0 rows.
+    Now each is a ValueError saying what a seed must be, before any run."""
+
+    def no_run(*a):
+        raise AssertionError("a run started")
+
+    monkeypatch.setattr(sweep_mod, "run_row", no_run)
+    with pytest.raises(ValueError, match=f"seeds: .*{re.escape(match)}"):
+        sw.sweep(sc, seeds=seeds, executor="serial")
+
+
+def test_grid_values_that_are_the_same_run_are_refused(sc):
+    """Issue 23, item 17: `--set controller.boundary_layer=1,1.0` ended in a ValueError
+    traceback (exit 1): 1 becomes 1.0 for a float key, so both are one run. The API
+    says which values clash; the CLI makes it bad input (exit 2, one line)."""
+    with pytest.raises(ValueError, match=r"1 and 1\.0 are the same value \(1\.0\)"):
+        sw.sweep(sc, seeds=[0], grid={KEY: [1, 1.0]})
+    a = parser().parse_args(["sweep", "tracking", "--set", f"{KEY}=1,1.0", "--out", "x.csv"])
+    with pytest.raises(sw.ScenarioError, match=r"--set.*1 and 1\.0 are the same value"):
+        cmd_sweep(a)
 
 
 # -- seeds -----------------------------------------------------------------------------

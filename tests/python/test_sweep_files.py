@@ -178,6 +178,70 @@ def test_existing_rows_are_kept_unless_asked(sc, reference, tmp_path):
     assert len(SweepTable.read_csv(out)) == len(t) == 1
 
 
+def test_resume_and_overwrite_together_are_refused(sc, reference, tmp_path):
+    out = _write(tmp_path / "s.csv", reference[1])
+    with pytest.raises(ValueError, match="give one of them"):
+        sw.sweep(sc, seeds=SEEDS, grid=GRID, out=out, resume=True, overwrite=True)
+    with pytest.raises(sw.ScenarioError, match="--resume .* --overwrite"):
+        cmd_sweep(_cli(["tracking", "--out", str(out), "--resume", "--overwrite"]))
+    assert out.read_bytes() == reference[1]
+
+
+# -- one writer at a time ----------------------------------------------------------------
+HOLD = """
+import sys, time
+from swarmsmc.sweep._store import SweepFile
+f = SweepFile(sys.argv[1], [], {}, [("0",)])
+print("locked", flush=True)
+time.sleep(120)
+"""
+
+
+def test_a_second_sweep_on_a_file_in_use_is_refused(sc, reference, tmp_path):
+    """Issue 23, item 13: two `swarmsmc sweep --out s.csv` at once both exited 0 and
+    left 15 rows of two grids under one header (1.0/2.0/5.0 in the column of
+    `controller.switching`). Now the file is locked while a sweep writes it: a second
+    sweep, here while another process holds it, is refused with exit status 2 before
+    it runs anything, and the file is left alone. Killing the holder frees the file
+    (the lock is the kernel's, it does not go stale)."""
+    import subprocess
+    import sys
+
+    out = tmp_path / "s.csv"
+    holder = subprocess.Popen(
+        [sys.executable, "-c", HOLD, str(out)], stdout=subprocess.PIPE, text=True
+    )
+    try:
+        assert holder.stdout.readline().strip() == "locked"
+        held = out.read_bytes()
+        with pytest.raises(sw.ScenarioError, match="another sweep is writing it now") as ei:
+            sw.sweep(sc, seeds=SEEDS, grid=GRID, executor="serial", out=out, overwrite=True)
+        assert str(out) in str(ei.value)
+        cli_mod = importlib.import_module("swarmsmc.cli")
+        args = ["sweep", "tracking", "--seeds", "2", "--out", str(out), "--no-progress"]
+        assert cli_mod.main(args) == 2
+        assert out.read_bytes() == held
+    finally:
+        holder.kill()
+        holder.wait()
+        holder.stdout.close()
+    t = sw.sweep(sc, seeds=SEEDS, grid=GRID, executor="serial", out=out, overwrite=True)
+    assert out.read_bytes() == reference[1] and len(t) == 6
+
+
+def test_the_lock_is_released_however_the_sweep_ends(sc, tmp_path, monkeypatch):
+    """After a completed, a refused and an interrupted sweep, the next one can write."""
+    out = tmp_path / "s.csv"
+    sw.sweep(sc, seeds=[0], executor="serial", out=out)
+    with pytest.raises(sw.ScenarioError, match="already holds 1 row"):
+        sw.sweep(sc, seeds=[0], executor="serial", out=out)
+    stop_after(monkeypatch, 0)
+    with pytest.raises(sw.SweepInterrupted):
+        sw.sweep(sc, seeds=[0, 1], executor="serial", out=out, overwrite=True)
+    monkeypatch.setattr(engine, "run_row", task.run_row)
+    assert len(sw.sweep(sc, seeds=[0, 1], executor="serial", out=out, resume=True)) == 2
+
+
 # -- output paths, before anything runs -------------------------------------------------
 def _cli(args):
     import argparse
@@ -192,7 +256,7 @@ def bad_outs(tmp_path):
     (tmp_path / "afile").write_text("x")
     outs = [(tmp_path / "adir", "is a directory"), (tmp_path / "afile" / "s.csv", "is a file")]
     if Path("/dev/full").exists():
-        outs.append((Path("/dev/full"), "No space left"))
+        outs.append((Path("/dev/full"), "not a regular file"))  # a device: refused, not written
     return outs
 
 
@@ -216,6 +280,95 @@ def test_bad_out_paths_fail_before_any_run(tmp_path, monkeypatch):
         )
         == 2
     )
+
+
+def test_a_fifo_as_out_is_refused_without_hanging(tmp_path):
+    """Issue 23, item 17: `--out FIFO` blocked for ever opening it (no reader). It is
+    refused as bad input (exit 2) at once; run in a child so a hang fails the test."""
+    import subprocess
+    import sys
+
+    fifo = tmp_path / "f.csv"
+    os.mkfifo(fifo)
+    code = "import sys; from swarmsmc.cli import main; sys.exit(main(sys.argv[1:]))"
+    proc = subprocess.run(
+        [sys.executable, "-c", code, "sweep", "tracking", "--seeds", "1", "--out", str(fifo)],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert proc.returncode == 2, proc.stderr
+    assert "not a regular file" in proc.stderr and "Traceback" not in proc.stderr
+
+
+def test_parquet_suffix_in_any_case_writes_parquet(sc, reference, tmp_path):
+    """Issue 23, item 17: out="x.PARQUET" wrote a CSV under that name."""
+    pq = pytest.importorskip("pyarrow.parquet")
+    out = tmp_path / "x.PARQUET"
+    t = sw.sweep(sc, seeds=SEEDS, grid=GRID, executor="serial", out=out)
+    assert out.read_bytes()[:4] == b"PAR1"  # the Parquet magic, not a CSV header
+    assert pq.read_table(out).num_rows == 6
+    assert_rows_equal(SweepTable.read(out).to_records(), t.to_records())
+    assert_rows_equal(t.to_records(), reference[0].to_records())
+
+
+def test_parquet_after_a_full_disk_says_where_the_rows_are(sc, reference, tmp_path, monkeypatch):
+    """Issue 23, item 17: the disk fills after 2 rows, and writing the Parquet file at
+    the end fails too. Before, the message (and `.out`) said the rows were in
+    s.parquet, which did not exist; now they name the journal, which holds the 2 rows,
+    and resume completes the Parquet file from it."""
+    pytest.importorskip("pyarrow")
+    import errno
+
+    store = importlib.import_module("swarmsmc.sweep._store")
+    codec = importlib.import_module("swarmsmc.sweep._codec")
+    out = tmp_path / "s.parquet"
+    journal = tmp_path / "s.parquet.partial.csv"
+    real_write, calls = os.write, []
+
+    def full_after_3(fd, data):  # the header and 2 rows, then a full disk
+        calls.append(1)
+        if len(calls) > 3:
+            raise OSError(errno.ENOSPC, "No space left on device")
+        return real_write(fd, data)
+
+    def parquet_fails(path, cells):
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    monkeypatch.setattr(store.os, "write", full_after_3)
+    monkeypatch.setattr(codec, "_write_parquet", parquet_fails)
+    with pytest.raises(sw.SweepAborted) as ei:
+        sw.sweep(sc, seeds=SEEDS, grid=GRID, executor="serial", out=out)
+    e = ei.value
+    assert e.done == 2 and e.out == journal and e.out.exists() and not out.exists()
+    assert f"so they are in {journal}" in str(e)
+    assert_rows_equal(SweepTable.read_csv(journal).to_records(), e.table.to_records())
+    assert_rows_equal(e.table.to_records(), reference[0].to_records()[:2])
+    monkeypatch.undo()
+    t = sw.sweep(sc, seeds=SEEDS, grid=GRID, executor="serial", out=out, resume=True)
+    assert_rows_equal(SweepTable.read(out).to_records(), reference[0].to_records())
+    assert len(t) == 6 and not journal.exists()
+
+
+def test_parquet_columns_have_the_documented_types(sc, tmp_path):
+    """Issue 23, item 17: with a failed run, pandas read `collisions` as float64 and
+    `reached_goal` as object, where docs/sweeps.md says int and bool. They are now
+    pandas' nullable Int64 and boolean (<NA> for the failed run), the same values as
+    the CSV; without a failed run, plain int64 and bool."""
+    pd = pytest.importorskip("pandas")
+    pytest.importorskip("pyarrow")
+    t = sw.sweep(sc, seeds=[0], grid=[{KEY: 1.0}, {KEY: -1.0}], executor="serial")
+    assert t.failed
+    df = pd.read_parquet(t.to_parquet(tmp_path / "m.parquet"))
+    assert str(df["collisions"].dtype) == "Int64" and str(df["reached_goal"].dtype) == "boolean"
+    assert str(df["seed"].dtype) == "int64"
+    ref = pd.read_csv(t.to_csv(tmp_path / "m.csv"))
+    assert df["collisions"].tolist() == [int(ref["collisions"][0]), pd.NA]
+    assert df["reached_goal"].tolist() == [bool(ref["reached_goal"][0]), pd.NA]
+    ok = pd.read_parquet(
+        sw.sweep(sc, seeds=[0, 1], executor="serial").to_parquet(tmp_path / "o.parquet")
+    )
+    assert str(ok["collisions"].dtype) == "int64" and str(ok["reached_goal"].dtype) == "bool"
 
 
 def test_parquet_needs_pyarrow_said_before_running(tmp_path, monkeypatch):

@@ -179,8 +179,9 @@ def _kind(values: list[Any]) -> str:
     types = {type(v) for v in values if v is not None}
     if len(types) == 1 and types <= {bool, int, float, str}:
         return types.pop().__name__
-    if types == {int, float} and all(math.isnan(v) for v in values if type(v) is float):
-        return "int_nan"  # collisions: an int, NaN for a failed run
+    nan_only = all(math.isnan(v) for v in values if type(v) is float)
+    if types == {int, float} and nan_only and None not in values:
+        return "int_nan"  # collisions: an int, NaN for a failed run (a null in the file)
     return "text" if types else "str"
 
 
@@ -198,13 +199,38 @@ def _write_parquet(path: Path, cells: Cells) -> None:
         if k == "text":
             arrays[c] = pa.array([t if t != "" else None for t in texts], pa.string())
         elif k == "int_nan":
-            arrays[c] = pa.array([float(v) if v is not None else None for v in values])
+            arrays[c] = pa.array([None if type(v) is float else v for v in values], pa.int64())
         else:
             typ = {"bool": pa.bool_(), "int": pa.int64(), "float": pa.float64()}.get(k, pa.string())
             arrays[c] = pa.array(values, typ)
-    meta = {"swarmsmc.columns": json.dumps(kinds)}
-    tbl = pa.table(arrays).replace_schema_metadata({k: v.encode() for k, v in meta.items()})
-    pq.write_table(tbl, path)
+    tbl = pa.table(arrays)
+    meta = {b"swarmsmc.columns": json.dumps(kinds).encode()}
+    nullable = {
+        c: "boolean" if kinds[c] == "bool" else "Int64"
+        for c in cells.columns
+        if kinds[c] in ("bool", "int", "int_nan") and tbl.column(c).null_count
+    }
+    pandas_meta = _pandas_metadata(pa, tbl, nullable)
+    if pandas_meta is not None:
+        meta[b"pandas"] = pandas_meta
+    pq.write_table(tbl.replace_schema_metadata(meta), path)
+
+
+def _pandas_metadata(pa, tbl, nullable: dict[str, str]) -> bytes | None:
+    """pandas' metadata for `tbl`, naming pandas' nullable dtypes (``Int64``,
+    ``boolean``) for the `nullable` columns: an int or bool column with a missing cell
+    (a failed run's ``collisions`` and ``reached_goal``) then reads back as ints and
+    bools in ``pandas.read_parquet``, not as floats and objects. None without pandas."""
+    if not nullable:
+        return None
+    try:
+        import pandas  # noqa: F401
+    except ImportError:
+        return None
+    df = tbl.to_pandas()
+    for c, dtype in nullable.items():
+        df[c] = df[c].astype(dtype)
+    return (pa.Table.from_pandas(df, preserve_index=False).schema.metadata or {}).get(b"pandas")
 
 
 def _read_parquet(path: Path) -> Cells:
@@ -227,8 +253,8 @@ def _read_parquet(path: Path) -> Cells:
         vals, k = tbl.column(c).to_pylist(), kinds.get(c)
         if k == "text":
             columns.append(["" if v is None else v for v in vals])
-        elif k == "int_nan":
-            columns.append([encode(v if v is None or math.isnan(v) else int(v)) for v in vals])
+        elif k == "int_nan":  # a null (or, in older files, a float NaN) is a NaN cell
+            columns.append(["nan" if v is None or math.isnan(v) else encode(int(v)) for v in vals])
         else:
             columns.append([encode(v) for v in vals])
     return Cells(cols, [list(r) for r in zip(*columns, strict=True)] if columns else [])

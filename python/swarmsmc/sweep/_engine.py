@@ -18,10 +18,11 @@ from typing import Any
 import numpy as np
 
 from .._provenance import scenario_sha256, version
+from ..errors import WriteError
 from ..overrides import normalize
 from ._codec import ROW_TAIL, decode, encode, row_cells
 from ._pool import Pool, PoolError
-from ._store import SweepFile, WriteError, deferred_signals
+from ._store import SweepFile, deferred_signals
 from ._task import _RESERVED, _blank_row, _plain, error_text, run_row
 from .table import SweepTable
 
@@ -125,7 +126,7 @@ def _points(grid) -> tuple[list[str], list[dict[str, Any]]]:
                 raise ValueError(
                     f"grid[{k!r}]: give a list of values, e.g. [{v!r}], got {type(v).__name__}"
                 )
-            vals.append([normalize(k, _plain(x)) for x in v])
+            vals.append(_distinct(k, [normalize(k, _plain(x)) for x in v], list(v)))
         return keys, [dict(zip(keys, c, strict=True)) for c in itertools.product(*vals)]
     # an explicit sequence of grid points
     points = [{str(k): normalize(str(k), _plain(v)) for k, v in dict(p).items()} for p in grid]
@@ -133,10 +134,39 @@ def _points(grid) -> tuple[list[str], list[dict[str, Any]]]:
     return keys, points
 
 
+def _distinct(key: str, values: list[Any], given: list[Any]) -> list[Any]:
+    """`values` (normalised), unless two of them are the same run (``1`` and ``1.0``
+    for a float key are both 1.0)."""
+    seen: dict[str, int] = {}
+    for j, v in enumerate(values):
+        i = seen.setdefault(encode(v), j)
+        if i != j:
+            raise ValueError(
+                f"grid key {key!r}: {given[i]!r} and {given[j]!r} are the same value "
+                f"({encode(v)}) for this key; give it once"
+            )
+    return values
+
+
+def _is_int(s: Any) -> bool:
+    return isinstance(s, int | np.integer) and not isinstance(s, bool | np.bool_)
+
+
 def _seeds(seeds) -> list[int]:
-    if isinstance(seeds, int | np.integer):
+    """The seeds as ints: at least one, each an integer >= 0 (a float such as 1.5 would
+    run seed 1, a negative count no run at all)."""
+    if _is_int(seeds):
+        if seeds < 1:
+            raise ValueError(f"seeds: an int n means range(n) and needs n >= 1, got {seeds}")
         return list(range(int(seeds)))
-    return [int(s) for s in seeds]
+    if isinstance(seeds, str | bytes) or not isinstance(seeds, Iterable):
+        raise ValueError(f"seeds: an int n or a list of ints, got {type(seeds).__name__}")
+    out = list(seeds)
+    bad = next((s for s in out if not _is_int(s) or s < 0), None)
+    if bad is not None or not out:
+        what = "none given" if not out else f"got {bad!r} ({type(bad).__name__})"
+        raise ValueError(f"seeds: need at least one seed, each an integer >= 0; {what}")
+    return [int(s) for s in out]
 
 
 def _check_keys(keys: list[str]) -> None:
@@ -228,6 +258,10 @@ def sweep(
         raise ValueError(f"workers: must be >= 1, got {workers!r}")
     if resume and out is None:
         raise ValueError("resume=True needs out=, the file to complete")
+    if resume and overwrite:
+        raise ValueError(
+            "resume=True completes the file, overwrite=True starts it again: give one of them"
+        )
     base = sc.to_dict()
     prov = {
         "swarmsmc_version": version(),
@@ -275,11 +309,13 @@ class _Rows:
                 where = f" and are in {store.path}"
             except Exception as e:  # e.g. the disk that stopped the sweep is still full
                 where = f"; writing {store.path} failed too ({error_text(e)})"
+                if store.rows_at != store.path:
+                    where += f", so they are in {store.rows_at}"
         left = total - len(table)
         again = "; resume=True (--resume) runs only those" if store is not None and left else ""
         text = f"{message}: {len(table)} of {total} run(s) finished{where}; {left} missing"
         exc = exc_type(text + again, *args)
-        exc._fill(table, total, None if store is None else store.path)
+        exc._fill(table, total, None if store is None else store.rows_at)
         exc.reason = message.removeprefix("sweep ")
         return exc
 
@@ -290,11 +326,12 @@ class _Rows:
             try:
                 self.store.finish(complete=True)
             except OSError as e:  # every row is in the file, only not yet in grid order
+                what = "writing" if self.store.parquet else "putting them in grid order in"
                 exc = SweepAborted(
-                    f"all {len(table)} run(s) finished and are in {self.store.path}, but "
-                    f"putting them in grid order failed ({error_text(e)}); resume=True does it"
+                    f"all {len(table)} run(s) finished and are in {self.store.rows_at}, but "
+                    f"{what} {self.store.path} failed ({error_text(e)}); resume=True does it"
                 )
-                exc._fill(table, len(table), self.store.path)
+                exc._fill(table, len(table), self.store.rows_at)
                 raise exc from e
         return table
 
@@ -319,6 +356,10 @@ def _run(sc, tasks, todo, rows, keys, prov, store, executor, workers, progress) 
         with _shielded():
             exc = got.stopped(SweepAborted, f"sweep stopped ({error_text(e)})")
         raise exc from e
+    except BaseException:
+        if store is not None:  # a bug or an executor's own error: let the file go
+            store.release()
+        raise
     finally:
         if bar is not None:
             bar.close()

@@ -4,7 +4,12 @@ flushed per finished run, completed in grid-then-seed order.
 A CSV is written in place. A Parquet file cannot be appended to, so its rows go to a
 journal, ``FILE.partial.csv``, and the Parquet file is written from it when the sweep
 ends, however it ends (completed, interrupted, or stopped by a write error); a
-journal left by a killed process is picked up by ``resume``.
+journal left by a killed process is picked up by ``resume``. If that last write fails
+too (the disk is still full), the rows stay in the journal, and the error says so.
+
+One sweep at a time writes a file: it holds a lock (``filelock``, on ``.FILE.lock``
+beside it) from the check before any run until the file is complete, and a second
+sweep on the same file is refused before it runs anything.
 """
 
 from __future__ import annotations
@@ -15,16 +20,16 @@ import signal
 import threading
 from pathlib import Path
 
+from filelock import FileLock, Timeout
+
 from .._core import ScenarioError
+from .._io import check_target
+from ..errors import WriteError
 from . import _codec
 from ._codec import Cells, csv_line
 from ._task import PROVENANCE
 
 _STOP_SIGNALS = tuple(s for s in (signal.SIGINT, getattr(signal, "SIGTERM", None)) if s)
-
-
-class WriteError(OSError):
-    """Writing a row to the sweep file failed (a full disk, a file size limit)."""
 
 
 @contextlib.contextmanager
@@ -61,7 +66,7 @@ class SweepFile:
 
     def __init__(self, path, keys, prov, idents, resume=False, overwrite=False):
         self.path = Path(path)
-        self.parquet = self.path.suffix == ".parquet"
+        self.parquet = _codec.is_parquet(self.path)
         self.journal = (
             self.path.with_name(self.path.name + ".partial.csv") if self.parquet else self.path
         )
@@ -73,18 +78,27 @@ class SweepFile:
         self.new: dict[tuple, list[str]] = {}
         self._appended: list[tuple] = []
         self._fd: int | None = None
+        self._lock: FileLock | None = None
+        #: the file that holds every finished row: `path`, or the journal of a Parquet
+        #: file that could not be written at the end
+        self.rows_at = self.path
         self._check_path()
-        self.journal_ok = False
-        old = None if overwrite and not resume else self._existing()
-        if old is not None and old.lines and not resume:
-            raise _bad(
-                self.path,
-                f"it already holds {len(old.lines)} row(s); resume=True (--resume) completes "
-                "it, overwrite=True (--overwrite) starts again",
-            )
-        if resume and old is not None:
-            self._take(old)
-        self._open(fresh=not (resume and self.journal_ok))
+        self._take_lock()
+        try:
+            self.journal_ok = False
+            old = None if overwrite else self._existing()
+            if old is not None and old.lines and not resume:
+                raise _bad(
+                    self.path,
+                    f"it already holds {len(old.lines)} row(s); resume=True (--resume) "
+                    "completes it, overwrite=True (--overwrite) starts again",
+                )
+            if resume and old is not None:
+                self._take(old)
+            self._open(fresh=not (resume and self.journal_ok))
+        except BaseException:
+            self.release()
+            raise
 
     # -- before anything runs -------------------------------------------------------
     def _check_path(self) -> None:
@@ -94,12 +108,43 @@ class SweepFile:
         f = _first_file(p.parent)
         if f is not None:
             raise _bad(p, f"{f} is a file, not a folder")
+        for q in dict.fromkeys([p, self.journal]):
+            try:
+                check_target(q)  # a FIFO would block the first write for ever
+            except WriteError:
+                raise _bad(
+                    p, f"{q} is not a regular file (a FIFO or a device); give a file name"
+                ) from None
         try:
             p.parent.mkdir(parents=True, exist_ok=True)
         except OSError as e:
             raise _bad(p, f"cannot create its folder: {e.strerror or e}") from None
         if self.parquet and _codec.pyarrow_or_none() is None:
             raise _bad(p, "Parquet needs pyarrow: pip install 'swarmsmc[parquet]', or use .csv")
+
+    def _take_lock(self) -> None:
+        lock = self.path.with_name(f".{self.path.name}.lock")
+        self._lock = FileLock(lock, timeout=0)
+        try:
+            self._lock.acquire()
+        except Timeout:
+            self._lock = None
+            raise _bad(
+                self.path,
+                f"another sweep is writing it now (it holds {lock}); wait for that one to "
+                "end, or give another file",
+            ) from None
+        except OSError as e:
+            self._lock = None
+            raise _bad(self.path, f"cannot lock it ({lock}: {e.strerror or e})") from None
+
+    def release(self) -> None:
+        """Closes the file and lets another sweep have it."""
+        self.close()
+        if self._lock is not None:
+            with contextlib.suppress(OSError):
+                self._lock.release()
+            self._lock = None
 
     def _existing(self) -> Cells | None:
         """The rows already there (the Parquet file plus its journal), or None."""
@@ -196,14 +241,24 @@ class SweepFile:
 
     def finish(self, complete: bool) -> None:
         """Closes the file. A complete sweep's file is rewritten in grid-then-seed order
-        (unless it already is); a Parquet file is written from its journal."""
-        self.close()
-        have = {**self.done, **self.new}
-        order = [i for i in self.idents if i in have]
-        if not self.parquet:
-            in_order = not self.done and self._appended == order
-            if complete and not in_order and self.path.is_file():
-                _codec.write_cells(self.path, Cells(self.columns, [have[i] for i in order]), False)
-            return
-        _codec.write_cells(self.path, Cells(self.columns, [have[i] for i in order]), True)
-        self.journal.unlink(missing_ok=True)
+        (unless it already is); a Parquet file is written from its journal (if that
+        fails, :attr:`rows_at` is the journal, which keeps the rows). Then releases the
+        lock."""
+        try:
+            self.close()
+            have = {**self.done, **self.new}
+            order = [i for i in self.idents if i in have]
+            cells = Cells(self.columns, [have[i] for i in order])
+            if not self.parquet:
+                in_order = not self.done and self._appended == order
+                if complete and not in_order and self.path.is_file():
+                    _codec.write_cells(self.path, cells, False)
+                return
+            try:
+                _codec.write_cells(self.path, cells, True)
+            except BaseException:
+                self.rows_at = self.journal
+                raise
+            self.journal.unlink(missing_ok=True)
+        finally:
+            self.release()

@@ -13,7 +13,7 @@ from typing import Any
 from .._core import ScenarioError
 from .._values import parse_value, split_top
 from ._codec import encode as _encode
-from ._engine import SweepAborted, SweepInterrupted, _points, sweep
+from ._engine import SweepAborted, SweepInterrupted, _idents, _points, sweep
 from ._task import METRICS
 
 #: The most runs one command may ask for (a typo such as --seeds 10000000000 is an error).
@@ -129,6 +129,10 @@ def _check(args, sc, grid: dict, seeds: list[int]) -> list[tuple[str, str]]:
     --plot pairs."""
     if "sim.seed" in grid:
         raise ScenarioError("--set sim.seed: give seeds with --seeds")
+    if args.resume and args.overwrite:
+        raise ScenarioError(
+            "--resume completes --out, --overwrite starts it again: give one of them"
+        )
     if args.workers is not None and args.workers < 1:
         raise ScenarioError(f"--workers: must be >= 1, got {args.workers}")
     jitter = args.jitter_popups
@@ -146,8 +150,13 @@ def _check(args, sc, grid: dict, seeds: list[int]) -> list[tuple[str, str]]:
                 f"{', '.join(METRICS)} and PARAM a --set key ({', '.join(grid) or 'none given'})"
             )
         plots.append((metric, param))
+    try:  # e.g. --set controller.boundary_layer=1,1.0: the same run twice
+        keys, points = _points(grid)
+        _idents(keys, points, seeds)
+    except ValueError as e:
+        raise ScenarioError(f"--set/--seeds: {e}") from None
     # Bad override values are bad input: check every grid point before running anything.
-    for p in _points(grid)[1]:
+    for p in points:
         sc.replace(**p)
     return plots
 
