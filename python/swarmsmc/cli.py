@@ -219,15 +219,23 @@ def _cmd_sweep(a) -> int:
 
 
 def cmd_view(a) -> int:
-    """A saved run (.npz) as a replay page, or a sweep's CSV as its report."""
+    """A saved run (.npz) as a replay page, or a sweep's CSV or Parquet file as its
+    report."""
     src = Path(a.file)
-    if src.suffix == ".csv":
+    if src.suffix.lower() in (".csv", ".parquet"):
         from .sweep import SweepTable
         from .viewer import sweep_report
 
         if not src.is_file():
             raise ScenarioError(f"{src}: no such file")
-        out = sweep_report(SweepTable.read_csv(src), a.out or src.with_suffix(".html"))
+        try:
+            table = SweepTable.read(src)
+        except (ValueError, ImportError) as e:
+            raise ScenarioError(
+                f"{e} (swarmsmc view takes a run's .npz, written by swarmsmc run or "
+                "Result.save, or a sweep's .csv or .parquet)"
+            ) from None
+        out = sweep_report(table, a.out or src.with_suffix(".html"))
     else:
         from .result import Result
 
@@ -282,8 +290,10 @@ def main(argv: list[str] | None = None) -> int:
     r.add_argument(
         "--html", action="store_true", help="also write DIR/trajectory.html (an offline replay)"
     )
-    v = sub.add_parser("view", help="write a saved run (.npz) or sweep (.csv) as an HTML page")
-    v.add_argument("file", help="a run's trajectory.npz, or a sweep's CSV")
+    v = sub.add_parser(
+        "view", help="write a saved run (.npz) or sweep (.csv, .parquet) as an HTML page"
+    )
+    v.add_argument("file", help="a run's trajectory.npz, or a sweep's .csv or .parquet")
     v.add_argument("--out", default=None, help="the HTML file (default: FILE with .html)")
     pl = sub.add_parser(
         "plan",

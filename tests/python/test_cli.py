@@ -326,3 +326,24 @@ def test_run_over_a_file_size_limit_keeps_the_old_outputs(tmp_path):
         r"swarmsmc: cannot write \S*trajectory\.npz: File too large; .* unchanged", err[0]
     )
     assert {p.name: p.read_bytes() for p in out.iterdir()} == good
+
+
+def test_view_takes_a_sweeps_parquet_and_says_what_it_takes(tmp_path, capsys):
+    """Issue 23, item 17: `swarmsmc view run.parquet` said the file "contains pickled
+    data" (it was read as an .npz). A sweep's .parquet is now its report, as its .csv
+    is; a Parquet file that is no sweep (Result.to_parquet's frames) is bad input that
+    says what view takes."""
+    pytest.importorskip("pyarrow")
+    from swarmsmc.cli import main
+
+    sc = sw.Scenario.builtin("tracking").replace(**{"sim.duration": 5.0})
+    t = sw.sweep(sc, seeds=2, executor="serial", out=tmp_path / "s.PARQUET")
+    assert main(["view", str(tmp_path / "s.PARQUET")]) == 0
+    page = (tmp_path / "s.html").read_text(encoding="utf-8")
+    assert "<h2>Summary</h2>" in page and f"{len(t)} runs over 1 grid point(s)" in page
+    frames = sw.simulate(sc).to_parquet(tmp_path / "run.parquet")
+    capsys.readouterr()
+    assert main(["view", str(frames)]) == 2
+    err = capsys.readouterr().err
+    assert "pickled" not in err and "no 'seed' column" in err and "a run's .npz" in err
+    assert not (tmp_path / "run.html").exists()
