@@ -376,7 +376,7 @@ def _page_json(html) -> dict:
 
     text = html.read_text(encoding="utf-8")
     m = re.search(r'<script id="swarm-data" type="application/json">(.*?)</script>', text, re.S)
-    return json.loads(m.group(1).replace("<\\/", "</"))
+    return json.loads(m.group(1))
 
 
 def test_cli_run_html_writes_the_replay_of_that_run(tmp_path):
@@ -435,3 +435,86 @@ def test_a_double_integrators_replay_names_its_inertial_controls(browser, tmp_pa
         "return [...document.querySelectorAll('#uavs thead th')].map(h => h.textContent)"
     )
     assert heads[5:7] == ["u_x", "u_y"]
+
+
+# -- issue 23, item 14 -----------------------------------------------------------------
+@pytest.fixture(scope="module")
+def relocated(tmp_path_factory):
+    """`swarmsmc run relocate --html`, the built-in. Before, it crashed with "Out of
+    range float values are not JSON compliant" (res.path joins the paths flown with a
+    NaN row) and wrote no page."""
+    out = tmp_path_factory.mktemp("relocate") / "out"
+    argv = ["run", "relocate", "--out", str(out), "--no-plot", "--no-progress", "--html"]
+    assert cli.main(argv) == 0
+    return Result.load(out / "trajectory.npz"), out / "trajectory.html"
+
+
+def test_a_relocated_run_replays_in_the_browser_with_every_path(browser, relocated):
+    """The page opens in chromium without errors, and it carries each path flown (the
+    .npz's `res.paths`, split at its NaN rows) as its own polyline, point for point."""
+    res, html = relocated
+    assert len(res.paths) == 2 and np.isnan(res.path[:, 0]).any()
+    _open(browser, html)
+    assert _severe(browser) == []
+    assert browser.execute_script("return window.__errors") == []
+    js = "return JSON.parse(document.getElementById('swarm-data').textContent).paths"
+    paths = browser.execute_script(js)
+    assert len(paths) == len(res.paths)
+    for got, want in zip(paths, res.paths, strict=True):
+        np.testing.assert_array_equal(np.array(got), want)
+    # `swarmsmc view` of the saved run writes the same page
+    again = html.with_name("again.html")
+    assert cli.main(["view", str(html.with_suffix(".npz")), "--out", str(again)]) == 0
+    assert again.read_bytes() == html.read_bytes()
+
+
+HOSTILE_NAME = "a</script><!--<script>b & c > d \u2028 e"
+
+
+def test_a_name_with_script_markup_does_not_stop_the_page(browser, tmp_path):
+    """A scenario and an obstacle named with `</script><!--<script>`: before, the
+    parser read the rest of the page as script data and the page never ran (no
+    `ready`). Now the embedded JSON carries no raw `<`, `>` or `&`, the page runs,
+    and the browser shows the names as given."""
+    sc = sw.Scenario.builtin("tactical").replace(
+        **{"name": HOSTILE_NAME, "sim.duration": 30.0, "obstacle[0].name": HOSTILE_NAME}
+    )
+    html = sw.simulate(sc).to_html(tmp_path / "hostile.html")
+    text = html.read_text(encoding="utf-8")
+    data = text.split('<script id="swarm-data" type="application/json">')[1].split("</script>")[0]
+    assert not set(data) & {"<", ">", "&", "\u2028", "\u2029"}
+    _open(browser, html)
+    assert _severe(browser) == [] and browser.execute_script("return window.__errors") == []
+    assert browser.title == f"{HOSTILE_NAME}: 6 UAVs, {_page_json(html)['T']} frames"
+    labels = browser.execute_script(
+        "return JSON.parse(document.getElementById('swarm-data').textContent)"
+        ".obstacles.map(o => o.label)"
+    )
+    assert HOSTILE_NAME in labels
+
+
+def test_a_lone_surrogate_in_a_name_gives_a_whole_page(browser, tmp_path):
+    """Before, the page was cut where the name came (UTF-8 cannot hold a lone
+    surrogate): 0 bytes of a ~50 kB page were written. Now the whole page is valid
+    UTF-8, runs, and shows U+FFFD in the title for the surrogate."""
+    sc = sw.Scenario.builtin("tracking").replace(**{"name": "bad\ud800name", "sim.duration": 10.0})
+    html = sw.simulate(sc).to_html(tmp_path / "surrogate.html")
+    text = html.read_bytes().decode("utf-8")  # strict: it would raise on a cut character
+    assert text.rstrip().endswith("</html>")
+    _open(browser, html)
+    assert _severe(browser) == [] and browser.execute_script("return window.__errors") == []
+    assert browser.title.startswith("bad\ufffdname: 6 UAVs")
+
+
+def test_a_non_finite_number_for_the_page_is_a_clear_error(tmp_path):
+    """A NaN where the page needs a number says where it is, and writes nothing."""
+    import dataclasses
+
+    res = sw.simulate(sw.Scenario.builtin("tracking").replace(**{"sim.duration": 5.0}))
+    bad = dataclasses.replace(res, events=[sw.Event(1.0, "goal", None, {"distance": 1.0})])
+    bad.events[0].detail["distance"] = 1.0
+    ev = bad.events + [sw.Event(float("nan"), "goal", None, {})]
+    bad = dataclasses.replace(res, events=ev)
+    with pytest.raises(sw.ScenarioError, match=r"to_html: page\['events'\]\[1\]\['t'\] is not"):
+        bad.to_html(tmp_path / "x.html")
+    assert not (tmp_path / "x.html").exists()

@@ -174,7 +174,9 @@ def page_data(result, title: str | None = None) -> dict[str, Any]:
         "active": _b64(result.active, "u1"),
         "sgc": _packed(result.sgc),
         "ref": _packed(result.reference),
-        "path": np.asarray(result.path, dtype=float).reshape(-1, 2).tolist(),
+        # one polyline per path flown: `result.path` joins them with NaN rows, which JSON
+        # cannot carry
+        "paths": [q.tolist() for q in result.paths],
         "obstacles": obstacles,
         "ovals": ovals,
         "events": events,
@@ -186,14 +188,63 @@ def page_data(result, title: str | None = None) -> dict[str, Any]:
     }
 
 
+#: What may not appear raw inside a <script> element: ``<`` (``</script>``, ``<!--``
+#: with ``<script`` switch the HTML parser's state), ``>`` and ``&`` for good measure,
+#: and U+2028/2029 (line breaks in older JavaScript). JSON's \uXXXX escapes are the
+#: same characters to JSON.parse.
+_SCRIPT_UNSAFE = {
+    "<": "\\u003c",
+    ">": "\\u003e",
+    "&": "\\u0026",
+    "\u2028": "\\u2028",
+    "\u2029": "\\u2029",
+}
+
+
+def _non_finite(x: Any, where: str = "page") -> str | None:
+    """Where the first NaN or infinity is in `x` (JSON has neither), or None."""
+    if isinstance(x, float):
+        return None if math.isfinite(x) else where
+    if isinstance(x, dict):
+        items = x.items()
+    elif isinstance(x, list | tuple):
+        items = enumerate(x)
+    else:
+        return None
+    for k, v in items:
+        bad = _non_finite(v, f"{where}[{k!r}]")
+        if bad:
+            return bad
+    return None
+
+
+def script_json(data: Any) -> str:
+    """`data` as JSON that is safe inside a <script> element of an HTML page (ASCII
+    only, no ``<``, ``>``, ``&``, U+2028/2029). A NaN or infinity is a ScenarioError
+    that says where it is."""
+    try:
+        text = json.dumps(data, allow_nan=False, separators=(",", ":"), ensure_ascii=True)
+    except ValueError:
+        raise _core.ScenarioError(
+            f"to_html: {_non_finite(data)} is not a finite number; the page cannot show it"
+        ) from None
+    for ch, esc in _SCRIPT_UNSAFE.items():
+        text = text.replace(ch, esc)
+    return text
+
+
+def _html_text(s: str) -> str:
+    """`s` escaped for HTML text, a lone surrogate (which UTF-8 cannot hold) as U+FFFD."""
+    s = s.encode("utf-16", "surrogatepass").decode("utf-16", "replace")
+    return html.escape(s)
+
+
 def render(result, title: str | None = None) -> str:
     """The page as a string."""
     d = page_data(result, title)
-    data = json.dumps(d, allow_nan=False, separators=(",", ":"))
+    data = script_json(d)
     tpl = resources.files(__package__).joinpath("replay.html").read_text(encoding="utf-8")
-    return tpl.replace("__TITLE__", html.escape(d["title"])).replace(
-        "__DATA__", data.replace("</", "<\\/")
-    )
+    return tpl.replace("__TITLE__", _html_text(d["title"])).replace("__DATA__", data)
 
 
 def to_html(result, path: str | Path, title: str | None = None) -> Path:
