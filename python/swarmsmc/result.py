@@ -536,23 +536,32 @@ class Result:
 
     @classmethod
     def load(cls, path: str | Path) -> Result:
-        """Reads a file written by :meth:`save`."""
+        """Reads a file written by :meth:`save`. A damaged, inconsistent or hostile file
+        (missing or extra-dimensional arrays, wrong dtypes, arrays that disagree on the
+        number of frames or UAVs, pickled objects, JSON nested too deeply, a zip member
+        that declares more bytes than its array should take) is a ``ScenarioError``
+        naming the file and the problem; nothing is unpickled, and no member is
+        decompressed beyond the size its array should have (``swarmsmc._npz``)."""
+        from . import _npz
         from ._core import ScenarioError
 
-        try:
-            with np.load(Path(path), allow_pickle=False) as z:
-                arrays = {k: z[k] for k in ARRAYS}
-                minima = MinDistances(*(z[f"min_{k}"] for k in MinDistances.FIELDS))
-                doc = json.loads(str(z["json"]))
-        except (OSError, EOFError, KeyError, ValueError) as e:
-            raise ScenarioError(
-                f"{path}: not a swarmsmc result file ({type(e).__name__}: {e})"
-            ) from None
+        arrays, doc = _npz.read(path)
+        minima = MinDistances(*(arrays.pop(f"min_{k}") for k in MinDistances.FIELDS))
         events = [Event(float(t), k, a, d) for t, k, a, d in doc["events"]]
         meta = doc["meta"]
         if "provenance" in doc:  # files from before swarmsmc 0.1.0's provenance have none
             meta = {**meta, "provenance": doc["provenance"]}
-        return cls(**arrays, events=events, minima=minima, scenario=doc["scenario"], meta=meta)
+        res = cls(**arrays, events=events, minima=minima, scenario=doc["scenario"], meta=meta)
+        try:  # what the summary and the viewer read from the metadata must make sense
+            res.summary()
+            if not res.scenario or res._resolved_scenario() is not None:
+                res.obstacle_tracks()
+        except (KeyError, TypeError, ValueError, IndexError, AttributeError) as e:
+            raise ScenarioError(
+                f"{path}: not a usable swarmsmc result file: its metadata is inconsistent "
+                f"({type(e).__name__}: {e})"
+            ) from None
+        return res
 
     # -- provenance and tables --------------------------------------------------------
     @property
