@@ -8,6 +8,7 @@ from __future__ import annotations
 import copy
 import io
 import math
+import re
 import shutil
 import time
 
@@ -511,10 +512,8 @@ def test_a_non_finite_number_for_the_page_is_a_clear_error(tmp_path):
     import dataclasses
 
     res = sw.simulate(sw.Scenario.builtin("tracking").replace(**{"sim.duration": 5.0}))
-    bad = dataclasses.replace(res, events=[sw.Event(1.0, "goal", None, {"distance": 1.0})])
-    bad.events[0].detail["distance"] = 1.0
-    ev = bad.events + [sw.Event(float("nan"), "goal", None, {})]
-    bad = dataclasses.replace(res, events=ev)
-    with pytest.raises(sw.ScenarioError, match=r"to_html: page\['events'\]\[1\]\['t'\] is not"):
+    bad = dataclasses.replace(res, events=[*res.events, sw.Event(math.nan, "goal", None, {})])
+    where = re.escape(f"page['events'][{len(res.events)}]['t']")
+    with pytest.raises(sw.ScenarioError, match=f"to_html: {where} is not a finite number"):
         bad.to_html(tmp_path / "x.html")
     assert not (tmp_path / "x.html").exists()
