@@ -131,8 +131,8 @@ class SweepFile:
             self._lock = None
             raise _bad(
                 self.path,
-                f"another sweep is writing it now (it holds {lock}); wait for that one to "
-                "end, or give another file",
+                f"another sweep is writing it now (that sweep holds the lock {lock}); wait "
+                "for it to end, or give another file",
             ) from None
         except OSError as e:
             self._lock = None
