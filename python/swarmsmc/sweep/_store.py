@@ -15,6 +15,7 @@ sweep on the same file is refused before it runs anything.
 from __future__ import annotations
 
 import contextlib
+import errno
 import os
 import signal
 import threading
@@ -111,7 +112,9 @@ class SweepFile:
         for q in dict.fromkeys([p, self.journal]):
             try:
                 check_target(q)  # a FIFO would block the first write for ever
-            except WriteError:
+            except WriteError as e:
+                if e.errno not in (errno.EINVAL, errno.EISDIR):  # it could not be looked at
+                    raise _bad(p, f"{q}: {os.strerror(e.errno) if e.errno else e}") from None
                 raise _bad(
                     p, f"{q} is not a regular file (a FIFO or a device); give a file name"
                 ) from None
