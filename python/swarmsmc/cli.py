@@ -2,7 +2,10 @@
 ``swarmsmc run ... --animate`` also writes ``DIR/trajectory.gif``, ``--html`` an offline
 replay ``DIR/trajectory.html``; ``swarmsmc view run.npz`` writes one for a saved run.
 
-Exit status: 0 on success, 1 if a run had a collision, 2 for bad input.
+Exit status: 0 on success, 1 if a run had a collision or could not be completed (the
+simulation failed, out of memory, an output file could not be written), 2 for bad input,
+130 after Ctrl-C. Every output file is written whole or not at all: on a full disk the
+file there before is left as it was, and the error is one line on stderr.
 """
 
 from __future__ import annotations
@@ -16,6 +19,7 @@ import numpy as np
 
 from ._core import ScenarioError, SimulationError
 from ._values import parse_value as _parse_value
+from .errors import WriteError
 
 
 def _overrides(items: list[str]) -> dict:
@@ -50,13 +54,22 @@ def _run_partial(sim, progress: bool):
         return sim.result(), True
 
 
+def _out_dir(d: str) -> Path:
+    """The --out folder, made now (bad input before anything runs)."""
+    out = Path(d)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise ScenarioError(f"--out {d}: cannot make the folder: {e.strerror or e}") from None
+    return out
+
+
 def cmd_run(a) -> int:
     from . import plot
     from .simulator import Simulator
 
     sc = _load(a.scenario, a.set)
-    out = Path(a.out)
-    out.mkdir(parents=True, exist_ok=True)
+    out = _out_dir(a.out)
     print(f"swarmsmc: running {sc.name!r} ({sc.count} UAVs) from {sc.source}", file=sys.stderr)
     t0 = time.perf_counter()
     res, interrupted = _run_partial(
@@ -106,8 +119,7 @@ def cmd_plan(a) -> int:
     for i, p in enumerate(wp):
         print(f"  {i:3d}  {p[0]:10.1f}  {p[1]:10.1f}")
     if not a.no_plot:
-        out = Path(a.out)
-        out.mkdir(parents=True, exist_ok=True)
+        out = _out_dir(a.out)
         plt = plot._plt()
         fig, ax = plt.subplots(figsize=(9, 8), dpi=110)
         plot.draw_obstacles(ax, sc)
@@ -207,15 +219,23 @@ def _cmd_sweep(a) -> int:
 
 
 def cmd_view(a) -> int:
-    """A saved run (.npz) as a replay page, or a sweep's CSV as its report."""
+    """A saved run (.npz) as a replay page, or a sweep's CSV or Parquet file as its
+    report."""
     src = Path(a.file)
-    if src.suffix == ".csv":
+    if src.suffix.lower() in (".csv", ".parquet"):
         from .sweep import SweepTable
         from .viewer import sweep_report
 
         if not src.is_file():
             raise ScenarioError(f"{src}: no such file")
-        out = sweep_report(SweepTable.read_csv(src), a.out or src.with_suffix(".html"))
+        try:
+            table = SweepTable.read(src)
+        except (ValueError, ImportError) as e:
+            raise ScenarioError(
+                f"{e} (swarmsmc view takes a run's .npz, written by swarmsmc run or "
+                "Result.save, or a sweep's .csv or .parquet)"
+            ) from None
+        out = sweep_report(table, a.out or src.with_suffix(".html"))
     else:
         from .result import Result
 
@@ -254,7 +274,7 @@ def main(argv: list[str] | None = None) -> int:
             "Runs a scenario, prints the Table 1 minimum distances and a summary, and writes "
             "DIR/trajectory.npz and DIR/trajectory.png (and DIR/time_series.png for point-mass "
             "and double-integrator runs). Exit status 0 on success, 1 if a collision "
-            "happened, 2 for bad input."
+            "happened or an output could not be written, 2 for bad input."
         ),
     )
     r.add_argument(
@@ -270,8 +290,10 @@ def main(argv: list[str] | None = None) -> int:
     r.add_argument(
         "--html", action="store_true", help="also write DIR/trajectory.html (an offline replay)"
     )
-    v = sub.add_parser("view", help="write a saved run (.npz) or sweep (.csv) as an HTML page")
-    v.add_argument("file", help="a run's trajectory.npz, or a sweep's CSV")
+    v = sub.add_parser(
+        "view", help="write a saved run (.npz) or sweep (.csv, .parquet) as an HTML page"
+    )
+    v.add_argument("file", help="a run's trajectory.npz, or a sweep's .csv or .parquet")
     v.add_argument("--out", default=None, help="the HTML file (default: FILE with .html)")
     pl = sub.add_parser(
         "plan",
@@ -321,6 +343,9 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     except SimulationError as e:
         print(f"swarmsmc: simulation failed: {e}", file=sys.stderr)
+        return 1
+    except WriteError as e:  # a full disk, a file size limit: the old file is unchanged
+        print(f"swarmsmc: {e}", file=sys.stderr)
         return 1
     except KeyboardInterrupt:
         print("swarmsmc: interrupted", file=sys.stderr)

@@ -555,11 +555,14 @@ class Result:
     # -- persistence ------------------------------------------------------------------
     def save(self, path: str | Path) -> Path:
         """Writes every field to a compressed .npz file; returns its path (numpy adds
-        ``.npz`` to a name without it, and so does the returned path)."""
+        ``.npz`` to a name without it, and so does the returned path). The file is
+        written whole or not at all: on a full disk the file there before is unchanged
+        and the error is a :class:`swarmsmc.WriteError` (an OSError) naming it."""
+        from ._io import replacing
+
         p = Path(path)
         if p.suffix != ".npz":
             p = p.with_name(p.name + ".npz")
-        p.parent.mkdir(parents=True, exist_ok=True)
         arrays = {k: getattr(self, k) for k in ARRAYS}
         arrays.update(
             {k: getattr(self, k) for k in OPTIONAL_ARRAYS if getattr(self, k) is not None}
@@ -573,29 +576,38 @@ class Result:
             "provenance": self.provenance,
         }
         arrays["json"] = np.array(json.dumps(doc))
-        np.savez_compressed(p, **arrays)
+        with replacing(p) as tmp:
+            np.savez_compressed(tmp, **arrays)
         return p
 
     @classmethod
     def load(cls, path: str | Path) -> Result:
-        """Reads a file written by :meth:`save`."""
+        """Reads a file written by :meth:`save`. A damaged, inconsistent or hostile file
+        (missing or extra-dimensional arrays, wrong dtypes, arrays that disagree on the
+        number of frames or UAVs, pickled objects, JSON nested too deeply, a zip member
+        that declares more bytes than its array should take) is a ``ScenarioError``
+        naming the file and the problem; nothing is unpickled, and no member is
+        decompressed beyond the size its array should have (``swarmsmc._npz``)."""
+        from . import _npz
         from ._core import ScenarioError
 
-        try:
-            with np.load(Path(path), allow_pickle=False) as z:
-                arrays = {k: z[k] for k in ARRAYS}
-                arrays.update({k: z[k] for k in OPTIONAL_ARRAYS if k in z.files})
-                minima = MinDistances(*(z[f"min_{k}"] for k in MinDistances.FIELDS))
-                doc = json.loads(str(z["json"]))
-        except (OSError, EOFError, KeyError, ValueError) as e:
-            raise ScenarioError(
-                f"{path}: not a swarmsmc result file ({type(e).__name__}: {e})"
-            ) from None
+        arrays, doc = _npz.read(path)
+        minima = MinDistances(*(arrays.pop(f"min_{k}") for k in MinDistances.FIELDS))
         events = [Event(float(t), k, a, d) for t, k, a, d in doc["events"]]
         meta = doc["meta"]
         if "provenance" in doc:  # files from before swarmsmc 0.1.0's provenance have none
             meta = {**meta, "provenance": doc["provenance"]}
-        return cls(**arrays, events=events, minima=minima, scenario=doc["scenario"], meta=meta)
+        res = cls(**arrays, events=events, minima=minima, scenario=doc["scenario"], meta=meta)
+        try:  # what the summary and the viewer read from the metadata must make sense
+            res.summary()
+            if not res.scenario or res._resolved_scenario() is not None:
+                res.obstacle_tracks()
+        except (KeyError, TypeError, ValueError, IndexError, AttributeError) as e:
+            raise ScenarioError(
+                f"{path}: not a usable swarmsmc result file: its metadata is inconsistent "
+                f"({type(e).__name__}: {e})"
+            ) from None
+        return res
 
     # -- provenance and tables --------------------------------------------------------
     @property
@@ -645,13 +657,15 @@ class Result:
             raise ImportError(
                 "Result.to_parquet needs pyarrow: pip install 'swarmsmc[parquet]'"
             ) from None
+        from ._io import replacing
+
         p = Path(path)
-        p.parent.mkdir(parents=True, exist_ok=True)
         df = self.to_frame()
         df.attrs = {}
         tbl = pa.Table.from_pandas(df, preserve_index=False)
         meta = dict(tbl.schema.metadata or {})
         meta[b"swarmsmc.provenance"] = json.dumps(self.provenance).encode()
         meta[b"swarmsmc.scenario"] = json.dumps(self.scenario, default=repr).encode()
-        pq.write_table(tbl.replace_schema_metadata(meta), p)
+        with replacing(p) as tmp:
+            pq.write_table(tbl.replace_schema_metadata(meta), tmp)
         return p
