@@ -3,6 +3,7 @@ configuration. :mod:`swarmsmc.simulator` steps it."""
 
 from __future__ import annotations
 
+import logging
 import math
 from typing import Any
 
@@ -146,6 +147,7 @@ def build(sc: Scenario) -> tuple[dict[str, Any], dict[str, Any]]:
         cfg["arrival"] = "loiter"
         if m["loiter_radius"] is not None:  # a double integrator hovers: no radius
             cfg["loiter_radius"] = m["loiter_radius"]
+    _warn_idle_zones(sc, d)
     meta = {
         "waypoints": waypoints,
         "path": path,
@@ -159,6 +161,21 @@ def build(sc: Scenario) -> tuple[dict[str, Any], dict[str, Any]]:
 #: File events that the Python Simulator applies through its own API (they plan, or
 #: merge with the settings in force); the others run on the core's timeline.
 PYTHON_EVENTS = ("relocate", "controller", "sensing", "communication")
+
+
+def _warn_idle_zones(sc: Scenario, d: dict[str, Any]) -> None:
+    """A jamming zone acts on messages only: say so when no UAV will send any."""
+    talks = d["communication"]["sgc"] == "consensus" or any(
+        e["kind"] == "communication" for e in d["event"]
+    )
+    for i, z in enumerate(d["zone"]):
+        if z["effect"] == "jamming" and not talks:
+            logging.getLogger("swarmsmc").warning(
+                "%s: zone[%d] (jamming) acts on messages only, and with "
+                'communication.sgc = "exact" no UAV sends any: it changes nothing',
+                sc.source,
+                i,
+            )
 
 
 def _core_zone(z: dict[str, Any]) -> dict[str, Any]:

@@ -410,6 +410,17 @@ impl PyBatch {
         arr(py, v, &[self.eps.len(), self.n(), 2])
     }
 
+    /// Each UAV's own SGC estimate, (K, N, 2) ft (the true SGC under "exact"; NaN out
+    /// of the swarm).
+    fn sgc_estimates<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let v: Vec<f64> = self
+            .eps
+            .iter()
+            .flat_map(|e| e.sim.comms().estimates.iter().flat_map(|z| [z[0], z[1]]))
+            .collect();
+        arr(py, v, &[self.eps.len(), self.n(), 2])
+    }
+
     /// Headings, (K, N) rad.
     fn headings<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let v: Vec<f64> = self

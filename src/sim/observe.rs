@@ -2,8 +2,14 @@
 //! its own state, the reference of eq. (9), its `k` nearest neighbours (relative) and
 //! the nearest points of its `m` nearest obstacles (relative). Free of PyO3; the
 //! environments in `swarmsmc.envs` read these through `_core.Batch`.
+//!
+//! It sees what the UAV senses ([`crate::decentral::Sensing`]): neighbours and
+//! obstacles within the sensing range only, with the sensing noise of this step (the
+//! same draws the potential's measurements use), and under
+//! `communication.sgc = "consensus"` the reference formed from its own SGC estimate.
 
 use super::simulator::Simulator;
+use crate::decentral::{normals, Stream};
 use crate::dynamics::PointMass;
 use crate::guidance::{Command, Guidance};
 use crate::obstacles::P2;
@@ -78,6 +84,24 @@ pub fn reference(sim: &Simulator) -> Option<Command> {
     Some(m.guidance.command(m.local_time(sim.time()), x, v))
 }
 
+/// UAV `i`'s own reference under consensus: formed from its own SGC estimate (as of
+/// its last update); `None` with exact information, or before its first estimate.
+fn own_reference(sim: &Simulator, i: usize) -> Option<Command> {
+    let c = sim.comms();
+    if !c.consensus() {
+        return None;
+    }
+    let e = c.estimates[i];
+    if !e.iter().all(|v| v.is_finite()) {
+        return None;
+    }
+    let m = sim.mission();
+    Some(
+        m.guidance
+            .command(m.local_time(sim.time()), [e[0], e[1]], [e[2], e[3]]),
+    )
+}
+
 /// How far UAV `i` has come along the mission, ft: the arc length of the path point
 /// nearest to it (path guidance), minus its distance to the goal (goal guidance), or
 /// its position along the constant command (constant guidance; 0 if that is zero).
@@ -110,7 +134,8 @@ pub fn observe(sim: &Simulator, spec: &ObserveSpec, out: &mut [f32]) {
             continue;
         }
         let (own, rest) = row.split_at_mut(OWN_DIM);
-        own_state(sim, spec, i, cmd.as_ref(), own);
+        let mine = own_reference(sim, i);
+        own_state(sim, spec, i, mine.as_ref().or(cmd.as_ref()), own);
         let (nb, ob) = rest.split_at_mut(NEIGHBOUR_DIM * spec.neighbours);
         neighbours(sim, spec, i, nb, &mut scratch);
         obstacles(sim, spec, i, ob, &mut scratch);
@@ -151,27 +176,42 @@ fn neighbours(
     out: &mut [f32],
     by: &mut Vec<(f64, usize)>,
 ) {
+    if spec.neighbours == 0 {
+        return;
+    }
     let ags = sim.agents();
     let me = &ags[i];
+    let p = sim.perception();
+    let s = p.sensing;
+    let r2 = s.range * s.range;
     by.clear();
     for (j, a) in ags.iter().enumerate() {
-        if j != i && sim.active()[j] {
-            by.push(((a.x - me.x).powi(2) + (a.y - me.y).powi(2), j));
+        let d2 = (a.x - me.x).powi(2) + (a.y - me.y).powi(2);
+        if j != i && sim.active()[j] && d2 <= r2 {
+            by.push((d2, j));
         }
     }
     by.sort_by(|p, q| p.0.total_cmp(&q.0).then(p.1.cmp(&q.1)));
     let (ps, vs) = (spec.pos_scale, spec.vel_scale);
     let mv = me.velocity();
+    let k = sim.steps_taken();
     for (slot, &(_, j)) in out.chunks_exact_mut(NEIGHBOUR_DIM).zip(by.iter()) {
         let a = &ags[j];
         let v = a.velocity();
-        let vals = [
-            (a.x - me.x) / ps,
-            (a.y - me.y) / ps,
-            (v[0] - mv[0]) / vs,
-            (v[1] - mv[1]) / vs,
-            1.0,
-        ];
+        let mut vals = [a.x - me.x, a.y - me.y, v[0] - mv[0], v[1] - mv[1], 1.0];
+        let (i, j) = (i as u64, j as u64);
+        if s.position_noise > 0.0 {
+            let n: P2 = normals(s.position_noise, p.seed, Stream::UavPosition, k, i, j);
+            (vals[0], vals[1]) = (vals[0] + n[0], vals[1] + n[1]);
+        }
+        if s.velocity_noise > 0.0 {
+            let n: P2 = normals(s.velocity_noise, p.seed, Stream::UavVelocity, k, i, j);
+            (vals[2], vals[3]) = (vals[2] + n[0], vals[3] + n[1]);
+        }
+        vals[0] /= ps;
+        vals[1] /= ps;
+        vals[2] /= vs;
+        vals[3] /= vs;
         put(slot, &vals);
     }
 }
@@ -190,20 +230,37 @@ fn obstacles(
     }
     let a = &sim.agents()[i];
     let t = sim.time();
+    // Where the UAV measures itself against the obstacles (the sensing stage's draws).
+    let p = sim.perception();
+    let s = p.sensing;
+    let k = sim.steps_taken();
+    let mut own = [a.x, a.y];
+    if s.position_noise > 0.0 {
+        let n: P2 = normals(s.position_noise, p.seed, Stream::Obstacle, k, i as u64, 0);
+        own = [own[0] + n[0], own[1] + n[1]];
+    }
+    let gps = sim.comms().zones.gps_noise([a.x, a.y], t);
+    if gps > 0.0 {
+        let n: P2 = normals(gps, p.seed, Stream::Gps, k, i as u64, 0);
+        own = [own[0] + n[0], own[1] + n[1]];
+    }
     let mut pts: Vec<P2> = Vec::new();
     by.clear();
     for o in sim.world().obstacles.iter().filter(|o| o.present()) {
         let off = o.offset(t);
-        let pr = o.spec.shape.project([a.x - off[0], a.y - off[1]]);
+        let pr = o.spec.shape.project([own[0] - off[0], own[1] - off[1]]);
         let q = [pr.closest[0] + off[0], pr.closest[1] + off[1]];
-        by.push((if pr.inside { 0.0 } else { pr.distance }, pts.len()));
-        pts.push(q);
+        let d = if pr.inside { 0.0 } else { pr.distance };
+        if d <= s.range {
+            by.push((d, pts.len()));
+            pts.push(q);
+        }
     }
     by.sort_by(|p, q| p.0.total_cmp(&q.0).then(p.1.cmp(&q.1)));
     let ps = spec.pos_scale;
     for (slot, &(_, k)) in out.chunks_exact_mut(OBSTACLE_DIM).zip(by.iter()) {
         let q = pts[k];
-        let vals = [(q[0] - a.x) / ps, (q[1] - a.y) / ps, 1.0];
+        let vals = [(q[0] - own[0]) / ps, (q[1] - own[1]) / ps, 1.0];
         put(slot, &vals);
     }
 }

@@ -571,7 +571,8 @@ impl Simulator {
         let model = self.cfg.model;
         self.sc.gather(&self.swarm, model);
         let with_rate = model.is_second_order() && self.law.smc.feeds_forward();
-        if self.perception.exact() {
+        // A GPS-denied zone makes every UAV measure itself against the obstacles.
+        if self.perception.exact() && !self.comms.zones.any_gps() {
             self.sc.sense(&self.swarm, &self.world, with_rate);
         } else {
             let (k, dt) = (self.clock.k, self.cfg.dt);
