@@ -517,3 +517,62 @@ def test_a_non_finite_number_for_the_page_is_a_clear_error(tmp_path):
     with pytest.raises(sw.ScenarioError, match=f"to_html: {where} is not a finite number"):
         bad.to_html(tmp_path / "x.html")
     assert not (tmp_path / "x.html").exists()
+
+
+def test_a_decentralized_run_shows_links_estimates_and_zones(browser, tmp_path):
+    """A run whose UAVs sense within 250 ft and estimate the SGC by consensus, through a
+    jamming zone: the page opens without errors, offers the links and estimates toggles,
+    draws a link (grey) at the midpoint of a pair within range only while links are on,
+    each UAV's estimate (+ in its colour) where the .npz says, and the zone's outline."""
+    d = (
+        sw.Scenario.builtin("tracking")
+        .replace(
+            **{
+                "sim.duration": 20.0,
+                "sensing.range": 250.0,
+                "communication.sgc": "consensus",
+                "communication.latency": 0.5,
+            }
+        )
+        .to_dict()
+    )
+    d["zone"] = [
+        {"effect": "jamming", "kind": "circle", "center": [0.0, 0.0], "radius": 800.0, "name": "J"}
+    ]
+    res = sw.simulate(sw.Scenario.from_dict(d))
+    html = res.to_html(tmp_path / "dec.html")
+    b = _open(browser, html)
+    assert not _severe(b)
+    assert b.find_element(By.ID, "links-box").is_displayed()
+    assert b.find_element(By.ID, "est-box").is_displayed()
+    k = len(res.t) - 1
+    b.execute_script("window.swarmViewer.setFrame(arguments[0])", k)
+    x = res.positions[k]
+    dd = np.hypot(*(x[:, None] - x[None]).transpose(2, 0, 1))
+    dd[dd > 250.0] = -1.0  # the widest pair within range: room between its two UAVs
+    i, j = np.unravel_index(np.argmax(dd), dd.shape)
+    assert 0 < dd[i, j] <= 250.0
+    _zoom_onto(b, (x[i] + x[j]) / 2, 150.0 / dd[i, j])
+    mid = _screen(b, (x[i] + x[j]) / 2)
+    off = _pixels(b, "map")
+    b.find_element(By.ID, "links").click()
+    on = _pixels(b, "map")
+    grey = np.array([191.0, 191.0, 191.0])  # 25 % black on white
+    assert _near(on, mid, grey, r=1, tol=30) and not _near(off, mid, grey, r=1, tol=30)
+    # The estimates (+ in the UAVs' colours; they overlap within a foot, so the last
+    # drawn shows) where the .npz has them, and nothing of those colours without them.
+    e0 = _screen(b, res.sgc_estimates[k, 0])
+    cols = ["#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b"]
+    assert any(_near(on, e0, _rgb(c), r=2, tol=40) for c in cols)
+    b.find_element(By.ID, "est").click()
+    bare = _pixels(b, "map")
+    assert not any(_near(bare, e0, _rgb(c), r=2, tol=40) for c in cols)
+    # The zone's outline at the top of its circle, away from the trails along the path
+    # (fit first).
+    b.find_element(By.ID, "fit").click()
+    full = _pixels(b, "map")
+    c = (0.0, 800.0)
+    px, py = (round(v) for v in _screen(b, c))
+    patch = full[py - 3 : py + 4, px - 3 : px + 4].reshape(-1, 3)
+    red = (patch[:, 0] - patch[:, 1] > 50) & (patch[:, 0] - patch[:, 2] > 50)
+    assert red.any(), "the jamming zone's (red, dotted) outline is not drawn there"

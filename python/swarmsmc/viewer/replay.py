@@ -185,7 +185,47 @@ def page_data(result, title: str | None = None) -> dict[str, Any]:
         "speed": speed,
         "spacing": sc.spacing if sc is not None else None,
         "controls": list(control_names(sc["swarm.model"] if sc is not None else None)),
+        **_information(result),
     }
+
+
+def _information(result) -> dict[str, Any]:
+    """What the UAVs knew, for the page: each UAV's own SGC estimate (when they
+    estimated it), the sensing range (links drawn within it), and the zones with their
+    motion and times (docs/decentralized.md)."""
+    meta = result.meta
+    comm = meta.get("communication") or {}
+    est = result.sgc_estimates
+    out: dict[str, Any] = {
+        "sensing_range": (meta.get("sensing") or {}).get("range"),
+        "zones": [
+            {
+                "label": str(z.get("label", "")),
+                "effect": str(z.get("effect", "")),
+                "shape": _shape_json(_zone_shape(z["geometry"])),
+                "velocity": list(z.get("velocity") or [0.0, 0.0]),
+                "t_ref": float(z.get("added_at") or 0.0),
+                "from": z.get("appear_at"),
+                "until": z.get("disappear_at"),
+            }
+            for z in meta.get("zones") or []
+        ],
+    }
+    consensus = comm.get("sgc") == "consensus" or any(
+        e.kind == "communication" for e in result.events
+    )
+    if consensus and est is not None and np.size(est):
+        out["est"] = _packed(np.nan_to_num(est, nan=0.0))
+    return out
+
+
+def _zone_shape(g: dict[str, Any]):
+    """A zone's core shape from its plain geometry (the result's metadata)."""
+    if "radius" in g:
+        return _core.Circle(g["center"], g["radius"])
+    if "semi_axes" in g:
+        return _core.Ellipse(g["center"], g["semi_axes"], g["angle"])
+    return _core.Polygon(g["vertices"])
 
 
 #: What may not appear raw inside a <script> element: ``<`` (``</script>``, ``<!--``
