@@ -40,6 +40,7 @@ nav:
   - Guides:
       - Sweeps and Monte Carlo: sweeps.md
       - Changing a run in flight: runtime.md
+      - "Decentralized in fact: sensing, links, consensus": decentralized.md
       - Physics options (lattice, loiter, slots): physics.md
       - Learning environments: envs.md
       - The HTML viewer: viewer.md
