@@ -9,6 +9,9 @@
 //! throughput is UAV-steps, so "elem/s" reads as UAV-steps/s and should barely move
 //! with N (issue 14: the per-UAV cost within 2× across the three).
 //!
+//! Group `closed_loop_decentralized` (issue 24): N = 200 and 1000 with exact
+//! information, a sensing range of 4 δ, and that range with the SGC by consensus.
+//!
 //! `cargo bench --bench closed_loop`
 
 use criterion::{
@@ -177,5 +180,55 @@ fn closed_loop_lattice(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, closed_loop, closed_loop_lattice);
+/// Issue 24: the same loop at N = 200 and 1000 (Gazi, 100 ft grid) with the paper's
+/// exact information, with a sensing range of 4 δ (cell list, O(N)), and with that range
+/// and the SGC by consensus over links of 10 δ (latency 0.2 s, loss 20 %). Throughput:
+/// UAV-steps.
+fn closed_loop_decentralized(c: &mut Criterion) {
+    use swarmsmc::decentral::{Communication, Sensing, SgcMode};
+    let mut group = c.benchmark_group("closed_loop_decentralized");
+    group
+        .sample_size(10)
+        .warm_up_time(Duration::from_millis(300))
+        .measurement_time(Duration::from_secs(2))
+        .sampling_mode(SamplingMode::Flat);
+    let sensing = Sensing {
+        range: 400.0,
+        ..Sensing::EXACT
+    };
+    let comm = Communication {
+        sgc: SgcMode::Consensus,
+        range: 1000.0,
+        latency: 0.2,
+        loss: 0.2,
+        ..Communication::default()
+    };
+    for (n, steps) in [(200usize, 20u64), (1000, 4)] {
+        for (name, s, k) in [
+            ("exact", Sensing::EXACT, Communication::default()),
+            ("sensing", sensing, Communication::default()),
+            ("sensing_consensus", sensing, comm),
+        ] {
+            let mut cfg = config(n, &[]);
+            (cfg.sensing, cfg.communication) = (s, k);
+            let sim0 = ok(Simulator::new(cfg));
+            group.throughput(Throughput::Elements(n as u64 * steps));
+            group.bench_with_input(BenchmarkId::new(name, n), &steps, |b, &steps| {
+                b.iter_batched_ref(
+                    || sim0.clone(),
+                    |s| black_box(ok(s.step(steps))),
+                    BatchSize::PerIteration,
+                )
+            });
+        }
+    }
+    group.finish();
+}
+
+criterion_group!(
+    benches,
+    closed_loop,
+    closed_loop_lattice,
+    closed_loop_decentralized
+);
 criterion_main!(benches);
