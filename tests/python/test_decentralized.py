@@ -529,6 +529,25 @@ def test_gps_denial_raises_the_estimate_error_while_inside():
     assert denied.stats["sgc_estimate_rms"] > 10 * base.stats["sgc_estimate_rms"]
 
 
+@pytest.mark.xfail(
+    strict=True,
+    reason="Simulator.sgc_estimates lags one step: after sim.step(k) it returns the "
+    "estimates formed at the start of the last step (before integration), so with "
+    'sgc = "exact" it is the SGC of dt earlier (about 2 ft behind sim.sgc at 200 ft/s), '
+    "not 'the true SGC' its docstring promises, and not the last frame of sim.result()",
+)
+def test_live_estimates_under_exact_are_the_sgc_now():
+    """Guards `Simulator.sgc_estimates` ("each UAV's own estimate of the SGC now: the
+    true SGC with sgc = 'exact'"): after stepping, every UAV's estimate is sim.sgc, the
+    mean of the current positions, and the estimate the result's last frame records."""
+    sim = sw.Simulator(_tracking(30.0))
+    sim.step(100)
+    now = sim.positions.mean(axis=0)
+    np.testing.assert_allclose(sim.sgc, now, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(sim.result().sgc_estimates[-1], np.tile(now, (6, 1)), atol=1e-9)
+    np.testing.assert_allclose(sim.sgc_estimates, np.tile(now, (6, 1)), rtol=0, atol=1e-6)
+
+
 # ---------------------------------------------------------------------------------------
 # 7. Determinism.
 
