@@ -424,6 +424,20 @@ JAMMING = {
         },
         lambda x, t: np.broadcast_to(((t >= 5.0 - 1e-9) & (t < 12.0 - 1e-9))[:, None], x.shape[:2]),
     ),
+    "timed-moving": (
+        {
+            "kind": "circle",
+            "center": [-1000.0, 0.0],
+            "radius": 1000.0,
+            "velocity": [200.0, 0.0],
+            "appear_at": 8.0,
+            "disappear_at": 20.0,
+        },
+        lambda x, t: (
+            _inside_circle([-1000.0, 0.0], 1000.0, [200.0, 0.0])(x, t)
+            & ((t >= 8.0 - 1e-9) & (t < 20.0 - 1e-9))[:, None]
+        ),
+    ),
     "polygon": (
         {
             "kind": "polygon",
@@ -466,6 +480,42 @@ def test_a_jamming_zone_drops_exactly_the_messages_into_or_out_of_it(name):
     assert s["messages_sent"] == n * (n - 1) * len(res.t)
     assert s["messages_delivered"] == s["messages_sent"] - jammed
     assert s["sgc_isolated"] > 0
+
+
+def test_zones_added_in_flight_jam_from_where_they_are_when_added():
+    """Guards `sim.add_zone` geometry and timing: a circle added at 5 s moving at
+    150 ft/s is at its given centre at 5 s and at centre + velocity·(t − 5) later, and a
+    polygon added at 2 s and removed at 12 s acts on [2 s, 12 s); each jams exactly the
+    ordered pairs with an end inside, counted here from the recorded positions."""
+    sc = _tracking(30.0, **{"sim.record_every": 1, "communication.sgc": "consensus"})
+
+    def jammed(res, inside):
+        out = (~inside).sum(axis=1)
+        return int(np.sum(30 - out * (out - 1)))
+
+    sim = sw.Simulator(sc)
+    sim.advance(5.0)
+    sim.add_zone(sw.Circle((1000.0, 0.0), 800.0), "jamming", velocity=(150.0, 0.0))
+    res = sim.run()
+    t = res.t
+    centre = np.array([1000.0, 0.0]) + (t[:, None] - 5.0) * np.array([150.0, 0.0])
+    inside = np.linalg.norm(res.positions - centre[:, None], axis=-1) <= 800.0
+    inside &= (t >= 5.0 - 1e-9)[:, None]
+    assert inside.any()
+    assert res.stats["messages_jammed"] == jammed(res, inside)
+
+    sim = sw.Simulator(sc)
+    sim.advance(2.0)
+    box = [(1000.0, -500.0), (3000.0, -500.0), (3000.0, 500.0), (1000.0, 500.0)]
+    k = sim.add_zone(sw.Polygon(box), "jamming")
+    sim.advance(10.0)
+    sim.remove_zone(k)
+    res = sim.run()
+    t = res.t
+    inside = _inside_box([1000.0, -500.0], [3000.0, 500.0])(res.positions, t)
+    inside &= ((t >= 2.0 - 1e-9) & (t < 12.0 - 1e-9))[:, None]
+    assert inside.any()
+    assert res.stats["messages_jammed"] == jammed(res, inside)
 
 
 def test_remove_zone_stops_the_jamming():
