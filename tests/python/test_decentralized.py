@@ -598,6 +598,25 @@ def test_live_estimates_under_exact_are_the_sgc_now():
     np.testing.assert_allclose(sim.sgc_estimates, np.tile(now, (6, 1)), rtol=0, atol=1e-6)
 
 
+@pytest.mark.xfail(
+    strict=True,
+    reason="Result.summary() says nothing of the sensing graph or the estimates: issue 24 "
+    "(item 5) asks that it say when the swarm split and joined again and how far the "
+    "estimates were off; a run with a split at 0 s and a 6 ft estimate RMS reads like an "
+    "exact one (split/join are not among the events it counts)",
+)
+def test_the_summary_reports_splits_and_the_estimate_error():
+    """Guards issue 24's "the summary says when the swarm split and joined again, and
+    how far the estimates were off": a consensus run whose sensing graph splits at 0 s
+    mentions the split and the estimate error."""
+    keys = {"sensing.range": 130.0, "communication.sgc": "consensus"}
+    res = sw.simulate(_tracking(10.0, **keys))
+    assert [e.kind for e in res.events if e.kind in ("split", "join")] == ["split"]
+    assert res.stats["sgc_estimate_rms"] > 1.0
+    text = res.summary().lower()
+    assert "split" in text and "estimate" in text
+
+
 # ---------------------------------------------------------------------------------------
 # 7. Determinism.
 
