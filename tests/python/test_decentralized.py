@@ -325,6 +325,28 @@ def test_the_mean_estimate_error_decays_at_the_leak_rate_after_a_failure(leak):
     np.testing.assert_allclose(ratio, 1.0 - leak * DT, rtol=1e-6)
 
 
+def test_the_estimate_stats_are_those_of_every_step():
+    """Guards `sgc_estimate_rms` and `sgc_estimate_max` ("over every step and every UAV
+    in the swarm"): with every step recorded, a lossy, late, range-limited consensus run
+    with a failure gives stats equal (to 1e-9) to the RMS and the max of ‖ẑ_i − x_SGC‖
+    computed here over the frames and the UAVs still in the swarm; a failed UAV's
+    estimate is NaN."""
+    keys = {
+        "sim.record_every": 1,
+        "sensing.range": 130.0,
+        "communication.sgc": "consensus",
+        "communication.loss": 0.3,
+        "communication.latency": 0.2,
+    }
+    sc = _with(_tracking(20.0, **keys), event=[{"at": 5.0, "kind": "failure", "agent": 1}])
+    res = sw.simulate(sc)
+    err, active = _estimate_errors(res), res.active
+    assert np.isnan(err[~active]).all() and (~active).any()
+    rms = float(np.sqrt(np.mean(err[active] ** 2)))
+    assert res.stats["sgc_estimate_rms"] == pytest.approx(rms, rel=1e-9)
+    assert res.stats["sgc_estimate_max"] == pytest.approx(float(err[active].max()), rel=1e-9)
+
+
 # ---------------------------------------------------------------------------------------
 # 5. Random loss.
 
