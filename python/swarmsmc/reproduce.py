@@ -105,6 +105,157 @@ def _hover(out: Path) -> list[str]:
     ]
 
 
+#: The decentralized section (issue 24): `tracking` with ``communication.sgc =
+#: "consensus"``, one key varied at a time and every other one exact (unlimited range,
+#: no delay, no loss), each point over these seeds (``sim.seed``: the spawn draw and
+#: the lost messages). The sensing ranges are in units of the spacing δ.
+DECENTRAL_SEEDS = (0, 1, 2)
+DECENTRAL_SWEEPS = (
+    ("latency", "communication.latency", (0.0, 0.1, 0.2, 0.5, 1.0), "s"),
+    ("loss", "communication.loss", (0.0, 0.1, 0.2, 0.3, 0.5), ""),
+    ("sensing range", "sensing.range", (2.0, 4.0, 6.0, 10.0), "δ"),
+)
+DECENTRAL_METRICS = {
+    "tracking_rms": "SGC tracking RMS",
+    "sgc_estimate_rms": "SGC estimate RMS",
+    "min_inter_uav": "closest pair (Table 1)",
+}
+
+
+def decentral_metrics(res: Result) -> dict[str, float]:
+    """The section's three numbers of one run (ft): ``res.tracking_rms()``, the
+    estimate RMS over every step and UAV, and Table 1's closest inter-UAV distance."""
+    return {
+        "tracking_rms": float(res.tracking_rms()),
+        "sgc_estimate_rms": float(res.stats["sgc_estimate_rms"]),
+        "min_inter_uav": float(np.nanmin(res.min_distances().inter_uav)),
+    }
+
+
+def decentral_point(sc: Scenario, overrides: dict) -> dict:
+    """One point of the section: `sc` with `overrides`, over DECENTRAL_SEEDS; each
+    metric (and the closest approach to a known obstacle) as an array over the seeds,
+    and the runs' arrivals, collisions and largest number of sensing groups."""
+    runs = [simulate(sc.replace(**overrides, **{"sim.seed": s})) for s in DECENTRAL_SEEDS]
+    ms = [decentral_metrics(r) for r in runs]
+    point: dict = {k: np.array([m[k] for m in ms]) for k in DECENTRAL_METRICS}
+    point["min_known_obstacle"] = np.array(
+        [float(np.nanmin(r.min_distances().known_obstacle)) for r in runs]
+    )
+    point["reached"] = sum(r.reached_goal for r in runs)
+    point["collisions"] = sum(len(r.collisions) for r in runs)
+    point["groups"] = max(int(r.stats["components_max"]) for r in runs)
+    return point
+
+
+def _decentral_runs(sc: Scenario) -> tuple[dict, list[tuple[str, float, dict]]]:
+    """The exact reference and every (sweep label, value, point) of the section."""
+    exact = decentral_point(sc, {})
+    rows = []
+    for label, key, values, _ in DECENTRAL_SWEEPS:
+        for v in values:
+            x = v * sc.spacing if key == "sensing.range" else v
+            rows.append((label, v, decentral_point(sc, {"communication.sgc": "consensus", key: x})))
+    return exact, rows
+
+
+def _decentral_figure(exact: dict, rows: list, path: Path) -> None:
+    """Three panels (latency, loss, sensing range): each metric's mean over the seeds
+    with min–max bars, and the exact run's mean as a dashed line."""
+    plt = plot._plt()
+    fig, axes = plt.subplots(1, 3, figsize=(15, 4.8), dpi=110, sharey=True)
+    colors = dict(zip(DECENTRAL_METRICS, ("C0", "C3", "C2"), strict=True))
+    for ax, (label, _, _, unit) in zip(axes, DECENTRAL_SWEEPS, strict=True):
+        pts = [(v, p) for lab, v, p in rows if lab == label]
+        x = np.array([v for v, _ in pts])
+        for k, name in DECENTRAL_METRICS.items():
+            y = np.array([p[k] for _, p in pts])
+            mean = y.mean(axis=1)
+            err = np.vstack([mean - y.min(axis=1), y.max(axis=1) - mean])
+            ax.errorbar(x, mean, yerr=err, color=colors[k], marker="o", capsize=3, label=name)
+            if k != "sgc_estimate_rms":  # the exact run's estimate is the SGC itself
+                ref = float(exact[k].mean())
+                ax.axhline(ref, color=colors[k], ls="--", lw=1, label=f"{name}, exact")
+        ax.set_yscale("log")
+        ax.set_xlabel(f"{label} ({unit})" if unit else f"{label} (probability)")
+        ax.grid(True, which="both", alpha=0.3)
+    axes[0].set_ylabel("ft (mean over seeds, min–max bars)")
+    axes[0].legend(fontsize=8, loc="best")
+    fig.suptitle(
+        'tracking with communication.sgc = "consensus": one setting varied, the others '
+        f"exact; seeds {', '.join(map(str, DECENTRAL_SEEDS))}",
+        fontsize=10,
+    )
+    plot.save(fig, path)
+
+
+def _cell(a: np.ndarray) -> str:
+    return f"{a.mean():.2f} [{a.min():.2f}–{a.max():.2f}]"
+
+
+def _decentralized(out: Path) -> list[str]:
+    """Issue 24: the paper's method when each UAV knows the SGC only by its own
+    consensus estimate, against latency, loss and sensing range, with seeds."""
+    t0 = time.perf_counter()
+    sc = Scenario.builtin("tracking")
+    exact, rows = _decentral_runs(sc)
+    _decentral_figure(exact, rows, _fig("beyond_decentralized", out))
+    n = len(DECENTRAL_SEEDS) * (len(rows) + 1)
+    rho0 = sc["obstacle_defaults.influence"]
+    lines = [
+        "## Decentralized: the paper's method without exact information",
+        "",
+        "The paper gives every UAV the exact SGC. Here each UAV forms its reference "
+        "(eqs. 8–9) from its own estimate of the SGC, by dynamic average consensus over "
+        'its links (`communication.sgc = "consensus"`, docs/decentralized.md), on the '
+        "`tracking` scenario with one setting varied at a time and the others exact. The "
+        "sensing range is in units of δ = "
+        f"{sc.spacing:g} ft. Each cell is the mean [min–max] over seeds "
+        f"{', '.join(map(str, DECENTRAL_SEEDS))} (`sim.seed`: the spawn and the lost "
+        "messages); the closest pair is Table 1's inter-UAV minimum over the swarm, at "
+        "every integration step. The built-in `decentralized` combines 4 δ, 10 δ links, "
+        "0.2 s, 20 % and a jamming zone.",
+        "",
+        "| varied | value | SGC tracking RMS (ft) | SGC estimate RMS (ft) "
+        "| closest pair (ft) | closest to an obstacle (ft) | goal reached | collisions "
+        "| sensing groups (max) |",
+        "|---|---|---|---|---|---|---|---|---|",
+        _decentral_row("exact SGC (the paper)", "—", exact),
+    ]
+    units = {label: unit for label, _, _, unit in DECENTRAL_SWEEPS}
+    for label, v, p in rows:
+        unit = units[label]
+        lines.append(_decentral_row(label, f"{v:g}{' ' + unit if unit else ''}", p))
+    lines += [
+        "",
+        "Latency is what costs. A late message is carried forward at the velocity its "
+        "sender had when it sent it, so the estimate's error grows at each turn of the "
+        "path and decays only slowly on the straight legs after; each UAV's reference "
+        "(eqs. 8–9) comes from its own estimate, so the tracking error grows with it. "
+        "Loss costs little: with unlimited links every UAV still hears most of the "
+        "others at every step. The sensing range "
+        f"bounds what pushes and pulls: an obstacle acts within ρ0 = {rho0:g} ft of its "
+        "edge, and the swarm spans less than 3 δ, so from 4 δ on everything that acts is "
+        "in range and those rows are the unlimited run's (to rounding). At 2 δ an "
+        "obstacle pushes only from within 2 δ, so the swarm passes closer to T1–T3 and "
+        "strays less from the path: the tracking error drops, the obstacle margin too.",
+        "",
+        f"{n} runs in {time.perf_counter() - t0:.1f} s.",
+        "",
+        "![decentralized](beyond_decentralized.png)",
+        "",
+    ]
+    return lines
+
+
+def _decentral_row(label: str, value: str, p: dict) -> str:
+    cells = " | ".join(_cell(p[k]) for k in (*DECENTRAL_METRICS, "min_known_obstacle"))
+    k = len(DECENTRAL_SEEDS)
+    return (
+        f"| {label} | {value} | {cells} | {p['reached']}/{k} | {p['collisions']} | {p['groups']} |"
+    )
+
+
 def reproduce(out: str | Path = "reproduce", progress: bool = False) -> Path:
     """Runs the built-in scenarios, writes the figures and ``report.md``; returns its path."""
     out = Path(out)
@@ -282,6 +433,7 @@ def reproduce(out: str | Path = "reproduce", progress: bool = False) -> Path:
         ]
     lines += _beyond_the_paper(out)
     lines += _hover(out)
+    lines += _decentralized(out)
     lines += [
         f"_Generated by swarmsmc {_core.__version__} in {time.perf_counter() - t_all:.1f} s._",
         "",

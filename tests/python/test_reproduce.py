@@ -23,6 +23,7 @@ FIGURES = [
     "fig11_P1",
     "fig12_P2",
     "tactical_time_series",
+    "beyond_decentralized",
 ]
 
 
@@ -113,3 +114,67 @@ def test_report_states_275_7_against_273(report):
     line = next(ln for ln in report.splitlines() if "275.7" in ln)
     assert "273" in line
     assert sw.Scenario.builtin("aggregation").spacing == pytest.approx(delta, rel=1e-9)
+
+
+# -- the decentralized section (issue 24) -----------------------------------------------
+DECENTRAL = "## Decentralized: the paper's method without exact information"
+
+
+def decentral_rows(report):
+    """The section's table as {(varied, value): [cells]}."""
+    part = report.split(DECENTRAL, 1)[1].split("\n## ", 1)[0]
+    rows = {}
+    for ln in part.splitlines():
+        cells = [c.strip() for c in ln.strip().strip("|").split("|")]
+        if ln.startswith("|") and len(cells) == 9 and cells[0] not in ("varied", "---"):
+            rows[(cells[0], cells[1])] = cells[2:]
+    return rows
+
+
+def cell(a):
+    a = np.asarray(a)
+    return f"{a.mean():.2f} [{a.min():.2f}–{a.max():.2f}]"
+
+
+def test_decentral_section_has_every_point(report):
+    """One row for the exact reference and one per latency, loss and sensing range."""
+    rows = decentral_rows(report)
+    want = [("exact SGC (the paper)", "—")]
+    want += [("latency", f"{v:g} s") for v in (0.0, 0.1, 0.2, 0.5, 1.0)]
+    want += [("loss", f"{v:g}") for v in (0.0, 0.1, 0.2, 0.3, 0.5)]
+    want += [("sensing range", f"{v:g} δ") for v in (2, 4, 6, 10)]
+    assert list(rows) == want
+    for cells in rows.values():
+        assert cells[4] == "3/3" and cells[5] == "0"  # every run arrives, no collision
+
+
+@pytest.mark.parametrize(
+    ("row", "overrides"),
+    [
+        (("latency", "0.2 s"), {"communication.latency": 0.2}),
+        (("sensing range", "2 δ"), {"sensing.range": 200.0}),
+    ],
+)
+def test_decentral_numbers_are_direct_simulate_calls(report, row, overrides):
+    """A point of the table, recomputed here from sw.simulate on `tracking` with
+    sgc = "consensus" and seeds 0, 1, 2, without the section's helpers."""
+    sc = sw.Scenario.builtin("tracking")
+    runs = [
+        sw.simulate(sc.replace(**{"communication.sgc": "consensus", "sim.seed": s, **overrides}))
+        for s in (0, 1, 2)
+    ]
+    got = decentral_rows(report)[row]
+    assert got[0] == cell([r.tracking_rms() for r in runs])
+    assert got[1] == cell([r.stats["sgc_estimate_rms"] for r in runs])
+    assert got[2] == cell([np.nanmin(r.min_distances().inter_uav) for r in runs])
+    assert got[3] == cell([np.nanmin(r.min_distances().known_obstacle) for r in runs])
+
+
+def test_decentral_exact_row_is_the_papers_run(report):
+    """The reference row is `tracking` as the paper flies it (exact SGC): no estimate
+    error, and the same tracking RMS as a plain run of each seed."""
+    sc = sw.Scenario.builtin("tracking")
+    runs = [sw.simulate(sc.replace(**{"sim.seed": s})) for s in (0, 1, 2)]
+    got = decentral_rows(report)[("exact SGC (the paper)", "—")]
+    assert got[0] == cell([r.tracking_rms() for r in runs])
+    assert got[1] == "0.00 [0.00–0.00]"
