@@ -37,6 +37,7 @@ nav:
       - Step-wise control and run-time changes: tutorials/runtime.md
       - A Monte Carlo sweep with pandas: tutorials/montecarlo.md
       - Big swarms and vehicles that hover: tutorials/physics.md
+      - What each UAV knows: tutorials/decentralized.md
   - Guides:
       - Sweeps and Monte Carlo: sweeps.md
       - Changing a run in flight: runtime.md
