@@ -144,9 +144,11 @@ def cmd_plan(a) -> int:
 def cmd_list(a) -> int:
     from .scenario import Scenario
 
-    for name in Scenario.builtins():
+    names = Scenario.builtins()
+    width = max(map(len, names), default=0) + 1
+    for name in names:
         sc = Scenario.builtin(name)
-        print(f"{name:12s} {sc.description}")
+        print(f"{name:{width}s} {sc.description}")
     return 0
 
 

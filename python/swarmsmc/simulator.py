@@ -399,9 +399,15 @@ class Simulator:
 
     @property
     def sgc_estimates(self) -> np.ndarray:
-        """Each UAV's own estimate of the SGC now (N, 2): the true SGC with
-        ``communication.sgc = "exact"``; NaN for a UAV out of the swarm (and before the
-        first step)."""
+        """Each UAV's own estimate of the SGC (N, 2); NaN for a UAV out of the swarm.
+        With ``communication.sgc = "exact"`` it is the true SGC now (:attr:`sgc`).
+        Under "consensus" it is the estimate each UAV formed in the last step, the one
+        its control used (the next step updates it first: an estimator learns only
+        when it steps); before the first step, NaN."""
+        if self._communication["sgc"] == "exact":
+            out = np.full((len(self.active), 2), np.nan)
+            out[self.active] = self.sgc
+            return out
         return np.asarray(self._core.sgc_estimates)
 
     def _decentral(self, table: str, current: dict[str, Any], settings: dict[str, Any]) -> dict:

@@ -206,12 +206,12 @@ impl Zones {
             .fold(0.0, f64::max)
     }
 
-    /// Whether any zone denies GPS (the UAVs' own position fixes then carry noise
-    /// against the obstacles: the simulator takes the sensed path).
+    /// Whether a zone that denies GPS acts now (the UAVs' own position fixes then
+    /// carry noise against the obstacles: the simulator takes the sensed path).
     pub fn any_gps(&self) -> bool {
         self.list
             .iter()
-            .any(|z| !z.removed && matches!(z.spec.effect, ZoneEffect::GpsDenied { .. }))
+            .any(|z| z.present && matches!(z.spec.effect, ZoneEffect::GpsDenied { .. }))
     }
 
     /// Whether any zone jams (links must then be checked against zones).

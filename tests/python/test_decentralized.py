@@ -601,13 +601,6 @@ def test_gps_denial_raises_the_estimate_error_while_inside():
     assert denied.stats["sgc_estimate_rms"] > 10 * base.stats["sgc_estimate_rms"]
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="Simulator.sgc_estimates lags one step: after sim.step(k) it returns the "
-    "estimates formed at the start of the last step (before integration), so with "
-    'sgc = "exact" it is the SGC of dt earlier (about 2 ft behind sim.sgc at 200 ft/s), '
-    "not 'the true SGC' its docstring promises, and not the last frame of sim.result()",
-)
 def test_live_estimates_under_exact_are_the_sgc_now():
     """Guards `Simulator.sgc_estimates` ("each UAV's own estimate of the SGC now: the
     true SGC with sgc = 'exact'"): after stepping, every UAV's estimate is sim.sgc, the
@@ -620,13 +613,6 @@ def test_live_estimates_under_exact_are_the_sgc_now():
     np.testing.assert_allclose(sim.sgc_estimates, np.tile(now, (6, 1)), rtol=0, atol=1e-6)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="Result.summary() says nothing of the sensing graph or the estimates: issue 24 "
-    "(item 5) asks that it say when the swarm split and joined again and how far the "
-    "estimates were off; a run with a split at 0 s and a 6 ft estimate RMS reads like an "
-    "exact one (split/join are not among the events it counts)",
-)
 def test_the_summary_reports_splits_and_the_estimate_error():
     """Guards issue 24's "the summary says when the swarm split and joined again, and
     how far the estimates were off": a consensus run whose sensing graph splits at 0 s
