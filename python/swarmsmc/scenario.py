@@ -825,7 +825,11 @@ class Scenario:
 
     def bounds(self) -> np.ndarray:
         """World bounds [[xmin, ymin], [xmax, ymax]]; default: the box around start, goal,
-        spawn and obstacles (danger areas included), plus 10% (at least 2000 ft)."""
+        spawn and obstacles (danger areas included), plus 10% (at least 2000 ft).
+
+        Events do not count: a relocation's goal grows the planner's box when the path
+        is replanned (as ``Simulator.set_goal`` does), so the path planned at t = 0 does
+        not depend on what happens later."""
         b = self._d["world"]["bounds"]
         if b is not None:
             return np.asarray(b, dtype=float)
