@@ -147,6 +147,14 @@ impl Guidance {
         }
     }
 
+    /// The speed the swarm is told to fly at, ft/s (a constant command's magnitude).
+    pub fn cruise_speed(&self) -> f64 {
+        match self {
+            Guidance::Constant { v, .. } => v[0].hypot(v[1]),
+            Guidance::Goal { speed, .. } | Guidance::Path { speed, .. } => *speed,
+        }
+    }
+
     /// The unit direction of travel near `q`, for the ort frame of eq. (34).
     pub fn tangent_near(&self, q: P2, x_sgc: P2) -> P2 {
         let norm = |a: P2| {

@@ -273,7 +273,13 @@ impl World {
         let (shape, data) = if spec.reshape {
             let c = spec.shape.center();
             let c = [c[0] + off[0], c[1] + off[1]];
-            let tan = guidance.tangent_near(c, sgc);
+            // Eq. (34)'s ort axis is the swarm's direction of approach. The oval is
+            // built, and carried, in the threat's own frame; there a moving threat is
+            // approached along the swarm's velocity relative to it, V·t̂ − v_obs (for a
+            // fixed threat: the path tangent, as in the paper). So a threat crossing
+            // the route is stretched along the line the swarm closes on it by, not
+            // along the route it then sweeps sideways across.
+            let tan = approach_axis(guidance.tangent_near(c, sgc), guidance.cruise_speed(), o.v);
             // The oval in the obstacle's own frame: eq. (36) with the UAVs relative to it.
             let rel: Vec<P2> = pts.iter().map(|p| [p[0] - off[0], p[1] - off[1]]).collect();
             let e = oval(&spec.shape, tan, &rel, spec.khatib.rho0)?;
@@ -297,5 +303,40 @@ impl World {
         self.field.set_active(k, true);
         events.push(Event::new(t, EventKind::Popup, None, data));
         Ok(())
+    }
+}
+
+/// The unit direction in which the swarm, flying at `speed` along `tangent`, closes on a
+/// threat moving at `v`: `speed·tangent − v`, normalised (`tangent` itself for a fixed
+/// threat, or when the two velocities cancel).
+pub fn approach_axis(tangent: P2, speed: f64, v: P2) -> P2 {
+    if v == [0.0; 2] {
+        return tangent;
+    }
+    let rel = [speed * tangent[0] - v[0], speed * tangent[1] - v[1]];
+    let l = rel[0].hypot(rel[1]);
+    if l > 0.0 && l.is_finite() {
+        [rel[0] / l, rel[1] / l]
+    } else {
+        tangent
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::approach_axis;
+
+    #[test]
+    fn a_fixed_threat_is_approached_along_the_path() {
+        assert_eq!(approach_axis([0.6, 0.8], 200.0, [0.0, 0.0]), [0.6, 0.8]);
+    }
+
+    #[test]
+    fn a_crossing_threat_is_approached_along_the_relative_velocity() {
+        // Swarm east at 200 ft/s, threat north at 150 ft/s: relative (200, -150) / 250.
+        let a = approach_axis([1.0, 0.0], 200.0, [0.0, 150.0]);
+        assert!((a[0] - 0.8).abs() < 1e-15 && (a[1] + 0.6).abs() < 1e-15);
+        // A threat flying with the swarm at its speed: no relative motion, the path axis.
+        assert_eq!(approach_axis([1.0, 0.0], 200.0, [200.0, 0.0]), [1.0, 0.0]);
     }
 }
