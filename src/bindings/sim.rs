@@ -257,6 +257,12 @@ impl PySimulator {
         (x / n, y / n)
     }
 
+    /// How many events the run has recorded so far.
+    #[getter]
+    fn event_count(&self) -> usize {
+        self.inner.events().len()
+    }
+
     /// The goal now, if any.
     #[getter]
     fn goal(&self) -> Option<(f64, f64)> {
@@ -298,6 +304,8 @@ impl PySimulator {
             }
         };
         d.set_item("uav_steps", l.steps)?;
+        let all_in = self.inner.all_at_goal();
+        d.set_item("all_within_goal_at", (!all_in.is_nan()).then_some(all_in))?;
         // A double integrator has one limit on ‖u‖ (counted as u1's) and V_min = 0 is
         // hovering, not a limit: those two are not numbers for it.
         let di = self.inner.config().model == Model::DoubleIntegrator;

@@ -59,7 +59,7 @@ impl EventKind {
 /// - popup: `[obstacle, cx, cy, a, b, angle, reshaped]`
 /// - collision, an episode from `t` to `until`: `[obstacle, closest, until]` for an
 ///   obstacle, `[-1, closest, until]` for another UAV (`until` is NaN while it lasts)
-/// - goal: `[distance from SGC to goal]`
+/// - goal: `[distance from SGC to goal, UAVs within the tolerance, UAVs in the swarm]`
 /// - failure: `[]`
 /// - obstacle: `[k, 0, cx, cy]` added, `[k, 1]` removed, `[k, 2, vx, vy]` new velocity
 /// - relocate: `[gx, gy]`

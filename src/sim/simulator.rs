@@ -75,6 +75,9 @@ pub struct Simulator {
     phase_cs: Vec<[(f64, f64); 2]>,
     perception: Perception,
     comms: Comms,
+    /// The first time every UAV in the swarm was within the goal tolerance of the goal
+    /// in force (NaN: not yet; a relocation starts it afresh).
+    all_at_goal: f64,
 }
 
 fn hyp(a: P2, b: P2) -> f64 {
@@ -142,6 +145,7 @@ impl Simulator {
                 cfg.seed,
                 n,
             ),
+            all_at_goal: f64::NAN,
             phase_cs: cfg
                 .phases
                 .iter()
@@ -301,6 +305,28 @@ impl Simulator {
         self.law.smc
     }
 
+    /// The first time every UAV still in the swarm was within the goal tolerance of the
+    /// goal in force, s (NaN if not yet, or no goal).
+    pub fn all_at_goal(&self) -> f64 {
+        self.all_at_goal
+    }
+
+    /// How many UAVs in the swarm are within the goal tolerance of the goal now, and
+    /// how many are in the swarm.
+    pub fn within_goal(&self) -> (usize, usize) {
+        let sw = &self.swarm;
+        let Some(g) = self.mission.goal else {
+            return (0, sw.ids.len());
+        };
+        let tol = self.mission.goal_tolerance;
+        let k = sw
+            .ids
+            .iter()
+            .filter(|&&i| hyp([sw.agents[i].x, sw.agents[i].y], g) <= tol)
+            .count();
+        (k, sw.ids.len())
+    }
+
     /// Events so far.
     pub fn events(&self) -> &[Event] {
         &self.events
@@ -430,7 +456,10 @@ impl Simulator {
                 waypoints,
                 turn_radius,
                 goal,
-            } => self.relocate(goal, &waypoints, turn_radius)?,
+            } => {
+                self.relocate(goal, &waypoints, turn_radius)?;
+                self.all_at_goal = f64::NAN;
+            }
             Change::Sensing(sensing) => {
                 self.check_no_slots(key, !sensing.is_exact())?;
                 self.perception.set(sensing);
@@ -642,6 +671,12 @@ impl Simulator {
         let dist = self.mission.goal_distance();
         let at_goal = dist.is_some_and(|d| d <= self.mission.goal_tolerance);
         let at_end = self.clock.k >= self.clock.n_steps;
+        if self.all_at_goal.is_nan() && at_goal {
+            let (k, m) = self.within_goal();
+            if k == m && m > 0 {
+                self.all_at_goal = t;
+            }
+        }
         // A loitering swarm arrives once and flies on until the duration ends.
         let loiters = self.mission.loiters();
         let arrives = at_goal && !self.mission.loitering();
@@ -650,7 +685,9 @@ impl Simulator {
             self.record(t);
         }
         if arrives {
-            let data = vec![dist.unwrap_or(f64::NAN)];
+            // The test is the SGC's: say too how many UAVs were within the tolerance.
+            let (k, m) = self.within_goal();
+            let data = vec![dist.unwrap_or(f64::NAN), k as f64, m as f64];
             self.events.push(Event::new(t, EventKind::Goal, None, data));
             if loiters {
                 // Radius and speed were checked by set_arrival.
