@@ -21,7 +21,8 @@ import numpy as np
 from . import _core
 from .result import ARRAYS, Event, MinDistances, Result, _event_detail
 from .scenario import Scenario
-from .simulate import PYTHON_EVENTS, build
+from .errors import PlanningError
+from .simulate import build
 
 _CONTROLLER_KEYS = ("gain", "switching", "boundary_layer", "epsilon")
 
@@ -82,6 +83,8 @@ class Simulator:
         "_sensing",
         "_communication",
         "_zones",
+        "_notes",
+        "_formation",
     )
 
     def __init__(self, scenario: Scenario, threads: int | None = None):
@@ -91,6 +94,11 @@ class Simulator:
         cfg, self._meta = build(scenario)
         self._meta["guidance"] = cfg["guidance"]["kind"]
         self._dt = float(cfg["dt"])
+        # Every scheduled change goes through this class's own calls, from one queue:
+        # at one step, failures first ([[failure]], then failure events), then the other
+        # events in file order. So a relocation at the time of a failure replans from the
+        # SGC of the UAVs that remain, and an event is exactly the API call at its step.
+        cfg["failures"], cfg["events"] = [], []
         try:
             self._core = _core.Simulator(cfg)
         except _core.ScenarioError as e:
@@ -104,12 +112,20 @@ class Simulator:
         self._sensing = dict(scenario["sensing"])
         self._communication = dict(scenario["communication"])
         self._zones = list(self._meta["zones"])
-        # File events handled here, in order: (step, index in the file, event).
-        self._pending = sorted(
-            (_step_of(e["at"], self._dt), i, e)
-            for i, e in enumerate(scenario["event"])
-            if e["kind"] in PYTHON_EVENTS
-        )
+        self._notes: list[tuple[int, Event]] = []
+        self._formation = _initial_formation(scenario)
+        # Scheduled changes, in order: (step, failures first, place in the file, key, entry).
+        fails, events = scenario["failure"], scenario["event"]
+        queue = [
+            (_step_of(f["at"], self._dt), 0, i, f"failure[{i}]", {**f, "kind": "failure"})
+            for i, f in enumerate(fails)
+        ]
+        queue += [
+            (_step_of(e["at"], self._dt), int(e["kind"] != "failure"), len(fails) + i,
+             f"event[{i}]", e)
+            for i, e in enumerate(events)
+        ]  # fmt: skip
+        self._pending = sorted(queue, key=lambda q: q[:3])
 
     # -- state ----------------------------------------------------------------------
     @property
@@ -214,7 +230,7 @@ class Simulator:
             while taken < n and not self._core.done:
                 self._apply_due()
                 k = self._core.steps_taken
-                nxt = next((s for s, _, _ in self._pending if s > k), None)
+                nxt = next((q[0] for q in self._pending if q[0] > k), None)
                 chunk = n - taken if nxt is None else min(n - taken, nxt - k)
                 got = self._core.step(chunk)
                 taken += got
@@ -225,12 +241,14 @@ class Simulator:
         return taken
 
     def advance(self, seconds: float) -> int:
-        """Advances by `seconds` of simulated time (rounded to whole steps); returns the
-        steps taken."""
+        """Advances by `seconds` of simulated time: to the first step at or after
+        ``time + seconds``, the rule of the file's events (``ceil(seconds / dt)`` steps,
+        within 1e-9 of a step; any ``seconds > 0`` takes at least one step). Returns the
+        steps taken (fewer once the run ends)."""
         s = float(seconds)
         if not (math.isfinite(s) and s >= 0):
             raise _core.ScenarioError(f"seconds: must be finite and ≥ 0, got {seconds!r}")
-        return self.step(round(s / self._dt))
+        return self.step(_step_of(s, self._dt))
 
     def run(self, progress: bool = False, chunk: int | None = None) -> Result:
         """Runs to the end (goal or duration) and returns the :class:`Result`.
@@ -267,12 +285,20 @@ class Simulator:
     def _apply_due(self) -> None:
         k = self._core.steps_taken
         while self._pending and self._pending[0][0] <= k:
-            _, i, e = self._pending.pop(0)
+            _, _, _, where, e = self._pending.pop(0)
+            kind = e["kind"]
+            keys = {c: v for c, v in e.items() if c not in ("at", "kind") and v is not None}
             try:
-                kind = e["kind"]
-                keys = {c: v for c, v in e.items() if c not in ("at", "kind") and v is not None}
-                if kind == "relocate":
-                    self.set_goal(e["goal"])
+                if kind == "failure":
+                    self.fail(e["agent"])
+                elif kind == "formation":
+                    D = keys.pop("formation", None)
+                    self.set_formation(D=D, **keys)
+                elif kind == "relocate":
+                    try:
+                        self.set_goal(e["goal"])
+                    except PlanningError:
+                        pass  # recorded as a "replan_failed" event; the swarm flies on
                 elif kind == "controller":
                     self.set_controller(**keys)
                 elif kind == "sensing":
@@ -280,11 +306,34 @@ class Simulator:
                 else:
                     self.set_communication(**keys)
             except _core.ScenarioError as err:
-                raise type(err)(f"{self._scenario.source}: event[{i}].{err}") from None
+                raise type(err)(f"{self._scenario.source}: {where}.{err}") from None
 
     # -- changes in flight ----------------------------------------------------------
+    def _ended(self) -> str | None:
+        """Why the run is over (None while it runs)."""
+        if not self._core.done:
+            return None
+        t = f"t = {self.time:.2f} s"
+        if not self.active.any():
+            return f"no UAV is left (at {t})"
+        if self._core.steps_taken >= self._core.steps_total:
+            return f"its duration is used up (at {t})"
+        return f"the SGC reached the goal at {t}"
+
+    def _live(self, what: str) -> None:
+        """Refuses a change once the run is over: nothing would fly it, and an event
+        that did not happen must not be recorded."""
+        why = self._ended()
+        if why is not None:
+            raise _core.SimulationError(
+                f"{what}: the run has ended ({why}); a change now would not be flown"
+                + (" (set_goal can send an arrived swarm on while time remains)"
+                   if why.startswith("the SGC") else "")
+            )  # fmt: skip
+
     def fail(self, agent: int) -> None:
         """Takes UAV `agent` (0-based) out of the swarm now."""
+        self._live("fail")
         self._core.fail(operator.index(agent))
 
     def _index(self, obstacle: int | str) -> int:
@@ -313,6 +362,7 @@ class Simulator:
         `shape` is a :class:`Circle`, :class:`Polygon` or :class:`Ellipse`; η and ρ0
         default to ``obstacle_defaults.popup_eta`` and ``popup_influence``. Returns its
         index (its name works too)."""
+        self._live("add_obstacle")
         kind = _shape_kind(shape)
         od = self._scenario["obstacle_defaults"]
         label = name if name is not None else f"obstacle[{len(self._obstacles)}]"
@@ -350,11 +400,13 @@ class Simulator:
 
     def remove_obstacle(self, obstacle: int | str) -> None:
         """Obstacle `obstacle` (index or name) leaves the potential for good."""
+        self._live("remove_obstacle")
         self._core.remove_obstacle(self._index(obstacle))
 
     def set_obstacle_velocity(self, obstacle: int | str, velocity: Sequence[float]) -> None:
         """Obstacle `obstacle` (index or name) moves at `velocity` (ft/s) from now on.
         The Khatib push and the feed-forward follow it where it is."""
+        self._live("set_obstacle_velocity")
         self._core.set_obstacle_velocity(self._index(obstacle), _pair(velocity, "velocity"))
 
     def set_formation(
@@ -363,6 +415,7 @@ class Simulator:
         """A new formation: one `spacing` δ for every pair, or an N×N matrix `D` of
         δ_ij, blended over `blend` seconds (the potential moves as δ² interpolates with
         a smoothstep; the feed-forward includes the potential's own rate)."""
+        self._live("set_formation")
         if (spacing is None) == (D is None):
             raise _core.ScenarioError("set_formation: give exactly one of spacing and D")
         d: dict[str, Any] = {"blend": blend}
@@ -371,10 +424,12 @@ class Simulator:
         else:
             d["formation"] = np.asarray(D, dtype=float)
         self._core.set_formation(d)
+        self._formation = ("spacing", float(spacing)) if D is None else ("matrix", d["formation"])
 
     def set_controller(self, **settings: Any) -> None:
         """New ``[controller]`` settings from now on (``gain``, ``switching``,
         ``boundary_layer``, ``epsilon``); the others keep their values."""
+        self._live("set_controller")
         bad = [k for k in settings if k not in _CONTROLLER_KEYS]
         if bad:
             raise _core.ScenarioError(
@@ -424,6 +479,7 @@ class Simulator:
         """New ``[sensing]`` settings from now on (``range``, ``position_noise``,
         ``velocity_noise``, ``rate``; None restores an unlimited range or every-step
         sampling); the others keep their values. The next step takes a fresh sample."""
+        self._live("set_sensing")
         merged = self._decentral("sensing", self._sensing, settings)
         self._core.set_sensing(merged)
         self._sensing = merged
@@ -433,6 +489,7 @@ class Simulator:
         ``loss``, ``rate``, and the estimator's ``leak``, ``kp``, ``ki``); the others keep
         their values. Switching ``sgc`` to "consensus" starts every UAV's estimator
         afresh from what it senses; messages in flight are kept."""
+        self._live("set_communication")
         merged = self._decentral("communication", self._communication, settings)
         self._core.set_communication(merged)
         self._communication = merged
@@ -449,6 +506,7 @@ class Simulator:
         (``"gps_denied"``, with ``position_noise`` ft, default 100) acts from now on; it
         pushes nothing. `shape` is where it is now; it moves at `velocity`. Returns its
         index (its name works too)."""
+        self._live("add_zone")
         kind = _shape_kind(shape)
         if effect not in ("jamming", "gps_denied"):
             raise _core.ScenarioError(f'effect: must be "jamming" or "gps_denied", got {effect!r}')
@@ -489,6 +547,7 @@ class Simulator:
 
     def remove_zone(self, zone: int | str) -> None:
         """Zone `zone` (index or name) stops acting for good."""
+        self._live("remove_zone")
         if isinstance(zone, str):
             k = next((z["index"] for z in self._zones if z["label"] == zone), None)
             if k is None:
@@ -504,10 +563,12 @@ class Simulator:
         """UAV `agent` tracks the inertial acceleration `accel` (ft/s²) through its own
         sliding-mode controller, within the vehicle's limits, until :meth:`release`.
         Call it again to change the acceleration (only the first call is an event)."""
+        self._live("command")
         self._core.command(operator.index(agent), _pair(accel, "accel"))
 
     def release(self, agent: int) -> None:
         """UAV `agent` goes back under the swarm law."""
+        self._live("release")
         self._core.release(operator.index(agent))
 
     def set_goal(self, goal: Sequence[float]) -> float:
@@ -515,6 +576,9 @@ class Simulator:
         SGC's position, around the obstacles known now (known ones, and threats that
         have appeared and not left; moving ones are left to the potential). Returns the
         planning time in ms."""
+        why = self._ended()
+        if why is not None and not why.startswith("the SGC"):
+            self._live("set_goal")
         g = _pair(goal, "goal")
         if max(abs(g[0]), abs(g[1])) > 1e12:
             raise _core.ScenarioError(f"goal: coordinates are limited to ±1e12 ft, got {g}")
@@ -524,12 +588,46 @@ class Simulator:
         t0 = time.perf_counter()
         try:
             wp, path, info = self._replan(start, np.asarray(g))
+        except PlanningError as err:
+            # The swarm flies on along the path it has; the run records why.
+            reason = str(err).removeprefix(f"{self._scenario.source}: ")
+            self._note("replan_failed", {"goal": list(g), "reason": reason})
+            raise PlanningError(
+                f"goal: cannot relocate to {g} at t = {self.time:.2f} s: {reason} (the "
+                "swarm flies on along its current path; recorded as a replan_failed event)"
+            ) from None
         except _core.ScenarioError as err:
             raise type(err)(f"goal: cannot relocate to {g}: {err}") from None
         ms = (time.perf_counter() - t0) * 1e3
         self._core.relocate(g, wp, self._scenario["planner.turn_radius"])
         self._paths.append((self.time, path, {**info, "plan_ms": ms}))
         return ms
+
+    def _note(self, kind: str, detail: dict[str, Any]) -> None:
+        """An event of the Python layer, placed after the core's events so far."""
+        self._notes.append((self._core.event_count, Event(self.time, kind, None, detail)))
+
+    def half_width(self) -> float:
+        """Half the swarm's width now, ft, as a replan counts its clearances from: the
+        larger of the active UAVs' farthest distance from their SGC now and the
+        equilibrium half-width of the formation in force (the target of a blend) for
+        the UAVs still in the swarm."""
+        from .planning.mission import equilibrium_half_width
+
+        act = self.active
+        x = self.positions[act]
+        now = float(np.hypot(*(x - x.mean(axis=0)).T).max()) if len(x) > 1 else 0.0
+        sw = self._scenario["swarm"]
+        kind, value = self._formation
+        if kind == "matrix":
+            d = np.asarray(value, dtype=float)[np.ix_(act, act)]
+            pot = _core.SwarmPotential.formation(d, sw["c1"], sw["c3"]) if len(d) > 1 else None
+        elif kind == "spacing":
+            pot = _core.SwarmPotential.with_spacing(value, sw["c1"], sw["c3"])
+        else:
+            pot = self._scenario.potential()
+        eq = equilibrium_half_width(pot, int(act.sum())) if pot is not None else 0.0
+        return max(now, eq)
 
     def _replan(self, start: np.ndarray, goal: np.ndarray) -> tuple[np.ndarray, np.ndarray, dict]:
         sc = self._scenario
@@ -542,7 +640,7 @@ class Simulator:
                 known.append({**o, "popup": False, "moving": False, "shape": shape})
         from .planning import plan  # scipy: only when a relocation plans
 
-        rp = plan(sc, start=start, goal=goal, obstacles=known)
+        rp = plan(sc, start=start, goal=goal, obstacles=known, half_width=self.half_width())
         keep = ("clearance", "danger_clearance", "half_width", "warnings", "cached")
         return rp.waypoints, rp.path, {k: rp.meta[k] for k in keep if k in rp.meta}
 
@@ -555,16 +653,26 @@ class Simulator:
         snap = self._core.snapshot()
         r = snap.recorded()
         labels = [o["label"] for o in self._obstacles]
-        events = [
+        core_events = [
             Event(t, kind, agent, _event_detail(kind, data, labels))
             for (t, kind, agent, data) in snap.events()
         ]
+        events = []
+        notes = iter(self._notes)
+        note = next(notes, None)
+        for j, e in enumerate([*core_events, None]):
+            while note is not None and note[0] <= j:
+                events.append(note[1])
+                note = next(notes, None)
+            if e is not None:
+                events.append(e)
         mins = snap.min_distances()
         stats = {
             k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in snap.stats().items()
         }
         meta = {
             "wall_time": self._wall,
+            "done": bool(self._core.done),
             "has_goal": self.goal is not None,
             "guidance": self._meta["guidance"],
             "model": self._scenario["swarm.model"],
@@ -593,6 +701,15 @@ class Simulator:
             scenario=self._scenario.to_dict(),
             meta=meta,
         )
+
+
+def _initial_formation(sc: Scenario) -> tuple[str, Any]:
+    """The formation at the start: ("scenario", None) for the scenario's own potential
+    (its c2, spacing, δ_ij matrix or lattice), until a formation change."""
+    sw = sc["swarm"]
+    if sw["potential"] != "lattice" and sw["formation"] is not None:
+        return ("matrix", np.asarray(sw["formation"], dtype=float))
+    return ("scenario", None)
 
 
 def _joined(paths) -> np.ndarray:

@@ -26,7 +26,7 @@ from .._core import ScenarioError, aggregate, round_path
 from .inputs import PlanningError
 from .route import Route, clear_roadmaps, plan_route, shape_key
 
-__all__ = ["RoutePlan", "clear_cache", "plan", "swarm_half_width"]
+__all__ = ["RoutePlan", "clear_cache", "equilibrium_half_width", "plan", "swarm_half_width"]
 
 log = logging.getLogger("swarmsmc.planning")
 
@@ -71,13 +71,15 @@ def clear_cache() -> None:
 
 def swarm_half_width(sc: Any) -> float:
     """Half the swarm's width, ft: the largest UAV distance from the centre at equilibrium."""
-    sw = sc["swarm"]
-    n = sc.count
-    form = sw["formation"]
-    key = (n, sw["c1"], sw["c2"], sw["c3"], sw["spacing"], None if form is None else str(form))
+    return equilibrium_half_width(sc.potential(), sc.count)
+
+
+def equilibrium_half_width(pot: Any, n: int) -> float:
+    """Half the width of `n` UAVs at equilibrium under potential `pot`, ft (rounded up)."""
+    m = pot.c2_matrix
+    key = (n, repr(pot), None if m is None else np.asarray(m).tobytes())
     if key in _WIDTH:
         return _WIDTH[key]
-    pot = sc.potential()
     delta = pot.equilibrium_distance or 100.0
     if n <= 1:
         hw = 0.0
@@ -122,11 +124,20 @@ def _ends(sc: Any, start: Any, goal: Any) -> tuple[np.ndarray, np.ndarray]:
     return np.asarray(s, dtype=float), np.asarray(g, dtype=float)
 
 
-def plan(sc: Any, start: Any = None, goal: Any = None, obstacles: Any = None) -> RoutePlan:
+def plan(
+    sc: Any,
+    start: Any = None,
+    goal: Any = None,
+    obstacles: Any = None,
+    half_width: float | None = None,
+) -> RoutePlan:
     """The reference route of scenario ``sc``, from ``start`` to ``goal`` (default: the
     mission's) around ``obstacles`` (default: ``sc.obstacles()``; same dicts; pop-ups are
     skipped). Given ``mission.waypoints`` are flown as they are when start, goal and
-    obstacles are all defaults. Errors are :class:`PlanningError` naming the file."""
+    obstacles are all defaults. The clearances count from the swarm's edge,
+    ``half_width`` from the path (default: :func:`swarm_half_width`, the equilibrium of
+    the scenario's swarm; a replan in flight passes the swarm's as it is then). Errors
+    are :class:`PlanningError` naming the file."""
     t0 = time.perf_counter()
     s, g = _ends(sc, start, goal)
     pl = sc["planner"]
@@ -146,7 +157,7 @@ def plan(sc: Any, start: Any = None, goal: Any = None, obstacles: Any = None) ->
         "mission.start" if start is None else "start",
         "mission.goal" if goal is None else "goal",
     )
-    route, cached = _planned(sc, s, g, hard, soft, names, soft_names, labels)
+    route, cached = _planned(sc, s, g, hard, soft, names, soft_names, labels, half_width)
     meta = dict(route.meta, source="planned", cached=cached, compute_ms=route.meta["plan_ms"])
     return RoutePlan(route.waypoints, route.path, _timed(meta, t0), route)
 
@@ -163,9 +174,9 @@ def _timed(meta: dict, t0: float) -> dict:
     return meta
 
 
-def _planned(sc, s, g, hard, soft, names, soft_names, labels) -> tuple[Route, bool]:
+def _planned(sc, s, g, hard, soft, names, soft_names, labels, hw) -> tuple[Route, bool]:
     pl = sc["planner"]
-    hw = swarm_half_width(sc)
+    hw = swarm_half_width(sc) if hw is None else float(hw)
     dc = pl.get("danger_clearance")
     kw = dict(
         bounds=_bounds_with(sc.bounds(), s, g),
