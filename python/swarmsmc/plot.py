@@ -97,12 +97,18 @@ def draw_obstacles(
             c = np.mean(xy, axis=0)
             ax.annotate(o["name"], c, ha="center", va="center", fontsize=7)
     if result is not None and popups:
-        for e in result.events:
-            if e.kind == "popup" and e.detail.get("reshaped"):
-                d = e.detail
-                ell = _core.Ellipse(d["center"], d["semi_axes"], d["angle"])
-                xy = _shape_outline(ell)
-                ax.plot(*xy.T, color="#d62728", lw=1.0, ls=":")
+        for v in result.popup_ovals():
+            xy = _shape_outline(v["shape"])
+            ax.plot(*xy.T, color="#d62728", lw=1.0, ls=":")
+            off, seen = v["offset"], np.flatnonzero(v["visible"])
+            if np.any(off) and len(seen):
+                # A moving threat's oval moves with it: drawn where it was detected and
+                # where it was at the last frame it acted, each marked with its time.
+                end = xy + off[seen[-1]]
+                ax.plot(*end.T, color="#d62728", lw=1.0, ls=":")
+                for where, t in ((xy, v["t"]), (end, float(result.t[seen[-1]]))):
+                    ax.annotate(f"oval, t = {t:.0f} s", where.mean(axis=0), fontsize=6,
+                                color="#d62728", ha="center")  # fmt: skip
     return ax
 
 
@@ -468,22 +474,44 @@ def compare(
 
 
 def _popup_schedule(result: Result, scenario) -> list[dict[str, Any]]:
-    """Per detected pop-up: detection time, the circle's and the oval's outlines."""
+    """Per detected pop-up: detection time, the circle's and the oval's outlines where
+    they are at detection, and their translations from there at each recorded frame
+    (``circle_offset``, ``oval_offset``, (T, 2); zero unless the threat moves: its oval
+    moves with it, as in the physics)."""
     obs = _obstacle_shapes(scenario)
+    tracks = result.obstacle_tracks() if result.meta.get("obstacles") else []
+    ovals = {v["t"]: v for v in result.popup_ovals()} if tracks else {}
+    zero = np.zeros((len(result.t), 2))
     out = []
     for e in result.events:
         if e.kind != "popup":
             continue
         d = e.detail
         k = d.get("obstacle")
+        c_off = zero
         if k is not None and k < len(obs):
             circle = _shape_outline(obs[k]["shape"])
+            if k < len(tracks):
+                at = result._tracks_at(np.asarray([e.t]))[k]["offset"][0]
+                circle = circle + at
+                c_off = tracks[k]["offset"] - at
         else:
             circle = _shape_outline(_core.Circle(d["center"], float(min(d["semi_axes"]))))
-        oval = None
+        oval, o_off = None, zero
         if d.get("reshaped"):
             oval = _shape_outline(_core.Ellipse(d["center"], d["semi_axes"], d["angle"]))
-        out.append({"t": e.t, "name": d.get("name", ""), "circle": circle, "oval": oval})
+            if e.t in ovals:
+                o_off = ovals[e.t]["offset"]
+        out.append(
+            {
+                "t": e.t,
+                "name": d.get("name", ""),
+                "circle": circle,
+                "oval": oval,
+                "circle_offset": c_off,
+                "oval_offset": o_off,
+            }
+        )
     return out
 
 
@@ -630,13 +658,18 @@ def animate(
         set_view(ax, mid, half)
 
     pop_art = []
+    moved = []  # (artist, outline at detection, (T, 2) translation): moving threats
     for p in pops:
         (c_fill,) = ax.fill(*p["circle"].T, color="#d62728", alpha=0.45, lw=0)
+        if np.any(p["circle_offset"]):
+            moved.append((c_fill, p["circle"], p["circle_offset"]))
         o_art = []
         if p["oval"] is not None:
             (o_fill,) = ax.fill(*p["oval"].T, color="#d62728", alpha=0.12, lw=0)
             (o_line,) = ax.plot(*p["oval"].T, color="#d62728", lw=0.8, ls=":")
             o_art = [o_fill, o_line]
+            if np.any(p["oval_offset"]):
+                moved += [(a, p["oval"], p["oval_offset"]) for a in o_art]
         pop_art.append((p["t"], [c_fill], o_art))
     cmap = _plt().get_cmap("tab10")
     colors = [cmap(i % 10) for i in range(n)]
@@ -669,6 +702,12 @@ def animate(
                 art.set_visible(all_popups or t >= t0)
             for art in oval:
                 art.set_visible(all_popups or earlier >= t0)
+        for art, base, off in moved:
+            xy = base + off[i]
+            if hasattr(art, "set_xy"):
+                art.set_xy(xy)
+            else:
+                art.set_data(xy[:, 0], xy[:, 1])
         clock.set_text(f"t = {t:7.1f} s")
         if follow is not None:
             set_view(ax, result.sgc[i], float(follow))

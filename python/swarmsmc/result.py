@@ -40,7 +40,11 @@ _CHANGE_KINDS = (
     "sensing",
     "communication",
     "zone",
+    "replan_failed",
 )
+
+#: The summary warns of a pop-up oval at least this many times longer than its threat.
+OVAL_WARN_RATIO = 10.0
 
 #: Result.to_frame's columns after t and agent: (name, array, component or None).
 _FRAME_COLUMNS = (
@@ -91,6 +95,10 @@ def _event_detail(kind: str, data: list[float], labels: list[str]) -> dict[str, 
         name = labels[k] if k < len(labels) else ""
         return {"with": "obstacle", "obstacle": k, "name": name, "until": until}
     if kind == "goal":
+        # The SGC's arrival; since issue 23 also how many UAVs were within the
+        # tolerance then, of those in the swarm.
+        if len(data) >= 3:
+            return {"distance": data[0], "within": int(data[1]), "of": int(data[2])}
         return {"distance": data[0]}
     if kind == "obstacle":
         k = int(data[0])
@@ -328,8 +336,15 @@ class Result:
     def time_to_goal(self) -> float | None:
         """When the SGC first came within the goal tolerance of the goal it was last
         given (after a relocation, the new goal; an earlier arrival does not count)."""
-        set_at = max((e.t for e in self.events if e.kind == "relocate"), default=-math.inf)
-        return next((e.t for e in self.events if e.kind == "goal" and e.t >= set_at), None)
+        e = self._arrival_event()
+        return None if e is None else e.t
+
+    def _arrival_event(self) -> Event | None:
+        """The first "goal" event after the last relocation, in the order things
+        happened: a goal set at the very step of an arrival (after it) is not reached by
+        that arrival."""
+        last = max((j for j, e in enumerate(self.events) if e.kind == "relocate"), default=-1)
+        return next((e for e in self.events[last + 1 :] if e.kind == "goal"), None)
 
     def tracking_error(self) -> np.ndarray:
         """‖SGC − reference‖ at each recorded frame, ft (NaN once no UAV is left)."""
@@ -372,10 +387,46 @@ class Result:
         except _core.ScenarioError:
             return None
 
+    def popup_ovals(self) -> list[dict[str, Any]]:
+        """Each reshaped pop-up's oval (eqs. 34 to 36), as the physics carries it: the
+        ``obstacle`` index, the detection time ``t``, the ``shape`` (an Ellipse where it
+        was built), ``offset`` (T, 2), its translation at each recorded frame from
+        there (zero for a fixed threat; a moving one's oval moves with it), and
+        ``visible`` (T,), whether it acts then (detected and not gone)."""
+        from . import _core
+
+        tracks = self.obstacle_tracks()
+        out: list[dict[str, Any]] = []
+        for e in self.events:
+            d = e.detail
+            if e.kind != "popup" or not d.get("reshaped"):
+                continue
+            k = d.get("obstacle")
+            off = np.zeros((len(self.t), 2))
+            vis = self.t >= e.t
+            if k is not None and k < len(tracks):
+                at = self._tracks_at(np.asarray([e.t], float))[k]["offset"][0]
+                off = tracks[k]["offset"] - at
+                vis = vis & tracks[k]["visible"]
+            out.append(
+                {
+                    "obstacle": k,
+                    "t": e.t,
+                    "shape": _core.Ellipse(d["center"], d["semi_axes"], d["angle"]),
+                    "offset": off,
+                    "visible": vis,
+                }
+            )
+        return out
+
     def obstacle_tracks(self) -> list[dict[str, Any]]:
         """Every obstacle over the recorded frames: ``label``, ``kind``, ``shape`` (at its
         own position), ``danger_radius``, ``popup``, ``offset`` (T, 2), its translation
         at each frame, and ``visible`` (T,), whether it had appeared and not left."""
+        return self._tracks_at(self.t)
+
+    def _tracks_at(self, times: np.ndarray) -> list[dict[str, Any]]:
+        """:meth:`obstacle_tracks` at any `times` (the same piecewise-linear motion)."""
         from . import _core
         from .scenario import Scenario
 
@@ -390,9 +441,9 @@ class Result:
                 shape, v0 = _shape_of(_core, o["geometry"]), o["velocity"]
                 born = t0 = o["added_at"]
             mine = [e for e in moves if e.detail["obstacle"] == k]
-            off, vis = _track(self.t, mine, v0, born, t0)
+            off, vis = _track(times, mine, v0, born, t0)
             if o.get("disappear_at") is not None:
-                vis &= self.t < o["disappear_at"]
+                vis &= times < o["disappear_at"]
             out.append(
                 {
                     "label": o["label"],
@@ -417,13 +468,43 @@ class Result:
         who = f"{n} UAVs" if not failed else f"{n - failed} of {n} UAVs ({failed} failed)"
         moved = max((e.t for e in self.events if e.kind == "relocate"), default=None)
         goal = "the goal" if moved is None else f"the new goal (set at t = {moved:.1f} s)"
-        if ttg is not None:
-            return f"{who} reached {goal} at t = {ttg:.1f} s"
         if not self.t.size:
             return f"{who}: the run did not start"
+        t_end = float(self.t[-1])
+        if self.meta.get("interrupted"):
+            stop = f"The run was interrupted at t = {t_end:.1f} s"
+        elif self.meta.get("done") is False:  # Simulator.result() of a run under way
+            stop = f"The run is under way at t = {t_end:.1f} s (it has not ended)"
+        else:
+            stop = None
+        if ttg is not None:
+            text = self._reached(goal, ttg, who)
+            return text if stop is None else f"{stop}; {text[0].lower()}{text[1:]}"
+        if stop is not None:
+            return f"{stop}, before {who} reached {goal}" if self.meta.get("has_goal") else stop
         if self.meta.get("has_goal"):
-            return f"{who} did not reach {goal} within {self.t[-1]:.1f} s"
-        return f"{who} flew for {self.t[-1]:.1f} s"
+            return f"{who} did not reach {goal} within {t_end:.1f} s"
+        return f"{who} flew for {t_end:.1f} s"
+
+    def _reached(self, goal: str, ttg: float, who: str) -> str:
+        """What was measured at the arrival: the SGC's test, then how many UAVs were
+        within the tolerance, and when every one was."""
+        arrival = self._arrival_event()
+        detail = arrival.detail if arrival is not None else {}
+        within, of = detail.get("within"), detail.get("of")
+        if within is None:  # a file from before the UAVs were counted
+            return f"{who} reached {goal} at t = {ttg:.1f} s"
+        tol = ((self.scenario or {}).get("mission") or {}).get("goal_tolerance", 500.0)
+        text = (
+            f"{who}: the SGC came within {tol:g} ft of {goal} at t = {ttg:.1f} s, "
+            f"and {within} of {of} UAVs were within {tol:g} ft of it then"
+        )
+        all_at = self.stats.get("all_within_goal_at")
+        if within == of:
+            return text
+        if all_at is not None and math.isfinite(all_at):
+            return f"{text} (all {of} from t = {all_at:.1f} s)"
+        return f"{text} (never all {of} at once)"
 
     def _separation(self) -> str:
         d = self.minima
@@ -536,6 +617,7 @@ class Result:
                     f"Final nearest-neighbour spacing: mean {nn.mean():.1f} ft, "
                     f"min {nn.min():.1f}, max {nn.max():.1f}."
                 )
+        parts += self._replans() + self._popups()
         counts = {k: sum(e.kind == k for e in self.events) for k in _CHANGE_KINDS}
         told = [f"{v} {k}" for k, v in counts.items() if v]
         if told:
@@ -544,6 +626,52 @@ class Result:
         if wall is not None:
             parts.append(f"Simulated {self.meta.get('steps', 0)} steps in {wall:.2f} s wall time.")
         return " ".join(p for p in parts if p)
+
+    def _replans(self) -> list[str]:
+        """A relocation that could not be planned: where to, why, and what was flown."""
+        out = []
+        for e in self.events:
+            if e.kind == "replan_failed":
+                g = e.detail.get("goal", [math.nan, math.nan])
+                out.append(
+                    f"The relocation to ({g[0]:.0f}, {g[1]:.0f}) at t = {e.t:.1f} s could "
+                    f"not be planned ({e.detail.get('reason', '')}); the swarm flew on "
+                    "along the path it had."
+                )
+        return out
+
+    def _popups(self) -> list[str]:
+        """Where each moving pop-up appeared (its `center` is its place at t = 0), and
+        each oval far larger than its threat (eq. 36 stretches it back to the swarm)."""
+        out = []
+        obstacles = self.meta.get("obstacles", [])
+        for o in obstacles:
+            v, at = o.get("velocity"), o.get("appear_at")
+            if at and v and any(v):
+                dx, dy = v[0] * at, v[1] * at
+                c = o.get("center")
+                where = (
+                    f"centred at ({c[0] + dx:.0f}, {c[1] + dy:.0f})"
+                    if c is not None
+                    else f"its vertices moved by ({dx:.0f}, {dy:.0f}) ft"
+                )
+                out.append(
+                    f"Pop-up {o['label']} moves: it appeared at t = {at:g} s {where}, "
+                    f"{math.hypot(dx, dy):.0f} ft from where the file places it (its place "
+                    "at t = 0)."
+                )
+        for e in self.events:
+            if e.kind != "popup" or not e.detail.get("reshaped"):
+                continue
+            a, b = e.detail["semi_axes"]
+            if a >= OVAL_WARN_RATIO * b:
+                out.append(
+                    f"Warning: pop-up {e.detail.get('name', '')} became a {2 * a:.0f} × "
+                    f"{2 * b:.0f} ft oval at t = {e.t:.1f} s, {a / b:.1f}× its size "
+                    "(eq. 36 reaches back to the swarm): the swarm may turn far from its "
+                    "route; a detect_range or reshape = false keeps it smaller."
+                )
+        return out
 
     def to_html(self, path: str | Path, title: str | None = None) -> Path:
         """Writes one self-contained HTML file that replays this run offline in a

@@ -110,22 +110,27 @@ def _limits(sc) -> dict[str, Any]:
 
 def _events(result) -> tuple[list[dict[str, Any]], list[dict[str, Any]]]:
     events, ovals = [], []
+    for v in result.popup_ovals():
+        off = np.asarray(v["offset"], dtype=float).reshape(-1, 2)
+        e = v["shape"]
+        ovals.append(
+            {
+                "t": v["t"],
+                "cx": e.center[0],
+                "cy": e.center[1],
+                "a": e.semi_axes[0],
+                "b": e.semi_axes[1],
+                "angle": e.angle,
+                "reshaped": True,
+                # a moving threat's oval moves with it (its translation at each frame)
+                "offset": _packed(off) if np.any(off != 0.0) else None,
+            }
+        )
     for e in result.events:
         who = f" UAV {e.agent + 1}" if e.agent is not None else ""
         d = e.detail
         if e.kind == "popup":
             what = f" {d.get('name', '')} detected"
-            ovals.append(
-                {
-                    "t": e.t,
-                    "cx": d["center"][0],
-                    "cy": d["center"][1],
-                    "a": d["semi_axes"][0],
-                    "b": d["semi_axes"][1],
-                    "angle": d["angle"],
-                    "reshaped": bool(d["reshaped"]),
-                }
-            )
         elif e.kind == "collision":
             what = f" with {d.get('name') or d.get('with', '')}"
         elif e.kind == "goal":
