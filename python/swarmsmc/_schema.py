@@ -45,6 +45,7 @@ class Num:
     le: float | None = None
     integer: bool = False
     doc: str = ""
+    lt: float | None = None
 
     def check(self, v: Any, path: str) -> Any:
         orig = v
@@ -70,6 +71,8 @@ class Num:
             raise Invalid(path, f"must be >= {self.ge:g}, got {_show(orig)}")
         if self.le is not None and not v <= self.le:
             raise Invalid(path, f"must be <= {self.le:g}, got {_show(orig)}")
+        if self.lt is not None and not v < self.lt:
+            raise Invalid(path, f"must be < {self.lt:g}, got {_show(orig)}")
         return v
 
 

@@ -33,7 +33,7 @@ VEHICLE_KEYS = {
 #: `[swarm.lattice]`: every key defaults to the documented value at the spacing d.
 LATTICE_FIELDS = {
     "range": Num(default=None, gt=0, le=1e12, doc="r, ft: no interaction beyond; default 1.2·d"),
-    "h": Num(default=None, gt=0, le=1, doc="bump parameter h of ρ_h; default 0.9"),
+    "h": Num(default=None, gt=0, lt=1, doc="bump parameter h of ρ_h; default 0.9"),
     "epsilon": Num(
         default=None, gt=0, doc="σ-norm parameter ε (positions in units of d/7); default 1"
     ),

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import copy
 import functools
+import logging
 import math
 import re
 import tomllib
@@ -46,6 +47,8 @@ from .physics import (
 )
 from .spawn import DEFAULT_COVER, SpawnError, room_needed, spawn_disc
 
+_log = logging.getLogger("swarmsmc.scenario")
+
 #: `[sensing]`: what each UAV measures of the others and of the obstacles (docs/decentralized.md).
 SENSING_FIELDS: dict[str, Any] = {
     "range": Num(
@@ -77,6 +80,8 @@ def _opt(spec: Any) -> Any:
 
 
 G0 = 32.174  # ft/s²
+#: swarm.c1 when it is not given (eq. (6)'s attraction, 1/s).
+C1_DEFAULT = 0.01
 
 _COMMON_OBSTACLE = {
     "kind": Str(choices=("radar", "circle", "polygon", "ellipse")),
@@ -88,10 +93,23 @@ _COMMON_OBSTACLE = {
         le=1e12,
         doc="ρ0; default obstacle_defaults.influence (popup_influence)",
     ),
-    "appear_at": Num(default=None, ge=0, doc="a pop-up: appears at this time, s"),
+    "appear_at": Num(
+        default=None,
+        ge=0,
+        doc="a pop-up: appears at this time, s (later than sim.duration: a warning); a "
+        "moving one appears at center + velocity·appear_at",
+    ),
     "detect_range": Num(default=None, gt=0, le=1e12, doc="pop-up enters the potential this close"),
-    "reshape": Bool(default=True, doc="pop-up becomes the oval of eqs. (34)-(36)"),
-    "velocity": Point(default=None, doc="ft/s: a moving obstacle (not planned around)"),
+    "reshape": Bool(
+        default=True,
+        doc="pop-up becomes the oval of eqs. (34)-(36), along the swarm's approach "
+        "relative to it (a moving one's oval moves with it)",
+    ),
+    "velocity": Point(
+        default=None,
+        doc="ft/s: a moving obstacle (not planned around); its center (vertices) is "
+        "where it is at t = 0, even when it appears later",
+    ),
     "disappear_at": Num(default=None, ge=0, doc="leaves the potential at this time, s"),
 }
 
@@ -240,7 +258,7 @@ SCHEMA: dict[str, Any] = {
                 default=200.0, ge=0, doc="initial speed, ft/s; within vehicle.speed_range"
             ),
             "heading_deg": Num(default=None, doc="default: along the first leg of the path"),
-            "c1": Num(default=0.01, gt=0),
+            "c1": Num(default=None, gt=0, doc=f"attraction of eq. (6), 1/s; default {0.01:g}"),
             "c3": Num(default=None, gt=0),
             "spacing": Num(default=None, gt=0, le=1e12),
             "c2": Num(default=None, gt=0),
@@ -338,6 +356,16 @@ def _cross_checks(d: dict[str, Any]) -> None:
     if not given:
         sw["spacing"] = 100.0
     c3_given = sw["c3"] is not None
+    if sw["potential"] == "lattice":
+        for k, given_k in (("c1", sw["c1"] is not None), ("c3", c3_given)):
+            if given_k:
+                raise Invalid(
+                    f"swarm.{k}",
+                    'does not apply with swarm.potential = "lattice" (it is eq. (6)\'s; '
+                    "the lattice's attraction and repulsion are swarm.lattice.a and b)",
+                )
+    if sw["c1"] is None:
+        sw["c1"] = C1_DEFAULT
     fill_vehicle(d)
     derived.fill_c3(sw)
     check_physics(d)
@@ -395,10 +423,50 @@ def _cross_checks(d: dict[str, Any]) -> None:
         a, g = o["appear_at"], o["disappear_at"]
         if g is not None and g < (a or 0.0):
             raise Invalid(f"obstacle[{i}].disappear_at", f"must be >= appear_at ({a}), got {g}")
-    derived.check_potential(sw, c3_given)
+    if sw["potential"] != "lattice":  # c2/c1 of eq. (7) is Gazi's; the lattice has its own
+        derived.check_potential(sw, c3_given)
     derived.check_mission_speed(d)
     _check_events(d, n)
     _check_decentral(d)
+    _check_within_run(d)
+    _check_waypoints_clear(d)
+
+
+def _check_within_run(d: dict[str, Any]) -> None:
+    """Whatever its kind, a change scheduled after the run's end never happens: refused
+    (an event at exactly sim.duration applies at the last frame). An obstacle or zone
+    that would appear after the end is only warned of: it is part of the world, and a
+    run shortened with ``--set sim.duration=...`` meets it legitimately."""
+    dur = d["sim"]["duration"]
+    tol = 1e-9 * d["sim"]["dt"]
+    late = [(f"failure[{i}].at", f["at"]) for i, f in enumerate(d["failure"])]
+    late += [(f"event[{i}].at", e["at"]) for i, e in enumerate(d["event"])]
+    for key, at in late:
+        if at > dur + tol:
+            raise Invalid(
+                key,
+                f"{at:g} s is after the run's end (sim.duration = {dur:g} s): it would "
+                "never happen; move it earlier or lengthen sim.duration",
+            )
+    for t in ("obstacle", "zone"):
+        for i, o in enumerate(d[t]):
+            at = o["appear_at"]
+            if at is not None and at > dur + tol:
+                name = f" ({o['name']})" if o.get("name") else ""
+                _log.warning(
+                    "%s[%d].appear_at%s: %g s is after the run's end (sim.duration = %g s): "
+                    "it never appears in this run",
+                    t, i, name, at, dur,
+                )  # fmt: skip
+
+
+def _check_waypoints_clear(d: dict[str, Any]) -> None:
+    """Given waypoints are flown as they are: one inside a fixed obstacle is refused."""
+    m = d["mission"]
+    if m is None or not m["waypoints"]:
+        return
+    for j, w in enumerate(m["waypoints"]):
+        _check_goal_clear(d, w, f"mission.waypoints[{j}]")
 
 
 def _check_decentral(d: dict[str, Any]) -> None:
@@ -507,7 +575,7 @@ def _check_goal_clear(d: dict[str, Any], goal: list, path: str) -> None:
         fixed = o["appear_at"] is None and not (o["velocity"] and any(o["velocity"]))
         if fixed and bool(_shape(o).contains(np.asarray([goal], dtype=float))[0]):
             name = o["name"] or f"obstacle[{i}]"
-            raise Invalid(path, f"{goal} is inside {name}")
+            raise Invalid(path, f"{goal} is inside {name} (a fixed obstacle)")
 
 
 def _deltas(e: Mapping) -> list[tuple[str, float]]:
@@ -660,6 +728,29 @@ class Scenario:
             raise Invalid("swarm.spawn.radius", str(e)) from None
         derived.check_start(self, x0)
         self._x0 = x0
+        self._check_goals_in_world()
+
+    def _check_goals_in_world(self) -> None:
+        """A relocation's goal may lie outside the world box (the planner grows its box
+        to reach it), but not farther out than the box is wide: such a goal is a typo
+        far more often than a mission (60 000 ft meant, 600 000 written)."""
+        relocations = [
+            (i, e["goal"]) for i, e in enumerate(self._d["event"]) if e["kind"] == "relocate"
+        ]
+        if not relocations:
+            return
+        b = self.bounds()
+        reach = float((b[1] - b[0]).max())
+        for i, g in relocations:
+            out = float(np.max(np.maximum(b[0] - g, np.asarray(g) - b[1])))
+            if out > reach:
+                box = f"[[{b[0][0]:.0f}, {b[0][1]:.0f}], [{b[1][0]:.0f}, {b[1][1]:.0f}]]"
+                raise Invalid(
+                    f"event[{i}].goal",
+                    f"{g} is {out:.0f} ft outside the world {box} (world.bounds, or the "
+                    f"box around the mission), farther than the world is wide "
+                    f"({reach:.0f} ft); give world.bounds to fly that far",
+                )
 
     @classmethod
     def load(cls, path: str | Path) -> Scenario:
@@ -839,7 +930,6 @@ class Scenario:
             pts += [np.asarray([p]) for p in (m["start"], m["goal"]) if p is not None]
             if m["waypoints"]:
                 pts.append(np.asarray(m["waypoints"]))
-        pts += [np.asarray([e["goal"]]) for e in self._d["event"] if e["kind"] == "relocate"]
         for o in self.obstacles():
             s = o["danger"] or o["shape"]
             lo, hi = s.aabb()
@@ -974,6 +1064,8 @@ def schema_markdown() -> str:
                 bounds.append(f"≥ {spec.ge:g}")
             if spec.le is not None:
                 bounds.append(f"≤ {spec.le:g}")
+            if spec.lt is not None:
+                bounds.append(f"< {spec.lt:g}")
             return t + (f" ({', '.join(bounds)})" if bounds else "")
         if isinstance(spec, Str):
             return " \\| ".join(f'"{c}"' for c in spec.choices) if spec.choices else "string"
