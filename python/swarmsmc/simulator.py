@@ -19,9 +19,9 @@ from typing import Any
 import numpy as np
 
 from . import _core
+from .errors import PlanningError
 from .result import ARRAYS, Event, MinDistances, Result, _event_detail
 from .scenario import Scenario
-from .errors import PlanningError
 from .simulate import build
 
 _CONTROLLER_KEYS = ("gain", "switching", "boundary_layer", "epsilon")
