@@ -208,7 +208,7 @@ count = 6
 spawn = { center = [0.0, 0.0], radius = 150.0 }
 [mission]
 start = [0.0, 0.0]
-waypoints = [[2500.0, 0.0]]
+waypoints = [[2000.0, 0.0]]  # flown as given, straight through the obstacle
 goal = [5000.0, 0.0]
 [[obstacle]]
 kind = "circle"

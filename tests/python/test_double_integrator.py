@@ -225,7 +225,10 @@ def test_a_relocation_while_hovering_flies_on_and_hovers_at_the_new_goal():
     # |s| jumped to 40 ft/s).
     after = res.t >= 1100.0
     assert np.abs(res.sliding[after]).max() <= sc["controller.boundary_layer"]
-    assert f"reached the new goal (set at t = 1100.0 s) at t = {goals[1]:.1f} s" in res.summary()
+    assert (
+        f"the SGC came within {sc['mission.goal_tolerance']:g} ft of the new goal (set at "
+        f"t = 1100.0 s) at t = {goals[1]:.1f} s"
+    ) in res.summary()
 
 
 def test_a_relocation_that_is_not_reached_is_not_reported_as_arrived():

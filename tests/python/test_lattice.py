@@ -14,6 +14,10 @@ import pytest
 import swarmsmc as sw
 from scipy.spatial import cKDTree
 
+#: A built-in switched to the lattice: eq. (6)'s c1 and c3 (given in the built-ins) do
+#: not apply to it and are refused, so they are removed.
+LATTICE = {"swarm.potential": "lattice", "swarm.c1": None, "swarm.c3": None}
+
 
 def _paper_gradient(X: np.ndarray, d: float, r: float, h: float, eps: float, a: float, b: float):
     """∇_i J = Σ_j φ_α(‖u_ij‖_σ)·σ_ε(u_ij), u = (x_i − x_j)/(d/7) (Olfati-Saber 2006)."""
@@ -102,7 +106,7 @@ def test_gradient_is_minus_the_energys_slope():
 )
 def test_bad_lattice_input_names_the_key(over, key):
     """Guards load-time errors: the key the user wrote, not a Rust panic or a default."""
-    base = sw.Scenario.builtin("tracking").replace(**{"swarm.potential": "lattice"})
+    base = sw.Scenario.builtin("tracking").replace(**LATTICE)
     with pytest.raises(sw.ScenarioError, match=key.replace("[", r"\[").replace("]", r"\]")):
         base.replace(**over)
 
@@ -119,7 +123,7 @@ def test_kinematic_aggregation_settles_at_the_spacing():
     sc = sw.Scenario.builtin("aggregation").replace(
         **{
             "swarm.count": n,
-            "swarm.potential": "lattice",
+            **LATTICE,
             "swarm.c2": None,
             "swarm.spacing": 100.0,
             "swarm.spawn.radius": 0.5 * 100.0 * math.sqrt(n),
@@ -136,7 +140,7 @@ def test_kinematic_aggregation_settles_at_the_spacing():
 def test_point_mass_swarm_flies_with_the_lattice(gain):
     """Guards the closed loop (feed-forward or the paper's β bound) with the lattice."""
     sc = sw.Scenario.builtin("tracking").replace(
-        **{"swarm.potential": "lattice", "controller.gain": gain, "sim.duration": 20.0}
+        **{**LATTICE, "controller.gain": gain, "sim.duration": 20.0}
     )
     res = sw.simulate(sc)
     assert np.isfinite(res.positions).all()
@@ -150,7 +154,7 @@ def test_core_config_with_a_bad_lattice_is_refused(bad):
     from swarmsmc import _core
     from swarmsmc.simulate import build
 
-    cfg, _ = build(sw.Scenario.builtin("tracking").replace(**{"swarm.potential": "lattice"}))
+    cfg, _ = build(sw.Scenario.builtin("tracking").replace(**LATTICE))
     assert len(cfg["lattice"]) == 6
     cfg["lattice"] = bad
     with pytest.raises(sw.ScenarioError, match="lattice"):
@@ -162,7 +166,7 @@ def _tracking_200(**over) -> sw.Result:
     n = 200
     base = {
         "swarm.count": n,
-        "swarm.potential": "lattice",
+        **LATTICE,
         "swarm.spawn.radius": 0.5 * 100.0 * math.sqrt(n),
     }
     return sw.simulate(sw.Scenario.builtin("tracking").replace(**base, **over))

@@ -19,7 +19,7 @@ def test_swarmsmc_run_without_arguments_flies_tactical(tmp_path):
     lines = p.stdout.splitlines()
     rows = [ln for ln in lines if ln.strip()[:1].isdigit() and len(ln.split()) == 4]
     assert len(rows) == 6, p.stdout
-    assert "reached the goal" in p.stdout and "no collision" in p.stdout
+    assert "the SGC came within" in p.stdout and "no collision" in p.stdout
     res = sw.Result.load(Path(tmp_path) / "trajectory.npz")
     assert res.scenario["name"] == "tactical"
     assert res.reached_goal

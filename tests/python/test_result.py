@@ -115,7 +115,7 @@ def test_trajectories_has_a_title_without_a_dangling_colon(description, expect):
     """Regression (12.13): `plot.trajectories` drew no title from the API, and the CLI's
     ended in a colon for an empty description. Both now use "name: description" or the
     name alone."""
-    sc = short(description=description).replace(**{"sim.duration": 2.0})
+    sc = short(description=description).replace(**{"sim.duration": 2.0, "failure": []})
     res = sw.simulate(sc)
     for kw in ({}, {"scenario": sc}):
         ax = plot.trajectories(res, **kw)
@@ -146,7 +146,8 @@ def test_near_miss_threshold_says_where_it_came_from_after_a_formation_change():
     """Guards the summary after a formation change: the default near-miss distance is
     a quarter of the spacing at the start and is not rescaled, so the text says so;
     a threshold the user set is theirs and needs no note."""
-    sc = sw.Scenario.builtin("reconfigure").replace(**{"sim.duration": 80.0})
+    sc = sw.Scenario.builtin("reconfigure")
+    sc = sc.replace(**{"sim.duration": 80.0, "event": [e for e in sc["event"] if e["at"] <= 80.0]})
     text = sw.simulate(sc).summary()
     assert "(closer than 37.5 ft, a quarter of the smallest spacing at the start)" in text
     mine = sw.simulate(sc.replace(**{"sim.near_miss_distance": 20.0})).summary()
