@@ -61,10 +61,17 @@ def default_c3(sw: dict[str, Any]) -> float:
     if sw["formation"] is not None:
         f = np.asarray(sw["formation"], dtype=float)
         off = f[~np.eye(len(f), dtype=bool)]
-        return float(off.max() ** 2 / math.log(PAPER_RATIO)) if off.size else C3_WITH_C2
+        return _c3_for(float(off.max()), "swarm.formation") if off.size else C3_WITH_C2
     if sw["c2"] is not None:
         return C3_WITH_C2
-    return float(sw["spacing"] ** 2 / math.log(PAPER_RATIO))
+    return _c3_for(float(sw["spacing"]), "swarm.spacing")
+
+
+def _c3_for(delta: float, key: str) -> float:
+    """δ²/ln 2000, refused where δ² overflows (a spacing beyond ~1e150 ft)."""
+    if not abs(delta) < 1e150:
+        raise Invalid(key, f"δ = {delta:g} ft is too large to derive c3 = δ²/ln 2000 from")
+    return delta * delta / math.log(PAPER_RATIO)
 
 
 def fill_c3(sw: dict[str, Any]) -> None:

@@ -16,6 +16,7 @@ import copy
 import math
 
 import numpy as np
+import pytest
 import shapely
 import swarmsmc as sw
 from hypothesis import HealthCheck, assume, given, settings
@@ -129,7 +130,7 @@ def mutated_scenarios(draw):
                 try:
                     parent[key] = old * f if f != 0 else 0 * old
                 except OverflowError:  # an int already scaled to 10**20, times 1e300
-                    parent[key] = math.copysign(math.inf, old)
+                    parent[key] = math.inf if old > 0 else -math.inf
             else:
                 parent[key] = draw(st.floats(allow_nan=True, allow_infinity=True))
         elif op == "list":
@@ -355,3 +356,11 @@ def test_star_polygon_queries(data):
     scale = float(np.ptp(v, axis=0).max())
     p = data.draw(query_points(v.mean(axis=0), scale))
     _check_polygon(v, np.vstack([p, v, 0.5 * (v + np.roll(v, -1, axis=0))]))
+
+
+def test_a_potential_too_stiff_for_any_equilibrium_is_a_scenario_error():
+    """Regression (found by the mutation search above): c1 = 1e30 made the planner's
+    equilibrium estimate diverge and Simulator() raise SimulationError from inside the
+    planner; it is a ScenarioError naming the file and swarm.c1."""
+    with pytest.raises(sw.ScenarioError, match=r"relocate\.toml: swarm\.c1: "):
+        sw.Simulator(sw.Scenario.builtin("relocate").replace(**{"swarm.c1": 1e30}))

@@ -22,7 +22,7 @@ from typing import Any
 
 import numpy as np
 
-from .._core import ScenarioError, aggregate, round_path
+from .._core import ScenarioError, SimulationError, aggregate, round_path
 from .inputs import PlanningError
 from .route import Route, clear_roadmaps, plan_route, shape_key
 
@@ -71,7 +71,10 @@ def clear_cache() -> None:
 
 def swarm_half_width(sc: Any) -> float:
     """Half the swarm's width, ft: the largest UAV distance from the centre at equilibrium."""
-    return equilibrium_half_width(sc.potential(), sc.count)
+    try:
+        return equilibrium_half_width(sc.potential(), sc.count)
+    except ScenarioError as e:
+        raise ScenarioError(f"{sc.source}: {e}") from None
 
 
 def equilibrium_half_width(pot: Any, n: int) -> float:
@@ -91,7 +94,16 @@ def equilibrium_half_width(pot: Any, n: int) -> float:
         ang = k * math.pi * (3.0 - math.sqrt(5.0))
         rad = 0.6 * delta * np.sqrt(k + 0.5)
         x0 = np.column_stack([rad * np.cos(ang), rad * np.sin(ang)])
-        x = np.asarray(aggregate(x0, pot, dt=0.05, steps=4000), dtype=float)[-1]
+        try:
+            x = np.asarray(aggregate(x0, pot, dt=0.05, steps=4000), dtype=float)[-1]
+        except SimulationError:
+            # A potential this stiff (c1·N beyond what any step resolves) has no
+            # equilibrium that a run could fly: the scenario's constants are the problem.
+            raise ScenarioError(
+                f"swarm.c1: the swarm's equilibrium cannot be found with c1 = {pot.c1:g} "
+                f"(c1·N = {pot.c1 * n:g} 1/s attracts each UAV faster than any step "
+                "resolves); use a value of the order of 0.01"
+            ) from None
         hw = float(np.hypot(*(x - x.mean(axis=0)).T).max())
     _WIDTH[key] = math.ceil(hw)
     return _WIDTH[key]
