@@ -12,21 +12,10 @@ import pytest
 import swarmsmc as sw
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import connected_components
+from swarmsmc.result import ARRAYS as _RECORDED
+from swarmsmc.result import OPTIONAL_ARRAYS
 
-ARRAYS = (
-    "t",
-    "positions",
-    "velocities",
-    "speeds",
-    "headings",
-    "controls",
-    "sliding",
-    "sgc",
-    "reference",
-    "active",
-    "sgc_estimates",
-    "components",
-)
+ARRAYS = (*_RECORDED, *OPTIONAL_ARRAYS)
 DT = 0.01
 G0 = 32.174  # ft/s²
 

@@ -11,20 +11,7 @@ import sys
 import numpy as np
 import pytest
 import swarmsmc as sw
-
-ARRAYS = (
-    "t",
-    "positions",
-    "velocities",
-    "speeds",
-    "headings",
-    "controls",
-    "sliding",
-    "sgc",
-    "reference",
-    "active",
-    "path",
-)
+from swarmsmc.result import ARRAYS
 
 
 def _straight(count=6, duration=40.0, **extra):
