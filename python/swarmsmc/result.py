@@ -497,7 +497,8 @@ class Result:
         tol = ((self.scenario or {}).get("mission") or {}).get("goal_tolerance", 500.0)
         text = (
             f"{who}: the SGC came within {tol:g} ft of {goal} at t = {ttg:.1f} s, "
-            f"and {within} of {of} UAVs were within {tol:g} ft of it then"
+            f"and {within} of {of} UAVs {'was' if within == 1 else 'were'} within {tol:g} ft "
+            "of it then"
         )
         all_at = self.stats.get("all_within_goal_at")
         if within == of:
