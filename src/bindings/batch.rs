@@ -57,6 +57,34 @@ fn finite_pos(v: f64, key: &str) -> PyResult<f64> {
     }
 }
 
+/// Free address space kept in hand while copying episodes: each copy is made only
+/// once this much could be reserved, so a copy (far smaller) never meets an allocation
+/// failure, which would abort the interpreter.
+const HEADROOM: usize = 64 << 20;
+
+/// `k` clones of `ep`, or `MemoryError` naming `copies` when memory runs out first.
+/// A clone allocates infallibly (every vector of the simulator); so before each, room
+/// of `headroom` bytes is reserved and released (the check costs one unused mapping),
+/// and the copies stop while the allocator can still answer.
+fn try_copies(ep: Episode, k: usize, headroom: usize) -> crate::Result<Vec<Episode>> {
+    let mut eps = crate::error::try_with_capacity::<Episode>("copies", k)?;
+    let room = |made: usize| {
+        let mut probe: Vec<u8> = Vec::new();
+        probe
+            .try_reserve_exact(headroom)
+            .map_err(|_| crate::Error::OutOfMemory {
+                what: format!("copies (memory ran out after {made} of {k} episodes)"),
+                bytes: headroom as u128,
+            })
+    };
+    for made in 1..k {
+        room(made)?;
+        eps.push(ep.clone());
+    }
+    eps.push(ep);
+    Ok(eps)
+}
+
 fn new_episode(cfg: SimConfig) -> PyResult<Episode> {
     let mut sim = Simulator::new(cfg).py_err()?;
     // One thread per copy: the batch spreads copies over threads instead.
@@ -256,9 +284,21 @@ impl PyBatch {
             None => crate::potential::threads(),
         }
         .min(k);
+        let n = base.positions.len();
+        if spec.neighbours > n.saturating_sub(1) {
+            return Err(invalid(
+                "neighbours",
+                format!(
+                    "must be ≤ {} (the other UAVs of a swarm of {n}), got {}",
+                    n.saturating_sub(1),
+                    spec.neighbours
+                ),
+            ));
+        }
         let ep = new_episode(base.clone())?;
+        let headroom = HEADROOM.max(n.saturating_mul(16 << 10));
         Ok(Self {
-            eps: vec![ep; k],
+            eps: try_copies(ep, k, headroom).py_err()?,
             base,
             spec,
             weights: RewardWeights {
@@ -344,7 +384,8 @@ impl PyBatch {
     /// Every UAV's observation, (K, N, obs_dim) float32.
     fn observe<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArrayDyn<f32>>> {
         let (n, d) = (self.n(), self.spec.dim());
-        let mut out = vec![0f32; self.eps.len() * n * d];
+        let mut out =
+            crate::error::try_filled("observation", self.eps.len() * n * d, 0f32).py_err()?;
         for (ep, o) in self.eps.iter().zip(out.chunks_exact_mut(n * d)) {
             observe(&ep.sim, &self.spec, o);
         }
@@ -372,12 +413,14 @@ impl PyBatch {
                 format!("need one flag per copy ({k}), got {}", skip.len()),
             ));
         }
+        let filled = |what: &str, len: usize| crate::error::try_filled(what, len, 0.0).py_err();
+        let flags = |len: usize| crate::error::try_filled("step flags", len, false).py_err();
         let mut out = Outputs {
-            obs: vec![0.0; k * n * d],
-            reward: vec![0.0; k * n],
-            terminated: vec![false; k * n],
-            collided: vec![false; k * n],
-            ending: vec![0; k],
+            obs: crate::error::try_filled("observation", k * n * d, 0f32).py_err()?,
+            reward: filled("reward", k * n)?,
+            terminated: flags(k * n)?,
+            collided: flags(k * n)?,
+            ending: crate::error::try_filled("ending", k, 0i8).py_err()?,
         };
         py.detach(|| self.step_all(&accel, &skip, &mut out))
             .py_err()?;

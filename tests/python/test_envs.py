@@ -357,3 +357,84 @@ def test_without_the_extra_the_import_names_it():
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True).stdout
     assert "gymnasium is missing" in out and "swarmsmc[envs]" in out, out
+
+
+# -- limits (issue 23, item 15) -------------------------------------------------------
+def test_a_million_copies_under_a_memory_limit_is_a_memory_error():
+    """Guards issue 23 item 15: `SwarmVectorEnv('tracking', 10**6)` under a 2 GB address
+    space limit aborted the interpreter (SIGABRT, exit -6) while cloning the episodes;
+    it raises MemoryError naming the copies."""
+    code = """
+import resource
+from swarmsmc.envs import SwarmVectorEnv
+vm = next(int(l.split()[1]) * 1024 for l in open("/proc/self/status") if l.startswith("VmSize"))
+hard = resource.getrlimit(resource.RLIMIT_AS)[1]
+resource.setrlimit(resource.RLIMIT_AS, (vm + 2 * 2**30, hard))
+try:
+    SwarmVectorEnv("tracking", 10**6)
+    print("made")
+except MemoryError as e:
+    print("MemoryError", e)
+"""
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert p.returncode == 0, (p.returncode, p.stderr[-1500:])
+    assert p.stdout.startswith("MemoryError copies"), p.stdout
+
+
+def test_neighbours_beyond_the_other_uavs_are_refused():
+    """Guards issue 23 item 15: `neighbours=10**6` was accepted (a million always-empty
+    slots per observation); at most N − 1, the default min(3, N − 1)."""
+    with pytest.raises(sw.ScenarioError, match=r"neighbours: must be ≤ 5 .*got 1000000"):
+        SwarmEnv(short(), neighbours=10**6)
+    with pytest.raises(sw.ScenarioError, match="neighbours"):
+        SwarmVectorEnv(short(), 2, neighbours=6)
+    assert SwarmEnv(short(), neighbours=5).options.neighbours == 5
+    three = short(
+        **{
+            "swarm.positions": [[0.0, 0.0], [600.0, 0.0], [0.0, 900.0]],
+            "swarm.count": 3,
+            "swarm.spawn": None,
+        }
+    )
+    assert SwarmParallelEnv(three).options.neighbours == 2
+
+
+@pytest.mark.parametrize("act", [0.5, np.float32(1.0), [0.1, 0.2, 0.3], [[0.1, 0.2]]])
+def test_a_per_agent_action_must_have_the_action_space_shape(act):
+    """Guards issue 23 item 15: a scalar action for one agent was broadcast to both
+    components; any shape but (2,) is refused, naming the agent."""
+    env = SwarmParallelEnv(short())
+    env.reset(seed=0)
+    acts = {a: np.zeros(2) for a in env.agents}
+    acts["uav_1"] = act
+    with pytest.raises(sw.ScenarioError, match=r"actions\['uav_1'\]: must have shape \(2,\)"):
+        env.step(acts)
+    with pytest.raises(sw.ScenarioError, match="no agent 'uav_99'"):
+        env.step({"uav_99": np.zeros(2)})
+
+
+@pytest.mark.parametrize("make", [SwarmEnv, SwarmParallelEnv, lambda sc: SwarmVectorEnv(sc, 2)])
+def test_step_before_reset_is_refused(make):
+    """Guards issue 23 item 15: `step` ran before `reset`; it raises gymnasium's
+    ResetNeeded, as gymnasium's own environments do through OrderEnforcing."""
+    from gymnasium.error import ResetNeeded
+
+    env = make(short())
+    action = {} if isinstance(env, SwarmParallelEnv) else env.action_space.sample()
+    with pytest.raises(ResetNeeded, match="reset"):
+        env.step(action)
+    env.reset(seed=0)
+    if isinstance(env, SwarmParallelEnv):
+        action = {a: np.zeros(2) for a in env.agents}
+    env.step(action)
+
+
+@pytest.mark.parametrize("make", [SwarmEnv, SwarmParallelEnv, lambda sc: SwarmVectorEnv(sc, 2)])
+def test_unknown_reset_options_are_refused_by_name(make):
+    """Guards issue 23 item 15: `reset(options={...})` ignored every key."""
+    env = make(short())
+    with pytest.raises(sw.ScenarioError, match="unknown reset option 'spawn_jitter'"):
+        env.reset(seed=0, options={"spawn_jitter": 50.0})
+    with pytest.raises(sw.ScenarioError, match="options: must be a mapping"):
+        env.reset(seed=0, options=[("a", 1)])
+    env.reset(seed=0, options={})

@@ -86,6 +86,13 @@ CASES = {
         "e.contains(X)",
         50,
     ),
+    # Issue 23 item 15: the episodes of a vector environment were cloned infallibly.
+    "vector-env": (
+        "from swarmsmc.envs import SwarmVectorEnv; sc = sw.Scenario.builtin('tracking');"
+        " SwarmVectorEnv(sc, 2).reset(seed=0)",
+        "SwarmVectorEnv(sc, 5000)",
+        600,
+    ),
     "obstacle_potential": (
         "X = rng.uniform(-1e3, 1e3, (1_000_000, 2)); c = sw.Circle((0, 0), 10.0)",
         "sw.obstacle_potential(X, [c])",

@@ -24,6 +24,8 @@ from ..simulate import build
 DEFAULT_REWARD: dict[str, float] = {"progress": 0.01, "collision": 10.0, "danger": 1.0}
 
 ACTIONS = ("accel", "raw")
+#: Neighbour slots when not given (fewer in a swarm of at most 3).
+DEFAULT_NEIGHBOURS = 3
 
 
 def _err(what: str, msg: str) -> _core.ScenarioError:
@@ -48,6 +50,50 @@ def _count(v: Any, what: str) -> int:
     if k < 0:
         raise _err(what, f"must be ≥ 0, got {k}")
     return k
+
+
+def _neighbours(v: Any, others: int) -> int:
+    """At most the `others` UAVs there are: a slot beyond them would always be empty,
+    and a huge count only inflates every observation."""
+    if v is None:
+        return min(DEFAULT_NEIGHBOURS, others)
+    k = _count(v, "neighbours")
+    if k > others:
+        raise _err(
+            "neighbours",
+            f"must be ≤ {others} (the other UAVs of a swarm of {others + 1}), got {k}",
+        )
+    return k
+
+
+def check_reset_options(options: Any, tolerated: tuple[str, ...] = ()) -> None:
+    """The environments take no reset options: any key is refused, by name (one that is
+    ignored would look as if it had acted). `tolerated`: keys a conformance test sends
+    as a probe (PettingZoo's ``parallel_api_test`` resets with ``{"options": 1}``)."""
+    if options is None:
+        return
+    if not isinstance(options, Mapping):
+        raise _err("options", f"must be a mapping or None, got {type(options).__name__}")
+    for k in options:
+        if k in tolerated:
+            continue
+        raise _err(
+            "options",
+            f"unknown reset option {k!r} (these environments take none; "
+            "set spawn_jitter and the rest when the environment is made)",
+        )
+
+
+def per_agent_action(agent: str, act: Any) -> np.ndarray:
+    """One agent's action as a float64 pair: exactly the action space's shape (2,),
+    never a scalar broadcast to both components."""
+    try:
+        a = np.asarray(act, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise _err(f"actions[{agent!r}]", f"must be 2 numbers, got {act!r}") from None
+    if a.shape != (2,):
+        raise _err(f"actions[{agent!r}]", f"must have shape (2,), got {a.shape}")
+    return a
 
 
 def _reward(reward: Mapping[str, float] | None) -> dict[str, float]:
@@ -122,7 +168,7 @@ def make_batch(
     copies: int,
     *,
     decision_dt: float = 0.1,
-    neighbours: int = 3,
+    neighbours: int | None = None,
     obstacles: int = 2,
     action: str = "accel",
     accel_scale: float | None = None,
@@ -132,9 +178,14 @@ def make_batch(
     vel_scale: float | None = None,
     threads: int | None = None,
 ) -> tuple[Any, dict[str, Any], Options]:
-    """The core batch of `copies` episodes of `scenario`, its configuration, and the options."""
+    """The core batch of `copies` episodes of `scenario`, its configuration, and the options.
+
+    `neighbours`: slots for the nearest other UAVs, at most N − 1 (default
+    ``min(3, N − 1)``).
+    """
     sc = scenario if isinstance(scenario, Scenario) else Scenario.resolve(scenario)
     cfg, sc = _config(sc)
+    others = max(len(cfg["positions"]) - 1, 0)
     if action not in ACTIONS:
         raise _err("action", f"must be one of {', '.join(map(repr, ACTIONS))}, got {action!r}")
     dt = float(cfg["dt"])
@@ -144,7 +195,7 @@ def make_batch(
     opts = Options(
         decision_dt=repeat * dt,
         repeat=repeat,
-        neighbours=_count(neighbours, "neighbours"),
+        neighbours=_neighbours(neighbours, others),
         obstacles=_count(obstacles, "obstacles"),
         action=action,
         accel_scale=max(u_max) if accel_scale is None else _positive(accel_scale, "accel_scale"),

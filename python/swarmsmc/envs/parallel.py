@@ -10,7 +10,17 @@ from gymnasium import spaces
 from pettingzoo import ParallelEnv
 
 from ..scenario import Scenario
-from ._batch import OneCopy, make_batch, spawn, to_accel
+from gymnasium.error import ResetNeeded
+
+from ._batch import (
+    OneCopy,
+    _err,
+    check_reset_options,
+    make_batch,
+    per_agent_action,
+    spawn,
+    to_accel,
+)
 
 
 class SwarmParallelEnv(OneCopy, ParallelEnv):
@@ -44,6 +54,7 @@ class SwarmParallelEnv(OneCopy, ParallelEnv):
         self.render_mode = None
         self._rng = np.random.default_rng()
         self._obs = np.zeros((n, d), np.float32)
+        self._needs_reset = True
 
     def observation_space(self, agent: str) -> spaces.Box:
         return self.observation_spaces[agent]
@@ -54,18 +65,26 @@ class SwarmParallelEnv(OneCopy, ParallelEnv):
     def reset(
         self, seed: int | None = None, options: Mapping[str, Any] | None = None
     ) -> tuple[dict[str, np.ndarray], dict[str, dict]]:
+        # PettingZoo's parallel_api_test checks that reset takes options by passing
+        # {"options": 1}; that key alone is ignored, any other refused.
+        check_reset_options(options, tolerated=("options",))
         if seed is not None:
             self._rng = np.random.default_rng(seed)
         self._batch.reset(0, spawn(self._cfg, self._rng, self.options))
         self.agents = list(self.possible_agents)
+        self._needs_reset = False
         self._obs = self._batch.observe()[0]
         return {a: self._obs[i] for a, i in self._index.items()}, {a: {} for a in self.agents}
 
     def step(self, actions: Mapping[str, Any]):
+        if self._needs_reset:
+            raise ResetNeeded("step: call reset() before the first step")
         n = len(self.possible_agents)
         a = np.zeros((1, n, 2))
         for agent, act in actions.items():
-            a[0, self._index[agent]] = act
+            if agent not in self._index:
+                raise _err("actions", f"no agent {agent!r} (agents: uav_0 … uav_{n - 1})")
+            a[0, self._index[agent]] = per_agent_action(agent, act)
         accel = to_accel(a, self._batch.headings(), self.options)
         obs, rew, term, hit, ending = self._batch.step(accel)
         self._obs = obs[0]

@@ -11,7 +11,9 @@ from gymnasium import spaces
 
 from .. import _core
 from ..scenario import Scenario
-from ._batch import OneCopy, make_batch, spawn, to_accel
+from gymnasium.error import ResetNeeded
+
+from ._batch import OneCopy, check_reset_options, make_batch, spawn, to_accel
 
 CONTROLS = ("swarm", "sgc")
 
@@ -70,15 +72,21 @@ class SwarmEnv(OneCopy, gym.Env):
             n, d, self._batch.obs_bound, control
         )
         self._n = n
+        self._needs_reset = True
 
     def reset(
         self, *, seed: int | None = None, options: Mapping[str, Any] | None = None
     ) -> tuple[np.ndarray, dict[str, Any]]:
+        check_reset_options(options)
         super().reset(seed=seed)
         self._batch.reset(0, spawn(self._cfg, self.np_random, self.options))
+        self._needs_reset = False
         return swarm_obs(self._batch.observe(), self._batch.active())[0], {}
 
     def step(self, action: Any):
+        if self._needs_reset:
+            # As gymnasium's OrderEnforcing does for its own environments.
+            raise ResetNeeded("step: call reset() before the first step")
         a = per_uav(np.asarray(action)[None], 1, self._n, self.control)
         accel = to_accel(a, self._batch.headings(), self.options)
         obs, rew, term, hit, ending = self._batch.step(accel)

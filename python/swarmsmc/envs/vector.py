@@ -12,7 +12,9 @@ from gymnasium.vector.utils import batch_space
 
 from .. import _core
 from ..scenario import Scenario
-from ._batch import make_batch, spawn, to_accel
+from gymnasium.error import ResetNeeded
+
+from ._batch import check_reset_options, make_batch, spawn, to_accel
 from .single import check_control, per_uav, swarm_obs, swarm_spaces
 
 
@@ -49,6 +51,7 @@ class SwarmVectorEnv(VectorEnv):
         self.action_space = batch_space(act, self.num_envs)
         self._rngs = [np.random.default_rng() for _ in range(self.num_envs)]
         self._ended = np.zeros(self.num_envs, bool)
+        self._needs_reset = True
 
     @property
     def threads(self) -> int:
@@ -70,14 +73,18 @@ class SwarmVectorEnv(VectorEnv):
         self._batch.reset(k, spawn(self._cfg, self._rngs[k], self.options))
 
     def reset(self, *, seed: int | Sequence[int] | None = None, options: dict | None = None):
+        check_reset_options(options)
         for k, s in enumerate(self._seeds(seed)):
             if s is not None:
                 self._rngs[k] = np.random.default_rng(s)
             self._reset_copy(k)
         self._ended[:] = False
+        self._needs_reset = False
         return swarm_obs(self._batch.observe(), self._batch.active()), {}
 
     def step(self, actions: Any):
+        if self._needs_reset:
+            raise ResetNeeded("step: call reset() before the first step")
         a = per_uav(actions, self.num_envs, self._n, self.control)
         ended = np.flatnonzero(self._ended)
         for k in ended:
