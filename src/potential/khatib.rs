@@ -3,6 +3,7 @@
 
 use crate::error::{positive, Result};
 use crate::obstacles::{ObstacleGrid, Projection, Shape, P2};
+use std::sync::OnceLock;
 
 /// Below `KHATIB_FLOOR_FRACTION·ρ0` (and on or inside an obstacle) the push keeps the
 /// magnitude it has at that distance: large, finite, and along the outward normal.
@@ -109,7 +110,9 @@ pub struct ObstacleField {
     shapes: Vec<Shape>,
     params: Vec<Khatib>,
     active: Vec<bool>,
-    grid: ObstacleGrid,
+    /// The broad phase, built on the first query after a change (so that adding n
+    /// obstacles one by one costs O(n) in all, not a rebuild per add: issue 23).
+    broad: OnceLock<Broad>,
     /// Each shape's box inflated by its ρ0, for a cheap reject (in the shape's own frame).
     reach: Vec<(P2, P2)>,
     /// Where each obstacle is now: its shape translated by `offset` (ft), moving with
@@ -118,7 +121,22 @@ pub struct ObstacleField {
     offset: Vec<P2>,
     velocity: Vec<P2>,
     moving: Vec<bool>,
+}
+
+/// The grid of the obstacles at rest, and the moving ones (checked for every query),
+/// in increasing index order. A function of `reach` and `moving` alone, so building it
+/// late gives the same candidates, in the same order, as building it at every change.
+#[derive(Debug, Clone, Default)]
+struct Broad {
+    grid: ObstacleGrid,
     moving_ids: Vec<u32>,
+}
+
+/// A shape's box inflated by its ρ0.
+fn reach_of(s: &Shape, k: &Khatib) -> (P2, P2) {
+    let (a, b) = s.aabb();
+    let r = k.rho0;
+    ([a[0] - r, a[1] - r], [b[0] + r, b[1] + r])
 }
 
 impl ObstacleField {
@@ -129,44 +147,47 @@ impl ObstacleField {
             shapes,
             params,
             active: vec![true; n],
-            grid: ObstacleGrid::default(),
+            broad: OnceLock::new(),
             reach: Vec::new(),
             offset: vec![[0.0; 2]; n],
             velocity: vec![[0.0; 2]; n],
             moving: vec![false; n],
-            moving_ids: Vec::new(),
         };
-        f.rebuild();
+        f.reach = f
+            .shapes
+            .iter()
+            .zip(&f.params)
+            .map(|(s, k)| reach_of(s, k))
+            .collect();
         f
     }
 
-    fn rebuild(&mut self) {
-        let boxes: Vec<(P2, P2)> = self
-            .shapes
-            .iter()
-            .zip(&self.params)
-            .map(|(s, k)| {
-                let (a, b) = s.aabb();
-                let r = k.rho0;
-                ([a[0] - r, a[1] - r], [b[0] + r, b[1] + r])
-            })
-            .collect();
-        self.grid = ObstacleGrid::new(&boxes);
-        self.reach = boxes;
-        self.moving_ids = (0..self.shapes.len() as u32)
-            .filter(|&k| self.moving[k as usize])
-            .collect();
+    /// The broad phase must be rebuilt before the next query.
+    fn invalidate(&mut self) {
+        self.broad = OnceLock::new();
+    }
+
+    /// The broad phase as the field is now (built here after a change).
+    #[inline]
+    fn broad(&self) -> &Broad {
+        self.broad.get_or_init(|| Broad {
+            grid: ObstacleGrid::new(&self.reach),
+            moving_ids: (0..self.shapes.len() as u32)
+                .filter(|&k| self.moving[k as usize])
+                .collect(),
+        })
     }
 
     /// Adds an obstacle (active, at rest where its shape is); returns its index.
     pub fn push(&mut self, shape: Shape, params: Khatib) -> usize {
+        self.reach.push(reach_of(&shape, &params));
         self.shapes.push(shape);
         self.params.push(params);
         self.active.push(true);
         self.offset.push([0.0; 2]);
         self.velocity.push([0.0; 2]);
         self.moving.push(false);
-        self.rebuild();
+        self.invalidate();
         self.shapes.len() - 1
     }
 
@@ -178,7 +199,7 @@ impl ObstacleField {
         self.velocity[k] = velocity;
         if !self.moving[k] {
             self.moving[k] = true;
-            self.rebuild();
+            self.invalidate();
         }
     }
 
@@ -214,8 +235,9 @@ impl ObstacleField {
 
     /// Replaces the shape of obstacle `k` (a pop-up reshaped into its oval).
     pub fn replace(&mut self, k: usize, shape: Shape) {
+        self.reach[k] = reach_of(&shape, &self.params[k]);
         self.shapes[k] = shape;
-        self.rebuild();
+        self.invalidate();
     }
 
     /// Adds `∇_x J_obs` at `p` into `g`, and returns the energy at `p`.
@@ -250,17 +272,18 @@ impl ObstacleField {
             }
             f(k, &self.params[k], &self.shapes[k].project(q));
         };
-        for &k in self.grid.candidates(p) {
+        let broad = self.broad();
+        for &k in broad.grid.candidates(p) {
             if !self.moving[k as usize] {
                 one(k as usize, p);
             }
         }
-        for &k in self.grid.always() {
+        for &k in broad.grid.always() {
             if !self.moving[k as usize] {
                 one(k as usize, p);
             }
         }
-        for &k in &self.moving_ids {
+        for &k in &broad.moving_ids {
             // In the obstacle's own frame; the nearest point goes back to the world.
             let k = k as usize;
             let o = self.offset[k];
@@ -424,6 +447,40 @@ mod tests {
                     fd[c]
                 );
             }
+        }
+    }
+
+    /// Issue 23: the broad phase is built on the first query after a change, not at
+    /// every push; a field grown by pushes (queried between them, some obstacles set
+    /// moving) answers bit for bit as one built at once.
+    #[test]
+    fn pushed_field_answers_bit_for_bit_as_one_built_at_once() {
+        let circle = |i: usize| {
+            let (x, y) = ((i % 7) as f64 * 90.0, (i / 7) as f64 * 90.0);
+            Shape::Circle(Circle::new([x, y], 20.0 + i as f64).unwrap())
+        };
+        let k = Khatib::new(1e7, 150.0).unwrap();
+        let n = 40;
+        let mut grown = ObstacleField::new(vec![], vec![]);
+        let probes: Vec<P2> = (0..200)
+            .map(|j| [(j * 37 % 700) as f64 - 50.0, (j * 53 % 600) as f64 - 50.0])
+            .collect();
+        for i in 0..n {
+            assert_eq!(grown.push(circle(i), k), i);
+            if i % 5 == 0 {
+                grown.set_motion(i, [3.0, -2.0], [1.0, 0.5]);
+            }
+            let _ = grown.gradient_at(probes[i]);
+        }
+        let mut whole = ObstacleField::new((0..n).map(circle).collect(), vec![k; n]);
+        for i in (0..n).step_by(5) {
+            whole.set_motion(i, [3.0, -2.0], [1.0, 0.5]);
+        }
+        for &p in &probes {
+            let (a, b) = (grown.gradient_at(p), whole.gradient_at(p));
+            assert_eq!(a[0].to_bits(), b[0].to_bits(), "{p:?}");
+            assert_eq!(a[1].to_bits(), b[1].to_bits(), "{p:?}");
+            assert_eq!(grown.energy_at(p).to_bits(), whole.energy_at(p).to_bits());
         }
     }
 
