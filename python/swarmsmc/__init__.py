@@ -21,7 +21,7 @@ from ._core import (
     round_path,
     set_threads,
 )
-from .errors import PlanningError, WriteError
+from .errors import PlanningError, SimulatorBusy, WriteError
 from .result import Event, MinDistances, Result
 from .scenario import Scenario
 from .simulate import plan_path
@@ -42,6 +42,7 @@ __all__ = [
     "ScenarioError",
     "SimulationError",
     "Simulator",
+    "SimulatorBusy",
     "SwarmPotential",
     "SweepAborted",
     "SweepInterrupted",

@@ -32,6 +32,12 @@ STEP_FRACTION = 0.25
 MAX_AMPLITUDE = 1e6
 #: Longest straight-line route, ft.
 MAX_ROUTE = 2.5e8
+#: Fastest obstacle, ft/s per component (about 900 × the speed of sound): much faster,
+#: it leaves the ±1e12 ft world within a run, and later calls (a relocation's planning)
+#: fail on its position and blame the goal. The core checks the same bound
+#: (src/sim/world.rs, MAX_OBSTACLE_SPEED) for ``add_obstacle`` and
+#: ``set_obstacle_velocity``.
+MAX_OBSTACLE_SPEED = 1e6
 
 
 def check(d: dict[str, Any]) -> None:

@@ -103,21 +103,34 @@ class Bool:
         return v
 
 
+def _short(x: float) -> str:
+    """1e6, not 1e+06."""
+    return f"{x:g}".replace("e+0", "e").replace("e+", "e")
+
+
 @dataclass
 class Point:
-    """[x, y], finite."""
+    """[x, y], finite, each within ±`limit` (`why` says why, in the error)."""
 
     default: Any = REQUIRED
     doc: str = ""
+    # Coordinates beyond ±1e12 ft would overflow when squared (and no field is
+    # 190 million miles across).
+    limit: float = 1e12
+    why: str = ""
 
     def check(self, v: Any, path: str) -> Any:
         if not isinstance(v, list | tuple) or len(v) != 2:
             raise Invalid(path, f"must be a pair [x, y], got {_show(v)}")
         out = []
         for k, c in enumerate(v):
-            # Coordinates beyond ±1e12 ft would overflow when squared (and no field is
-            # 190 million miles across).
-            out.append(Num(ge=-1e12, le=1e12).check(c, f"{path}[{k}]"))
+            x = Num().check(c, f"{path}[{k}]")
+            if not abs(x) <= self.limit:
+                raise Invalid(
+                    f"{path}[{k}]",
+                    f"must be within ±{_short(self.limit)}{self.why}, got {_show(c)}",
+                )
+            out.append(x)
         return out
 
 

@@ -123,6 +123,16 @@ def check_potential(sw: dict[str, Any], c3_given: bool) -> None:
         raise Invalid("swarm.c1", f"c1 = {c1:g} makes c2 = c1·exp(δ²/c3) overflow")
 
 
+def check_spacing(path: str, delta: float, sw: dict[str, Any]) -> None:
+    """A spacing δ (a formation event's, or one pair's) under the swarm's c1 and c3: the
+    same bounds as ``swarm.spacing``, named at `path`."""
+    c1, c3 = sw["c1"], sw["c3"]
+    lr = delta * delta / c3
+    _check_ratio(path, f"δ = {delta:g} ft with c3 = {c3:g} ft²", lr, "; raise swarm.c3")
+    if not (lr < 709.0 and c1 * math.exp(lr) < _HUGE):
+        raise Invalid(path, f"with swarm.c1 = {c1:g}, c2 = c1·exp(δ²/c3) overflows")
+
+
 def beta_max(n: int, c1: float, c2_max: float) -> float:
     """The worst case over all pair distances of β in eq. (19): each off-diagonal block
     is at most ``max(c1, c2) + 2·c2/e`` (the maximum of ``|c1 − w| + 2·w·r²/c3`` with
@@ -187,6 +197,7 @@ __all__ = [
     "beta_max",
     "check_mission_speed",
     "check_potential",
+    "check_spacing",
     "check_start",
     "default_c3",
     "fill_c3",

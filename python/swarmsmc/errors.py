@@ -22,4 +22,10 @@ class WriteError(OSError):
         return str(self.strerror if self.strerror is not None else super().__str__())
 
 
-__all__ = ["PlanningError", "WriteError"]
+class SimulatorBusy(RuntimeError):
+    """A :class:`~swarmsmc.Simulator` was used from one thread while another thread was
+    stepping it (its loop runs with the GIL released). Wait for that call to return, or
+    give each thread its own Simulator."""
+
+
+__all__ = ["PlanningError", "SimulatorBusy", "WriteError"]

@@ -91,7 +91,13 @@ _COMMON_OBSTACLE = {
     "appear_at": Num(default=None, ge=0, doc="a pop-up: appears at this time, s"),
     "detect_range": Num(default=None, gt=0, le=1e12, doc="pop-up enters the potential this close"),
     "reshape": Bool(default=True, doc="pop-up becomes the oval of eqs. (34)-(36)"),
-    "velocity": Point(default=None, doc="ft/s: a moving obstacle (not planned around)"),
+    "velocity": Point(
+        default=None,
+        doc="ft/s: a moving obstacle (not planned around); each component within ±1e6",
+        limit=_limits.MAX_OBSTACLE_SPEED,
+        why=" ft/s (about 900 × the speed of sound; faster, the obstacle leaves the ±1e12 ft "
+        "world within a run)",
+    ),
     "disappear_at": Num(default=None, ge=0, doc="leaves the potential at this time, s"),
 }
 
@@ -388,6 +394,7 @@ def _cross_checks(d: dict[str, Any]) -> None:
             if not (m and m.group(1) in o):
                 key, msg = _shape_key(o), str(e).split(": ", 1)[-1]
             raise Invalid(f"{p}.{key}", msg) from None
+    _check_names(d["obstacle"])
     for i, f in enumerate(d["failure"]):
         if f["agent"] >= n:
             raise Invalid(f"failure[{i}].agent", f"must be < swarm.count ({n}), got {f['agent']}")
@@ -492,13 +499,36 @@ def _check_events(d: dict[str, Any], n: int) -> None:
             raise Invalid(p, "give exactly one of spacing and formation")
         if e["formation"] is not None:
             _check_formation(e["formation"], n, f"{p}.formation")
+        # The same bounds as swarm.spacing and swarm.formation (c2/c1 = exp(δ²/c3) in
+        # (1, MAX_RATIO], c2 finite), with the same message.
         for key, delta in _deltas(e):
-            if not math.isfinite(sw["c1"] * math.exp(min(delta * delta / sw["c3"], 800.0))):
-                raise Invalid(
-                    f"{p}.{key}",
-                    f"δ = {delta} is too large for swarm.c3 = {sw['c3']}: "
-                    "c2 = c1·exp(δ²/c3) overflows",
-                )
+            derived.check_spacing(f"{p}.{key}", delta, sw)
+
+
+#: An unnamed obstacle's label (see :func:`_obstacle_labels`).
+_DEFAULT_LABEL = re.compile(r"obstacle\[(\d+)\]")
+
+
+def _check_names(obstacles: list) -> None:
+    """Obstacle names are unique, and a name of the form ``obstacle[k]`` (an unnamed
+    obstacle's label) is only obstacle k's: else two obstacles would share a label, and
+    removal or messages by name would pick one silently."""
+    seen: dict[str, int] = {}
+    for i, o in enumerate(obstacles):
+        name = o["name"]
+        if name is None:
+            continue
+        m = _DEFAULT_LABEL.fullmatch(name)
+        if m and int(m.group(1)) != i:
+            raise Invalid(
+                f"obstacle[{i}].name",
+                f"{name!r} is the label of unnamed obstacle {m.group(1)}; choose another name",
+            )
+        if name in seen:
+            raise Invalid(
+                f"obstacle[{i}].name", f"{name!r} is the name of obstacle[{seen[name]}] already"
+            )
+        seen[name] = i
 
 
 def _check_goal_clear(d: dict[str, Any], goal: list, path: str) -> None:

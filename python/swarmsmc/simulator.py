@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 import operator
+import re
 import time
 from collections.abc import Sequence
 from typing import Any
@@ -19,11 +20,93 @@ from typing import Any
 import numpy as np
 
 from . import _core
+from .errors import SimulatorBusy
 from .result import ARRAYS, Event, MinDistances, Result, _event_detail
 from .scenario import Scenario
 from .simulate import PYTHON_EVENTS, build
 
 _CONTROLLER_KEYS = ("gain", "switching", "boundary_layer", "epsilon")
+#: pyo3's messages when a call finds the core borrowed by a call in another thread.
+_BORROWED = ("Already borrowed", "Already mutably borrowed")
+#: Unnamed obstacles are called ``obstacle[k]``: a user's name may not take that form
+#: for another k (it would collide with an unnamed obstacle's label, now or later).
+_DEFAULT_NAME = re.compile(r"obstacle\[(\d+)\]")
+
+
+def _busy() -> SimulatorBusy:
+    return SimulatorBusy(
+        "Simulator: busy in another thread (a step, advance or run there holds it); "
+        "wait for that call to return, or give each thread its own Simulator"
+    )
+
+
+def _borrowed(err: BaseException) -> bool:
+    return type(err) is RuntimeError and str(err) in _BORROWED
+
+
+class _Guarded:
+    """The core simulator, with pyo3's "Already mutably borrowed" (a call while another
+    thread steps it, the GIL released) turned into :class:`SimulatorBusy`."""
+
+    __slots__ = ("_c",)
+
+    def __init__(self, core: Any):
+        object.__setattr__(self, "_c", core)
+
+    def __getattr__(self, name: str) -> Any:
+        try:
+            v = getattr(self._c, name)
+        except RuntimeError as e:
+            if _borrowed(e):
+                raise _busy() from None
+            raise
+        if not callable(v):
+            return v
+
+        def call(*args: Any, **kwargs: Any) -> Any:
+            try:
+                return v(*args, **kwargs)
+            except RuntimeError as e:
+                if _borrowed(e):
+                    raise _busy() from None
+                raise
+
+        return call
+
+    def __setattr__(self, name: str, value: Any) -> None:
+        try:
+            setattr(self._c, name, value)
+        except RuntimeError as e:
+            if _borrowed(e):
+                raise _busy() from None
+            raise
+
+
+def _obstacle_name(name: Any, k: int) -> str:
+    """The label of obstacle `k`: `name`, or ``obstacle[k]`` when it is None."""
+    if name is None:
+        return f"obstacle[{k}]"
+    if not isinstance(name, str):
+        raise _core.ScenarioError(f"name: must be a string, got {name!r}")
+    m = _DEFAULT_NAME.fullmatch(name)
+    if m and int(m.group(1)) != k:
+        raise _core.ScenarioError(
+            f"name: {name!r} is the form of an unnamed obstacle's label (obstacle[k] is "
+            f"obstacle k's); this one will be obstacle {k}: choose another name"
+        )
+    return name
+
+
+def _plain_index(v: Any, what: str) -> int:
+    """An integer index; a bool is refused (True is not obstacle 1)."""
+    if isinstance(v, bool):
+        raise _core.ScenarioError(f"{what}: must be an index or a name, got {v!r}")
+    try:
+        return operator.index(v)
+    except TypeError:
+        raise _core.ScenarioError(
+            f"{what}: must be an integer index, got {type(v).__name__} {v!r}"
+        ) from None
 
 
 def _step_of(at: float, dt: float) -> int:
@@ -82,6 +165,7 @@ class Simulator:
         "_sensing",
         "_communication",
         "_zones",
+        "_labels",
     )
 
     def __init__(self, scenario: Scenario, threads: int | None = None):
@@ -92,13 +176,14 @@ class Simulator:
         self._meta["guidance"] = cfg["guidance"]["kind"]
         self._dt = float(cfg["dt"])
         try:
-            self._core = _core.Simulator(cfg)
+            self._core = _Guarded(_core.Simulator(cfg))
         except _core.ScenarioError as e:
             raise _core.ScenarioError(f"{scenario.source}: {e}") from None
         if threads is not None:
             self._core.threads = threads
         self._wall = 0.0
         self._obstacles = list(self._meta["obstacles"])
+        self._labels = {o["label"]: o["index"] for o in self._obstacles}
         self._paths = [(0.0, np.asarray(self._meta["path"], dtype=float).reshape(-1, 2), {})]
         self._controller = {k: scenario[f"controller.{k}"] for k in _CONTROLLER_KEYS}
         self._sensing = dict(scenario["sensing"])
@@ -110,6 +195,21 @@ class Simulator:
             for i, e in enumerate(scenario["event"])
             if e["kind"] in PYTHON_EVENTS
         )
+
+    def __copy__(self) -> Simulator:
+        raise TypeError(
+            "Simulator cannot be copied (a copy would share its running core); "
+            "make a new one: Simulator(sim.scenario)"
+        )
+
+    def __deepcopy__(self, memo: dict) -> Simulator:
+        raise TypeError(
+            "Simulator cannot be copied (its running core cannot be); "
+            "make a new one: Simulator(sim.scenario)"
+        )
+
+    def __reduce_ex__(self, protocol: Any) -> Any:
+        raise TypeError("Simulator cannot be pickled or copied; pickle sim.scenario instead")
 
     # -- state ----------------------------------------------------------------------
     @property
@@ -285,16 +385,18 @@ class Simulator:
     # -- changes in flight ----------------------------------------------------------
     def fail(self, agent: int) -> None:
         """Takes UAV `agent` (0-based) out of the swarm now."""
-        self._core.fail(operator.index(agent))
+        self._core.fail(_plain_index(agent, "agent"))
 
     def _index(self, obstacle: int | str) -> int:
         if isinstance(obstacle, str):
-            for o in self._obstacles:
-                if o["label"] == obstacle:
-                    return o["index"]
-            names = ", ".join(repr(o["label"]) for o in self._obstacles) or "none"
+            k = self._labels.get(obstacle)
+            if k is not None:
+                return k
+            shown = [repr(o["label"]) for o in self._obstacles[:20]]
+            more = len(self._obstacles) - len(shown)
+            names = ", ".join(shown) + (f" and {more} more" if more > 0 else "") or "none"
             raise _core.ScenarioError(f"obstacle: no obstacle named {obstacle!r} (known: {names})")
-        k = operator.index(obstacle)
+        k = _plain_index(obstacle, "obstacle")
         if not 0 <= k < len(self._obstacles):
             raise _core.ScenarioError(
                 f"obstacle: no obstacle {k} (there are {len(self._obstacles)})"
@@ -315,10 +417,8 @@ class Simulator:
         index (its name works too)."""
         kind = _shape_kind(shape)
         od = self._scenario["obstacle_defaults"]
-        label = name if name is not None else f"obstacle[{len(self._obstacles)}]"
-        if not isinstance(label, str):
-            raise _core.ScenarioError(f"name: must be a string, got {name!r}")
-        if any(o["label"] == label for o in self._obstacles):
+        label = _obstacle_name(name, len(self._obstacles))
+        if label in self._labels:
             raise _core.ScenarioError(f"name: an obstacle named {label!r} exists already")
         spec = {
             "shape": shape,
@@ -331,6 +431,7 @@ class Simulator:
             if not (isinstance(v, int | float) and not isinstance(v, bool) and 0 < v <= 1e12):
                 raise _core.ScenarioError(f"{key}: must be a number in (0, 1e12], got {v!r}")
         k = self._core.add_obstacle(spec)
+        self._labels[label] = k
         self._obstacles.append(
             {
                 "index": k,
@@ -379,6 +480,11 @@ class Simulator:
         if bad:
             raise _core.ScenarioError(
                 f"set_controller: unknown key {bad[0]!r} (keys: {', '.join(_CONTROLLER_KEYS)})"
+            )
+        if not settings:
+            # A change of nothing would still be recorded as a controller event.
+            raise _core.ScenarioError(
+                f"set_controller: give at least one of {', '.join(_CONTROLLER_KEYS)}"
             )
         merged = {**self._controller, **settings}
         # Validate as the schema would, naming the key.
@@ -510,11 +616,11 @@ class Simulator:
         """UAV `agent` tracks the inertial acceleration `accel` (ft/s²) through its own
         sliding-mode controller, within the vehicle's limits, until :meth:`release`.
         Call it again to change the acceleration (only the first call is an event)."""
-        self._core.command(operator.index(agent), _pair(accel, "accel"))
+        self._core.command(_plain_index(agent, "agent"), _pair(accel, "accel"))
 
     def release(self, agent: int) -> None:
         """UAV `agent` goes back under the swarm law."""
-        self._core.release(operator.index(agent))
+        self._core.release(_plain_index(agent, "agent"))
 
     def set_goal(self, goal: Sequence[float]) -> float:
         """Relocation: the swarm heads for `goal` along a path replanned now from the

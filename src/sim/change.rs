@@ -5,6 +5,7 @@
 //! the same step gives the same bits.
 
 use super::config::{Model, ObstacleSpec};
+use super::world::check_velocity;
 use crate::control::Smc;
 use crate::decentral::{Communication, Sensing, ZoneSpec};
 use crate::error::{finite, positive, Error, Result};
@@ -155,10 +156,8 @@ impl Scheduled {
                 }
                 check_spacing(key, spacing, n)
             }
-            Change::ObstacleVelocity(_, v) => {
-                finite(&format!("{key}.velocity[0]"), v[0])?;
-                finite(&format!("{key}.velocity[1]"), v[1]).map(|_| ())
-            }
+            Change::ObstacleVelocity(_, v) => check_velocity(&format!("{key}.velocity"), *v),
+            Change::AddObstacle(spec) => check_velocity(&format!("{key}.velocity"), spec.velocity),
             Change::Route {
                 waypoints,
                 turn_radius,
@@ -183,10 +182,7 @@ impl Scheduled {
                 c.validate(key, dt)
             }
             Change::AddZone(z) => z.validate(key),
-            Change::AddObstacle(_)
-            | Change::RemoveObstacle(_)
-            | Change::Controller(_)
-            | Change::RemoveZone(_) => Ok(()),
+            Change::RemoveObstacle(_) | Change::Controller(_) | Change::RemoveZone(_) => Ok(()),
         }
     }
 }

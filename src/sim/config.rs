@@ -246,9 +246,7 @@ impl SimConfig {
             ));
         }
         for (i, o) in self.obstacles.iter().enumerate() {
-            for (c, v) in o.velocity.iter().enumerate() {
-                crate::error::finite(&format!("obstacle[{i}].velocity[{c}]"), *v)?;
-            }
+            super::world::check_velocity(&format!("obstacle[{i}].velocity"), o.velocity)?;
             if let Some(a) = o.disappear_at {
                 if !(a.is_finite() && a >= o.appear_at.unwrap_or(0.0)) {
                     return Err(Error::invalid(

@@ -397,11 +397,11 @@ impl Simulator {
             }
             Change::RemoveObstacle(k) => {
                 let k = self.obstacle_index(k, key)?;
-                self.world.remove(k, t, &mut self.events);
+                self.world.remove(k, t, key, &mut self.events)?;
             }
             Change::ObstacleVelocity(k, v) => {
                 let k = self.obstacle_index(k, key)?;
-                self.world.set_velocity(k, v, t, &mut self.events);
+                self.world.set_velocity(k, v, t, key, &mut self.events)?;
             }
             Change::Formation { spacing, blend } => {
                 check_spacing(key, &spacing, self.swarm.len())?;

@@ -7,10 +7,31 @@
 use super::config::ObstacleSpec;
 use super::events::{Event, EventKind};
 use super::popup::oval;
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::guidance::Guidance;
 use crate::obstacles::{Shape, P2};
 use crate::potential::ObstacleField;
+
+/// The fastest an obstacle may move, ft/s (about 900 times the speed of sound). Much
+/// faster, it leaves the ±1e12 ft world that coordinates are limited to within a run,
+/// and later calls (a relocation's planning, the viewer) fail on its position instead.
+pub const MAX_OBSTACLE_SPEED: f64 = 1e6;
+
+/// Checks an obstacle velocity: finite, each component within ±[`MAX_OBSTACLE_SPEED`].
+pub fn check_velocity(key: &str, v: P2) -> Result<()> {
+    for (i, &c) in v.iter().enumerate() {
+        if !(c.is_finite() && c.abs() <= MAX_OBSTACLE_SPEED) {
+            return Err(Error::invalid(
+                format!("{key}[{i}]"),
+                format!(
+                    "must be finite and within ±{MAX_OBSTACLE_SPEED:e} ft/s (faster, the \
+                     obstacle leaves the ±1e12 ft world within a run), got {c}"
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
 
 /// One obstacle's life.
 #[derive(Debug, Clone)]
@@ -159,12 +180,22 @@ impl World {
         k
     }
 
-    /// Obstacle `k` leaves for good.
-    pub fn remove(&mut self, k: usize, t: f64, events: &mut Vec<Event>) {
-        let o = &mut self.obstacles[k];
-        if o.gone {
-            return;
+    /// Obstacle `k` leaves for good (the API's `remove_obstacle`). Removing one that
+    /// has left already (removed, or past its `disappear_at`) is an error naming `key`:
+    /// it would record nothing and say nothing.
+    pub fn remove(&mut self, k: usize, t: f64, key: &str, events: &mut Vec<Event>) -> Result<()> {
+        if self.obstacles[k].gone {
+            return Err(Error::invalid(
+                key,
+                format!("obstacle {k} has left already (removed, or past its disappear_at)"),
+            ));
         }
+        self.leave(k, t, events);
+        Ok(())
+    }
+
+    fn leave(&mut self, k: usize, t: f64, events: &mut Vec<Event>) {
+        let o = &mut self.obstacles[k];
         o.gone = true;
         self.field.set_active(k, false);
         events.push(Event::new(
@@ -175,9 +206,26 @@ impl World {
         ));
     }
 
-    /// Obstacle `k` moves with `v` from time `t` on.
-    pub fn set_velocity(&mut self, k: usize, v: P2, t: f64, events: &mut Vec<Event>) {
+    /// Obstacle `k` moves with `v` from time `t` on. An obstacle that has left cannot
+    /// be set moving (an error naming `key`): the change would act on nothing.
+    pub fn set_velocity(
+        &mut self,
+        k: usize,
+        v: P2,
+        t: f64,
+        key: &str,
+        events: &mut Vec<Event>,
+    ) -> Result<()> {
         let o = &mut self.obstacles[k];
+        if o.gone {
+            return Err(Error::invalid(
+                key,
+                format!(
+                    "obstacle {k} has left (removed, or past its disappear_at); its velocity \
+                     cannot be set"
+                ),
+            ));
+        }
         o.base = o.offset(t);
         o.t_c = t;
         o.v = v;
@@ -188,6 +236,7 @@ impl World {
             None,
             vec![k as f64, 2.0, v[0], v[1]],
         ));
+        Ok(())
     }
 
     /// Appearances, detections (eqs. 34 to 36) and departures due at `t`, for the
@@ -208,7 +257,7 @@ impl World {
                 continue;
             }
             if o.spec.disappear_at.is_some_and(|d| d <= t + eps) {
-                self.remove(k, t, events);
+                self.leave(k, t, events);
                 continue;
             }
             if o.detected {

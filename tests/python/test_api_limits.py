@@ -1,0 +1,174 @@
+"""The loader's and the Simulator API's limits (issue 23, item 16): what was accepted
+silently, or failed late under another name, is a clear error naming the key."""
+
+import copy
+import threading
+import time
+
+import numpy as np
+import pytest
+import swarmsmc as sw
+
+CIRCLE = {"kind": "circle", "center": [0.0, 0.0], "radius": 10.0}
+
+
+def tracking(**kw):
+    return sw.Scenario.builtin("tracking").replace(**{"sim.duration": 5.0, **kw})
+
+
+def test_formation_event_spacing_has_the_bounds_and_message_of_swarm_spacing():
+    """Guards issue 23 item 16: a formation event with spacing 1200 and c3 = 2000 gave a
+    raw OverflowError; it is refused with swarm.spacing's message, at the event's key."""
+    with pytest.raises(sw.ScenarioError) as ev:
+        tracking(
+            **{"swarm.c3": 2000.0, "event": [{"at": 1.0, "kind": "formation", "spacing": 1200.0}]}
+        )
+    with pytest.raises(sw.ScenarioError) as sp:
+        tracking(**{"swarm.c3": 2000.0, "swarm.spacing": 1200.0})
+    assert "event[0].spacing: δ = 1200 ft with c3 = 2000 ft² gives c2/c1 = e^720" in str(ev.value)
+    tail = "above the 10⁶ the closed loop tolerates"
+    assert tail in str(ev.value) and tail in str(sp.value)
+    tracking(**{"event": [{"at": 1.0, "kind": "formation", "spacing": 150.0}]})
+
+
+@pytest.mark.parametrize("v", [[1e11, 0.0], [0.0, -2e6]])
+def test_obstacle_velocity_is_bounded_in_the_file(v):
+    """Guards issue 23 item 16: 1e11 ft/s was accepted, and later calls blamed the goal."""
+    with pytest.raises(
+        sw.ScenarioError, match=r"obstacle\[0\]\.velocity\[\d\]: must be within ±1e6"
+    ):
+        tracking(obstacle=[{**CIRCLE, "velocity": v}])
+    tracking(obstacle=[{**CIRCLE, "velocity": [1e6, -1e6]}])
+
+
+def test_obstacle_velocity_is_bounded_in_the_api():
+    sim = sw.Simulator(tracking())
+    n = len(sim.obstacles())
+    with pytest.raises(sw.ScenarioError, match=r"velocity\[0\]: .*within ±1e6 ft/s"):
+        sim.add_obstacle(sw.Circle((5e4, 5e4), 10.0), velocity=(1e11, 0.0))
+    assert len(sim.obstacles()) == n
+    with pytest.raises(sw.ScenarioError, match=r"velocity\[1\]: .*within ±1e6 ft/s"):
+        sim.set_obstacle_velocity(0, (0.0, 1e7))
+    sim.set_obstacle_velocity(0, (0.0, 1e6))
+
+
+@pytest.mark.parametrize("call", ["remove_obstacle", "set_obstacle_velocity", "fail", "release"])
+def test_a_bool_is_not_an_index(call):
+    """Guards issue 23 item 16: `remove_obstacle(True)` removed obstacle 1."""
+    sim = sw.Simulator(tracking())
+    args = {"set_obstacle_velocity": ((1.0, 0.0),)}.get(call, ())
+    with pytest.raises(sw.ScenarioError, match="must be an index"):
+        getattr(sim, call)(True, *args)
+    assert not sim.result().events
+
+
+def test_removing_twice_or_moving_a_removed_obstacle_is_an_error():
+    """Guards issue 23 item 16: both were silent (no event, no error)."""
+    sim = sw.Simulator(tracking())
+    sim.remove_obstacle(0)
+    with pytest.raises(sw.ScenarioError, match="remove_obstacle: obstacle 0 has left already"):
+        sim.remove_obstacle(0)
+    with pytest.raises(sw.ScenarioError, match="set_obstacle_velocity: obstacle 0 has left"):
+        sim.set_obstacle_velocity(0, (1.0, 0.0))
+    assert len(sim.result().events) == 1
+
+
+def test_an_obstacle_past_its_disappear_at_cannot_be_removed_again():
+    sim = sw.Simulator(tracking(obstacle=[{**CIRCLE, "center": [9e4, 9e4], "disappear_at": 0.5}]))
+    sim.advance(1.0)
+    with pytest.raises(sw.ScenarioError, match="has left already"):
+        sim.remove_obstacle(0)
+
+
+def test_set_controller_with_no_keys_is_refused_and_records_nothing():
+    """Guards issue 23 item 16: `set_controller()` recorded a controller event."""
+    sim = sw.Simulator(tracking())
+    with pytest.raises(sw.ScenarioError, match="set_controller: give at least one of"):
+        sim.set_controller()
+    assert not sim.result().events
+
+
+def test_copy_refuses_as_deepcopy_does():
+    """Guards issue 23 item 16: `copy.copy(sim)` shared the core with the original."""
+    sim = sw.Simulator(tracking())
+    for f in (copy.copy, copy.deepcopy):
+        with pytest.raises(TypeError, match="Simulator cannot be copied"):
+            f(sim)
+
+
+def test_a_call_while_another_thread_steps_says_the_simulator_is_busy():
+    """Guards issue 23 item 16: the call failed with pyo3's "Already mutably borrowed"."""
+    sim = sw.Simulator(tracking(**{"sim.duration": 1e4, "mission.goal": [1e6, 0.0]}))
+    t = threading.Thread(target=lambda: sim.step(10**6))
+    t.start()
+    seen = []
+    try:
+        while t.is_alive() and len(seen) < 3:
+            for f in (lambda: sim.time, lambda: sim.fail(0), lambda: setattr(sim, "threads", 1)):
+                try:
+                    f()
+                except sw.SimulatorBusy as e:
+                    seen.append(str(e))
+            time.sleep(0.01)
+    finally:
+        t.join()
+    assert seen, "the stepping thread ended before any call met it"
+    assert all("busy in another thread" in s and "borrowed" not in s for s in seen), seen
+    assert issubclass(sw.SimulatorBusy, RuntimeError)
+
+
+def test_duplicate_obstacle_names_are_refused_at_load():
+    """Guards issue 23 item 16: TOML accepted two obstacles named alike."""
+    obs = [{**CIRCLE, "name": "a"}, {**CIRCLE, "center": [0.0, 50.0], "name": "a"}]
+    with pytest.raises(
+        sw.ScenarioError, match=r"obstacle\[1\]\.name: 'a' is the name of obstacle\[0\]"
+    ):
+        tracking(obstacle=obs)
+
+
+def test_a_default_label_cannot_be_taken_by_another_obstacle():
+    """Guards issue 23 item 16: a user's `obstacle[k]` collided with unnamed obstacle k."""
+    obs = [{**CIRCLE, "name": "obstacle[1]"}, {**CIRCLE, "center": [0.0, 50.0]}]
+    with pytest.raises(sw.ScenarioError, match=r"obstacle\[0\]\.name: 'obstacle\[1\]'"):
+        tracking(obstacle=obs)
+    tracking(obstacle=[{**CIRCLE, "name": "obstacle[0]"}])
+    sim = sw.Simulator(tracking())
+    n = len(sim.obstacles())
+    with pytest.raises(sw.ScenarioError, match="unnamed obstacle"):
+        sim.add_obstacle(sw.Circle((5e4, 5e4), 10.0), name=f"obstacle[{n + 1}]")
+    sim.add_obstacle(sw.Circle((5e4, 5e4), 10.0))
+    assert sim.add_obstacle(sw.Circle((6e4, 5e4), 10.0)) == n + 1
+    assert [o["label"] for o in sim.obstacles()][-2:] == [f"obstacle[{n}]", f"obstacle[{n + 1}]"]
+
+
+def _adds(k):
+    sim = sw.Simulator(tracking())
+    t0 = time.perf_counter()
+    for i in range(k):
+        sim.add_obstacle(sw.Circle((1e5 + 50.0 * (i % 100), 1e5 + 50.0 * (i // 100)), 10.0))
+    return time.perf_counter() - t0
+
+
+def test_add_obstacle_is_linear_not_quadratic():
+    """Guards issue 23 item 16: 10 000 adds took 13.7 s (a name scan and a broad-phase
+    rebuild per add); now about 0.6 s. Four times the adds may take at most ~8 times
+    as long (a quadratic cost gives 16)."""
+    small, big = min(_adds(1500) for _ in range(2)), _adds(6000)
+    assert big < 8 * small + 0.2, (small, big)
+
+
+def test_obstacles_added_one_by_one_fly_the_bits_of_the_same_obstacles_in_the_file():
+    """Adding obstacles without rebuilding the broad phase each time changes no bit: a
+    run with the built-in's obstacles added at t = 0 equals the file's run."""
+    sc = tracking(**{"sim.duration": 20.0})
+    obs = sc["obstacle"]
+    sim = sw.Simulator(sc.replace(obstacle=[]))
+    od = sc["obstacle_defaults"]
+    for o in obs:
+        sim.add_obstacle(
+            sw.Circle(o["center"], o["radius"]),
+            eta=o.get("eta") or od["eta"],
+            influence=o.get("influence") or od["influence"],
+        )
+    a, b = sw.Simulator(sc).run(), sim.run()
+    assert np.array_equal(a.positions, b.positions)
