@@ -465,12 +465,12 @@ mod tests {
         let probes: Vec<P2> = (0..200)
             .map(|j| [(j * 37 % 700) as f64 - 50.0, (j * 53 % 600) as f64 - 50.0])
             .collect();
-        for i in 0..n {
+        for (i, &p) in probes.iter().enumerate().take(n) {
             assert_eq!(grown.push(circle(i), k), i);
             if i % 5 == 0 {
                 grown.set_motion(i, [3.0, -2.0], [1.0, 0.5]);
             }
-            let _ = grown.gradient_at(probes[i]);
+            let _ = grown.gradient_at(p);
         }
         let mut whole = ObstacleField::new((0..n).map(circle).collect(), vec![k; n]);
         for i in (0..n).step_by(5) {

@@ -7,11 +7,10 @@ from typing import Any
 
 import numpy as np
 from gymnasium import spaces
+from gymnasium.error import ResetNeeded
 from pettingzoo import ParallelEnv
 
 from ..scenario import Scenario
-from gymnasium.error import ResetNeeded
-
 from ._batch import (
     OneCopy,
     _err,

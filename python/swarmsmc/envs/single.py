@@ -8,11 +8,10 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
+from gymnasium.error import ResetNeeded
 
 from .. import _core
 from ..scenario import Scenario
-from gymnasium.error import ResetNeeded
-
 from ._batch import OneCopy, check_reset_options, make_batch, spawn, to_accel
 
 CONTROLS = ("swarm", "sgc")

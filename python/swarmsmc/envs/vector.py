@@ -7,13 +7,12 @@ from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
+from gymnasium.error import ResetNeeded
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from .. import _core
 from ..scenario import Scenario
-from gymnasium.error import ResetNeeded
-
 from ._batch import check_reset_options, make_batch, spawn, to_accel
 from .single import check_control, per_uav, swarm_obs, swarm_spaces
 
