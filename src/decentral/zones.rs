@@ -38,9 +38,7 @@ pub struct ZoneSpec {
 impl ZoneSpec {
     /// Checks the values; errors name `key.field`.
     pub fn validate(&self, key: &str) -> Result<()> {
-        for (c, v) in self.velocity.iter().enumerate() {
-            crate::error::finite(&format!("{key}.velocity[{c}]"), *v)?;
-        }
+        crate::sim::check_velocity(&format!("{key}.velocity"), self.velocity)?;
         if let ZoneEffect::GpsDenied { position_noise } = self.effect {
             if !(position_noise.is_finite() && position_noise >= 0.0) {
                 return Err(Error::invalid(

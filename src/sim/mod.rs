@@ -18,7 +18,7 @@ pub use self::simulator::{MinDistances, Simulator};
 pub use self::slots::Slots;
 pub use self::swarm::{Commanded, Swarm};
 pub use self::trackers::{LimitCounts, Trackers, MAX_COLLISION_EVENTS};
-pub use self::world::{Obstacle, World};
+pub use self::world::{check_velocity, Obstacle, World, MAX_OBSTACLE_SPEED};
 
 mod change;
 mod communicate;
