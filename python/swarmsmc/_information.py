@@ -30,6 +30,46 @@ def _episodes(events: list, t_end: float) -> str:
     return "; ".join(shown) + more
 
 
+def zone_shape(g: dict[str, Any]):
+    """A zone's core shape from its plain geometry (the result's metadata)."""
+    from . import _core
+
+    if "radius" in g:
+        return _core.Circle(g["center"], g["radius"])
+    if "semi_axes" in g:
+        return _core.Ellipse(g["center"], g["semi_axes"], g["angle"])
+    return _core.Polygon(g["vertices"])
+
+
+def zone_spans(res: Any) -> list[dict[str, Any]]:
+    """Each zone of the run: its shape (where it is at its reference time), effect,
+    label, velocity, reference time, and the times it acted from and until within the
+    run (None: it never acted)."""
+    t0, t1 = (float(res.t[0]), float(res.t[-1])) if res.t.size else (0.0, 0.0)
+    out = []
+    for z in res.meta.get("zones") or []:
+        ref = float(z.get("added_at") or 0.0)
+        start = max(ref, z.get("appear_at") or ref, t0)
+        stop = min(z.get("disappear_at") or math.inf, t1)
+        gone = [
+            e.t
+            for e in res.events
+            if e.kind == "zone" and e.detail == {"zone": z["index"], "action": "removed"}
+        ]
+        stop = min([stop, *gone])
+        out.append(
+            {
+                "shape": zone_shape(z["geometry"]),
+                "effect": z.get("effect", ""),
+                "label": str(z.get("label", "")),
+                "velocity": list(z.get("velocity") or [0.0, 0.0]),
+                "t_ref": ref,
+                "span": (start, stop) if start <= stop else None,
+            }
+        )
+    return out
+
+
 def information_summary(res: Any) -> str:
     """The sentence, or "" for a run with the paper's exact information throughout."""
     st = res.stats

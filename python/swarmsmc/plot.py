@@ -146,6 +146,35 @@ def draw_changes(ax, result: Result, ghosts: int = 6):
     return ax
 
 
+def draw_zones(ax, result: Result):
+    """The `[[zone]]`s (docs/decentralized.md): jamming dotted red, GPS denied dashed
+    purple, each where it was when it began to act and, if it moved, where it was when
+    it stopped, labelled with those times unless it acted for the whole run. Returns
+    `ax`."""
+    from ._information import zone_spans
+
+    full = (float(result.t[0]), float(result.t[-1])) if result.t.size else None
+    for z in zone_spans(result):
+        if z["span"] is None:
+            continue
+        jam = z["effect"] == "jamming"
+        color, ls = ("#d62728", ":") if jam else ("#9467bd", "--")
+        base = _shape_outline(z["shape"])
+        v = np.asarray(z["velocity"], dtype=float)
+        moving = bool(np.any(v))
+        times = z["span"] if moving else z["span"][:1]
+        for k, t in enumerate(times):
+            xy = base + v * (t - z["t_ref"])
+            ax.fill(*xy.T, color=color, alpha=0.06, lw=0)
+            ax.plot(*xy.T, color=color, lw=1.0, ls=ls)
+            what = "jamming" if jam else "GPS denied"
+            when = "" if z["span"] == full and not moving else f", t = {t:.0f} s"
+            if k == 0 or moving:
+                ax.annotate(f"{z['label']} ({what}{when})", xy.mean(axis=0), fontsize=7,
+                            color=color, ha="center")  # fmt: skip
+    return ax
+
+
 def _scenario_labels(result: Result) -> set[str]:
     n = len((result.scenario or {}).get("obstacle", []))
     return {o["label"] for o in result.meta.get("obstacles", [])[:n]}
@@ -194,6 +223,7 @@ def trajectories(
     sc = scenario if scenario is not None else (result.scenario or None)
     draw_obstacles(ax, sc, result, moving=False)
     draw_changes(ax, result)
+    draw_zones(ax, result)
     if result.path.size:
         ax.plot(*result.path.T, color="k", lw=0.8, ls="--", label="reference path")
     P = result.positions[::every]

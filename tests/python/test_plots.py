@@ -285,3 +285,22 @@ def test_cli_animate_writes_and_prints_the_gif(cli_run):
     assert f"wrote {Path('res') / 'trajectory.gif'}" in proc.stdout
     with Image.open(gif) as im:
         assert im.n_frames > 10
+
+
+def test_trajectories_draw_the_zones_where_they_act(tmp_path):
+    """The `decentralized` built-in's jamming zone J1 (centre (16000, 8000), radius
+    1500 ft) is drawn: a dotted red outline through the circle's top, labelled, and a
+    run without zones draws no such line."""
+    from swarmsmc import plot
+
+    res = sw.simulate(sw.Scenario.builtin("decentralized"))
+    ax = plot.trajectories(res)
+    dotted = [ln for ln in ax.lines if ln.get_linestyle() == ":" and ln.get_color() == "#d62728"]
+    assert len(dotted) == 1
+    x, y = dotted[0].get_data()
+    assert np.allclose(np.hypot(x - 16000.0, y - 8000.0), 1500.0, atol=1.0)
+    assert any("J1 (jamming)" in t.get_text() for t in ax.texts)
+    bare = plot.trajectories(sw.simulate(sw.Scenario.builtin("tracking")))
+    assert not [
+        ln for ln in bare.lines if ln.get_color() == "#d62728" and ln.get_linestyle() == ":"
+    ]

@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 
 from .. import _core
+from .._information import zone_shape
 from ..physics import accel_limits, control_names
 from .tracks import obstacle_tracks
 
@@ -207,7 +208,7 @@ def _information(result) -> dict[str, Any]:
             {
                 "label": str(z.get("label", "")),
                 "effect": str(z.get("effect", "")),
-                "shape": _shape_json(_zone_shape(z["geometry"])),
+                "shape": _shape_json(zone_shape(z["geometry"])),
                 "velocity": list(z.get("velocity") or [0.0, 0.0]),
                 "t_ref": float(z.get("added_at") or 0.0),
                 "from": z.get("appear_at"),
@@ -222,15 +223,6 @@ def _information(result) -> dict[str, Any]:
     if consensus and est is not None and np.size(est):
         out["est"] = _packed(np.nan_to_num(est, nan=0.0))
     return out
-
-
-def _zone_shape(g: dict[str, Any]):
-    """A zone's core shape from its plain geometry (the result's metadata)."""
-    if "radius" in g:
-        return _core.Circle(g["center"], g["radius"])
-    if "semi_axes" in g:
-        return _core.Ellipse(g["center"], g["semi_axes"], g["angle"])
-    return _core.Polygon(g["vertices"])
 
 
 #: What may not appear raw inside a <script> element: ``<`` (``</script>``, ``<!--``
