@@ -87,6 +87,15 @@ class Str:
     def check(self, v: Any, path: str) -> Any:
         if not isinstance(v, str):
             raise Invalid(path, f"must be a string, got {_show(v)}")
+        try:
+            v.encode("utf-8")
+        except UnicodeEncodeError as e:
+            # A lone surrogate (from bytes that were not UTF-8) cannot be written to any
+            # file, title or page later: refused here, where the user can fix it.
+            bad = v[e.start]
+            raise Invalid(
+                path, f"has a character UTF-8 cannot hold (lone surrogate U+{ord(bad):04X})"
+            ) from None
         if self.choices is not None and v not in self.choices:
             opts = " | ".join(repr(c) for c in self.choices)
             raise Invalid(path, f"must be one of {opts}, got {_show(v)}")

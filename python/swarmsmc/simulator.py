@@ -320,7 +320,7 @@ class Simulator:
     # -- stepping -------------------------------------------------------------------
     def step(self, n: int = 1) -> int:
         """Advances up to `n` steps; returns the steps taken (fewer once the run ends)."""
-        n = operator.index(n)
+        n = _plain_index(n, "n")
         if n < 0:
             raise _core.ScenarioError(f"n: must be ≥ 0, got {n}")
         t0 = time.perf_counter()

@@ -172,3 +172,27 @@ def test_obstacles_added_one_by_one_fly_the_bits_of_the_same_obstacles_in_the_fi
         )
     a, b = sw.Simulator(sc).run(), sim.run()
     assert np.array_equal(a.positions, b.positions)
+
+
+def test_step_refuses_a_bool_for_a_step_count():
+    """Regression (issue 23, item 16): `step(True)` took one step; a bool is no count."""
+    sim = sw.Simulator(sw.Scenario.builtin("tracking"))
+    with pytest.raises(sw.ScenarioError, match="n: must be an index"):
+        sim.step(True)
+    assert sim.steps_taken == 0
+
+
+def test_a_lone_surrogate_in_a_name_is_refused_at_load():
+    """Regression (issue 23, item 14): a scenario name with a lone surrogate (bytes that
+    were not UTF-8) loaded, then made matplotlib raise in the PNG title; it is refused
+    at load, naming the key."""
+    with pytest.raises(sw.ScenarioError, match=r"name: has a character UTF-8 cannot hold"):
+        sw.Scenario.builtin("tracking").replace(name="bad\udcff")
+
+
+def test_obstacle_slots_are_bounded():
+    """Regression (issue 23, item 15): `obstacles=` had no upper bound."""
+    from swarmsmc.envs import SwarmEnv
+
+    with pytest.raises(sw.ScenarioError, match="obstacles: must be ≤ 10000"):
+        SwarmEnv(sw.Scenario.builtin("tracking"), obstacles=10**6)

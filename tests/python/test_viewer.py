@@ -497,9 +497,10 @@ def test_a_name_with_script_markup_does_not_stop_the_page(browser, tmp_path):
 def test_a_lone_surrogate_in_a_name_gives_a_whole_page(browser, tmp_path):
     """Before, the page was cut where the name came (UTF-8 cannot hold a lone
     surrogate): 0 bytes of a ~50 kB page were written. Now the whole page is valid
-    UTF-8, runs, and shows U+FFFD in the title for the surrogate."""
-    sc = sw.Scenario.builtin("tracking").replace(**{"name": "bad\ud800name", "sim.duration": 10.0})
-    html = sw.simulate(sc).to_html(tmp_path / "surrogate.html")
+    UTF-8, runs, and shows U+FFFD in the title for the surrogate. (A scenario name
+    with one is refused at load since; a title passed to to_html is the way in.)"""
+    sc = sw.Scenario.builtin("tracking").replace(**{"sim.duration": 10.0})
+    html = sw.simulate(sc).to_html(tmp_path / "surrogate.html", title="bad\ud800name: 6 UAVs")
     text = html.read_bytes().decode("utf-8")  # strict: it would raise on a cut character
     assert text.rstrip().endswith("</html>")
     _open(browser, html)

@@ -52,6 +52,16 @@ def _count(v: Any, what: str) -> int:
     return k
 
 
+#: Obstacle slots per observation: more only pads every observation with zeros.
+MAX_OBSTACLE_SLOTS = 10_000
+
+
+def _at_most(k: int, limit: int, what: str) -> int:
+    if k > limit:
+        raise _err(what, f"must be ≤ {limit} (each slot is 3 floats in every observation), got {k}")
+    return k
+
+
 def _neighbours(v: Any, others: int) -> int:
     """At most the `others` UAVs there are: a slot beyond them would always be empty,
     and a huge count only inflates every observation."""
@@ -196,7 +206,7 @@ def make_batch(
         decision_dt=repeat * dt,
         repeat=repeat,
         neighbours=_neighbours(neighbours, others),
-        obstacles=_count(obstacles, "obstacles"),
+        obstacles=_at_most(_count(obstacles, "obstacles"), MAX_OBSTACLE_SLOTS, "obstacles"),
         action=action,
         accel_scale=max(u_max) if accel_scale is None else _positive(accel_scale, "accel_scale"),
         u_max=u_max,
