@@ -120,8 +120,6 @@ impl Perception {
     ) -> [P2; 3] {
         let s = &self.sensing;
         let i = swarm.ids[a];
-        let pot = &swarm.pot;
-        let (c1, inv_c3) = (pot.c1, 1.0 / pot.c3);
         let (mut g, mut f) = ([0.0; 2], [0.0; 2]);
         for &b in self.nb.of(a) {
             let b = b as usize;
@@ -149,30 +147,9 @@ impl Perception {
                 [0.0; 2]
             };
             let dv = [sc.vx[a] - sc.vx[b] - nv[0], sc.vy[a] - sc.vy[b] - nv[1]];
-            match &pot.repulsion {
-                Repulsion::Lattice(l) => {
-                    let p = l.pair_gradient(d[0], d[1]);
-                    (g[0], g[1]) = (g[0] + p[0], g[1] + p[1]);
-                    if with_rate {
-                        let r = l.pair_rate(d[0], d[1], dv[0], dv[1]);
-                        (f[0], f[1]) = (f[0] + r[0], f[1] + r[1]);
-                    }
-                }
-                _ => {
-                    let c2 = pot.c2(a, b);
-                    let r2 = d[0] * d[0] + d[1] * d[1];
-                    let e = exp_neg(-r2 * inv_c3);
-                    let w = c1 - c2 * e;
-                    (g[0], g[1]) = (g[0] + w * d[0], g[1] + w * d[1]);
-                    if with_rate {
-                        let q = 2.0 * c2 * e * inv_c3 * (d[0] * dv[0] + d[1] * dv[1]);
-                        let m = swarm.ids.len();
-                        let tr = swarm.blend.as_ref().map_or(0.0, |bl| bl.c2_rate(a, b, m));
-                        f[0] += w * dv[0] + q * d[0] - tr * e * d[0];
-                        f[1] += w * dv[1] + q * d[1] - tr * e * d[1];
-                    }
-                }
-            }
+            let (pg, pf) = pair_terms(swarm, a, b, d, dv, with_rate);
+            (g[0], g[1]) = (g[0] + pg[0], g[1] + pg[1]);
+            (f[0], f[1]) = (f[0] + pf[0], f[1] + pf[1]);
         }
         let field = world.field();
         let mut o = [0.0; 2];
@@ -211,4 +188,36 @@ impl Perception {
         self.groups = groups;
         self.groups_max = self.groups_max.max(groups);
     }
+}
+
+/// One measured pair's share of UAV `a`'s ∇J and d/dt ∇J, for the measured
+/// `d = x_a − x̂_b` and `dv` its rate: eq. (6)'s term `d·(c1 − c2_ab·e)` and its exact
+/// rate (with a blend's `−ċ2·e·d`), or the α-lattice's.
+fn pair_terms(swarm: &Swarm, a: usize, b: usize, d: P2, dv: P2, with_rate: bool) -> (P2, P2) {
+    let pot = &swarm.pot;
+    if let Repulsion::Lattice(l) = &pot.repulsion {
+        let g = l.pair_gradient(d[0], d[1]);
+        let f = if with_rate {
+            l.pair_rate(d[0], d[1], dv[0], dv[1])
+        } else {
+            [0.0; 2]
+        };
+        return (g, f);
+    }
+    let inv_c3 = 1.0 / pot.c3;
+    let c2 = pot.c2(a, b);
+    let e = exp_neg(-(d[0] * d[0] + d[1] * d[1]) * inv_c3);
+    let w = pot.c1 - c2 * e;
+    let g = [w * d[0], w * d[1]];
+    if !with_rate {
+        return (g, [0.0; 2]);
+    }
+    let q = 2.0 * c2 * e * inv_c3 * (d[0] * dv[0] + d[1] * dv[1]);
+    let m = swarm.ids.len();
+    let tr = swarm.blend.as_ref().map_or(0.0, |bl| bl.c2_rate(a, b, m));
+    let f = [
+        w * dv[0] + q * d[0] - tr * e * d[0],
+        w * dv[1] + q * d[1] - tr * e * d[1],
+    ];
+    (g, f)
 }

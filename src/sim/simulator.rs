@@ -460,34 +460,44 @@ impl Simulator {
                 self.relocate(goal, &waypoints, turn_radius)?;
                 self.all_at_goal = f64::NAN;
             }
-            Change::Sensing(sensing) => {
-                self.check_no_slots(key, !sensing.is_exact())?;
-                self.perception.set(sensing);
-                let s = sensing;
+            c @ (Change::Sensing(_)
+            | Change::Communication(_)
+            | Change::AddZone(_)
+            | Change::RemoveZone(_)) => return self.apply_information(c, key),
+        }
+        Ok(None)
+    }
+
+    /// The changes to what the UAVs sense and hear ([`Perception`], [`Comms`]); returns
+    /// the index of an added zone.
+    fn apply_information(&mut self, change: Change, key: &str) -> Result<Option<usize>> {
+        let t = self.time();
+        let (kind, data) = match change {
+            Change::Sensing(s) => {
+                self.check_no_slots(key, !s.is_exact())?;
+                self.perception.set(s);
                 let rate = s.rate.unwrap_or(f64::NAN);
                 let data = vec![s.range, s.position_noise, s.velocity_noise, rate];
-                self.events
-                    .push(Event::new(t, EventKind::Sensing, None, data));
+                (EventKind::Sensing, data)
             }
-            Change::Communication(comm) => {
-                self.check_no_slots(key, comm.consensus())?;
-                self.comms.set(comm);
-                let c = comm;
-                let data = vec![
-                    f64::from(u8::from(c.consensus())),
-                    c.range,
-                    c.latency,
-                    c.loss,
-                    c.rate.unwrap_or(f64::NAN),
-                ];
-                self.events
-                    .push(Event::new(t, EventKind::Communication, None, data));
+            Change::Communication(c) => {
+                self.check_no_slots(key, c.consensus())?;
+                self.comms.set(c);
+                let sgc = f64::from(u8::from(c.consensus()));
+                let rate = c.rate.unwrap_or(f64::NAN);
+                (
+                    EventKind::Communication,
+                    vec![sgc, c.range, c.latency, c.loss, rate],
+                )
             }
-            Change::AddZone(z) => {
-                return Ok(Some(self.comms.zones.add(*z, t, &mut self.events)));
+            Change::AddZone(z) => return Ok(Some(self.comms.zones.add(*z, t, &mut self.events))),
+            Change::RemoveZone(k) => {
+                self.comms.zones.remove(k, t, key, &mut self.events)?;
+                return Ok(None);
             }
-            Change::RemoveZone(k) => self.comms.zones.remove(k, t, key, &mut self.events)?,
-        }
+            _ => return Ok(None),
+        };
+        self.events.push(Event::new(t, kind, None, data));
         Ok(None)
     }
 
