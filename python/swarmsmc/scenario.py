@@ -425,6 +425,7 @@ def _cross_checks(d: dict[str, Any]) -> None:
                 key, msg = _shape_key(o), str(e).split(": ", 1)[-1]
             raise Invalid(f"{p}.{key}", msg) from None
     _check_names(d["obstacle"])
+    _check_names(d["zone"], "zone")
     for i, f in enumerate(d["failure"]):
         if f["agent"] >= n:
             raise Invalid(f"failure[{i}].agent", f"must be < swarm.count ({n}), got {f['agent']}")
@@ -575,28 +576,25 @@ def _check_events(d: dict[str, Any], n: int) -> None:
             derived.check_spacing(f"{p}.{key}", delta, sw)
 
 
-#: An unnamed obstacle's label (see :func:`_obstacle_labels`).
-_DEFAULT_LABEL = re.compile(r"obstacle\[(\d+)\]")
-
-
-def _check_names(obstacles: list) -> None:
-    """Obstacle names are unique, and a name of the form ``obstacle[k]`` (an unnamed
-    obstacle's label) is only obstacle k's: else two obstacles would share a label, and
-    removal or messages by name would pick one silently."""
+def _check_names(items: list, table: str = "obstacle") -> None:
+    """Names in `table` (obstacle, zone) are unique, and a name of the form
+    ``table[k]`` (an unnamed item's label) is only item k's: else two would share a
+    label, and removal or messages by name would pick one silently."""
+    default = re.compile(re.escape(table) + r"\[(\d+)\]")
     seen: dict[str, int] = {}
-    for i, o in enumerate(obstacles):
+    for i, o in enumerate(items):
         name = o["name"]
         if name is None:
             continue
-        m = _DEFAULT_LABEL.fullmatch(name)
+        m = default.fullmatch(name)
         if m and int(m.group(1)) != i:
             raise Invalid(
-                f"obstacle[{i}].name",
-                f"{name!r} is the label of unnamed obstacle {m.group(1)}; choose another name",
+                f"{table}[{i}].name",
+                f"{name!r} is the label of unnamed {table} {m.group(1)}; choose another name",
             )
         if name in seen:
             raise Invalid(
-                f"obstacle[{i}].name", f"{name!r} is the name of obstacle[{seen[name]}] already"
+                f"{table}[{i}].name", f"{name!r} is the name of {table}[{seen[name]}] already"
             )
         seen[name] = i
 

@@ -30,7 +30,6 @@ _CONTROLLER_KEYS = ("gain", "switching", "boundary_layer", "epsilon")
 _BORROWED = ("Already borrowed", "Already mutably borrowed")
 #: Unnamed obstacles are called ``obstacle[k]``: a user's name may not take that form
 #: for another k (it would collide with an unnamed obstacle's label, now or later).
-_DEFAULT_NAME = re.compile(r"obstacle\[(\d+)\]")
 
 
 def _busy() -> SimulatorBusy:
@@ -82,17 +81,18 @@ class _Guarded:
             raise
 
 
-def _obstacle_name(name: Any, k: int) -> str:
-    """The label of obstacle `k`: `name`, or ``obstacle[k]`` when it is None."""
+def _label(name: Any, k: int, table: str = "obstacle") -> str:
+    """The label of item `k` of `table` (obstacle, zone): `name`, or ``table[k]`` when
+    it is None (a name of that form is only item k's)."""
     if name is None:
-        return f"obstacle[{k}]"
+        return f"{table}[{k}]"
     if not isinstance(name, str):
         raise _core.ScenarioError(f"name: must be a string, got {name!r}")
-    m = _DEFAULT_NAME.fullmatch(name)
+    m = re.fullmatch(re.escape(table) + r"\[(\d+)\]", name)
     if m and int(m.group(1)) != k:
         raise _core.ScenarioError(
-            f"name: {name!r} is the form of an unnamed obstacle's label (obstacle[k] is "
-            f"obstacle k's); this one will be obstacle {k}: choose another name"
+            f"name: {name!r} is the form of an unnamed {table}'s label ({table}[k] is "
+            f"{table} k's); this one will be {table} {k}: choose another name"
         )
     return name
 
@@ -466,7 +466,7 @@ class Simulator:
         self._live("add_obstacle")
         kind = _shape_kind(shape)
         od = self._scenario["obstacle_defaults"]
-        label = _obstacle_name(name, len(self._obstacles))
+        label = _label(name, len(self._obstacles))
         if label in self._labels:
             raise _core.ScenarioError(f"name: an obstacle named {label!r} exists already")
         spec = {
@@ -564,10 +564,6 @@ class Simulator:
         Under "consensus" it is the estimate each UAV formed in the last step, the one
         its control used (the next step updates it first: an estimator learns only
         when it steps); before the first step, NaN."""
-        if self._communication["sgc"] == "exact":
-            out = np.full((len(self.active), 2), np.nan)
-            out[self.active] = self.sgc
-            return out
         return np.asarray(self._core.sgc_estimates)
 
     def _decentral(self, table: str, current: dict[str, Any], settings: dict[str, Any]) -> dict:
@@ -623,9 +619,7 @@ class Simulator:
             raise _core.ScenarioError(f'effect: must be "jamming" or "gps_denied", got {effect!r}')
         if position_noise is not None and effect != "gps_denied":
             raise _core.ScenarioError('position_noise: only applies to effect="gps_denied"')
-        label = name if name is not None else f"zone[{len(self._zones)}]"
-        if not isinstance(label, str):
-            raise _core.ScenarioError(f"name: must be a string, got {name!r}")
+        label = _label(name, len(self._zones), "zone")
         if any(z["label"] == label for z in self._zones):
             raise _core.ScenarioError(f"name: a zone named {label!r} exists already")
         if position_noise is not None:

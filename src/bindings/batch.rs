@@ -453,13 +453,13 @@ impl PyBatch {
         arr(py, v, &[self.eps.len(), self.n(), 2])
     }
 
-    /// Each UAV's own SGC estimate, (K, N, 2) ft (the true SGC under "exact"; NaN out
-    /// of the swarm).
+    /// Each UAV's own SGC estimate, (K, N, 2) ft ([`crate::sim::Simulator::sgc_estimates`]:
+    /// the true SGC now under "exact"; NaN out of the swarm).
     fn sgc_estimates<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let v: Vec<f64> = self
             .eps
             .iter()
-            .flat_map(|e| e.sim.comms().estimates.iter().flat_map(|z| [z[0], z[1]]))
+            .flat_map(|e| e.sim.sgc_estimates().into_iter().flatten())
             .collect();
         arr(py, v, &[self.eps.len(), self.n(), 2])
     }

@@ -212,14 +212,7 @@ impl PySimulator {
     /// Each UAV's estimate of the SGC now (N, 2); NaN out of the swarm.
     #[getter]
     fn sgc_estimates<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
-        let e: Vec<[f64; 2]> = self
-            .inner
-            .comms()
-            .estimates
-            .iter()
-            .map(|z| [z[0], z[1]])
-            .collect();
-        points_to_numpy(py, &e)
+        points_to_numpy(py, &self.inner.sgc_estimates())
     }
 
     /// Relocation: a new goal and the path to it (waypoints from the SGC now).

@@ -127,6 +127,8 @@ struct Round<const W: usize> {
 #[derive(Debug, Clone, Default)]
 pub struct Links<const W: usize> {
     rounds: VecDeque<Round<W>>,
+    /// Rounds no longer readable, kept to reuse their memory (no allocation per send).
+    spare: Vec<Round<W>>,
     /// So far.
     pub counts: MessageCounts,
 }
@@ -144,8 +146,12 @@ impl<const W: usize> Links<W> {
         in_range: impl Fn(usize) -> &'a [u32],
     ) {
         let n = said.len();
-        let mut start = Vec::with_capacity(n + 1);
-        let mut from = Vec::new();
+        let (mut start, mut from) = match self.spare.pop() {
+            Some(r) => (r.start, r.from),
+            None => (Vec::with_capacity(n + 1), Vec::new()),
+        };
+        start.clear();
+        from.clear();
         start.push(0);
         for i in 0..n {
             if said[i].is_some() {
@@ -182,7 +188,9 @@ impl<const W: usize> Links<W> {
     fn readable(&mut self, step: u64, latency: u64) -> Option<&Round<W>> {
         let last = step.checked_sub(1 + latency)?;
         while self.rounds.len() > 1 && self.rounds[1].step <= last {
-            self.rounds.pop_front();
+            if let Some(r) = self.rounds.pop_front() {
+                self.spare.push(r);
+            }
         }
         self.rounds.front().filter(|r| r.step <= last)
     }
@@ -209,5 +217,19 @@ impl<const W: usize> Links<W> {
     /// Forgets every message in flight (the links were reconfigured).
     pub fn clear(&mut self) {
         self.rounds.clear();
+        self.spare.clear();
+    }
+
+    /// A `said` vector of `n` empty entries for the next [`Links::send`], reusing a
+    /// spare round's memory.
+    pub fn said_buffer(&mut self, n: usize) -> Vec<Option<Heard<W>>> {
+        let mut v = self
+            .spare
+            .last_mut()
+            .map(|r| std::mem::take(&mut r.said))
+            .unwrap_or_default();
+        v.clear();
+        v.resize(n, None);
+        v
     }
 }

@@ -41,6 +41,8 @@ pub struct Comms {
     pub links: Links<4>,
     nb: Neighbours,
     heard: Vec<Heard<4>>,
+    /// Each UAV's input this step (kept to reuse its memory).
+    inputs: Vec<[f64; 4]>,
     degree: Vec<u32>,
     jammed: Vec<bool>,
     in_range: Vec<Vec<u32>>,
@@ -62,6 +64,7 @@ impl Comms {
             links: Links::default(),
             nb: Neighbours::default(),
             heard: Vec::new(),
+            inputs: Vec::with_capacity(n),
             degree: vec![0; n],
             jammed: vec![false; n],
             in_range: vec![Vec::new(); n],
@@ -130,12 +133,12 @@ impl Comms {
             return;
         }
         let n = swarm.len();
-        let r: Vec<[f64; 4]> = (0..m)
-            .map(|a| {
-                let (p, v) = ([sc.xs[a], sc.ys[a]], [sc.vx[a], sc.vy[a]]);
-                self.input(k, t, swarm.ids[a], p, v)
-            })
-            .collect();
+        let mut r = std::mem::take(&mut self.inputs);
+        r.clear();
+        r.extend((0..m).map(|a| {
+            let (p, v) = ([sc.xs[a], sc.ys[a]], [sc.vx[a], sc.vy[a]]);
+            self.input(k, t, swarm.ids[a], p, v)
+        }));
         if self.est.is_none() {
             self.est = Some(self.start(swarm, sc, &r, n, sensing_range));
         }
@@ -157,6 +160,7 @@ impl Comms {
             self.stats.count += 1;
             self.stats.max = self.stats.max.max(err);
         }
+        self.inputs = r;
         if k % self.comm.period(dt) == 0 {
             self.send(k, t, swarm, sc);
         }
@@ -203,7 +207,7 @@ impl Comms {
         let Some(est) = self.est.as_ref() else {
             return;
         };
-        let mut said = vec![None; n];
+        let mut said = self.links.said_buffer(n);
         for (a, &i) in swarm.ids.iter().enumerate() {
             said[i] = Some(Heard {
                 z: est.z[i],

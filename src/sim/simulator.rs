@@ -353,6 +353,23 @@ impl Simulator {
         &self.perception
     }
 
+    /// Each UAV's own SGC estimate now: under consensus the one it formed in the last
+    /// step (the one its control used); with exact information the true SGC of the
+    /// current state. NaN for a UAV out of the swarm.
+    pub fn sgc_estimates(&self) -> Vec<P2> {
+        let n = self.swarm.len();
+        if self.comms.consensus() {
+            return self.comms.estimates.iter().map(|z| [z[0], z[1]]).collect();
+        }
+        let mut out = vec![[f64::NAN; 2]; n];
+        if let Some((x, _)) = super::observe::sgc(self) {
+            for &i in &self.swarm.ids {
+                out[i] = x;
+            }
+        }
+        out
+    }
+
     /// What the UAVs hear: estimates, message counts, zones.
     pub fn comms(&self) -> &Comms {
         &self.comms

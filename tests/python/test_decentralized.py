@@ -810,3 +810,31 @@ def test_kinematic_swarm_refuses_sensing_in_flight():
         sim.set_sensing(range=400.0)
     with pytest.raises(sw.ScenarioError, match=r"communication\.sgc"):
         sim.set_communication(sgc="consensus")
+
+
+def test_zone_names_are_unique_and_default_labels_cannot_collide():
+    """Regression: zones had none of the obstacles' name rules. Two zones with one name,
+    or a name of the form zone[k] for another zone, made remove_zone by name pick one
+    silently; both are refused at load, and add_zone refuses the reserved form."""
+    z = {"effect": "jamming", "kind": "circle", "center": [0.0, 0.0], "radius": 100.0}
+    for names, msg in [(["J", "J"], r"zone\[1\]\.name: 'J' is the name of zone\[0\]"),
+                       (["zone[1]", None], r"zone\[0\]\.name: 'zone\[1\]' is the label")]:  # fmt: skip
+        zones = [{**z, "name": n} if n else dict(z) for n in names]
+        with pytest.raises(sw.ScenarioError, match=msg):
+            _with(_tracking(5.0), zone=zones)
+    sim = sw.Simulator(_tracking(5.0))
+    with pytest.raises(sw.ScenarioError, match=r"'zone\[3\]' is the form of an unnamed zone"):
+        sim.add_zone(sw.Circle((0.0, 0.0), 10.0), effect="jamming", name="zone[3]")
+
+
+def test_batch_estimates_under_exact_are_the_sgc_now():
+    """Regression: the environments' `Batch.sgc_estimates` under "exact" lagged a step
+    behind the state (as the Simulator's did); it is the mean of the UAVs' positions."""
+    from swarmsmc.envs import SwarmParallelEnv
+
+    env = SwarmParallelEnv(_tracking(5.0), neighbours=0, obstacles=0)
+    env.reset(seed=0)
+    for _ in range(5):
+        env.step({a: np.zeros(2) for a in env.agents})
+    est = np.asarray(env._batch.sgc_estimates()[0])
+    np.testing.assert_allclose(est, np.tile(env.positions.mean(axis=0), (6, 1)), atol=1e-6)
