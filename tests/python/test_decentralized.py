@@ -817,8 +817,11 @@ def test_zone_names_are_unique_and_default_labels_cannot_collide():
     or a name of the form zone[k] for another zone, made remove_zone by name pick one
     silently; both are refused at load, and add_zone refuses the reserved form."""
     z = {"effect": "jamming", "kind": "circle", "center": [0.0, 0.0], "radius": 100.0}
-    for names, msg in [(["J", "J"], r"zone\[1\]\.name: 'J' is the name of zone\[0\]"),
-                       (["zone[1]", None], r"zone\[0\]\.name: 'zone\[1\]' is the label")]:  # fmt: skip
+    cases = [
+        (["J", "J"], r"zone\[1\]\.name: 'J' is the name of zone\[0\]"),
+        (["zone[1]", None], r"zone\[0\]\.name: 'zone\[1\]' is the label"),
+    ]
+    for names, msg in cases:
         zones = [{**z, "name": n} if n else dict(z) for n in names]
         with pytest.raises(sw.ScenarioError, match=msg):
             _with(_tracking(5.0), zone=zones)
