@@ -11,6 +11,8 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
 PAGES = sorted((ROOT / "docs" / "tutorials").glob("*.md"))
+#: Guides whose python blocks are whole programs too (run the same way).
+GUIDES = [ROOT / "docs" / "decentralized.md"]
 _BLOCK = re.compile(r"^```python\n(.*?)^```", re.S | re.M)
 _PLACEHOLDER = "<!-- placeholder"
 
@@ -21,7 +23,9 @@ def test_the_four_tutorials_are_there():
     assert {"scenario.md", "formations.md", "runtime.md", "montecarlo.md"} <= names
 
 
-@pytest.mark.parametrize("page", PAGES, ids=[p.stem for p in PAGES])
+@pytest.mark.parametrize(
+    "page", PAGES + GUIDES, ids=[p.stem for p in PAGES] + [f"guide-{p.stem}" for p in GUIDES]
+)
 def test_tutorial_code_runs(page, tmp_path, monkeypatch):
     text = page.read_text(encoding="utf-8")
     blocks = _BLOCK.findall(text)
