@@ -111,6 +111,7 @@ fn config(n: usize, circles: &[(f64, f64, f64)]) -> SimConfig {
         sensing: Default::default(),
         communication: Default::default(),
         zones: vec![],
+        safety: swarmsmc::safety::Safety::none(30.0),
     }
 }
 

@@ -17,6 +17,7 @@ pub mod guidance;
 pub mod interrupt;
 pub mod obstacles;
 pub mod potential;
+pub mod safety;
 pub mod sim;
 
 #[cfg(feature = "python")]

@@ -59,9 +59,17 @@ SPEC: dict[str, tuple[str, tuple[str | int, ...]]] = {
 OPTIONAL: dict[str, tuple[str, tuple[str | int, ...]]] = {
     "sgc_estimates": ("f", ("T", "N", 2)),
     "components": ("i", ("T",)),
+    "nominal_controls": ("f", ("T", "N", 2)),
+    "safety": ("u", ("T", "N")),
 }
-_KIND = {"f": "floating-point", "b": "boolean", "U": "text", "i": "integer"}
-_TYPE = {"f": np.float64, "b": bool, "i": np.int64}
+_KIND = {
+    "f": "floating-point",
+    "b": "boolean",
+    "U": "text",
+    "i": "integer",
+    "u": "unsigned integer",
+}
+_TYPE = {"f": np.float64, "b": bool, "i": np.int64, "u": np.uint8}
 
 
 class _Bad(Exception):

@@ -25,7 +25,7 @@ ARRAYS = (
 )
 
 #: Arrays added after the first file format: loaded when present.
-OPTIONAL_ARRAYS = ("sgc_estimates", "components")
+OPTIONAL_ARRAYS = ("sgc_estimates", "components", "nominal_controls", "safety")
 
 
 #: Event kinds that the summary counts.
@@ -40,6 +40,7 @@ _CHANGE_KINDS = (
     "sensing",
     "communication",
     "zone",
+    "safety",
     "replan_failed",
 )
 
@@ -153,6 +154,24 @@ def _decentral_detail(kind: str, data: list[float]) -> dict[str, Any]:
         return {"zone": int(data[0]), "action": action}
     if kind in ("split", "join"):
         return {"groups": int(data[0])}
+    return _safety_detail(kind, data)
+
+
+def _safety_detail(kind: str, data: list[float]) -> dict[str, Any]:
+    """Details of the safety and safety_infeasible events."""
+    if kind == "safety":
+        return {
+            "filter": "cbf" if data[0] > 0 else "none",
+            "distance": data[1],
+            "obstacle_distance": data[2],
+            "gain": data[3],
+            "commanded": bool(data[4]),
+        }
+    if kind == "safety_infeasible":
+        # A run of steps in which the UAV's limits allowed no safe command: until when
+        # (None: to the end of the run), by how much at worst (ft/s²), and how many steps.
+        until = data[0] if not math.isnan(data[0]) else None
+        return {"until": until, "violation": data[1], "steps": int(data[2])}
     return {}
 
 
@@ -292,6 +311,12 @@ class Result:
     sgc_estimates: np.ndarray | None = None
     #: (T,): connected groups of the sensing graph (1 with an unlimited range).
     components: np.ndarray | None = None
+    #: (T, N, 2): the swarm law's command before the safety filter (docs/safety.md);
+    #: None for a run that never had the filter on.
+    nominal_controls: np.ndarray | None = None
+    #: (T, N) uint8: what the filter did to each command: 0 kept, 1 changed, 2 the
+    #: limits allowed no safe one (the least violating was taken). None without a filter.
+    safety: np.ndarray | None = None
 
     def __eq__(self, other: object) -> bool:
         if not isinstance(other, Result):
@@ -596,6 +621,7 @@ class Result:
             else f"{ncol} collision episode(s)"
         )
         from ._information import information_summary
+        from ._safety import safety_summary
 
         parts = [
             f"{self._arrival()}, with {col}.",
@@ -603,6 +629,7 @@ class Result:
             self._separation(),
             self._limits(),
             information_summary(self),
+            safety_summary(self),
         ]
         if self.meta.get("guidance") == "goal":
             parts[1] = ""

@@ -72,6 +72,28 @@ COMMUNICATION_FIELDS: dict[str, Any] = {
 }
 
 
+#: `[safety]`: the control-barrier-function filter over each UAV's command (docs/safety.md).
+SAFETY_FIELDS: dict[str, Any] = {
+    "filter": Str(
+        default="none",
+        choices=("none", "cbf"),
+        doc="cbf: each UAV's command is the nearest to the swarm law's that keeps every "
+        "barrier h >= 0 within its limits",
+    ),
+    "distance": Num(
+        default=None, ge=0, le=1e12, doc="ft kept between UAVs; default sim.near_miss_distance"
+    ),
+    "obstacle_distance": Num(
+        default=0.0, ge=0, le=1e12, doc="ft kept from an obstacle's edge, moving ones included"
+    ),
+    "gain": Num(default=5.0, gt=0, le=1e6, doc="γ of the barrier condition dh/dt >= -γ·h, 1/s"),
+    "commanded": Bool(
+        default=True,
+        doc="filter UAVs under Simulator.command too; false: their command as given",
+    ),
+}
+
+
 def _opt(spec: Any) -> Any:
     """`spec` with no default (an event's key that is not given keeps its value)."""
     import dataclasses
@@ -163,6 +185,8 @@ _EVENT_KINDS = {
     # The keys of [sensing] and [communication]; unset ones keep their values.
     "sensing": {k: _opt(v) for k, v in SENSING_FIELDS.items()},
     "communication": {k: _opt(v) for k, v in COMMUNICATION_FIELDS.items()},
+    # The keys of [safety]; unset ones keep their values.
+    "safety": {k: _opt(v) for k, v in SAFETY_FIELDS.items()},
 }
 
 
@@ -339,6 +363,8 @@ SCHEMA: dict[str, Any] = {
     "sensing": Table(dict(SENSING_FIELDS)),
     "communication": Table(dict(COMMUNICATION_FIELDS)),
     "zone": TableList(_zone_fields),
+    # Guaranteed separation (docs/safety.md): off by default, the paper's law as it is.
+    "safety": Table(dict(SAFETY_FIELDS)),
     # Changes in flight, at their times (see docs/runtime.md).
     "event": TableList(_event_fields),
     # Extension: named close-ups for the plots (Figs 9 to 12), e.g. a narrow passage.
@@ -438,6 +464,7 @@ def _cross_checks(d: dict[str, Any]) -> None:
     derived.check_mission_speed(d)
     _check_events(d, n)
     _check_decentral(d)
+    _check_safety(d)
     _check_within_run(d)
     _check_waypoints_clear(d)
 
@@ -540,6 +567,21 @@ def _check_decentral(d: dict[str, Any]) -> None:
             raise Invalid(f"{p}.{_shape_key(z)}", str(e).split(": ", 1)[-1]) from None
 
 
+def _check_safety(d: dict[str, Any]) -> None:
+    """The filter bounds an acceleration: the kinematic swarm has none."""
+    if d["swarm"]["model"] != "kinematic":
+        return
+    tables = [("safety", d["safety"])]
+    tables += [(f"event[{i}]", e) for i, e in enumerate(d["event"]) if e["kind"] == "safety"]
+    for key, t in tables:
+        if t.get("filter") == "cbf":
+            raise Invalid(
+                f"{key}.filter",
+                '"cbf" needs swarm.model = "point-mass" or "double-integrator" (its '
+                "barriers bound an acceleration; the kinematic swarm of eq. 9 has none)",
+            )
+
+
 def _check_events(d: dict[str, Any], n: int) -> None:
     sw = d["swarm"]
     for i, e in enumerate(d["event"]):
@@ -552,7 +594,9 @@ def _check_events(d: dict[str, Any], n: int) -> None:
                 p,
                 "a controller event needs at least one of " + ", ".join(_EVENT_KINDS["controller"]),
             )
-        if kind in ("sensing", "communication") and all(e[k] is None for k in _EVENT_KINDS[kind]):
+        if kind in ("sensing", "communication", "safety") and all(
+            e[k] is None for k in _EVENT_KINDS[kind]
+        ):
             raise Invalid(
                 p, f"a {kind} event needs at least one of " + ", ".join(_EVENT_KINDS[kind])
             )

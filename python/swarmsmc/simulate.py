@@ -136,6 +136,7 @@ def build(sc: Scenario) -> tuple[dict[str, Any], dict[str, Any]]:
         "sensing": dict(d["sensing"]),
         "communication": dict(d["communication"]),
         "zones": [_core_zone(z) for z in sc.zones()],
+        "safety": resolved_safety(sc, d["safety"]),
     }
     # Physics options (issue 14), only when used: a config without them is the paper's.
     if pot.lattice_parameters is not None:
@@ -160,7 +161,15 @@ def build(sc: Scenario) -> tuple[dict[str, Any], dict[str, Any]]:
 
 #: File events that the Python Simulator applies through its own API (they plan, or
 #: merge with the settings in force); the others run on the core's timeline.
-PYTHON_EVENTS = ("relocate", "controller", "sensing", "communication")
+PYTHON_EVENTS = ("relocate", "controller", "sensing", "communication", "safety")
+
+
+def resolved_safety(sc: Scenario, t: dict[str, Any]) -> dict[str, Any]:
+    """`[safety]` with its distance resolved (default: sim.near_miss_distance)."""
+    out = dict(t)
+    if out.get("distance") is None:
+        out["distance"] = _near_miss_distance(sc)
+    return out
 
 
 def _warn_idle_zones(sc: Scenario, d: dict[str, Any]) -> None:

@@ -23,7 +23,7 @@ from . import _core
 from .errors import PlanningError, SimulatorBusy
 from .result import ARRAYS, Event, MinDistances, Result, _event_detail
 from .scenario import Scenario
-from .simulate import build
+from .simulate import build, resolved_safety
 
 _CONTROLLER_KEYS = ("gain", "switching", "boundary_layer", "epsilon")
 #: pyo3's messages when a call finds the core borrowed by a call in another thread.
@@ -164,6 +164,7 @@ class Simulator:
         "_dt",
         "_sensing",
         "_communication",
+        "_safety",
         "_zones",
         "_notes",
         "_formation",
@@ -195,6 +196,7 @@ class Simulator:
         self._controller = {k: scenario[f"controller.{k}"] for k in _CONTROLLER_KEYS}
         self._sensing = dict(scenario["sensing"])
         self._communication = dict(scenario["communication"])
+        self._safety = resolved_safety(scenario, scenario["safety"])
         self._zones = list(self._meta["zones"])
         self._notes: list[tuple[int, Event]] = []
         self._formation = _initial_formation(scenario)
@@ -402,6 +404,8 @@ class Simulator:
                     self.set_controller(**keys)
                 elif kind == "sensing":
                     self.set_sensing(**keys)
+                elif kind == "safety":
+                    self.set_safety(**keys)
                 else:
                     self.set_communication(**keys)
             except _core.ScenarioError as err:
@@ -601,6 +605,29 @@ class Simulator:
         self._core.set_communication(merged)
         self._communication = merged
 
+    @property
+    def safety(self) -> dict[str, Any]:
+        """The ``[safety]`` settings now (``distance`` resolved)."""
+        return dict(self._safety)
+
+    def set_safety(self, **settings: Any) -> None:
+        """New ``[safety]`` settings from now on (``filter`` "none" or "cbf",
+        ``distance``, ``obstacle_distance``, ``gain``, ``commanded``); the others keep
+        their values. ``distance=None`` restores sim.near_miss_distance. A UAV under
+        :meth:`command` is filtered too unless ``commanded=False``. Turning the filter
+        off ends any run of infeasible steps going on."""
+        self._live("set_safety")
+        current = {k: v for k, v in self._safety.items()}
+        merged = self._decentral("safety", current, settings)
+        merged = resolved_safety(self._scenario, merged)
+        if merged["filter"] == "cbf" and self._scenario["swarm.model"] == "kinematic":
+            raise _core.ScenarioError(
+                'set_safety: filter="cbf" needs swarm.model = "point-mass" or '
+                '"double-integrator" (the kinematic swarm of eq. 9 has no acceleration)'
+            )
+        self._core.set_safety(merged)
+        self._safety = merged
+
     def add_zone(
         self,
         shape: Any,
@@ -795,11 +822,14 @@ class Simulator:
             ],
             "sensing": dict(self._sensing),
             "communication": dict(self._communication),
+            "safety": dict(self._safety),
         }
         return Result(
             **{k: r[k] for k in ARRAYS if k != "path"},
             sgc_estimates=r["sgc_estimates"],
             components=r["components"],
+            nominal_controls=r.get("nominal_controls"),
+            safety=r.get("safety"),
             path=_joined(p for _, p, _ in self._paths),
             events=events,
             minima=MinDistances(mins["inter_uav"], mins["known_obstacle"], mins["popup"]),

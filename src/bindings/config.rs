@@ -332,6 +332,7 @@ pub(crate) fn parse_config(d: &Bound<'_, PyDict>) -> PyResult<SimConfig> {
     let goal = get_opt(d, "goal")?
         .map(|v| pair(&v, "mission.goal"))
         .transpose()?;
+    let near_miss = get_f64(d, "near_miss_distance")?;
     Ok(SimConfig {
         model: parse_model(d)?,
         integrator: Integrator::parse(&get_str(d, "integrator")?).py_err()?,
@@ -360,7 +361,7 @@ pub(crate) fn parse_config(d: &Bound<'_, PyDict>) -> PyResult<SimConfig> {
         obstacles: parse_list(d, "obstacles", "obstacle", parse_obstacle)?,
         failures: parse_failures(d)?,
         collision_distance: get_f64(d, "collision_distance")?,
-        near_miss_distance: get_f64(d, "near_miss_distance")?,
+        near_miss_distance: near_miss,
         changes: parse_list(d, "events", "event", parse_event)?,
         seed: get(d, "seed")?
             .extract::<u64>()
@@ -368,5 +369,6 @@ pub(crate) fn parse_config(d: &Bound<'_, PyDict>) -> PyResult<SimConfig> {
         sensing: parse_sensing(dict(&get(d, "sensing")?, "sensing")?)?,
         communication: parse_communication(dict(&get(d, "communication")?, "communication")?)?,
         zones: parse_list(d, "zones", "zone", parse_zone)?,
+        safety: super::safety::parse_safety(dict(&get(d, "safety")?, "safety")?, near_miss)?,
     })
 }

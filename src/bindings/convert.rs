@@ -214,11 +214,11 @@ pub(crate) fn pair(obj: &Bound<'_, PyAny>, key: &str) -> PyResult<[f64; 2]> {
 }
 
 /// A row-major flat vector as a numpy array of `shape`.
-pub(crate) fn to_numpy<'py>(
+pub(crate) fn to_numpy<'py, T: numpy::Element>(
     py: Python<'py>,
-    v: Vec<f64>,
+    v: Vec<T>,
     shape: &[usize],
-) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+) -> PyResult<Bound<'py, PyArrayDyn<T>>> {
     let a = ArrayD::from_shape_vec(IxDyn(shape), v)
         .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))?;
     Ok(a.into_pyarray(py))

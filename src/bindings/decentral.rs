@@ -10,7 +10,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 /// A number under `key` of `d`, `None` when absent or None; `name` in errors.
-fn opt_f64(d: &Bound<'_, PyDict>, key: &str, name: &str) -> PyResult<Option<f64>> {
+pub(crate) fn opt_f64(d: &Bound<'_, PyDict>, key: &str, name: &str) -> PyResult<Option<f64>> {
     get_opt(d, key)?
         .map(|v| v.extract::<Real>().map(|r| r.0))
         .transpose()
@@ -18,7 +18,7 @@ fn opt_f64(d: &Bound<'_, PyDict>, key: &str, name: &str) -> PyResult<Option<f64>
 }
 
 /// Refuses a key of `d` that is not in `known` (no setting is silently ignored).
-fn known_keys(d: &Bound<'_, PyDict>, name: &str, known: &[&str]) -> PyResult<()> {
+pub(crate) fn known_keys(d: &Bound<'_, PyDict>, name: &str, known: &[&str]) -> PyResult<()> {
     for k in d.keys() {
         let k: String = k
             .extract()
@@ -33,7 +33,7 @@ fn known_keys(d: &Bound<'_, PyDict>, name: &str, known: &[&str]) -> PyResult<()>
     Ok(())
 }
 
-fn f64_or(d: &Bound<'_, PyDict>, key: &str, name: &str, default: f64) -> PyResult<f64> {
+pub(crate) fn f64_or(d: &Bound<'_, PyDict>, key: &str, name: &str, default: f64) -> PyResult<f64> {
     Ok(opt_f64(d, key, name)?.unwrap_or(default))
 }
 

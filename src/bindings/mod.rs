@@ -11,6 +11,7 @@ mod errors;
 mod interrupt;
 mod planning;
 mod potential;
+mod safety;
 mod shapes;
 mod sim;
 

@@ -186,6 +186,13 @@ impl PySimulator {
         self.apply(Change::Sensing(s), "set_sensing")
     }
 
+    /// New `[safety]` settings (a whole resolved dict) from now on.
+    fn set_safety(&mut self, d: &Bound<'_, PyDict>) -> PyResult<()> {
+        let near = self.inner.config().near_miss_distance;
+        let s = super::safety::parse_safety(d, near)?;
+        self.apply(Change::Safety(s), "set_safety")
+    }
+
     /// New `[communication]` settings (a whole resolved dict) from now on.
     fn set_communication(&mut self, d: &Bound<'_, PyDict>) -> PyResult<()> {
         let c = super::decentral::parse_communication(d)?;
@@ -343,6 +350,20 @@ impl PySimulator {
         d.set_item("messages_lost", m.lost)?;
         d.set_item("messages_jammed", m.jammed)?;
         d.set_item("components_max", self.inner.perception().groups_max)?;
+        let s = self.inner.shield().counts;
+        let of = |c: u64| {
+            if s.filtered > 0 {
+                c as f64 / s.filtered as f64
+            } else {
+                0.0
+            }
+        };
+        d.set_item("safety_filtered_steps", s.filtered)?;
+        d.set_item("safety_active_steps", s.changed)?;
+        d.set_item("safety_infeasible_steps", s.infeasible)?;
+        d.set_item("safety_active", of(s.changed))?;
+        d.set_item("safety_infeasible", of(s.infeasible))?;
+        d.set_item("safety_max_violation", s.max_slack)?;
         Ok(d)
     }
 
@@ -443,6 +464,14 @@ impl PySimulator {
             .call_method1("array", (r.components.clone(), "int64"))?
             .call_method1("reshape", ((t,),))?;
         d.set_item("components", comp)?;
+        // The safety filter's record, for a run that had it on at some step.
+        if self.inner.shield().used {
+            d.set_item(
+                "nominal_controls",
+                to_numpy(py, r.nominal.clone(), &[t, n, 2])?,
+            )?;
+            d.set_item("safety", to_numpy(py, r.safety.clone(), &[t, n])?)?;
+        }
         Ok(d)
     }
 

@@ -8,6 +8,7 @@
 //! hash of (seed, stream, step, agents, axis) ([`noise`]), so results do not depend on
 //! the order of evaluation or the thread count.
 
+pub use self::buckets::Buckets;
 pub use self::components::components;
 pub use self::consensus::{Consensus, ConsensusGains, Heard};
 pub use self::links::{Communication, Links, MessageCounts, SgcMode};
@@ -16,6 +17,7 @@ pub use self::noise::{normal, normals, uniform, Stream};
 pub use self::sensing::Sensing;
 pub use self::zones::{Zone, ZoneEffect, ZoneSpec, Zones};
 
+mod buckets;
 mod components;
 mod consensus;
 mod links;

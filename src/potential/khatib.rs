@@ -203,6 +203,31 @@ impl ObstacleField {
         }
     }
 
+    /// Obstacle `k`'s velocity, ft/s.
+    pub fn velocity(&self, k: usize) -> P2 {
+        self.velocity[k]
+    }
+
+    /// The projection of `p` on obstacle `k` where it is now (the nearest point in the
+    /// world frame).
+    pub fn project_at(&self, k: usize, p: P2) -> Projection {
+        let o = self.offset[k];
+        let mut pr = self.shapes[k].project([p[0] - o[0], p[1] - o[1]]);
+        pr.closest = [pr.closest[0] + o[0], pr.closest[1] + o[1]];
+        pr
+    }
+
+    /// A lower bound on the distance from `p` to obstacle `k` where it is now: the
+    /// distance to its bounding box (0 inside the box).
+    pub fn box_distance(&self, k: usize, p: P2) -> f64 {
+        let o = self.offset[k];
+        let (lo, hi) = self.shapes[k].aabb();
+        let q = [p[0] - o[0], p[1] - o[1]];
+        let dx = (lo[0] - q[0]).max(q[0] - hi[0]).max(0.0);
+        let dy = (lo[1] - q[1]).max(q[1] - hi[1]).max(0.0);
+        (dx * dx + dy * dy).sqrt()
+    }
+
     /// The translation of obstacle `k` from its shape's own position, ft.
     pub fn offset(&self, k: usize) -> P2 {
         self.offset[k]

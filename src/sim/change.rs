@@ -10,6 +10,7 @@ use crate::control::Smc;
 use crate::decentral::{Communication, Sensing, ZoneSpec};
 use crate::error::{finite, positive, Error, Result};
 use crate::obstacles::P2;
+use crate::safety::Safety;
 
 /// The spacing a formation change moves to.
 #[derive(Debug, Clone, PartialEq)]
@@ -63,6 +64,8 @@ pub enum Change {
     AddZone(Box<ZoneSpec>),
     /// A zone stops acting for good.
     RemoveZone(usize),
+    /// New `[safety]` settings from now on.
+    Safety(Safety),
     /// Relocation: a new goal and the path planned to it from where the SGC is now.
     Route {
         /// The path's waypoints (the first is the SGC now).
@@ -182,6 +185,10 @@ impl Scheduled {
                 c.validate(key, dt)
             }
             Change::AddZone(z) => z.validate(key),
+            Change::Safety(s) => {
+                s.validate(key)?;
+                check_safety(key, model, s.on())
+            }
             Change::RemoveObstacle(_) | Change::Controller(_) | Change::RemoveZone(_) => Ok(()),
         }
     }
@@ -195,6 +202,18 @@ pub fn check_decentral(key: &str, model: Model, used: bool) -> Result<()> {
             key,
             "needs swarm.model = \"point-mass\" or \"double-integrator\" (the kinematic \
              swarm of eq. 9 knows every UAV exactly)",
+        ));
+    }
+    Ok(())
+}
+
+/// The safety filter acts on an acceleration: it needs UAVs with a velocity state.
+pub fn check_safety(key: &str, model: Model, on: bool) -> Result<()> {
+    if on && model == Model::Kinematic {
+        return Err(Error::invalid(
+            format!("{key}.filter"),
+            "\"cbf\" needs swarm.model = \"point-mass\" or \"double-integrator\" (its \
+             barriers bound an acceleration; the kinematic swarm of eq. 9 has none)",
         ));
     }
     Ok(())

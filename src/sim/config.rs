@@ -9,6 +9,7 @@ use crate::error::{positive, Error, Result};
 use crate::guidance::Guidance;
 use crate::obstacles::{Shape, P2};
 use crate::potential::{Khatib, SwarmPotential};
+use crate::safety::Safety;
 
 /// Which vehicle model the agents follow.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -132,6 +133,8 @@ pub struct SimConfig {
     pub communication: Communication,
     /// Areas that jam links or deny GPS (`[[zone]]`).
     pub zones: Vec<ZoneSpec>,
+    /// `[safety]`: the control-barrier-function filter over each UAV's command.
+    pub safety: Safety,
 }
 
 impl SimConfig {
@@ -266,6 +269,7 @@ impl SimConfig {
         for (i, z) in self.zones.iter().enumerate() {
             z.validate(&format!("zone[{i}]"))?;
         }
-        Ok(())
+        self.safety.validate("safety")?;
+        super::change::check_safety("safety", self.model, self.safety.on())
     }
 }

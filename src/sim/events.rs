@@ -31,6 +31,10 @@ pub enum EventKind {
     Split,
     /// The sensing graph is one group again.
     Join,
+    /// The `[safety]` settings changed.
+    Safety,
+    /// A run of steps in which a UAV's limits allowed no safe command.
+    SafetyInfeasible,
 }
 
 impl EventKind {
@@ -51,6 +55,8 @@ impl EventKind {
             EventKind::Zone => "zone",
             EventKind::Split => "split",
             EventKind::Join => "join",
+            EventKind::Safety => "safety",
+            EventKind::SafetyInfeasible => "safety_infeasible",
         }
     }
 }
@@ -71,6 +77,10 @@ impl EventKind {
 /// - communication: `[sgc, range, latency, loss, rate]`, sgc 0 exact, 1 consensus
 /// - zone: `[k, code]`, code 0 added, 1 removed, 2 appeared, 3 disappeared
 /// - split: `[groups]` of the sensing graph; join: `[1]`
+/// - safety: `[filter, distance, obstacle_distance, gain, commanded]`, filter 0 none,
+///   1 cbf; commanded 1 if commanded UAVs are filtered
+/// - safety_infeasible, a run from `t` to `until`: `[until, largest violation ft/s²,
+///   steps]` (`until` is NaN while it lasts)
 #[derive(Debug, Clone, PartialEq)]
 pub struct Event {
     /// Time, s.

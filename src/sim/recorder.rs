@@ -31,6 +31,10 @@ pub struct Recorder {
     pub estimates: Vec<f64>,
     /// (T,): connected groups of the sensing graph.
     pub components: Vec<u32>,
+    /// (T, N, 2): the swarm law's command before the safety filter.
+    pub nominal: Vec<f64>,
+    /// (T, N): what the safety filter did (0 kept, 1 changed, 2 infeasible).
+    pub safety: Vec<u8>,
 }
 
 fn reserve<T>(v: &mut Vec<T>, n: usize) -> Result<()> {
@@ -45,7 +49,7 @@ fn reserve<T>(v: &mut Vec<T>, n: usize) -> Result<()> {
 impl Recorder {
     /// Room for `frames` frames of `n` UAVs, allocated now so that the loop never allocates.
     pub fn with_capacity(n: usize, frames: usize) -> Result<Self> {
-        let bytes = (frames as f64) * (n as f64) * 13.0 * 8.0;
+        let bytes = (frames as f64) * (n as f64) * 15.2 * 8.0;
         if bytes > 16e9 {
             return Err(Error::invalid(
                 "sim.record_every",
@@ -68,6 +72,8 @@ impl Recorder {
         reserve(&mut r.active, frames * n)?;
         reserve(&mut r.estimates, frames * n * 2)?;
         reserve(&mut r.components, frames)?;
+        reserve(&mut r.nominal, frames * n * 2)?;
+        reserve(&mut r.safety, frames * n)?;
         Ok(r)
     }
 

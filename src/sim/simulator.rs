@@ -24,6 +24,7 @@ use super::mission::{Arrival, Mission};
 use super::perceive::Perception;
 use super::recorder::Recorder;
 use super::sense::Scratch;
+use super::shield::{Shield, View};
 use super::slots::Slots;
 use super::swarm::Swarm;
 use super::timeline::Timeline;
@@ -75,6 +76,7 @@ pub struct Simulator {
     phase_cs: Vec<[(f64, f64); 2]>,
     perception: Perception,
     comms: Comms,
+    shield: Shield,
     /// The first time every UAV in the swarm was within the goal tolerance of the goal
     /// in force (NaN: not yet; a relocation starts it afresh).
     all_at_goal: f64,
@@ -139,6 +141,7 @@ impl Simulator {
             rec: Recorder::with_capacity(n, frames)?,
             sc: Scratch::new(n),
             perception: Perception::new(cfg.sensing, cfg.seed, n),
+            shield: Shield::new(cfg.safety, n),
             comms: Comms::new(
                 cfg.communication,
                 crate::decentral::Zones::new(&cfg.zones),
@@ -370,6 +373,11 @@ impl Simulator {
         out
     }
 
+    /// The safety filter: its settings, what it did this step, its totals.
+    pub fn shield(&self) -> &Shield {
+        &self.shield
+    }
+
     /// What the UAVs hear: estimates, message counts, zones.
     pub fn comms(&self) -> &Comms {
         &self.comms
@@ -429,6 +437,7 @@ impl Simulator {
                 if self.swarm.fail(agent) {
                     self.law.clear(agent);
                     self.trackers.close(agent, t, &mut self.events);
+                    self.shield.close(agent, t, &mut self.events);
                     self.events
                         .push(Event::new(t, EventKind::Failure, Some(agent), vec![]));
                 }
@@ -476,6 +485,18 @@ impl Simulator {
             } => {
                 self.relocate(goal, &waypoints, turn_radius)?;
                 self.all_at_goal = f64::NAN;
+            }
+            Change::Safety(s) => {
+                self.shield.set(s, t, &mut self.events);
+                let data = vec![
+                    f64::from(u8::from(s.on())),
+                    s.distance,
+                    s.obstacle_distance,
+                    s.gain,
+                    f64::from(u8::from(s.commanded)),
+                ];
+                self.events
+                    .push(Event::new(t, EventKind::Safety, None, data));
             }
             c @ (Change::Sensing(_)
             | Change::Communication(_)
@@ -690,7 +711,36 @@ impl Simulator {
             // No UAV left: there is no SGC (not the origin).
             self.mission.sgc = [f64::NAN; 2];
         }
+        self.filter(t);
         Ok(())
+    }
+
+    /// Stage 3b: the safety filter over the commands ([`Shield`]).
+    fn filter(&mut self, t: f64) {
+        if !self.shield.safety.on() {
+            // Only the record of the law's command: what the filter would start from.
+            for &i in &self.swarm.ids {
+                self.shield.nominal[i] = self.law.u[i];
+                self.shield.state[i] = 0;
+            }
+            return;
+        }
+        let c = &self.cfg;
+        let view = View {
+            k: self.clock.k,
+            t,
+            dt: c.dt,
+            model: c.model,
+            swarm: &self.swarm,
+            sc: &self.sc,
+            field: self.world.field(),
+            sensing: &self.perception.sensing,
+            seed: self.perception.seed,
+            zones: &self.comms.zones,
+            lim: &c.limits,
+            f_bar: c.uncertainty.bound(),
+        };
+        self.shield.apply(&view, &mut self.law.u, &mut self.events);
     }
 
     /// Stage 4: records the frame if due; returns whether the run ends here.
@@ -741,6 +791,8 @@ impl Simulator {
             r.speeds.push(sp);
             r.headings.push(hd);
             r.controls.extend_from_slice(&law.u[i]);
+            r.nominal.extend_from_slice(&self.shield.nominal[i]);
+            r.safety.push(self.shield.state[i]);
             r.sliding.extend_from_slice(&law.s[i]);
             r.active.push(sw.active[i]);
             let e = self.comms.estimates[i];

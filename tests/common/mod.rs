@@ -79,6 +79,7 @@ pub fn point_mass(
         sensing: Default::default(),
         communication: Default::default(),
         zones: vec![],
+        safety: swarmsmc::safety::Safety::none(30.0),
     }
 }
 

@@ -31,6 +31,10 @@ METRICS: tuple[str, ...] = (
     "messages_jammed",
     "components_max",
     "splits",
+    # The safety filter (docs/safety.md): 0 without it.
+    "safety_active",
+    "safety_infeasible",
+    "safety_max_violation",
 )
 #: Further per-run columns, not summarised as metrics.
 EXTRAS: tuple[str, ...] = ("reached_goal", "t_end")
@@ -125,6 +129,11 @@ def metrics(result, record_interval: float) -> dict[str, Any]:
         "danger_time": float(st.get("danger_time", math.nan)),
         **limits,
         **_information(result),
+        # Fractions of the filtered UAV-steps it changed, and that had no safe command;
+        # the largest shortfall then, ft/s².
+        "safety_active": float(st.get("safety_active", 0.0)),
+        "safety_infeasible": float(st.get("safety_infeasible", 0.0)),
+        "safety_max_violation": float(st.get("safety_max_violation", 0.0)),
         "reached_goal": ttg is not None,
         "t_end": float(result.t[-1]) if len(result.t) else 0.0,
     }

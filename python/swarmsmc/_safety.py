@@ -1,0 +1,73 @@
+"""The summary's sentence on the safety filter (docs/safety.md): what it kept, how
+often it changed a command, and each run of steps in which the limits allowed no safe
+command: who, when, and by how much."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+#: Runs of infeasible steps the summary names one by one; the rest are counted.
+LISTED = 4
+
+
+def filter_was_on(res: Any) -> bool:
+    """Whether the run had the filter on at any step."""
+    return res.safety is not None or any(
+        e.kind == "safety" and e.detail.get("filter") == "cbf" for e in res.events
+    )
+
+
+def _runs(res: Any) -> str:
+    runs = [e for e in res.events if e.kind == "safety_infeasible"]
+    parts = []
+    for e in runs[:LISTED]:
+        until = e.detail.get("until")
+        span = f"{e.t:.1f}–{until:.1f} s" if until is not None else f"{e.t:.1f} s to the end"
+        parts.append(
+            f"UAV {e.agent} at t = {span} ({e.detail['steps']} steps, up to "
+            f"{e.detail['violation']:.2f} ft/s² short)"
+        )
+    if len(runs) > LISTED:
+        worst = max(e.detail["violation"] for e in runs[LISTED:])
+        parts.append(f"{len(runs) - LISTED} more (up to {worst:.2f} ft/s² short)")
+    return "; ".join(parts)
+
+
+def _kept(res: Any, s: dict[str, Any]) -> str:
+    """Whether the closest pair kept the distance the filter was asked to keep."""
+    d = float(s.get("distance", math.nan))
+    m = res.minima.inter_uav
+    finite = [float(v) for v in m if math.isfinite(v)]
+    if not finite or not math.isfinite(d):
+        return ""
+    closest = min(finite)
+    if closest >= d:
+        return f"the closest pair kept {closest:.1f} ft ≥ {d:g} ft"
+    return (
+        f"the closest pair came to {closest:.1f} ft, {d - closest:.2f} ft inside the {d:g} ft kept"
+    )
+
+
+def safety_summary(res: Any) -> str:
+    """One or two sentences; empty for a run without the filter."""
+    if not filter_was_on(res):
+        return ""
+    st, s = res.stats, res.meta.get("safety") or {}
+    head = (
+        f"Safety filter (cbf: {s.get('distance', math.nan):g} ft between UAVs, "
+        f"{s.get('obstacle_distance', 0.0):g} ft from obstacles, γ = {s.get('gain', math.nan):g}/s"
+        + ("" if s.get("filter") == "cbf" else "; off at the end")
+        + f"): it changed {100 * st.get('safety_active', 0.0):.2f}% of the "
+        f"{int(st.get('safety_filtered_steps', 0))} UAV-steps it filtered"
+    )
+    kept = _kept(res, s)
+    n_inf = int(st.get("safety_infeasible_steps", 0))
+    if n_inf == 0:
+        tail = "; the limits always allowed a safe command"
+    else:
+        tail = (
+            f"; in {n_inf} UAV-steps the limits allowed none and the least violating "
+            f"command was taken: {_runs(res)}"
+        )
+    return head + (f"; {kept}" if kept else "") + tail + "."
