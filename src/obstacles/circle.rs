@@ -73,6 +73,16 @@ impl Circle {
             .distance_to_point(&self.pos, &Point::new(p[0], p[1]), true)
     }
 
+    /// Signed distance: [`Circle::distance`] outside, `‖p − c‖ − r` (≤ 0) on or inside.
+    pub fn signed_distance(&self, p: P2) -> f64 {
+        let d = self.distance(p);
+        if d > 0.0 {
+            return d;
+        }
+        // `+ 0.0` turns a −0 on the boundary into 0.
+        ((p[0] - self.center[0]).hypot(p[1] - self.center[1]) - self.radius).min(0.0) + 0.0
+    }
+
     /// Point-in-disc (closed).
     pub fn contains(&self, p: P2) -> bool {
         self.ball.contains_point(&self.pos, &Point::new(p[0], p[1]))
@@ -117,5 +127,19 @@ mod tests {
         assert!((pr.closest[0] - 13.0).abs() < 1e-12 && pr.normal == [1.0, 0.0]);
         assert!(Circle::new([0.0, 0.0], 0.0).is_err());
         assert!(Circle::new([f64::NAN, 0.0], 1.0).is_err());
+    }
+
+    #[test]
+    fn signed_distance_is_the_radial_gap_inside_and_out() {
+        // Closed form: ‖p − c‖ − r, so the centre reads −r and the boundary 0.
+        let c = Circle::new([10.0, -5.0], 3.0).unwrap();
+        assert_eq!(c.signed_distance([10.0, -5.0]), -3.0);
+        assert!((c.signed_distance([11.0, -5.0]) + 2.0).abs() < 1e-12);
+        assert!((c.signed_distance([10.0 + 0.6, -5.0 - 0.8]) + 2.0).abs() < 1e-12);
+        let on = c.signed_distance([13.0, -5.0]);
+        assert!(on == 0.0 && on.is_sign_positive());
+        for p in [[14.0, -1.0], [-30.0, 7.0], [13.5, -5.0]] {
+            assert_eq!(c.signed_distance(p).to_bits(), c.distance(p).to_bits());
+        }
     }
 }

@@ -184,6 +184,16 @@ impl Ellipse {
         }
     }
 
+    /// Signed distance: the projection's distance outside; on or inside, minus the
+    /// distance to the nearest boundary point (Eberly's projection, exact inside too).
+    pub fn signed_distance(&self, p: P2) -> f64 {
+        let pr = self.project(p);
+        if !pr.inside {
+            return pr.distance;
+        }
+        -(pr.closest[0] - p[0]).hypot(pr.closest[1] - p[1]) + 0.0
+    }
+
     /// Point-in-ellipse (closed).
     pub fn contains(&self, p: P2) -> bool {
         let q = self.to_local(p);
@@ -278,6 +288,44 @@ mod tests {
                 (d_gjk - ours.distance).abs() < 1e-4,
                 "{d_gjk} vs {}",
                 ours.distance
+            );
+        }
+    }
+
+    #[test]
+    fn signed_distance_inside_matches_closed_forms() {
+        // a = 600, b = 300, rotated 30° about (1000, −400). On the minor axis (a² > 2b²)
+        // the nearest boundary point is the co-vertex: depth b − |y|. On the major axis
+        // within (a² − b²)/a of the centre it is b·√(1 − x²/(a² − b²)).
+        let (a, b, th) = (600.0, 300.0, 30f64.to_radians());
+        let e = Ellipse::new([1000.0, -400.0], [a, b], th).unwrap();
+        let w = |x: f64, y: f64| e.to_world([x, y]);
+        let sd = |x: f64, y: f64| e.signed_distance(w(x, y));
+        assert!((sd(0.0, 0.0) + b).abs() < 1e-9);
+        for y in [-250.0, -100.0, 40.0, 299.0] {
+            assert!((sd(0.0, y) + (b - f64::abs(y))).abs() < 1e-9, "y = {y}");
+        }
+        let c2 = a * a - b * b;
+        for x in [-400.0, -120.0, 10.0, 300.0, 440.0] {
+            let depth = b * (1.0 - x * x / c2).sqrt();
+            assert!((sd(x, 0.0) + depth).abs() < 1e-9, "x = {x}: {}", sd(x, 0.0));
+        }
+        // Near the major vertex the nearest point is the vertex: depth a − |x|.
+        assert!((sd(590.0, 0.0) + 10.0).abs() < 1e-9);
+        // Off the axes: against dense sampling of the boundary.
+        for (x, y) in [(200.0, 150.0), (-450.0, -100.0), (0.0, 1.0)] {
+            let o = sampled_distance(&e, w(x, y));
+            assert!(
+                (sd(x, y) + o).abs() < 1e-3,
+                "({x}, {y}): {} vs −{o}",
+                sd(x, y)
+            );
+        }
+        // Outside it is ρ, bit for bit.
+        for p in [w(700.0, 0.0), w(0.0, 301.0), [-5000.0, 3.0]] {
+            assert_eq!(
+                e.signed_distance(p).to_bits(),
+                e.project(p).distance.to_bits()
             );
         }
     }

@@ -323,6 +323,16 @@ impl Polygon {
         }
     }
 
+    /// Signed distance: [`Polygon::distance`] outside; on or inside, minus the distance
+    /// to the nearest point of the outline (not to a convex part's internal edge).
+    pub fn signed_distance(&self, p: P2) -> f64 {
+        let d = self.distance(p);
+        if d > 0.0 {
+            return d;
+        }
+        -self.nearest_edge_point(p).2.sqrt() + 0.0
+    }
+
     /// Point-in-polygon (closed).
     pub fn contains(&self, p: P2) -> bool {
         self.distance(p) == 0.0
@@ -461,5 +471,93 @@ mod tests {
         assert!(Polygon::new(&[[0.0, 0.0], [1.0, 1.0], [1.0, 0.0], [0.0, 1.0]]).is_err());
         assert!(Polygon::new(&[[0.0, 0.0], [1.0, 1.0]]).is_err());
         assert!(Polygon::new(&[[0.0, 0.0], [1.0, 1.0], [2.0, 2.0]]).is_err());
+    }
+
+    /// Whether `a`–`b` is an edge of the outline (in either direction).
+    fn on_outline(p: &Polygon, a: P2, b: P2) -> bool {
+        let v = p.vertices();
+        let n = v.len();
+        (0..n).any(|i| {
+            let (c, d) = (v[i], v[(i + 1) % n]);
+            (c == a && d == b) || (c == b && d == a)
+        })
+    }
+
+    #[test]
+    fn signed_distance_inside_is_to_the_outline_not_to_a_part() {
+        // A U: the notch x ∈ [1, 2], y ∈ [1, 3] is cut from the 3 × 3 square. The depth
+        // of an inside point is its distance to the nearest of the eight outline edges,
+        // worked out by hand below.
+        let u = Polygon::new(&[
+            [0.0, 0.0],
+            [3.0, 0.0],
+            [3.0, 3.0],
+            [2.0, 3.0],
+            [2.0, 1.0],
+            [1.0, 1.0],
+            [1.0, 3.0],
+            [0.0, 3.0],
+        ])
+        .unwrap();
+        assert!(u.n_parts() >= 2);
+        for (p, depth) in [
+            ([0.5, 0.5], 0.5), // as close to x = 0 as to y = 0
+            ([1.5, 0.4], 0.4), // under the notch: its floor y = 1 is 0.6 away
+            ([1.5, 0.7], 0.3), // the notch's floor
+            ([0.3, 2.0], 0.3), // the left arm's outer wall
+            ([0.9, 2.5], 0.1), // the notch's left wall
+            ([2.5, 0.5], 0.5),
+        ] {
+            let sd = u.signed_distance(p);
+            assert!((sd + depth).abs() < 1e-12, "{p:?}: {sd} vs −{depth}");
+        }
+        // Beside every internal edge of the split (an edge of a part that is not on the
+        // outline), a hair inside: the depth is the distance to the outline (brute
+        // force over its eight edges), never the hair to the internal edge.
+        let seg = |p: P2, a: P2, b: P2| {
+            let e = [b[0] - a[0], b[1] - a[1]];
+            let t = (((p[0] - a[0]) * e[0] + (p[1] - a[1]) * e[1]) / (e[0] * e[0] + e[1] * e[1]))
+                .clamp(0.0, 1.0);
+            (p[0] - a[0] - t * e[0]).hypot(p[1] - a[1] - t * e[1])
+        };
+        let v = u.vertices().to_vec();
+        let outline = |p: P2| {
+            (0..v.len())
+                .map(|i| seg(p, v[i], v[(i + 1) % v.len()]))
+                .fold(f64::INFINITY, f64::min)
+        };
+        let mut internal = 0;
+        for part in u.parts() {
+            let m = part.len();
+            for i in 0..m {
+                let (a, b) = (part[i], part[(i + 1) % m]);
+                if on_outline(&u, a, b) {
+                    continue;
+                }
+                internal += 1;
+                // 1e-6 off the edge's midpoint, towards the part's own centre.
+                let mid = [0.5 * (a[0] + b[0]), 0.5 * (a[1] + b[1])];
+                let c = part
+                    .iter()
+                    .fold([0.0, 0.0], |s, q| [s[0] + q[0], s[1] + q[1]]);
+                let c = [c[0] / m as f64, c[1] / m as f64];
+                let l = (c[0] - mid[0]).hypot(c[1] - mid[1]);
+                let hair = [
+                    mid[0] + 1e-6 * (c[0] - mid[0]) / l,
+                    mid[1] + 1e-6 * (c[1] - mid[1]) / l,
+                ];
+                let (sd, want) = (u.signed_distance(hair), outline(hair));
+                assert!(
+                    want > 0.1 && (sd + want).abs() < 1e-12,
+                    "{hair:?}: {sd} vs −{want}"
+                );
+            }
+        }
+        assert!(internal >= 1);
+        // On the outline 0, outside exactly ρ.
+        assert_eq!(u.signed_distance([1.5, 1.0]), 0.0);
+        for p in [[1.5, 2.0], [4.0, 4.0], [-1.0, 1.0]] {
+            assert_eq!(u.signed_distance(p).to_bits(), u.distance(p).to_bits());
+        }
     }
 }

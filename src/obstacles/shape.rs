@@ -50,6 +50,22 @@ impl Shape {
         }
     }
 
+    /// The signed distance from `p` to the shape: ρ ([`Shape::distance`]) outside, and
+    /// inside minus the depth, the distance from `p` to the nearest point of the
+    /// boundary (0 on it). A UAV 70 ft inside reads −70 ft.
+    ///
+    /// It is exact like the projection: the circle's radial gap, the ellipse's Eberly
+    /// projection, and for a polygon the nearest point of its outline (a concave one's
+    /// convex parts and their internal edges play no part). Outside it is bit for bit
+    /// [`Shape::distance`]. Like ρ it is 1-Lipschitz in `p`.
+    pub fn signed_distance(&self, p: P2) -> f64 {
+        match self {
+            Shape::Circle(s) => s.signed_distance(p),
+            Shape::Polygon(s) => s.signed_distance(p),
+            Shape::Ellipse(s) => s.signed_distance(p),
+        }
+    }
+
     /// Whether `p` is on or inside the shape.
     pub fn contains(&self, p: P2) -> bool {
         match self {
