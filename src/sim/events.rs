@@ -57,8 +57,11 @@ impl EventKind {
 
 /// One event. `data` carries numbers whose meaning depends on the kind:
 /// - popup: `[obstacle, cx, cy, a, b, angle, reshaped]`
-/// - collision, an episode from `t` to `until`: `[obstacle, closest, until]` for an
-///   obstacle, `[-1, closest, until]` for another UAV (`until` is NaN while it lasts)
+/// - collision, an episode from `t` to `until`: `[obstacle, deepest, until]` for an
+///   obstacle, where `deepest` is the most negative signed distance reached inside it
+///   (minus the greatest depth, ft; 0 for a UAV on the boundary), and `[-1, closest,
+///   until]` for another UAV, `closest` its smallest distance to the other UAV
+///   (`until` is NaN while the episode lasts)
 /// - goal: `[distance from SGC to goal, UAVs within the tolerance, UAVs in the swarm]`
 /// - failure: `[]`
 /// - obstacle: `[k, 0, cx, cy]` added, `[k, 1]` removed, `[k, 2, vx, vy]` new velocity

@@ -52,9 +52,11 @@ pub struct LimitCounts {
 pub struct Trackers {
     /// Table 1: squared distance to the nearest other UAV, per UAV.
     pub min_uav2: Vec<f64>,
-    /// Table 1: distance to a known obstacle, per UAV.
+    /// Table 1: signed distance to a known obstacle, per UAV (negative: it was inside
+    /// one, and minus the depth it reached).
     pub min_known: Vec<f64>,
-    /// Table 1: distance to a pop-up threat (its own shape, not its oval), per UAV.
+    /// Table 1: signed distance to a pop-up threat (its own shape, not its oval), per
+    /// UAV (negative: minus the depth reached inside one).
     pub min_popup: Vec<f64>,
     /// Path length flown, per UAV (drives the lazy obstacle queries).
     pub travel: Vec<f64>,
@@ -171,9 +173,10 @@ impl Trackers {
         }
     }
 
-    /// Obstacle distances of this step for the active UAVs. A fixed obstacle is
-    /// re-queried only once the UAV has travelled far enough for a new minimum or a
-    /// collision to be possible (ρ is 1-Lipschitz); a moving one every step.
+    /// Obstacle distances of this step for the active UAVs, signed (minus the depth
+    /// inside). A fixed obstacle is re-queried only once the UAV has travelled far
+    /// enough for a new minimum or a collision to be possible (ρ is 1-Lipschitz), and
+    /// every step while the UAV is inside it; a moving one every step.
     pub fn obstacles(
         &mut self,
         t: f64,
@@ -191,12 +194,16 @@ impl Trackers {
                 if !moving && self.travel[i] < self.per_obstacle[k].next_check[i] {
                     continue;
                 }
-                let d = o.distance([agents[i].x, agents[i].y], t);
+                let d = o.signed_distance([agents[i].x, agents[i].y], t);
                 self.obstacle(t, i, k, d, o.popup, events);
             }
         }
     }
 
+    /// UAV `i` is at signed distance `d` from obstacle `k` (≤ 0: inside, by −d). Table
+    /// 1's minimum takes it as it is, so it goes negative with a penetration; an episode
+    /// opens at the first step inside and keeps in `data[1]` the most negative `d`
+    /// seen while it lasts (the deepest point), closing at the first step outside.
     fn obstacle(
         &mut self,
         t: f64,
@@ -212,21 +219,31 @@ impl Trackers {
             &mut self.min_known[i]
         };
         *rec = rec.min(d);
-        let next = self.travel[i] + (d - *rec).max(0.0);
-        let inside = d == 0.0;
+        let rec = *rec;
+        // Outside, a new minimum needs d − rec of travel and entering this obstacle d:
+        // the smaller is d − max(rec, 0) (rec ≥ 0 until a UAV has been inside one).
+        // Inside, the next step is queried whatever the travel.
+        let inside = d <= 0.0;
+        let next = if inside {
+            self.travel[i]
+        } else {
+            self.travel[i] + (d - rec.max(0.0)).max(0.0)
+        };
         let was = self.per_obstacle[k].inside[i];
         if inside && !was {
             let ev = Event::new(
                 t,
                 EventKind::Collision,
                 Some(i),
-                vec![k as f64, 0.0, f64::NAN],
+                vec![k as f64, d, f64::NAN],
             );
             self.per_obstacle[k].open[i] = self.open_episode(events, ev);
-        } else if !inside {
-            if let Some(e) = self.per_obstacle[k].open[i].take() {
-                events[e].data[2] = t;
+        } else if inside {
+            if let Some(e) = self.per_obstacle[k].open[i] {
+                events[e].data[1] = events[e].data[1].min(d);
             }
+        } else if let Some(e) = self.per_obstacle[k].open[i].take() {
+            events[e].data[2] = t;
         }
         let po = &mut self.per_obstacle[k];
         po.inside[i] = inside;

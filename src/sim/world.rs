@@ -99,6 +99,13 @@ impl Obstacle {
         self.spec.shape.distance([p[0] - o[0], p[1] - o[1]])
     }
 
+    /// [`Shape::signed_distance`] from `p` to the obstacle's own shape at time `t`:
+    /// [`Obstacle::distance`] outside, minus the depth inside.
+    pub fn signed_distance(&self, p: P2, t: f64) -> f64 {
+        let o = self.offset(t);
+        self.spec.shape.signed_distance([p[0] - o[0], p[1] - o[1]])
+    }
+
     /// Whether it can be met now (appeared, not gone).
     pub fn present(&self) -> bool {
         self.appeared && !self.gone
