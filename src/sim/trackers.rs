@@ -337,3 +337,42 @@ impl Trackers {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_episode_keeps_its_deepest_point_and_table_1_goes_negative() {
+        // UAV 0 enters known obstacle 0 at t = 1, goes 70 ft deep, comes back out at t = 5.
+        let mut tr = Trackers::new(1, 1);
+        let mut ev = Vec::new();
+        for (t, d) in [(0.0, 12.0), (1.0, -10.0), (2.0, -70.0), (3.0, -30.0), (4.0, -0.0)] {
+            tr.obstacle(t, 0, 0, d, false, &mut ev);
+        }
+        tr.obstacle(5.0, 0, 0, 3.0, false, &mut ev);
+        assert_eq!(ev.len(), 1);
+        assert_eq!((ev[0].t, ev[0].agent), (1.0, Some(0)));
+        assert_eq!(ev[0].data, vec![0.0, -70.0, 5.0]);
+        assert_eq!(tr.min_known[0], -70.0);
+        assert_eq!(tr.min_popup[0], f64::INFINITY);
+    }
+
+    #[test]
+    fn the_skip_counts_from_zero_once_the_minimum_is_negative() {
+        // After 70 ft inside obstacle 0 (min −70), obstacle 1 at 100 ft must be queried
+        // again after 100 ft of travel, not 170; inside, at the very next step.
+        let mut tr = Trackers::new(1, 2);
+        let mut ev = Vec::new();
+        tr.travel[0] = 50.0;
+        tr.obstacle(0.0, 0, 0, -70.0, false, &mut ev);
+        assert_eq!(tr.per_obstacle[0].next_check[0], 50.0);
+        tr.obstacle(0.0, 0, 1, 100.0, false, &mut ev);
+        assert_eq!(tr.per_obstacle[1].next_check[0], 150.0);
+        // Before any penetration the skip is the old d − min (a new minimum needs it).
+        let mut tr = Trackers::new(1, 2);
+        tr.obstacle(0.0, 0, 0, 40.0, false, &mut ev);
+        tr.obstacle(0.0, 0, 1, 100.0, false, &mut ev);
+        assert_eq!(tr.per_obstacle[1].next_check[0], 60.0);
+    }
+}
