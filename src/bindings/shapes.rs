@@ -42,6 +42,16 @@ fn batch_distance<'py>(
     to_numpy(py, d, &[n])
 }
 
+fn batch_signed_distance<'py>(
+    py: Python<'py>,
+    s: &Shape,
+    p: &Bound<'py, PyAny>,
+) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    let d = batch(py, p, |q| s.signed_distance(q))?;
+    let n = d.len();
+    to_numpy(py, d, &[n])
+}
+
 fn batch_closest<'py>(
     py: Python<'py>,
     s: &Shape,
@@ -80,6 +90,12 @@ macro_rules! shape_class {
             #[allow(non_snake_case)]
             fn distance<'py>(&self, py: Python<'py>, P: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
                 batch_distance(py, &self.inner, P)
+            }
+            /// The signed distance for each row of P (M, 2): ρ outside, minus the depth
+            /// (the distance to the nearest boundary point) inside, 0 on the boundary.
+            #[allow(non_snake_case)]
+            fn signed_distance<'py>(&self, py: Python<'py>, P: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+                batch_signed_distance(py, &self.inner, P)
             }
             /// The nearest boundary point for each row of P (M, 2).
             #[allow(non_snake_case)]
