@@ -46,6 +46,9 @@ _CHANGE_KINDS = (
 #: The summary warns of a pop-up oval at least this many times longer than its threat.
 OVAL_WARN_RATIO = 10.0
 
+#: The summary tells this many episodes inside an obstacle one by one (the rest in sum).
+LISTED_INSIDE = 5
+
 #: Result.to_frame's columns after t and agent: (name, array, component or None).
 _FRAME_COLUMNS = (
     ("x", "positions", 0),
@@ -86,14 +89,21 @@ def _event_detail(kind: str, data: list[float], labels: list[str]) -> dict[str, 
             "reshaped": bool(data[6]),
         }
     if kind == "collision":
-        # An episode: the closest distance while it lasted, and when it ended (None: at
-        # the end of the run). Old files carry [who, distance] only.
+        # An episode, and when it ended (None: it lasted to the end of the run). With a
+        # UAV, the closest distance while it lasted; inside an obstacle, the deepest
+        # signed distance (minus the greatest depth, ft; 0 on the boundary).
         until = data[2] if len(data) > 2 and not math.isnan(data[2]) else None
         if data[0] < 0:
             return {"with": "uav", "distance": data[1], "until": until}
         k = int(data[0])
         name = labels[k] if k < len(labels) else ""
-        return {"with": "obstacle", "obstacle": k, "name": name, "until": until}
+        return {
+            "with": "obstacle",
+            "obstacle": k,
+            "name": name,
+            "distance": data[1],
+            "until": until,
+        }
     if kind == "goal":
         # The SGC's arrival; since issue 23 also how many UAVs were within the
         # tolerance then, of those in the swarm.
@@ -156,6 +166,41 @@ def _decentral_detail(kind: str, data: list[float]) -> dict[str, Any]:
     return {}
 
 
+def obstacle_ft(v: float, digits: int = 2) -> str:
+    """A signed obstacle distance for a table or a sentence: ``—`` for NaN, ``"12.34"``
+    outside, ``"-70.00 (inside)"`` for a UAV that went inside (minus its depth)."""
+    if math.isnan(v):
+        return "—"
+    return f"{v:.{digits}f} (inside)" if v < 0 else f"{v:.{digits}f}"
+
+
+def _depth(e: Event) -> float | None:
+    """How deep (ft, ≥ 0) a UAV went in an obstacle collision episode; None where the
+    event does not say (a file saved before the depth was recorded)."""
+    d = e.detail.get("distance")
+    return None if d is None or not math.isfinite(d) else max(-d, 0.0)
+
+
+def _obstacle_name(d: dict[str, Any]) -> str:
+    """``obstacle 2 ("ridge")``; the name left out where it is only ``obstacle[2]``."""
+    k, name = d.get("obstacle"), d.get("name")
+    return f'obstacle {k} ("{name}")' if name and name != f"obstacle[{k}]" else f"obstacle {k}"
+
+
+def _inside_episode(e: Event, t: np.ndarray) -> str:
+    """One obstacle collision episode in words: who, which obstacle, when, how deep."""
+    d = e.detail
+    until = d.get("until")
+    if until is not None:
+        when = f"from t = {e.t:.1f} s to {until:.1f} s"
+    else:
+        end = f", t = {float(t[-1]):.1f} s" if t.size else ""
+        when = f"from t = {e.t:.1f} s on (still inside at the end{end})"
+    depth = _depth(e)
+    how = "its depth was not recorded" if depth is None else f"{depth:.1f} ft deep at most"
+    return f"UAV {e.agent} was inside {_obstacle_name(d)} {when}, {how}"
+
+
 def _shape_of(core: Any, g: dict[str, Any]) -> Any:
     if "radius" in g:
         return core.Circle(g["center"], g["radius"])
@@ -196,6 +241,10 @@ class MinDistances:
     """Table 1: per UAV, the smallest distance (ft) seen at any integration step to
     another UAV, to a known obstacle, and to a pop-up threat. NaN: no such obstacle.
 
+    The obstacle distances are signed: negative where the UAV went inside an obstacle,
+    and then minus the greatest depth it reached (a UAV 70 ft inside reads −70 ft).
+    The table prints those with "(inside)".
+
     Rows are numbered from 0, like ``Event.agent``, ``[[failure]] agent`` and
     ``Simulator.fail``: row k is the UAV those call k.
     """
@@ -225,18 +274,24 @@ class MinDistances:
         ]
 
     def __str__(self) -> str:
-        head = (
-            f"{'UAV':>5}  {'inter-UAV (ft)':>15}  {'known obstacle (ft)':>20}  {'pop-up (ft)':>12}"
-        )
+        def f(v: float, obstacle: bool) -> str:
+            return obstacle_ft(v) if obstacle else "—" if np.isnan(v) else f"{v:.2f}"
+
+        names = ("UAV", "inter-UAV (ft)", "known obstacle (ft)", "pop-up (ft)")
+        rows = [
+            [str(i), f(self.inter_uav[i], False), f(self.known_obstacle[i], True)]
+            + [f(self.popup[i], True)]
+            for i in range(len(self))
+        ]
+        widths = [max([len(h) + 1, *(len(r[c]) for r in rows)]) for c, h in enumerate(names)]
+        widths[0] = 5
+        head = "  ".join(h.rjust(w) for h, w in zip(names, widths, strict=True))
         lines = [head, "-" * len(head)]
-
-        def f(v: float, w: int) -> str:
-            return f"{'—':>{w}}" if np.isnan(v) else f"{v:>{w}.2f}"
-
-        for i in range(len(self)):
+        lines += ["  ".join(c.rjust(w) for c, w in zip(r, widths, strict=True)) for r in rows]
+        if any(np.any(getattr(self, k) < 0) for k in ("known_obstacle", "popup")):
             lines.append(
-                f"{i:>5}  {f(self.inter_uav[i], 15)}  {f(self.known_obstacle[i], 20)}"
-                f"  {f(self.popup[i], 12)}"
+                "(inside): the UAV went inside an obstacle; the value is minus the "
+                "greatest depth it reached."
             )
         return "\n".join(lines)
 
@@ -597,8 +652,9 @@ class Result:
         )
         from ._information import information_summary
 
+        first, inside = f"{self._arrival()}, with {col}.", self._inside()
         parts = [
-            f"{self._arrival()}, with {col}.",
+            f"{first} {inside}" if inside else first,
             self._tracking(),
             self._separation(),
             self._limits(),
@@ -627,6 +683,26 @@ class Result:
         if wall is not None:
             parts.append(f"Simulated {self.meta.get('steps', 0)} steps in {wall:.2f} s wall time.")
         return " ".join(p for p in parts if p)
+
+    def _inside(self) -> str:
+        """Who was inside which obstacle, when, and how deep at most, for the first
+        :data:`LISTED_INSIDE` episodes; then how many more, and the deepest of them."""
+        eps = [e for e in self.collisions if e.detail.get("with") == "obstacle"]
+        if not eps:
+            return ""
+        told = [_inside_episode(e, self.t) for e in eps[:LISTED_INSIDE]]
+        text = "; ".join(told)
+        rest = eps[LISTED_INSIDE:]
+        if rest:
+            deep = [e for e in rest if _depth(e) is not None]
+            text += f"; and {len(rest)} more episode(s) inside an obstacle"
+            if deep:
+                e = max(deep, key=_depth)
+                text += (
+                    f" (the deepest of those: {_depth(e):.1f} ft, UAV {e.agent} in "
+                    f"{_obstacle_name(e.detail)} from t = {e.t:.1f} s)"
+                )
+        return text + "."
 
     def _replans(self) -> list[str]:
         """A relocation that could not be planned: where to, why, and what was flown."""

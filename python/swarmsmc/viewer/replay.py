@@ -17,6 +17,7 @@ import numpy as np
 from .. import _core
 from .._information import zone_shape
 from ..physics import accel_limits, control_names
+from ..result import _depth
 from .tracks import obstacle_tracks
 
 SPEEDS = (0.25, 0.5, 1, 2, 5, 10, 20, 50, 100)
@@ -134,6 +135,9 @@ def _events(result) -> tuple[list[dict[str, Any]], list[dict[str, Any]]]:
             what = f" {d.get('name', '')} detected"
         elif e.kind == "collision":
             what = f" with {d.get('name') or d.get('with', '')}"
+            depth = _depth(e) if d.get("with") == "obstacle" else None
+            if depth is not None:
+                what += f" (inside it, {depth:.1f} ft deep at most)"
         elif e.kind == "goal":
             what = f" reached (distance {d.get('distance', math.nan):.0f} ft)"
         else:
