@@ -129,7 +129,7 @@ def _events(result) -> tuple[list[dict[str, Any]], list[dict[str, Any]]]:
             }
         )
     for e in result.events:
-        who = f" UAV {e.agent + 1}" if e.agent is not None else ""
+        who = f" UAV {e.agent}" if e.agent is not None else ""
         d = e.detail
         if e.kind == "popup":
             what = f" {d.get('name', '')} detected"
