@@ -408,8 +408,8 @@ _SERIES = {
 # metric -> (MinDistances field, y label)
 _BARS = {
     "min_inter_uav": ("inter_uav", "min distance to another UAV (ft)"),
-    "min_known_obstacle": ("known_obstacle", "min distance to a known obstacle (ft)"),
-    "min_popup": ("popup", "min distance to a pop-up threat (ft)"),
+    "min_known_obstacle": ("known_obstacle", "min distance to a known obstacle (ft; < 0: inside)"),
+    "min_popup": ("popup", "min distance to a pop-up threat (ft; < 0: inside)"),
 }
 COMPARE_METRICS = (*_SERIES, *_BARS)
 
@@ -440,7 +440,9 @@ def compare(
         compare([res], ["swarmsmc"], metric="min_popup",
                 reference={"paper": PAPER_TABLE1["popup"]})
 
-    A NaN minimum (no such obstacle) leaves its bar out.
+    A NaN minimum (no such obstacle) leaves its bar out. The obstacle minima are signed:
+    a bar below 0 is a UAV that went inside, as deep as the bar is long; the axis then
+    has a line at 0 marked "inside".
     """
     results = list(results)
     if not results and not reference:
@@ -496,6 +498,15 @@ def compare(
         ax.set_xticks(x, [str(i) for i in x])
         ax.set_xlabel("UAV")
         ax.set_ylabel(ylabel)
+        if any(np.nanmin(v, initial=np.inf) < 0 for _, v in groups):
+            ax.axhline(0.0, color="k", lw=0.8)
+            ax.annotate(
+                "inside (minus the depth)",
+                (0.01, 0.0),
+                xycoords=("axes fraction", "data"),
+                va="top",
+                fontsize=8,
+            )
     ax.legend(fontsize=8, loc="best")
     return ax
 

@@ -11,7 +11,7 @@ import numpy as np
 
 from . import _core, plot
 from ._io import write_text
-from .result import Result
+from .result import Result, obstacle_ft
 from .scenario import Scenario
 from .simulator import simulate
 
@@ -66,7 +66,7 @@ def _beyond_the_paper(out: Path) -> list[str]:
         figs.append(f"![{name}](beyond_{name}.png)")
         m = res.min_distances()
         obst = np.concatenate([m.known_obstacle, m.popup])
-        near = f"{np.nanmin(obst):.1f}" if np.isfinite(obst).any() else "—"
+        near = obstacle_ft(float(np.nanmin(obst)), 1) if np.isfinite(obst).any() else "—"
         ttg = f"{res.time_to_goal:.1f}" if res.reached_goal else "not reached"
         lines.append(f"| `{name}` | {text} | {np.nanmin(m.inter_uav):.1f} | {near} | {ttg} |")
     return [*lines, "", " ".join(figs), ""]
@@ -190,8 +190,10 @@ def _decentral_figure(exact: dict, rows: list, path: Path) -> None:
     plot.save(fig, path)
 
 
-def _cell(a: np.ndarray) -> str:
-    return f"{a.mean():.2f} [{a.min():.2f}–{a.max():.2f}]"
+def _cell(a: np.ndarray, signed: bool = False) -> str:
+    """mean [min–max]; for a signed obstacle distance, "(inside)" if any run went in."""
+    inside = " (inside)" if signed and a.min() < 0 else ""
+    return f"{a.mean():.2f} [{a.min():.2f}–{a.max():.2f}]{inside}"
 
 
 def _decentralized(out: Path) -> list[str]:
@@ -250,7 +252,9 @@ def _decentralized(out: Path) -> list[str]:
 
 
 def _decentral_row(label: str, value: str, p: dict) -> str:
-    cells = " | ".join(_cell(p[k]) for k in (*DECENTRAL_METRICS, "min_known_obstacle"))
+    cells = " | ".join(
+        [*(_cell(p[k]) for k in DECENTRAL_METRICS), _cell(p["min_known_obstacle"], signed=True)]
+    )
     k = len(DECENTRAL_SEEDS)
     return (
         f"| {label} | {value} | {cells} | {p['reached']}/{k} | {p['collisions']} | {p['groups']} |"
@@ -316,7 +320,8 @@ def reproduce(out: str | Path = "reproduce", progress: bool = False) -> Path:
         "",
         f"The swarm {'reaches' if res.reached_goal else 'does not reach'} the goal"
         f"{f' at t = {res.time_to_goal:.1f} s' if res.reached_goal else ''}; the closest approach to a threat "
-        f"is {np.nanmin(m.known_obstacle):.1f} ft, between UAVs {np.nanmin(m.inter_uav):.1f} ft; "
+        f"is {obstacle_ft(float(np.nanmin(m.known_obstacle)), 1)} ft, between UAVs "
+        f"{np.nanmin(m.inter_uav):.1f} ft; "
         f"collisions: {len(res.collisions)}.",
         "",
         "![Fig. 5](fig5_potential.png) ![Fig. 6](fig6_foraging.png)",
@@ -403,17 +408,19 @@ def reproduce(out: str | Path = "reproduce", progress: bool = False) -> Path:
                 return "—" if np.isnan(v) else f"{v:.2f}"
 
             lines.append(
-                f"| {i} | {f(m.inter_uav[i])} | {p('inter_uav')} | {f(m.known_obstacle[i])} | "
-                f"{p('known_obstacle')} | {f(m.popup[i])} | {p('popup')} |"
+                f"| {i} | {f(m.inter_uav[i])} | {p('inter_uav')} | "
+                f"{obstacle_ft(m.known_obstacle[i])} | {p('known_obstacle')} | "
+                f"{obstacle_ft(m.popup[i])} | {p('popup')} |"
             )
         rng = {k: (min(v), max(v)) for k, v in PAPER_TABLE1.items()}
         lines += [
             "",
             f"Ranges: inter-UAV {np.nanmin(m.inter_uav):.2f}–{np.nanmax(m.inter_uav):.2f} ft "
             f"(paper {rng['inter_uav'][0]}–{rng['inter_uav'][1]}), known obstacles "
-            f"{np.nanmin(m.known_obstacle):.2f}–{np.nanmax(m.known_obstacle):.2f} ft "
+            f"{obstacle_ft(float(np.nanmin(m.known_obstacle)))}–"
+            f"{np.nanmax(m.known_obstacle):.2f} ft "
             f"(paper {rng['known_obstacle'][0]}–{rng['known_obstacle'][1]}), pop-ups "
-            f"{np.nanmin(m.popup):.2f}–{np.nanmax(m.popup):.2f} ft "
+            f"{obstacle_ft(float(np.nanmin(m.popup)))}–{np.nanmax(m.popup):.2f} ft "
             f"(paper {rng['popup'][0]}–{rng['popup'][1]}). Minima are over every integration step.",
             "",
             "Where the numbers differ: the pop-up distances are larger than the paper's because "

@@ -36,6 +36,8 @@ METRICS: tuple[str, ...] = (
 EXTRAS: tuple[str, ...] = ("reached_goal", "t_end")
 #: Metrics whose worst case is the smallest value (distances); the others' is the largest.
 WORST_IS_MIN = frozenset({"min_inter_uav", "min_known_obstacle", "min_popup"})
+#: Signed distances: negative where a UAV went inside an obstacle (minus its depth).
+SIGNED_METRICS = ("min_known_obstacle", "min_popup")
 #: Columns of every sweep file after the rows' own: where the rows came from.
 PROVENANCE: tuple[str, ...] = ("swarmsmc_version", "scenario", "scenario_sha256", "jitter_popups")
 _RESERVED = frozenset({"seed", "error", *METRICS, *EXTRAS, *PROVENANCE})

@@ -15,7 +15,7 @@ import numpy as np
 
 from . import _codec
 from ._codec import encode as _encode
-from ._task import EXTRAS, METRICS, WORST_IS_MIN, _plain
+from ._task import EXTRAS, METRICS, SIGNED_METRICS, WORST_IS_MIN, _plain
 
 
 def _hashable(v: Any) -> Any:
@@ -109,7 +109,8 @@ class SweepTable:
         Statistics are over the successful runs with a finite value: ``time_to_goal``
         over the runs that reached the goal (its worst is ``inf`` if any successful run
         did not), ``min_popup`` is NaN for a scenario without pop-ups. The worst case
-        is the minimum for the distances and the maximum for the other metrics.
+        is the minimum for the distances and the maximum for the other metrics. The
+        obstacle distances are signed: negative where a UAV went inside an obstacle.
         """
         out = []
         for point, rows in self._groups(self.keys):
@@ -160,6 +161,12 @@ class SweepTable:
         lines = ["  ".join(c.rjust(w) for c, w in zip(head, widths, strict=True))]
         lines.append("-" * len(lines[0]))
         lines += ["  ".join(c.rjust(w) for c, w in zip(r, widths, strict=True)) for r in body]
+        signed = [m for m in metrics if m in SIGNED_METRICS]
+        if any(s[f"{m}_worst"] < 0 for s in summ for m in signed):
+            lines.append(
+                f"{', '.join(signed)} < 0: a UAV went inside an obstacle (minus the greatest "
+                "depth it reached)."
+            )
         return "\n".join(lines)
 
     # -- files and pandas --------------------------------------------------------------
