@@ -222,7 +222,9 @@ influence = 10.0
     assert proc.returncode == 1, (proc.returncode, proc.stderr)
     res = sw.Result.load(tmp_path / "o" / "trajectory.npz")
     assert res.collisions
-    assert np.nanmin(res.min_distances().known_obstacle) == 0.0
+    # Table 1 is signed (issue 25): the UAVs went inside, at most 500 ft (the radius).
+    assert -500.0 <= np.nanmin(res.min_distances().known_obstacle) < -100.0
+    assert "(inside)" in proc.stdout and "ft deep at most" in proc.stdout
     assert "Traceback" not in proc.stderr
 
 
