@@ -20,6 +20,8 @@ struct PerObstacle {
     open: Vec<Option<usize>>,
     /// UAV is inside the obstacle (with or without a listed episode).
     inside: Vec<bool>,
+    /// Some UAV may be inside (so that an obstacle that left is cleared once).
+    any_inside: bool,
 }
 
 impl PerObstacle {
@@ -28,6 +30,7 @@ impl PerObstacle {
             next_check: vec![0.0; n],
             open: vec![None; n],
             inside: vec![false; n],
+            any_inside: false,
         }
     }
 }
@@ -187,6 +190,7 @@ impl Trackers {
     ) {
         for (k, o) in world.obstacles.iter().enumerate() {
             if !o.present() {
+                self.gone(k, t, events);
                 continue;
             }
             let moving = o.moves();
@@ -198,6 +202,21 @@ impl Trackers {
                 self.obstacle(t, i, k, d, o.popup, events);
             }
         }
+    }
+
+    /// Obstacle `k` is not there (it left): the episodes inside it end now.
+    fn gone(&mut self, k: usize, t: f64, events: &mut [Event]) {
+        let po = &mut self.per_obstacle[k];
+        if !po.any_inside {
+            return;
+        }
+        for (open, inside) in po.open.iter_mut().zip(po.inside.iter_mut()) {
+            if let Some(e) = open.take() {
+                events[e].data[2] = t;
+            }
+            *inside = false;
+        }
+        po.any_inside = false;
     }
 
     /// UAV `i` is at signed distance `d` from obstacle `k` (≤ 0: inside, by −d). Table
@@ -247,6 +266,7 @@ impl Trackers {
         }
         let po = &mut self.per_obstacle[k];
         po.inside[i] = inside;
+        po.any_inside |= inside;
         po.next_check[i] = next;
     }
 
@@ -347,7 +367,13 @@ mod tests {
         // UAV 0 enters known obstacle 0 at t = 1, goes 70 ft deep, comes back out at t = 5.
         let mut tr = Trackers::new(1, 1);
         let mut ev = Vec::new();
-        for (t, d) in [(0.0, 12.0), (1.0, -10.0), (2.0, -70.0), (3.0, -30.0), (4.0, -0.0)] {
+        for (t, d) in [
+            (0.0, 12.0),
+            (1.0, -10.0),
+            (2.0, -70.0),
+            (3.0, -30.0),
+            (4.0, -0.0),
+        ] {
             tr.obstacle(t, 0, 0, d, false, &mut ev);
         }
         tr.obstacle(5.0, 0, 0, 3.0, false, &mut ev);

@@ -326,3 +326,31 @@ def test_an_old_file_without_depths_still_reads():
     (ep,) = res.collisions
     when = f"from t = {ep.t:.1f} s to {ep.detail['until']:.1f} s"
     assert f"UAV 0 was inside obstacle 0 {when}, its depth was not recorded" in text
+
+
+def test_an_episode_ends_when_its_obstacle_leaves():
+    """Regression: a UAV inside an obstacle that left (its `disappear_at`, or
+    `remove_obstacle`) stayed "inside" to the end of the run, and the summary said
+    so. The episode now ends at the step the obstacle is gone, with the depth reached
+    by then: the UAV enters at x = 2500 ft (t = 12.5 s) and at t = 14 s is 300 ft in."""
+    o = {"kind": "circle", "center": [3000.0, 0.0], "radius": 500.0}
+    res = _straight([{**o, "disappear_at": 14.0}])
+    (ep,) = res.collisions
+    assert ep.detail["until"] == pytest.approx(14.0, abs=0.011)
+    assert ep.detail["distance"] == pytest.approx(-300.0, abs=3.0)
+    assert "still inside" not in res.summary()
+
+    d = {
+        "sim": {"dt": 0.01, "duration": 30.0, "record_every": 1},
+        "swarm": {"positions": [[0.0, 0.0]], "heading_deg": 0.0},
+        "mission": {"start": [0.0, 0.0], "waypoints": [[1000.0, 0.0]], "goal": [9000.0, 0.0]},
+        "obstacle": [{**o, "name": "T1"}],
+    }
+    sim = sw.Simulator(sw.Scenario.from_dict(d))
+    sim.command(0, [0.0, 0.0])
+    sim.advance(13.0)
+    sim.remove_obstacle("T1")
+    t_removed = sim.time
+    (ep,) = sim.run().collisions
+    assert ep.detail["until"] == pytest.approx(t_removed, abs=0.011)
+    assert ep.detail["distance"] == pytest.approx(-100.0, abs=3.0)
