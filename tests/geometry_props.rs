@@ -229,6 +229,20 @@ fn check_polygon(poly: &Polygon, input: &[P2], pts: &[P2]) -> Result<(), TestCas
         if bd > tol {
             prop_assert_eq!(inside, crossing_inside(v, p), "containment at {:?}", p);
         }
+        // The signed distance: ρ bit for bit outside, minus the outline's distance
+        // (brute force over the edges, never a convex part's) on or inside.
+        let sd = shape.signed_distance(p);
+        if inside {
+            prop_assert!(
+                sd <= 0.0 && (sd + bd).abs() <= tol,
+                "signed {} vs −{} at {:?}",
+                sd,
+                bd,
+                p
+            );
+        } else {
+            prop_assert_eq!(sd.to_bits(), d.to_bits());
+        }
     }
     Ok(())
 }
@@ -387,6 +401,8 @@ proptest! {
             } else {
                 prop_assert!((hypot(pr.closest, p) - (r - rho)).abs() <= 1e-9 * r);
             }
+            // Signed: ‖p − c‖ − r, inside and out.
+            prop_assert!((shape.signed_distance(p) - (rho - r)).abs() <= 1e-9 * r);
         }
     }
 
@@ -425,10 +441,17 @@ proptest! {
             if res.abs() > 1e-9 {
                 prop_assert_eq!(pr.inside, res < 0.0);
             }
+            let sampled = samples.iter().map(|q| hypot(*q, p)).fold(f64::INFINITY, f64::min);
+            let sd = shape.signed_distance(p);
             if !pr.inside {
                 prop_assert!((hypot(pr.closest, p) - d).abs() <= 1e-9 * a);
-                let sampled = samples.iter().map(|q| hypot(*q, p)).fold(f64::INFINITY, f64::min);
                 prop_assert!(d <= sampled + 1e-9 * a, "distance {} > sampled {}", d, sampled);
+                prop_assert_eq!(sd.to_bits(), d.to_bits());
+            } else {
+                // The depth: no sampled boundary point nearer, and (the samples are
+                // 2π·a/2000 apart) none much further.
+                prop_assert!(sd <= 0.0 && -sd <= sampled + 1e-9 * a, "depth {} > sampled {}", -sd, sampled);
+                prop_assert!(sampled + sd <= 2e-2 * a, "depth {} ≪ sampled {}", -sd, sampled);
             }
         }
     }
