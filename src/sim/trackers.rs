@@ -20,6 +20,8 @@ struct PerObstacle {
     open: Vec<Option<usize>>,
     /// UAV is inside the obstacle (with or without a listed episode).
     inside: Vec<bool>,
+    /// Some UAV may be inside (so that an obstacle that left is cleared once).
+    any_inside: bool,
 }
 
 impl PerObstacle {
@@ -28,6 +30,7 @@ impl PerObstacle {
             next_check: vec![0.0; n],
             open: vec![None; n],
             inside: vec![false; n],
+            any_inside: false,
         }
     }
 }
@@ -52,9 +55,11 @@ pub struct LimitCounts {
 pub struct Trackers {
     /// Table 1: squared distance to the nearest other UAV, per UAV.
     pub min_uav2: Vec<f64>,
-    /// Table 1: distance to a known obstacle, per UAV.
+    /// Table 1: signed distance to a known obstacle, per UAV (negative: it was inside
+    /// one, and minus the depth it reached).
     pub min_known: Vec<f64>,
-    /// Table 1: distance to a pop-up threat (its own shape, not its oval), per UAV.
+    /// Table 1: signed distance to a pop-up threat (its own shape, not its oval), per
+    /// UAV (negative: minus the depth reached inside one).
     pub min_popup: Vec<f64>,
     /// Path length flown, per UAV (drives the lazy obstacle queries).
     pub travel: Vec<f64>,
@@ -171,9 +176,10 @@ impl Trackers {
         }
     }
 
-    /// Obstacle distances of this step for the active UAVs. A fixed obstacle is
-    /// re-queried only once the UAV has travelled far enough for a new minimum or a
-    /// collision to be possible (ρ is 1-Lipschitz); a moving one every step.
+    /// Obstacle distances of this step for the active UAVs, signed (minus the depth
+    /// inside). A fixed obstacle is re-queried only once the UAV has travelled far
+    /// enough for a new minimum or a collision to be possible (ρ is 1-Lipschitz), and
+    /// every step while the UAV is inside it; a moving one every step.
     pub fn obstacles(
         &mut self,
         t: f64,
@@ -184,6 +190,7 @@ impl Trackers {
     ) {
         for (k, o) in world.obstacles.iter().enumerate() {
             if !o.present() {
+                self.gone(k, t, events);
                 continue;
             }
             let moving = o.moves();
@@ -191,12 +198,31 @@ impl Trackers {
                 if !moving && self.travel[i] < self.per_obstacle[k].next_check[i] {
                     continue;
                 }
-                let d = o.distance([agents[i].x, agents[i].y], t);
+                let d = o.signed_distance([agents[i].x, agents[i].y], t);
                 self.obstacle(t, i, k, d, o.popup, events);
             }
         }
     }
 
+    /// Obstacle `k` is not there (it left): the episodes inside it end now.
+    fn gone(&mut self, k: usize, t: f64, events: &mut [Event]) {
+        let po = &mut self.per_obstacle[k];
+        if !po.any_inside {
+            return;
+        }
+        for (open, inside) in po.open.iter_mut().zip(po.inside.iter_mut()) {
+            if let Some(e) = open.take() {
+                events[e].data[2] = t;
+            }
+            *inside = false;
+        }
+        po.any_inside = false;
+    }
+
+    /// UAV `i` is at signed distance `d` from obstacle `k` (≤ 0: inside, by −d). Table
+    /// 1's minimum takes it as it is, so it goes negative with a penetration; an episode
+    /// opens at the first step inside and keeps in `data[1]` the most negative `d`
+    /// seen while it lasts (the deepest point), closing at the first step outside.
     fn obstacle(
         &mut self,
         t: f64,
@@ -212,24 +238,35 @@ impl Trackers {
             &mut self.min_known[i]
         };
         *rec = rec.min(d);
-        let next = self.travel[i] + (d - *rec).max(0.0);
-        let inside = d == 0.0;
+        let rec = *rec;
+        // Outside, a new minimum needs d − rec of travel and entering this obstacle d:
+        // the smaller is d − max(rec, 0) (rec ≥ 0 until a UAV has been inside one).
+        // Inside, the next step is queried whatever the travel.
+        let inside = d <= 0.0;
+        let next = if inside {
+            self.travel[i]
+        } else {
+            self.travel[i] + (d - rec.max(0.0)).max(0.0)
+        };
         let was = self.per_obstacle[k].inside[i];
         if inside && !was {
             let ev = Event::new(
                 t,
                 EventKind::Collision,
                 Some(i),
-                vec![k as f64, 0.0, f64::NAN],
+                vec![k as f64, d, f64::NAN],
             );
             self.per_obstacle[k].open[i] = self.open_episode(events, ev);
-        } else if !inside {
-            if let Some(e) = self.per_obstacle[k].open[i].take() {
-                events[e].data[2] = t;
+        } else if inside {
+            if let Some(e) = self.per_obstacle[k].open[i] {
+                events[e].data[1] = events[e].data[1].min(d);
             }
+        } else if let Some(e) = self.per_obstacle[k].open[i].take() {
+            events[e].data[2] = t;
         }
         let po = &mut self.per_obstacle[k];
         po.inside[i] = inside;
+        po.any_inside |= inside;
         po.next_check[i] = next;
     }
 
@@ -318,5 +355,50 @@ impl Trackers {
             }
             self.u_prev[i] = Some(ui);
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_episode_keeps_its_deepest_point_and_table_1_goes_negative() {
+        // UAV 0 enters known obstacle 0 at t = 1, goes 70 ft deep, comes back out at t = 5.
+        let mut tr = Trackers::new(1, 1);
+        let mut ev = Vec::new();
+        for (t, d) in [
+            (0.0, 12.0),
+            (1.0, -10.0),
+            (2.0, -70.0),
+            (3.0, -30.0),
+            (4.0, -0.0),
+        ] {
+            tr.obstacle(t, 0, 0, d, false, &mut ev);
+        }
+        tr.obstacle(5.0, 0, 0, 3.0, false, &mut ev);
+        assert_eq!(ev.len(), 1);
+        assert_eq!((ev[0].t, ev[0].agent), (1.0, Some(0)));
+        assert_eq!(ev[0].data, vec![0.0, -70.0, 5.0]);
+        assert_eq!(tr.min_known[0], -70.0);
+        assert_eq!(tr.min_popup[0], f64::INFINITY);
+    }
+
+    #[test]
+    fn the_skip_counts_from_zero_once_the_minimum_is_negative() {
+        // After 70 ft inside obstacle 0 (min −70), obstacle 1 at 100 ft must be queried
+        // again after 100 ft of travel, not 170; inside, at the very next step.
+        let mut tr = Trackers::new(1, 2);
+        let mut ev = Vec::new();
+        tr.travel[0] = 50.0;
+        tr.obstacle(0.0, 0, 0, -70.0, false, &mut ev);
+        assert_eq!(tr.per_obstacle[0].next_check[0], 50.0);
+        tr.obstacle(0.0, 0, 1, 100.0, false, &mut ev);
+        assert_eq!(tr.per_obstacle[1].next_check[0], 150.0);
+        // Before any penetration the skip is the old d − min (a new minimum needs it).
+        let mut tr = Trackers::new(1, 2);
+        tr.obstacle(0.0, 0, 0, 40.0, false, &mut ev);
+        tr.obstacle(0.0, 0, 1, 100.0, false, &mut ev);
+        assert_eq!(tr.per_obstacle[1].next_check[0], 60.0);
     }
 }
