@@ -42,6 +42,7 @@ nav:
       - Sweeps and Monte Carlo: sweeps.md
       - Changing a run in flight: runtime.md
       - "Decentralized in fact: sensing, links, consensus": decentralized.md
+      - "Guaranteed separation: the safety filter": safety.md
       - Physics options (lattice, loiter, slots): physics.md
       - Learning environments: envs.md
       - The HTML viewer: viewer.md

@@ -226,10 +226,62 @@ fn closed_loop_decentralized(c: &mut Criterion) {
     group.finish();
 }
 
+/// Issue 25: the safety filter's cost, side by side with the same loop without it:
+/// N = 6 with 20 circles (the swarm passes within ρ0 of all of them), and N = 200 and
+/// 1000 with a sensing range of 4 δ (each UAV filters against what it senses: O(N)
+/// through the cell list). Throughput: UAV-steps.
+fn closed_loop_safety(c: &mut Criterion) {
+    use swarmsmc::decentral::Sensing;
+    use swarmsmc::safety::{Filter, Safety};
+    let mut group = c.benchmark_group("closed_loop_safety");
+    group
+        .sample_size(10)
+        .warm_up_time(Duration::from_millis(300))
+        .measurement_time(Duration::from_secs(2))
+        .sampling_mode(SamplingMode::Flat);
+    let cbf = Safety {
+        filter: Filter::Cbf,
+        ..Safety::none(25.0)
+    };
+    let sensing = Sensing {
+        range: 400.0,
+        ..Sensing::EXACT
+    };
+    let cases = [
+        (
+            "n6_20circles",
+            6usize,
+            twenty_circles(),
+            Sensing::EXACT,
+            1000u64,
+        ),
+        ("n200_sensing", 200, vec![], sensing, 20),
+        ("n1000_sensing", 1000, vec![], sensing, 4),
+    ];
+    for (name, n, circles, s, steps) in cases {
+        for (filter, safety) in [("none", Safety::none(25.0)), ("cbf", cbf)] {
+            let mut cfg = config(n, &circles);
+            (cfg.sensing, cfg.safety) = (s, safety);
+            let sim0 = ok(Simulator::new(cfg));
+            group.throughput(Throughput::Elements(n as u64 * steps));
+            let id = BenchmarkId::new(format!("{name}_{filter}"), steps);
+            group.bench_with_input(id, &steps, |b, &steps| {
+                b.iter_batched_ref(
+                    || sim0.clone(),
+                    |s| black_box(ok(s.step(steps))),
+                    BatchSize::PerIteration,
+                )
+            });
+        }
+    }
+    group.finish();
+}
+
 criterion_group!(
     benches,
     closed_loop,
     closed_loop_lattice,
-    closed_loop_decentralized
+    closed_loop_decentralized,
+    closed_loop_safety
 );
 criterion_main!(benches);

@@ -599,4 +599,6 @@ def straight_line_config(
         "sensing": {},
         "communication": {},
         "zones": [],
+        # No safety filter: the paper's law as it is.
+        "safety": {},
     }

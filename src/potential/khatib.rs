@@ -221,7 +221,9 @@ impl ObstacleField {
     /// distance to its bounding box (0 inside the box).
     pub fn box_distance(&self, k: usize, p: P2) -> f64 {
         let o = self.offset[k];
-        let (lo, hi) = self.shapes[k].aabb();
+        // The shape's box is its reach box less ρ0 on every side.
+        let (r, (lo, hi)) = (self.params[k].rho0, self.reach[k]);
+        let (lo, hi) = ([lo[0] + r, lo[1] + r], [hi[0] - r, hi[1] - r]);
         let q = [p[0] - o[0], p[1] - o[1]];
         let dx = (lo[0] - q[0]).max(q[0] - hi[0]).max(0.0);
         let dy = (lo[1] - q[1]).max(q[1] - hi[1]).max(0.0);

@@ -145,7 +145,7 @@ impl Shield {
 
     /// Filters the commands `u` (per UAV, as the law formed them) in place.
     ///
-    /// Which UAVs a UAV must look at depends on how hard it accelerates: a row whose
+    /// Which UAVs and obstacles a UAV must look at depends on how hard it accelerates: a row whose
     /// bound is at least `‖u‖` holds at `u`, and [`pair_reach`] gives the distance
     /// beyond which every row's bound is at least a given acceleration. So a UAV first
     /// looks within the reach of its own command's magnitude: if no row there breaks
@@ -211,14 +211,8 @@ impl Shield {
         let bounds = bounds(v, i);
         let frame = Frame::of(v, i);
         let eff = bounds.project(u0);
-        self.rows.clear();
-        self.obstacle_rows(v, a, a_u);
-        let hard = self.settle(0, &frame, &bounds);
-        // Any other UAV's velocity is within w of the mean, this one's within spread[a].
-        let w = self.spread[a] + self.w;
         let mut looked = (eff[0] * eff[0] + eff[1] * eff[1]).sqrt().min(a_u);
-        self.pair_rows(v, a, a_u, self.reach(v, looked, w));
-        self.settle(hard, &frame, &bounds);
+        let mut hard = self.gather(v, a, looked, &frame, &bounds);
         if self.rows.iter().all(|r| r.excess(eff) <= 0.0) {
             return None;
         }
@@ -229,10 +223,28 @@ impl Shield {
                 return Some(sol);
             }
             looked = m.max(1.5 * looked).min(a_u);
-            self.rows.truncate(hard);
-            self.pair_rows(v, a, a_u, self.reach(v, looked, w));
-            self.settle(hard, &frame, &bounds);
+            hard = self.gather(v, a, looked, &frame, &bounds);
         }
+    }
+
+    /// UAV `a`'s rows that a command of magnitude `acc` could break (the obstacles'
+    /// first), in the control's frame; returns how many are the obstacles'.
+    fn gather(
+        &mut self,
+        v: &View<'_>,
+        a: usize,
+        acc: f64,
+        frame: &Frame,
+        bounds: &Bounds,
+    ) -> usize {
+        // Any other UAV's velocity is within w of the mean, this one's within spread[a].
+        let w = self.spread[a] + self.w;
+        self.rows.clear();
+        self.obstacle_rows(v, a, acc);
+        let hard = self.settle(0, frame, bounds);
+        self.pair_rows(v, a, acc, self.reach(v, acc, w));
+        self.settle(hard, frame, bounds);
+        hard
     }
 
     /// Rows `from..` into the control's frame, less those the limits cannot break
@@ -273,7 +285,7 @@ impl Shield {
 
     /// UAV `a`'s rows for the UAVs it senses within `radius`, at its measurements, in
     /// increasing index order.
-    fn pair_rows(&mut self, v: &View<'_>, a: usize, a_u: f64, radius: f64) {
+    fn pair_rows(&mut self, v: &View<'_>, a: usize, acc: f64, radius: f64) {
         let sc = v.sc;
         let r2 = radius * radius;
         let mut near = std::mem::take(&mut self.near);
@@ -286,14 +298,14 @@ impl Shield {
         });
         near.sort_unstable();
         for &b in &near {
-            self.pair_row(v, a, b as usize, a_u);
+            self.pair_row(v, a, b as usize, acc);
         }
         self.near = near;
     }
 
     /// UAV `a`'s row for UAV `b` (indices among the active), if it can bind.
     #[inline]
-    fn pair_row(&mut self, v: &View<'_>, a: usize, b: usize, a_u: f64) {
+    fn pair_row(&mut self, v: &View<'_>, a: usize, b: usize, acc: f64) {
         let (s, sc) = (&self.safety, v.sc);
         let (i, j) = (v.swarm.ids[a], v.swarm.ids[b]);
         let mut dp = [sc.xs[a] - sc.xs[b], sc.ys[a] - sc.ys[b]];
@@ -322,14 +334,14 @@ impl Shield {
         let share = self.share[b];
         // pair_row's normal is a unit vector already.
         if let Some((n, bound)) = pair_row(dp, dv, s.distance, s.gain, self.brake, share, v.f_bar) {
-            if bound < a_u {
+            if bound < acc {
                 self.rows.push(Row { a: n, b: bound });
             }
         }
     }
 
     /// UAV `a`'s rows for the obstacles within range and reach, at its own fix.
-    fn obstacle_rows(&mut self, v: &View<'_>, a: usize, a_u: f64) {
+    fn obstacle_rows(&mut self, v: &View<'_>, a: usize, acc: f64) {
         let field = v.field;
         if field.is_empty() {
             return;
@@ -349,17 +361,24 @@ impl Shield {
         let ng: P2 = normals(gps, v.seed, Stream::Gps, v.k, i, 0);
         let p = [own[0] + np[0] + ng[0], own[1] + np[1] + ng[1]];
         let vel = [sc.vx[a], sc.vy[a]];
-        let speed = vel[0].hypot(vel[1]);
-        for k in (0..field.len()).filter(|&k| field.is_active(k)) {
-            let w = field.velocity(k);
-            let closing = speed + w[0].hypot(w[1]);
-            let reach = obstacle_reach(
+        let speed = (vel[0] * vel[0] + vel[1] * vel[1]).sqrt();
+        let reach = |closing: f64| {
+            obstacle_reach(
                 s.gain,
                 s.obstacle_distance,
-                brake(v),
-                a_u + v.f_bar,
+                self.brake,
+                acc + v.f_bar,
                 closing,
-            );
+            )
+        };
+        let at_rest = reach(speed);
+        for k in (0..field.len()).filter(|&k| field.is_active(k)) {
+            let w = field.velocity(k);
+            let reach = if w == [0.0, 0.0] {
+                at_rest
+            } else {
+                reach(speed + (w[0] * w[0] + w[1] * w[1]).sqrt())
+            };
             let lb = field.box_distance(k, p);
             if lb > reach || lb > v.sensing.range {
                 continue;
@@ -380,7 +399,7 @@ impl Shield {
                 brake(v),
                 v.f_bar,
             );
-            if let Some(r) = Row::unit(n, bound).filter(|r| r.b < a_u) {
+            if let Some(r) = Row::unit(n, bound).filter(|r| r.b < acc) {
                 self.rows.push(r);
             }
         }

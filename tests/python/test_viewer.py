@@ -577,3 +577,60 @@ def test_a_decentralized_run_shows_links_estimates_and_zones(browser, tmp_path):
     patch = full[py - 3 : py + 4, px - 3 : px + 4].reshape(-1, 3)
     red = (patch[:, 0] - patch[:, 1] > 50) & (patch[:, 0] - patch[:, 2] > 50)
     assert red.any(), "the jamming zone's (red, dotted) outline is not drawn there"
+
+
+def _head_on(tmp_path):
+    """Two double integrators ordered at each other; the filter keeps them 30 ft apart."""
+    sc = sw.Scenario.from_dict(
+        {
+            "sim": {"dt": 0.01, "duration": 25.0, "record_every": 5},
+            "swarm": {
+                "model": "double-integrator",
+                "positions": [[-300.0, 0.0], [300.0, 0.0]],
+                "speed": 0.0,
+                "c1": 0.01,
+                "c3": 2000.0,
+                "spacing": 100.0,
+            },
+            "vehicle": {"speed_range": [0.0, 100.0], "accel_max_g": 1.0},
+            "mission": {"start": [0.0, 0.0], "goal": [0.0, 50000.0], "speed": 10.0},
+            "safety": {"filter": "cbf", "distance": 30.0},
+        }
+    )
+    sim = sw.Simulator(sc)
+    sim.command(0, [20.0, 0.0])
+    sim.command(1, [-20.0, 0.0])
+    sim.run()
+    return sim.result()
+
+
+def test_the_filter_rings_the_uavs_whose_command_it_changed(browser, tmp_path):
+    """A run with the safety filter: the page offers its toggle, and at a frame where the
+    .npz says the filter changed UAV 0's command, an orange ring surrounds UAV 0 (and is
+    gone with the toggle off); at a frame where it kept the command, no ring."""
+    res = _head_on(tmp_path)
+    changed = np.flatnonzero(res.safety[:, 0] == 1)
+    kept = np.flatnonzero(res.safety[:, 0] == 0)
+    assert changed.size and kept.size
+    b = _open(browser, res.to_html(tmp_path / "shield.html"))
+    assert not _severe(b)
+    assert b.find_element(By.ID, "shield-box").is_displayed()
+
+    def ring(k: int) -> bool:
+        b.execute_script("window.swarmViewer.setFrame(arguments[0])", int(k))
+        img = _pixels(b, "map")
+        x, y = _screen(b, res.positions[k, 0])
+        scale = b.execute_script("return window.swarmViewer.scale()")
+        r = max(4.0, min(9.0, 0.5 * 100.0 * scale)) + 4.0
+        hits = 0
+        for a in np.linspace(0, 2 * np.pi, 24, endpoint=False):
+            p = (x + r * np.cos(a), y + r * np.sin(a))
+            hits += _near(img, p, _rgb("#ff8c00"), r=1, tol=30)
+        return hits >= 12
+
+    k_on = int(changed[len(changed) // 2])
+    _zoom_onto(b, res.positions[k_on, 0], 3.0)
+    assert ring(k_on)
+    assert not ring(int(kept[0]))
+    b.find_element(By.ID, "shield").click()
+    assert not ring(k_on)

@@ -140,6 +140,11 @@ def _events(result) -> tuple[list[dict[str, Any]], list[dict[str, Any]]]:
                 what += f" (inside it, {depth:.1f} ft deep at most)"
         elif e.kind == "goal":
             what = f" reached (distance {d.get('distance', math.nan):.0f} ft)"
+        elif e.kind == "safety_infeasible":
+            what = (
+                f": no safe command for {d.get('steps', 0)} steps, up to "
+                f"{d.get('violation', math.nan):.2f} ft/s² short"
+            )
         else:
             what = ""
         events.append({"t": e.t, "kind": e.kind, "text": f"t = {e.t:.2f} s  {e.kind}{who}{what}"})
@@ -226,6 +231,9 @@ def _information(result) -> dict[str, Any]:
     )
     if consensus and est is not None and np.size(est):
         out["est"] = _packed(np.nan_to_num(est, nan=0.0))
+    # Where the safety filter acted (docs/safety.md): 1 changed, 2 no safe command.
+    if result.safety is not None and np.size(result.safety):
+        out["shield"] = _b64(result.safety, "u1")
     return out
 
 
