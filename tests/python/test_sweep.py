@@ -383,7 +383,11 @@ def test_plot_error_bars(sc):
         line = ax.containers[0].lines[0]
         rows = [r for r in t.to_records() if r["controller.switching"] == "sat"]
         want = [np.mean([r["tracking_rms"] for r in rows if r[KEY] == b]) for b in (1.0, 5.0)]
-        np.testing.assert_allclose(line.get_xdata(), [1.0, 5.0])
+        # The two series share the x values: set apart symmetrically, within a quarter
+        # of the gap, so neither hides the other.
+        x0 = np.asarray(line.get_xdata()) - [1.0, 5.0]
+        x1 = np.asarray(ax.containers[1].lines[0].get_xdata()) - [1.0, 5.0]
+        assert np.all(x0 < 0) and np.all(x0 >= -1.0) and np.allclose(x0, -x1)
         np.testing.assert_allclose(line.get_ydata(), want, rtol=1e-12)
         ax2 = t.plot("collisions", "controller.switching")  # a categorical parameter
         assert [x.get_text() for x in ax2.get_xticklabels()] == ["sat", "tanh"]

@@ -634,3 +634,85 @@ def test_the_filter_rings_the_uavs_whose_command_it_changed(browser, tmp_path):
     assert not ring(int(kept[0]))
     b.find_element(By.ID, "shield").click()
     assert not ring(k_on)
+
+
+def test_follow_mode_keeps_the_swarm_centred_and_large(browser, run):
+    """Guards issue 26's follow camera: in the fitted view the 6-UAV swarm is a few
+    pixels across; with "follow" on, the view is centred on the SGC of the frame shown
+    (the .npz's), the SGC's black dot is at the canvas centre, the scale is many times the
+    fitted one, and each UAV's triangle is drawn at its .npz position in its colour;
+    moving to another frame keeps the SGC centred; "f" turns it off again."""
+    res, html = run
+    b = _open(browser, html)
+    k = len(res.t) // 2
+    b.execute_script("window.swarmViewer.setFrame(arguments[0])", k)
+    fitted = b.execute_script("return window.swarmViewer.scale()")
+    b.find_element(By.ID, "follow").click()
+    assert b.execute_script("return window.swarmViewer.scale()") > 10 * fitted
+    for kk in (k, k + 40):
+        b.execute_script("window.swarmViewer.setFrame(arguments[0])", kk)
+        cx, cy = b.execute_script("return window.swarmViewer.centre()")
+        assert (cx, cy) == pytest.approx(tuple(res.sgc[kk]), rel=1e-5, abs=0.05)
+        img = _pixels(b, "map")
+        h, w = img.shape[:2]
+        assert _near(img, (w / 2, h / 2), np.zeros(3), r=2, tol=40), "no SGC dot at the centre"
+        cols = ["#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b"]
+        for i in range(res.positions.shape[1]):
+            assert _near(img, _screen(b, res.positions[kk, i]), _rgb(cols[i]), r=2, tol=40), i
+    b.find_element(By.TAG_NAME, "body").send_keys("f")
+    b.execute_script("window.swarmViewer.setFrame(arguments[0])", k + 80)
+    cx, cy = b.execute_script("return window.swarmViewer.centre()")
+    assert (cx, cy) == pytest.approx(tuple(res.sgc[k + 40]), rel=1e-5, abs=0.05)
+
+
+def test_the_goal_collisions_and_near_misses_are_marked(browser, tmp_path):
+    """Guards issue 26's markers: a point mass flown (by command, so nothing turns it)
+    through a circle: a red × where the .npz has it at the collision's start, not drawn
+    before that time; a red tick on the timeline at that time; the goal's green
+    circle where the scenario puts it."""
+    sc = sw.Scenario.from_dict(
+        {
+            "sim": {"dt": 0.01, "duration": 30.0, "record_every": 10},
+            "swarm": {
+                "positions": [[0.0, 0.0]],
+                "speed": 200.0,
+                "heading_deg": 0.0,
+                "c1": 0.01,
+                "c3": 2000.0,
+                "spacing": 100.0,
+            },
+            "mission": {
+                "start": [0.0, 0.0],
+                "goal": [9000.0, 0.0],
+                "speed": 200.0,
+                "waypoints": [[0.0, 0.0], [9000.0, 0.0]],
+            },
+            "obstacle": [{"kind": "circle", "name": "C", "center": [3000.0, 0.0], "radius": 200.0}],
+        }
+    )
+    sim = sw.Simulator(sc)
+    sim.command(0, [0.0, 0.0])
+    res = sim.run()
+    hit = next(e for e in res.events if e.kind == "collision")
+    k_hit = int(np.searchsorted(res.t, hit.t))
+    b = _open(browser, res.to_html(tmp_path / "marks.html"))
+    assert not _severe(b)
+    red = _rgb("#d62728")
+    b.execute_script("window.swarmViewer.setFrame(arguments[0])", len(res.t) - 1)
+    img = _pixels(b, "map")
+    x, y = _screen(b, res.positions[k_hit, 0])
+    assert _near(img, (x + 4, y + 4), red, r=1, tol=40)
+    tol = sc["mission.goal_tolerance"]
+    on_ring = [
+        _near(img, _screen(b, (9000.0 + tol * np.cos(a), tol * np.sin(a))), _rgb("#2ca02c"), r=2)
+        for a in np.linspace(0, 2 * np.pi, 24, endpoint=False)
+    ]
+    assert sum(on_ring) >= 8, "no goal circle (dashed green, of the goal tolerance)"
+    b.execute_script("window.swarmViewer.setFrame(arguments[0])", max(k_hit - 5, 0))
+    before = _pixels(b, "map")
+    assert not _near(before, (x + 4, y + 4), red, r=1, tol=40)
+    tx, ty = b.execute_script("return window.swarmViewer.timelineMark(arguments[0])", hit.t)
+    assert _near(_pixels(b, "series"), (tx, ty), red, r=1, tol=40)
+    b.find_element(By.ID, "marks").click()
+    b.execute_script("window.swarmViewer.setFrame(arguments[0])", len(res.t) - 1)
+    assert not _near(_pixels(b, "map"), (x + 4, y + 4), red, r=1, tol=40)

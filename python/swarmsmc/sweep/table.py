@@ -211,14 +211,17 @@ class SweepTable:
 
     # -- figures -----------------------------------------------------------------------
     def plot(self, metric: str, param: str, ax=None):
-        """`metric` against grid key `param`: mean ± std (sample, over seeds) per value
-        of `param`, one error-bar series per combination of the other grid keys.
-        Returns the matplotlib Axes."""
+        """`metric` against grid key `param`: per value of `param`, the mean over the
+        seeds and its 95 % percentile bootstrap interval (it stays within the values'
+        range: never below zero for a count). One series per combination of the other
+        grid keys, set slightly apart so that series sharing an x do not hide each
+        other. Returns the matplotlib Axes."""
         if metric not in self.columns or metric in ("error", *self.keys):
             raise ValueError(f"unknown metric {metric!r}; one of {', '.join(METRICS)}")
         if param not in self.keys:
             raise ValueError(f"{param!r} is not a grid key; the grid keys are {self.keys}")
         from ..plot import _ax
+        from ._bands import dodge, interval
 
         ax = _ax(ax)
         others = [k for k in self.keys if k != param]
@@ -228,22 +231,27 @@ class SweepTable:
         if not numeric:
             for x in xs_all:
                 cats.setdefault(_hashable(x), len(cats))
-        for sub, rows in self._groups(others):
+        xnum = np.array(
+            [float(x) if numeric else cats[_hashable(x)] for x in xs_all], dtype=float
+        )
+        groups = list(self._groups(others))
+        for g, (sub, rows) in enumerate(groups):
             pts = SweepTable(rows, [param])._groups([param])
-            xv, mv, sv = [], [], []
+            xv, mv, lo, hi = [], [], [], []
             for point, prow in pts:
                 v = np.array([r.get(metric) for r in prow if r.get("error") is None], dtype=float)
-                mean, std = _mean_std(v[np.isfinite(v)])
+                m, a, b = interval(v)
                 x = point[param]
-                xv.append(float(x) if numeric else cats[_hashable(x)])
-                mv.append(mean)
-                sv.append(0.0 if not math.isfinite(std) else std)
+                xv.append((float(x) if numeric else cats[_hashable(x)]) + dodge(g, len(groups), xnum))
+                mv.append(m)
+                lo.append(0.0 if not math.isfinite(m - a) else m - a)
+                hi.append(0.0 if not math.isfinite(b - m) else b - m)
             order = np.argsort(xv, kind="stable")
             label = ", ".join(f"{k}={_encode(v)}" for k, v in sub.items()) or None
             ax.errorbar(
                 np.asarray(xv)[order],
                 np.asarray(mv)[order],
-                yerr=np.asarray(sv)[order],
+                yerr=np.vstack([np.asarray(lo)[order], np.asarray(hi)[order]]),
                 marker="o",
                 capsize=3,
                 label=label,
@@ -253,7 +261,7 @@ class SweepTable:
             labels = {i: x for x, i in cats.items()}
             ax.set_xticklabels([_encode(labels[i]) for i in range(len(cats))])
         ax.set_xlabel(param)
-        ax.set_ylabel(f"{metric} (mean ± std)")
+        ax.set_ylabel(f"{metric} (mean, 95 % bootstrap interval over seeds)")
         if others:
             ax.legend(fontsize=8)
         ax.grid(True, alpha=0.3)

@@ -201,7 +201,58 @@ def page_data(result, title: str | None = None) -> dict[str, Any]:
         "spacing": sc.spacing if sc is not None else None,
         "controls": list(control_names(sc["swarm.model"] if sc is not None else None)),
         **_information(result),
+        **_marks(result, sc),
     }
+
+
+#: Near-miss episodes the page marks at most (the earliest ones).
+MAX_NEAR_MARKS = 300
+
+
+def _marks(result, sc) -> dict[str, Any]:
+    """What the page marks on the field and the timeline: the goal in force (with its
+    tolerance) from each time on, where each collision episode began, and where each
+    near miss began in the recorded frames (pairs of active UAVs closer than the run's
+    near-miss distance, at most MAX_NEAR_MARKS of them)."""
+    goals = []
+    if sc is not None and sc["mission"] is not None and sc["mission.goal"] is not None:
+        g, tol = sc["mission.goal"], float(sc["mission.goal_tolerance"])
+        goals.append({"t": float(result.t[0]), "x": float(g[0]), "y": float(g[1]), "tol": tol})
+        for e in result.events:
+            if e.kind == "relocate":
+                x, y = e.detail["goal"]
+                goals.append({"t": float(e.t), "x": float(x), "y": float(y), "tol": tol})
+    hits = []
+    for e in result.events:
+        if e.kind != "collision" or e.agent is None:
+            continue
+        k = min(int(np.searchsorted(result.t, e.t)), len(result.t) - 1)
+        x, y = result.positions[k, e.agent]
+        hits.append({"t": float(e.t), "x": float(x), "y": float(y), "uav": e.detail.get("with") == "uav"})
+    return {"goals": goals, "hits": hits, **_near_marks(result)}
+
+
+def _near_marks(result) -> dict[str, Any]:
+    """Where near misses began in the recorded frames: the midpoint of the pair, at the
+    first frame of each run of frames in which the pair was closer than the distance."""
+    from scipy.spatial import cKDTree
+
+    d = float(result.stats.get("near_miss_distance") or 0.0)
+    out: list[dict[str, float]] = []
+    total = 0
+    if d > 0 and result.positions.shape[1] > 1:
+        prev: set[tuple[int, int]] = set()
+        for k in range(len(result.t)):
+            idx = np.flatnonzero(result.active[k])
+            p = result.positions[k, idx]
+            pairs = {(int(idx[a]), int(idx[b])) for a, b in cKDTree(p).query_pairs(d)} if len(idx) > 1 else set()
+            for i, j in sorted(pairs - prev):
+                total += 1
+                if len(out) < MAX_NEAR_MARKS:
+                    m = 0.5 * (result.positions[k, i] + result.positions[k, j])
+                    out.append({"t": float(result.t[k]), "x": float(m[0]), "y": float(m[1])})
+            prev = pairs
+    return {"near": out, "near_total": total, "near_distance": d}
 
 
 def _information(result) -> dict[str, Any]:

@@ -59,10 +59,13 @@ def _numeric(vals: list[Any]) -> np.ndarray | None:
     return a if a.ndim == 1 else None
 
 
-def _plot(records: list[dict[str, Any]], summary, key: str, metric: str) -> str | None:
-    """One metric against one grid key: every run (dots) and the mean ± std (bars), as
-    an SVG string; None when the metric has no finite value."""
+def _plot(records: list[dict[str, Any]], keys: list[str], key: str, metric: str) -> str | None:
+    """One metric against one grid key, as an SVG string (None when the metric has no
+    finite value): one series per combination of the other grid keys, set slightly
+    apart so that series sharing an x do not hide each other, each with every run
+    (dots) and the mean with its 95 % bootstrap interval over the seeds (bars)."""
     from ..plot import _plt
+    from ..sweep._bands import dodge, interval
 
     y = np.array([r.get(metric, math.nan) for r in records], dtype=float)
     if not np.isfinite(y).any():
@@ -72,11 +75,22 @@ def _plot(records: list[dict[str, Any]], summary, key: str, metric: str) -> str 
     if xs is None:
         labels = sorted({str(r.get(key)) for r in records})
         xs = np.array([labels.index(str(r.get(key))) for r in records], dtype=float)
+    others = [k for k in keys if k != key]
+    combos = sorted({tuple(str(r.get(k)) for k in others) for r in records})
     plt = _plt()
     fig, ax = plt.subplots(figsize=(4.2, 3.0), dpi=90)
-    ax.plot(xs, y, "o", ms=3, alpha=0.5, color="tab:blue", label="runs")
-    if all(key in s for s in summary):
-        _mean_std_bars(ax, summary, key, metric, labels)
+    for g, combo in enumerate(combos):
+        sel = np.array([tuple(str(r.get(k)) for k in others) == combo for r in records])
+        off = dodge(g, len(combos), xs)
+        name = ", ".join(f"{k}={v}" for k, v in zip(others, combo, strict=True))
+        colour = f"C{g % 10}"
+        ax.plot(xs[sel] + off, y[sel], "o", ms=3, alpha=0.4, color=colour)
+        ux = np.unique(xs[sel])
+        stats = [interval(y[sel & (xs == x)]) for x in ux]
+        m = np.array([s[0] for s in stats])
+        err = np.array([[s[0] - s[1] for s in stats], [s[2] - s[0] for s in stats]])
+        ax.errorbar(ux + off, m, yerr=np.nan_to_num(err), fmt="s-", color=colour, ms=4,
+                    capsize=3, label=name or "mean, 95 % interval")  # fmt: skip
     if labels:
         ax.set_xticks(range(len(labels)), labels, fontsize=7)
     ax.set_xlabel(key)
@@ -88,22 +102,6 @@ def _plot(records: list[dict[str, Any]], summary, key: str, metric: str) -> str 
     plt.close(fig)
     svg = buf.getvalue()
     return svg[svg.index("<svg") :]
-
-
-def _mean_std_bars(ax, summary, key: str, metric: str, labels: list[str] | None) -> None:
-    sx = [labels.index(str(s[key])) if labels else s[key] for s in summary]
-    ax.errorbar(
-        np.array(sx, dtype=float),
-        [s[f"{metric}_mean"] for s in summary],
-        yerr=[
-            0.0 if not math.isfinite(s[f"{metric}_std"]) else s[f"{metric}_std"] for s in summary
-        ],
-        fmt="s-",
-        color="k",
-        ms=4,
-        capsize=3,
-        label="mean ± std",
-    )
 
 
 def render(table, title: str = "swarmsmc sweep") -> str:
@@ -125,7 +123,7 @@ def render(table, title: str = "swarmsmc sweep") -> str:
     rrows = [[_fmt(r.get(c)) for c in cols] for r in records]
     # against each grid key; against the seed for a sweep without a grid
     pairs = [(k, m) for k in keys or ["seed"] for m in shown]
-    plots = [svg for k, m in pairs if (svg := _plot(records, summary, k, m)) is not None]
+    plots = [svg for k, m in pairs if (svg := _plot(records, keys, k, m)) is not None]
     nerr = sum(r.get("error") is not None for r in records)
     return (
         f"<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'>"
