@@ -182,16 +182,31 @@ def test_two_hundred_uavs_past_the_obstacles_on_the_planned_route_stay_apart():
     assert np.nanmin(res.min_distances().inter_uav) >= 0.4 * 100.0
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="issue 14, open: the hand-set path takes a swarm ~700 ft in radius 400 ft from T1 "
-    "(70.8 ft from T2); the obstacles' push (50-90 ft/s where pairs merge) beats the lattice's "
-    "bounded repulsion (≤ 9.1 ft/s), and a contact barrier strong enough to resist it asks "
-    "more than the vehicles' 3 g; see docs/physics.md",
-)
-def test_two_hundred_uavs_on_the_hand_set_path_past_t1_stay_apart():
-    """Issue 14's criterion on the hand-set path, through the T1 pass (45 s). Strict:
-    when a change meets it, this turns red and should become a plain test."""
-    res = _tracking_200(**{"sim.duration": 45.0})
+#: The safety filter that keeps the 200-UAV lattice apart on the hand-set path.
+CBF_45 = {"safety.filter": "cbf", "safety.distance": 45.0, "safety.gain": 5.0}
+
+
+@pytest.mark.parametrize("seed", [0, 3])
+def test_two_hundred_uavs_on_the_hand_set_path_past_t1_stay_apart(seed):
+    """Issue 14's criterion on the hand-set path, through the T1 pass (45 s), met with
+    the safety filter (issue 25) keeping 45 ft between UAVs: closest pair ≥ 0.4·δ =
+    40 ft and no collision. Measured on seeds 0-4: closest 44.2, 42.9, 44.2, 42.5,
+    43.2 ft, with 426-1678 infeasible UAV-steps reported per run (the filter's limits
+    cannot always keep 45 ft against the obstacles' push; they keep 40). Seed 3 is the
+    closest of the five. Without the filter see the next test."""
+    res = _tracking_200(**{"sim.duration": 45.0, "sim.seed": seed, **CBF_45})
     assert not res.collisions
     assert np.nanmin(res.min_distances().inter_uav) >= 0.4 * 100.0
+    assert res.stats["safety_active"] > 0
+
+
+def test_without_the_filter_the_hand_set_path_merges_pairs():
+    """The contrast (issue 14, open for the law alone): the same run with the paper's
+    law as it is merges pairs (closest ≈ 9.5 ft on seed 0, 5-9.5 ft on seeds 0-4). The
+    hand-set path takes the swarm (~700 ft in radius) 400 ft from T1 (70.8 ft from T2);
+    the obstacles' push (50-90 ft/s where pairs merge) beats the lattice's bounded
+    repulsion (≤ 9.1 ft/s), and a contact barrier in the law strong enough to resist it
+    asks more than the vehicles' 3 g (docs/physics.md). If the law alone comes to meet
+    the criterion, this turns red: drop it and say so in docs/physics.md."""
+    res = _tracking_200(**{"sim.duration": 45.0, "sim.seed": 0})
+    assert np.nanmin(res.min_distances().inter_uav) < 0.4 * 100.0
