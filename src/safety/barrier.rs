@@ -58,6 +58,8 @@ pub fn pair_h<const D: usize>(dp: [f64; D], dv: [f64; D], d: f64, brake: f64) ->
 
 /// UAV i's row for its pair with j: `(a, b)` with `a·uᵢ ≤ b` and `‖a‖ = 1`;
 /// `share` is i's part of the condition and `f_bar` the bound on the uncertainty.
+/// With a share of 1 (j is not filtered, and is taken to hold its velocity) i brakes
+/// alone, so the braking curve is `√(2ā·g)`, not the pair's `√(4ā·g)`.
 /// None when the two are at one point (no direction to separate along).
 #[inline]
 #[allow(clippy::too_many_arguments)]
@@ -76,7 +78,8 @@ pub fn pair_row<const D: usize>(
     }
     let n = dp.map(|x| x / r);
     let c = dot(n, dv);
-    let (sig, rate) = braking(r - d, 4.0 * brake);
+    let k = if share >= 1.0 { 2.0 } else { 4.0 };
+    let (sig, rate) = braking(r - d, k * brake);
     let h = sig + c;
     let turn = ((dot(dv, dv) - c * c) / r).max(0.0);
     let big_b = gain * h + rate * c + turn;
@@ -144,6 +147,12 @@ fn reach(gain: f64, d: f64, k: f64, a: f64, w: f64, m: f64) -> f64 {
 /// largest, plus f̄).
 pub fn pair_reach(gain: f64, d: f64, brake: f64, a_max: f64, w_max: f64) -> f64 {
     reach(gain, d, 4.0 * brake, a_max, w_max, 2.0)
+}
+
+/// As [`pair_reach`], for a UAV that takes the whole of a pair's condition and brakes
+/// alone (its neighbour is not filtered).
+pub fn pair_reach_alone(gain: f64, d: f64, brake: f64, a_max: f64, w_max: f64) -> f64 {
+    reach(gain, d, 2.0 * brake, a_max, w_max, 1.0)
 }
 
 /// A distance from an obstacle's edge beyond which its row cannot bind, for a UAV no

@@ -9,7 +9,9 @@
 //!
 //! The stage that applies it is [`crate::sim`]'s `shield`.
 
-pub use self::barrier::{obstacle_h, obstacle_reach, obstacle_row, pair_h, pair_reach, pair_row};
+pub use self::barrier::{
+    obstacle_h, obstacle_reach, obstacle_row, pair_h, pair_reach, pair_reach_alone, pair_row,
+};
 pub use self::qp::{solve, Bounds, Row, Solution};
 pub use self::settings::{Filter, Safety, DEFAULT_GAIN};
 

@@ -21,7 +21,8 @@ use crate::dynamics::Limits;
 use crate::obstacles::P2;
 use crate::potential::ObstacleField;
 use crate::safety::{
-    obstacle_reach, obstacle_row, pair_reach, pair_row, solve, Bounds, Row, Safety, Solution,
+    obstacle_reach, obstacle_row, pair_reach, pair_reach_alone, pair_row, solve, Bounds, Row,
+    Safety, Solution,
 };
 
 /// What the filter did to a UAV's command this step.
@@ -95,6 +96,11 @@ pub struct Shield {
     spread: Vec<f64>,
     /// Per active UAV: the share of a pair's condition its neighbours leave it.
     share: Vec<f64>,
+    /// Whether some UAV is not filtered (its neighbours brake alone).
+    alone: bool,
+    /// Per UAV, this step: whether it went through the filter, and its shortfall.
+    filtered: Vec<bool>,
+    slack: Vec<f64>,
     /// ā this step.
     brake: f64,
     rows: Vec<Row>,
@@ -115,6 +121,9 @@ impl Shield {
             w: 0.0,
             spread: Vec::new(),
             share: Vec::new(),
+            alone: false,
+            filtered: vec![false; n],
+            slack: vec![0.0; n],
             brake: 0.0,
             rows: Vec::new(),
         }
@@ -143,6 +152,15 @@ impl Shield {
         self.safety.on() && (self.safety.commanded || swarm.commanded[i].is_none())
     }
 
+    /// The law's commands kept as they are (the filter is off): the record of its input.
+    pub fn keep(&mut self, ids: &[usize], u: &[P2]) {
+        for &i in ids {
+            self.nominal[i] = u[i];
+            self.state[i] = KEPT;
+            self.filtered[i] = false;
+        }
+    }
+
     /// Filters the commands `u` (per UAV, as the law formed them) in place.
     ///
     /// Which UAVs and obstacles a UAV must look at depends on how hard it accelerates: a row whose
@@ -154,12 +172,9 @@ impl Shield {
     /// magnitude, until the solution is no larger than the magnitude it looked for (or
     /// it has looked as far as its limits reach): the rows left out then hold at the
     /// solution, which is therefore the solution of the whole program.
-    pub fn apply(&mut self, v: &View<'_>, u: &mut [P2], events: &mut Vec<Event>) {
+    pub fn apply(&mut self, v: &View<'_>, u: &mut [P2]) {
         let ids = &v.swarm.ids;
-        for &i in ids {
-            self.nominal[i] = u[i];
-            self.state[i] = KEPT;
-        }
+        self.keep(ids, u);
         if !self.safety.on() || ids.is_empty() {
             return;
         }
@@ -174,26 +189,39 @@ impl Shield {
         for &j in ids {
             self.share.push(if self.filters(sw, j) { 0.5 } else { 1.0 });
         }
+        self.alone = self.share.contains(&1.0);
         let cell = self.reach(v, 0.25 * a_u, 2.0 * self.w);
         self.grid.build(&v.sc.xs, &v.sc.ys, cell);
         for (a, &i) in ids.iter().enumerate() {
-            if !self.filters(v.swarm, i) {
-                self.close(i, v.t, events);
+            self.filtered[i] = self.filters(v.swarm, i);
+            if !self.filtered[i] {
+                continue;
+            }
+            if let Some(sol) = self.filter_one(v, a, a_u, u[i]) {
+                u[i] = sol.u;
+                self.slack[i] = sol.slack;
+                self.state[i] = if sol.slack > 0.0 { INFEASIBLE } else { CHANGED };
+            }
+        }
+    }
+
+    /// Counts this step's filtering, once the step is taken (the controls of a last
+    /// frame, recorded but never flown, do not count), and opens, extends or ends each
+    /// UAV's run of infeasible steps.
+    pub fn commit(&mut self, ids: &[usize], t: f64, events: &mut Vec<Event>) {
+        for &i in ids {
+            if !self.filtered[i] {
+                self.close(i, t, events);
                 continue;
             }
             self.counts.filtered += 1;
-            match self.filter_one(v, a, a_u, u[i]) {
-                None => self.close(i, v.t, events),
-                Some(sol) => {
-                    u[i] = sol.u;
-                    self.counts.changed += 1;
-                    if sol.slack > 0.0 {
-                        self.infeasible(i, v.t, sol.slack, events);
-                    } else {
-                        self.state[i] = CHANGED;
-                        self.close(i, v.t, events);
-                    }
-                }
+            if self.state[i] != KEPT {
+                self.counts.changed += 1;
+            }
+            if self.state[i] == INFEASIBLE {
+                self.infeasible(i, t, self.slack[i], events);
+            } else {
+                self.close(i, t, events);
             }
         }
     }
@@ -202,7 +230,12 @@ impl Shield {
     /// relative speeds up to `w`.
     fn reach(&self, v: &View<'_>, acc: f64, w: f64) -> f64 {
         let s = &self.safety;
-        pair_reach(s.gain, s.distance, self.brake, acc + v.f_bar, w).min(v.sensing.range)
+        let (a, b) = (acc + v.f_bar, self.brake);
+        let mut r = pair_reach(s.gain, s.distance, b, a, w);
+        if self.alone {
+            r = r.max(pair_reach_alone(s.gain, s.distance, b, a, w));
+        }
+        r.min(v.sensing.range)
     }
 
     /// UAV `a`'s filtered command, or None if it keeps `u0`.
@@ -266,7 +299,6 @@ impl Shield {
     /// Counts an infeasible step of UAV `i`, opening or extending its run's event
     /// (`[until, largest violation ft/s², steps]`).
     fn infeasible(&mut self, i: usize, t: f64, slack: f64, events: &mut Vec<Event>) {
-        self.state[i] = INFEASIBLE;
         self.counts.infeasible += 1;
         self.counts.max_slack = self.counts.max_slack.max(slack);
         match self.open[i] {

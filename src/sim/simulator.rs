@@ -719,10 +719,9 @@ impl Simulator {
     fn filter(&mut self, t: f64) {
         if !self.shield.safety.on() {
             // Only the record of the law's command: what the filter would start from.
-            for &i in &self.swarm.ids {
-                self.shield.nominal[i] = self.law.u[i];
-                self.shield.state[i] = 0;
-            }
+            let ids = &self.swarm.ids;
+            let u = &self.law.u;
+            self.shield.keep(ids, u);
             return;
         }
         let c = &self.cfg;
@@ -740,7 +739,7 @@ impl Simulator {
             lim: &c.limits,
             f_bar: c.uncertainty.bound(),
         };
-        self.shield.apply(&view, &mut self.law.u, &mut self.events);
+        self.shield.apply(&view, &mut self.law.u);
     }
 
     /// Stage 4: records the frame if due; returns whether the run ends here.
@@ -888,6 +887,7 @@ impl Simulator {
         if self.record_or_stop(t) {
             return Ok(());
         }
+        self.shield.commit(&self.swarm.ids, t, &mut self.events);
         self.integrate(t)?;
         self.clock.k += 1;
         Ok(())

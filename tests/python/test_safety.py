@@ -35,12 +35,13 @@ def _sigma(g: np.ndarray, k: float) -> tuple[np.ndarray, np.ndarray]:
 
 def _pair_rows(p, v, i, j, d, gain, brake, share, f_bar=0.0):
     """UAV i's row (a, b), a·uᵢ ≤ b, for its pair with j at every frame, from ḣ ≥ −γh
-    with h = σ(r − d) + ṙ, ḣ = σ'·ṙ + (‖Δv‖² − ṙ²)/r + n·(aᵢ − aⱼ); also h and r."""
+    with h = σ(r − d) + ṙ, ḣ = σ'·ṙ + (‖Δv‖² − ṙ²)/r + n·(aᵢ − aⱼ); also h and r.
+    Both brake (share ½): σ's curve is √(4ā·g); i alone (share 1): √(2ā·g)."""
     dp, dv = p[:, i] - p[:, j], v[:, i] - v[:, j]
     r = np.hypot(dp[:, 0], dp[:, 1])
     n = dp / r[:, None]
     c = (n * dv).sum(1)
-    sig, rate = _sigma(r - d, 4.0 * brake)
+    sig, rate = _sigma(r - d, (2.0 if share >= 1.0 else 4.0) * brake)
     h = sig + c
     turn = np.maximum(((dv**2).sum(1) - c**2) / r, 0.0)
     return -n, share * (gain * h + rate * c + turn) - f_bar, h, r
@@ -556,16 +557,6 @@ def test_commanded_false_leaves_the_command_and_gives_the_neighbour_the_whole_ro
     assert h[:first].min() >= -1e-9
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="library bug: a pair row with share 1 (neighbour unfiltered, taken to hold its "
-    "velocity) keeps the two-braker curve σ = √(4ā(r − d)) (src/sim/shield.rs pair_row -> "
-    "barrier::pair_row, k = 4·brake for every share), but only the filtered UAV brakes: "
-    "at h = 0 the row asks n·a = −(k/2)·(1 − …) ≈ −2ā of one vehicle that has ā, so h ≥ 0 is "
-    "not viable. Here h ≥ 0 holds until the first infeasible step (t ≈ 10.2 s, r ≈ 190 ft), "
-    "then ~190 infeasible steps and the pair closes to ~9 ft < 30 ft. A NumPy replay with "
-    "k = 2ā for share 1 keeps ≥ 46 ft with no infeasible step",
-)
 @pytest.mark.parametrize("gain", [2.0, 5.0])
 def test_the_neighbour_of_an_unfiltered_uav_holding_its_velocity_keeps_the_distance(gain):
     """An unfiltered UAV that does what the filter assumes (holds its velocity, 50 ft/s),
@@ -603,15 +594,6 @@ def test_a_run_without_the_filter_saves_no_filter_arrays(tmp_path):
 
 
 # -- 10. regressions found while writing these ------------------------------------------
-@pytest.mark.xfail(
-    strict=True,
-    reason="library bug: the filter's counts include the last frame, whose controls are "
-    "formed for the record after the last step and never applied (Simulator::step_once at "
-    "k = n_steps runs law_control -> Shield::apply, records, and stops): "
-    "safety_filtered_steps is uav_steps + N (3001 vs 3000 for one UAV over 3000 steps), so "
-    "safety_active and safety_infeasible have another denominator than the other fractions "
-    "and a last frame with no safe command would count as an infeasible step",
-)
 def test_the_filter_counts_the_uav_steps_taken():
     """With every UAV filtered at every step, the filtered UAV-steps are the UAV-steps
     the run took (stats["uav_steps"], the other fractions' denominator)."""
