@@ -231,9 +231,7 @@ class SweepTable:
         if not numeric:
             for x in xs_all:
                 cats.setdefault(_hashable(x), len(cats))
-        xnum = np.array(
-            [float(x) if numeric else cats[_hashable(x)] for x in xs_all], dtype=float
-        )
+        xnum = np.array([float(x) if numeric else cats[_hashable(x)] for x in xs_all], dtype=float)
         groups = list(self._groups(others))
         for g, (sub, rows) in enumerate(groups):
             pts = SweepTable(rows, [param])._groups([param])
@@ -242,7 +240,9 @@ class SweepTable:
                 v = np.array([r.get(metric) for r in prow if r.get("error") is None], dtype=float)
                 m, a, b = interval(v)
                 x = point[param]
-                xv.append((float(x) if numeric else cats[_hashable(x)]) + dodge(g, len(groups), xnum))
+                xv.append(
+                    (float(x) if numeric else cats[_hashable(x)]) + dodge(g, len(groups), xnum)
+                )
                 mv.append(m)
                 lo.append(0.0 if not math.isfinite(m - a) else m - a)
                 hi.append(0.0 if not math.isfinite(b - m) else b - m)

@@ -228,7 +228,9 @@ def _marks(result, sc) -> dict[str, Any]:
             continue
         k = min(int(np.searchsorted(result.t, e.t)), len(result.t) - 1)
         x, y = result.positions[k, e.agent]
-        hits.append({"t": float(e.t), "x": float(x), "y": float(y), "uav": e.detail.get("with") == "uav"})
+        hits.append(
+            {"t": float(e.t), "x": float(x), "y": float(y), "uav": e.detail.get("with") == "uav"}
+        )
     return {"goals": goals, "hits": hits, **_near_marks(result)}
 
 
@@ -245,7 +247,11 @@ def _near_marks(result) -> dict[str, Any]:
         for k in range(len(result.t)):
             idx = np.flatnonzero(result.active[k])
             p = result.positions[k, idx]
-            pairs = {(int(idx[a]), int(idx[b])) for a, b in cKDTree(p).query_pairs(d)} if len(idx) > 1 else set()
+            pairs = (
+                {(int(idx[a]), int(idx[b])) for a, b in cKDTree(p).query_pairs(d)}
+                if len(idx) > 1
+                else set()
+            )
             for i, j in sorted(pairs - prev):
                 total += 1
                 if len(out) < MAX_NEAR_MARKS:
