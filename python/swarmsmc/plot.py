@@ -196,6 +196,38 @@ def _scenario_title(result: Result, scenario) -> str:
     return run_title(d.get("name", "scenario"), d.get("description", ""))
 
 
+def draw_incidents(ax, result: Result) -> None:
+    """Where each collision episode began (red ×) and each near miss began in the
+    recorded frames (orange ○, at the pair's midpoint), with their counts in the legend."""
+    from ._incidents import collision_marks, near_miss_marks
+
+    hits = collision_marks(result)
+    near, total = near_miss_marks(result)
+    if near:
+        shown = "" if total == len(near) else f", first {len(near)} shown"
+        ax.scatter(
+            [m["x"] for m in near],
+            [m["y"] for m in near],
+            s=40,
+            facecolors="none",
+            edgecolors="#ff8c00",
+            linewidths=1.2,
+            zorder=4,
+            label=f"near miss ({total} in the frames{shown})",
+        )
+    if hits:
+        ax.scatter(
+            [m["x"] for m in hits],
+            [m["y"] for m in hits],
+            s=60,
+            marker="x",
+            color="#d62728",
+            linewidths=2,
+            zorder=5,
+            label=f"collision ({len(hits)} episode(s))",
+        )
+
+
 def _final_active(result: Result, P: np.ndarray) -> np.ndarray:
     """The last frame's positions of the UAVs still in the swarm (all, if none is)."""
     act = np.asarray(result.active)
@@ -238,6 +270,7 @@ def trajectories(
             label=f"UAV {i}" if n <= 10 else None,
         )
     ax.plot(*result.sgc.T, color="k", lw=0.6, alpha=0.6, label="SGC")
+    draw_incidents(ax, result)
     ax.scatter(*P[0].T, s=25, facecolors="none", edgecolors="k", zorder=3)
     ax.scatter(*P[-1].T, s=25, facecolors="none", edgecolors="tab:green", zorder=3)
     ax.annotate(

@@ -665,11 +665,8 @@ def test_follow_mode_keeps_the_swarm_centred_and_large(browser, run):
     assert (cx, cy) == pytest.approx(tuple(res.sgc[k + 40]), rel=1e-5, abs=0.05)
 
 
-def test_the_goal_collisions_and_near_misses_are_marked(browser, tmp_path):
-    """Guards issue 26's markers: a point mass flown (by command, so nothing turns it)
-    through a circle: a red × where the .npz has it at the collision's start, not drawn
-    before that time; a red tick on the timeline at that time; the goal's green
-    circle where the scenario puts it."""
+def _through_a_circle():
+    """One point mass flown by command (nothing turns it) through a circle of 200 ft."""
     sc = sw.Scenario.from_dict(
         {
             "sim": {"dt": 0.01, "duration": 30.0, "record_every": 10},
@@ -692,7 +689,15 @@ def test_the_goal_collisions_and_near_misses_are_marked(browser, tmp_path):
     )
     sim = sw.Simulator(sc)
     sim.command(0, [0.0, 0.0])
-    res = sim.run()
+    return sim.run()
+
+
+def test_the_goal_collisions_and_near_misses_are_marked(browser, tmp_path):
+    """Guards issue 26's markers: a point mass flown (by command, so nothing turns it)
+    through a circle: a red × where the .npz has it at the collision's start, not drawn
+    before that time; a red tick on the timeline at that time; the goal's green
+    circle where the scenario puts it."""
+    res = _through_a_circle()
     hit = next(e for e in res.events if e.kind == "collision")
     k_hit = int(np.searchsorted(res.t, hit.t))
     b = _open(browser, res.to_html(tmp_path / "marks.html"))
@@ -702,7 +707,7 @@ def test_the_goal_collisions_and_near_misses_are_marked(browser, tmp_path):
     img = _pixels(b, "map")
     x, y = _screen(b, res.positions[k_hit, 0])
     assert _near(img, (x + 4, y + 4), red, r=1, tol=40)
-    tol = sc["mission.goal_tolerance"]
+    tol = sw.Scenario.from_dict(res.scenario)["mission.goal_tolerance"]
     on_ring = [
         _near(img, _screen(b, (9000.0 + tol * np.cos(a), tol * np.sin(a))), _rgb("#2ca02c"), r=2)
         for a in np.linspace(0, 2 * np.pi, 24, endpoint=False)
@@ -716,3 +721,37 @@ def test_the_goal_collisions_and_near_misses_are_marked(browser, tmp_path):
     b.find_element(By.ID, "marks").click()
     b.execute_script("window.swarmViewer.setFrame(arguments[0])", len(res.t) - 1)
     assert not _near(_pixels(b, "map"), (x + 4, y + 4), red, r=1, tol=40)
+
+
+def test_the_pngs_mark_collisions_and_near_misses(tmp_path):
+    """Guards issue 26: the trajectory plot marks where a collision began (a red ×, at
+    the UAV's recorded position then) and where each near miss began in the frames (an
+    orange ○ at the pair's midpoint), counted in the legend; checked against the events
+    and a brute-force pair search over the recorded frames."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from swarmsmc import plot
+
+    res = sw.simulate(sw.Scenario.builtin("crossing"))  # seed 0: a pair squeezed to 11.5 ft
+    ax = plot.trajectories(res)
+    d = res.stats["near_miss_distance"]
+    x = res.positions
+    dd = np.linalg.norm(x[:, :, None] - x[:, None], axis=-1)
+    close = (dd < d) & ~np.eye(x.shape[1], dtype=bool)
+    starts = close[1:] & ~close[:-1]
+    want = int(close[0].sum() // 2 + starts.sum() // 2)
+    assert want >= 1
+    labels = [t.get_text() for t in ax.get_legend().get_texts()]
+    assert f"near miss ({want} in the frames)" in labels
+    assert not any(lab.startswith("collision") for lab in labels)  # none in this run
+    hit = _through_a_circle()
+    (e,) = [e for e in hit.events if e.kind == "collision"]
+    ax2 = plot.trajectories(hit)
+    assert "collision (1 episode(s))" in [t.get_text() for t in ax2.get_legend().get_texts()]
+    (pts,) = [c for c in ax2.collections if c.get_label().startswith("collision")]
+    k = int(np.searchsorted(hit.t, e.t))
+    np.testing.assert_allclose(pts.get_offsets()[0], hit.positions[k, 0])
+    import matplotlib.pyplot as plt
+
+    plt.close("all")

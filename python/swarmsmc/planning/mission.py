@@ -208,14 +208,26 @@ def _planned(sc, s, g, hard, soft, names, soft_names, labels, hw) -> tuple[Route
     )  # fmt: skip
     if key in _CACHE:
         _CACHE.move_to_end(key)
-        return _CACHE[key], True
+        route = _CACHE[key]
+        # Said once already; at INFO, so that a sweep still counts this run as meeting it.
+        _tell(sc, route, logging.INFO)
+        return route, True
     try:
         route = plan_route(s, g, hard, soft, **kw)
     except PlanningError as e:
         raise PlanningError(f"{sc.source}: {e}") from None
-    for w in route.meta["warnings"]:
-        log.warning("%s: %s", sc.source, w)
+    _tell(sc, route, logging.WARNING)
     _CACHE[key] = route
     while len(_CACHE) > _CACHE_SIZE:
         _CACHE.popitem(last=False)
     return route, False
+
+
+def _tell(sc, route, level: int) -> None:
+    """The route's narrow-passage warnings, at `level`; `passage` and `kept` let a sweep
+    warn of each passage once (sweep/_task.py)."""
+    from .route import passage_key
+
+    for w, p in zip(route.meta["warnings"], route.passages, strict=True):
+        extra = {"passage": passage_key(p), "kept": p["kept"]}
+        log.log(level, "%s: %s", sc.source, w, extra=extra)

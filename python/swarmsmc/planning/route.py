@@ -463,14 +463,35 @@ def _narrowest(f: Field, w: np.ndarray, kk: np.ndarray) -> np.ndarray:
     return q[int(np.argmin(d))]
 
 
+def passage_key(p: dict) -> str:
+    """What names a narrow passage whatever the run: its kind, shapes and ends."""
+    kind = "danger area" if p["danger"] else "passage"
+    by = f" (next to {' and '.join(p['ends'])})" if p["ends"] else ""
+    return f"narrow {kind} by {' and '.join(p['names'])}{by}"
+
+
 def _warning(p: dict) -> str:
     kind = "danger area" if p["danger"] else "passage"
     what = " and ".join(p["names"])
     by = f" (next to {' and '.join(p['ends'])})" if p["ends"] else ""
+    head = f"planner: narrow {kind} at {fmt(np.asarray(p['at']))} by {what}{by}: "
+    if p["kept"] >= 0:
+        return (
+            head + f"the swarm's edge keeps {p['kept']:.1f} ft (its centre's path "
+            f"{p['path_distance']:.1f} ft) instead of {p['wanted']:g} ft"
+        )
+    # A negative clearance: the swarm is wider than the room its centre's path has.
+    half = p["path_distance"] - p["kept"]
+    why = (
+        f" ({' and '.join(p['ends'])} lies that close to it: the swarm starts or ends "
+        "inside the clearance)"
+        if p["ends"]
+        else ""
+    )
     return (
-        f"planner: narrow {kind} at {fmt(np.asarray(p['at']))} by {what}{by}: the swarm's edge "
-        f"keeps {p['kept']:.1f} ft (its centre's path {p['path_distance']:.1f} ft) instead of "
-        f"{p['wanted']:g} ft"
+        head + f"the swarm's edge would overlap it by {-p['kept']:.1f} ft: its centre's "
+        f"path passes {p['path_distance']:.1f} ft from it, less than the swarm's half-width "
+        f"{half:.1f} ft{why}; it wants {p['wanted']:g} ft from the edge"
     )
 
 

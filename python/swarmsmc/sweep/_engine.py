@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import contextlib
 import itertools
+import logging
 import math
 import os
 import signal
@@ -23,7 +24,7 @@ from ..overrides import normalize
 from ._codec import ROW_TAIL, decode, encode, row_cells
 from ._pool import Pool, PoolError
 from ._store import SweepFile, deferred_signals
-from ._task import _RESERVED, _blank_row, _plain, error_text, run_row
+from ._task import _RESERVED, NOTES, _blank_row, _plain, error_text, run_row
 from .table import SweepTable
 
 #: Seconds a local pool of 2 needs before its workers run (interpreter start, imports,
@@ -287,8 +288,32 @@ class _Rows:
 
     def __init__(self, rows, keys, prov, store: SweepFile | None, bar):
         self.rows, self.keys, self.prov, self.store, self.bar = rows, keys, prov, store, bar
+        #: passage -> (runs that met it, least and most clearance kept, first warning)
+        self.passages: dict[str, tuple[int, float, float, str]] = {}
+
+    def warn(self) -> None:
+        """Each distinct warning of the sweep's runs once (a narrow passage once however
+        its clearance varied), with how many runs gave it."""
+        log = logging.getLogger("swarmsmc.sweep")
+        done = sum(r is not None for r in self.rows)
+        for n, lo, hi, first in self.passages.values():
+            tail = f"in {n} of {done} runs"
+            if math.isfinite(lo):
+                tail += (
+                    f"; the edge kept {lo:.1f} ft"
+                    if lo == hi
+                    else f"; the edge kept {lo:.1f} to {hi:.1f} ft"
+                )
+            log.warning("%s [%s]", first, tail)
+        self.passages.clear()
 
     def add(self, i: int, row: dict[str, Any]) -> None:
+        said: dict[str, tuple[float, str]] = {}
+        for key, kept, text in row.pop(NOTES, ()):  # each once per run
+            said.setdefault(key, (kept, text))
+        for key, (kept, text) in said.items():
+            n, lo, hi, first = self.passages.get(key, (0, math.inf, -math.inf, text))
+            self.passages[key] = (n + 1, min(lo, kept), max(hi, kept), first)
         # With explicit grid points, a point may leave some keys out: their cells are None.
         row = {**{k: row.get(k) for k in self.keys}, **row}
         with deferred_signals():  # a row is in both the file and the table, or in neither
@@ -300,6 +325,7 @@ class _Rows:
 
     def stopped(self, exc_type, message: str, *args):
         """The exception for a stopped sweep, with the finished rows (file closed)."""
+        self.warn()
         store, total = self.store, len(self.rows)
         table = SweepTable([r for r in self.rows if r is not None], self.keys, self.prov)
         where = ""
@@ -321,6 +347,7 @@ class _Rows:
 
     def finish(self) -> SweepTable:
         """The complete table; the out file put in grid-then-seed order."""
+        self.warn()
         table = SweepTable(self.rows, self.keys, self.prov)
         if self.store is not None:
             try:

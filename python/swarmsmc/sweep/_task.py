@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import logging
 import math
 from collections.abc import Mapping
 from typing import Any
@@ -177,16 +178,57 @@ def run_row(
     from ..simulator import simulate
 
     row = _blank_row(overrides, seed, None)
-    try:
-        sc = Scenario.from_dict(scenario, source=source)
-        sc = sc.replace(**overrides, **{"sim.seed": seed})
-        if jitter_popups > 0:
-            sc = _jitter_popups(sc, seed, jitter_popups)
-        r = simulate(sc)
-        row.update(metrics(r, sc["sim.dt"] * sc["sim.record_every"]))
-    except Exception as e:  # a failed run is a row with its error, not a failed sweep
-        row["error"] = error_text(e)
+    with _PlannerNotes() as notes:
+        try:
+            sc = Scenario.from_dict(scenario, source=source)
+            sc = sc.replace(**overrides, **{"sim.seed": seed})
+            if jitter_popups > 0:
+                sc = _jitter_popups(sc, seed, jitter_popups)
+            r = simulate(sc)
+            row.update(metrics(r, sc["sim.dt"] * sc["sim.record_every"]))
+        except Exception as e:  # a failed run is a row with its error, not a failed sweep
+            row["error"] = error_text(e)
+    if notes.seen:
+        row[NOTES] = notes.seen
     return row
+
+
+#: The row key under which a run's warnings travel to the sweep, which gives each one
+#: once (sweep/_engine.py); it never reaches the table or the file.
+NOTES = "_warnings"
+
+
+class _PlannerNotes(logging.Handler):
+    """Holds one run's warnings instead of printing them: `seen` is a list of (what it
+    is about, clearance kept or NaN, message). A narrow passage is about its passage
+    (the planner says where its clearance was short, which moves with the spawn); any
+    other warning is about its own text."""
+
+    def __init__(self):
+        super().__init__(logging.INFO)
+        self.seen: list[tuple[str, float, str]] = []
+        self._log = logging.getLogger("swarmsmc")
+
+    def emit(self, record: logging.LogRecord) -> None:
+        key = getattr(record, "passage", None)
+        if key is None and record.levelno < logging.WARNING:
+            return
+        text = record.getMessage()
+        kept = float(getattr(record, "kept", math.nan))
+        self.seen.append((key or text, kept, text))
+
+    def __enter__(self):
+        self._was = (self._log.propagate, self._log.level)
+        self._log.addHandler(self)
+        self._log.propagate = False
+        self._log.setLevel(logging.INFO)
+        return self
+
+    def __exit__(self, *exc):
+        self._log.removeHandler(self)
+        self._log.propagate, level = self._was
+        self._log.setLevel(level)
+        return False
 
 
 def error_text(e: BaseException) -> str:

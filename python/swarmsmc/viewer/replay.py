@@ -205,15 +205,12 @@ def page_data(result, title: str | None = None) -> dict[str, Any]:
     }
 
 
-#: Near-miss episodes the page marks at most (the earliest ones).
-MAX_NEAR_MARKS = 300
-
-
 def _marks(result, sc) -> dict[str, Any]:
     """What the page marks on the field and the timeline: the goal in force (with its
     tolerance) from each time on, where each collision episode began, and where each
-    near miss began in the recorded frames (pairs of active UAVs closer than the run's
-    near-miss distance, at most MAX_NEAR_MARKS of them)."""
+    near miss began in the recorded frames (:mod:`swarmsmc._incidents`)."""
+    from .._incidents import collision_marks, near_miss_marks
+
     goals = []
     if sc is not None and sc["mission"] is not None and sc["mission.goal"] is not None:
         g, tol = sc["mission.goal"], float(sc["mission.goal_tolerance"])
@@ -222,43 +219,8 @@ def _marks(result, sc) -> dict[str, Any]:
             if e.kind == "relocate":
                 x, y = e.detail["goal"]
                 goals.append({"t": float(e.t), "x": float(x), "y": float(y), "tol": tol})
-    hits = []
-    for e in result.events:
-        if e.kind != "collision" or e.agent is None:
-            continue
-        k = min(int(np.searchsorted(result.t, e.t)), len(result.t) - 1)
-        x, y = result.positions[k, e.agent]
-        hits.append(
-            {"t": float(e.t), "x": float(x), "y": float(y), "uav": e.detail.get("with") == "uav"}
-        )
-    return {"goals": goals, "hits": hits, **_near_marks(result)}
-
-
-def _near_marks(result) -> dict[str, Any]:
-    """Where near misses began in the recorded frames: the midpoint of the pair, at the
-    first frame of each run of frames in which the pair was closer than the distance."""
-    from scipy.spatial import cKDTree
-
-    d = float(result.stats.get("near_miss_distance") or 0.0)
-    out: list[dict[str, float]] = []
-    total = 0
-    if d > 0 and result.positions.shape[1] > 1:
-        prev: set[tuple[int, int]] = set()
-        for k in range(len(result.t)):
-            idx = np.flatnonzero(result.active[k])
-            p = result.positions[k, idx]
-            pairs = (
-                {(int(idx[a]), int(idx[b])) for a, b in cKDTree(p).query_pairs(d)}
-                if len(idx) > 1
-                else set()
-            )
-            for i, j in sorted(pairs - prev):
-                total += 1
-                if len(out) < MAX_NEAR_MARKS:
-                    m = 0.5 * (result.positions[k, i] + result.positions[k, j])
-                    out.append({"t": float(result.t[k]), "x": float(m[0]), "y": float(m[1])})
-            prev = pairs
-    return {"near": out, "near_total": total, "near_distance": d}
+    near, total = near_miss_marks(result)
+    return {"goals": goals, "hits": collision_marks(result), "near": near, "near_total": total}
 
 
 def _information(result) -> dict[str, Any]:
