@@ -38,6 +38,7 @@ nav:
       - A Monte Carlo sweep with pandas: tutorials/montecarlo.md
       - Big swarms and vehicles that hover: tutorials/physics.md
       - What each UAV knows: tutorials/decentralized.md
+      - Keeping UAVs apart: tutorials/safety.md
   - Guides:
       - Sweeps and Monte Carlo: sweeps.md
       - Changing a run in flight: runtime.md

@@ -599,3 +599,44 @@ def test_the_filter_counts_the_uav_steps_taken():
     the run took (stats["uav_steps"], the other fractions' denominator)."""
     _, res, _ = _at_the_wall(5.0, 0.0)
     assert res.stats["safety_filtered_steps"] == res.stats["uav_steps"]
+
+
+# -- the shielded environment -------------------------------------------------------------
+def _collapse(env, steps: int) -> float:
+    """Every agent ordered at the swarm's centre at full acceleration for `steps`
+    decisions; the closest pair seen after each decision (the batch's own positions)."""
+    obs, _ = env.reset(seed=0)
+    closest = np.inf
+    for _ in range(steps):
+        x = env._batch.positions()[0]
+        c = x.mean(axis=0)
+        actions = {}
+        for a, i in env._index.items():
+            d = c - x[i]
+            actions[a] = d / max(np.hypot(*d), 1e-9)
+        env.step({a: actions[a] for a in env.agents})
+        x = env._batch.positions()[0]
+        dd = np.hypot(*(x[:, None] - x[None]).transpose(2, 0, 1))
+        np.fill_diagonal(dd, np.inf)
+        closest = min(closest, float(dd.min()))
+        if not env.agents:
+            break
+    return closest
+
+
+def test_a_shielded_environment_keeps_its_agents_apart():
+    """Guards the shielded env of docs/envs.md: two agents (hover's double integrators)
+    ordered at each other at full acceleration come within a few feet without the
+    filter, and keep the 30 ft asked with it: the filter acts on each agent's action, at
+    every core step. (With six agents all ordered at their centre, each is pressed from
+    several sides at once and the limits allow no safe command for some steps: the
+    filter reports those, see docs/safety.md.)"""
+    pytest.importorskip("pettingzoo")
+    from swarmsmc.envs import SwarmParallelEnv
+
+    base = sw.Scenario.builtin("hover").replace(**{"sim.duration": 40.0, "swarm.count": 2})
+    free = _collapse(SwarmParallelEnv(base), 150)
+    shielded = SwarmParallelEnv(base.replace(**{"safety.filter": "cbf", "safety.distance": 30.0}))
+    kept = _collapse(shielded, 150)
+    assert free < 15.0, free
+    assert kept >= 30.0 - 1e-6, kept
