@@ -640,3 +640,22 @@ def test_a_shielded_environment_keeps_its_agents_apart():
     kept = _collapse(shielded, 150)
     assert free < 15.0, free
     assert kept >= 30.0 - 1e-6, kept
+
+
+def test_a_sweep_has_the_filters_columns():
+    """Guards the sweep columns of issue 25: each row carries safety_active,
+    safety_infeasible and safety_max_violation, equal to that run's own stats (an
+    independent simulate of the same scenario and seed), and 0 without the filter."""
+    sc = sw.Scenario.builtin("crossing").replace(**{"sim.duration": 90.0})
+    grid = {"safety.filter": ["none", "cbf"]}
+    t = sw.sweep(sc, seeds=[0, 1], grid=grid, executor="serial")
+    for r in t.to_records():
+        alone = sw.simulate(
+            sc.replace(**{"safety.filter": r["safety.filter"], "sim.seed": r["seed"]})
+        )
+        for k in ("safety_active", "safety_infeasible", "safety_max_violation"):
+            assert r[k] == alone.stats[k], (k, r)
+        if r["safety.filter"] == "none":
+            assert r["safety_active"] == 0.0
+        else:
+            assert r["safety_active"] > 0.0
