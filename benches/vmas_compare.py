@@ -49,7 +49,11 @@ def swarmsmc_rate(n: int, k: int, steps: int, threads: int, seed: int) -> float:
     import swarmsmc as sw
     from swarmsmc.envs import SwarmVectorEnv
 
-    sc = sw.Scenario.builtin("hover").replace(**{"swarm.count": n, "sim.duration": 1e4})
+    # The spawn disc grows with N as the spacing asks (0.5·δ·√N, δ = 100 ft).
+    radius = max(150.0, 50.0 * n**0.5 * 1.2)
+    sc = sw.Scenario.builtin("hover").replace(
+        **{"swarm.count": n, "sim.duration": 1e4, "swarm.spawn.radius": radius}
+    )
     env = SwarmVectorEnv(sc, k, threads=threads)
     env.reset(seed=seed)
     rng = np.random.default_rng(seed)

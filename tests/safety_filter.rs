@@ -96,6 +96,7 @@ fn inside(bounds: &Bounds, u: P2, tol: f64) -> bool {
     match *bounds {
         Bounds::Box { lo, hi } => (0..2).all(|k| u[k] >= lo[k] - tol && u[k] <= hi[k] + tol),
         Bounds::Disc { r } => u[0].hypot(u[1]) <= r + tol,
+        Bounds::Capped { r, cap } => u[0].hypot(u[1]) <= r + tol && dot(cap.a, u) <= cap.b + tol,
     }
 }
 
@@ -119,7 +120,11 @@ fn nearest(u0: P2, rows: &[Row], slack: &[f64], bounds: &Bounds, tol: f64) -> Op
                 }
             }
         }
-        Bounds::Disc { r } => {
+        Bounds::Disc { r } | Bounds::Capped { r, .. } => {
+            if let Bounds::Capped { cap, .. } = *bounds {
+                // The speed's half-plane: a boundary like a row's, never relaxed.
+                lines.push(Line { a: cap.a, b: cap.b });
+            }
             let m = u0[0].hypot(u0[1]);
             if m > 0.0 {
                 cands.push([u0[0] * r / m, u0[1] * r / m]);
@@ -145,7 +150,7 @@ fn nearest(u0: P2, rows: &[Row], slack: &[f64], bounds: &Bounds, tol: f64) -> Op
 fn scale(bounds: &Bounds, u0: P2) -> f64 {
     let b = match *bounds {
         Bounds::Box { lo, hi } => lo[0].abs().max(hi[0]).max(lo[1].abs()).max(hi[1]),
-        Bounds::Disc { r } => r,
+        Bounds::Disc { r } | Bounds::Capped { r, .. } => r,
     };
     1.0 + b + u0[0].abs() + u0[1].abs()
 }
@@ -181,6 +186,16 @@ fn bounds_strategy() -> impl Strategy<Value = Bounds> {
             hi: [u1, u2],
         }),
         (5.0..60.0_f64).prop_map(|r| Bounds::Disc { r }),
+        // A double integrator near its top speed: the disc less what the speed forbids.
+        (5.0..60.0_f64, 0.0..std::f64::consts::TAU, 0.0..1.0_f64).prop_map(|(r, t, f)| {
+            Bounds::Capped {
+                r,
+                cap: Row {
+                    a: [t.cos(), t.sin()],
+                    b: f * r,
+                },
+            }
+        }),
     ]
 }
 

@@ -231,8 +231,23 @@ def _read(zf: zipfile.ZipFile, p: Path) -> tuple[dict[str, np.ndarray], dict[str
     t = arrays["t"]
     if not np.isfinite(t).all() or (t.size > 1 and np.any(np.diff(t) < 0)):
         raise _Bad("'t' must be finite and non-decreasing")
+    _check_filter_arrays(arrays, heads)
     _check_events(doc["events"], sym["N"])
     return arrays, doc
+
+
+def _check_filter_arrays(arrays: dict[str, np.ndarray], heads: dict) -> None:
+    """The safety filter's record: both arrays or neither, `safety` as written (uint8,
+    one of 0 kept, 1 changed, 2 no safe command)."""
+    have = [k for k in ("nominal_controls", "safety") if k in arrays]
+    if len(have) == 1:
+        other = ({"nominal_controls", "safety"} - set(have)).pop()
+        raise _Bad(f"{have[0]!r} without {other!r}: a filtered run writes both")
+    if "safety" in arrays:
+        if heads["safety"][0].itemsize != 1:
+            raise _Bad(f"'safety' must be uint8, got {heads['safety'][0].str}")
+        if arrays["safety"].size and int(arrays["safety"].max()) > 2:
+            raise _Bad("'safety' must hold 0 (kept), 1 (changed) or 2 (no safe command)")
 
 
 def _check_events(events: list, n: int) -> None:

@@ -35,18 +35,31 @@ def _runs(res: Any) -> str:
 
 
 def _kept(res: Any, s: dict[str, Any]) -> str:
-    """Whether the closest pair kept the distance the filter was asked to keep."""
+    """What the closest pair kept while the filter was on (the core's measure at every
+    filtered step, against the distance in force then); for a file saved before it
+    had that measure, the run's closest pair against the distance at the end."""
+    st = res.stats
+    closest, short = st.get("safety_closest_pair"), st.get("safety_shortfall")
+    if "safety_closest_pair" in st:
+        if closest is None or short is None:
+            return ""
+        if short <= 0:
+            return (
+                f"while it was on, the closest pair kept {closest:.1f} ft, never inside the "
+                "distance in force"
+            )
+        return (
+            f"while it was on, a pair came {short:.2f} ft inside the distance in force "
+            f"(closest {closest:.1f} ft)"
+        )
     d = float(s.get("distance", math.nan))
-    m = res.minima.inter_uav
-    finite = [float(v) for v in m if math.isfinite(v)]
+    finite = [float(v) for v in res.minima.inter_uav if math.isfinite(v)]
     if not finite or not math.isfinite(d):
         return ""
-    closest = min(finite)
-    if closest >= d:
-        return f"the closest pair kept {closest:.1f} ft ≥ {d:g} ft"
-    return (
-        f"the closest pair came to {closest:.1f} ft, {d - closest:.2f} ft inside the {d:g} ft kept"
-    )
+    c = min(finite)
+    if c >= d:
+        return f"the closest pair kept {c:.1f} ft ≥ {d:g} ft"
+    return f"the closest pair came to {c:.1f} ft, {d - c:.2f} ft inside the {d:g} ft kept"
 
 
 def safety_summary(res: Any) -> str:
@@ -61,6 +74,13 @@ def safety_summary(res: Any) -> str:
         + f"): it changed {100 * st.get('safety_active', 0.0):.2f}% of the "
         f"{int(st.get('safety_filtered_steps', 0))} UAV-steps it filtered"
     )
+    if int(st.get("safety_filtered_steps", 0)) == 0:
+        why = (
+            " (every UAV was under Simulator.command, with commanded = false)"
+            if s.get("commanded") is False
+            else ""
+        )
+        return head.split("): it changed")[0] + f"): it filtered no UAV-step{why}."
     kept = _kept(res, s)
     n_inf = int(st.get("safety_infeasible_steps", 0))
     if n_inf == 0:

@@ -568,18 +568,33 @@ def _check_decentral(d: dict[str, Any]) -> None:
 
 
 def _check_safety(d: dict[str, Any]) -> None:
-    """The filter bounds an acceleration: the kinematic swarm has none."""
-    if d["swarm"]["model"] != "kinematic":
-        return
+    """The filter bounds an acceleration: the kinematic swarm has none; and it counts on
+    braking at the vehicle's limit less the uncertainty's bound f̄, so f̄ must leave
+    some (the core checks the same: change::check_brake)."""
     tables = [("safety", d["safety"])]
     tables += [(f"event[{i}]", e) for i, e in enumerate(d["event"]) if e["kind"] == "safety"]
-    for key, t in tables:
-        if t.get("filter") == "cbf":
+    on = [key for key, t in tables if t.get("filter") == "cbf"]
+    if not on:
+        return
+    if d["swarm"]["model"] != "kinematic":
+        from .physics import accel_limits
+
+        u = d["uncertainty"]
+        f_bar = math.hypot(u["f1"]["amplitude"], u["f2"]["amplitude"])
+        limit = min(accel_limits(d))
+        if f_bar >= limit:
             raise Invalid(
-                f"{key}.filter",
-                '"cbf" needs swarm.model = "point-mass" or "double-integrator" (its '
-                "barriers bound an acceleration; the kinematic swarm of eq. 9 has none)",
+                f"{on[0]}.filter",
+                f'"cbf" counts on braking at the vehicle\'s limit {limit:.2f} ft/s² less the '
+                f"uncertainty's bound f̄ = ‖(A1, A2)‖ = {f_bar:.2f} ft/s², which leaves none: "
+                "lower uncertainty.f1/f2 amplitude",
             )
+        return
+    raise Invalid(
+        f"{on[0]}.filter",
+        '"cbf" needs swarm.model = "point-mass" or "double-integrator" (its '
+        "barriers bound an acceleration; the kinematic swarm of eq. 9 has none)",
+    )
 
 
 def _check_events(d: dict[str, Any], n: int) -> None:

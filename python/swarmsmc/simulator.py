@@ -582,8 +582,15 @@ class Simulator:
             )
         if not settings:
             raise _core.ScenarioError(f"set_{table}: give at least one of {', '.join(known)}")
+        # numpy's scalars are the numbers (and booleans) they hold.
+        settings = {k: v.item() if isinstance(v, np.generic) else v for k, v in settings.items()}
         merged = {**current, **settings}
-        sc = self._scenario.replace(**{f"{table}.{k}": v for k, v in merged.items()})
+        try:
+            sc = self._scenario.replace(**{f"{table}.{k}": v for k, v in merged.items()})
+        except _core.ScenarioError as e:
+            # The caller's keys are at fault, not the file's: name the call.
+            msg = str(e).removeprefix(f"{self._scenario.source}: ")
+            raise _core.ScenarioError(f"set_{table}: {msg}") from None
         return dict(sc[table])
 
     def set_sensing(self, **settings: Any) -> None:
@@ -617,6 +624,12 @@ class Simulator:
         :meth:`command` is filtered too unless ``commanded=False``. Turning the filter
         off ends any run of infeasible steps going on."""
         self._live("set_safety")
+        nulls = [k for k, v in settings.items() if v is None and k != "distance"]
+        if nulls:
+            raise _core.ScenarioError(
+                f"set_safety: {nulls[0]}=None: give a value (only distance=None has a "
+                "meaning: sim.near_miss_distance)"
+            )
         current = {k: v for k, v in self._safety.items()}
         merged = self._decentral("safety", current, settings)
         merged = resolved_safety(self._scenario, merged)

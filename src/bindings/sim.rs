@@ -364,6 +364,12 @@ impl PySimulator {
         d.set_item("safety_active", of(s.changed))?;
         d.set_item("safety_infeasible", of(s.infeasible))?;
         d.set_item("safety_max_violation", s.max_slack)?;
+        // What the filter kept while it was on: the closest pair then, and the most a
+        // pair came inside the distance in force then (None: no filtered step, or no
+        // pair).
+        let fin = |v: f64| v.is_finite().then_some(v);
+        d.set_item("safety_closest_pair", fin(s.closest))?;
+        d.set_item("safety_shortfall", fin(s.shortfall))?;
         Ok(d)
     }
 

@@ -61,6 +61,14 @@ pub enum Bounds {
         /// Radius.
         r: f64,
     },
+    /// `‖u‖ ≤ r` and `cap.a·u ≤ cap.b` (`cap.b ≥ 0`): a double integrator near its top
+    /// speed, whose acceleration along its velocity is what the speed left allows.
+    Capped {
+        /// Radius.
+        r: f64,
+        /// The half-plane.
+        cap: Row,
+    },
 }
 
 impl Bounds {
@@ -77,6 +85,18 @@ impl Bounds {
                     u
                 }
             }
+            Bounds::Capped { r, cap } => {
+                // The disc's nearest point, or, if the half-plane cuts it off, the nearest
+                // point of the chord the half-plane's line leaves in the disc.
+                let p = Bounds::Disc { r }.project(u);
+                if cap.excess(p) <= 0.0 {
+                    return p;
+                }
+                let d = [-cap.a[1], cap.a[0]];
+                let w = (r * r - cap.b * cap.b).max(0.0).sqrt();
+                let t = (d[0] * u[0] + d[1] * u[1]).clamp(-w, w);
+                [cap.a[0] * cap.b + t * d[0], cap.a[1] * cap.b + t * d[1]]
+            }
         }
     }
 
@@ -85,6 +105,9 @@ impl Bounds {
         match *self {
             Bounds::Box { lo, hi } => (0..2).all(|k| u[k] >= lo[k] - tol && u[k] <= hi[k] + tol),
             Bounds::Disc { r } => u[0] * u[0] + u[1] * u[1] <= (r + tol) * (r + tol),
+            Bounds::Capped { r, cap } => {
+                Bounds::Disc { r }.contains(u, tol) && cap.excess(u) <= tol
+            }
         }
     }
 
@@ -111,6 +134,20 @@ impl Bounds {
                 let h2 = r * r - b * b;
                 (h2 >= 0.0).then(|| (-h2.sqrt(), h2.sqrt()))
             }
+            Bounds::Capped { r, cap } => {
+                let (mut lo, mut hi) = Bounds::Disc { r }.interval(p0, d, b)?;
+                let ad = cap.a[0] * d[0] + cap.a[1] * d[1];
+                let room = cap.b - (cap.a[0] * p0[0] + cap.a[1] * p0[1]);
+                if ad.abs() < 1e-12 {
+                    return (room >= -1e-9).then_some((lo, hi));
+                }
+                if ad > 0.0 {
+                    hi = hi.min(room / ad);
+                } else {
+                    lo = lo.max(room / ad);
+                }
+                (lo <= hi + 1e-9).then_some((lo, hi))
+            }
         }
     }
 
@@ -122,7 +159,8 @@ impl Bounds {
             Bounds::Box { lo, hi } => {
                 (a[0] * lo[0]).max(a[0] * hi[0]) + (a[1] * lo[1]).max(a[1] * hi[1])
             }
-            Bounds::Disc { r } => r * a[0].hypot(a[1]),
+            // The disc's support bounds the capped disc's (a subset of it).
+            Bounds::Disc { r } | Bounds::Capped { r, .. } => r * a[0].hypot(a[1]),
         }
     }
 
@@ -134,7 +172,7 @@ impl Bounds {
                 .max(hi[0].abs())
                 .max(lo[1].abs())
                 .max(hi[1].abs()),
-            Bounds::Disc { r } => r,
+            Bounds::Disc { r } | Bounds::Capped { r, .. } => r,
         }
     }
 }
@@ -327,6 +365,29 @@ mod tests {
             (s.u[0] + 6.0).abs() < 1e-9 && (s.u[1] - 8.0).abs() < 1e-9,
             "{:?}",
             s.u
+        );
+    }
+
+    #[test]
+    fn a_capped_disc_is_the_disc_less_what_the_speed_forbids() {
+        // ‖u‖ ≤ 10 and u1 ≤ 2: from u0 = (20, 5) the nearest is (2, 5); with the row
+        // u2 ≤ 1 as well, (2, 1); the projection of (20, 20) is on the chord, (2, √96).
+        let cap = Row::unit([1.0, 0.0], 2.0).unwrap();
+        let b = Bounds::Capped { r: 10.0, cap };
+        let s = solve([20.0, 5.0], &[], &b);
+        assert!(
+            (s.u[0] - 2.0).abs() < 1e-12 && (s.u[1] - 5.0).abs() < 1e-12,
+            "{s:?}"
+        );
+        let s = solve([20.0, 5.0], &[Row::unit([0.0, 1.0], 1.0).unwrap()], &b);
+        assert!(
+            (s.u[0] - 2.0).abs() < 1e-9 && (s.u[1] - 1.0).abs() < 1e-9,
+            "{s:?}"
+        );
+        let p = b.project([20.0, 20.0]);
+        assert!(
+            (p[0] - 2.0).abs() < 1e-12 && (p[1] - 96f64.sqrt()).abs() < 1e-12,
+            "{p:?}"
         );
     }
 

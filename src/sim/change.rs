@@ -218,3 +218,29 @@ pub fn check_safety(key: &str, model: Model, on: bool) -> Result<()> {
     }
     Ok(())
 }
+
+/// The filter's barriers count on a UAV braking at its limit less the uncertainty's
+/// bound f̄ (ā of [`crate::safety::barrier`]): refused when f̄ leaves no braking.
+pub fn check_brake(
+    key: &str,
+    model: Model,
+    lim: &crate::dynamics::Limits,
+    f_bar: f64,
+    on: bool,
+) -> Result<()> {
+    let (limit, name) = match model {
+        Model::DoubleIntegrator => (lim.u1_max, "a_max"),
+        _ => (lim.u1_max.min(lim.u2_max), "min(u1_max, u2_max)"),
+    };
+    if on && f_bar >= limit {
+        return Err(Error::invalid(
+            format!("{key}.filter"),
+            format!(
+                "\"cbf\" counts on braking at the vehicle's {name} = {limit:.2} ft/s² less the \
+                 uncertainty's bound f̄ = ‖(A1, A2)‖ = {f_bar:.2} ft/s², which leaves none: \
+                 lower uncertainty.f1/f2 amplitude"
+            ),
+        ));
+    }
+    Ok(())
+}

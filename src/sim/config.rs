@@ -270,6 +270,9 @@ impl SimConfig {
             z.validate(&format!("zone[{i}]"))?;
         }
         self.safety.validate("safety")?;
-        super::change::check_safety("safety", self.model, self.safety.on())
+        let on = self.safety.on();
+        super::change::check_safety("safety", self.model, on)?;
+        let f_bar = self.uncertainty.bound();
+        super::change::check_brake("safety", self.model, &self.limits, f_bar, on)
     }
 }

@@ -43,6 +43,21 @@ pub struct ShieldCounts {
     pub infeasible: u64,
     /// The largest violation taken, ft/s².
     pub max_slack: f64,
+    /// The closest any filtered UAV came to another at a filtered step, ft (∞: none).
+    pub closest: f64,
+    /// The most a filtered UAV's nearest neighbour came inside the distance in force
+    /// at a filtered step, ft (≤ 0: it was kept; −∞: no filtered step).
+    pub shortfall: f64,
+}
+
+impl ShieldCounts {
+    fn new() -> Self {
+        Self {
+            closest: f64::INFINITY,
+            shortfall: f64::NEG_INFINITY,
+            ..Self::default()
+        }
+    }
 }
 
 /// What one step of the filter reads.
@@ -114,7 +129,7 @@ impl Shield {
             used: safety.on(),
             state: vec![KEPT; n],
             nominal: vec![[0.0; 2]; n],
-            counts: ShieldCounts::default(),
+            counts: ShieldCounts::new(),
             open: vec![None; n],
             grid: Buckets::default(),
             near: Vec::new(),
@@ -138,6 +153,15 @@ impl Shield {
         }
         self.safety = safety;
         self.used |= safety.on();
+    }
+
+    /// UAV `i` failed at `t`: nothing of it is filtered from now on.
+    pub fn clear(&mut self, i: usize, t: f64, events: &mut [Event]) {
+        self.close(i, t, events);
+        self.state[i] = KEPT;
+        self.nominal[i] = [0.0; 2];
+        self.filtered[i] = false;
+        self.slack[i] = 0.0;
     }
 
     /// Ends UAV `i`'s infeasible run, if one is going on, at `t`.
@@ -207,14 +231,21 @@ impl Shield {
 
     /// Counts this step's filtering, once the step is taken (the controls of a last
     /// frame, recorded but never flown, do not count), and opens, extends or ends each
-    /// UAV's run of infeasible steps.
-    pub fn commit(&mut self, ids: &[usize], t: f64, events: &mut Vec<Event>) {
-        for &i in ids {
+    /// UAV's run of infeasible steps. `d2` is each active UAV's squared distance to its
+    /// nearest other (the trackers' measure), for what the filter kept.
+    pub fn commit(&mut self, ids: &[usize], d2: &[f64], t: f64, events: &mut Vec<Event>) {
+        for (a, &i) in ids.iter().enumerate() {
             if !self.filtered[i] {
                 self.close(i, t, events);
                 continue;
             }
             self.counts.filtered += 1;
+            if d2[a].is_finite() {
+                let near = d2[a].sqrt();
+                let c = &mut self.counts;
+                c.closest = c.closest.min(near);
+                c.shortfall = c.shortfall.max(self.safety.distance - near);
+            }
             if self.state[i] != KEPT {
                 self.counts.changed += 1;
             }
@@ -241,7 +272,7 @@ impl Shield {
     /// UAV `a`'s filtered command, or None if it keeps `u0`.
     fn filter_one(&mut self, v: &View<'_>, a: usize, a_u: f64, u0: P2) -> Option<Solution> {
         let i = v.swarm.ids[a];
-        let bounds = bounds(v, i);
+        let bounds = bounds(v, a);
         let frame = Frame::of(v, i);
         let eff = bounds.project(u0);
         let mut looked = (eff[0] * eff[0] + eff[1] * eff[1]).sqrt().min(a_u);
@@ -341,6 +372,11 @@ impl Shield {
         let (s, sc) = (&self.safety, v.sc);
         let (i, j) = (v.swarm.ids[a], v.swarm.ids[b]);
         let mut dp = [sc.xs[a] - sc.xs[b], sc.ys[a] - sc.ys[b]];
+        if dp == [0.0, 0.0] {
+            // At one point there is no direction to part along: take one, the same for
+            // the pair whoever asks (the lower index goes east).
+            dp = [if i < j { 1e-9 } else { -1e-9 }, 0.0];
+        }
         let mut dv = [sc.vx[a] - sc.vx[b], sc.vy[a] - sc.vy[b]];
         if !v.sensing.is_exact() {
             let (ki, kj) = (i as u64, j as u64);
@@ -448,14 +484,15 @@ fn signed(pr: &crate::obstacles::Projection, p: P2) -> f64 {
 }
 
 /// ā, the deceleration the barriers count on a UAV to have in any direction, less
-/// the uncertainty: a point mass's smaller limit (u1 or u2), a double integrator's
-/// a_max.
+/// the uncertainty's bound f̄: a point mass's smaller limit (u1 or u2), a double
+/// integrator's a_max.
 fn brake(v: &View<'_>) -> f64 {
     let a = match v.model {
         Model::DoubleIntegrator => v.lim.u1_max,
         _ => v.lim.u1_max.min(v.lim.u2_max),
     };
-    (a - v.f_bar).max(0.1 * a)
+    // f̄ < a: refused otherwise when the filter is set (change::check_brake).
+    a - v.f_bar
 }
 
 /// A bound on any two active UAVs' relative speed: twice the largest distance of a
@@ -477,10 +514,25 @@ fn spread(sc: &Scratch, out: &mut Vec<f64>) -> f64 {
 
 /// UAV `i`'s limits on its control: a point mass's box, with `u1` kept to what the
 /// speed range allows over the step; a double integrator's disc.
-fn bounds(v: &View<'_>, i: usize) -> Bounds {
-    let l = v.lim;
+fn bounds(v: &View<'_>, a: usize) -> Bounds {
+    let (l, i) = (v.lim, v.swarm.ids[a]);
     match v.model {
-        Model::DoubleIntegrator => Bounds::Disc { r: l.u1_max },
+        Model::DoubleIntegrator => {
+            // At its top speed a double integrator drops the outward part of u (its
+            // dynamics): along its velocity it gets what the speed left allows.
+            let vel = [v.sc.vx[a], v.sc.vy[a]];
+            let speed = (vel[0] * vel[0] + vel[1] * vel[1]).sqrt();
+            let room = ((l.v_max - speed) / v.dt).max(0.0);
+            if speed > 0.0 && room < l.u1_max {
+                let cap = Row {
+                    a: [vel[0] / speed, vel[1] / speed],
+                    b: room,
+                };
+                Bounds::Capped { r: l.u1_max, cap }
+            } else {
+                Bounds::Disc { r: l.u1_max }
+            }
+        }
         _ => {
             let speed = v.swarm.agents[i].v;
             let lo = (-l.u1_max).max((l.v_min - speed) / v.dt).min(0.0);

@@ -437,7 +437,7 @@ impl Simulator {
                 if self.swarm.fail(agent) {
                     self.law.clear(agent);
                     self.trackers.close(agent, t, &mut self.events);
-                    self.shield.close(agent, t, &mut self.events);
+                    self.shield.clear(agent, t, &mut self.events);
                     self.events
                         .push(Event::new(t, EventKind::Failure, Some(agent), vec![]));
                 }
@@ -487,6 +487,9 @@ impl Simulator {
                 self.all_at_goal = f64::NAN;
             }
             Change::Safety(s) => {
+                let (c, on) = (&self.cfg, s.on());
+                let f_bar = c.uncertainty.bound();
+                super::change::check_brake(key, c.model, &c.limits, f_bar, on)?;
                 self.shield.set(s, t, &mut self.events);
                 let data = vec![
                     f64::from(u8::from(s.on())),
@@ -887,7 +890,8 @@ impl Simulator {
         if self.record_or_stop(t) {
             return Ok(());
         }
-        self.shield.commit(&self.swarm.ids, t, &mut self.events);
+        let sh = &mut self.shield;
+        sh.commit(&self.swarm.ids, &self.sc.d2, t, &mut self.events);
         self.integrate(t)?;
         self.clock.k += 1;
         Ok(())

@@ -157,10 +157,25 @@ def test_head_on_commands_are_the_documented_barriers_projection(gain, accel, y1
     assert u0 is not None and res.safety.dtype == np.uint8
     np.testing.assert_array_equal(u0[0], [[acc, 0.0], [-acc, 0.0]])
     projected = 0
+    v_max, dt = sc["vehicle.speed_range"][1], sc["sim.dt"]
     for i, j in ((0, 1), (1, 0)):
         a, b, h, r = _pair_rows(p, v, i, j, 30.0, gain, a_max, 0.5)
-        _, free, _ = _check_rows(u[:, i], u0[:, i], a, b, a_max)
+        # Near its top speed a double integrator gets along its velocity only what the
+        # speed left allows ((v_max − ‖v‖)/dt): there the limits are the disc less that
+        # half-plane, and the closed form below is for the disc alone.
+        speed = np.hypot(v[:, i, 0], v[:, i, 1])
+        room = (v_max - speed) / dt
+        capped = (speed > 0) & (room < a_max)
+        free_steps = ~capped
+        _, free, _ = _check_rows(
+            u[free_steps, i], u0[free_steps, i], a[free_steps], b[free_steps], a_max
+        )
         projected += free
+        # Where capped and changed: the command meets the row and the speed's half-plane.
+        ch = capped & np.any(u[:, i] != u0[:, i], axis=1)
+        vhat = v[ch, i] / speed[ch, None]
+        assert np.all((u[ch, i] * vhat).sum(1) <= room[ch] + 1e-9 * a_max)
+        assert np.all((a[ch] * u[ch, i]).sum(1) <= b[ch] + 1e-9 * a_max)
         # What res.safety says: 0 where the command was kept, 1 where it was changed.
         changed = np.any(u[:, i] != u0[:, i], axis=1)
         np.testing.assert_array_equal(res.safety[:, i], changed.astype(np.uint8))
