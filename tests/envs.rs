@@ -101,13 +101,34 @@ fn obstacle_slots_hold_the_circles_nearest_points_nearest_first() {
     }
 }
 
+/// The former reward's three weights; every other term 0.
+fn weights(progress: f64, collision: f64, danger: f64) -> RewardWeights {
+    let mut w = [0.0; RewardWeights::N];
+    for (k, name) in RewardWeights::TERMS.iter().enumerate() {
+        w[k] = match *name {
+            "progress" => progress,
+            "collision" => collision,
+            "danger" => danger,
+            _ => 0.0,
+        };
+    }
+    RewardWeights {
+        w,
+        spacing: 100.0,
+        clearance: 100.0,
+        accel_scale: 100.0,
+    }
+}
+
 fn step(ep: &mut Episode, accel: &[P2], w: &RewardWeights) -> (Vec<f64>, Vec<bool>, Vec<bool>) {
     let n = accel.len();
     let (mut r, mut t, mut c) = (vec![0.0; n], vec![false; n], vec![false; n]);
+    let mut terms = vec![0.0; n * RewardWeights::N];
     let out = StepOut {
         reward: &mut r,
         terminated: &mut t,
         collided: &mut c,
+        terms: &mut terms,
     };
     ep.step(accel, 10, w, out).unwrap();
     (r, t, c)
@@ -117,11 +138,7 @@ fn step(ep: &mut Episode, accel: &[P2], w: &RewardWeights) -> (Vec<f64>, Vec<boo
 fn colliders_terminate_once_with_the_penalty_and_leave_the_swarm() {
     let cfg = config(vec![[0.0, 0.0], [300.0, 0.0], [0.0, 900.0]], 20.0);
     let mut ep = Episode::new(Simulator::new(cfg).unwrap());
-    let w = RewardWeights {
-        progress: 0.0,
-        collision: 10.0,
-        danger: 0.0,
-    };
+    let w = weights(0.0, 10.0, 0.0);
     let mut hits = vec![0; 3];
     let mut total = [0.0; 3];
     for _ in 0..100 {
@@ -156,11 +173,7 @@ fn the_episode_truncates_at_the_duration_and_rewards_progress_along_the_path() {
         .iter()
         .map(|a| path.nearest([a.x, a.y]))
         .collect();
-    let w = RewardWeights {
-        progress: 1.0,
-        collision: 0.0,
-        danger: 0.0,
-    };
+    let w = weights(1.0, 0.0, 0.0);
     let mut total = [0.0; 4];
     let mut decisions = 0;
     while ep.ending() == Ending::Running {
@@ -192,11 +205,7 @@ fn reaching_the_goal_terminates_without_an_empty_decision() {
     let d0 = (6000.0f64 - 20.0).hypot(6000.0 + 42.5);
     cfg.goal_tolerance = d0 - 500.0;
     let mut ep = Episode::new(Simulator::new(cfg).unwrap());
-    let w = RewardWeights {
-        progress: 1.0,
-        collision: 10.0,
-        danger: 0.0,
-    };
+    let w = weights(1.0, 10.0, 0.0);
     let mut taken = vec![];
     while ep.ending() == Ending::Running {
         let k = ep.sim.steps_taken();

@@ -20,6 +20,7 @@ struct Outputs {
     reward: Vec<f64>,
     terminated: Vec<bool>,
     collided: Vec<bool>,
+    terms: Vec<f64>,
     ending: Vec<i8>,
 }
 
@@ -147,18 +148,25 @@ impl PyBatch {
             .zip(out.reward.chunks_mut(per * n))
             .zip(out.terminated.chunks_mut(per * n))
             .zip(out.collided.chunks_mut(per * n))
+            .zip(out.terms.chunks_mut(per * n * RewardWeights::N))
             .zip(out.ending.chunks_mut(per))
             .zip(skip.chunks(per))
             .map(
-                |(((((((eps, accel), obs), reward), terminated), collided), ending), skip)| Chunk {
-                    eps,
-                    accel,
-                    obs,
-                    reward,
-                    terminated,
-                    collided,
-                    ending,
+                |(
+                    (((((((eps, accel), obs), reward), terminated), collided), terms), ending),
                     skip,
+                )| {
+                    Chunk {
+                        eps,
+                        accel,
+                        obs,
+                        reward,
+                        terminated,
+                        collided,
+                        terms,
+                        ending,
+                        skip,
+                    }
                 },
             )
             .collect();
@@ -199,6 +207,7 @@ struct Chunk<'a> {
     reward: &'a mut [f64],
     terminated: &'a mut [bool],
     collided: &'a mut [bool],
+    terms: &'a mut [f64],
     ending: &'a mut [i8],
     skip: &'a [bool],
 }
@@ -208,11 +217,13 @@ fn run_chunk(c: Chunk<'_>, how: &How) -> crate::Result<()> {
     let (n, d) = (how.n, how.d);
     for (k, ep) in c.eps.iter_mut().enumerate() {
         let r = k * n..(k + 1) * n;
+        let t = RewardWeights::N;
         if !c.skip[k] && ep.ending() == Ending::Running {
             let o = StepOut {
                 reward: &mut c.reward[r.clone()],
                 terminated: &mut c.terminated[r.clone()],
                 collided: &mut c.collided[r.clone()],
+                terms: &mut c.terms[r.start * t..r.end * t],
             };
             ep.step(&c.accel[r], how.repeat, &how.weights, o)?;
         }
@@ -238,12 +249,58 @@ type StepResult<'py> = (
     Bound<'py, PyArrayDyn<bool>>,
     Bound<'py, PyArrayDyn<bool>>,
     Bound<'py, PyArrayDyn<i8>>,
+    Bound<'py, PyArrayDyn<f64>>,
 );
+
+/// The reward's weights (one per term of [`RewardWeights::TERMS`], finite) and scales
+/// (finite, > 0), checked.
+fn reward_weights(
+    w: Vec<f64>,
+    spacing: f64,
+    clearance: f64,
+    accel: f64,
+) -> PyResult<RewardWeights> {
+    let n = RewardWeights::N;
+    let w: [f64; RewardWeights::N] = w.try_into().map_err(|w: Vec<f64>| {
+        invalid(
+            "reward",
+            format!(
+                "need {n} weights ({}), got {}",
+                RewardWeights::TERMS.join(", "),
+                w.len()
+            ),
+        )
+    })?;
+    for (v, key) in w.iter().zip(RewardWeights::TERMS) {
+        if !v.is_finite() {
+            return Err(invalid(
+                &format!("reward.{key}"),
+                format!("must be finite, got {v}"),
+            ));
+        }
+    }
+    Ok(RewardWeights {
+        w,
+        spacing: finite_pos(spacing, "spacing")?,
+        clearance: finite_pos(clearance, "clearance")?,
+        accel_scale: finite_pos(accel, "accel_scale")?,
+    })
+}
+
+/// Copy-major (K × ...) rows of one measure per episode, as an array of `shape`.
+fn rows<'py>(
+    py: Python<'py>,
+    eps: &[Episode],
+    shape: &[usize],
+    f: impl Fn(&Episode) -> Vec<f64>,
+) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    arr(py, eps.iter().flat_map(f).collect(), shape)
+}
 
 #[pymethods]
 impl PyBatch {
     #[new]
-    #[pyo3(signature = (config, copies, repeat, neighbours, obstacles, pos_scale, vel_scale, progress, collision, danger, threads = None))]
+    #[pyo3(signature = (config, copies, repeat, neighbours, obstacles, pos_scale, vel_scale, weights, spacing, clearance, accel_scale, threads = None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         config: &Bound<'_, PyDict>,
@@ -253,9 +310,10 @@ impl PyBatch {
         obstacles: i64,
         pos_scale: f64,
         vel_scale: f64,
-        progress: f64,
-        collision: f64,
-        danger: f64,
+        weights: Vec<f64>,
+        spacing: f64,
+        clearance: f64,
+        accel_scale: f64,
         threads: Option<i64>,
     ) -> PyResult<Self> {
         let base = parse_config(config)?;
@@ -270,15 +328,7 @@ impl PyBatch {
             pos_scale: finite_pos(pos_scale, "pos_scale")?,
             vel_scale: finite_pos(vel_scale, "vel_scale")?,
         };
-        for (v, key) in [
-            (progress, "reward.progress"),
-            (collision, "reward.collision"),
-            (danger, "reward.danger"),
-        ] {
-            if !v.is_finite() {
-                return Err(invalid(key, format!("must be finite, got {v}")));
-            }
-        }
+        let weights = reward_weights(weights, spacing, clearance, accel_scale)?;
         let threads = match threads {
             Some(t) => positive_count(t, "threads")?,
             None => crate::potential::threads(),
@@ -301,11 +351,7 @@ impl PyBatch {
             eps: try_copies(ep, k, headroom).py_err()?,
             base,
             spec,
-            weights: RewardWeights {
-                progress,
-                collision,
-                danger,
-            },
+            weights,
             repeat,
             threads,
         })
@@ -395,8 +441,9 @@ impl PyBatch {
     /// Every active UAV of every running copy tracks `action[k, i]` (ft/s², inertial)
     /// for `repeat` core steps. Returns (obs (K, N, D) float32, reward (K, N),
     /// terminated (K, N), collided (K, N), ending (K,): 0 running, 1 terminated,
-    /// 2 truncated). Copies that had ended, and those where `skip` (K,) is true, are
-    /// left as they are (reward 0; their observation is returned).
+    /// 2 truncated, terms (K, N, T): each UAV's unweighted reward terms in the order of
+    /// `REWARD_TERMS`). Copies that had ended, and those where `skip` (K,) is true, are
+    /// left as they are (reward and terms 0; their observation is returned).
     #[pyo3(signature = (action, skip = None))]
     fn step<'py>(
         &mut self,
@@ -420,6 +467,7 @@ impl PyBatch {
             reward: filled("reward", k * n)?,
             terminated: flags(k * n)?,
             collided: flags(k * n)?,
+            terms: filled("reward terms", k * n * RewardWeights::N)?,
             ending: crate::error::try_filled("ending", k, 0i8).py_err()?,
         };
         py.detach(|| self.step_all(&accel, &skip, &mut out))
@@ -430,6 +478,7 @@ impl PyBatch {
             arr(py, out.terminated, &[k, n])?,
             arr(py, out.collided, &[k, n])?,
             arr(py, out.ending, &[k])?,
+            arr(py, out.terms, &[k, n, RewardWeights::N])?,
         ))
     }
 
@@ -499,6 +548,45 @@ impl PyBatch {
         self.eps.iter().map(|e| e.sim.steps_taken()).collect()
     }
 
+    /// What a reward function sees of every copy now, as arrays (K × ...): `velocities`
+    /// (K, N, 2) ft/s; `sgc`, `sgc_velocity`, `reference` (p_ref), `reference_velocity`
+    /// (ẋ_cmd) (K, 2), NaN where no UAV is left; `progress` (K, N) ft along the mission;
+    /// `nearest_uav` and `clearance` (K, N) ft (infinite where there is none).
+    fn state<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let (k, n) = (self.eps.len(), self.n());
+        let d = PyDict::new(py);
+        let vel = |e: &Episode| e.sim.agents().iter().flat_map(|a| a.velocity()).collect();
+        d.set_item("velocities", rows(py, &self.eps, &[k, n, 2], vel)?)?;
+        let names = ["sgc", "sgc_velocity", "reference", "reference_velocity"];
+        for (m, name) in names.iter().enumerate() {
+            let f = |e: &Episode| {
+                e.sgc_and_reference()
+                    .map_or(vec![f64::NAN; 2], |s| s[m].to_vec())
+            };
+            d.set_item(*name, rows(py, &self.eps, &[k, 2], f)?)?;
+        }
+        for (m, name) in ["progress", "nearest_uav", "clearance"].iter().enumerate() {
+            let f = |e: &Episode| (0..n).map(|i| e.measures(i)[m]).collect();
+            d.set_item(*name, rows(py, &self.eps, &[k, n], f)?)?;
+        }
+        Ok(d)
+    }
+
+    /// Copy `copy`'s obstacles where they are now: whether each is present (M,) and
+    /// its offset from where it was defined (M, 2) ft (moving ones move).
+    fn obstacles_now<'py>(
+        &self,
+        py: Python<'py>,
+        copy: i64,
+    ) -> PyResult<(Vec<bool>, Bound<'py, PyArrayDyn<f64>>)> {
+        let sim = &self.eps[self.copy_index(copy)?].sim;
+        let obs = &sim.world().obstacles;
+        let t = sim.time();
+        let present = obs.iter().map(|o| o.present()).collect();
+        let off = obs.iter().flat_map(|o| o.offset(t)).collect();
+        Ok((present, arr(py, off, &[obs.len(), 2])?))
+    }
+
     /// Simulated time of each copy, s.
     fn times(&self) -> Vec<f64> {
         self.eps.iter().map(|e| e.sim.time()).collect()
@@ -507,5 +595,6 @@ impl PyBatch {
 
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyBatch>()?;
+    m.add("REWARD_TERMS", RewardWeights::TERMS.to_vec())?;
     Ok(())
 }

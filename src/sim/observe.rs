@@ -121,6 +121,33 @@ pub fn progress(sim: &Simulator, i: usize) -> f64 {
     }
 }
 
+/// The distance from UAV `i` to the nearest other UAV in the swarm, ft (true
+/// positions; infinite when none is left).
+pub fn nearest_uav(sim: &Simulator, i: usize) -> f64 {
+    let ags = sim.agents();
+    let me = &ags[i];
+    let mut d2 = f64::INFINITY;
+    for (j, a) in ags.iter().enumerate() {
+        if j != i && sim.active()[j] {
+            d2 = d2.min((a.x - me.x).powi(2) + (a.y - me.y).powi(2));
+        }
+    }
+    d2.sqrt()
+}
+
+/// UAV `i`'s signed distance to the nearest present obstacle where it is now, ft
+/// (negative inside; its true position; infinite when none is present).
+pub fn clearance(sim: &Simulator, i: usize) -> f64 {
+    let a = &sim.agents()[i];
+    let t = sim.time();
+    let mut best = f64::INFINITY;
+    for o in sim.world().obstacles.iter().filter(|o| o.present()) {
+        let off = o.offset(t);
+        best = best.min(o.spec.shape.signed_distance([a.x - off[0], a.y - off[1]]));
+    }
+    best
+}
+
 /// Writes the observation of every UAV into `out` (N × `spec.dim()`), zeros for a
 /// failed one.
 pub fn observe(sim: &Simulator, spec: &ObserveSpec, out: &mut [f32]) {

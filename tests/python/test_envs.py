@@ -13,8 +13,13 @@ import swarmsmc as sw
 from gymnasium.utils.env_checker import check_env
 from pettingzoo.test import parallel_api_test
 from shapely.geometry import Point
-from swarmsmc.envs import DEFAULT_REWARD, SwarmEnv, SwarmParallelEnv, SwarmVectorEnv
+from swarmsmc.envs import DEFAULT_REWARD, REWARD_TERMS, SwarmEnv, SwarmParallelEnv, SwarmVectorEnv
 from swarmsmc.simulate import build
+
+
+def only(**weights):
+    """Reward weights with every term but these at 0."""
+    return {t: weights.get(t, 0.0) for t in REWARD_TERMS}
 
 
 def short(name="tracking", duration=5.0, **kw):
@@ -156,7 +161,7 @@ def _arc_length(path: np.ndarray, q: np.ndarray) -> float:
 
 def test_progress_reward_is_arc_length_along_the_path():
     sc = short("tracking", 30.0)
-    env = SwarmParallelEnv(sc, reward={"progress": 1.0, "collision": 0.0, "danger": 0.0})
+    env = SwarmParallelEnv(sc, reward=only(progress=1.0))
     env.reset()
     wp = build(sc)[1]["waypoints"]
     path = sw.round_path(wp, sc["planner.turn_radius"], spacing=1.0)
@@ -174,7 +179,7 @@ def test_progress_reward_is_arc_length_along_the_path():
 def test_danger_reward_is_the_time_inside_danger_areas():
     """−w·Σ danger reward equals the Result's per-UAV danger_time of the same run."""
     sc = with_radar_and_failure()
-    env = SwarmParallelEnv(sc, reward={"progress": 0.0, "collision": 0.0, "danger": 2.0})
+    env = SwarmParallelEnv(sc, reward=only(danger=2.0))
     env.reset()
     sim = sw.Simulator(sc)
     total = np.zeros(6)

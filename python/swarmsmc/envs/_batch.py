@@ -16,12 +16,17 @@ from typing import Any
 import numpy as np
 
 from .. import _core
+from ..derived import min_spacing
 from ..scenario import Scenario
 from ..simulate import build
-
-#: The default reward weights (see docs/envs.md): per ft of progress along the
-#: mission, per collision, per second inside a danger area.
-DEFAULT_REWARD: dict[str, float] = {"progress": 0.01, "collision": 10.0, "danger": 1.0}
+from ._reward import (
+    REWARD_TERMS,
+    RewardFn,
+    call_reward_fn,
+    check_reward_fn,
+    state,
+    weights,
+)
 
 ACTIONS = ("accel", "raw")
 #: Neighbour slots when not given (fewer in a swarm of at most 3).
@@ -106,18 +111,6 @@ def per_agent_action(agent: str, act: Any) -> np.ndarray:
     return a
 
 
-def _reward(reward: Mapping[str, float] | None) -> dict[str, float]:
-    out = dict(DEFAULT_REWARD)
-    for k, v in (reward or {}).items():
-        if k not in out:
-            raise _err("reward", f"unknown weight {k!r} (weights: {', '.join(out)})")
-        x = float(v)
-        if not math.isfinite(x):
-            raise _err(f"reward.{k}", f"must be finite, got {v!r}")
-        out[k] = x
-    return out
-
-
 class OneCopy:
     """State of an environment over copy 0 of its ``_batch`` (the single-copy envs)."""
 
@@ -151,9 +144,14 @@ class Options:
     vel_scale: float
     #: A double integrator: (u1, u2) are inertial, not along/across the velocity.
     holonomic: bool = False
+    #: Cohesion's spacing and clearance's distance, ft.
+    spacing: float = 100.0
+    clearance: float = 100.0
+    #: The user's reward over the state (None: the weighted terms).
+    reward_fn: RewardFn | None = None
 
 
-def _config(sc: Scenario) -> tuple[dict[str, Any], Scenario]:
+def _config(sc: Scenario) -> tuple[dict[str, Any], dict[str, Any]]:
     if sc["swarm.model"] == "kinematic":
         raise _core.ScenarioError(
             f"{sc.source}: swarm.model: an environment needs point-mass or double-integrator "
@@ -170,7 +168,7 @@ def _config(sc: Scenario) -> tuple[dict[str, Any], Scenario]:
     # flat over K copies of a long episode.
     steps = max(1, round(cfg["duration"] / cfg["dt"]))
     cfg["record_every"] = steps
-    return cfg, sc
+    return cfg, meta
 
 
 def make_batch(
@@ -186,15 +184,24 @@ def make_batch(
     spawn_jitter: float = 0.0,
     pos_scale: float = 1000.0,
     vel_scale: float | None = None,
+    spacing: float | None = None,
+    clearance: float | None = None,
+    reward_fn: RewardFn | None = None,
     threads: int | None = None,
-) -> tuple[Any, dict[str, Any], Options]:
-    """The core batch of `copies` episodes of `scenario`, its configuration, and the options.
+) -> tuple[Any, dict[str, Any], dict[str, Any], Options]:
+    """The core batch of `copies` episodes of `scenario`, its configuration, what
+    :func:`swarmsmc.simulate.build` says besides (the path, the obstacles), and the
+    options.
 
     `neighbours`: slots for the nearest other UAVs, at most N − 1 (default
-    ``min(3, N − 1)``).
+    ``min(3, N − 1)``). `spacing` (cohesion) defaults to the swarm's δ (the smallest
+    δ_ij of a formation), `clearance` to that spacing.
     """
     sc = scenario if isinstance(scenario, Scenario) else Scenario.resolve(scenario)
-    cfg, sc = _config(sc)
+    cfg, meta = _config(sc)
+    delta = min_spacing({k: sc[f"swarm.{k}"] for k in ("formation", "c1", "c2", "c3", "spacing")})
+    delta = delta if math.isfinite(delta) and delta > 0 else 100.0
+    spacing = delta if spacing is None else _positive(spacing, "spacing")
     others = max(len(cfg["positions"]) - 1, 0)
     if action not in ACTIONS:
         raise _err("action", f"must be one of {', '.join(map(repr, ACTIONS))}, got {action!r}")
@@ -210,11 +217,14 @@ def make_batch(
         action=action,
         accel_scale=max(u_max) if accel_scale is None else _positive(accel_scale, "accel_scale"),
         u_max=u_max,
-        reward=_reward(reward),
+        reward=weights(reward),
         spawn_jitter=0.0 if spawn_jitter == 0 else _positive(spawn_jitter, "spawn_jitter"),
         pos_scale=_positive(pos_scale, "pos_scale"),
         vel_scale=float(cfg["v_max"]) if vel_scale is None else _positive(vel_scale, "vel_scale"),
         holonomic=cfg["model"] == "double-integrator",
+        spacing=spacing,
+        clearance=spacing if clearance is None else _positive(clearance, "clearance"),
+        reward_fn=check_reward_fn(reward_fn),
     )
     try:
         batch = _core.Batch(
@@ -225,14 +235,15 @@ def make_batch(
             opts.obstacles,
             opts.pos_scale,
             opts.vel_scale,
-            opts.reward["progress"],
-            opts.reward["collision"],
-            opts.reward["danger"],
+            [opts.reward[t] for t in REWARD_TERMS],
+            opts.spacing,
+            opts.clearance,
+            opts.accel_scale,
             threads=threads,
         )
     except _core.ScenarioError as e:
         raise _core.ScenarioError(f"{sc.source}: {e}") from None
-    return batch, cfg, opts
+    return batch, cfg, meta, opts
 
 
 def to_accel(a: np.ndarray, headings: np.ndarray, opts: Options) -> np.ndarray:
@@ -264,3 +275,25 @@ def spawn(cfg: dict[str, Any], rng: np.random.Generator, opts: Options) -> np.nd
         return None
     x0 = np.asarray(cfg["positions"], dtype=float)
     return x0 + rng.uniform(-opts.spawn_jitter, opts.spawn_jitter, x0.shape)
+
+
+def step_batch(batch: Any, a: np.ndarray, opts: Options, skip: np.ndarray | None = None):
+    """Every copy's actions (K, N, 2) in [-1, 1] (clipped) held for one decision.
+
+    Returns (obs (K, N, D), rewards (K, N), terminated (K, N), collided (K, N),
+    ending (K,), terms (K, N, T)); the rewards are the weighted terms, or
+    ``opts.reward_fn`` of the state, 0 for UAVs that were not in the swarm and for
+    the copies in `skip`.
+    """
+    a = np.clip(np.asarray(a, dtype=np.float64), -1.0, 1.0)
+    accel = to_accel(a, batch.headings(), opts)
+    fn = opts.reward_fn
+    was = batch.active() if fn is not None else None
+    out = batch.step(accel, skip=None if skip is None else skip.tolist())
+    if fn is None:
+        return out
+    obs, _, term, hit, ending, terms = out
+    s = state(batch, action=a, accel=accel, was_active=was, step=out, options=opts)
+    rew = call_reward_fn(fn, s, was.shape)
+    keep = was if skip is None else was & ~skip[:, None]
+    return obs, np.where(keep, rew, 0.0), term, hit, ending, terms

@@ -6,7 +6,7 @@ from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
-from gymnasium import spaces
+from gymnasium import logger, spaces
 from gymnasium.error import ResetNeeded
 from pettingzoo import ParallelEnv
 
@@ -18,8 +18,10 @@ from ._batch import (
     make_batch,
     per_agent_action,
     spawn,
-    to_accel,
+    step_batch,
 )
+from ._reward import REWARD_TERMS
+from .render import RENDER_MODES, Renderer, check_render_mode, render_metadata
 
 
 class SwarmParallelEnv(OneCopy, ParallelEnv):
@@ -34,13 +36,21 @@ class SwarmParallelEnv(OneCopy, ParallelEnv):
     for `decision_dt` seconds; ``action="raw"`` takes (u1, u2) / (u1_max, u2_max)
     instead (mapped as ``T(ψ)·u``). An agent terminates when it fails or collides (it
     leaves ``agents``); all terminate when the SGC reaches the goal and are truncated
-    when the duration is used up. Rewards: see ``DEFAULT_REWARD`` and docs/envs.md.
+    when the duration is used up. Rewards: the weighted terms of ``DEFAULT_REWARD``
+    (``reward={...}`` changes weights), or ``reward_fn(state)``; see docs/envs.md.
+    ``render_mode="rgb_array"`` makes :meth:`render` return a frame.
     """
 
-    metadata = {"name": "swarmsmc_parallel_v0", "render_modes": []}
+    metadata = {
+        "name": "swarmsmc_parallel_v0",
+        "render_modes": list(RENDER_MODES),
+        "render_fps": 10,
+    }
 
-    def __init__(self, scenario: Scenario | str, **options: Any):
-        self._batch, self._cfg, self.options = make_batch(scenario, 1, **options)
+    def __init__(self, scenario: Scenario | str, render_mode: str | None = None, **options: Any):
+        self.render_mode = check_render_mode(render_mode)
+        self._batch, self._cfg, self._meta, self.options = make_batch(scenario, 1, **options)
+        self.metadata = render_metadata(type(self).metadata, self.options.decision_dt)
         n, d = self._batch.n_agents, self._batch.obs_dim
         self.possible_agents = [f"uav_{i}" for i in range(n)]
         self._index = {a: i for i, a in enumerate(self.possible_agents)}
@@ -50,10 +60,10 @@ class SwarmParallelEnv(OneCopy, ParallelEnv):
         self.observation_spaces = {a: obs for a in self.possible_agents}
         self.action_spaces = {a: act for a in self.possible_agents}
         self.agents: list[str] = []
-        self.render_mode = None
         self._rng = np.random.default_rng()
         self._obs = np.zeros((n, d), np.float32)
         self._needs_reset = True
+        self._renderer: Renderer | None = None
 
     def observation_space(self, agent: str) -> spaces.Box:
         return self.observation_spaces[agent]
@@ -73,6 +83,10 @@ class SwarmParallelEnv(OneCopy, ParallelEnv):
         self.agents = list(self.possible_agents)
         self._needs_reset = False
         self._obs = self._batch.observe()[0]
+        if self._renderer is not None:
+            self._renderer.reset()
+        if self.render_mode == "human":
+            self.render()
         return {a: self._obs[i] for a, i in self._index.items()}, {a: {} for a in self.agents}
 
     def step(self, actions: Mapping[str, Any]):
@@ -84,22 +98,43 @@ class SwarmParallelEnv(OneCopy, ParallelEnv):
             if agent not in self._index:
                 raise _err("actions", f"no agent {agent!r} (agents: uav_0 … uav_{n - 1})")
             a[0, self._index[agent]] = per_agent_action(agent, act)
-        accel = to_accel(a, self._batch.headings(), self.options)
-        obs, rew, term, hit, ending = self._batch.step(accel)
+        obs, rew, term, hit, ending, terms = step_batch(self._batch, a, self.options)
         self._obs = obs[0]
         end = int(ending[0])
         live = self.agents
-        observations = {x: self._obs[self._index[x]] for x in live}
-        rewards = {x: float(rew[0, self._index[x]]) for x in live}
-        terminations = {x: bool(term[0, self._index[x]]) or end == 1 for x in live}
+        idx = self._index
+        observations = {x: self._obs[idx[x]] for x in live}
+        rewards = {x: float(rew[0, idx[x]]) for x in live}
+        terminations = {x: bool(term[0, idx[x]]) or end == 1 for x in live}
         truncations = {x: end == 2 and not terminations[x] for x in live}
-        infos = {x: {"collided": bool(hit[0, self._index[x]])} for x in live}
+        infos = {
+            x: {
+                "collided": bool(hit[0, idx[x]]),
+                "reward_terms": dict(zip(REWARD_TERMS, terms[0, idx[x]].tolist(), strict=True)),
+            }
+            for x in live
+        }
         self.agents = [x for x in live if not (terminations[x] or truncations[x])]
+        if self.render_mode == "human":
+            self.render()
         return observations, rewards, terminations, truncations, infos
 
     def state(self) -> np.ndarray:
         """Every UAV's observation, stacked (N × obs_dim; zeros for failed UAVs)."""
         return self._obs.reshape(-1).copy()
 
+    def render(self) -> np.ndarray | None:
+        """The frame (H, W, 3) uint8 now (``render_mode="rgb_array"``; with ``"human"``
+        it is shown, and None returned); None, with a warning, without a render mode."""
+        if self.render_mode is None:
+            logger.warn("render: the environment was made without a render_mode")
+            return None
+        if self._renderer is None:
+            self._renderer = Renderer(self._cfg, self._meta, self.options.spacing, self.render_mode)
+        frame = self._renderer.frame(self._batch, 0)
+        return frame if self.render_mode == "rgb_array" else None
+
     def close(self) -> None:
-        pass
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None

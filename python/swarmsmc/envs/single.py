@@ -7,12 +7,14 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
-from gymnasium import spaces
+from gymnasium import logger, spaces
 from gymnasium.error import ResetNeeded
 
 from .. import _core
 from ..scenario import Scenario
-from ._batch import OneCopy, check_reset_options, make_batch, spawn, to_accel
+from ._batch import OneCopy, check_reset_options, make_batch, spawn, step_batch
+from ._reward import terms_dict
+from .render import RENDER_MODES, Renderer, check_render_mode, render_metadata
 
 CONTROLS = ("swarm", "sgc")
 
@@ -57,21 +59,31 @@ class SwarmEnv(OneCopy, gym.Env):
     track it). The observation (N, obs_dim + 1) is each UAV's observation of
     :class:`SwarmParallelEnv` and a last column that is 1 while it is in the swarm. The
     reward is the sum of the UAVs' rewards; the episode terminates when the SGC reaches
-    the goal or no UAV is left, and truncates at the duration. Options as for
-    :class:`SwarmParallelEnv`.
+    the goal or no UAV is left, and truncates at the duration. Options (``reward``,
+    ``reward_fn``, ...) as for :class:`SwarmParallelEnv`. Made by
+    ``gymnasium.make("swarmsmc/Swarm-v0", scenario=...)`` too.
     """
 
-    metadata = {"render_modes": []}
+    metadata = {"render_modes": list(RENDER_MODES), "render_fps": 10}
 
-    def __init__(self, scenario: Scenario | str, control: str = "swarm", **options: Any):
+    def __init__(
+        self,
+        scenario: Scenario | str = "tracking",
+        control: str = "swarm",
+        render_mode: str | None = None,
+        **options: Any,
+    ):
         self.control = check_control(control)
-        self._batch, self._cfg, self.options = make_batch(scenario, 1, **options)
+        self.render_mode = check_render_mode(render_mode)
+        self._batch, self._cfg, self._meta, self.options = make_batch(scenario, 1, **options)
+        self.metadata = render_metadata(type(self).metadata, self.options.decision_dt)
         n, d = self._batch.n_agents, self._batch.obs_dim
         self.observation_space, self.action_space = swarm_spaces(
             n, d, self._batch.obs_bound, control
         )
         self._n = n
         self._needs_reset = True
+        self._renderer: Renderer | None = None
 
     def reset(
         self, *, seed: int | None = None, options: Mapping[str, Any] | None = None
@@ -80,6 +92,10 @@ class SwarmEnv(OneCopy, gym.Env):
         super().reset(seed=seed)
         self._batch.reset(0, spawn(self._cfg, self.np_random, self.options))
         self._needs_reset = False
+        if self._renderer is not None:
+            self._renderer.reset()
+        if self.render_mode == "human":
+            self.render()
         return swarm_obs(self._batch.observe(), self._batch.active())[0], {}
 
     def step(self, action: Any):
@@ -87,9 +103,31 @@ class SwarmEnv(OneCopy, gym.Env):
             # As gymnasium's OrderEnforcing does for its own environments.
             raise ResetNeeded("step: call reset() before the first step")
         a = per_uav(np.asarray(action)[None], 1, self._n, self.control)
-        accel = to_accel(a, self._batch.headings(), self.options)
-        obs, rew, term, hit, ending = self._batch.step(accel)
+        obs, rew, term, hit, ending, terms = step_batch(self._batch, a, self.options)
         end = int(ending[0])
-        info = {"agent_rewards": rew[0], "terminated_agents": term[0], "collided": hit[0]}
+        info = {
+            "agent_rewards": rew[0],
+            "terminated_agents": term[0],
+            "collided": hit[0],
+            "reward_terms": terms_dict(terms[0]),
+        }
         ob = swarm_obs(obs, self._batch.active())[0]
+        if self.render_mode == "human":
+            self.render()
         return ob, float(rew[0].sum()), end == 1, end == 2, info
+
+    def render(self) -> np.ndarray | None:
+        """The frame (H, W, 3) uint8 now (``render_mode="rgb_array"``; with ``"human"``
+        it is shown, and None returned); None, with a warning, without a render mode."""
+        if self.render_mode is None:
+            logger.warn("render: the environment was made without a render_mode")
+            return None
+        if self._renderer is None:
+            self._renderer = Renderer(self._cfg, self._meta, self.options.spacing, self.render_mode)
+        frame = self._renderer.frame(self._batch, 0)
+        return frame if self.render_mode == "rgb_array" else None
+
+    def close(self) -> None:
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None

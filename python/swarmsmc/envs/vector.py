@@ -7,13 +7,16 @@ from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
+from gymnasium import logger
 from gymnasium.error import ResetNeeded
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from .. import _core
 from ..scenario import Scenario
-from ._batch import check_reset_options, make_batch, spawn, to_accel
+from ._batch import check_reset_options, make_batch, spawn, step_batch
+from ._reward import terms_dict
+from .render import RENDER_MODES, Renderer, check_render_mode, render_metadata
 from .single import check_control, per_uav, swarm_obs, swarm_spaces
 
 
@@ -25,23 +28,30 @@ class SwarmVectorEnv(VectorEnv):
     0, its flags False). ``reset(seed=s)`` seeds copy k with ``s + k`` (or give one seed
     per copy), so copy k replays ``SwarmEnv.reset(seed=s + k)`` bit for bit. `threads`:
     threads the copies are spread over (default: the machine's cores); results do not
-    depend on it.
+    depend on it. Made by ``gymnasium.make_vec("swarmsmc/Swarm-v0", num_envs=K, ...)``.
     """
 
-    metadata = {"render_modes": [], "autoreset_mode": AutoresetMode.NEXT_STEP}
+    metadata = {
+        "render_modes": list(RENDER_MODES),
+        "render_fps": 10,
+        "autoreset_mode": AutoresetMode.NEXT_STEP,
+    }
 
     def __init__(
         self,
-        scenario: Scenario | str,
-        num_envs: int,
+        scenario: Scenario | str = "tracking",
+        num_envs: int = 1,
         control: str = "swarm",
         threads: int | None = None,
+        render_mode: str | None = None,
         **options: Any,
     ):
         self.control = check_control(control)
-        self._batch, self._cfg, self.options = make_batch(
+        self.render_mode = check_render_mode(render_mode)
+        self._batch, self._cfg, self._meta, self.options = make_batch(
             scenario, num_envs, threads=threads, **options
         )
+        self.metadata = render_metadata(type(self).metadata, self.options.decision_dt)
         self.num_envs = self._batch.copies
         self._n = self._batch.n_agents
         obs, act = swarm_spaces(self._n, self._batch.obs_dim, self._batch.obs_bound, control)
@@ -51,6 +61,7 @@ class SwarmVectorEnv(VectorEnv):
         self._rngs = [np.random.default_rng() for _ in range(self.num_envs)]
         self._ended = np.zeros(self.num_envs, bool)
         self._needs_reset = True
+        self._renderer: Renderer | None = None
 
     @property
     def threads(self) -> int:
@@ -79,6 +90,8 @@ class SwarmVectorEnv(VectorEnv):
             self._reset_copy(k)
         self._ended[:] = False
         self._needs_reset = False
+        if self._renderer is not None:
+            self._renderer.reset()
         return swarm_obs(self._batch.observe(), self._batch.active()), {}
 
     def step(self, actions: Any):
@@ -88,11 +101,10 @@ class SwarmVectorEnv(VectorEnv):
         ended = np.flatnonzero(self._ended)
         for k in ended:
             self._reset_copy(int(k))
-        accel = to_accel(a, self._batch.headings(), self.options)
-        obs, rew, term, hit, ending = self._batch.step(accel, skip=self._ended.tolist())
+        obs, rew, term, hit, ending, terms = step_batch(self._batch, a, self.options, self._ended)
         rewards = rew.sum(axis=1)
         self._ended = ending != 0
-        info = {"agent_rewards": rew, "collided": hit}
+        info = {"agent_rewards": rew, "collided": hit, "reward_terms": terms_dict(terms)}
         return (
             swarm_obs(obs, self._batch.active()),
             rewards,
@@ -100,3 +112,22 @@ class SwarmVectorEnv(VectorEnv):
             ending == 2,
             info,
         )
+
+    def render(self) -> tuple[np.ndarray, ...] | None:
+        """One frame (H, W, 3) uint8 per copy (``render_mode="rgb_array"``), as
+        Gymnasium's own vector environments return them; with ``"human"``, copy 0 is
+        shown and None returned; None, with a warning, without a render mode."""
+        if self.render_mode is None:
+            logger.warn("render: the environment was made without a render_mode")
+            return None
+        if self._renderer is None:
+            self._renderer = Renderer(self._cfg, self._meta, self.options.spacing, self.render_mode)
+        if self.render_mode == "human":
+            self._renderer.frame(self._batch, 0)
+            return None
+        return tuple(self._renderer.frame(self._batch, k).copy() for k in range(self.num_envs))
+
+    def close_extras(self, **kwargs: Any) -> None:
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
