@@ -357,6 +357,12 @@ impl PyBatch {
         })
     }
 
+    /// The reward's terms, in the order of the weights and of each UAV's row of terms.
+    #[staticmethod]
+    fn reward_terms() -> Vec<&'static str> {
+        RewardWeights::TERMS.to_vec()
+    }
+
     /// Copies in the batch.
     #[getter]
     fn copies(&self) -> usize {
@@ -442,7 +448,7 @@ impl PyBatch {
     /// for `repeat` core steps. Returns (obs (K, N, D) float32, reward (K, N),
     /// terminated (K, N), collided (K, N), ending (K,): 0 running, 1 terminated,
     /// 2 truncated, terms (K, N, T): each UAV's unweighted reward terms in the order of
-    /// `REWARD_TERMS`). Copies that had ended, and those where `skip` (K,) is true, are
+    /// `Batch.reward_terms()`). Copies that had ended, and those where `skip` (K,) is true, are
     /// left as they are (reward and terms 0; their observation is returned).
     #[pyo3(signature = (action, skip = None))]
     fn step<'py>(
@@ -595,6 +601,5 @@ impl PyBatch {
 
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyBatch>()?;
-    m.add("REWARD_TERMS", RewardWeights::TERMS.to_vec())?;
     Ok(())
 }

@@ -18,7 +18,7 @@ import numpy as np
 from .. import _core
 
 #: The reward's terms, in the order of the core's rows (``info["reward_terms"]``).
-REWARD_TERMS: tuple[str, ...] = tuple(_core.REWARD_TERMS)
+REWARD_TERMS: tuple[str, ...] = tuple(_core.Batch.reward_terms())
 
 #: The default weights (docs/envs.md): the mission is to fly the path *with the
 #: reference* (the SGC's tracking error costs more than flying ahead earns), as a
