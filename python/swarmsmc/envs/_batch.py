@@ -111,6 +111,27 @@ def per_agent_action(agent: str, act: Any) -> np.ndarray:
     return a
 
 
+class Remade:
+    """Pickling an environment pickles how it was made (its arguments; a ``reward_fn``
+    must pickle too), and unpickling makes it again: the copy starts unreset (step
+    raises ResetNeeded until ``reset``). The core batch holds no picklable state, and
+    what copies environments (SuperSuit's vector constructors, process pools) copies
+    fresh ones."""
+
+    _made: tuple[tuple[Any, ...], dict[str, Any]]
+
+    def _remember(self, *args: Any, **kwargs: Any) -> None:
+        self._made = (args, kwargs)
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        args, kwargs = self._made
+        return (_remake, (type(self), args, kwargs))
+
+
+def _remake(cls: type, args: tuple[Any, ...], kwargs: dict[str, Any]) -> Any:
+    return cls(*args, **kwargs)
+
+
 class OneCopy:
     """State of an environment over copy 0 of its ``_batch`` (the single-copy envs)."""
 

@@ -13,6 +13,7 @@ from pettingzoo import ParallelEnv
 from ..scenario import Scenario
 from ._batch import (
     OneCopy,
+    Remade,
     _err,
     check_reset_options,
     make_batch,
@@ -24,7 +25,7 @@ from ._reward import REWARD_TERMS
 from .render import RENDER_MODES, Renderer, check_render_mode, render_metadata
 
 
-class SwarmParallelEnv(OneCopy, ParallelEnv):
+class SwarmParallelEnv(Remade, OneCopy, ParallelEnv):
     """Every UAV of `scenario` is an agent (``"uav_0"`` …), stepped together.
 
     Each agent observes (float32, see docs/envs.md) its own velocity, heading and speed,
@@ -48,6 +49,7 @@ class SwarmParallelEnv(OneCopy, ParallelEnv):
     }
 
     def __init__(self, scenario: Scenario | str, render_mode: str | None = None, **options: Any):
+        self._remember(scenario, render_mode=render_mode, **options)
         self.render_mode = check_render_mode(render_mode)
         self._batch, self._cfg, self._meta, self.options = make_batch(scenario, 1, **options)
         self.metadata = render_metadata(type(self).metadata, self.options.decision_dt)

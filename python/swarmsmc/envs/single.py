@@ -12,7 +12,7 @@ from gymnasium.error import ResetNeeded
 
 from .. import _core
 from ..scenario import Scenario
-from ._batch import OneCopy, check_reset_options, make_batch, spawn, step_batch
+from ._batch import OneCopy, Remade, check_reset_options, make_batch, spawn, step_batch
 from ._reward import terms_dict
 from .render import RENDER_MODES, Renderer, check_render_mode, render_metadata
 
@@ -49,7 +49,7 @@ def check_control(control: str) -> str:
     return control
 
 
-class SwarmEnv(OneCopy, gym.Env):
+class SwarmEnv(Remade, OneCopy, gym.Env):
     """The whole swarm of `scenario` as one Gymnasium environment.
 
     ``control="swarm"`` (default): the action (N, 2) in [-1, 1] commands each UAV's
@@ -74,6 +74,7 @@ class SwarmEnv(OneCopy, gym.Env):
         **options: Any,
     ):
         self.control = check_control(control)
+        self._remember(scenario, control, render_mode=render_mode, **options)
         self.render_mode = check_render_mode(render_mode)
         self._batch, self._cfg, self._meta, self.options = make_batch(scenario, 1, **options)
         self.metadata = render_metadata(type(self).metadata, self.options.decision_dt)

@@ -14,13 +14,13 @@ from gymnasium.vector.utils import batch_space
 
 from .. import _core
 from ..scenario import Scenario
-from ._batch import check_reset_options, make_batch, spawn, step_batch
+from ._batch import Remade, check_reset_options, make_batch, spawn, step_batch
 from ._reward import terms_dict
 from .render import RENDER_MODES, Renderer, check_render_mode, render_metadata
 from .single import check_control, per_uav, swarm_obs, swarm_spaces
 
 
-class SwarmVectorEnv(VectorEnv):
+class SwarmVectorEnv(Remade, VectorEnv):
     """`num_envs` independent copies of ``SwarmEnv(scenario, control, **options)``.
 
     Gymnasium's vector API with next-step autoreset (the default of Gymnasium 1.x): the
@@ -47,6 +47,7 @@ class SwarmVectorEnv(VectorEnv):
         **options: Any,
     ):
         self.control = check_control(control)
+        self._remember(scenario, num_envs, control, threads, render_mode=render_mode, **options)
         self.render_mode = check_render_mode(render_mode)
         self._batch, self._cfg, self._meta, self.options = make_batch(
             scenario, num_envs, threads=threads, **options
