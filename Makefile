@@ -4,7 +4,7 @@ VENV ?= .venv
 VPY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: test test-rust test-python lint bench bench-python fuzz fmt venv install clean docs wheel wheel-check
+.PHONY: test test-rust test-python lint bench bench-python fuzz fmt venv install clean docs wheel wheel-check rl-check
 
 $(VPY):
 	$(PY) -m venv $(VENV)
@@ -45,6 +45,14 @@ bench:
 # Property-based geometry laws with many more cases than CI runs (bounded: ~1-2 min).
 fuzz:
 	PROPTEST_CASES=20000 cargo test --release --test geometry_props
+
+# Stable-Baselines3 PPO on a swarm task for 4 minutes, against the scripted baselines:
+# the learning curve into target/ppo_swarm.png (and .json). Needs the [rl] extra
+# (stable-baselines3, torch); not part of `make test`.
+rl-check: $(STAMP)
+	@$(VPY) -c "import stable_baselines3, torch" 2>/dev/null || { echo "rl-check: needs the [rl] extra: $(VPY) -m pip install stable-baselines3 torch"; exit 1; }
+	$(VPY) -m pytest -q tests/python/test_envs_rl.py -p no:cacheprovider
+	$(VPY) examples/ppo_swarm.py --minutes 4 --out target/ppo_swarm.png
 
 bench-python: $(STAMP)
 	$(VPY) benches/compare.py
