@@ -533,3 +533,35 @@ def test_the_default_reward_ranks_tracking_above_drifting():
     assert returns["former", "zero"] >= returns["former", "tracking"]  # the issue's complaint
     d = {n: returns["default", n] for n in ("zero", "tracking", "tangent")}
     assert d["tracking"] > 0 > max(d["zero"], d["tangent"]), d
+
+
+def test_human_mode_opens_a_window_under_xvfb():
+    """Where Xvfb and Tk exist (not in CI): frames go to a matplotlib window, render()
+    returns None, close() closes it; gymnasium's check_env tries the human mode too."""
+    import shutil
+
+    if shutil.which("xvfb-run") is None:
+        pytest.skip("no xvfb-run")
+    pytest.importorskip("tkinter")
+    code = """
+import warnings; warnings.simplefilter("error")
+import gymnasium as gym, numpy as np, swarmsmc as sw, matplotlib.pyplot as plt
+from gymnasium.utils.env_checker import check_env
+from swarmsmc.envs import SwarmEnv
+sc = sw.Scenario.builtin("tracking").replace(**{"sim.duration": 2.0})
+e = SwarmEnv(sc, render_mode="human")
+e.reset(seed=0)
+e.step(np.zeros((6, 2), np.float32))
+print(e.metadata["render_modes"], e.render(), len(plt.get_fignums()))
+e.close()
+print(len(plt.get_fignums()))
+check_env(gym.make("swarmsmc/Swarm-v0", scenario=sc).unwrapped)
+print("checked")
+"""
+    env = {**__import__("os").environ, "MPLBACKEND": "TkAgg"}
+    p = subprocess.run(["xvfb-run", "-a", sys.executable, "-c", code], capture_output=True,
+                       text=True, timeout=120, env=env)  # fmt: skip
+    assert p.stdout.split("\n")[:3] == ["['human', 'rgb_array'] None 1", "0", "checked"], (
+        p.stdout,
+        p.stderr[-1500:],
+    )
