@@ -306,14 +306,14 @@ def step_batch(batch: Any, a: np.ndarray, opts: Options, skip: np.ndarray | None
     ``opts.reward_fn`` of the state, 0 for UAVs that were not in the swarm and for
     the copies in `skip`.
     """
-    a = np.clip(np.asarray(a, dtype=np.float64), -1.0, 1.0)
-    accel = to_accel(a, batch.headings(), opts)
+    accel = to_accel(a, batch.headings(), opts)  # clips
     fn = opts.reward_fn
     was = batch.active() if fn is not None else None
     out = batch.step(accel, skip=None if skip is None else skip.tolist())
     if fn is None:
         return out
     obs, _, term, hit, ending, terms = out
+    a = np.clip(np.asarray(a, dtype=np.float64), -1.0, 1.0)
     s = state(batch, action=a, accel=accel, was_active=was, step=out, options=opts)
     rew = call_reward_fn(fn, s, was.shape)
     keep = was if skip is None else was & ~skip[:, None]
