@@ -6,8 +6,8 @@
 Nothing is trained: each UAV flies toward the SGC reference it observes (a PD law on
 the reference offset and velocity) and pushes away from a neighbour closer than
 150 ft, using only its observation. It beats uniform random actions on the default
-reward (progress along the path, collisions, time in danger areas); the test suite
-checks the same (tests/python/test_envs.py).
+reward (its ten terms: docs/envs.md); the test suite checks the same
+(tests/python/test_envs.py).
 """
 
 from __future__ import annotations

@@ -674,3 +674,62 @@ def test_a_sweep_has_the_filters_columns():
             assert r["safety_active"] == 0.0
         else:
             assert r["safety_active"] > 0.0
+
+
+def test_a_double_integrator_at_its_top_speed_keeps_the_distance():
+    """Guards a bug the review found: at v_max a double integrator's dynamics drop the
+    outward part of its command, so a filter that planned with the disc alone flew
+    something else (the pair came to 29.45 ft of 30, with nothing reported). The limits
+    now include the speed's half-plane: the distance is kept (or the step reported)."""
+    sc = sw.Scenario.from_dict(
+        {
+            "sim": {"dt": 0.01, "duration": 6.0, "record_every": 1},
+            "swarm": {
+                "model": "double-integrator",
+                "positions": [[43.0, 170.0], [113.0, -67.0]],
+                "speed": 100.0,
+                "heading_deg": 0.0,
+            },
+            "vehicle": {"speed_range": [0.0, 100.0], "accel_max_g": 1.0},
+            "uncertainty": {"f1": {"amplitude": 0.0}, "f2": {"amplitude": 0.0}},
+            "mission": {"start": [0.0, 0.0], "goal": [0.0, 50000.0], "speed": 50.0},
+            "safety": {"filter": "cbf", "distance": 30.0},
+        }
+    )
+    sim = sw.Simulator(sc)
+    for i, deg in enumerate((344.0, 75.0)):
+        a = np.radians(deg)
+        sim.command(i, accel=(32 * np.cos(a), 32 * np.sin(a)))
+    res = sim.run()
+    p = res.positions
+    closest = float(np.hypot(*(p[:, 0] - p[:, 1]).T).min())
+    assert closest >= 30.0 - 1e-9 or res.stats["safety_infeasible_steps"] > 0, closest
+    assert res.stats["safety_shortfall"] <= 1e-9 or res.stats["safety_infeasible_steps"] > 0
+
+
+def test_a_failed_uav_leaves_no_filter_state_behind():
+    """Guards a bug the review found: a UAV that failed kept its last filter state (1
+    or 2) and nominal command in every later frame, so res.safety disagreed with the
+    stats."""
+    sc = sw.Scenario.from_dict(
+        {
+            "sim": {"dt": 0.01, "duration": 20.0, "record_every": 1},
+            "swarm": {
+                "model": "double-integrator",
+                "positions": [[-600.0, 0.0], [600.0, 0.0]],
+                "speed": 0.0,
+            },
+            "vehicle": {"speed_range": [0.0, 100.0], "accel_max_g": 1.0},
+            "mission": {"start": [0.0, 0.0], "goal": [0.0, 50000.0], "speed": 10.0},
+            "safety": {"filter": "cbf", "distance": 30.0},
+            "failure": [{"agent": 0, "at": 12.0}],
+        }
+    )
+    sim = sw.Simulator(sc)
+    sim.command(0, [20.0, 0.0])
+    sim.command(1, [-20.0, 0.0])
+    res = sim.run()
+    after = res.t > 12.0 + 1e-9
+    assert (res.safety[:-1] > 0).sum() == res.stats["safety_active_steps"]
+    assert not res.safety[after, 0].any()
+    assert not res.nominal_controls[after, 0].any()

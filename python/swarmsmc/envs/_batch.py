@@ -183,7 +183,9 @@ def _config(sc: Scenario) -> tuple[dict[str, Any], dict[str, Any]]:
         kinds = sorted({e["kind"] for e in meta["events"]})
         raise _core.ScenarioError(
             f"{sc.source}: event: an environment does not run {' or '.join(kinds)} events "
-            "(they replan in Python); remove them or step a swarmsmc.Simulator"
+            "(they go through the Python Simulator: a relocation replans, and controller, "
+            "sensing, communication and safety changes merge with the settings in force); "
+            "set those in the scenario's own tables, or step a swarmsmc.Simulator"
         )
     # Two frames suffice (the environment reads the state, not the record): memory stays
     # flat over K copies of a long episode.
