@@ -498,6 +498,17 @@ impl PyBatch {
         arr(py, v, &[self.eps.len(), self.n()])
     }
 
+    /// Per copy and UAV, the steps flown so far whose command the safety filter changed
+    /// and those of them with no safe command, (K, N, 2) ([`crate::sim::Shield`]).
+    fn shield_counts<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArrayDyn<u64>>> {
+        let v: Vec<u64> = self
+            .eps
+            .iter()
+            .flat_map(|e| e.sim.shield().per_uav.iter().flatten().copied())
+            .collect();
+        arr(py, v, &[self.eps.len(), self.n(), 2])
+    }
+
     /// Positions, (K, N, 2) ft.
     fn positions<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let v: Vec<f64> = self

@@ -101,6 +101,9 @@ pub struct Shield {
     pub nominal: Vec<P2>,
     /// Totals.
     pub counts: ShieldCounts,
+    /// Per UAV: the steps flown whose command the filter changed, and those of them with
+    /// no safe command (the environments' per-decision counts are differences of these).
+    pub per_uav: Vec<[u64; 2]>,
     /// Per UAV: the event of its infeasible run going on.
     open: Vec<Option<usize>>,
     grid: Buckets,
@@ -130,6 +133,7 @@ impl Shield {
             state: vec![KEPT; n],
             nominal: vec![[0.0; 2]; n],
             counts: ShieldCounts::new(),
+            per_uav: vec![[0; 2]; n],
             open: vec![None; n],
             grid: Buckets::default(),
             near: Vec::new(),
@@ -248,8 +252,10 @@ impl Shield {
             }
             if self.state[i] != KEPT {
                 self.counts.changed += 1;
+                self.per_uav[i][0] += 1;
             }
             if self.state[i] == INFEASIBLE {
+                self.per_uav[i][1] += 1;
                 self.infeasible(i, t, self.slack[i], events);
             } else {
                 self.close(i, t, events);

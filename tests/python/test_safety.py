@@ -650,11 +650,44 @@ def test_a_shielded_environment_keeps_its_agents_apart():
     from swarmsmc.envs import SwarmParallelEnv
 
     base = sw.Scenario.builtin("hover").replace(**{"sim.duration": 40.0, "swarm.count": 2})
-    free = _collapse(SwarmParallelEnv(base), 150)
+    free_env = SwarmParallelEnv(base)
+    free = _collapse(free_env, 150)
     shielded = SwarmParallelEnv(base.replace(**{"safety.filter": "cbf", "safety.distance": 30.0}))
     kept = _collapse(shielded, 150)
     assert free < 15.0, free
     assert kept >= 30.0 - 1e-6, kept
+    # The infos say how often the shield acted, in core steps of each decision.
+    _, _, _, _, infos = shielded.step({a: np.zeros(2) for a in shielded.agents})
+    assert all({"shield_changed", "shield_infeasible"} <= set(i) for i in infos.values())
+    assert all(0 <= i["shield_infeasible"] <= i["shield_changed"] <= 10 for i in infos.values())
+    _, _, _, _, infos = free_env.step({a: np.zeros(2) for a in free_env.agents})
+    assert not any("shield_changed" in i for i in infos.values())
+
+
+def test_the_shields_counts_add_up_over_an_episode():
+    """The per-decision counts of a shielded vector env (differences of the core's
+    running counts) lose nothing: over an episode they sum, per copy and agent, to the
+    running counts, and the shield did act."""
+    pytest.importorskip("gymnasium")
+    from swarmsmc.envs import SwarmVectorEnv
+
+    sc = sw.Scenario.builtin("hover").replace(
+        **{"sim.duration": 15.0, "swarm.count": 2, "safety.filter": "cbf", "safety.distance": 30.0}
+    )
+    env = SwarmVectorEnv(sc, 2)
+    env.reset(seed=0)
+    total = np.zeros((2, 2), np.int64)
+    for _ in range(60):
+        x = env._batch.positions()
+        c = x.mean(axis=1, keepdims=True)
+        d = c - x
+        act = d / np.maximum(np.linalg.norm(d, axis=-1, keepdims=True), 1e-9)
+        _, _, term, trunc, info = env.step(act)
+        total += info["shield_changed"]
+        if term.any() or trunc.any():
+            break
+    assert total.sum() > 0
+    np.testing.assert_array_equal(total, env._batch.shield_counts()[..., 0])
 
 
 def test_a_sweep_has_the_filters_columns():

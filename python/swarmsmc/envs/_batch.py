@@ -170,6 +170,9 @@ class Options:
     clearance: float = 100.0
     #: The user's reward over the state (None: the weighted terms).
     reward_fn: RewardFn | None = None
+    #: The scenario's safety filter is on: every agent's action is shielded, and the
+    #: infos say in how many core steps of the decision it changed the command.
+    shielded: bool = False
 
 
 def _config(sc: Scenario) -> tuple[dict[str, Any], dict[str, Any]]:
@@ -248,6 +251,7 @@ def make_batch(
         spacing=spacing,
         clearance=spacing if clearance is None else _positive(clearance, "clearance"),
         reward_fn=check_reward_fn(reward_fn),
+        shielded=cfg["safety"].get("filter") == "cbf",
     )
     try:
         batch = _core.Batch(
@@ -320,3 +324,18 @@ def step_batch(batch: Any, a: np.ndarray, opts: Options, skip: np.ndarray | None
     rew = call_reward_fn(fn, s, was.shape)
     keep = was if skip is None else was & ~skip[:, None]
     return obs, np.where(keep, rew, 0.0), term, hit, ending, terms
+
+
+def shield_before(batch: Any, opts: Options) -> np.ndarray | None:
+    """The filter's per-UAV counts before a decision (None when not shielded)."""
+    return batch.shield_counts() if opts.shielded else None
+
+
+def shield_info(batch: Any, before: np.ndarray | None) -> dict[str, np.ndarray]:
+    """In how many core steps of the decision the safety filter changed each agent's
+    command (``shield_changed``, (K, N)) and, of those, found no safe one
+    (``shield_infeasible``); empty when not shielded (docs/safety.md)."""
+    if before is None:
+        return {}
+    d = (batch.shield_counts() - before).astype(np.int64)
+    return {"shield_changed": d[..., 0], "shield_infeasible": d[..., 1]}

@@ -18,6 +18,8 @@ from ._batch import (
     check_reset_options,
     make_batch,
     per_agent_action,
+    shield_before,
+    shield_info,
     spawn,
     step_batch,
 )
@@ -100,7 +102,9 @@ class SwarmParallelEnv(Remade, OneCopy, ParallelEnv):
             if agent not in self._index:
                 raise _err("actions", f"no agent {agent!r} (agents: uav_0 … uav_{n - 1})")
             a[0, self._index[agent]] = per_agent_action(agent, act)
+        before = shield_before(self._batch, self.options)
         obs, rew, term, hit, ending, terms = step_batch(self._batch, a, self.options)
+        shield = shield_info(self._batch, before)
         self._obs = obs[0]
         end = int(ending[0])
         live = self.agents
@@ -113,6 +117,7 @@ class SwarmParallelEnv(Remade, OneCopy, ParallelEnv):
             x: {
                 "collided": bool(hit[0, idx[x]]),
                 "reward_terms": dict(zip(REWARD_TERMS, terms[0, idx[x]].tolist(), strict=True)),
+                **{k: int(v[0, idx[x]]) for k, v in shield.items()},
             }
             for x in live
         }

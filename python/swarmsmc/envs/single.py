@@ -12,7 +12,16 @@ from gymnasium.error import ResetNeeded
 
 from .. import _core
 from ..scenario import Scenario
-from ._batch import OneCopy, Remade, check_reset_options, make_batch, spawn, step_batch
+from ._batch import (
+    OneCopy,
+    Remade,
+    check_reset_options,
+    make_batch,
+    shield_before,
+    shield_info,
+    spawn,
+    step_batch,
+)
 from ._reward import terms_dict
 from .render import RENDER_MODES, Renderer, check_render_mode, render_metadata
 
@@ -104,9 +113,12 @@ class SwarmEnv(Remade, OneCopy, gym.Env):
             # As gymnasium's OrderEnforcing does for its own environments.
             raise ResetNeeded("step: call reset() before the first step")
         a = per_uav(np.asarray(action)[None], 1, self._n, self.control)
+        before = shield_before(self._batch, self.options)
         obs, rew, term, hit, ending, terms = step_batch(self._batch, a, self.options)
         end = int(ending[0])
+        shield = {k: v[0] for k, v in shield_info(self._batch, before).items()}
         info = {
+            **shield,
             "agent_rewards": rew[0],
             "terminated_agents": term[0],
             "collided": hit[0],

@@ -14,7 +14,15 @@ from gymnasium.vector.utils import batch_space
 
 from .. import _core
 from ..scenario import Scenario
-from ._batch import Remade, check_reset_options, make_batch, spawn, step_batch
+from ._batch import (
+    Remade,
+    check_reset_options,
+    make_batch,
+    shield_before,
+    shield_info,
+    spawn,
+    step_batch,
+)
 from ._reward import terms_dict
 from .render import RENDER_MODES, Renderer, check_render_mode, render_metadata
 from .single import check_control, per_uav, swarm_obs, swarm_spaces
@@ -102,10 +110,12 @@ class SwarmVectorEnv(Remade, VectorEnv):
         ended = np.flatnonzero(self._ended)
         for k in ended:
             self._reset_copy(int(k))
+        before = shield_before(self._batch, self.options)
         obs, rew, term, hit, ending, terms = step_batch(self._batch, a, self.options, self._ended)
         rewards = rew.sum(axis=1)
         self._ended = ending != 0
         info = {"agent_rewards": rew, "collided": hit, "reward_terms": terms_dict(terms)}
+        info.update(shield_info(self._batch, before))
         return (
             swarm_obs(obs, self._batch.active()),
             rewards,
