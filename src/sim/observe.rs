@@ -218,7 +218,15 @@ fn neighbours(
             by.push((d2, j));
         }
     }
-    by.sort_by(|p, q| p.0.total_cmp(&q.0).then(p.1.cmp(&q.1)));
+    // Only the nearest `neighbours` are observed: select them (O(N)), then order them.
+    // The order (distance, then index) is total, so this gives the full sort's first k.
+    let cmp = |p: &(f64, usize), q: &(f64, usize)| p.0.total_cmp(&q.0).then(p.1.cmp(&q.1));
+    let k = spec.neighbours.min(by.len());
+    if k < by.len() {
+        by.select_nth_unstable_by(k, cmp);
+        by.truncate(k);
+    }
+    by.sort_by(cmp);
     let (ps, vs) = (spec.pos_scale, spec.vel_scale);
     let mv = me.velocity();
     let k = sim.steps_taken();
@@ -283,7 +291,15 @@ fn obstacles(
             pts.push(q);
         }
     }
-    by.sort_by(|p, q| p.0.total_cmp(&q.0).then(p.1.cmp(&q.1)));
+    // Only the nearest `neighbours` are observed: select them (O(N)), then order them.
+    // The order (distance, then index) is total, so this gives the full sort's first k.
+    let cmp = |p: &(f64, usize), q: &(f64, usize)| p.0.total_cmp(&q.0).then(p.1.cmp(&q.1));
+    let k = spec.neighbours.min(by.len());
+    if k < by.len() {
+        by.select_nth_unstable_by(k, cmp);
+        by.truncate(k);
+    }
+    by.sort_by(cmp);
     let ps = spec.pos_scale;
     for (slot, &(_, k)) in out.chunks_exact_mut(OBSTACLE_DIM).zip(by.iter()) {
         let q = pts[k];
