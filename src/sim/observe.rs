@@ -196,6 +196,17 @@ fn own_state(
 }
 
 /// The `k` nearest active neighbours of UAV `i`, nearest first (ties: lower index).
+/// The `k` nearest of `by` (distance, index), nearest first: selected in O(len), then
+/// only those sorted. The order is total, so they are the full sort's first `k`.
+fn nearest_first(by: &mut Vec<(f64, usize)>, k: usize) {
+    let cmp = |p: &(f64, usize), q: &(f64, usize)| p.0.total_cmp(&q.0).then(p.1.cmp(&q.1));
+    if k < by.len() {
+        by.select_nth_unstable_by(k, cmp);
+        by.truncate(k);
+    }
+    by.sort_by(cmp);
+}
+
 fn neighbours(
     sim: &Simulator,
     spec: &ObserveSpec,
@@ -218,15 +229,7 @@ fn neighbours(
             by.push((d2, j));
         }
     }
-    // Only the nearest `neighbours` are observed: select them (O(N)), then order them.
-    // The order (distance, then index) is total, so this gives the full sort's first k.
-    let cmp = |p: &(f64, usize), q: &(f64, usize)| p.0.total_cmp(&q.0).then(p.1.cmp(&q.1));
-    let k = spec.neighbours.min(by.len());
-    if k < by.len() {
-        by.select_nth_unstable_by(k, cmp);
-        by.truncate(k);
-    }
-    by.sort_by(cmp);
+    nearest_first(by, spec.neighbours);
     let (ps, vs) = (spec.pos_scale, spec.vel_scale);
     let mv = me.velocity();
     let k = sim.steps_taken();
@@ -291,15 +294,7 @@ fn obstacles(
             pts.push(q);
         }
     }
-    // Only the nearest `neighbours` are observed: select them (O(N)), then order them.
-    // The order (distance, then index) is total, so this gives the full sort's first k.
-    let cmp = |p: &(f64, usize), q: &(f64, usize)| p.0.total_cmp(&q.0).then(p.1.cmp(&q.1));
-    let k = spec.neighbours.min(by.len());
-    if k < by.len() {
-        by.select_nth_unstable_by(k, cmp);
-        by.truncate(k);
-    }
-    by.sort_by(cmp);
+    nearest_first(by, spec.obstacles);
     let ps = spec.pos_scale;
     for (slot, &(_, k)) in out.chunks_exact_mut(OBSTACLE_DIM).zip(by.iter()) {
         let q = pts[k];

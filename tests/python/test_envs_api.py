@@ -565,3 +565,20 @@ print("checked")
         p.stdout,
         p.stderr[-1500:],
     )
+
+
+def test_the_obstacle_slots_do_not_depend_on_the_neighbour_count():
+    """Guards a slip of the partial selection (issue 28): the obstacle list was cut to
+    `neighbours` entries, so with neighbours = 0 a UAV observed no obstacle at all. On
+    tactical (14 obstacles) both obstacle slots are present whatever `neighbours` is,
+    and hold the same values as with the default 3 neighbours."""
+    from swarmsmc.envs import SwarmParallelEnv
+
+    full = SwarmParallelEnv("tactical", obstacles=2)
+    none = SwarmParallelEnv("tactical", neighbours=0, obstacles=2)
+    a, _ = full.reset(seed=0)
+    b, _ = none.reset(seed=0)
+    k = 9 + 5 * full.options.neighbours
+    for agent in a:
+        np.testing.assert_array_equal(b[agent][9:], a[agent][k:])
+        assert b[agent][11] == 1.0 and b[agent][14] == 1.0
