@@ -20,6 +20,20 @@ pub struct Projection {
     pub curvature_radius: f64,
 }
 
+impl Projection {
+    /// The signed distance of the projected point `p`: ρ outside, minus the distance to
+    /// the nearest boundary point inside ([`Shape::signed_distance`] from a projection
+    /// already made).
+    #[inline]
+    pub fn signed_distance(&self, p: P2) -> f64 {
+        if self.inside {
+            -(p[0] - self.closest[0]).hypot(p[1] - self.closest[1])
+        } else {
+            self.distance
+        }
+    }
+}
+
 /// One obstacle: a circle, a simple polygon or an ellipse.
 #[derive(Debug, Clone)]
 pub enum Shape {
@@ -118,6 +132,38 @@ impl Shape {
                     .fold(0.0, f64::max)
             }
             Shape::Ellipse(s) => s.semi_axes[0].max(s.semi_axes[1]),
+        }
+    }
+}
+
+#[cfg(test)]
+mod projection_tests {
+    use super::*;
+
+    #[test]
+    fn a_projections_signed_distance_is_the_shapes() {
+        // Shape::signed_distance has a closed form per shape (the circle's radial gap,
+        // the polygon's outline); the projection's, the nearest boundary point's.
+        let shapes = [
+            Shape::Circle(Circle::new([0.0, 0.0], 50.0).unwrap()),
+            Shape::Ellipse(Ellipse::new([10.0, -5.0], [80.0, 30.0], 0.4).unwrap()),
+            Shape::Polygon(
+                Polygon::new(&[
+                    [0.0, 0.0],
+                    [100.0, 0.0],
+                    [100.0, 100.0],
+                    [50.0, 40.0],
+                    [0.0, 100.0],
+                ])
+                .unwrap(),
+            ),
+        ];
+        for s in &shapes {
+            for k in 0..400 {
+                let p = [-120.0 + 0.6 * k as f64, -60.0 + 0.37 * k as f64];
+                let (a, b) = (s.project(p).signed_distance(p), s.signed_distance(p));
+                assert!((a - b).abs() <= 1e-9 * (1.0 + b.abs()), "{p:?}: {a} vs {b}");
+            }
         }
     }
 }

@@ -458,7 +458,7 @@ impl Shield {
                 continue;
             }
             let pr = field.project_at(k, p);
-            let sd = signed(&pr, p);
+            let sd = pr.signed_distance(p);
             if sd > v.sensing.range {
                 continue;
             }
@@ -477,15 +477,6 @@ impl Shield {
                 self.rows.push(r);
             }
         }
-    }
-}
-
-/// The signed distance of a projection: negative inside, the depth to the boundary.
-fn signed(pr: &crate::obstacles::Projection, p: P2) -> f64 {
-    if pr.inside {
-        -(p[0] - pr.closest[0]).hypot(p[1] - pr.closest[1])
-    } else {
-        pr.distance
     }
 }
 

@@ -147,6 +147,26 @@ class OneCopy:
         """Every UAV's position (N, 2), ft (failed ones frozen)."""
         return self._batch.positions()[0]
 
+    def render(self) -> np.ndarray | None:
+        """The frame (H, W, 3) uint8 now (``render_mode="rgb_array"``; with ``"human"``
+        it is shown, and None returned); None, with a warning, without a render mode."""
+        if self.render_mode is None:
+            from gymnasium import logger
+
+            logger.warn("render: the environment was made without a render_mode")
+            return None
+        if self._renderer is None:
+            from .render import Renderer
+
+            self._renderer = Renderer(self._cfg, self._meta, self.options.spacing, self.render_mode)
+        frame = self._renderer.frame(self._batch, 0)
+        return frame if self.render_mode == "rgb_array" else None
+
+    def close(self) -> None:
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+
 
 @dataclass(frozen=True)
 class Options:

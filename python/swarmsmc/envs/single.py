@@ -7,7 +7,7 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
-from gymnasium import logger, spaces
+from gymnasium import spaces
 from gymnasium.error import ResetNeeded
 
 from .. import _core
@@ -128,19 +128,3 @@ class SwarmEnv(Remade, OneCopy, gym.Env):
         if self.render_mode == "human":
             self.render()
         return ob, float(rew[0].sum()), end == 1, end == 2, info
-
-    def render(self) -> np.ndarray | None:
-        """The frame (H, W, 3) uint8 now (``render_mode="rgb_array"``; with ``"human"``
-        it is shown, and None returned); None, with a warning, without a render mode."""
-        if self.render_mode is None:
-            logger.warn("render: the environment was made without a render_mode")
-            return None
-        if self._renderer is None:
-            self._renderer = Renderer(self._cfg, self._meta, self.options.spacing, self.render_mode)
-        frame = self._renderer.frame(self._batch, 0)
-        return frame if self.render_mode == "rgb_array" else None
-
-    def close(self) -> None:
-        if self._renderer is not None:
-            self._renderer.close()
-            self._renderer = None
