@@ -665,29 +665,37 @@ def test_a_shielded_environment_keeps_its_agents_apart():
 
 
 def test_the_shields_counts_add_up_over_an_episode():
-    """The per-decision counts of a shielded vector env (differences of the core's
-    running counts) lose nothing: over an episode they sum, per copy and agent, to the
-    running counts, and the shield did act."""
+    """The per-decision counts of a shielded vector env are the steps in which the filter
+    changed each agent's command: over an episode, per agent, they sum to what a
+    Simulator flown with the same commands in lockstep records (its frames with
+    res.safety > 0, each flown step once)."""
     pytest.importorskip("gymnasium")
     from swarmsmc.envs import SwarmVectorEnv
+    from swarmsmc.envs._batch import to_accel
 
     sc = sw.Scenario.builtin("hover").replace(
         **{"sim.duration": 15.0, "swarm.count": 2, "safety.filter": "cbf", "safety.distance": 30.0}
     )
-    env = SwarmVectorEnv(sc, 2)
+    env = SwarmVectorEnv(sc, 1)
     env.reset(seed=0)
-    total = np.zeros((2, 2), np.int64)
+    sim = sw.Simulator(sc.replace(**{"sim.record_every": 1}))
+    total = np.zeros(2, np.int64)
     for _ in range(60):
         x = env._batch.positions()
-        c = x.mean(axis=1, keepdims=True)
-        d = c - x
+        d = x.mean(axis=1, keepdims=True) - x
         act = d / np.maximum(np.linalg.norm(d, axis=-1, keepdims=True), 1e-9)
+        accel = to_accel(act, env._batch.headings(), env.options)[0]
+        for i in range(2):
+            sim.command(i, accel[i])
+        sim.step(env.options.repeat)
         _, _, term, trunc, info = env.step(act)
-        total += info["shield_changed"]
-        if term.any() or trunc.any():
-            break
-    assert total.sum() > 0
-    np.testing.assert_array_equal(total, env._batch.shield_counts()[..., 0])
+        total += info["shield_changed"][0]
+        assert not (term.any() or trunc.any())
+    res = sim.result()
+    np.testing.assert_array_equal(res.positions[-1], env._batch.positions()[0])
+    want = (res.safety[:-1] > 0).sum(axis=0)
+    assert want.sum() > 0
+    np.testing.assert_array_equal(total, want)
 
 
 def test_a_sweep_has_the_filters_columns():
