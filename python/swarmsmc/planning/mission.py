@@ -17,6 +17,7 @@ import logging
 import math
 import time
 from collections import OrderedDict
+from contextvars import ContextVar
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -209,25 +210,34 @@ def _planned(sc, s, g, hard, soft, names, soft_names, labels, hw) -> tuple[Route
     if key in _CACHE:
         _CACHE.move_to_end(key)
         route = _CACHE[key]
-        # Said once already; at INFO, so that a sweep still counts this run as meeting it.
-        _tell(sc, route, logging.INFO)
+        # Said once already; a sweep still counts this run as meeting it.
+        _tell(sc, route, fresh=False)
         return route, True
     try:
         route = plan_route(s, g, hard, soft, **kw)
     except PlanningError as e:
         raise PlanningError(f"{sc.source}: {e}") from None
-    _tell(sc, route, logging.WARNING)
+    _tell(sc, route, fresh=True)
     _CACHE[key] = route
     while len(_CACHE) > _CACHE_SIZE:
         _CACHE.popitem(last=False)
     return route, False
 
 
-def _tell(sc, route, level: int) -> None:
-    """The route's narrow-passage warnings, at `level`; `passage` and `kept` let a sweep
-    warn of each passage once (sweep/_task.py)."""
+#: While a sweep runs a task, the list its narrow passages go to, as (passage, clearance
+#: kept, message), instead of the log: the sweep warns of each passage once
+#: (sweep/_task.py); None otherwise.
+PASSAGES: ContextVar[list | None] = ContextVar("swarmsmc_passages", default=None)
+
+
+def _tell(sc, route, fresh: bool) -> None:
+    """The route's narrow-passage warnings: into a sweep's list when one collects them
+    (cached routes too, so that it counts every run), else logged for a fresh route."""
     from .route import passage_key
 
+    sink = PASSAGES.get()
     for w, p in zip(route.meta["warnings"], route.passages, strict=True):
-        extra = {"passage": passage_key(p), "kept": p["kept"]}
-        log.log(level, "%s: %s", sc.source, w, extra=extra)
+        if sink is not None:
+            sink.append((passage_key(p), p["kept"], f"{sc.source}: {w}"))
+        elif fresh:
+            log.warning("%s: %s", sc.source, w)

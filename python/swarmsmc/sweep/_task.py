@@ -201,33 +201,33 @@ NOTES = "_warnings"
 class _PlannerNotes(logging.Handler):
     """Holds one run's warnings instead of printing them: `seen` is a list of (what it
     is about, clearance kept or NaN, message). A narrow passage is about its passage
-    (the planner says where its clearance was short, which moves with the spawn); any
-    other warning is about its own text."""
+    (the planner says where its clearance was short, which moves with the spawn; it
+    puts them in `PASSAGES`); any other warning is about its own text."""
 
     def __init__(self):
-        super().__init__(logging.INFO)
+        super().__init__(logging.WARNING)
         self.seen: list[tuple[str, float, str]] = []
         self._log = logging.getLogger("swarmsmc")
 
     def emit(self, record: logging.LogRecord) -> None:
-        key = getattr(record, "passage", None)
-        if key is None and record.levelno < logging.WARNING:
-            return
         text = record.getMessage()
-        kept = float(getattr(record, "kept", math.nan))
-        self.seen.append((key or text, kept, text))
+        self.seen.append((text, math.nan, text))
 
     def __enter__(self):
-        self._was = (self._log.propagate, self._log.level)
+        from ..planning.mission import PASSAGES
+
+        self._token = PASSAGES.set(self.seen)
+        self._was = self._log.propagate
         self._log.addHandler(self)
         self._log.propagate = False
-        self._log.setLevel(logging.INFO)
         return self
 
     def __exit__(self, *exc):
+        from ..planning.mission import PASSAGES
+
         self._log.removeHandler(self)
-        self._log.propagate, level = self._was
-        self._log.setLevel(level)
+        self._log.propagate = self._was
+        PASSAGES.reset(self._token)
         return False
 
 
