@@ -97,6 +97,21 @@ def _sigterm_stops():
         signal.signal(term, signal.SIG_DFL)
 
 
+def _once_shielded(fn: Callable[[], Any]) -> Any:
+    """`fn()` once, under :func:`_shielded`. A second Ctrl-C that lands before the shield
+    is up (while the first one's exception is still unwinding into it) is dropped too:
+    the shield is raised again, and `fn` still runs exactly once."""
+    done, out = False, None
+    while not done:
+        try:
+            with _shielded():
+                if not done:
+                    out, done = fn(), True
+        except KeyboardInterrupt:
+            continue
+    return out
+
+
 @contextlib.contextmanager
 def _shielded():
     """A second Ctrl-C or SIGTERM while a stopped sweep cleans up is ignored: the
@@ -376,12 +391,13 @@ def _run(sc, tasks, todo, rows, keys, prov, store, executor, workers, progress) 
             _execute(tasks, todo, executor, workers, got.add)
     except KeyboardInterrupt as e:
         name = "SIGTERM" if isinstance(e, _Terminated) else "SIGINT"
-        with _shielded():
-            exc = got.stopped(SweepInterrupted, f"sweep interrupted by {name}", name)
+        exc = _once_shielded(
+            lambda: got.stopped(SweepInterrupted, f"sweep interrupted by {name}", name)
+        )
         raise exc from None
     except (WriteError, PoolError, BrokenExecutor) as e:
-        with _shielded():
-            exc = got.stopped(SweepAborted, f"sweep stopped ({error_text(e)})")
+        why = f"sweep stopped ({error_text(e)})"
+        exc = _once_shielded(lambda: got.stopped(SweepAborted, why))
         raise exc from e
     except BaseException:
         if store is not None:  # a bug or an executor's own error: let the file go
