@@ -52,12 +52,14 @@ CASES = {
         "pot.gradient(X)",
         100,
     ),
-    # A dense swarm of 20 000: 16 row blocks of 5·N doubles per thread.
+    # A dense swarm of 20 000: 16 row blocks of 5·N doubles per thread. The ladder's top
+    # leaves room for a pool thread's malloc arena (64 MB of address space on glibc):
+    # at 24 MB the rungs above what the call needs (about 18 MB) did not always fit.
     "gradient-dense": (
         "X = rng.uniform(0, 50, (20_000, 2)); pot = sw.SwarmPotential(c3=1e4)",
         "pot.gradient(X)",
-        24,
-        8,
+        192,
+        16,
     ),
     "gradient_rate": (
         "X = rng.uniform(0, 50, (20_000, 2)); pot = sw.SwarmPotential(c3=1e4)",
