@@ -336,6 +336,13 @@ def _same(a: Any, b: Any) -> bool:
 _TIMING = ("wall_time", "provenance")
 
 
+def _untimed(path: Any) -> Any:
+    """A planned path's record without how its planning went in this process: its
+    times (``plan_ms``, ``compute_ms``) and whether the planner's cache answered."""
+    timed = ("plan_ms", "compute_ms", "cached")
+    return {k: v for k, v in path.items() if k not in timed} if isinstance(path, dict) else path
+
+
 @dataclass(eq=False, repr=False)
 class Result:
     """The outcome of :func:`swarmsmc.simulate`. Arrays have a leading time axis T.
@@ -380,7 +387,11 @@ class Result:
             return False
 
         def meta(r: Result) -> dict[str, Any]:
-            return {k: v for k, v in r.meta.items() if k not in _TIMING}
+            m = {k: v for k, v in r.meta.items() if k not in _TIMING}
+            if isinstance(m.get("paths"), list):
+                # Each planned path says how long its planning took: a timing too.
+                m["paths"] = [_untimed(p) for p in m["paths"]]
+            return m
 
         return (
             self.events == other.events

@@ -177,3 +177,11 @@ def test_save_on_a_full_disk_leaves_the_old_file(run, tmp_path, monkeypatch):
         run.save(p)
     assert p.read_bytes() == good and sorted(tmp_path.iterdir()) == [p]
     assert sw.Result.load(p) == run
+
+
+def test_two_runs_of_a_replanning_scenario_compare_equal():
+    """Guards `Result ==`: a relocation plans a path and records how long planning
+    took (plan_ms); that timing must not make two identical runs unequal."""
+    a, b = sw.simulate("relocate"), sw.simulate("relocate")
+    assert any("plan_ms" in p for p in a.meta["paths"] if isinstance(p, dict))
+    assert a == b
