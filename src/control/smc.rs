@@ -61,8 +61,20 @@ impl Smc {
         ff: [f64; 2],
         u0: f64,
     ) -> [f64; 2] {
+        self.control_rotated(psi.sin_cos(), s, a_cmd, ff, u0)
+    }
+
+    /// [`Smc::control`] with `(sin ψ, cos ψ)` given (the step computed them already).
+    #[inline]
+    pub fn control_rotated(
+        &self,
+        (sn, cs): (f64, f64),
+        s: [f64; 2],
+        a_cmd: [f64; 2],
+        ff: [f64; 2],
+        u0: f64,
+    ) -> [f64; 2] {
         let [wx, wy] = self.inertial(s, a_cmd, ff, u0);
-        let (sn, cs) = psi.sin_cos();
         [cs * wx + sn * wy, -sn * wx + cs * wy]
     }
 }

@@ -39,9 +39,22 @@ fn add(s: &State, d: &State, h: f64) -> State {
     [0, 1, 2, 3].map(|k| s[k] + h * d[k])
 }
 
+/// `‖v‖ < r` for certain, told without `hypot`: `x² + y²` is within a few ulps of
+/// `‖v‖²` (an underflow only lowers it, an overflow gives ∞), so a margin of 1e−12
+/// leaves no case where `hypot` would say otherwise; near the circle, for a tiny `r`, or
+/// with a NaN, this says false and the caller asks `hypot`.
+#[inline]
+pub fn within(v: [f64; 2], r: f64) -> bool {
+    let r2 = r * r;
+    r2 > 1e-200 && v[0] * v[0] + v[1] * v[1] < r2 * (1.0 - 1e-12)
+}
+
 /// Saturates `u` to the disc `‖u‖ ≤ a_max` (its direction kept).
 #[inline]
 pub fn saturate_norm(u: [f64; 2], a_max: f64) -> [f64; 2] {
+    if within(u, a_max) {
+        return u;
+    }
     let m = u[0].hypot(u[1]);
     if m > a_max {
         let k = a_max / m;
@@ -63,6 +76,20 @@ pub fn step(
     integ: Integrator,
 ) {
     let v = s.velocity();
+    step_from(s, v, u, f, dt, lim, integ);
+}
+
+/// [`step`] with the velocity `s.velocity()` given (the simulator keeps it from its
+/// sense stage): the same bits, one `sin_cos` fewer.
+pub fn step_from(
+    s: &mut PointMass,
+    v: [f64; 2],
+    u: [f64; 2],
+    f: &[[f64; 2]; 3],
+    dt: f64,
+    lim: &Limits,
+    integ: Integrator,
+) {
     let y: State = [s.x, s.y, v[0], v[1]];
     let vm = lim.v_max;
     let next = match integ {
@@ -103,6 +130,41 @@ mod tests {
             v: 0.0,
             psi: 0.3,
         }
+    }
+
+    /// Guards the shortcut of [`within`]: wherever it says "inside", `hypot` says so
+    /// too, so [`saturate_norm`] keeps the bits it had with `hypot` alone. Vectors
+    /// straddle the circle to 1e-15 relative, with tiny, huge and NaN cases.
+    #[test]
+    fn within_never_disagrees_with_hypot() {
+        let mut seed = 0x2545_f491_4f6c_dd1d_u64;
+        let mut unit = || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut inside = 0;
+        for k in 0..200_000 {
+            let r = [1e-120, 1e-3, 1.0, 16.1, 3e5, 1e150][k % 6];
+            let rel = [1e-15, 1e-13, 1e-12, 1e-9, 0.5][k % 5];
+            let (phi, m) = (unit() * 7.0, r * (1.0 + (unit() - 0.5) * 2.0 * rel));
+            let v = [m * phi.cos(), m * phi.sin()];
+            if within(v, r) {
+                inside += 1;
+                assert!(v[0].hypot(v[1]) < r, "{v:?} {r}");
+            }
+            let old = if v[0].hypot(v[1]) > r {
+                let k = r / v[0].hypot(v[1]);
+                [v[0] * k, v[1] * k]
+            } else {
+                v
+            };
+            assert_eq!(saturate_norm(v, r).map(f64::to_bits), old.map(f64::to_bits));
+        }
+        assert!(inside > 10_000, "the shortcut must be taken: {inside}");
+        assert!(!within([f64::NAN, 0.0], 1.0));
+        assert!(!within([1e300, 1e300], 1e200));
     }
 
     #[test]

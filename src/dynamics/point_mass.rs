@@ -91,13 +91,29 @@ impl PointMass {
     /// Inertial velocity `V·(cos ψ, sin ψ)`.
     #[inline]
     pub fn velocity(&self) -> [f64; 2] {
-        let (s, c) = self.psi.sin_cos();
+        self.velocity_rotated(self.psi.sin_cos())
+    }
+
+    /// [`PointMass::velocity`] with `(sin ψ, cos ψ)` given.
+    #[inline]
+    pub fn velocity_rotated(&self, (s, c): (f64, f64)) -> [f64; 2] {
         [self.v * c, self.v * s]
     }
 
     #[inline]
     fn deriv(&self, u: [f64; 2], f: [f64; 2], lim: &Limits) -> [f64; 4] {
-        let (s, c) = self.psi.sin_cos();
+        self.deriv_rotated(self.psi.sin_cos(), u, f, lim)
+    }
+
+    /// [`PointMass::deriv`] with `(sin ψ, cos ψ)` of this state given.
+    #[inline]
+    fn deriv_rotated(
+        &self,
+        (s, c): (f64, f64),
+        u: [f64; 2],
+        f: [f64; 2],
+        lim: &Limits,
+    ) -> [f64; 4] {
         let mut vd = u[0] - f[0];
         // The speed range is a hard limit: at a bound, V does not move further out.
         if (self.v >= lim.v_max && vd > 0.0) || (self.v <= lim.v_min && vd < 0.0) {
@@ -132,10 +148,25 @@ impl PointMass {
         lim: &Limits,
         integ: Integrator,
     ) {
+        self.step_rotated(self.psi.sin_cos(), u, f, dt, lim, integ);
+    }
+
+    /// [`PointMass::step`] with `(sin ψ, cos ψ)` of the state at the start of the step
+    /// given (the simulator keeps them from its sense stage): the same bits, one
+    /// `sin_cos` fewer.
+    pub fn step_rotated(
+        &mut self,
+        trig: (f64, f64),
+        u: [f64; 2],
+        f: &[[f64; 2]; 3],
+        dt: f64,
+        lim: &Limits,
+        integ: Integrator,
+    ) {
         let next = match integ {
-            Integrator::Euler => self.add(self.deriv(u, f[0], lim), dt),
+            Integrator::Euler => self.add(self.deriv_rotated(trig, u, f[0], lim), dt),
             Integrator::Rk4 => {
-                let k1 = self.deriv(u, f[0], lim);
+                let k1 = self.deriv_rotated(trig, u, f[0], lim);
                 let k2 = self.add(k1, 0.5 * dt).deriv(u, f[1], lim);
                 let k3 = self.add(k2, 0.5 * dt).deriv(u, f[1], lim);
                 let k4 = self.add(k3, dt).deriv(u, f[2], lim);

@@ -123,7 +123,9 @@ pub struct Episode {
 
 impl Episode {
     /// An episode at the simulator's current state.
-    pub fn new(sim: Simulator) -> Self {
+    pub fn new(mut sim: Simulator) -> Self {
+        // Rewards, observations and terminations read none of the control statistics.
+        sim.set_control_stats(false);
         let n = sim.agents().len();
         let last_progress = (0..n).map(|i| progress(&sim, i)).collect();
         Self {

@@ -50,6 +50,17 @@ impl Law {
         self.s[i] = [0.0; 2];
     }
 
+    /// Whether this step's law reads the gradient of eq. (6) and (33): false when every
+    /// active UAV is under outside command (each switches on its own surface, and the
+    /// "paper" gain's K is fixed already), so the sense stage need not form it.
+    pub fn uses_gradient(&self, swarm: &Swarm, model: Model) -> bool {
+        let fixed = self.k_bound.is_some() || self.smc.feeds_forward();
+        model == Model::Kinematic
+            || !fixed
+            || swarm.slots.is_some()
+            || swarm.ids.iter().any(|&i| swarm.commanded[i].is_none())
+    }
+
     /// Forms the command and the controls of the active UAVs at time `t`.
     #[allow(clippy::too_many_arguments)]
     pub fn control(
@@ -85,7 +96,12 @@ impl Law {
         ];
         let cmd = mission.command(t, sgc, vsgc);
         let heading = swarm.slots.as_ref().and_then(|_| mission.heading(t));
-        let j_bar = self.feed_forward(swarm, world, sc, cmd.v, heading);
+        // Nothing reads the feed-forward, or J̄, when every UAV is commanded.
+        let j_bar = if self.uses_gradient(swarm, model) {
+            self.feed_forward(swarm, world, sc, cmd.v, heading)
+        } else {
+            0.0
+        };
         let f_bar = unc.bound();
         let u0 = self.smc.u0(f_bar, j_bar);
         let u0_own = f_bar + self.smc.epsilon;
@@ -118,8 +134,7 @@ impl Law {
                 let w = self.smc.inertial(s, a_cmd, ff, k);
                 double_integrator::saturate_norm(w, lim.u1_max)
             } else {
-                let psi = swarm.agents[i].psi;
-                lim.saturate(self.smc.control(psi, s, a_cmd, ff, k))
+                lim.saturate(self.smc.control_rotated(sc.trig[a], s, a_cmd, ff, k))
             };
             if !(u[0].is_finite() && u[1].is_finite()) {
                 return Err(Error::Simulation {

@@ -36,6 +36,10 @@ pub struct Scratch {
     pub oy: Vec<f64>,
     /// Squared distance to the nearest other active UAV.
     pub d2: Vec<f64>,
+    /// `(sin ψ, cos ψ)` of each active UAV at the start of the step (second-order
+    /// models): the velocity, the body frame of the law and the integrator's first
+    /// stage all use them, computed once.
+    pub trig: Vec<(f64, f64)>,
     /// Positions as points (for pop-up detection and ovals).
     pub pts: Vec<P2>,
     pub(crate) kin: KinematicWork,
@@ -67,6 +71,7 @@ impl Scratch {
             ox: z.clone(),
             oy: z.clone(),
             d2: z,
+            trig: vec![(0.0, 1.0); n],
             pts: Vec::with_capacity(n),
             kin: KinematicWork::new(n),
             ws: Workspace::default(),
@@ -107,16 +112,28 @@ impl Scratch {
         ] {
             v.resize(m, 0.0);
         }
+        self.trig.resize(m, (0.0, 1.0));
         for (a, &i) in swarm.ids.iter().enumerate() {
             let s = &swarm.agents[i];
             self.xs[a] = s.x;
             self.ys[a] = s.y;
             if model.is_second_order() {
-                let v = s.velocity();
+                self.trig[a] = s.psi.sin_cos();
+                let v = s.velocity_rotated(self.trig[a]);
                 self.vx[a] = v[0];
                 self.vy[a] = v[1];
             }
         }
+    }
+
+    /// Only what the trackers need of the pair pass when no UAV uses the gradient
+    /// ([`super::law::Law::uses_gradient`]): each UAV's squared nearest-neighbour
+    /// distance, the same `dx² + dy²` the kernel takes (and so the same bits), without
+    /// its `exp`.
+    pub fn nearest_only(&mut self) {
+        self.sensed = false;
+        self.rate_ready = false;
+        nearest_d2(&self.xs, &self.ys, &mut self.d2);
     }
 
     /// The total gradient at the gathered state; with `with_rate`, also the exact
@@ -169,6 +186,68 @@ impl Scratch {
                 field.accumulate(p, &mut g, |_, _| {});
             }
             (self.gx[a], self.gy[a]) = (g[0], g[1]);
+        }
+    }
+}
+
+/// Up to this many UAVs [`Scratch::nearest_only`] takes the plain pair loop; above, the
+/// kernel's cell list is the faster way to the same minima.
+pub const NEAREST_ONLY_MAX: usize = 256;
+
+/// `d2[i]`: the smallest `dx² + dy²` from UAV `i` to another (∞ alone), by the plain
+/// pair loop. O(N²) without an `exp`; the kernel's cell list finds the same minima.
+fn nearest_d2(xs: &[f64], ys: &[f64], d2: &mut [f64]) {
+    d2.iter_mut().for_each(|d| *d = f64::INFINITY);
+    let n = xs.len();
+    for i in 0..n {
+        let (xi, yi) = (xs[i], ys[i]);
+        let mut mi = f64::INFINITY;
+        for j in (i + 1)..n {
+            let (dx, dy) = (xi - xs[j], yi - ys[j]);
+            let r2 = dx * dx + dy * dy;
+            mi = mi.min(r2);
+            d2[j] = d2[j].min(r2);
+        }
+        d2[i] = d2[i].min(mi);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::potential::SwarmPotential;
+
+    /// Guards the commanded swarm's shortcut: its nearest distances must be the
+    /// kernel's, bit for bit, on every path the kernel takes (one-pass, two-pass,
+    /// threaded rows, cell list), or the trackers would see other collisions.
+    #[test]
+    fn nearest_only_gives_the_kernels_bits() {
+        let pot = SwarmPotential::new(0.01, 20.0, 1e4).unwrap();
+        for (n, spread) in [
+            (1, 1.0),
+            (2, 50.0),
+            (6, 300.0),
+            (40, 900.0),
+            (256, 3000.0),
+            (700, 40000.0),
+        ] {
+            let mut seed = 0x9e37_79b9_7f4a_7c15_u64 ^ n as u64;
+            let mut next = || {
+                seed ^= seed << 13;
+                seed ^= seed >> 7;
+                seed ^= seed << 17;
+                (seed >> 11) as f64 / (1u64 << 53) as f64 * spread
+            };
+            let xs: Vec<f64> = (0..n).map(|_| next()).collect();
+            let ys: Vec<f64> = (0..n).map(|_| next()).collect();
+            let (mut gx, mut gy) = (vec![0.0; n], vec![0.0; n]);
+            let mut want = vec![f64::INFINITY; n];
+            let mut ws = Workspace::default();
+            pot.gradient_with(&xs, &ys, &mut gx, &mut gy, Some(&mut want), &mut ws, 2);
+            let mut got = vec![0.0; n];
+            nearest_d2(&xs, &ys, &mut got);
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&got), bits(&want), "n = {n}");
         }
     }
 }

@@ -252,6 +252,12 @@ impl Simulator {
         self.sc.threads
     }
 
+    /// Whether the limits, effort and chattering of the controls are kept (default
+    /// true): an environment's copies switch them off, as nothing reads them.
+    pub fn set_control_stats(&mut self, on: bool) {
+        self.trackers.control_stats = on;
+    }
+
     /// Simulated time, s.
     pub fn time(&self) -> f64 {
         self.clock.k as f64 * self.cfg.dt
@@ -652,7 +658,11 @@ impl Simulator {
         self.sc.gather(&self.swarm, model);
         let with_rate = model.is_second_order() && self.law.smc.feeds_forward();
         // A GPS-denied zone makes every UAV measure itself against the obstacles.
-        if self.perception.exact() && !self.comms.zones.any_gps() {
+        let exact = self.perception.exact() && !self.comms.zones.any_gps();
+        let small = self.swarm.ids.len() <= super::sense::NEAREST_ONLY_MAX;
+        if exact && small && !self.law.uses_gradient(&self.swarm, model) {
+            self.sc.nearest_only();
+        } else if exact {
             self.sc.sense(&self.swarm, &self.world, with_rate);
         } else {
             let (k, dt) = (self.clock.k, self.cfg.dt);
@@ -813,20 +823,26 @@ impl Simulator {
         let sw = &mut self.swarm;
         let tr = &mut self.trackers;
         tr.accrue(dt, &sw.ids);
-        tr.controls(dt, &sw.ids, &self.law.u, &sw.agents, &c.limits, c.model);
+        if tr.control_stats {
+            tr.controls(dt, &sw.ids, &self.law.u, &sw.agents, &c.limits, c.model);
+        }
         match c.model {
             Model::PointMass | Model::DoubleIntegrator => {
                 let trig = c.uncertainty.trig(t, dt);
                 let di = c.model == Model::DoubleIntegrator;
-                for &i in &sw.ids {
+                let sc = &self.sc;
+                for (k, &i) in sw.ids.iter().enumerate() {
                     let a = &mut sw.agents[i];
                     let before = [a.x, a.y];
                     let f = c.uncertainty.stages(&trig, self.phase_cs[i]);
                     let u = self.law.u[i];
+                    // The sense stage's (sin ψ, cos ψ) and velocity, of this same state.
+                    let (lim, integ) = (&c.limits, c.integrator);
                     if di {
-                        double_integrator::step(a, u, &f, dt, &c.limits, c.integrator);
+                        let v = [sc.vx[k], sc.vy[k]];
+                        double_integrator::step_from(a, v, u, &f, dt, lim, integ);
                     } else {
-                        a.step(u, &f, dt, &c.limits, c.integrator);
+                        a.step_rotated(sc.trig[k], u, &f, dt, lim, integ);
                     }
                     tr.travel[i] += hyp(before, [a.x, a.y]);
                 }

@@ -5,6 +5,7 @@ use super::change::Spacing;
 use super::config::Model;
 use super::formation::Blend;
 use super::slots::Slots;
+use crate::dynamics::double_integrator::within;
 use crate::dynamics::{Limits, PointMass};
 use crate::error::Result;
 use crate::obstacles::P2;
@@ -159,6 +160,13 @@ impl Swarm {
     pub fn advance_commands(&mut self, dt: f64, lim: &Limits) {
         for c in self.commanded.iter_mut().flatten() {
             let v = [c.v_ref[0] + c.accel[0] * dt, c.v_ref[1] + c.accel[1] * dt];
+            // Inside the speed range for certain (no `hypot` needed): k = 1.
+            let inner = lim.v_min * (1.0 + 1e-12);
+            let m2 = v[0] * v[0] + v[1] * v[1];
+            if inner * inner < m2 * (1.0 - 1e-12) && within(v, lim.v_max) {
+                c.v_ref = v;
+                continue;
+            }
             let s = v[0].hypot(v[1]);
             let k = if s > lim.v_max {
                 lim.v_max / s

@@ -86,6 +86,9 @@ pub struct Trackers {
     pub effort: Vec<f64>,
     /// Σ_k ‖u_i(k) − u_i(k−1)‖, per UAV: the chattering index.
     pub chatter: Vec<f64>,
+    /// Whether [`Trackers::controls`] runs: false for a learning environment's copies
+    /// (nothing reads their limits, effort or chattering, which stay zero).
+    pub control_stats: bool,
     u_prev: Vec<Option<[f64; 2]>>,
 }
 
@@ -116,6 +119,7 @@ impl Trackers {
             effort: vec![0.0; n],
             chatter: vec![0.0; n],
             u_prev: vec![None; n],
+            control_stats: true,
         }
     }
 
@@ -335,13 +339,14 @@ impl Trackers {
             let c = &mut self.limits;
             c.steps += 1;
             let ui = u[i];
+            let norm = ui[0].hypot(ui[1]);
             match model {
                 Model::PointMass => {
                     c.u1 += at_limit(ui[0], lim.u1_max) as u64;
                     c.u2 += at_limit(ui[1], lim.u2_max) as u64;
                 }
                 // One limit, on ‖u‖: counted as u1's.
-                Model::DoubleIntegrator => c.u1 += at_limit(ui[0].hypot(ui[1]), lim.u1_max) as u64,
+                Model::DoubleIntegrator => c.u1 += at_limit(norm, lim.u1_max) as u64,
                 Model::Kinematic => {}
             }
             if model.is_second_order() {
@@ -349,7 +354,7 @@ impl Trackers {
                 c.v_min += (v <= lim.v_min * (1.0 + 1e-12)) as u64;
                 c.v_max += (v >= lim.v_max * (1.0 - 1e-12)) as u64;
             }
-            self.effort[i] += ui[0].hypot(ui[1]) * dt;
+            self.effort[i] += norm * dt;
             if let Some(p) = self.u_prev[i] {
                 self.chatter[i] += (ui[0] - p[0]).hypot(ui[1] - p[1]);
             }
