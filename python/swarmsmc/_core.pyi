@@ -194,7 +194,24 @@ class Batch:
     def reset(
         self, copy: int, positions: ArrayLike | None = None, headings: list[float] | None = None
     ) -> None: ...
+    def reset_copies(
+        self, copies: list[int], positions: NDArray[np.float64] | None = None
+    ) -> None: ...
     def observe(self) -> NDArray[np.float32]: ...
+    def step_into(
+        self,
+        action: NDArray[np.float64],
+        out: tuple[
+            NDArray[np.float32],
+            NDArray[np.float64],
+            NDArray[np.bool_],
+            NDArray[np.bool_],
+            NDArray[np.int8],
+            NDArray[np.float64],
+        ],
+        skip: list[bool] | None = None,
+        scale: float | None = None,
+    ) -> None: ...
     def step(
         self, action: NDArray[np.float64], skip: list[bool] | None = None
     ) -> tuple[

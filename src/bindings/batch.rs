@@ -7,21 +7,25 @@ use super::convert::points;
 use super::errors::{invalid, IntoPy};
 use crate::obstacles::P2;
 use crate::sim::{
-    observe, Ending, Episode, ObserveSpec, RewardWeights, SimConfig, Simulator, StepOut,
+    observe, observe_rows, Ending, Episode, ObserveSpec, RewardWeights, SimConfig, Simulator,
+    StepOut,
 };
 use numpy::ndarray::{ArrayD, IxDyn};
-use numpy::{IntoPyArray, PyArrayDyn, PyReadonlyArrayDyn, PyUntypedArrayMethods};
+use numpy::{IntoPyArray, PyArrayDyn, PyArrayMethods, PyReadonlyArrayDyn, PyUntypedArrayMethods};
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
+use pyo3::types::{PyDict, PyTuple};
 
-/// The per-copy outputs of one batched step, row-major (K × N × ...).
-struct Outputs {
-    obs: Vec<f32>,
-    reward: Vec<f64>,
-    terminated: Vec<bool>,
-    collided: Vec<bool>,
-    terms: Vec<f64>,
-    ending: Vec<i8>,
+/// The per-copy outputs of one batched step, row-major (K × N × ...): the batch's own
+/// vectors, or the caller's numpy buffers ([`PyBatch::step_into`]).
+struct Outputs<'a> {
+    obs: &'a mut [f32],
+    /// Each UAV's observation row ends with its in-the-swarm flag.
+    flagged: bool,
+    reward: &'a mut [f64],
+    terminated: &'a mut [bool],
+    collided: &'a mut [bool],
+    terms: &'a mut [f64],
+    ending: &'a mut [i8],
 }
 
 fn ending_code(e: Ending) -> i8 {
@@ -98,6 +102,18 @@ impl PyBatch {
         self.base.positions.len()
     }
 
+    fn skip_flags(&self, skip: Option<Vec<bool>>) -> PyResult<Vec<bool>> {
+        let k = self.eps.len();
+        let skip = skip.unwrap_or_else(|| vec![false; k]);
+        if skip.len() != k {
+            return Err(invalid(
+                "skip",
+                format!("need one flag per copy ({k}), got {}", skip.len()),
+            ));
+        }
+        Ok(skip)
+    }
+
     fn copy_index(&self, k: i64) -> PyResult<usize> {
         usize::try_from(k)
             .ok()
@@ -105,7 +121,10 @@ impl PyBatch {
             .ok_or_else(|| invalid("copy", format!("must be in 0..{}, got {k}", self.eps.len())))
     }
 
-    fn accel(&self, a: &Bound<'_, PyAny>) -> PyResult<Vec<P2>> {
+    /// The action as inertial accelerations: as given, or with `scale`, actions in
+    /// [-1, 1] (clipped) times `scale` (the environments' "accel" action, the same
+    /// arithmetic as `np.clip(a, -1, 1) * scale`).
+    fn accel(&self, a: &Bound<'_, PyAny>, scale: Option<f64>) -> PyResult<Vec<P2>> {
         let arr: PyReadonlyArrayDyn<'_, f64> = a
             .extract()
             .map_err(|_| invalid("action", "must be a float64 array"))?;
@@ -117,7 +136,10 @@ impl PyBatch {
             ));
         }
         let v = arr.as_array();
-        let flat: Vec<f64> = v.iter().copied().collect();
+        let flat: Vec<f64> = match scale {
+            Some(k) => v.iter().map(|x| x.clamp(-1.0, 1.0) * k).collect(),
+            None => v.iter().copied().collect(),
+        };
         if let Some(i) = flat.iter().position(|x| !x.is_finite()) {
             return Err(invalid(
                 "action",
@@ -130,8 +152,8 @@ impl PyBatch {
     /// Steps every copy that is still running; fills `out`. The copies are cut into
     /// `threads` chunks: the calling thread steps the first, spawned threads the rest
     /// (so one copy, or one thread, spawns nothing).
-    fn step_all(&mut self, accel: &[P2], skip: &[bool], out: &mut Outputs) -> crate::Result<()> {
-        let (n, d) = (self.n(), self.spec.dim());
+    fn step_all(&mut self, accel: &[P2], skip: &[bool], out: Outputs<'_>) -> crate::Result<()> {
+        let (n, d) = (self.n(), self.spec.dim() + out.flagged as usize);
         let per = self.eps.len().div_ceil(self.threads.max(1));
         let how = How {
             spec: self.spec,
@@ -139,6 +161,7 @@ impl PyBatch {
             repeat: self.repeat,
             n,
             d,
+            flagged: out.flagged,
         };
         let mut chunks: Vec<Chunk<'_>> = self
             .eps
@@ -196,7 +219,9 @@ struct How {
     weights: RewardWeights,
     repeat: u64,
     n: usize,
+    /// Floats per UAV row of the observation (with the flag, if `flagged`).
     d: usize,
+    flagged: bool,
 }
 
 /// Consecutive copies and their rows of the outputs.
@@ -218,19 +243,84 @@ fn run_chunk(c: Chunk<'_>, how: &How) -> crate::Result<()> {
     for (k, ep) in c.eps.iter_mut().enumerate() {
         let r = k * n..(k + 1) * n;
         let t = RewardWeights::N;
+        let o = StepOut {
+            reward: &mut c.reward[r.clone()],
+            terminated: &mut c.terminated[r.clone()],
+            collided: &mut c.collided[r.clone()],
+            terms: &mut c.terms[r.start * t..r.end * t],
+        };
         if !c.skip[k] && ep.ending() == Ending::Running {
-            let o = StepOut {
-                reward: &mut c.reward[r.clone()],
-                terminated: &mut c.terminated[r.clone()],
-                collided: &mut c.collided[r.clone()],
-                terms: &mut c.terms[r.start * t..r.end * t],
-            };
             ep.step(&c.accel[r], how.repeat, &how.weights, o)?;
+        } else {
+            // Every row is written (the caller's buffers may be uninitialised).
+            o.reward.fill(0.0);
+            o.terminated.fill(false);
+            o.collided.fill(false);
+            o.terms.fill(0.0);
         }
         c.ending[k] = ending_code(ep.ending());
-        observe(&ep.sim, &how.spec, &mut c.obs[k * n * d..(k + 1) * n * d]);
+        let rows = &mut c.obs[k * n * d..(k + 1) * n * d];
+        observe_rows(&ep.sim, &how.spec, rows, how.flagged);
     }
     Ok(())
+}
+
+/// A writable numpy array of `T` for an output, or an error naming `what`.
+fn buffer<'py, T: numpy::Element>(
+    a: &Bound<'py, PyAny>,
+    what: &str,
+) -> PyResult<numpy::PyReadwriteArrayDyn<'py, T>> {
+    let arr = a.cast::<PyArrayDyn<T>>().map_err(|_| {
+        invalid(
+            what,
+            format!("must be a numpy array of {}", std::any::type_name::<T>()),
+        )
+    })?;
+    arr.try_readwrite()
+        .map_err(|_| invalid(what, "must be writable and not borrowed elsewhere"))
+}
+
+fn expect_shape(got: &[usize], want: &[usize], what: &str) -> PyResult<()> {
+    if got == want {
+        Ok(())
+    } else {
+        Err(invalid(
+            what,
+            format!("must have shape {want:?}, got {got:?}"),
+        ))
+    }
+}
+
+fn contiguous<'a, T: numpy::Element>(
+    a: &'a mut numpy::PyReadwriteArrayDyn<'_, T>,
+    what: &str,
+) -> PyResult<&'a mut [T]> {
+    a.as_slice_mut()
+        .map_err(|_| invalid(what, "must be C-contiguous"))
+}
+
+/// New episodes of `cfgs`, made on up to `threads` threads (each on one thread, so
+/// the episodes do not depend on the count).
+fn fresh_episodes(cfgs: Vec<SimConfig>, threads: usize) -> Vec<PyResult<Episode>> {
+    let per = cfgs.len().div_ceil(threads.max(1)).max(1);
+    let make = |c: Vec<SimConfig>| c.into_iter().map(new_episode).collect::<Vec<_>>();
+    let mut parts: Vec<Vec<SimConfig>> = Vec::new();
+    let mut it = cfgs.into_iter().peekable();
+    while it.peek().is_some() {
+        parts.push(it.by_ref().take(per).collect());
+    }
+    if parts.len() <= 1 {
+        return parts.into_iter().flat_map(make).collect();
+    }
+    std::thread::scope(|s| {
+        let hs: Vec<_> = parts
+            .into_iter()
+            .map(|p| s.spawn(move || make(p)))
+            .collect();
+        hs.into_iter()
+            .flat_map(|h| h.join().unwrap_or_else(|p| std::panic::resume_unwind(p)))
+            .collect()
+    })
 }
 
 fn arr<'py, T: numpy::Element>(
@@ -457,35 +547,142 @@ impl PyBatch {
         action: &Bound<'py, PyAny>,
         skip: Option<Vec<bool>>,
     ) -> PyResult<StepResult<'py>> {
-        let accel = self.accel(action)?;
+        let accel = self.accel(action, None)?;
         let (k, n, d) = (self.eps.len(), self.n(), self.spec.dim());
-        let skip = skip.unwrap_or_else(|| vec![false; k]);
-        if skip.len() != k {
-            return Err(invalid(
-                "skip",
-                format!("need one flag per copy ({k}), got {}", skip.len()),
-            ));
-        }
+        let skip = self.skip_flags(skip)?;
         let filled = |what: &str, len: usize| crate::error::try_filled(what, len, 0.0).py_err();
         let flags = |len: usize| crate::error::try_filled("step flags", len, false).py_err();
-        let mut out = Outputs {
-            obs: crate::error::try_filled("observation", k * n * d, 0f32).py_err()?,
-            reward: filled("reward", k * n)?,
-            terminated: flags(k * n)?,
-            collided: flags(k * n)?,
-            terms: filled("reward terms", k * n * RewardWeights::N)?,
-            ending: crate::error::try_filled("ending", k, 0i8).py_err()?,
+        let mut obs = crate::error::try_filled("observation", k * n * d, 0f32).py_err()?;
+        let mut reward = filled("reward", k * n)?;
+        let (mut terminated, mut collided) = (flags(k * n)?, flags(k * n)?);
+        let mut terms = filled("reward terms", k * n * RewardWeights::N)?;
+        let mut ending = crate::error::try_filled("ending", k, 0i8).py_err()?;
+        let out = Outputs {
+            obs: &mut obs,
+            flagged: false,
+            reward: &mut reward,
+            terminated: &mut terminated,
+            collided: &mut collided,
+            terms: &mut terms,
+            ending: &mut ending,
         };
-        py.detach(|| self.step_all(&accel, &skip, &mut out))
-            .py_err()?;
+        py.detach(|| self.step_all(&accel, &skip, out)).py_err()?;
         Ok((
-            arr(py, out.obs, &[k, n, d])?,
-            arr(py, out.reward, &[k, n])?,
-            arr(py, out.terminated, &[k, n])?,
-            arr(py, out.collided, &[k, n])?,
-            arr(py, out.ending, &[k])?,
-            arr(py, out.terms, &[k, n, RewardWeights::N])?,
+            arr(py, obs, &[k, n, d])?,
+            arr(py, reward, &[k, n])?,
+            arr(py, terminated, &[k, n])?,
+            arr(py, collided, &[k, n])?,
+            arr(py, ending, &[k])?,
+            arr(py, terms, &[k, n, RewardWeights::N])?,
         ))
+    }
+
+    /// [`PyBatch::step`] with the outputs written into the caller's arrays, `out` =
+    /// (obs, reward, terminated, collided, ending, terms), each C-contiguous with the
+    /// dtype and shape `step` returns; `obs` may also be (K, N, D + 1) float32, each
+    /// row then ending with the UAV's in-the-swarm flag (1 or 0), as the environments
+    /// observe. With `scale`, `action` holds actions in [-1, 1] (clipped) and the
+    /// accelerations are `action · scale`. Nothing is allocated per copy.
+    #[pyo3(signature = (action, out, skip = None, scale = None))]
+    fn step_into(
+        &mut self,
+        py: Python<'_>,
+        action: &Bound<'_, PyAny>,
+        out: &Bound<'_, PyTuple>,
+        skip: Option<Vec<bool>>,
+        scale: Option<f64>,
+    ) -> PyResult<()> {
+        if let Some(v) = scale {
+            finite_pos(v, "scale")?;
+        }
+        let accel = self.accel(action, scale)?;
+        let skip = self.skip_flags(skip)?;
+        let (k, n, d) = (self.eps.len(), self.n(), self.spec.dim());
+        if out.len() != 6 {
+            return Err(invalid(
+                "out",
+                format!(
+                    "need 6 arrays (obs, reward, terminated, collided, ending, terms), got {}",
+                    out.len()
+                ),
+            ));
+        }
+        let item = |i: usize| out.get_item(i);
+        let mut obs = buffer::<f32>(&item(0)?, "out[0] (obs)")?;
+        let flagged = obs.shape() == [k, n, d + 1];
+        if !flagged {
+            expect_shape(obs.shape(), &[k, n, d], "out[0] (obs)")?;
+        }
+        let mut reward = buffer::<f64>(&item(1)?, "out[1] (reward)")?;
+        let mut terminated = buffer::<bool>(&item(2)?, "out[2] (terminated)")?;
+        let mut collided = buffer::<bool>(&item(3)?, "out[3] (collided)")?;
+        let mut ending = buffer::<i8>(&item(4)?, "out[4] (ending)")?;
+        let mut terms = buffer::<f64>(&item(5)?, "out[5] (terms)")?;
+        expect_shape(reward.shape(), &[k, n], "out[1] (reward)")?;
+        expect_shape(terminated.shape(), &[k, n], "out[2] (terminated)")?;
+        expect_shape(collided.shape(), &[k, n], "out[3] (collided)")?;
+        expect_shape(ending.shape(), &[k], "out[4] (ending)")?;
+        expect_shape(terms.shape(), &[k, n, RewardWeights::N], "out[5] (terms)")?;
+        let out = Outputs {
+            obs: contiguous(&mut obs, "out[0] (obs)")?,
+            flagged,
+            reward: contiguous(&mut reward, "out[1] (reward)")?,
+            terminated: contiguous(&mut terminated, "out[2] (terminated)")?,
+            collided: contiguous(&mut collided, "out[3] (collided)")?,
+            terms: contiguous(&mut terms, "out[5] (terms)")?,
+            ending: contiguous(&mut ending, "out[4] (ending)")?,
+        };
+        py.detach(|| self.step_all(&accel, &skip, out)).py_err()
+    }
+
+    /// The copies in `copies` start over from the configuration, in one call (spread
+    /// over the batch's threads), with these initial positions ((M, N, 2) ft, one
+    /// (N, 2) block per listed copy) if given: `reset(copy, positions)` for each.
+    #[pyo3(signature = (copies, positions = None))]
+    fn reset_copies(
+        &mut self,
+        py: Python<'_>,
+        copies: Vec<i64>,
+        positions: Option<PyReadonlyArrayDyn<'_, f64>>,
+    ) -> PyResult<()> {
+        let ks = copies
+            .iter()
+            .map(|&c| self.copy_index(c))
+            .collect::<PyResult<Vec<usize>>>()?;
+        let n = self.n();
+        let pos: Option<Vec<f64>> = match &positions {
+            None => None,
+            Some(p) => {
+                expect_shape(p.shape(), &[ks.len(), n, 2], "positions")?;
+                let v: Vec<f64> = p.as_array().iter().copied().collect();
+                if let Some(i) = v.iter().position(|x| !x.is_finite()) {
+                    return Err(invalid(
+                        "positions",
+                        format!("must be finite, got {} at flat index {i}", v[i]),
+                    ));
+                }
+                Some(v)
+            }
+        };
+        let cfgs: Vec<SimConfig> = (0..ks.len())
+            .map(|m| {
+                let mut cfg = self.base.clone();
+                if let Some(p) = &pos {
+                    cfg.positions = p[m * 2 * n..(m + 1) * 2 * n]
+                        .chunks_exact(2)
+                        .map(|c| [c[0], c[1]])
+                        .collect();
+                }
+                cfg
+            })
+            .collect();
+        let made = py.detach(|| fresh_episodes(cfgs, self.threads));
+        // All or nothing: no copy is replaced unless every one could be made.
+        let made = made.into_iter().collect::<PyResult<Vec<Episode>>>()?;
+        for (k, ep) in ks.into_iter().zip(made) {
+            self.eps[k] = ep;
+        }
+        Ok(())
     }
 
     /// Which UAVs are still in the swarm, (K, N).

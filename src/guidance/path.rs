@@ -31,6 +31,12 @@ pub struct RoundedPath {
     cum: Vec<f64>,
     /// The smallest arc radius actually used (infinite without arcs).
     pub min_radius: f64,
+    /// Per segment, a box `[x0, y0, x1, y1]` holding every point [`RoundedPath::eval`]
+    /// gives on it (widened for round-off): [`RoundedPath::nearest`] skips a segment
+    /// whose box is farther than the best point found.
+    boxes: Vec<[f64; 4]>,
+    /// Per arc segment, `eval` at its start and its end (as `nearest` computes them).
+    ends: Vec<[P2; 2]>,
 }
 
 fn unit(a: P2, b: P2) -> (P2, f64) {
@@ -128,11 +134,49 @@ impl RoundedPath {
             out.push(s);
         }
         cum.push(acc);
-        Ok(Self {
+        let mut path = Self {
             segs: out,
             cum,
             min_radius,
-        })
+            boxes: Vec::new(),
+            ends: Vec::new(),
+        };
+        path.boxes = (0..path.segs.len()).map(|k| path.seg_box(k)).collect();
+        path.ends = (0..path.segs.len())
+            .map(|k| {
+                let (c0, len) = (path.cum[k], path.cum[k + 1] - path.cum[k]);
+                [path.eval(c0).p, path.eval(c0 + len).p]
+            })
+            .collect();
+        Ok(path)
+    }
+
+    /// A box around segment `k`'s points: a line's end points, an arc's whole circle,
+    /// widened by 1e-9 of the coordinates' scale (the points' round-off is ~1e-16 of it).
+    fn seg_box(&self, k: usize) -> [f64; 4] {
+        let (lo, hi) = match self.segs[k] {
+            Seg::Line { a, dir } => {
+                let l = self.cum[k + 1] - self.cum[k];
+                let b = [a[0] + l * dir[0], a[1] + l * dir[1]];
+                (
+                    [a[0].min(b[0]), a[1].min(b[1])],
+                    [a[0].max(b[0]), a[1].max(b[1])],
+                )
+            }
+            Seg::Arc { c, r, .. } => ([c[0] - r, c[1] - r], [c[0] + r, c[1] + r]),
+        };
+        let scale = lo.iter().chain(&hi).fold(1.0f64, |m, v| m.max(v.abs()));
+        let w = 1e-9 * scale;
+        [lo[0] - w, lo[1] - w, hi[0] + w, hi[1] + w]
+    }
+
+    /// A lower bound, with margin, on the distance from `q` to any point of segment
+    /// `k`: when it exceeds the best distance found, the segment cannot improve on it.
+    fn seg_lower_bound(&self, k: usize, q: P2) -> f64 {
+        let [x0, y0, x1, y1] = self.boxes[k];
+        let dx = (x0 - q[0]).max(q[0] - x1).max(0.0);
+        let dy = (y0 - q[1]).max(q[1] - y1).max(0.0);
+        (dx * dx + dy * dy).sqrt() * (1.0 - 1e-12)
     }
 
     /// Total arc length, ft.
@@ -171,8 +215,18 @@ impl RoundedPath {
 
     /// The arc length of the path point nearest to `q`.
     pub fn nearest(&self, q: P2) -> f64 {
+        self.nearest_by(q, true)
+    }
+
+    /// [`RoundedPath::nearest`]; `prune`: skip the segments that cannot be nearer
+    /// (the same answer, bit for bit: tested against `prune = false`).
+    fn nearest_by(&self, q: P2, prune: bool) -> f64 {
         let mut best = (f64::INFINITY, 0.0);
         for (k, seg) in self.segs.iter().enumerate() {
+            // Its distance could only tie or lose (d < best is what updates).
+            if prune && self.seg_lower_bound(k, q) > best.0 {
+                continue;
+            }
             let len = self.cum[k + 1] - self.cum[k];
             let u = match *seg {
                 Seg::Line { a, dir } => {
@@ -187,8 +241,7 @@ impl RoundedPath {
                         u
                     } else {
                         // Past the arc's end: whichever end is nearer.
-                        let pe = self.eval(self.cum[k] + len).p;
-                        let ps = self.eval(self.cum[k]).p;
+                        let [ps, pe] = self.ends[k];
                         if (pe[0] - q[0]).hypot(pe[1] - q[1]) < (ps[0] - q[0]).hypot(ps[1] - q[1]) {
                             len
                         } else {
@@ -221,6 +274,43 @@ impl RoundedPath {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Guards the pruned search: skipping the segments whose box is farther than the
+    /// best point must give the full scan's arc length, bit for bit.
+    #[test]
+    fn pruned_nearest_is_the_full_scans() {
+        let mut seed = 0x9e37_79b9_7f4a_7c15_u64;
+        let mut unit = || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut skipped = 0;
+        for _ in 0..40 {
+            let w: Vec<P2> = (0..2 + (unit() * 8.0) as usize)
+                .map(|_| [unit() * 3e4, unit() * 2e4])
+                .collect();
+            let Ok(p) = RoundedPath::new(&w, 200.0 + unit() * 3000.0) else {
+                continue;
+            };
+            for _ in 0..500 {
+                let q = [unit() * 4e4 - 5e3, unit() * 3e4 - 5e3];
+                assert_eq!(
+                    p.nearest(q).to_bits(),
+                    p.nearest_by(q, false).to_bits(),
+                    "{q:?}"
+                );
+                skipped += (0..p.segs.len())
+                    .filter(|&k| p.seg_lower_bound(k, q) > 0.0)
+                    .count();
+            }
+        }
+        assert!(
+            skipped > 1000,
+            "the boxes must exclude something: {skipped}"
+        );
+    }
 
     #[test]
     fn right_angle_corner_becomes_a_quarter_arc() {

@@ -10,7 +10,7 @@ pub use self::episode::{Ending, Episode, RewardWeights, StepOut};
 pub use self::events::{Event, EventKind};
 pub use self::kinematic::{aggregate, aggregate_until, kinematic_rhs};
 pub use self::mission::{Arrival, Mission};
-pub use self::observe::{observe, ObserveSpec, OBS_BOUND};
+pub use self::observe::{observe, observe_rows, ObserveSpec, OBS_BOUND};
 pub use self::perceive::Perception;
 pub use self::popup::oval;
 pub use self::recorder::Recorder;

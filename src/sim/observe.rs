@@ -151,14 +151,26 @@ pub fn clearance(sim: &Simulator, i: usize) -> f64 {
 /// Writes the observation of every UAV into `out` (N × `spec.dim()`), zeros for a
 /// failed one.
 pub fn observe(sim: &Simulator, spec: &ObserveSpec, out: &mut [f32]) {
+    observe_rows(sim, spec, out, false);
+}
+
+/// [`observe`] into rows of `spec.dim() + 1` floats when `flagged`: the last one says
+/// whether the UAV is still in the swarm (1 or 0), as the environments' observations
+/// have it, so no copy is needed to append it.
+pub fn observe_rows(sim: &Simulator, spec: &ObserveSpec, out: &mut [f32], flagged: bool) {
     let d = spec.dim();
-    debug_assert_eq!(out.len(), sim.agents().len() * d);
+    let stride = d + flagged as usize;
+    debug_assert_eq!(out.len(), sim.agents().len() * stride);
     out.fill(0.0);
     let cmd = reference(sim);
     let mut scratch = Vec::new();
-    for (i, row) in out.chunks_exact_mut(d).enumerate() {
+    for (i, row) in out.chunks_exact_mut(stride).enumerate() {
         if !sim.active()[i] {
             continue;
+        }
+        let (row, flag) = row.split_at_mut(d);
+        if let Some(f) = flag.first_mut() {
+            *f = 1.0;
         }
         let (own, rest) = row.split_at_mut(OWN_DIM);
         let mine = own_reference(sim, i);

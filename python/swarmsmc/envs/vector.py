@@ -23,7 +23,7 @@ from ._batch import (
     spawn,
     step_batch,
 )
-from ._reward import terms_dict
+from ._reward import REWARD_TERMS, terms_dict
 from .render import RENDER_MODES, Renderer, check_render_mode, render_metadata
 from .single import check_control, per_uav, swarm_obs, swarm_spaces
 
@@ -37,6 +37,12 @@ class SwarmVectorEnv(Remade, VectorEnv):
     per copy), so copy k replays ``SwarmEnv.reset(seed=s + k)`` bit for bit. `threads`:
     threads the copies are spread over (default: the machine's cores); results do not
     depend on it. Made by ``gymnasium.make_vec("swarmsmc/Swarm-v0", num_envs=K, ...)``.
+
+    `copy` (default True, as Gymnasium's ``SyncVectorEnv``): each step returns new
+    arrays. With ``copy=False`` the observations, rewards and flags are the env's own
+    buffers, written in place by the next step (no allocation per step; copy what you
+    keep). Either way the core writes them straight into those arrays, the in-swarm
+    flag included.
     """
 
     metadata = {
@@ -52,10 +58,16 @@ class SwarmVectorEnv(Remade, VectorEnv):
         control: str = "swarm",
         threads: int | None = None,
         render_mode: str | None = None,
+        copy: bool = True,
         **options: Any,
     ):
         self.control = check_control(control)
-        self._remember(scenario, num_envs, control, threads, render_mode=render_mode, **options)
+        if not isinstance(copy, bool):
+            raise _core.ScenarioError(f"copy: must be True or False, got {copy!r}")
+        self.copy = copy
+        self._remember(
+            scenario, num_envs, control, threads, render_mode=render_mode, copy=copy, **options
+        )
         self.render_mode = check_render_mode(render_mode)
         self._batch, self._cfg, self._meta, self.options = make_batch(
             scenario, num_envs, threads=threads, **options
@@ -68,6 +80,11 @@ class SwarmVectorEnv(Remade, VectorEnv):
         self.observation_space = batch_space(obs, self.num_envs)
         self.action_space = batch_space(act, self.num_envs)
         self._rngs = [np.random.default_rng() for _ in range(self.num_envs)]
+        self._out = self._buffers()
+        # The core maps "accel" actions itself (clip, scale) when nothing else needs
+        # the accelerations; "raw" ones (a rotation for a point mass) and a reward_fn
+        # go through step_batch.
+        self._direct = self.options.action == "accel" and self.options.reward_fn is None
         self._ended = np.zeros(self.num_envs, bool)
         self._needs_reset = True
         self._renderer: Renderer | None = None
@@ -88,15 +105,30 @@ class SwarmVectorEnv(Remade, VectorEnv):
             )
         return seeds
 
-    def _reset_copy(self, k: int) -> None:
-        self._batch.reset(k, spawn(self._cfg, self._rngs[k], self.options))
+    def _buffers(self) -> tuple[np.ndarray, ...]:
+        """(obs with the flag, reward, terminated, collided, ending, terms), unwritten."""
+        k, n, d = self.num_envs, self._n, self._batch.obs_dim
+        return (
+            np.empty((k, n, d + 1), np.float32),
+            np.empty((k, n)),
+            np.empty((k, n), bool),
+            np.empty((k, n), bool),
+            np.empty(k, np.int8),
+            np.empty((k, n, len(REWARD_TERMS))),
+        )
+
+    def _reset_copies(self, copies: Sequence[int]) -> None:
+        """The copies start over, in one call into the core (each from its own rng)."""
+        spawns = [spawn(self._cfg, self._rngs[k], self.options) for k in copies]
+        pos = None if spawns[0] is None else np.stack(spawns)
+        self._batch.reset_copies(list(copies), pos)
 
     def reset(self, *, seed: int | Sequence[int] | None = None, options: dict | None = None):
         check_reset_options(options)
         for k, s in enumerate(self._seeds(seed)):
             if s is not None:
                 self._rngs[k] = np.random.default_rng(s)
-            self._reset_copy(k)
+        self._reset_copies(range(self.num_envs))
         self._ended[:] = False
         self._needs_reset = False
         if self._renderer is not None:
@@ -107,22 +139,24 @@ class SwarmVectorEnv(Remade, VectorEnv):
         if self._needs_reset:
             raise ResetNeeded("step: call reset() before the first step")
         a = per_uav(actions, self.num_envs, self._n, self.control)
-        ended = np.flatnonzero(self._ended)
-        for k in ended:
-            self._reset_copy(int(k))
+        skip = self._ended.tolist() if self._ended.any() else None
+        if skip is not None:
+            self._reset_copies(np.flatnonzero(self._ended).tolist())
         before = shield_before(self._batch, self.options)
-        obs, rew, term, hit, ending, terms = step_batch(self._batch, a, self.options, self._ended)
+        if self._direct:
+            out = self._buffers() if self.copy else self._out
+            self._batch.step_into(a, out, skip=skip, scale=self.options.accel_scale)
+            obs, rew, term, hit, ending, terms = out
+        else:
+            obs, rew, term, hit, ending, terms = step_batch(
+                self._batch, a, self.options, self._ended
+            )
+            obs = swarm_obs(obs, self._batch.active())
         rewards = rew.sum(axis=1)
         self._ended = ending != 0
         info = {"agent_rewards": rew, "collided": hit, "reward_terms": terms_dict(terms)}
         info.update(shield_info(self._batch, before))
-        return (
-            swarm_obs(obs, self._batch.active()),
-            rewards,
-            ending == 1,
-            ending == 2,
-            info,
-        )
+        return obs, rewards, ending == 1, ending == 2, info
 
     def render(self) -> tuple[np.ndarray, ...] | None:
         """One frame (H, W, 3) uint8 per copy (``render_mode="rgb_array"``), as
