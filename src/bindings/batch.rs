@@ -295,6 +295,10 @@ fn contiguous<'a, T: numpy::Element>(
     a: &'a mut numpy::PyReadwriteArrayDyn<'_, T>,
     what: &str,
 ) -> PyResult<&'a mut [T]> {
+    // `as_slice_mut` takes a Fortran-ordered array too, whose rows would be wrong.
+    if !a.is_c_contiguous() {
+        return Err(invalid(what, "must be C-contiguous"));
+    }
     a.as_slice_mut()
         .map_err(|_| invalid(what, "must be C-contiguous"))
 }
