@@ -13,7 +13,7 @@
 
 use super::cells::{repulsion_cells, takes, Cells};
 use super::exp_neg;
-use super::pool::Pool;
+use crate::pool::Pool;
 use std::ops::Range;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::OnceLock;
@@ -396,39 +396,34 @@ pub(crate) fn rows(level: Simd, track: bool, p: &Pairs<'_>, r: Range<usize>, o: 
     }
 }
 
-/// Runs `blocks` of rows, block `k` into `buf[k·5N .. (k+1)·5N]` as (gx, gy, d2, scratch,
-/// scratch); each result starts from zero (and d2 from +∞). Shared by the caller, the
-/// scoped threads and the persistent workers.
-pub(crate) fn run_blocks(
+/// Runs the rows `r` into `chunk` (5·N: gx, gy, d2, scratch, scratch), from zero (and
+/// d2 from +∞). One task of the blocked kernel, on whichever thread the pool gives it.
+pub(crate) fn run_block(
     level: Simd,
     track: bool,
     p: &Pairs<'_>,
-    blocks: &[Range<usize>],
-    buf: &mut [f64],
+    r: Range<usize>,
+    chunk: &mut [f64],
 ) {
     let n = p.xs.len();
-    let per = 5 * n;
-    for (slot, r) in blocks.iter().enumerate() {
-        let chunk = &mut buf[slot * per..(slot + 1) * per];
-        chunk[..2 * n].fill(0.0);
-        chunk[2 * n..3 * n].fill(f64::INFINITY);
-        let (gx, rest) = chunk.split_at_mut(n);
-        let (gy, rest) = rest.split_at_mut(n);
-        let (d2, rest) = rest.split_at_mut(n);
-        let (tx, ty) = rest.split_at_mut(n);
-        let mut o = Out { gx, gy, d2, tx, ty };
-        // Consecutive sub-ranges run the same operations in the same order as the whole
-        // range, so polling between them does not change the result.
-        let step = crate::interrupt::rows_per_poll(n);
-        let mut i = r.start;
-        while i < r.end {
-            if crate::interrupt::poll() {
-                return;
-            }
-            let e = (i + step).min(r.end);
-            rows(level, track, p, i..e, &mut o);
-            i = e;
+    chunk[..2 * n].fill(0.0);
+    chunk[2 * n..3 * n].fill(f64::INFINITY);
+    let (gx, rest) = chunk.split_at_mut(n);
+    let (gy, rest) = rest.split_at_mut(n);
+    let (d2, rest) = rest.split_at_mut(n);
+    let (tx, ty) = rest[..2 * n].split_at_mut(n);
+    let mut o = Out { gx, gy, d2, tx, ty };
+    // Consecutive sub-ranges run the same operations in the same order as the whole
+    // range, so polling between them does not change the result.
+    let step = crate::interrupt::rows_per_poll(n);
+    let mut i = r.start;
+    while i < r.end {
+        if crate::interrupt::poll() {
+            return;
         }
+        let e = (i + step).min(r.end);
+        rows(level, track, p, i..e, &mut o);
+        i = e;
     }
 }
 
@@ -493,23 +488,29 @@ fn small<const TRACK: bool, F: Fn(usize, usize) -> f64>(
 }
 
 /// Scratch for the kernel: row buffers, one (gx, gy, d2) triple per block for large
-/// swarms, and the persistent workers. Keep one alive across steps and the kernel
-/// neither allocates nor spawns threads. Cloning gives a fresh, empty workspace.
+/// swarms, and the persistent workers ([`crate::pool::Pool`]). Keep one alive across
+/// steps and the kernel neither allocates nor spawns threads. Cloning gives a fresh,
+/// empty workspace.
 #[derive(Default)]
 pub struct Workspace {
     rows: Vec<f64>,
+    /// Every block's buffer, block-major (5·N each).
     parts: Vec<f64>,
+    /// The row blocks for `blocks_n` agents.
+    blocks: Vec<Range<usize>>,
+    blocks_n: usize,
     pool: Option<Pool>,
+    /// The worker count `pool` was asked for (it may hold fewer, if some could not be
+    /// started).
+    pool_extra: usize,
     cells: Cells,
-    /// The other threads' block buffers when there is no pool (a formation).
-    others: Vec<Vec<f64>>,
 }
 
 impl Workspace {
     /// Grows every buffer the kernel needs for `n` agents on `threads` threads, without
     /// aborting when memory is short: afterwards a gradient of `n` agents allocates
-    /// nothing (worker threads that cannot be started fall back to the caller).
-    /// Only what the kernel will use for these positions is reserved.
+    /// nothing (worker threads that cannot be started leave their blocks to the
+    /// others). Only what the kernel will use for these positions is reserved.
     pub(crate) fn try_reserve(
         &mut self,
         p: &Pairs<'_>,
@@ -518,7 +519,6 @@ impl Workspace {
     ) -> crate::Result<()> {
         use crate::error::try_resize;
         let n = p.xs.len();
-        let uniform = matches!(p.c2, C2::Uniform(_));
         if n <= SMALL_AGENTS {
             return Ok(());
         }
@@ -528,42 +528,12 @@ impl Workspace {
         if n < PAR_MIN_AGENTS {
             return try_resize("workspace", &mut self.rows, 2 * n, 0.0);
         }
-        let k = blocks(n, BLOCKS).len();
-        let t = threads.clamp(1, k);
-        let per = 5usize.saturating_mul(n);
-        let share = |w: usize| (k - w).div_ceil(t).saturating_mul(per);
-        try_resize("workspace", &mut self.parts, share(0), 0.0)?;
-        if t > 1 {
-            if uniform && self.pool.as_ref().is_none_or(|pl| pl.width() != t) {
-                self.pool = Pool::new(t - 1);
-            }
-            if !uniform || self.pool.is_none() {
-                self.others.resize_with(t - 1, Vec::new);
-                for (w, b) in self.others.iter_mut().enumerate() {
-                    try_resize("workspace", b, share(w + 1), 0.0)?;
-                }
-            }
-            if let Some(pool) = self.pool.as_mut() {
-                pool.bufs.resize_with(t - 1, Vec::new);
-                for (w, b) in pool.bufs.iter_mut().enumerate() {
-                    let need = share(w + 1);
-                    if b.capacity() < need {
-                        b.try_reserve_exact(need - b.len()).map_err(|_| {
-                            crate::Error::OutOfMemory {
-                                what: "workspace".into(),
-                                bytes: need as u128 * 8,
-                            }
-                        })?;
-                    }
-                }
-                pool.try_reserve_positions(n)?;
-            }
-        }
+        let k = self.blocks_for(n).len();
+        try_resize("workspace", &mut self.parts, k.saturating_mul(5 * n), 0.0)?;
+        self.pool_for(threads.clamp(1, k));
         Ok(())
     }
-}
 
-impl Workspace {
     /// `len` values of row scratch for the fused pass ([`super::fused`]; N < 256, so a
     /// few kB).
     pub(crate) fn fused_rows(&mut self, len: usize) -> &mut [f64] {
@@ -571,6 +541,27 @@ impl Workspace {
             self.rows.resize(len, 0.0);
         }
         &mut self.rows[..len]
+    }
+
+    /// The row blocks for `n` agents ([`blocks`]), computed once per `n`.
+    fn blocks_for(&mut self, n: usize) -> &[Range<usize>] {
+        if self.blocks_n != n || self.blocks.is_empty() {
+            self.blocks = blocks(n, BLOCKS);
+            self.blocks_n = n;
+        }
+        &self.blocks
+    }
+
+    /// The pool for `t` threads (`None` for one), started on first use.
+    fn pool_for(&mut self, t: usize) -> Option<&mut Pool> {
+        if t <= 1 {
+            return None;
+        }
+        if self.pool.is_none() || self.pool_extra != t - 1 {
+            self.pool = Some(Pool::new(t - 1));
+            self.pool_extra = t - 1;
+        }
+        self.pool.as_mut()
     }
 }
 
@@ -583,7 +574,7 @@ impl Clone for Workspace {
 impl std::fmt::Debug for Workspace {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("Workspace")
-            .field("threads", &self.pool.as_ref().map_or(1, |p| p.width()))
+            .field("threads", &self.pool.as_ref().map_or(1, Pool::width))
             .finish()
     }
 }
@@ -632,113 +623,68 @@ pub(crate) fn repulsion(
             Some(d) => d,
             None => &mut none,
         };
-        rows(
-            level,
-            track,
-            p,
-            0..n,
-            &mut Out {
-                gx,
-                gy,
-                d2: d2s,
-                tx,
-                ty,
-            },
-        );
+        let mut o = Out {
+            gx,
+            gy,
+            d2: d2s,
+            tx,
+            ty,
+        };
+        rows(level, track, p, 0..n, &mut o);
         return;
     }
-    let bl = blocks(n, BLOCKS);
-    let k = bl.len();
+    blocked(p, level, (gx, gy, d2), ws, threads);
+}
+
+/// The blocked kernel: [`BLOCKS`] row blocks of equal work, block `b` into its own
+/// buffer on thread `b % t` of the pool, reduced in block order (so the thread count
+/// does not change the sums).
+fn blocked(
+    p: &Pairs<'_>,
+    level: Simd,
+    (gx, gy, d2): (&mut [f64], &mut [f64], Option<&mut [f64]>),
+    ws: &mut Workspace,
+    threads: usize,
+) {
+    let n = p.xs.len();
+    let track = d2.is_some();
     // Per block: gx, gy, d2 (its result) and two rows of scratch.
     let per = 5 * n;
+    let k = ws.blocks_for(n).len();
     let t = threads.clamp(1, k);
-    // Block b runs on thread b % t, in slot b / t of that thread's buffer.
-    let assign: Vec<Vec<Range<usize>>> = (0..t)
-        .map(|w| bl.iter().skip(w).step_by(t).cloned().collect())
-        .collect();
-    let mine = assign[0].len();
-    ws.parts.resize(mine * per, 0.0);
-    let run_mine = |parts: &mut [f64]| run_blocks(level, track, p, &assign[0], parts);
-    let mut others: Vec<Vec<f64>> = Vec::new();
-    let mut pooled = false;
-    if t > 1 {
-        if let C2::Uniform(c2) = p.c2 {
-            if ws.pool.as_ref().is_none_or(|pl| pl.width() != t) {
-                ws.pool = Pool::new(t - 1);
-            }
-            if let Some(pool) = ws.pool.as_mut() {
-                let parts = &mut ws.parts;
-                if let Some(bufs) = pool.run(p, c2, track, level, &assign, || run_mine(parts)) {
-                    others = bufs;
-                    pooled = true;
-                } else {
-                    ws.pool = None;
-                }
-            }
-        }
+    if ws.parts.len() < k * per {
+        ws.parts.resize(k * per, 0.0);
     }
-    if !pooled {
-        // No pool (a formation's per-pair c2, one thread, or a worker died): scoped
-        // threads, or the caller alone; the same blocks, the same sums.
-        others = std::mem::take(&mut ws.others);
-        others.resize_with(t - 1, Vec::new);
-        for (buf, a) in others.iter_mut().zip(&assign[1..]) {
-            buf.clear();
-            buf.resize(a.len() * per, 0.0);
-        }
-        let parts = &mut ws.parts;
-        if t > 1 {
-            std::thread::scope(|s| {
-                let token = crate::interrupt::token();
-                let mut left = Vec::new();
-                for (w, buf) in others.iter_mut().enumerate() {
-                    let blocks = &assign[w + 1];
-                    // A thread that cannot be started (memory is short): the caller
-                    // runs its blocks, into the same buffer, with the same sums.
-                    let spawned = std::thread::Builder::new().spawn_scoped(s, move || {
-                        crate::interrupt::adopt(token);
-                        run_blocks(level, track, p, blocks, buf)
-                    });
-                    if spawned.is_err() {
-                        left.push(w);
-                    }
-                }
-                run_mine(parts);
-                left
-            })
-            .into_iter()
-            .for_each(|w| run_blocks(level, track, p, &assign[w + 1], &mut others[w]));
-        } else {
-            run_mine(parts);
-        }
+    ws.pool_for(t);
+    let Workspace {
+        parts,
+        blocks,
+        pool,
+        ..
+    } = ws;
+    let parts = &mut parts[..k * per];
+    let bl = &blocks[..];
+    let job = |b: usize, chunk: &mut [f64]| run_block(level, track, p, bl[b].clone(), chunk);
+    match pool.as_mut().filter(|_| t > 1) {
+        Some(pool) => pool.run_chunks(parts, per, &job),
+        None => parts
+            .chunks_mut(per)
+            .enumerate()
+            .for_each(|(b, c)| job(b, c)),
     }
-    let chunk_of = |b: usize| -> &[f64] {
-        let (w, slot) = (b % t, b / t);
-        let buf: &[f64] = if w == 0 { &ws.parts } else { &others[w - 1] };
-        &buf[slot * per..(slot + 1) * per]
-    };
     // Reduce in block order: independent of the thread count.
-    for b in 0..k {
-        let part = chunk_of(b);
+    for part in parts.chunks(per) {
         for i in 0..n {
             gx[i] += part[i];
             gy[i] += part[n + i];
         }
     }
     if let Some(d) = d2 {
-        for b in 0..k {
-            let part = &chunk_of(b)[2 * n..3 * n];
+        for part in parts.chunks(per) {
             for i in 0..n {
-                d[i] = d[i].min(part[i]);
+                d[i] = d[i].min(part[2 * n + i]);
             }
         }
-    }
-    if pooled {
-        if let Some(pool) = ws.pool.as_mut() {
-            pool.bufs = others;
-        }
-    } else {
-        ws.others = others;
     }
 }
 #[cfg(test)]

@@ -21,5 +21,4 @@ mod grid;
 mod kernel;
 mod khatib;
 mod lattice;
-mod pool;
 mod swarm;
