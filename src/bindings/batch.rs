@@ -1,11 +1,12 @@
 //! `Batch`: K independent episodes of one configuration, stepped in one call with the
-//! GIL released and the copies spread over `std::thread::scope` threads. Each copy is
-//! stepped by one thread alone, so the results do not depend on the thread count.
+//! GIL released and the copies spread over the batch's persistent [`Pool`]. Each copy
+//! is stepped by one thread alone, so the results do not depend on the thread count.
 
 use super::config::parse_config;
 use super::convert::points;
 use super::errors::{invalid, IntoPy};
 use crate::obstacles::P2;
+use crate::pool::Pool;
 use crate::sim::{
     observe, observe_rows, Ending, Episode, ObserveSpec, RewardWeights, SimConfig, Simulator,
     StepOut,
@@ -45,6 +46,8 @@ pub(crate) struct PyBatch {
     weights: RewardWeights,
     repeat: u64,
     threads: usize,
+    /// Workers for `threads > 1`, kept for the batch's life.
+    pool: Option<Pool>,
 }
 
 fn positive_count(v: i64, key: &str) -> PyResult<usize> {
@@ -163,7 +166,7 @@ impl PyBatch {
             d,
             flagged: out.flagged,
         };
-        let mut chunks: Vec<Chunk<'_>> = self
+        let chunks: Vec<Chunk<'_>> = self
             .eps
             .chunks_mut(per)
             .zip(accel.chunks(per * n))
@@ -193,22 +196,20 @@ impl PyBatch {
                 },
             )
             .collect();
-        let Some(first) = chunks.pop() else {
-            return Ok(());
+        let mut jobs: Vec<(Chunk<'_>, crate::Result<()>)> =
+            chunks.into_iter().map(|c| (c, Ok(()))).collect();
+        let run = |_: usize, part: &mut [(Chunk<'_>, crate::Result<()>)]| {
+            for (c, r) in part {
+                *r = run_chunk(c, &how);
+            }
         };
-        std::thread::scope(|s| {
-            let handles: Vec<_> = chunks
-                .into_iter()
-                .map(|c| s.spawn(move || run_chunk(c, &how)))
-                .collect();
-            let mine = run_chunk(first, &how);
-            handles
-                .into_iter()
-                .map(|h| h.join().unwrap_or_else(|p| std::panic::resume_unwind(p)))
-                .chain(std::iter::once(mine))
-                .collect::<crate::Result<Vec<()>>>()
-        })
-        .map(|_| ())
+        // One chunk per thread, on the batch's persistent pool (a fork and join costs
+        // about a microsecond, not the ~40 µs of spawning threads per call).
+        match self.pool.as_mut() {
+            Some(pool) if jobs.len() > 1 => pool.run_chunks(&mut jobs, 1, &run),
+            _ => run(0, &mut jobs),
+        }
+        jobs.into_iter().map(|(_, r)| r).collect()
     }
 }
 
@@ -238,7 +239,7 @@ struct Chunk<'a> {
 }
 
 /// Steps the running copies of `c` (those not skipped) and observes all of them.
-fn run_chunk(c: Chunk<'_>, how: &How) -> crate::Result<()> {
+fn run_chunk(c: &mut Chunk<'_>, how: &How) -> crate::Result<()> {
     let (n, d) = (how.n, how.d);
     for (k, ep) in c.eps.iter_mut().enumerate() {
         let r = k * n..(k + 1) * n;
@@ -303,28 +304,27 @@ fn contiguous<'a, T: numpy::Element>(
         .map_err(|_| invalid(what, "must be C-contiguous"))
 }
 
-/// New episodes of `cfgs`, made on up to `threads` threads (each on one thread, so
-/// the episodes do not depend on the count).
-fn fresh_episodes(cfgs: Vec<SimConfig>, threads: usize) -> Vec<PyResult<Episode>> {
-    let per = cfgs.len().div_ceil(threads.max(1)).max(1);
-    let make = |c: Vec<SimConfig>| c.into_iter().map(new_episode).collect::<Vec<_>>();
-    let mut parts: Vec<Vec<SimConfig>> = Vec::new();
-    let mut it = cfgs.into_iter().peekable();
-    while it.peek().is_some() {
-        parts.push(it.by_ref().take(per).collect());
+/// New episodes of `cfgs`, made on the pool's threads (each on one thread, so the
+/// episodes do not depend on the count).
+fn fresh_episodes(cfgs: Vec<SimConfig>, pool: Option<&mut Pool>) -> Vec<PyResult<Episode>> {
+    type Slot = (Option<SimConfig>, Option<PyResult<Episode>>);
+    let mut slots: Vec<Slot> = cfgs.into_iter().map(|c| (Some(c), None)).collect();
+    let make = |_: usize, part: &mut [Slot]| {
+        for (cfg, ep) in part {
+            *ep = cfg.take().map(new_episode);
+        }
+    };
+    match pool {
+        Some(p) if slots.len() > 1 => {
+            let per = slots.len().div_ceil(p.width());
+            p.run_chunks(&mut slots, per, &make);
+        }
+        _ => make(0, &mut slots),
     }
-    if parts.len() <= 1 {
-        return parts.into_iter().flat_map(make).collect();
-    }
-    std::thread::scope(|s| {
-        let hs: Vec<_> = parts
-            .into_iter()
-            .map(|p| s.spawn(move || make(p)))
-            .collect();
-        hs.into_iter()
-            .flat_map(|h| h.join().unwrap_or_else(|p| std::panic::resume_unwind(p)))
-            .collect()
-    })
+    slots
+        .into_iter()
+        .map(|(_, e)| e.unwrap_or_else(|| Err(invalid("copies", "an episode was not made"))))
+        .collect()
 }
 
 fn arr<'py, T: numpy::Element>(
@@ -448,6 +448,7 @@ impl PyBatch {
             weights,
             repeat,
             threads,
+            pool: (threads > 1).then(|| Pool::new(threads - 1)),
         })
     }
 
@@ -680,7 +681,8 @@ impl PyBatch {
                 cfg
             })
             .collect();
-        let made = py.detach(|| fresh_episodes(cfgs, self.threads));
+        let pool = self.pool.as_mut();
+        let made = py.detach(|| fresh_episodes(cfgs, pool));
         // All or nothing: no copy is replaced unless every one could be made.
         let made = made.into_iter().collect::<PyResult<Vec<Episode>>>()?;
         for (k, ep) in ks.into_iter().zip(made) {
