@@ -13,7 +13,8 @@ Method:
   vehicle nearest VMAS's), with ``swarm.count = N``, K copies, decision interval 0.1 s
   (10 core steps), `--threads` threads.
 - **VMAS:** ``vmas.make_env("navigation", num_envs=K, n_agents=N, device="cpu",
-  continuous_actions=True)``, with ``torch.set_num_threads(--threads)``.
+  continuous_actions=True)``, with ``torch.set_num_threads(--threads)``; its spawn square
+  grows with √N so that N = 50 agents and goals fit (the default fits N = 6).
 - **Actions.** Both sides get seeded uniform actions drawn before the timed region
   (VMAS: one (K, 2) tensor per agent; swarmsmc: one (K, N, 2) array).
 - **Rounds.** Each round runs swarmsmc then VMAS for `--steps` steps from fresh, reset
@@ -68,6 +69,10 @@ def vmas_rate(n: int, k: int, steps: int, seed: int) -> float:
     import torch
     import vmas
 
+    # VMAS's spawner places N agents and N goals at least 0.25 apart by rejection in a
+    # square of half-side `world_spawning_x` (1 by default): at N = 50 it never finds
+    # room. The square grows with √N (N = 6 keeps the default).
+    half = max(1.0, 0.25 * (2 * n) ** 0.5)
     env = vmas.make_env(
         "navigation",
         num_envs=k,
@@ -75,6 +80,8 @@ def vmas_rate(n: int, k: int, steps: int, seed: int) -> float:
         device="cpu",
         continuous_actions=True,
         seed=seed,
+        world_spawning_x=half,
+        world_spawning_y=half,
     )
     env.reset()
     g = torch.Generator().manual_seed(seed)

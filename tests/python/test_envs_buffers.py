@@ -47,7 +47,7 @@ def test_step_into_is_step_bit_for_bit(name):
         b.step_into(act, out, skip=skip, scale=o.accel_scale)
         assert np.array_equal(out[0][..., :-1], want[0])
         assert np.array_equal(out[0][..., -1], a.active().astype(np.float32))
-        for got, w in zip(out[1:], want[1:]):
+        for got, w in zip(out[1:], want[1:], strict=True):
             assert got.dtype == w.dtype and np.array_equal(got, w)
         # A skipped copy's rows are written too (the buffers held NaN and True).
         if any(skip):
@@ -60,7 +60,7 @@ def test_step_into_without_the_flag_takes_accelerations_as_they_are():
     want = a.step(act)
     out = _buffers(b, flag=False)
     b.step_into(act, out)
-    for got, w in zip(out, want):
+    for got, w in zip(out, want, strict=True):
         assert np.array_equal(got, w)
 
 
@@ -109,7 +109,7 @@ def test_reset_copies_is_reset_per_copy():
     assert np.array_equal(a.times(), b.times())
     for _ in range(20):
         wa, wb = a.step(act), b.step(act)
-        for x, y in zip(wa, wb):
+        for x, y in zip(wa, wb, strict=True):
             assert np.array_equal(x, y)
     with pytest.raises(sw.ScenarioError, match="positions"):
         b.reset_copies([1], pos)
