@@ -209,7 +209,7 @@ impl PyBatch {
             Some(pool) if jobs.len() > 1 => pool.run_chunks(&mut jobs, 1, &run),
             _ => run(0, &mut jobs),
         }
-        jobs.into_iter().map(|(_, r)| r).collect()
+        jobs.into_iter().try_for_each(|(_, r)| r)
     }
 }
 
