@@ -9,7 +9,8 @@
 //!
 //! `feed_forward` times what one feed-forward step asks of eq. (6) at N = 200 (the
 //! gradient with each agent's nearest distance, and d/dt ∇J): `two_passes` as two
-//! kernel calls, `fused` as the one pair pass of `gradient_and_rate_with`.
+//! kernel calls, `fused` as the one pair pass of `gradient_and_rate_with`, and
+//! `fused_2_threads` as that pass with its second row block on a pool worker.
 //!
 //! `cargo bench --bench gradient`
 
@@ -114,6 +115,16 @@ fn feed_forward(c: &mut Criterion) {
             let (x, y) = (black_box(&xs), black_box(&ys));
             let (g, r) = ((&mut gx[..], &mut gy[..]), (&mut rx[..], &mut ry[..]));
             pot.gradient_and_rate_with(x, y, &vx, &vy, g, r, &mut d2, &mut ws, 1);
+            black_box((&gx, &rx, &d2));
+        })
+    });
+    // The same pass with its second block on a worker, every call (not timed).
+    let mut two = Workspace::untuned();
+    group.bench_function(BenchmarkId::new("fused_2_threads", n), |b| {
+        b.iter(|| {
+            let (x, y) = (black_box(&xs), black_box(&ys));
+            let (g, r) = ((&mut gx[..], &mut gy[..]), (&mut rx[..], &mut ry[..]));
+            pot.gradient_and_rate_with(x, y, &vx, &vy, g, r, &mut d2, &mut two, 2);
             black_box((&gx, &rx, &d2));
         })
     });

@@ -266,6 +266,28 @@ impl Pool {
     }
 }
 
+impl Pool {
+    /// Runs `a` on the caller and `b` on the first worker (both on the caller if the pool
+    /// has none), and returns when both are done; panics as in [`Pool::run`].
+    pub fn join<A: FnOnce() + Send, B: FnOnce() + Send>(&mut self, a: A, b: B) {
+        let a = Mutex::new(Some(a));
+        let b = Mutex::new(Some(b));
+        self.run(2, &|i| {
+            if i == 0 {
+                let f = lock(&a).take();
+                if let Some(f) = f {
+                    f()
+                }
+            } else {
+                let f = lock(&b).take();
+                if let Some(f) = f {
+                    f()
+                }
+            }
+        });
+    }
+}
+
 /// A pointer to the start of a slice whose disjoint chunks go to different tasks.
 struct SharedMut<T>(*mut T);
 
@@ -310,6 +332,17 @@ pub fn run_on(pool: Option<&mut Pool>, tasks: usize, f: &(dyn Fn(usize) + Sync))
     match pool {
         Some(p) => p.run(tasks, f),
         None => run_share(f, tasks, 0, 1),
+    }
+}
+
+/// [`Pool::join`] on `pool` if there is one, else `a` then `b` on the calling thread.
+pub fn join_on<A: FnOnce() + Send, B: FnOnce() + Send>(pool: Option<&mut Pool>, a: A, b: B) {
+    match pool {
+        Some(p) => p.join(a, b),
+        None => {
+            a();
+            b();
+        }
     }
 }
 
@@ -434,6 +467,21 @@ mod tests {
         drop(guard);
         // Unarmed again: the workers detach with the caller.
         assert_eq!(probe(&mut pool), vec![0; 3]);
+    }
+
+    #[test]
+    fn join_runs_each_closure_once_on_its_own_thread() {
+        let mut pool = Pool::new(1);
+        let (mut a, mut b) = (None, None);
+        pool.join(
+            || a = Some(std::thread::current().id()),
+            || b = Some(std::thread::current().id()),
+        );
+        assert_eq!(a, Some(std::thread::current().id()));
+        assert!(b.is_some() && b != a);
+        let (mut x, mut y) = (0, 0);
+        join_on(None, || x += 1, || y += 2);
+        assert_eq!((x, y), (1, 2));
     }
 
     #[test]

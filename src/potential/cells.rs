@@ -6,7 +6,7 @@
 //! Skipping those pairs changes no result beyond round-off. Cells of side `r_c` and a
 //! half-shell of neighbours visit every pair within `r_c` exactly once.
 
-use super::exp_neg;
+use super::fastexp::exp_nonpos;
 use super::kernel::{Pairs, C2};
 
 /// Pairs whose repulsion is below this fraction of their attraction are skipped.
@@ -165,7 +165,7 @@ pub(crate) fn repulsion_cells(
                 if r2 > rc2 {
                     continue;
                 }
-                let w = c2 * exp_neg(-r2 * inv);
+                let w = c2 * exp_nonpos(-r2 * inv);
                 let (fx, fy) = (dx * w, dy * w);
                 ax += fx;
                 ay += fy;

@@ -33,7 +33,20 @@ const C: [f64; 14] = [
 /// `exp(x)` for `x` clamped to `[EXP_CLAMP, 0]`.
 #[inline(always)]
 pub fn exp_neg(x: f64) -> f64 {
-    let x = x.clamp(EXP_CLAMP, 0.0);
+    exp_reduced(x.clamp(EXP_CLAMP, 0.0))
+}
+
+/// [`exp_neg`] for an `x` that is ≤ 0 or NaN, such as a pair loop's `−r²/c3`: the same
+/// bits, without the upper clamp (two vector operations less per 4 or 8 pairs).
+#[inline(always)]
+pub(crate) fn exp_nonpos(x: f64) -> f64 {
+    // `clamp` is `if x < lo { lo }` then `if x > hi { hi }`; the second never fires here.
+    exp_reduced(if x < EXP_CLAMP { EXP_CLAMP } else { x })
+}
+
+/// The polynomial for an `x` already in `[EXP_CLAMP, 0]` (or NaN).
+#[inline(always)]
+fn exp_reduced(x: f64) -> f64 {
     let t = x * LOG2E + MAGIC;
     let nf = t - MAGIC;
     let n = (t.to_bits() as i64).wrapping_sub(MAGIC.to_bits() as i64);
@@ -78,5 +91,23 @@ mod tests {
         assert!(worst < 4.0 * f64::EPSILON, "worst relative error {worst:e}");
         assert_eq!(exp_neg(0.0), 1.0);
         assert!(exp_neg(-1e6) > 0.0 && exp_neg(-1e6) < 1e-200);
+    }
+
+    #[test]
+    fn the_nonpositive_variant_gives_the_same_bits() {
+        let special = [
+            0.0,
+            -0.0,
+            -1e-300,
+            -5e-324,
+            EXP_CLAMP,
+            -500.000_000_1,
+            -1e308,
+        ];
+        let specials = special.into_iter().chain([f64::NEG_INFINITY, f64::NAN]);
+        let sweep = (0..=200_000).map(|k| -1.5e-8 * k as f64 * k as f64);
+        for x in specials.chain(sweep) {
+            assert_eq!(exp_nonpos(x).to_bits(), exp_neg(x).to_bits(), "x = {x:e}");
+        }
     }
 }

@@ -7,22 +7,32 @@
 //! - Runtime dispatch: the same code compiled for AVX-512, AVX2+FMA, or the baseline.
 //!   No FMA contraction happens (Rust never contracts), and the lane layout does not
 //!   depend on the vector width, so every path gives bit-identical results.
-//! - Large swarms split the pair triangle into a fixed number of row blocks of equal
-//!   work. Each block sums into its own buffer, and the buffers are added in block
-//!   order, so the result does not depend on how many threads ran the blocks.
+//! - The block layout depends on N alone: one block below [`SPLIT_MIN_AGENTS`], two up
+//!   to [`PAR_MIN_AGENTS`] (the first accumulated in place, the second into its own
+//!   buffer, then added agent by agent), [`BLOCKS`] from there (each into its own
+//!   buffer, added in block order). So the result does not depend on how many threads
+//!   ran the blocks, and whether a second thread pays is left to a measurement
+//!   ([`super::tune`]) that cannot change a bit. The blocks run on the workspace's
+//!   [`crate::pool::Pool`].
 
 use super::cells::{repulsion_cells, takes, Cells};
-use super::exp_neg;
-use crate::pool::Pool;
+use super::fastexp::exp_nonpos;
+use super::tune::{tuning_enabled, Choice, Probe};
+use crate::pool::{join_on, Pool};
 use std::ops::Range;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::OnceLock;
 
 const LANES: usize = 8;
 
-/// Below this many agents the triangle is one block, on the calling thread (with the
-/// persistent pool, 2 threads pay from about 150 agents on the 2-vCPU CI machine when
-/// it is quiet; 256 leaves a margin for a busy host).
+/// From this many agents the pair triangle is two row blocks of equal work (below it,
+/// one block on the calling thread): the first accumulated in place, the second into
+/// its own buffer and then added, agent by agent. Whether a second thread runs the
+/// second block is measured ([`super::tune`]); the layout, and so every bit of the
+/// result, depends on N alone.
+pub const SPLIT_MIN_AGENTS: usize = 64;
+/// From this many agents the gradient runs in [`BLOCKS`] row blocks on up to
+/// [`threads`] threads (whether more than one pays is measured, as for the two blocks).
 pub const PAR_MIN_AGENTS: usize = 256;
 /// From this many agents a spread-out swarm may use the cell list ([`super::cells`]).
 pub const CELLS_MIN_AGENTS: usize = 512;
@@ -139,8 +149,11 @@ pub(crate) struct Pairs<'a> {
 }
 
 /// One block's output: repulsion sums (to be subtracted from the attraction) and the
-/// per-agent smallest squared distance.
+/// per-agent smallest squared distance, for agents `off..N` (a block of rows from
+/// `off` on touches no agent before `off`).
 pub(crate) struct Out<'a> {
+    /// The first agent the outputs cover (`gx[0]` is agent `off`'s).
+    pub off: usize,
     pub gx: &'a mut [f64],
     pub gy: &'a mut [f64],
     pub d2: &'a mut [f64],
@@ -174,6 +187,8 @@ fn rows_c2<const TRACK: bool, F: Fn(usize, usize) -> f64>(
     let n = p.xs.len();
     let (xs, ys) = (p.xs, p.ys);
     let inv = p.inv_c3;
+    let off = o.off;
+    debug_assert!(rows.start >= off && o.gx.len() == n - off);
     let tx = &mut *o.tx;
     let ty = &mut *o.ty;
     for i in rows {
@@ -182,13 +197,13 @@ fn rows_c2<const TRACK: bool, F: Fn(usize, usize) -> f64>(
         let m = n - s;
         {
             let (cx, cy) = (&xs[s..], &ys[s..]);
-            let (gx, gy) = (&mut o.gx[s..], &mut o.gy[s..]);
+            let (gx, gy) = (&mut o.gx[s - off..], &mut o.gy[s - off..]);
             let (bx, by) = (&mut tx[..m], &mut ty[..m]);
             for k in 0..m {
                 let dx = xi - cx[k];
                 let dy = yi - cy[k];
                 let r2 = dx * dx + dy * dy;
-                let w = c2_of(i, s + k) * exp_neg(-r2 * inv);
+                let w = c2_of(i, s + k) * exp_nonpos(-r2 * inv);
                 let fx = dx * w;
                 let fy = dy * w;
                 gx[k] += fx;
@@ -199,7 +214,7 @@ fn rows_c2<const TRACK: bool, F: Fn(usize, usize) -> f64>(
         }
         if TRACK {
             let (cx, cy) = (&xs[s..], &ys[s..]);
-            let d2 = &mut o.d2[s..];
+            let d2 = &mut o.d2[s - off..];
             let mut md = [f64::INFINITY; LANES];
             for k in 0..m {
                 let dx = xi - cx[k];
@@ -209,10 +224,10 @@ fn rows_c2<const TRACK: bool, F: Fn(usize, usize) -> f64>(
                 md[k % LANES] = md[k % LANES].min(r2);
             }
             let mi = md.iter().copied().fold(f64::INFINITY, f64::min);
-            o.d2[i] = o.d2[i].min(mi);
+            o.d2[i - off] = o.d2[i - off].min(mi);
         }
-        o.gx[i] -= lane_sum(&tx[..m]);
-        o.gy[i] -= lane_sum(&ty[..m]);
+        o.gx[i - off] -= lane_sum(&tx[..m]);
+        o.gy[i - off] -= lane_sum(&ty[..m]);
     }
 }
 
@@ -241,24 +256,41 @@ pub(crate) fn rate_term(d: [f64; 2], dv: [f64; 2], w: f64, inv_c3: f64) -> [f64;
     [dv[0] * w - d[0] * h, dv[1] * w - d[1] * h]
 }
 
+/// Velocities of the agents, for the rate.
+#[derive(Clone, Copy)]
+pub(crate) struct Vel<'a> {
+    pub vx: &'a [f64],
+    pub vy: &'a [f64],
+}
+
+/// One block's output for the rate rows, for agents `off..N` (as [`Out`]).
+pub(crate) struct RateOut<'a> {
+    pub off: usize,
+    pub ox: &'a mut [f64],
+    pub oy: &'a mut [f64],
+    /// Scratch of length N − off for the pair terms of one row.
+    pub tx: &'a mut [f64],
+    /// Scratch of length N − off.
+    pub ty: &'a mut [f64],
+}
+
 /// The rows of `d/dt ∇J` (docs/paper.md): for the pair (i, j),
 /// `f = (v_i − v_j)·w − (x_i − x_j)·(2/c3)·w·((x_i − x_j)·(v_i − v_j))`, `w = c2·e`,
 /// added to agent j and subtracted from agent i. Two passes per row, as above.
 #[inline(always)]
 fn rate_generic<F: Fn(usize, usize) -> f64>(
     p: &Pairs<'_>,
-    vx: &[f64],
-    vy: &[f64],
-    ox: &mut [f64],
-    oy: &mut [f64],
-    tx: &mut [f64],
-    ty: &mut [f64],
+    v: Vel<'_>,
+    rows: Range<usize>,
+    o: &mut RateOut<'_>,
     c2_of: F,
 ) {
     let n = p.xs.len();
     let (xs, ys, inv) = (p.xs, p.ys, p.inv_c3);
+    let (vx, vy, off) = (v.vx, v.vy, o.off);
+    debug_assert!(rows.start >= off && o.ox.len() == n - off);
     let every = crate::interrupt::rows_per_poll(n);
-    for i in 0..n {
+    for i in rows {
         if i % every == 0 && crate::interrupt::poll() {
             return;
         }
@@ -267,15 +299,15 @@ fn rate_generic<F: Fn(usize, usize) -> f64>(
         let (xi, yi, vxi, vyi) = (xs[i], ys[i], vx[i], vy[i]);
         {
             let (cx, cy, cvx, cvy) = (&xs[s..], &ys[s..], &vx[s..n], &vy[s..n]);
-            let (gx, gy) = (&mut ox[s..n], &mut oy[s..n]);
-            let (bx, by) = (&mut tx[..m], &mut ty[..m]);
+            let (gx, gy) = (&mut o.ox[s - off..], &mut o.oy[s - off..]);
+            let (bx, by) = (&mut o.tx[..m], &mut o.ty[..m]);
             for q in 0..m {
                 let dx = xi - cx[q];
                 let dy = yi - cy[q];
                 let dvx = vxi - cvx[q];
                 let dvy = vyi - cvy[q];
                 let r2 = dx * dx + dy * dy;
-                let w = c2_of(i, s + q) * exp_neg(-r2 * inv);
+                let w = c2_of(i, s + q) * exp_nonpos(-r2 * inv);
                 let [fx, fy] = rate_term([dx, dy], [dvx, dvy], w, inv);
                 gx[q] += fx;
                 gy[q] += fy;
@@ -283,77 +315,104 @@ fn rate_generic<F: Fn(usize, usize) -> f64>(
                 by[q] = fy;
             }
         }
-        ox[i] -= lane_sum(&tx[..m]);
-        oy[i] -= lane_sum(&ty[..m]);
+        o.ox[i - off] -= lane_sum(&o.tx[..m]);
+        o.oy[i - off] -= lane_sum(&o.ty[..m]);
     }
 }
 
 #[inline(always)]
-fn rate_dispatch(
-    p: &Pairs<'_>,
-    vx: &[f64],
-    vy: &[f64],
-    ox: &mut [f64],
-    oy: &mut [f64],
-    tx: &mut [f64],
-    ty: &mut [f64],
-) {
+fn rate_dispatch(p: &Pairs<'_>, v: Vel<'_>, rows: Range<usize>, o: &mut RateOut<'_>) {
     let n = p.xs.len();
     match p.c2 {
-        C2::Uniform(c) => rate_generic(p, vx, vy, ox, oy, tx, ty, |_, _| c),
-        C2::Matrix(m) => rate_generic(p, vx, vy, ox, oy, tx, ty, |i, j| m[i * n + j]),
+        C2::Uniform(c) => rate_generic(p, v, rows, o, |_, _| c),
+        C2::Matrix(m) => rate_generic(p, v, rows, o, |i, j| m[i * n + j]),
     }
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f")]
-fn rate_avx512(
-    p: &Pairs<'_>,
-    vx: &[f64],
-    vy: &[f64],
-    ox: &mut [f64],
-    oy: &mut [f64],
-    tx: &mut [f64],
-    ty: &mut [f64],
-) {
-    rate_dispatch(p, vx, vy, ox, oy, tx, ty)
+fn rate_avx512(p: &Pairs<'_>, v: Vel<'_>, rows: Range<usize>, o: &mut RateOut<'_>) {
+    rate_dispatch(p, v, rows, o)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
-fn rate_avx2(
-    p: &Pairs<'_>,
-    vx: &[f64],
-    vy: &[f64],
-    ox: &mut [f64],
-    oy: &mut [f64],
-    tx: &mut [f64],
-    ty: &mut [f64],
-) {
-    rate_dispatch(p, vx, vy, ox, oy, tx, ty)
+fn rate_avx2(p: &Pairs<'_>, v: Vel<'_>, rows: Range<usize>, o: &mut RateOut<'_>) {
+    rate_dispatch(p, v, rows, o)
 }
 
-/// `d/dt ∇J` rows added into `(ox, oy)`, with the best instruction set; `tx, ty` are
-/// scratch of length N.
-pub(crate) fn rate_rows(
-    p: &Pairs<'_>,
-    vx: &[f64],
-    vy: &[f64],
-    ox: &mut [f64],
-    oy: &mut [f64],
-    tx: &mut [f64],
-    ty: &mut [f64],
-) {
+/// The rate rows `rows` into `o`, with the best instruction set.
+fn rate_block(p: &Pairs<'_>, v: Vel<'_>, rows: Range<usize>, o: &mut RateOut<'_>) {
     #[cfg(target_arch = "x86_64")]
     {
         // SAFETY: simd_level() only reports instruction sets detected on this CPU.
         match simd_level() {
-            Simd::Avx512 => return unsafe { rate_avx512(p, vx, vy, ox, oy, tx, ty) },
-            Simd::Avx2 => return unsafe { rate_avx2(p, vx, vy, ox, oy, tx, ty) },
+            Simd::Avx512 => return unsafe { rate_avx512(p, v, rows, o) },
+            Simd::Avx2 => return unsafe { rate_avx2(p, v, rows, o) },
             Simd::Baseline => {}
         }
     }
-    rate_dispatch(p, vx, vy, ox, oy, tx, ty)
+    rate_dispatch(p, v, rows, o)
+}
+
+/// The scratch [`rate_rows`] needs for `n` agents: 2·N, and 4·(N − r0) more for a
+/// second block.
+pub(crate) fn rate_scratch(n: usize) -> usize {
+    2 * n + 4 * split_row(n).map_or(0, |r0| n - r0)
+}
+
+/// `d/dt ∇J` rows added into `(ox, oy)` (which hold the attraction part), in the
+/// kernel's block layout for N ([`split_row`]), on the calling thread; `scratch` grows
+/// to [`rate_scratch`] if it is shorter.
+pub(crate) fn rate_rows(
+    p: &Pairs<'_>,
+    v: Vel<'_>,
+    ox: &mut [f64],
+    oy: &mut [f64],
+    scratch: &mut Vec<f64>,
+) {
+    let n = p.xs.len();
+    let r0 = split_row(n).unwrap_or(n);
+    let tail = n - r0;
+    if scratch.len() < rate_scratch(n) {
+        scratch.resize(rate_scratch(n), 0.0);
+    }
+    let (mine, other) = scratch.split_at_mut(2 * n);
+    let (tx, ty) = mine.split_at_mut(n);
+    let mut o = RateOut {
+        off: 0,
+        ox,
+        oy,
+        tx,
+        ty,
+    };
+    rate_block(p, v, 0..r0, &mut o);
+    if tail == 0 {
+        return;
+    }
+    let (bx, rest) = other[..4 * tail].split_at_mut(tail);
+    let (by, rest) = rest.split_at_mut(tail);
+    let (tx, ty) = rest.split_at_mut(tail);
+    bx.fill(0.0);
+    by.fill(0.0);
+    let mut t = RateOut {
+        off: r0,
+        ox: bx,
+        oy: by,
+        tx,
+        ty,
+    };
+    rate_block(p, v, r0..n, &mut t);
+    add_tail(&mut o.ox[r0..], t.ox);
+    add_tail(&mut o.oy[r0..], t.oy);
+}
+
+/// `a[k] += b[k]`: the second block's sums into the first's, in agent order.
+#[inline]
+pub(crate) fn add_tail(a: &mut [f64], b: &[f64]) {
+    for (x, y) in a.iter_mut().zip(b) {
+        *x += y;
+    }
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -396,35 +455,72 @@ pub(crate) fn rows(level: Simd, track: bool, p: &Pairs<'_>, r: Range<usize>, o: 
     }
 }
 
-/// Runs the rows `r` into `chunk` (5·N: gx, gy, d2, scratch, scratch), from zero (and
-/// d2 from +∞). One task of the blocked kernel, on whichever thread the pool gives it.
+/// Runs the rows `r` (from `off` on) into `chunk` (5·(N − off): gx, gy, d2, scratch,
+/// scratch, for agents `off..N`), from zero (and d2 from +∞). One task of the blocked
+/// kernel, on whichever thread the pool gives it.
 pub(crate) fn run_block(
     level: Simd,
     track: bool,
     p: &Pairs<'_>,
     r: Range<usize>,
+    off: usize,
     chunk: &mut [f64],
 ) {
-    let n = p.xs.len();
-    chunk[..2 * n].fill(0.0);
-    chunk[2 * n..3 * n].fill(f64::INFINITY);
-    let (gx, rest) = chunk.split_at_mut(n);
-    let (gy, rest) = rest.split_at_mut(n);
-    let (d2, rest) = rest.split_at_mut(n);
-    let (tx, ty) = rest[..2 * n].split_at_mut(n);
-    let mut o = Out { gx, gy, d2, tx, ty };
-    // Consecutive sub-ranges run the same operations in the same order as the whole
-    // range, so polling between them does not change the result.
-    let step = crate::interrupt::rows_per_poll(n);
+    let m = p.xs.len() - off;
+    chunk[..2 * m].fill(0.0);
+    chunk[2 * m..3 * m].fill(f64::INFINITY);
+    let (gx, rest) = chunk.split_at_mut(m);
+    let (gy, rest) = rest.split_at_mut(m);
+    let (d2, rest) = rest.split_at_mut(m);
+    let (tx, ty) = rest[..2 * m].split_at_mut(m);
+    let mut o = Out {
+        off,
+        gx,
+        gy,
+        d2,
+        tx,
+        ty,
+    };
+    rows_polled(level, track, p, r, &mut o);
+}
+
+/// [`rows`], polling for an interrupt between groups of rows. Consecutive sub-ranges
+/// run the same operations in the same order as the whole range, so polling does not
+/// change the result.
+pub(crate) fn rows_polled(
+    level: Simd,
+    track: bool,
+    p: &Pairs<'_>,
+    r: Range<usize>,
+    o: &mut Out<'_>,
+) {
+    let step = crate::interrupt::rows_per_poll(p.xs.len());
     let mut i = r.start;
     while i < r.end {
         if crate::interrupt::poll() {
             return;
         }
         let e = (i + step).min(r.end);
-        rows(level, track, p, i..e, &mut o);
+        rows(level, track, p, i..e, o);
         i = e;
     }
+}
+
+/// The first row of the second block for `n` agents, if the triangle is split in two
+/// (`SPLIT_MIN_AGENTS ≤ n < PAR_MIN_AGENTS`): the same boundary as `blocks(n, 2)`.
+pub(crate) fn split_row(n: usize) -> Option<usize> {
+    if !(SPLIT_MIN_AGENTS..PAR_MIN_AGENTS).contains(&n) {
+        return None;
+    }
+    let total = (n * (n - 1) / 2) as f64;
+    let mut acc = 0.0;
+    for i in 0..n {
+        acc += (n - 1 - i) as f64;
+        if acc >= total * 0.5 {
+            return Some(i + 1);
+        }
+    }
+    Some(n)
 }
 
 /// Row ranges of about equal pair counts (row i has n−1−i pairs).
@@ -468,7 +564,7 @@ fn small<const TRACK: bool, F: Fn(usize, usize) -> f64>(
             let dx = xi - p.xs[j];
             let dy = yi - p.ys[j];
             let r2 = dx * dx + dy * dy;
-            let w = c2_of(i, j) * exp_neg(-r2 * p.inv_c3);
+            let w = c2_of(i, j) * exp_nonpos(-r2 * p.inv_c3);
             let (fx, fy) = (dx * w, dy * w);
             ax += fx;
             ay += fy;
@@ -504,6 +600,19 @@ pub struct Workspace {
     /// started).
     pool_extra: usize,
     cells: Cells,
+    /// Whether the pool pays, per kind of call ([`Kind`]).
+    tune: [Choice; 2],
+    /// Run every call on the thread count given, untimed ([`Workspace::untuned`]).
+    fixed: bool,
+}
+
+/// The kinds of kernel call a workspace times separately.
+#[derive(Debug, Clone, Copy)]
+pub(crate) enum Kind {
+    /// The gradient (with or without the nearest distances).
+    Gradient = 0,
+    /// The fused gradient-and-rate pass ([`super::fused`]).
+    Fused = 1,
 }
 
 impl Workspace {
@@ -525,22 +634,62 @@ impl Workspace {
         if n >= CELLS_MIN_AGENTS && cells_enabled() && takes(p, c1) {
             return self.cells.try_reserve(n);
         }
+        if let Some(r0) = split_row(n) {
+            try_resize("workspace", &mut self.rows, 2 * n, 0.0)?;
+            try_resize("workspace", &mut self.parts, 5 * (n - r0), 0.0)?;
+            self.pool_for(threads.min(2), false);
+            return Ok(());
+        }
         if n < PAR_MIN_AGENTS {
             return try_resize("workspace", &mut self.rows, 2 * n, 0.0);
         }
         let k = self.blocks_for(n).len();
         try_resize("workspace", &mut self.parts, k.saturating_mul(5 * n), 0.0)?;
-        self.pool_for(threads.clamp(1, k));
+        self.pool_for(threads.clamp(1, k), true);
         Ok(())
     }
 
-    /// `len` values of row scratch for the fused pass ([`super::fused`]; N < 256, so a
-    /// few kB).
-    pub(crate) fn fused_rows(&mut self, len: usize) -> &mut [f64] {
-        if self.rows.len() < len {
-            self.rows.resize(len, 0.0);
+    /// A workspace that runs every call on the thread count it is given, without timing
+    /// whether the pool pays (for tests and benchmarks; the results are the same).
+    pub fn untuned() -> Self {
+        Self {
+            fixed: true,
+            ..Self::default()
         }
-        &mut self.rows[..len]
+    }
+
+    /// Starts a call of `kind` on `n` agents that may use `t` threads.
+    pub(crate) fn probe(&mut self, kind: Kind, n: usize, t: usize) -> Probe {
+        // Start the workers first, so that no measurement includes that.
+        self.pool_for(t, false);
+        if self.fixed || !tuning_enabled() {
+            return Probe::fixed(t);
+        }
+        self.tune[kind as usize].start(n, t)
+    }
+
+    /// Ends the call of `kind` started by `probe`.
+    pub(crate) fn finish(&mut self, kind: Kind, probe: Probe) {
+        self.tune[kind as usize].finish(probe);
+    }
+
+    /// The split triangle's buffers: `mine` values of scratch for the first block,
+    /// `other` for the second, and the pool when the call runs on `threads` ≥ 2.
+    pub(crate) fn split_parts(
+        &mut self,
+        mine: usize,
+        other: usize,
+        threads: usize,
+    ) -> (&mut [f64], &mut [f64], Option<&mut Pool>) {
+        if self.rows.len() < mine {
+            self.rows.resize(mine, 0.0);
+        }
+        if self.parts.len() < other {
+            self.parts.resize(other, 0.0);
+        }
+        self.pool_for(threads, false);
+        let pool = self.pool.as_mut().filter(|_| threads > 1);
+        (&mut self.rows[..mine], &mut self.parts[..other], pool)
     }
 
     /// The row blocks for `n` agents ([`blocks`]), computed once per `n`.
@@ -552,12 +701,15 @@ impl Workspace {
         &self.blocks
     }
 
-    /// The pool for `t` threads (`None` for one), started on first use.
-    fn pool_for(&mut self, t: usize) -> Option<&mut Pool> {
+    /// The pool for `t` threads (`None` for one), started on first use; `exact`: of
+    /// width `t` (a call that uses all of it), else at least `t` wide (a call of `t`
+    /// tasks).
+    fn pool_for(&mut self, t: usize, exact: bool) -> Option<&mut Pool> {
         if t <= 1 {
             return None;
         }
-        if self.pool.is_none() || self.pool_extra != t - 1 {
+        let fits = |e: usize| if exact { e == t - 1 } else { e >= t - 1 };
+        if self.pool.is_none() || !fits(self.pool_extra) {
             self.pool = Some(Pool::new(t - 1));
             self.pool_extra = t - 1;
         }
@@ -611,6 +763,9 @@ pub(crate) fn repulsion(
         }
         return;
     }
+    if let Some(r0) = split_row(n) {
+        return split(p, level, (gx, gy, d2), ws, threads, r0);
+    }
     if n < PAR_MIN_AGENTS {
         // One block, accumulated in place into the attraction: for the pair (i, j),
         // f = (x_i − x_j)·c2·e is added to agent j and subtracted from agent i.
@@ -624,6 +779,7 @@ pub(crate) fn repulsion(
             None => &mut none,
         };
         let mut o = Out {
+            off: 0,
             gx,
             gy,
             d2: d2s,
@@ -634,6 +790,51 @@ pub(crate) fn repulsion(
         return;
     }
     blocked(p, level, (gx, gy, d2), ws, threads);
+}
+
+/// The triangle in two blocks ([`SPLIT_MIN_AGENTS`]): rows `0..r0` in place into the
+/// attraction on the caller, rows `r0..N` into their own buffer (on a worker when that
+/// pays), then added agent by agent.
+fn split(
+    p: &Pairs<'_>,
+    level: Simd,
+    (gx, gy, d2): (&mut [f64], &mut [f64], Option<&mut [f64]>),
+    ws: &mut Workspace,
+    threads: usize,
+    r0: usize,
+) {
+    let n = p.xs.len();
+    let tail = n - r0;
+    let track = d2.is_some();
+    let probe = ws.probe(Kind::Gradient, n, threads.min(2));
+    let (mine, other, pool) = ws.split_parts(2 * n, 5 * tail, probe.threads);
+    let (tx, ty) = mine.split_at_mut(n);
+    let mut none: [f64; 0] = [];
+    let d2s: &mut [f64] = match d2 {
+        Some(d) => d,
+        None => &mut none,
+    };
+    let mut o = Out {
+        off: 0,
+        gx,
+        gy,
+        d2: d2s,
+        tx,
+        ty,
+    };
+    join_on(
+        pool,
+        || rows_polled(level, track, p, 0..r0, &mut o),
+        || run_block(level, track, p, r0..n, r0, &mut other[..]),
+    );
+    add_tail(&mut o.gx[r0..], &other[..tail]);
+    add_tail(&mut o.gy[r0..], &other[tail..2 * tail]);
+    if track {
+        for (d, e) in o.d2[r0..].iter_mut().zip(&other[2 * tail..3 * tail]) {
+            *d = d.min(*e);
+        }
+    }
+    ws.finish(Kind::Gradient, probe);
 }
 
 /// The blocked kernel: [`BLOCKS`] row blocks of equal work, block `b` into its own
@@ -651,21 +852,21 @@ fn blocked(
     // Per block: gx, gy, d2 (its result) and two rows of scratch.
     let per = 5 * n;
     let k = ws.blocks_for(n).len();
-    let t = threads.clamp(1, k);
     if ws.parts.len() < k * per {
         ws.parts.resize(k * per, 0.0);
     }
-    ws.pool_for(t);
+    ws.pool_for(threads.clamp(1, k), true);
+    let probe = ws.probe(Kind::Gradient, n, threads.clamp(1, k));
     let Workspace {
         parts,
         blocks,
         pool,
         ..
-    } = ws;
+    } = &mut *ws;
     let parts = &mut parts[..k * per];
     let bl = &blocks[..];
-    let job = |b: usize, chunk: &mut [f64]| run_block(level, track, p, bl[b].clone(), chunk);
-    match pool.as_mut().filter(|_| t > 1) {
+    let job = |b: usize, chunk: &mut [f64]| run_block(level, track, p, bl[b].clone(), 0, chunk);
+    match pool.as_mut().filter(|_| probe.threads > 1) {
         Some(pool) => pool.run_chunks(parts, per, &job),
         None => parts
             .chunks_mut(per)
@@ -686,6 +887,7 @@ fn blocked(
             }
         }
     }
+    ws.finish(Kind::Gradient, probe);
 }
 #[cfg(test)]
 mod tests {
@@ -736,10 +938,99 @@ mod tests {
             &mut gx,
             &mut gy,
             Some(&mut d2),
-            &mut Workspace::default(),
+            &mut Workspace::untuned(),
             threads,
         );
         (gx, gy, d2)
+    }
+
+    fn bits(v: &[f64]) -> Vec<u64> {
+        v.iter().map(|x| x.to_bits()).collect()
+    }
+
+    #[test]
+    fn the_split_boundary_is_that_of_two_equal_blocks() {
+        for n in 0..PAR_MIN_AGENTS + 10 {
+            let want = (SPLIT_MIN_AGENTS..PAR_MIN_AGENTS)
+                .contains(&n)
+                .then(|| blocks(n, 2)[0].end);
+            assert_eq!(split_row(n), want, "n = {n}");
+        }
+    }
+
+    #[test]
+    fn two_blocks_give_the_same_bits_on_one_thread_and_two() {
+        let p = SwarmPotential::with_spacing(100.0, 0.01, 2000.0).unwrap();
+        for n in [SPLIT_MIN_AGENTS, 100, 200, PAR_MIN_AGENTS - 1] {
+            let (xs, ys) = cloud(n, 60.0 * (n as f64).sqrt(), n as u64);
+            let one = run(&p, &xs, &ys, 1);
+            for t in [2, 3] {
+                let r = run(&p, &xs, &ys, t);
+                assert_eq!(bits(&r.0), bits(&one.0), "n = {n}, t = {t}");
+                assert_eq!(bits(&r.1), bits(&one.1));
+                assert_eq!(bits(&r.2), bits(&one.2));
+            }
+            // Without the distances: the same gradient.
+            let (mut gx, mut gy) = (vec![0.0; n], vec![0.0; n]);
+            let mut ws = Workspace::untuned();
+            p.gradient_with(&xs, &ys, &mut gx, &mut gy, None, &mut ws, 2);
+            assert_eq!((bits(&gx), bits(&gy)), (bits(&one.0), bits(&one.1)));
+        }
+    }
+
+    #[test]
+    fn a_tuned_workspace_gives_the_same_bits_on_every_call() {
+        // Its first calls alternate between one thread and two (and then it keeps one):
+        // every call must give the bits of an untuned single-threaded one.
+        let p = SwarmPotential::new(0.01, 20.0, 1e4).unwrap();
+        for n in [150, 300] {
+            let (xs, ys) = cloud(n, 3000.0, 7);
+            let want = run(&p, &xs, &ys, 1);
+            let mut ws = Workspace::default();
+            for call in 0..2 * super::super::tune::ROUNDS + 3 {
+                let (mut gx, mut gy, mut d2) = (vec![0.0; n], vec![0.0; n], vec![f64::INFINITY; n]);
+                p.gradient_with(&xs, &ys, &mut gx, &mut gy, Some(&mut d2), &mut ws, 2);
+                let got = (bits(&gx), bits(&gy), bits(&d2));
+                assert_eq!(
+                    got,
+                    (bits(&want.0), bits(&want.1), bits(&want.2)),
+                    "n {n} call {call}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn the_split_rate_matches_the_plain_double_loop() {
+        let p = SwarmPotential::with_spacing(100.0, 0.01, 2000.0).unwrap();
+        for n in [SPLIT_MIN_AGENTS - 1, SPLIT_MIN_AGENTS, 150] {
+            let (xs, ys) = cloud(n, 50.0 * (n as f64).sqrt(), 3);
+            let (vx, vy) = cloud(n, 40.0, 4);
+            let (mut rx, mut ry) = (vec![0.0; n], vec![0.0; n]);
+            p.gradient_rate_into(&xs, &ys, &vx, &vy, &mut rx, &mut ry);
+            let (mut nx, mut ny) = (vec![0.0; n], vec![0.0; n]);
+            let (cvx, cvy) = super::super::swarm_centroid(&vx, &vy);
+            for i in 0..n {
+                nx[i] = p.c1 * n as f64 * (vx[i] - cvx);
+                ny[i] = p.c1 * n as f64 * (vy[i] - cvy);
+                for j in 0..n {
+                    if i == j {
+                        continue;
+                    }
+                    let d = [xs[i] - xs[j], ys[i] - ys[j]];
+                    let dv = [vx[i] - vx[j], vy[i] - vy[j]];
+                    let w = p.c2(i, j) * (-(d[0] * d[0] + d[1] * d[1]) / p.c3).exp();
+                    let [fx, fy] = rate_term(d, dv, w, 1.0 / p.c3);
+                    nx[i] -= fx;
+                    ny[i] -= fy;
+                }
+            }
+            let scale = nx.iter().chain(&ny).fold(1e-300f64, |m, v| m.max(v.abs()));
+            for i in 0..n {
+                assert!((rx[i] - nx[i]).abs() <= 1e-12 * scale, "n {n} i {i}");
+                assert!((ry[i] - ny[i]).abs() <= 1e-12 * scale, "n {n} i {i}");
+            }
+        }
     }
 
     #[test]
@@ -814,6 +1105,20 @@ mod tests {
         for t in [2, 3, 5, 16, 64] {
             assert_eq!(run(&p, &xs, &ys, t), one, "threads = {t}");
         }
+        // A formation (per-pair c2) runs on the same pool.
+        let n = xs.len();
+        let d: Vec<f64> = (0..n * n)
+            .map(|k| {
+                if k / n == k % n {
+                    0.0
+                } else {
+                    90.0 + ((k / n + k % n) % 7) as f64
+                }
+            })
+            .collect();
+        let f = SwarmPotential::formation(&d, n, 0.01, 2000.0).unwrap();
+        let one = run(&f, &xs, &ys, 1);
+        assert_eq!(run(&f, &xs, &ys, 3), one);
     }
 
     #[test]
@@ -833,6 +1138,7 @@ mod tests {
                 let (mut gx, mut gy, mut d2) = (vec![0.0; n], vec![0.0; n], vec![f64::INFINITY; n]);
                 let (mut tx, mut ty) = (vec![0.0; n], vec![0.0; n]);
                 let mut o = Out {
+                    off: 0,
                     gx: &mut gx,
                     gy: &mut gy,
                     d2: &mut d2,

@@ -9,6 +9,7 @@ pub use self::fastexp::exp_neg;
 pub use self::grid::Grid;
 pub use self::kernel::{
     available_simd, set_threads, simd_level, threads, Simd, Workspace, BLOCKS, PAR_MIN_AGENTS,
+    SPLIT_MIN_AGENTS,
 };
 pub use self::khatib::{Khatib, ObstacleField, KHATIB_FLOOR_FRACTION};
 pub use self::lattice::Lattice;
@@ -22,3 +23,4 @@ mod kernel;
 mod khatib;
 mod lattice;
 mod swarm;
+pub mod tune;

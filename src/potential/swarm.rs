@@ -1,10 +1,10 @@
 //! Gazi's swarm potential, eq. (6):
 //! `J_ij = c1/2·‖x_i − x_j‖² + c2_ij·c3/2·exp(−‖x_i − x_j‖²/c3)`.
 
-use super::fused::{gradient_rate_rows, Fused, Vel};
+use super::fused::{gradient_rate, Vel};
 use super::grid::Grid;
 use super::kernel::{
-    rate_rows, repulsion, threads, Pairs, Workspace, C2, PAR_MIN_AGENTS, SMALL_AGENTS,
+    rate_rows, rate_scratch, repulsion, threads, Pairs, Workspace, C2, PAR_MIN_AGENTS, SMALL_AGENTS,
 };
 use super::lattice::Lattice;
 use crate::error::try_filled;
@@ -332,7 +332,7 @@ impl SwarmPotential {
         let n = xs.len();
         let mut ox = try_filled("gradient_rate", n, 0.0)?;
         let mut oy = try_filled("gradient_rate", n, 0.0)?;
-        let mut scratch = try_filled("gradient_rate", 2 * n, 0.0)?;
+        let mut scratch = try_filled("gradient_rate", rate_scratch(n), 0.0)?;
         self.gradient_rate_with(xs, ys, vx, vy, &mut ox, &mut oy, &mut scratch);
         Ok((ox, oy))
     }
@@ -418,17 +418,13 @@ impl SwarmPotential {
             out_y[i] = k * (vy[i] - cvy);
         }
         let inv_c3 = 1.0 / self.c3;
-        if scratch.len() < 2 * n {
-            scratch.resize(2 * n, 0.0);
-        }
-        let (tx, ty) = scratch[..2 * n].split_at_mut(n);
         let c2 = match &self.repulsion {
             Repulsion::Uniform(c) => C2::Uniform(*c),
             Repulsion::Pairwise { c2, .. } => C2::Matrix(c2),
             Repulsion::Lattice(_) => return, // handled above
         };
         let p = Pairs { xs, ys, c2, inv_c3 };
-        rate_rows(&p, vx, vy, out_x, out_y, tx, ty);
+        rate_rows(&p, Vel { vx, vy }, out_x, out_y, scratch);
     }
 
     /// The gradient ([`SwarmPotential::gradient_with`], with each agent's smallest
@@ -474,16 +470,8 @@ impl SwarmPotential {
             rx[i] = k * (vx[i] - cvx);
             ry[i] = k * (vy[i] - cvy);
         }
-        let t = ws.fused_rows(5 * n);
-        let mut o = Fused {
-            gx,
-            gy,
-            rx,
-            ry,
-            d2: min_d2,
-            t,
-        };
-        gradient_rate_rows(&p, Vel { vx, vy }, &mut o);
+        let v = Vel { vx, vy };
+        gradient_rate(&p, v, (gx, gy), (rx, ry), min_d2, ws, threads);
         true
     }
 
