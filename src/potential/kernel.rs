@@ -104,7 +104,7 @@ pub fn cells_enabled() -> bool {
 
 static THREADS: AtomicUsize = AtomicUsize::new(0);
 
-/// The thread count for large swarms: [`set_threads`], else `SWARMSMC_THREADS`, else
+/// The most threads the kernel may use: [`set_threads`], else `SWARMSMC_THREADS`, else
 /// `std::thread::available_parallelism`.
 pub fn threads() -> usize {
     let t = THREADS.load(Ordering::Relaxed);
@@ -987,7 +987,7 @@ mod tests {
             let (xs, ys) = cloud(n, 3000.0, 7);
             let want = run(&p, &xs, &ys, 1);
             let mut ws = Workspace::default();
-            for call in 0..2 * super::super::tune::ROUNDS + 3 {
+            for call in 0..super::super::tune::MEASURE + 3 {
                 let (mut gx, mut gy, mut d2) = (vec![0.0; n], vec![0.0; n], vec![f64::INFINITY; n]);
                 p.gradient_with(&xs, &ys, &mut gx, &mut gy, Some(&mut d2), &mut ws, 2);
                 let got = (bits(&gx), bits(&gy), bits(&d2));

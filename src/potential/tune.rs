@@ -1,10 +1,12 @@
 //! Two threads where they pay (issue 28): whether a kernel call runs on the caller
 //! alone or on the pool is decided by timing both, not by a fixed swarm size.
 //!
-//! A workspace's first [`ROUNDS`] pairs of calls at a given N alternate between one
-//! thread and `t`, each timed; then it keeps the faster (the pool only if its median
-//! beats one thread's by [`MARGIN`]) for [`RECHECK`] calls, and measures again, so that
-//! the choice follows the host's load. The choice only moves work between threads: the
+//! A workspace's first [`MEASURE`] calls at a given N alternate, two calls at a time,
+//! between one thread and `t`, and the second call of each two is timed (the first
+//! wakes a parked worker and warms the caches, as in a run that keeps one choice);
+//! then the workspace keeps the faster (the pool only if its median beats one
+//! thread's by [`MARGIN`]) for [`RECHECK`] calls, and measures again, so that the
+//! choice follows the host's load. The choice only moves work between threads: the
 //! block layout is a function of N alone, so the results are the same bits either way.
 
 use std::sync::OnceLock;
@@ -12,6 +14,9 @@ use std::time::Instant;
 
 /// Timed calls per side.
 pub const ROUNDS: usize = 5;
+/// Calls in one measurement: for each side, [`ROUNDS`] pairs of a warm-up and a timed
+/// call.
+pub const MEASURE: u32 = 4 * ROUNDS as u32;
 /// Calls between two measurements.
 pub const RECHECK: u32 = 1024;
 /// The pool is chosen only if its median time is below this fraction of one thread's.
@@ -41,7 +46,8 @@ pub(crate) struct Choice {
 pub(crate) struct Probe {
     /// Threads for this call.
     pub threads: usize,
-    timed: Option<(u32, Instant)>,
+    /// The sample it fills (`true`: the pool's side) and when it started.
+    timed: Option<(usize, bool, Instant)>,
 }
 
 impl Probe {
@@ -69,7 +75,7 @@ impl Choice {
                 timed: None,
             };
         }
-        if self.n != n || self.t != t || self.calls >= 2 * ROUNDS as u32 + RECHECK {
+        if self.n != n || self.t != t || self.calls >= MEASURE + RECHECK {
             *self = Choice {
                 n,
                 t,
@@ -79,14 +85,15 @@ impl Choice {
         }
         let c = self.calls;
         self.calls += 1;
-        if c < 2 * ROUNDS as u32 {
-            let threads = if c % 2 == 1 { t } else { 1 };
+        if c < MEASURE {
+            let many = (c / 2) % 2 == 1;
+            let k = (c / 4) as usize;
             return Probe {
-                threads,
-                timed: Some((c, Instant::now())),
+                threads: if many { t } else { 1 },
+                timed: (c % 2 == 1).then(|| (k, many, Instant::now())),
             };
         }
-        if c == 2 * ROUNDS as u32 {
+        if c == MEASURE {
             let many = f64::from(median(&self.many));
             self.pick = if many < MARGIN * f64::from(median(&self.one)) {
                 t
@@ -102,10 +109,9 @@ impl Choice {
 
     /// Ends the call started by `probe`.
     pub(crate) fn finish(&mut self, probe: Probe) {
-        if let Some((c, t0)) = probe.timed {
+        if let Some((k, many, t0)) = probe.timed {
             let ns = u32::try_from(t0.elapsed().as_nanos()).unwrap_or(u32::MAX);
-            let k = (c / 2) as usize;
-            if c % 2 == 1 {
+            if many {
                 self.many[k] = ns;
             } else {
                 self.one[k] = ns;
@@ -122,21 +128,27 @@ mod tests {
     fn it_alternates_then_keeps_one_choice_then_measures_again() {
         let mut c = Choice::default();
         let mut seen = Vec::new();
-        for _ in 0..(2 * ROUNDS as u32 + RECHECK + 4) {
+        let mut timed = Vec::new();
+        for _ in 0..(MEASURE + RECHECK + 6) {
             let p = c.start(200, 2);
             seen.push(p.threads);
+            timed.push(p.timed.is_some());
             c.finish(p);
         }
-        let m = 2 * ROUNDS;
-        assert!(seen[..m]
+        let m = MEASURE as usize;
+        let want = |k: usize| if (k / 2) % 2 == 1 { 2 } else { 1 };
+        assert!(seen[..m].iter().enumerate().all(|(k, &t)| t == want(k)));
+        // Only the second call of each two is timed.
+        assert!(timed[..m]
             .iter()
             .enumerate()
-            .all(|(k, &t)| t == if k % 2 == 1 { 2 } else { 1 }));
+            .all(|(k, &t)| t == (k % 2 == 1)));
         let pick = seen[m];
         assert!(pick == 1 || pick == 2);
         assert!(seen[m..m + RECHECK as usize].iter().all(|&t| t == pick));
+        assert!(!timed[m..m + RECHECK as usize].iter().any(|&t| t));
         // Then a new measurement, alternating again.
-        assert_eq!(&seen[m + RECHECK as usize..], &[1, 2, 1, 2]);
+        assert_eq!(&seen[m + RECHECK as usize..], &[1, 1, 2, 2, 1, 1]);
     }
 
     #[test]
@@ -148,11 +160,12 @@ mod tests {
             let p = c.start(100, 2);
             c.finish(p);
         }
+        // A new N measures from the start: one thread, a warm-up, then a timed call.
         let p = c.start(101, 2);
-        assert!(
-            p.threads == 1 && p.timed.is_some(),
-            "a new N measures from the start"
-        );
+        assert!(p.threads == 1 && p.timed.is_none());
+        c.finish(p);
+        let p = c.start(101, 2);
+        assert!(p.threads == 1 && p.timed.is_some());
     }
 
     #[test]
@@ -160,13 +173,13 @@ mod tests {
         let mut c = Choice {
             n: 1,
             t: 2,
-            calls: 2 * ROUNDS as u32,
+            calls: MEASURE,
             one: [100; ROUNDS],
             many: [50, 50, 50, 1000, 1000],
             pick: 1,
         };
         assert_eq!(c.start(1, 2).threads, 2);
-        c.calls = 2 * ROUNDS as u32;
+        c.calls = MEASURE;
         c.many = [95; ROUNDS];
         assert_eq!(
             c.start(1, 2).threads,
