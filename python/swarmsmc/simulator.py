@@ -236,7 +236,8 @@ class Simulator:
 
     @property
     def threads(self) -> int:
-        """Threads of the pair kernel for large swarms (results do not depend on it)."""
+        """The most threads the pair kernel may use (from 64 UAVs; whether a second one
+        pays is measured as the simulator runs). Results do not depend on it."""
         return self._core.threads
 
     @threads.setter
@@ -904,9 +905,10 @@ def simulate(
 ) -> Result:
     """Runs a scenario (or a built-in name / TOML path) to the end, in Rust.
 
-    `threads` sets the pair kernel's threads for large swarms (default: the
-    ``SWARMSMC_THREADS`` environment variable, else the machine's cores). Results are
-    bit-identical whatever the thread count.
+    `threads` is the most threads the pair kernel may use (default: the
+    ``SWARMSMC_THREADS`` environment variable, else the machine's cores); from 64 UAVs
+    the simulator times whether a second one pays. Results are bit-identical whatever
+    the thread count.
     """
     sc = scenario if isinstance(scenario, Scenario) else Scenario.resolve(scenario)
     return Simulator(sc, threads=threads).run(progress=progress)

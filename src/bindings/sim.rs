@@ -378,7 +378,8 @@ impl PySimulator {
         self.inner.time()
     }
 
-    /// Threads for the pair kernel of large swarms (results do not depend on it).
+    /// The most threads the pair kernel may use (from 64 UAVs; whether a second one pays
+    /// is measured as the simulator runs). Results do not depend on it.
     #[getter]
     fn get_threads(&self) -> usize {
         self.inner.threads()
@@ -513,7 +514,8 @@ impl PySimulator {
 }
 
 /// Sets the default thread count for the pair kernel (0: `SWARMSMC_THREADS` or the
-/// machine's cores). Results do not depend on it.
+/// machine's cores): the most it may use; whether more than one pays is measured per
+/// simulator (and per calling thread). Results do not depend on it.
 #[pyfunction]
 fn set_threads(n: i64) -> PyResult<()> {
     if n < 0 {

@@ -241,7 +241,9 @@ impl Simulator {
         Ok(())
     }
 
-    /// Threads for the pair kernel (large swarms only). Results do not depend on it.
+    /// The most threads the pair kernel may use (from 64 UAVs; whether more than one pays
+    /// is measured as the simulator runs, [`crate::potential::tune`]). Results do not
+    /// depend on it.
     pub fn set_threads(&mut self, n: usize) {
         self.sc.threads = if n == 0 { threads() } else { n };
         self.sc.kin.threads = self.sc.threads;
