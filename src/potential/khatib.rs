@@ -95,6 +95,47 @@ impl Khatib {
         [-ms * vn * n[0] - k * tx, -ms * vn * n[1] - k * ty]
     }
 
+    /// `(gradient(pr), gradient_rate(pr, p, v))` in one evaluation: the push, its slope
+    /// and `1/ρ0` are formed once (the same operations, so the same bits; tested).
+    #[inline]
+    pub fn gradient_and_rate(&self, pr: &Projection, p: P2, v: P2) -> (P2, P2) {
+        if pr.distance > self.rho0 {
+            return ([0.0, 0.0], [0.0, 0.0]);
+        }
+        let inv0 = 1.0 / self.rho0;
+        let floor = self.floor();
+        let push = |rho: f64| {
+            let r = rho.max(floor);
+            self.eta * (1.0 / r - inv0) / (r * r)
+        };
+        let n = pr.normal;
+        let m_g = push(pr.distance);
+        let g = [-m_g * n[0], -m_g * n[1]];
+        let vn = n[0] * v[0] + n[1] * v[1];
+        let (m, ms, denom) = if pr.inside {
+            let depth = (pr.closest[0] - p[0]).hypot(pr.closest[1] - p[1]);
+            let d = pr.curvature_radius - depth;
+            let d = if d.abs() < floor {
+                floor.copysign(d)
+            } else {
+                d
+            };
+            (push(0.0), 0.0, d)
+        } else {
+            let rho = pr.distance;
+            let ms = if rho < floor {
+                0.0
+            } else {
+                let w = 1.0 / rho - inv0;
+                -self.eta * (1.0 / rho.powi(4) + 2.0 * w / rho.powi(3))
+            };
+            (m_g, ms, rho.max(floor) + pr.curvature_radius)
+        };
+        let (tx, ty) = (v[0] - vn * n[0], v[1] - vn * n[1]);
+        let k = if denom.is_finite() { m / denom } else { 0.0 };
+        (g, [-ms * vn * n[0] - k * tx, -ms * vn * n[1] - k * ty])
+    }
+
     /// The gradient `∇_x J = −push(ρ)·n̂`, with `n̂` the outward normal at the nearest point.
     #[inline]
     pub fn gradient(&self, pr: &Projection) -> P2 {
@@ -368,12 +409,11 @@ impl ObstacleField {
         self.near(p, |k, kh, pr| {
             visit(k, pr);
             if pr.distance <= kh.rho0 {
-                let d = kh.gradient(pr);
-                g[0] += d[0];
-                g[1] += d[1];
                 // J depends on p − o(t): its rate follows the relative velocity.
                 let w = self.velocity[k];
-                let r = kh.gradient_rate(pr, p, [v[0] - w[0], v[1] - w[1]]);
+                let (d, r) = kh.gradient_and_rate(pr, p, [v[0] - w[0], v[1] - w[1]]);
+                g[0] += d[0];
+                g[1] += d[1];
                 gd[0] += r[0];
                 gd[1] += r[1];
             }
@@ -426,6 +466,41 @@ impl ObstacleField {
 mod tests {
     use super::*;
     use crate::obstacles::{Circle, Ellipse, Polygon};
+
+    /// Guards the fused evaluation of the hot loop: it must give `gradient` and
+    /// `gradient_rate`'s bits, outside, at and below the floor, beyond ρ0 and inside.
+    #[test]
+    fn gradient_and_rate_is_the_two_calls_bit_for_bit() {
+        let kh = Khatib::new(1e8, 400.0).unwrap();
+        let shapes = [
+            Shape::Circle(Circle::new([0.0, 0.0], 60.0).unwrap()),
+            Shape::Ellipse(Ellipse::new([10.0, -5.0], [90.0, 40.0], 0.4).unwrap()),
+        ];
+        let mut seed = 0x853c_49e6_748f_ea9b_u64;
+        let mut unit = || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let bits = |v: P2| v.map(f64::to_bits);
+        for shape in &shapes {
+            for k in 0..4000 {
+                let reach = [30.0, 65.0, 70.0, 500.0][k % 4];
+                let p = [(unit() - 0.5) * 2.0 * reach, (unit() - 0.5) * 2.0 * reach];
+                let v = [(unit() - 0.5) * 600.0, (unit() - 0.5) * 600.0];
+                let pr = shape.project(p);
+                let (g, r) = kh.gradient_and_rate(&pr, p, v);
+                let want_g = if pr.distance <= kh.rho0 {
+                    kh.gradient(&pr)
+                } else {
+                    [0.0; 2]
+                };
+                assert_eq!(bits(g), bits(want_g), "{p:?}");
+                assert_eq!(bits(r), bits(kh.gradient_rate(&pr, p, v)), "{p:?}");
+            }
+        }
+    }
 
     #[test]
     fn exact_rate_matches_a_finite_difference_for_every_shape() {
