@@ -86,13 +86,6 @@ pub struct Trackers {
     pub effort: Vec<f64>,
     /// Σ_k ‖u_i(k) − u_i(k−1)‖, per UAV: the chattering index.
     pub chatter: Vec<f64>,
-    /// Per UAV, at most every obstacle's `next_check` (the travel before any fixed
-    /// obstacle must be queried again).
-    due: Vec<f64>,
-    /// Scratch: the UAVs due this step.
-    listed: Vec<usize>,
-    /// Which obstacles were present when `due` was formed.
-    present: Vec<bool>,
     /// Whether [`Trackers::controls`] runs: false for a learning environment's copies
     /// (nothing reads their limits, effort or chattering, which stay zero).
     pub control_stats: bool,
@@ -127,9 +120,6 @@ impl Trackers {
             chatter: vec![0.0; n],
             u_prev: vec![None; n],
             control_stats: true,
-            due: vec![0.0; n],
-            listed: Vec::with_capacity(n),
-            present: Vec::new(),
         }
     }
 
@@ -137,8 +127,6 @@ impl Trackers {
     pub fn add_obstacle(&mut self) {
         let n = self.min_uav2.len();
         self.per_obstacle.push(PerObstacle::new(n));
-        // Its `next_check` starts at 0: every UAV is due.
-        self.due.iter_mut().for_each(|d| *d = 0.0);
     }
 
     fn open_episode(&mut self, events: &mut Vec<Event>, ev: Event) -> Option<usize> {
@@ -204,29 +192,13 @@ impl Trackers {
         world: &World,
         events: &mut Vec<Event>,
     ) {
-        // The UAVs some obstacle at rest may be due for: `due` is at most every
-        // obstacle's `next_check`, so the others would skip them all.
-        // An obstacle that appeared (or left) changes which `next_check`s count.
-        let present = world.obstacles.iter().map(|o| o.present());
-        if !present.clone().eq(self.present.iter().copied()) {
-            self.present.clear();
-            self.present.extend(present);
-            self.due.iter_mut().for_each(|d| *d = 0.0);
-        }
-        let mut listed = std::mem::take(&mut self.listed);
-        listed.clear();
-        listed.extend(
-            ids.iter()
-                .copied()
-                .filter(|&i| self.travel[i] >= self.due[i]),
-        );
         for (k, o) in world.obstacles.iter().enumerate() {
             if !o.present() {
                 self.gone(k, t, events);
                 continue;
             }
             let moving = o.moves();
-            for &i in if moving { ids } else { &listed[..] } {
+            for &i in ids {
                 if !moving && self.travel[i] < self.per_obstacle[k].next_check[i] {
                     continue;
                 }
@@ -234,21 +206,6 @@ impl Trackers {
                 self.obstacle(t, i, k, d, o.popup, events);
             }
         }
-        for &i in &listed {
-            self.due[i] = self.next_due(i, world);
-        }
-        self.listed = listed;
-    }
-
-    /// The smallest `next_check` of UAV `i` over the present obstacles at rest (the
-    /// moving ones are queried at every step anyway).
-    fn next_due(&self, i: usize, world: &World) -> f64 {
-        self.per_obstacle
-            .iter()
-            .zip(&world.obstacles)
-            .filter(|(_, o)| o.present() && !o.moves())
-            .map(|(po, _)| po.next_check[i])
-            .fold(f64::INFINITY, f64::min)
     }
 
     /// Obstacle `k` is not there (it left): the episodes inside it end now.
