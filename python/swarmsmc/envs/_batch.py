@@ -324,23 +324,56 @@ def spawn(cfg: dict[str, Any], rng: np.random.Generator, opts: Options) -> np.nd
     return x0 + rng.uniform(-opts.spawn_jitter, opts.spawn_jitter, x0.shape)
 
 
-def step_batch(batch: Any, a: np.ndarray, opts: Options, skip: np.ndarray | None = None):
+def swarm_obs(obs: np.ndarray, active: np.ndarray) -> np.ndarray:
+    """(K, N, D) observations and (K, N) active flags as (K, N, D + 1)."""
+    return np.concatenate([obs, active[..., None].astype(np.float32)], axis=-1)
+
+
+def step_buffers(batch: Any) -> tuple[np.ndarray, ...]:
+    """Unwritten arrays for one step of `batch` (:meth:`_core.Batch.step_into`): obs
+    with the in-swarm flag (K, N, D + 1), reward, terminated, collided, ending, terms."""
+    k, n, d = batch.copies, batch.n_agents, batch.obs_dim
+    return (
+        np.empty((k, n, d + 1), np.float32),
+        np.empty((k, n)),
+        np.empty((k, n), bool),
+        np.empty((k, n), bool),
+        np.empty(k, np.int8),
+        np.empty((k, n, len(REWARD_TERMS))),
+    )
+
+
+def step_batch(
+    batch: Any,
+    a: np.ndarray,
+    opts: Options,
+    skip: np.ndarray | None = None,
+    out: tuple[np.ndarray, ...] | None = None,
+):
     """Every copy's actions (K, N, 2) in [-1, 1] (clipped) held for one decision.
 
-    Returns (obs (K, N, D), rewards (K, N), terminated (K, N), collided (K, N),
-    ending (K,), terms (K, N, T)); the rewards are the weighted terms, or
-    ``opts.reward_fn`` of the state, 0 for UAVs that were not in the swarm and for
-    the copies in `skip`.
+    Returns (obs (K, N, D + 1): each observation and the in-swarm flag, rewards (K, N),
+    terminated (K, N), collided (K, N), ending (K,), terms (K, N, T)); the rewards are
+    the weighted terms, or ``opts.reward_fn`` of the state, 0 for UAVs that were not in
+    the swarm and for the copies in `skip`. With "accel" actions and no reward_fn the
+    core maps the actions and writes into `out` (:func:`step_buffers`; new ones if
+    None), and that tuple is returned.
     """
+    flags = None if skip is None or not skip.any() else skip.tolist()
+    if opts.action == "accel" and opts.reward_fn is None:
+        out = step_buffers(batch) if out is None else out
+        batch.step_into(a, out, skip=flags, scale=opts.accel_scale)
+        return out
     accel = to_accel(a, batch.headings(), opts)  # clips
     fn = opts.reward_fn
     was = batch.active() if fn is not None else None
-    out = batch.step(accel, skip=None if skip is None else skip.tolist())
+    obs, rew, term, hit, ending, terms = batch.step(accel, skip=flags)
+    obs = swarm_obs(obs, batch.active())
     if fn is None:
-        return out
-    obs, _, term, hit, ending, terms = out
+        return obs, rew, term, hit, ending, terms
     a = np.clip(np.asarray(a, dtype=np.float64), -1.0, 1.0)
-    s = state(batch, action=a, accel=accel, was_active=was, step=out, options=opts)
+    step = (obs[..., :-1], rew, term, hit, ending, terms)
+    s = state(batch, action=a, accel=accel, was_active=was, step=step, options=opts)
     rew = call_reward_fn(fn, s, was.shape)
     keep = was if skip is None else was & ~skip[:, None]
     return obs, np.where(keep, rew, 0.0), term, hit, ending, terms

@@ -105,7 +105,7 @@ class SwarmParallelEnv(Remade, OneCopy, ParallelEnv):
         before = shield_before(self._batch, self.options)
         obs, rew, term, hit, ending, terms = step_batch(self._batch, a, self.options)
         shield = shield_info(self._batch, before)
-        self._obs = obs[0]
+        self._obs = obs[0, :, :-1]  # without the in-swarm flag
         end = int(ending[0])
         live = self.agents
         idx = self._index

@@ -21,6 +21,7 @@ from ._batch import (
     shield_info,
     spawn,
     step_batch,
+    swarm_obs,
 )
 from ._reward import terms_dict
 from .render import RENDER_MODES, Renderer, check_render_mode, render_metadata
@@ -34,11 +35,6 @@ def swarm_spaces(n: int, d: int, bound: float, control: str) -> tuple[spaces.Box
     obs = spaces.Box(-bound, bound, (n, d + 1), np.float32)
     shape = (n, 2) if control == "swarm" else (2,)
     return obs, spaces.Box(-1.0, 1.0, shape, np.float32)
-
-
-def swarm_obs(obs: np.ndarray, active: np.ndarray) -> np.ndarray:
-    """(K, N, D) observations and (K, N) active flags as (K, N, D + 1)."""
-    return np.concatenate([obs, active[..., None].astype(np.float32)], axis=-1)
 
 
 def per_uav(action: Any, k: int, n: int, control: str) -> np.ndarray:
@@ -124,7 +120,7 @@ class SwarmEnv(Remade, OneCopy, gym.Env):
             "collided": hit[0],
             "reward_terms": terms_dict(terms[0]),
         }
-        ob = swarm_obs(obs, self._batch.active())[0]
+        ob = obs[0]
         if self.render_mode == "human":
             self.render()
         return ob, float(rew[0].sum()), end == 1, end == 2, info

@@ -22,10 +22,12 @@ from ._batch import (
     shield_info,
     spawn,
     step_batch,
+    step_buffers,
+    swarm_obs,
 )
-from ._reward import REWARD_TERMS, terms_dict
+from ._reward import terms_dict
 from .render import RENDER_MODES, Renderer, check_render_mode, render_metadata
-from .single import check_control, per_uav, swarm_obs, swarm_spaces
+from .single import check_control, per_uav, swarm_spaces
 
 
 class SwarmVectorEnv(Remade, VectorEnv):
@@ -80,11 +82,7 @@ class SwarmVectorEnv(Remade, VectorEnv):
         self.observation_space = batch_space(obs, self.num_envs)
         self.action_space = batch_space(act, self.num_envs)
         self._rngs = [np.random.default_rng() for _ in range(self.num_envs)]
-        self._out = self._buffers()
-        # The core maps "accel" actions itself (clip, scale) when nothing else needs
-        # the accelerations; "raw" ones (a rotation for a point mass) and a reward_fn
-        # go through step_batch.
-        self._direct = self.options.action == "accel" and self.options.reward_fn is None
+        self._out = step_buffers(self._batch)
         self._ended = np.zeros(self.num_envs, bool)
         self._needs_reset = True
         self._renderer: Renderer | None = None
@@ -104,18 +102,6 @@ class SwarmVectorEnv(Remade, VectorEnv):
                 f"seed: need one seed per copy ({self.num_envs}), got {len(seeds)}"
             )
         return seeds
-
-    def _buffers(self) -> tuple[np.ndarray, ...]:
-        """(obs with the flag, reward, terminated, collided, ending, terms), unwritten."""
-        k, n, d = self.num_envs, self._n, self._batch.obs_dim
-        return (
-            np.empty((k, n, d + 1), np.float32),
-            np.empty((k, n)),
-            np.empty((k, n), bool),
-            np.empty((k, n), bool),
-            np.empty(k, np.int8),
-            np.empty((k, n, len(REWARD_TERMS))),
-        )
 
     def _reset_copies(self, copies: Sequence[int]) -> None:
         """The copies start over, in one call into the core (each from its own rng)."""
@@ -139,19 +125,12 @@ class SwarmVectorEnv(Remade, VectorEnv):
         if self._needs_reset:
             raise ResetNeeded("step: call reset() before the first step")
         a = per_uav(actions, self.num_envs, self._n, self.control)
-        skip = self._ended.tolist() if self._ended.any() else None
-        if skip is not None:
+        if self._ended.any():
             self._reset_copies(np.flatnonzero(self._ended).tolist())
         before = shield_before(self._batch, self.options)
-        if self._direct:
-            out = self._buffers() if self.copy else self._out
-            self._batch.step_into(a, out, skip=skip, scale=self.options.accel_scale)
-            obs, rew, term, hit, ending, terms = out
-        else:
-            obs, rew, term, hit, ending, terms = step_batch(
-                self._batch, a, self.options, self._ended
-            )
-            obs = swarm_obs(obs, self._batch.active())
+        out = None if self.copy else self._out
+        step = step_batch(self._batch, a, self.options, self._ended, out)
+        obs, rew, term, hit, ending, terms = step
         rewards = rew.sum(axis=1)
         self._ended = ending != 0
         info = {"agent_rewards": rew, "collided": hit, "reward_terms": terms_dict(terms)}
