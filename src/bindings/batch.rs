@@ -41,6 +41,9 @@ fn ending_code(e: Ending) -> i8 {
 #[pyclass(name = "Batch", module = "swarmsmc._core")]
 pub(crate) struct PyBatch {
     base: SimConfig,
+    /// The configuration's simulator before its first step: a reset is a copy of it,
+    /// placed at the copy's positions ([`Simulator::placed`]).
+    template: Simulator,
     eps: Vec<Episode>,
     spec: ObserveSpec,
     weights: RewardWeights,
@@ -304,27 +307,35 @@ fn contiguous<'a, T: numpy::Element>(
         .map_err(|_| invalid(what, "must be C-contiguous"))
 }
 
-/// New episodes of `cfgs`, made on the pool's threads (each on one thread, so the
-/// episodes do not depend on the count).
-fn fresh_episodes(cfgs: Vec<SimConfig>, pool: Option<&mut Pool>) -> Vec<PyResult<Episode>> {
-    type Slot = (Option<SimConfig>, Option<PyResult<Episode>>);
-    let mut slots: Vec<Slot> = cfgs.into_iter().map(|c| (Some(c), None)).collect();
-    let make = |_: usize, part: &mut [Slot]| {
-        for (cfg, ep) in part {
-            *ep = cfg.take().map(new_episode);
+/// One reset job: the episode, its initial positions (None: the template's own), and
+/// the outcome.
+type Renewal<'a> = (&'a mut Episode, Option<Vec<P2>>, PyResult<()>);
+
+/// Each job's episode starts over from `template` at its positions, on the pool's
+/// threads (each on one thread, so the episodes do not depend on the count). A job
+/// whose placing fails keeps its episode and says why.
+fn renew(template: &Simulator, jobs: &mut [Renewal<'_>], pool: Option<&mut Pool>) {
+    let make = |_: usize, part: &mut [Renewal<'_>]| {
+        for (ep, block, r) in part {
+            let sim = match block.take() {
+                Some(p) => template.placed(&p),
+                None => Ok(template.clone()),
+            };
+            match sim {
+                // The old episode is freed here, and the next job's copy reuses its
+                // memory: one episode more at a time, not K.
+                Ok(sim) => **ep = Episode::new(sim),
+                Err(e) => *r = Err(e).py_err(),
+            }
         }
     };
     match pool {
-        Some(p) if slots.len() > 1 => {
-            let per = slots.len().div_ceil(p.width());
-            p.run_chunks(&mut slots, per, &make);
+        Some(p) if jobs.len() > 1 => {
+            let per = jobs.len().div_ceil(p.width());
+            p.run_chunks(jobs, per, &make);
         }
-        _ => make(0, &mut slots),
+        _ => make(0, jobs),
     }
-    slots
-        .into_iter()
-        .map(|(_, e)| e.unwrap_or_else(|| Err(invalid("copies", "an episode was not made"))))
-        .collect()
 }
 
 fn arr<'py, T: numpy::Element>(
@@ -439,10 +450,14 @@ impl PyBatch {
                 ),
             ));
         }
-        let ep = new_episode(base.clone())?;
+        let mut template = Simulator::new(base.clone()).py_err()?;
+        // One thread per copy: the batch spreads copies over threads instead.
+        template.set_threads(1);
+        let ep = Episode::new(template.clone());
         let headroom = HEADROOM.max(n.saturating_mul(16 << 10));
         Ok(Self {
             eps: try_copies(ep, k, headroom).py_err()?,
+            template,
             base,
             spec,
             weights,
@@ -669,26 +684,32 @@ impl PyBatch {
                 Some(v)
             }
         };
-        let cfgs: Vec<SimConfig> = (0..ks.len())
-            .map(|m| {
-                let mut cfg = self.base.clone();
-                if let Some(p) = &pos {
-                    cfg.positions = p[m * 2 * n..(m + 1) * 2 * n]
-                        .chunks_exact(2)
-                        .map(|c| [c[0], c[1]])
-                        .collect();
-                }
-                cfg
-            })
-            .collect();
-        let pool = self.pool.as_mut();
-        let made = py.detach(|| fresh_episodes(cfgs, pool));
-        // All or nothing: no copy is replaced unless every one could be made.
-        let made = made.into_iter().collect::<PyResult<Vec<Episode>>>()?;
-        for (k, ep) in ks.into_iter().zip(made) {
-            self.eps[k] = ep;
+        let mut slot_of = vec![None; self.eps.len()];
+        for (m, &k) in ks.iter().enumerate() {
+            if slot_of[k].replace(m).is_some() {
+                return Err(invalid("copies", format!("copy {k} is listed twice")));
+            }
         }
-        Ok(())
+        let block = |m: usize| -> Option<Vec<P2>> {
+            pos.as_ref().map(|p| {
+                p[m * 2 * n..(m + 1) * 2 * n]
+                    .chunks_exact(2)
+                    .map(|c| [c[0], c[1]])
+                    .collect()
+            })
+        };
+        // Every block was checked above (count, finite), so placing cannot fail (a copy
+        // it failed for would keep its episode and the call say why): each copy is
+        // replaced in place, so memory for K new episodes beside K old is never needed.
+        let mut jobs: Vec<(&mut Episode, Option<Vec<P2>>, PyResult<()>)> = self
+            .eps
+            .iter_mut()
+            .zip(&slot_of)
+            .filter_map(|(ep, m)| m.map(|m| (ep, block(m), Ok(()))))
+            .collect();
+        let (template, pool) = (&self.template, self.pool.as_mut());
+        py.detach(|| renew(template, &mut jobs, pool));
+        jobs.into_iter().try_for_each(|(_, _, r)| r)
     }
 
     /// Which UAVs are still in the swarm, (K, N).

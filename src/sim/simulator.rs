@@ -158,6 +158,39 @@ impl Simulator {
         })
     }
 
+    /// This simulator as [`Simulator::new`] would make it from its configuration with
+    /// these initial `positions` instead: only the agents' positions depend on them, so
+    /// a clone with those replaced is that state, without building the world, the
+    /// mission and the buffers again (an environment's reset). Only before the first
+    /// step; the positions are checked as `validate` checks them.
+    pub fn placed(&self, positions: &[P2]) -> Result<Simulator> {
+        if self.clock.k != 0 || self.clock.recorded.is_some() || !self.events.is_empty() {
+            return Err(Error::invalid(
+                "positions",
+                "a simulator can be placed anew only before its first step",
+            ));
+        }
+        if positions.len() != self.cfg.positions.len() {
+            return Err(Error::invalid(
+                "positions",
+                format!(
+                    "need {} rows, got {}",
+                    self.cfg.positions.len(),
+                    positions.len()
+                ),
+            ));
+        }
+        for (i, p) in positions.iter().enumerate() {
+            crate::obstacles::check_point(&format!("swarm.positions[{i}]"), *p)?;
+        }
+        let mut s = self.clone();
+        s.cfg.positions.copy_from_slice(positions);
+        for (a, p) in s.swarm.agents.iter_mut().zip(positions) {
+            (a.x, a.y) = (p[0], p[1]);
+        }
+        Ok(s)
+    }
+
     /// What the swarm does at the goal (`mission.arrival`); set before the first step.
     /// Loitering needs a goal; point-mass UAVs orbit it on a radius they can turn on
     /// (`R ≥ V²/u2_max` at the mission speed V), and a double integrator hovers there

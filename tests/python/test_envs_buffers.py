@@ -105,6 +105,8 @@ def test_reset_copies_is_reset_per_copy():
     for m, k in enumerate([3, 0]):
         a.reset(k, pos[m])
     b.reset_copies([3, 0], pos)
+    a.reset(4)
+    b.reset_copies([4])
     assert np.array_equal(a.positions(), b.positions())
     assert np.array_equal(a.times(), b.times())
     for _ in range(20):
@@ -115,6 +117,8 @@ def test_reset_copies_is_reset_per_copy():
         b.reset_copies([1], pos)
     with pytest.raises(sw.ScenarioError, match="copy"):
         b.reset_copies([9])
+    with pytest.raises(sw.ScenarioError, match="listed twice"):
+        b.reset_copies([1, 1])
     before = b.positions()
     bad = pos[:1].copy()
     bad[0, 0, 0] = np.inf
