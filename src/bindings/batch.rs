@@ -701,7 +701,7 @@ impl PyBatch {
         // Every block was checked above (count, finite), so placing cannot fail (a copy
         // it failed for would keep its episode and the call say why): each copy is
         // replaced in place, so memory for K new episodes beside K old is never needed.
-        let mut jobs: Vec<(&mut Episode, Option<Vec<P2>>, PyResult<()>)> = self
+        let mut jobs: Vec<Renewal<'_>> = self
             .eps
             .iter_mut()
             .zip(&slot_of)
