@@ -86,6 +86,12 @@ pub struct Pool {
     workers: Vec<Worker>,
     /// Sequence number of the latest call.
     seq: u64,
+    /// The workers asked for ([`Pool::new`]).
+    extra: usize,
+    /// The process whose threads the workers are: a child made by `fork` (Python's
+    /// `os.fork`, `multiprocessing`'s default start method on Linux) has none of them,
+    /// so a call there would wait for ever on workers that do not exist.
+    pid: u32,
 }
 
 fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
@@ -173,7 +179,26 @@ impl Pool {
                 Err(_) => break,
             }
         }
-        Self { workers, seq: 0 }
+        Self {
+            workers,
+            seq: 0,
+            extra: extra_workers,
+            pid: std::process::id(),
+        }
+    }
+
+    /// In a child made by `fork` since the workers started: they do not exist here.
+    /// Their handles and shared slots are leaked (joining would wait for ever, and a
+    /// slot's lock may have been held at the fork), and new workers are started.
+    fn after_fork(&mut self) {
+        if self.pid == std::process::id() {
+            return;
+        }
+        for w in self.workers.drain(..) {
+            std::mem::forget(w);
+        }
+        // The old pool has no workers left, so dropping it joins nothing.
+        *self = Pool::new(self.extra);
     }
 
     /// The number of threads a call can use: the caller and the workers.
@@ -197,6 +222,7 @@ impl Pool {
     /// from overlapping, and a worker never dies while it holds a job (its tasks run
     /// under `catch_unwind`; if it is found finished anyway, it cannot be using `f`).
     pub fn run(&mut self, tasks: usize, f: &(dyn Fn(usize) + Sync)) {
+        self.after_fork();
         let width = self.width().min(tasks);
         if width <= 1 {
             run_share(f, tasks, 0, 1);
@@ -304,6 +330,13 @@ impl<T> SharedMut<T> {
 
 impl Drop for Pool {
     fn drop(&mut self) {
+        if self.pid != std::process::id() {
+            // A forked child: the workers are the parent's, not to be joined here.
+            for w in self.workers.drain(..) {
+                std::mem::forget(w);
+            }
+            return;
+        }
         for w in &self.workers {
             w.slot.shutdown.store(true, Ordering::Release);
             if let Some(h) = &w.handle {
