@@ -648,13 +648,26 @@ impl PyBatch {
         &mut self,
         py: Python<'_>,
         copies: Vec<i64>,
-        positions: Option<PyReadonlyArrayDyn<'_, f64>>,
+        positions: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<()> {
         let ks = copies
             .iter()
             .map(|&c| self.copy_index(c))
             .collect::<PyResult<Vec<usize>>>()?;
         let n = self.n();
+        // Extracted here, not by the signature, so that a float32 array or a list is
+        // refused by name (PyO3's own error says "'ndarray' object is not an instance
+        // of 'ndarray'").
+        let positions: Option<PyReadonlyArrayDyn<'_, f64>> = positions
+            .map(|p| {
+                p.extract().map_err(|_| {
+                    invalid(
+                        "positions",
+                        format!("must be a float64 array of shape {:?}", [ks.len(), n, 2]),
+                    )
+                })
+            })
+            .transpose()?;
         let pos: Option<Vec<f64>> = match &positions {
             None => None,
             Some(p) => {

@@ -138,3 +138,17 @@ def test_copy_false_reuses_the_envs_buffers_and_copy_true_does_not():
     assert np.array_equal(o2, f2)
     with pytest.raises(sw.ScenarioError, match="copy"):
         SwarmVectorEnv("hover", 2, copy="yes")
+
+
+def test_reset_copies_names_positions_of_the_wrong_dtype():
+    """A float32 array or a list as `positions` is refused by name: the signature's own
+    extraction said "'ndarray' object is not an instance of 'ndarray'"."""
+    _, b, _ = _pair(k=2)
+    before = b.positions()
+    for bad in (
+        np.zeros((1, b.n_agents, 2), np.float32),
+        np.zeros((1, b.n_agents, 2)).tolist(),
+    ):
+        with pytest.raises(sw.ScenarioError, match=r"positions: must be a float64 array"):
+            b.reset_copies([1], bad)
+    assert np.array_equal(b.positions(), before)
