@@ -16,6 +16,7 @@ pub mod error;
 pub mod guidance;
 pub mod interrupt;
 pub mod obstacles;
+pub mod obstacles3d;
 pub mod pool;
 pub mod potential;
 pub mod safety;
