@@ -19,6 +19,9 @@
 //! Fixed shapes first, then proptest over random shapes and points (256 cases from a
 //! fixed seed, as in tests/geometry_props.rs).
 
+// The oracle's helpers build shapes the tests chose valid.
+#![allow(clippy::unwrap_used)]
+
 use proptest::prelude::*;
 use proptest::test_runner::{Config, RngSeed};
 use std::f64::consts::{PI, TAU};
@@ -643,7 +646,7 @@ fn prism_over_a_square_is_the_cuboid_and_over_a_circle_the_cylinder() {
             Shape3::cylinder([5.0, -3.0], 25.0, -10.0, 70.0).unwrap(),
         ),
     ];
-    let mut rng = Stream(0xc0b0_1d);
+    let mut rng = Stream(0x00c0_b01d);
     for (a, b) in &pairs {
         for _ in 0..4000 {
             let p = [
