@@ -24,5 +24,7 @@ pub mod sim;
 
 #[cfg(feature = "python")]
 mod bindings;
+#[cfg(test)]
+mod testing;
 
 pub use error::{Error, Result};

@@ -22,29 +22,16 @@
 // The oracle's helpers build shapes the tests chose valid.
 #![allow(clippy::unwrap_used)]
 
+mod common;
+
 use proptest::prelude::*;
-use proptest::test_runner::{Config, RngSeed};
+use proptest::test_runner::Config;
 use std::f64::consts::{PI, TAU};
 use swarmsmc::obstacles::{Circle, Ellipse, Polygon, Shape, P2};
 use swarmsmc::obstacles3d::{Shape3, P3};
 
 fn config() -> Config {
-    let base = Config::default();
-    let env = |k: &str| std::env::var_os(k).is_some();
-    Config {
-        cases: if env("PROPTEST_CASES") {
-            base.cases
-        } else {
-            256
-        },
-        rng_seed: if env("PROPTEST_RNG_SEED") {
-            base.rng_seed
-        } else {
-            RngSeed::Fixed(0x5eed_3d3d)
-        },
-        failure_persistence: None,
-        ..base
-    }
+    common::proptest_config(0x5eed_3d3d)
 }
 
 fn sub(a: P3, b: P3) -> P3 {

@@ -12,31 +12,17 @@
 //! Circles and ellipses: the same distance/containment/closest-point laws, with the
 //! boundary checked analytically.
 
+mod common;
+
 use proptest::prelude::*;
-use proptest::test_runner::{Config, RngSeed};
+use proptest::test_runner::Config;
 use std::f64::consts::PI;
 use swarmsmc::obstacles::{Circle, Ellipse, Polygon, Shape, P2};
 
 /// 256 cases from a fixed seed (reproducible); PROPTEST_RNG_SEED / PROPTEST_CASES in
 /// the environment override it for longer or different explorations.
 fn config() -> Config {
-    let base = Config::default();
-    let env = |k: &str| std::env::var_os(k).is_some();
-    Config {
-        cases: if env("PROPTEST_CASES") {
-            base.cases
-        } else {
-            256
-        },
-        rng_seed: if env("PROPTEST_RNG_SEED") {
-            base.rng_seed
-        } else {
-            RngSeed::Fixed(0x5eed_2026)
-        },
-        // Do not write proptest-regressions/ files into the source tree.
-        failure_persistence: None,
-        ..base
-    }
+    common::proptest_config(0x5eed_2026)
 }
 
 fn hypot(a: P2, b: P2) -> f64 {

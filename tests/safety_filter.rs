@@ -14,8 +14,10 @@
 //!   `safety::barrier`): at `h = 0` a UAV braking at `ā` along the line meets its half
 //!   of the condition.
 
+mod common;
+
 use proptest::prelude::*;
-use proptest::test_runner::{Config, RngSeed};
+use proptest::test_runner::Config;
 use swarmsmc::safety::{pair_h, pair_row, solve, Bounds, Row};
 
 type P2 = [f64; 2];
@@ -23,23 +25,10 @@ type P2 = [f64; 2];
 /// 256 cases from a fixed seed (reproducible); PROPTEST_RNG_SEED / PROPTEST_CASES in
 /// the environment override it.
 fn config() -> Config {
-    let base = Config::default();
-    let env = |k: &str| std::env::var_os(k).is_some();
     Config {
-        cases: if env("PROPTEST_CASES") {
-            base.cases
-        } else {
-            256
-        },
-        rng_seed: if env("PROPTEST_RNG_SEED") {
-            base.rng_seed
-        } else {
-            RngSeed::Fixed(0x5afe_2025)
-        },
-        failure_persistence: None,
         // About half the draws have a safe command: the infeasible test skips them.
         max_global_rejects: 1 << 20,
-        ..base
+        ..common::proptest_config(0x5afe_2025)
     }
 }
 

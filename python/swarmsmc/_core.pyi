@@ -161,6 +161,16 @@ class Simulator:
     def obstacle_states(self) -> list[dict[str, Any]]: ...
     def stats(self) -> dict[str, Any]: ...
 
+#: One batched step's outputs: obs, reward, terminated, collided, ending, terms.
+_StepArrays = tuple[
+    NDArray[np.float32],
+    NDArray[np.float64],
+    NDArray[np.bool_],
+    NDArray[np.bool_],
+    NDArray[np.int8],
+    NDArray[np.float64],
+]
+
 class Batch:
     def __init__(
         self,
@@ -201,27 +211,13 @@ class Batch:
     def step_into(
         self,
         action: NDArray[np.float64],
-        out: tuple[
-            NDArray[np.float32],
-            NDArray[np.float64],
-            NDArray[np.bool_],
-            NDArray[np.bool_],
-            NDArray[np.int8],
-            NDArray[np.float64],
-        ],
+        out: _StepArrays,
         skip: list[bool] | None = None,
         scale: float | None = None,
     ) -> None: ...
     def step(
         self, action: NDArray[np.float64], skip: list[bool] | None = None
-    ) -> tuple[
-        NDArray[np.float32],
-        NDArray[np.float64],
-        NDArray[np.bool_],
-        NDArray[np.bool_],
-        NDArray[np.int8],
-        NDArray[np.float64],
-    ]: ...
+    ) -> _StepArrays: ...
     def state(self) -> dict[str, NDArray[np.float64]]: ...
     def obstacles_now(self, copy: int) -> tuple[list[bool], NDArray[np.float64]]: ...
     def active(self) -> NDArray[np.bool_]: ...

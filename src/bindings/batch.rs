@@ -40,9 +40,9 @@ fn ending_code(e: Ending) -> i8 {
 /// K episodes of one scenario.
 #[pyclass(name = "Batch", module = "swarmsmc._core")]
 pub(crate) struct PyBatch {
-    base: SimConfig,
     /// The configuration's simulator before its first step: a reset is a copy of it,
-    /// placed at the copy's positions ([`Simulator::placed`]).
+    /// placed at the copy's positions ([`Simulator::placed`]); its configuration is
+    /// the batch's.
     template: Simulator,
     eps: Vec<Episode>,
     spec: ObserveSpec,
@@ -105,7 +105,7 @@ fn new_episode(cfg: SimConfig) -> PyResult<Episode> {
 
 impl PyBatch {
     fn n(&self) -> usize {
-        self.base.positions.len()
+        self.template.config().positions.len()
     }
 
     fn skip_flags(&self, skip: Option<Vec<bool>>) -> PyResult<Vec<bool>> {
@@ -458,7 +458,6 @@ impl PyBatch {
         Ok(Self {
             eps: try_copies(ep, k, headroom).py_err()?,
             template,
-            base,
             spec,
             weights,
             repeat,
@@ -519,7 +518,7 @@ impl PyBatch {
         headings: Option<Vec<f64>>,
     ) -> PyResult<()> {
         let k = self.copy_index(copy)?;
-        let mut cfg = self.base.clone();
+        let mut cfg = self.template.config().clone();
         if let Some(p) = positions {
             let p = points(p, "positions")?;
             if p.len() != self.n() {

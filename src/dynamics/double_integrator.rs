@@ -137,13 +137,7 @@ mod tests {
     /// straddle the circle to 1e-15 relative, with tiny, huge and NaN cases.
     #[test]
     fn within_never_disagrees_with_hypot() {
-        let mut seed = 0x2545_f491_4f6c_dd1d_u64;
-        let mut unit = || {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            (seed >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut unit = crate::testing::uniform(0x2545_f491_4f6c_dd1d_u64);
         let mut inside = 0;
         for k in 0..200_000 {
             let r = [1e-120, 1e-3, 1.0, 16.1, 3e5, 1e150][k % 6];

@@ -279,13 +279,7 @@ mod tests {
     /// best point must give the full scan's arc length, bit for bit.
     #[test]
     fn pruned_nearest_is_the_full_scans() {
-        let mut seed = 0x9e37_79b9_7f4a_7c15_u64;
-        let mut unit = || {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            (seed >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut unit = crate::testing::uniform(0x9e37_79b9_7f4a_7c15_u64);
         let mut skipped = 0;
         for _ in 0..40 {
             let w: Vec<P2> = (0..2 + (unit() * 8.0) as usize)

@@ -476,13 +476,7 @@ mod tests {
             Shape::Circle(Circle::new([0.0, 0.0], 60.0).unwrap()),
             Shape::Ellipse(Ellipse::new([10.0, -5.0], [90.0, 40.0], 0.4).unwrap()),
         ];
-        let mut seed = 0x853c_49e6_748f_ea9b_u64;
-        let mut unit = || {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            (seed >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut unit = crate::testing::uniform(0x853c_49e6_748f_ea9b_u64);
         let bits = |v: P2| v.map(f64::to_bits);
         for shape in &shapes {
             for k in 0..4000 {

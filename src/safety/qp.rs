@@ -415,13 +415,8 @@ mod tests {
     fn enumeration_matches_a_brute_force_grid() {
         // Random rows and u0: the exact answer is no farther from u0 than any feasible
         // point of a fine grid, and is itself feasible.
-        let mut z = 0x1234_5678_u64;
-        let mut rnd = || {
-            z ^= z << 13;
-            z ^= z >> 7;
-            z ^= z << 17;
-            (z >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-        };
+        let mut u = crate::testing::uniform(0x1234_5678);
+        let mut rnd = || u() * 2.0 - 1.0;
         for case in 0..200 {
             let bounds = if case % 2 == 0 {
                 boxed()

@@ -231,13 +231,8 @@ mod tests {
             (256, 3000.0),
             (700, 40000.0),
         ] {
-            let mut seed = 0x9e37_79b9_7f4a_7c15_u64 ^ n as u64;
-            let mut next = || {
-                seed ^= seed << 13;
-                seed ^= seed >> 7;
-                seed ^= seed << 17;
-                (seed >> 11) as f64 / (1u64 << 53) as f64 * spread
-            };
+            let mut u = crate::testing::uniform(0x9e37_79b9_7f4a_7c15_u64 ^ n as u64);
+            let mut next = || u() * spread;
             let xs: Vec<f64> = (0..n).map(|_| next()).collect();
             let ys: Vec<f64> = (0..n).map(|_| next()).collect();
             let (mut gx, mut gy) = (vec![0.0; n], vec![0.0; n]);

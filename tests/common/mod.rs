@@ -113,3 +113,26 @@ pub fn double_integrator(v_cmd: P2, a_max: f64, epsilon: f64, amplitude: P2) -> 
         ..point_mass(vec![[0.0, 0.0]], &[[0.0, 0.0], [1000.0, 0.0]], 100.0, 10.0)
     }
 }
+
+/// The property tests' settings: 256 cases from the fixed `seed` (reproducible);
+/// `PROPTEST_CASES` / `PROPTEST_RNG_SEED` in the environment override them, and no
+/// proptest-regressions/ files are written into the source tree.
+pub fn proptest_config(seed: u64) -> proptest::test_runner::Config {
+    use proptest::test_runner::{Config, RngSeed};
+    let base = Config::default();
+    let env = |k: &str| std::env::var_os(k).is_some();
+    Config {
+        cases: if env("PROPTEST_CASES") {
+            base.cases
+        } else {
+            256
+        },
+        rng_seed: if env("PROPTEST_RNG_SEED") {
+            base.rng_seed
+        } else {
+            RngSeed::Fixed(seed)
+        },
+        failure_persistence: None,
+        ..base
+    }
+}

@@ -82,7 +82,8 @@ class SwarmVectorEnv(Remade, VectorEnv):
         self.observation_space = batch_space(obs, self.num_envs)
         self.action_space = batch_space(act, self.num_envs)
         self._rngs = [np.random.default_rng() for _ in range(self.num_envs)]
-        self._out = step_buffers(self._batch)
+        # With copy=False, the arrays every step writes into (and returns).
+        self._out = None if copy else step_buffers(self._batch)
         self._ended = np.zeros(self.num_envs, bool)
         self._needs_reset = True
         self._renderer: Renderer | None = None
@@ -128,8 +129,7 @@ class SwarmVectorEnv(Remade, VectorEnv):
         if self._ended.any():
             self._reset_copies(np.flatnonzero(self._ended).tolist())
         before = shield_before(self._batch, self.options)
-        out = None if self.copy else self._out
-        step = step_batch(self._batch, a, self.options, self._ended, out)
+        step = step_batch(self._batch, a, self.options, self._ended, self._out)
         obs, rew, term, hit, ending, terms = step
         rewards = rew.sum(axis=1)
         self._ended = ending != 0
