@@ -69,21 +69,6 @@ fn seg_dist(p: P2, a: P2, b: P2) -> f64 {
     (p[0] - a[0] - t * e[0]).hypot(p[1] - a[1] - t * e[1])
 }
 
-fn crossing_inside(v: &[P2], p: P2) -> bool {
-    let n = v.len();
-    let mut inside = false;
-    for i in 0..n {
-        let (a, b) = (v[i], v[(i + 1) % n]);
-        if (a[1] > p[1]) != (b[1] > p[1]) {
-            let x = a[0] + (p[1] - a[1]) * (b[0] - a[0]) / (b[1] - a[1]);
-            if p[0] < x {
-                inside = !inside;
-            }
-        }
-    }
-    inside
-}
-
 impl Foot {
     fn shape(&self) -> Shape {
         match self {
@@ -106,7 +91,7 @@ impl Foot {
                 let d = (0..n)
                     .map(|i| seg_dist(p, v[i], v[(i + 1) % n]))
                     .fold(f64::INFINITY, f64::min);
-                Some(if crossing_inside(v, p) { -d } else { d })
+                Some(if common::crossing_inside(v, p) { -d } else { d })
             }
         }
     }

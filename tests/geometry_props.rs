@@ -65,22 +65,6 @@ fn boundary_distance(v: &[P2], p: P2) -> f64 {
         .fold(f64::INFINITY, f64::min)
 }
 
-/// Crossing-number point-in-polygon (open set; the boundary is excluded by the callers).
-fn crossing_inside(v: &[P2], p: P2) -> bool {
-    let n = v.len();
-    let mut inside = false;
-    for i in 0..n {
-        let (a, b) = (v[i], v[(i + 1) % n]);
-        if (a[1] > p[1]) != (b[1] > p[1]) {
-            let x = a[0] + (p[1] - a[1]) * (b[0] - a[0]) / (b[1] - a[1]);
-            if p[0] < x {
-                inside = !inside;
-            }
-        }
-    }
-    inside
-}
-
 fn scale_of(v: &[P2]) -> f64 {
     let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
     for p in v {
@@ -213,7 +197,12 @@ fn check_polygon(poly: &Polygon, input: &[P2], pts: &[P2]) -> Result<(), TestCas
             prop_assert!((d - bd).abs() <= tol, "distance {} vs boundary {}", d, bd);
         }
         if bd > tol {
-            prop_assert_eq!(inside, crossing_inside(v, p), "containment at {:?}", p);
+            prop_assert_eq!(
+                inside,
+                common::crossing_inside(v, p),
+                "containment at {:?}",
+                p
+            );
         }
         // The signed distance: ρ bit for bit outside, minus the outline's distance
         // (brute force over the edges, never a convex part's) on or inside.

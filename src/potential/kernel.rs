@@ -773,16 +773,11 @@ pub(crate) fn repulsion(
             ws.rows.resize(2 * n, 0.0);
         }
         let (tx, ty) = ws.rows[..2 * n].split_at_mut(n);
-        let mut none: [f64; 0] = [];
-        let d2s: &mut [f64] = match d2 {
-            Some(d) => d,
-            None => &mut none,
-        };
         let mut o = Out {
             off: 0,
             gx,
             gy,
-            d2: d2s,
+            d2: d2.unwrap_or(&mut []),
             tx,
             ty,
         };
@@ -809,16 +804,11 @@ fn split(
     let probe = ws.probe(Kind::Gradient, n, threads.min(2));
     let (mine, other, pool) = ws.split_parts(2 * n, 5 * tail, probe.threads);
     let (tx, ty) = mine.split_at_mut(n);
-    let mut none: [f64; 0] = [];
-    let d2s: &mut [f64] = match d2 {
-        Some(d) => d,
-        None => &mut none,
-    };
     let mut o = Out {
         off: 0,
         gx,
         gy,
-        d2: d2s,
+        d2: d2.unwrap_or(&mut []),
         tx,
         ty,
     };

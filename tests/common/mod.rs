@@ -136,3 +136,19 @@ pub fn proptest_config(seed: u64) -> proptest::test_runner::Config {
         ..base
     }
 }
+
+/// Crossing-number point-in-polygon (open set; the boundary is excluded by the callers).
+pub fn crossing_inside(v: &[P2], p: P2) -> bool {
+    let n = v.len();
+    let mut inside = false;
+    for i in 0..n {
+        let (a, b) = (v[i], v[(i + 1) % n]);
+        if (a[1] > p[1]) != (b[1] > p[1]) {
+            let x = a[0] + (p[1] - a[1]) * (b[0] - a[0]) / (b[1] - a[1]);
+            if p[0] < x {
+                inside = !inside;
+            }
+        }
+    }
+    inside
+}
