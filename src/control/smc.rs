@@ -1,6 +1,7 @@
 //! The control law.
 
 use super::Switching;
+use crate::dynamics::to_body;
 
 /// How the switching gain u0 (eq. 24) and the feed-forward are chosen.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -51,6 +52,37 @@ impl Smc {
         ]
     }
 
+    /// [`Smc::inertial`] in D dimensions: `ẍ_cmd − ff − u0·σ(s)` component by
+    /// component (for D = 2 the same bits as [`Smc::inertial`]), the control of the
+    /// double integrator in D dimensions as it is.
+    #[inline]
+    pub fn inertial_n<const D: usize>(
+        &self,
+        s: [f64; D],
+        a_cmd: [f64; D],
+        ff: [f64; D],
+        u0: f64,
+    ) -> [f64; D] {
+        std::array::from_fn(|k| a_cmd[k] - ff[k] - u0 * self.switching.apply(s[k]))
+    }
+
+    /// The (unsaturated) 3-D body control `u = T(ψ, γ)ᵀ·(ẍ_cmd − ff − u0·σ(s))` for the
+    /// point mass of [`crate::dynamics::PointMass3`]: the law of [`Smc::control`] (the
+    /// inertial-frame correction of eq. (22) for the model of eq. (10)) with the 3-D
+    /// body frame of [`crate::dynamics::body_frame`].
+    #[inline]
+    pub fn control3(
+        &self,
+        psi: f64,
+        gamma: f64,
+        s: [f64; 3],
+        a_cmd: [f64; 3],
+        ff: [f64; 3],
+        u0: f64,
+    ) -> [f64; 3] {
+        to_body(psi, gamma, self.inertial_n(s, a_cmd, ff, u0))
+    }
+
     /// The (unsaturated) control `u = T(ψ)ᵀ·(ẍ_cmd − ff − u0·σ(s))` in the body frame.
     #[inline]
     pub fn control(
@@ -98,5 +130,51 @@ mod tests {
         let ay = sn * u[0] + cs * u[1];
         assert!((ax - (3.0 - 0.5 - 20.0 * 0.2)).abs() < 1e-12);
         assert!((ay - (4.0 + 0.5 + 20.0 * 0.4)).abs() < 1e-12);
+    }
+
+    #[test]
+    fn inertial_n_in_2d_is_inertial_bit_for_bit() {
+        let mut unit = crate::testing::uniform(0x6a09_e667_f3bc_c909_u64);
+        for k in 0..30_000 {
+            let c = Smc {
+                gain: Gain::Equivalent,
+                switching: [Switching::Sign, Switching::Sat(5.0), Switching::Tanh(3.0)][k % 3],
+                epsilon: 20.0,
+            };
+            let mut r = || (unit() - 0.5) * [1e-3, 1.0, 20.0, 1e4][k % 4];
+            let (s, a, ff, u0) = ([r(), r()], [r(), r()], [r(), r()], r().abs());
+            let s = if k % 7 == 0 { [0.0, s[1]] } else { s };
+            assert_eq!(
+                c.inertial_n(s, a, ff, u0).map(f64::to_bits),
+                c.inertial(s, a, ff, u0).map(f64::to_bits)
+            );
+        }
+    }
+
+    #[test]
+    fn control3_rotates_the_inertial_command_into_the_body_frame() {
+        let c = Smc {
+            gain: Gain::Equivalent,
+            switching: Switching::Sat(5.0),
+            epsilon: 20.0,
+        };
+        let (s, a, ff, u0) = ([1.0, -2.0, 10.0], [3.0, 4.0, -1.0], [0.5, -0.5, 2.0], 20.0);
+        // By hand: a − ff − u0·sat(s/5) = (3 − 0.5 − 4, 4 + 0.5 + 8, −1 − 2 − 20).
+        let w = [-1.5, 12.5, -23.0];
+        // Level, heading +x: the body axes are x, y, z.
+        let u = c.control3(0.0, 0.0, s, a, ff, u0);
+        assert_eq!(u, w);
+        // Heading +y, level: t = y, h = −x, n = z.
+        let u = c.control3(std::f64::consts::FRAC_PI_2, 0.0, s, a, ff, u0);
+        let want = [w[1], -w[0], w[2]];
+        assert!((0..3).all(|k| (u[k] - want[k]).abs() < 1e-12), "{u:?}");
+        // Heading +x, climbing at 90°: t = z, h = y, n = −x.
+        let u = c.control3(0.0, std::f64::consts::FRAC_PI_2, s, a, ff, u0);
+        let want = [w[2], w[1], -w[0]];
+        assert!((0..3).all(|k| (u[k] - want[k]).abs() < 1e-12), "{u:?}");
+        // Any attitude: T·u gives the inertial command back.
+        let (psi, gamma) = (-2.2, 0.35);
+        let back = crate::dynamics::from_body(psi, gamma, c.control3(psi, gamma, s, a, ff, u0));
+        assert!((0..3).all(|k| (back[k] - w[k]).abs() < 1e-12), "{back:?}");
     }
 }
