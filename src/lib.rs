@@ -21,6 +21,8 @@ pub mod pool;
 pub mod potential;
 pub mod safety;
 pub mod sim;
+pub mod sim3;
+pub mod space;
 
 #[cfg(feature = "python")]
 mod bindings;

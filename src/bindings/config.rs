@@ -39,7 +39,7 @@ pub(crate) fn get_opt<'py>(
     Ok(d.get_item(key)?.filter(|v| !v.is_none()))
 }
 
-fn get_opt_f64(d: &Bound<'_, PyDict>, key: &str, name: &str) -> PyResult<Option<f64>> {
+pub(crate) fn get_opt_f64(d: &Bound<'_, PyDict>, key: &str, name: &str) -> PyResult<Option<f64>> {
     get_opt(d, key)?
         .map(|v| v.extract::<Real>().map(|r| r.0))
         .transpose()
@@ -200,7 +200,7 @@ fn parse_event(d: &Bound<'_, PyDict>, key: &str) -> PyResult<Scheduled> {
     Ok(Scheduled { at, change })
 }
 
-fn parse_list<T>(
+pub(crate) fn parse_list<T>(
     d: &Bound<'_, PyDict>,
     list_key: &str,
     item_key: &str,
@@ -219,7 +219,7 @@ fn parse_list<T>(
         .collect()
 }
 
-fn parse_failures(d: &Bound<'_, PyDict>) -> PyResult<Vec<Failure>> {
+pub(crate) fn parse_failures(d: &Bound<'_, PyDict>) -> PyResult<Vec<Failure>> {
     let mut failures = Vec::new();
     for (i, item) in get(d, "failures")?.try_iter()?.enumerate() {
         let (agent, at): (i64, f64) = item?
@@ -239,7 +239,7 @@ fn parse_failures(d: &Bound<'_, PyDict>) -> PyResult<Vec<Failure>> {
     Ok(failures)
 }
 
-fn parse_potential(d: &Bound<'_, PyDict>) -> PyResult<SwarmPotential> {
+pub(crate) fn parse_potential(d: &Bound<'_, PyDict>) -> PyResult<SwarmPotential> {
     let c1 = get_f64(d, "c1")?;
     let c3 = get_f64(d, "c3")?;
     // Present only for swarm.potential = "lattice" (absent or None: eq. 6).

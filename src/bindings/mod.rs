@@ -14,6 +14,7 @@ mod potential;
 mod safety;
 mod shapes;
 mod sim;
+mod sim3;
 
 /// The native core of swarmsmc.
 #[pymodule]
@@ -24,6 +25,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     potential::register(m)?;
     shapes::register(m)?;
     sim::register(m)?;
+    sim3::register(m)?;
     batch::register(m)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())

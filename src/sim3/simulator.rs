@@ -1,0 +1,463 @@
+//! The 3-D closed loop: one step is sense → potential → guide → control → track →
+//! record → fly, over state each stage owns.
+
+use super::config::{Config3, Model3};
+use super::fleet::{disturbance, Fleet};
+use super::law::{Inputs, Law3};
+use super::recorder::Recorder3;
+use super::trackers::{Event3, Trackers3};
+use crate::control::Switching;
+use crate::error::Result;
+use crate::obstacles3d::P3;
+use crate::potential::SwarmPotential;
+use crate::space::{self, add, norm, scale, sub, Field3};
+
+/// A 3-D run, stepped at a fixed `dt`.
+#[derive(Debug, Clone)]
+pub struct Simulator3 {
+    cfg: Config3,
+    fleet: Fleet,
+    field: Field3,
+    law: Law3,
+    /// The UAVs still in the swarm, and the potential among them.
+    ids: Vec<usize>,
+    active: Vec<bool>,
+    pot: SwarmPotential,
+    k: usize,
+    done: bool,
+    /// Pending failures `(step, agent)`, soonest last.
+    failures: Vec<(usize, usize)>,
+    appeared: Vec<bool>,
+    rec: Recorder3,
+    trackers: Trackers3,
+}
+
+/// The swarm as sensed this step (indexed like `ids`).
+#[derive(Default)]
+struct Sensed {
+    x: Vec<P3>,
+    v: Vec<P3>,
+    g: Vec<P3>,
+    ff: Vec<P3>,
+    attitude: Vec<(f64, f64)>,
+}
+
+fn mean(p: &[P3]) -> P3 {
+    let inv = 1.0 / p.len().max(1) as f64;
+    std::array::from_fn(|k| p.iter().map(|x| x[k]).sum::<f64>() * inv)
+}
+
+fn step_of(t: f64, dt: f64) -> usize {
+    // The first step whose start time reaches t (to within round-off).
+    ((t / dt) - 1e-9).ceil().max(0.0) as usize
+}
+
+impl Simulator3 {
+    /// Checks the configuration and places the swarm.
+    pub fn new(cfg: Config3) -> Result<Self> {
+        cfg.validate()?;
+        let n = cfg.count();
+        let mut field = Field3::default();
+        for o in &cfg.obstacles {
+            let k = field.push(o.shape.clone(), o.khatib);
+            field.set_velocity(k, o.velocity);
+            field.set_active(k, o.appear_at.is_none_or(|t| t <= 0.0));
+        }
+        let mut failures: Vec<(usize, usize)> = cfg
+            .failures
+            .iter()
+            .map(|&(a, t)| (step_of(t, cfg.dt), a))
+            .collect();
+        failures.sort_by(|a, b| b.cmp(a));
+        let appeared = cfg
+            .obstacles
+            .iter()
+            .map(|o| o.appear_at.is_none())
+            .collect();
+        Ok(Self {
+            fleet: Fleet::new(&cfg),
+            law: Law3::new(cfg.controller, n),
+            ids: (0..n).collect(),
+            active: vec![true; n],
+            pot: cfg.potential.clone(),
+            k: 0,
+            done: false,
+            failures,
+            appeared,
+            rec: Recorder3 {
+                n,
+                ..Default::default()
+            },
+            trackers: Trackers3::new(n, cfg.obstacles.len()),
+            field,
+            cfg,
+        })
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &Config3 {
+        &self.cfg
+    }
+
+    /// Simulated time, s.
+    pub fn time(&self) -> f64 {
+        self.k as f64 * self.cfg.dt
+    }
+
+    /// Steps taken.
+    pub fn steps_taken(&self) -> usize {
+        self.k
+    }
+
+    /// Whether the run is over (goal, duration, or no UAV left).
+    pub fn is_done(&self) -> bool {
+        self.done
+    }
+
+    /// The recorded frames.
+    pub fn recorder(&self) -> &Recorder3 {
+        &self.rec
+    }
+
+    /// The trackers.
+    pub fn trackers(&self) -> &Trackers3 {
+        &self.trackers
+    }
+
+    /// Positions now, ft.
+    pub fn positions(&self) -> &[P3] {
+        &self.fleet.p
+    }
+
+    /// Velocities now, ft/s.
+    pub fn velocities(&self) -> &[P3] {
+        &self.fleet.v
+    }
+
+    /// Whether each UAV is in the swarm.
+    pub fn active(&self) -> &[bool] {
+        &self.active
+    }
+
+    /// `(V, ψ, γ)` of UAV `i` now.
+    pub fn speed_heading_gamma(&self, i: usize) -> (f64, f64, f64) {
+        self.fleet.speed_heading_gamma(i)
+    }
+
+    /// The SGC now (NaN once no UAV is left).
+    pub fn sgc(&self) -> P3 {
+        if self.ids.is_empty() {
+            return [f64::NAN; 3];
+        }
+        mean(
+            &self
+                .ids
+                .iter()
+                .map(|&i| self.fleet.p[i])
+                .collect::<Vec<_>>(),
+        )
+    }
+
+    /// The obstacle field (as it is now).
+    pub fn field(&self) -> &Field3 {
+        &self.field
+    }
+
+    /// Advances up to `n` steps (fewer if the run ends or Ctrl-C is pressed); returns
+    /// the steps taken.
+    pub fn step(&mut self, n: usize) -> Result<usize> {
+        let mut taken = 0;
+        while taken < n && !self.done {
+            if crate::interrupt::poll() {
+                break;
+            }
+            self.step_once()?;
+            taken += 1;
+        }
+        Ok(taken)
+    }
+
+    fn step_once(&mut self) -> Result<()> {
+        let t = self.time();
+        self.apply_due(t);
+        if self.ids.is_empty() {
+            return self.finish(t);
+        }
+        let mut sn = self.sense();
+        let sgc = mean(&sn.x);
+        if let Some(goal) = self.cfg.goal {
+            if norm(sub(sgc, goal)) <= self.cfg.goal_tolerance {
+                self.trackers.events.push(Event3 {
+                    t,
+                    kind: "goal",
+                    agent: usize::MAX,
+                    other: usize::MAX,
+                    value: norm(sub(sgc, goal)),
+                });
+                return self.finish(t);
+            }
+        }
+        if self.cfg.model == Model3::Kinematic {
+            return self.kinematic_step(t, &sn);
+        }
+        let cmd = self.cfg.guidance.command(t, sgc, mean(&sn.v));
+        self.potential(&mut sn);
+        let j_bar = self.j_bar(&sn, cmd.v);
+        let inputs = Inputs {
+            ids: &self.ids,
+            v: &sn.v,
+            g: &sn.g,
+            ff: &sn.ff,
+            attitude: &sn.attitude,
+            j_bar,
+            f_bar: self.cfg.uncertainty.bound(),
+        };
+        self.law
+            .control(t, self.cfg.model, &cmd, &inputs, &self.cfg.limits)?;
+        self.track(t, &sn);
+        if self.k % self.cfg.record_every == 0 {
+            self.record(t);
+        }
+        self.fly(t);
+        self.advance()
+    }
+
+    fn advance(&mut self) -> Result<()> {
+        self.k += 1;
+        self.field.move_to(self.time());
+        if self.k >= self.cfg.steps {
+            let t = self.time();
+            return self.finish(t);
+        }
+        Ok(())
+    }
+
+    /// Failures and pop-ups due at this step (failures first).
+    fn apply_due(&mut self, t: f64) {
+        while let Some(&(k, a)) = self.failures.last() {
+            if k > self.k {
+                break;
+            }
+            self.failures.pop();
+            if self.active[a] {
+                self.active[a] = false;
+                self.ids.retain(|&i| i != a);
+                self.pot = self.cfg.potential.subset(&self.ids);
+                self.law.u[a] = [0.0; 3];
+                self.law.s[a] = [0.0; 3];
+                self.trackers.events.push(Event3 {
+                    t,
+                    kind: "failure",
+                    agent: a,
+                    other: usize::MAX,
+                    value: f64::NAN,
+                });
+            }
+        }
+        for (k, o) in self.cfg.obstacles.iter().enumerate() {
+            if !self.appeared[k]
+                && o.appear_at
+                    .is_some_and(|at| step_of(at, self.cfg.dt) <= self.k)
+            {
+                self.appeared[k] = true;
+                self.field.set_active(k, true);
+                self.trackers.events.push(Event3 {
+                    t,
+                    kind: "popup",
+                    agent: usize::MAX,
+                    other: k,
+                    value: f64::NAN,
+                });
+            }
+        }
+    }
+
+    fn sense(&self) -> Sensed {
+        let f = &self.fleet;
+        let m = self.ids.len();
+        Sensed {
+            x: self.ids.iter().map(|&i| f.p[i]).collect(),
+            v: self.ids.iter().map(|&i| f.v[i]).collect(),
+            g: vec![[0.0; 3]; m],
+            ff: vec![[0.0; 3]; m],
+            attitude: self
+                .ids
+                .iter()
+                .map(|&i| match f.model {
+                    Model3::PointMass => (f.pm[i].psi, f.pm[i].gamma),
+                    _ => f.attitude[i],
+                })
+                .collect(),
+        }
+    }
+
+    /// ∇J (eq. 6 plus eq. 33) into `sn.g`, and d/dt ∇J into `sn.ff` when the law feeds
+    /// it forward.
+    fn potential(&self, sn: &mut Sensed) {
+        let m = sn.x.len();
+        let mut d2 = vec![f64::INFINITY; m];
+        space::gradient(&self.pot, &sn.x, &mut sn.g, &mut d2);
+        for a in 0..m {
+            sn.g[a] = add(sn.g[a], self.field.gradient_at(sn.x[a]));
+        }
+        if self.law.smc.feeds_forward() {
+            space::gradient_rate(&self.pot, &sn.x, &sn.v, &mut sn.ff);
+            for a in 0..m {
+                sn.ff[a] = add(sn.ff[a], self.field.gradient_rate_at(sn.x[a], sn.v[a]));
+            }
+        }
+    }
+
+    fn j_bar(&mut self, sn: &Sensed, vc: P3) -> f64 {
+        if self.law.smc.feeds_forward() {
+            return 0.0;
+        }
+        let beta_obs =
+            sn.x.iter()
+                .map(|x| self.field.hessian_bound_at(*x))
+                .fold(0.0, f64::max);
+        let beta = space::hessian_bound(&self.pot, &sn.x) + beta_obs;
+        self.law.j_bar(&sn.g, &sn.v, vc, beta)
+    }
+
+    fn phi(&self) -> f64 {
+        match self.cfg.controller.switching {
+            Switching::Sign => 0.0,
+            Switching::Sat(p) | Switching::Tanh(p) => p,
+        }
+    }
+
+    fn track(&mut self, t: f64, _sn: &Sensed) {
+        let (collide, near) = (self.cfg.collision_distance, self.cfg.near_miss_distance);
+        self.trackers
+            .pairs(t, &self.ids, &self.fleet.p, collide, near);
+        let holonomic = self.cfg.model == Model3::DoubleIntegrator;
+        let phi = self.phi();
+        let mut danger = false;
+        for &i in &self.ids {
+            let p = self.fleet.p[i];
+            for (k, o) in self.cfg.obstacles.iter().enumerate() {
+                if !self.field.is_active(k) {
+                    continue;
+                }
+                let sd = self.field.signed_distance(k, p);
+                self.trackers.obstacle(t, i, k, sd, o.appear_at.is_some());
+                if let Some(d) = &o.danger {
+                    danger |= d.contains(sub(p, scale(t, o.velocity)));
+                }
+            }
+            let (v, _, gamma) = self.fleet.speed_heading_gamma(i);
+            let (u, s) = (self.law.u[i], self.law.s[i]);
+            let lim = self.cfg.limits;
+            self.trackers
+                .control(i, u, holonomic, v, gamma, s, phi, &lim, self.cfg.dt);
+        }
+        if danger {
+            self.trackers.danger_time += self.cfg.dt;
+        }
+    }
+
+    fn fly(&mut self, t: f64) {
+        let (dt, integ) = (self.cfg.dt, self.cfg.integrator);
+        for idx in 0..self.ids.len() {
+            let i = self.ids[idx];
+            let f = disturbance(&self.cfg.uncertainty, self.cfg.phases[i], t, dt);
+            self.fleet
+                .fly(i, self.law.u[i], &f, dt, &self.cfg.limits, integ);
+        }
+    }
+
+    fn finish(&mut self, t: f64) -> Result<()> {
+        if !self.done {
+            self.done = true;
+            self.record(t);
+        }
+        Ok(())
+    }
+
+    fn record(&mut self, t: f64) {
+        if self.rec.t.last() == Some(&t) {
+            return;
+        }
+        let sgc = self.sgc();
+        // The reference point depends on t alone (or on the SGC, for foraging).
+        let reference = self.cfg.guidance.command(t, sgc, [0.0; 3]).p_ref;
+        let r = &mut self.rec;
+        r.t.push(t);
+        for i in 0..self.fleet.p.len() {
+            let (v, psi, gamma) = self.fleet.speed_heading_gamma(i);
+            r.positions.extend_from_slice(&self.fleet.p[i]);
+            r.velocities.extend_from_slice(&self.fleet.v[i]);
+            r.speeds.push(v);
+            r.headings.push(psi);
+            r.flight_path.push(gamma);
+            r.controls.extend_from_slice(&self.law.u[i]);
+            r.sliding.extend_from_slice(&self.law.s[i]);
+            r.active.push(self.active[i]);
+        }
+        r.sgc.extend_from_slice(&sgc);
+        r.reference.extend_from_slice(&reference);
+    }
+
+    /// Eq. (9) in 3-D: `ẋ_i = −∇_i J + ẋ_cmd`, by the configured integrator.
+    fn kinematic_step(&mut self, t: f64, sn: &Sensed) -> Result<()> {
+        let dt = self.cfg.dt;
+        let rhs = |x: &[P3], tau: f64| -> Vec<P3> {
+            let m = x.len();
+            let mut g = vec![[0.0; 3]; m];
+            space::gradient(&self.pot, x, &mut g, &mut vec![f64::INFINITY; m]);
+            let c = self.cfg.guidance.command(tau, mean(x), [0.0; 3]);
+            (0..m)
+                .map(|a| add(scale(-1.0, add(g[a], self.field.gradient_at(x[a]))), c.v))
+                .collect()
+        };
+        let x0 = &sn.x;
+        let k1 = rhs(x0, t);
+        let shift = |x: &[P3], k: &[P3], h: f64| -> Vec<P3> {
+            x.iter()
+                .zip(k)
+                .map(|(p, d)| add(*p, scale(h, *d)))
+                .collect()
+        };
+        let d: Vec<P3> = match self.cfg.integrator {
+            crate::dynamics::Integrator::Euler => k1.clone(),
+            crate::dynamics::Integrator::Rk4 => {
+                let k2 = rhs(&shift(x0, &k1, 0.5 * dt), t + 0.5 * dt);
+                let k3 = rhs(&shift(x0, &k2, 0.5 * dt), t + 0.5 * dt);
+                let k4 = rhs(&shift(x0, &k3, dt), t + dt);
+                (0..x0.len())
+                    .map(|a| {
+                        std::array::from_fn(|m| {
+                            (k1[a][m] + 2.0 * k2[a][m] + 2.0 * k3[a][m] + k4[a][m]) / 6.0
+                        })
+                    })
+                    .collect()
+            }
+        };
+        for (a, &i) in self.ids.iter().enumerate() {
+            self.fleet.v[i] = k1[a];
+            self.fleet.orient(i);
+            self.law.u[i] = [0.0; 3];
+            self.law.s[i] = [0.0; 3];
+        }
+        let (collide, near) = (self.cfg.collision_distance, self.cfg.near_miss_distance);
+        self.trackers
+            .pairs(t, &self.ids, &self.fleet.p, collide, near);
+        for &i in &self.ids {
+            for k in 0..self.cfg.obstacles.len() {
+                if self.field.is_active(k) {
+                    let sd = self.field.signed_distance(k, self.fleet.p[i]);
+                    let popup = self.cfg.obstacles[k].appear_at.is_some();
+                    self.trackers.obstacle(t, i, k, sd, popup);
+                }
+            }
+        }
+        if self.k % self.cfg.record_every == 0 {
+            self.record(t);
+        }
+        for (a, &i) in self.ids.iter().enumerate() {
+            self.fleet.p[i] = add(x0[a], scale(dt, d[a]));
+        }
+        self.advance()
+    }
+}
