@@ -112,7 +112,9 @@ def footprint(ob: dict) -> dict:
         return {"kind": "radar", "center": c.tolist(), "radius": r, "danger_radius": dr}
     if k in _COLUMNS:
         return dict(ob)
-    raise PlanningError(f"obstacle: unknown kind {k!r} (sphere | cuboid | cylinder | prism | radar)")
+    raise PlanningError(
+        f"obstacle: unknown kind {k!r} (sphere | cuboid | cylinder | prism | radar)"
+    )
 
 
 def _shape2d(fp: dict) -> Any:
