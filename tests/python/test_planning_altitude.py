@@ -359,3 +359,21 @@ def test_plan3_bad_input():
         plan3((0, 0, 0), (1e4, 0, 0), [], CLEAR, TURN, 90.0, 1e4, make_plan2d())
     with pytest.raises(PlanningError, match=r"obstacles\[0\]: must be a dict with a 'kind'"):
         run([{"center": [0, 0]}])
+
+
+def test_plan3_samples_a_long_leg_finely_enough():
+    """A plan2d that returns one straight leg: plan3's own samples (at most clearance/4
+    apart, off the ridge's grid) must keep the clearance between them too."""
+
+    def straight(s, g, obs):
+        assert obs == []
+        return np.array([s, g]), np.array([s, g])
+
+    wall = ridge(24000.0, 26000.0, -8000.0, 8000.0, 3000.0)
+    start, goal = (37.0, 11.0, 1000.0), (50000.0, -13.0, 1000.0)
+    p = plan3(start, goal, [wall], CLEAR, TURN, CLIMB, 10000.0, straight)
+    assert np.hypot(*np.diff(p.path[:, :2], axis=0).T).max() <= CLEAR / 4 + 1e-9
+    height, rate = check_over(p, shapely_shape(wall["shape"]), 3000.0)
+    print(f"straight leg: kept {height:.6f} ft, rate {rate:.6f}, M = {len(p.s)}")
+    assert height >= CLEAR - 1e-6
+    assert rate <= math.tan(math.radians(CLIMB)) + 1e-9

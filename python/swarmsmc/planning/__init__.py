@@ -8,7 +8,9 @@ A package of parts that are each testable alone:
 - :mod:`.smoothing`: shortcuts and rounded corners that keep the clearance;
 - :mod:`.route`: :func:`plan_route`, the planner put together;
 - :mod:`.mission`: :func:`plan`, a scenario's route (cached), for ``plan_path`` and for
-  replanning in flight.
+  replanning in flight;
+- :mod:`.altitude`: :func:`plan3`, a 3-D route: the 2-D route around what cannot be
+  overflown plus a climb-limited altitude profile over the rest.
 """
 
 from typing import Any
@@ -16,6 +18,8 @@ from typing import Any
 from .inputs import PlanningError
 
 _LAZY = {
+    "Plan3": "altitude",
+    "plan3": "altitude",
     "RoutePlan": "mission",
     "clear_cache": "mission",
     "plan": "mission",
@@ -36,11 +40,13 @@ def __getattr__(name: str) -> Any:
 
 
 __all__ = [
+    "Plan3",
     "PlanningError",
     "Route",
     "RoutePlan",
     "clear_cache",
     "plan",
+    "plan3",
     "plan_route",
     "route_graph",
     "swarm_half_width",

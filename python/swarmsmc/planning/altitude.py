@@ -413,17 +413,7 @@ def plan3(
     length = float(np.hypot(*np.diff(np.asarray(path2d, float), axis=0).T).sum())
     spacing = max(c / 4.0 if c > 0.0 else length / 1000.0, length / 1e6)
     pts, s, h = _samples(path2d, spacing)
-    req = np.full((len(pts), len(over)), -np.inf)
-    for m, i in enumerate(over):
-        req[:, m] = top(obstacles[i], pts, within=c + h) + c
-    need = req.max(axis=1) if over else np.full(len(pts), -np.inf)
-    try:
-        z = altitude_profile(s, need, s3[2], g3[2], math.tan(math.radians(gam)), zm)
-    except _ProfileError as e:
-        row = req[e.index]
-        i = over[int(np.argmax(row))] if np.isfinite(row).any() else -1
-        who = _name(obstacles[i], i) if i >= 0 else "the route"
-        raise PlanningError(f"{who}: {e}") from None
+    z = _climb(obstacles, over, pts, s, (s3[2], g3[2]), c, h, math.tan(math.radians(gam)), zm)
     return Plan3(
         waypoints=np.asarray(wp, dtype=float),
         path=np.column_stack([pts, z]),
@@ -433,6 +423,22 @@ def plan3(
         around=around,
         min_clearance=_min_clearance(obstacles, over, pts, z),
     )
+
+
+def _climb(obstacles, over, pts, s, ends, c, h, slope, z_max) -> np.ndarray:
+    """The altitude profile over the overflown obstacles: ``clearance`` above each one's
+    top within ``c + h`` horizontally; an error names the obstacle that decides it."""
+    req = np.full((len(pts), len(over)), -np.inf)
+    for m, i in enumerate(over):
+        req[:, m] = top(obstacles[i], pts, within=c + h) + c
+    need = req.max(axis=1) if over else np.full(len(pts), -np.inf)
+    try:
+        return altitude_profile(s, need, ends[0], ends[1], slope, z_max)
+    except _ProfileError as e:
+        row = req[e.index]
+        i = over[int(np.argmax(row))] if np.isfinite(row).any() else -1
+        who = _name(obstacles[i], i) if i >= 0 else "the route"
+        raise PlanningError(f"{who}: {e}") from None
 
 
 def _min_clearance(obstacles: Sequence[dict], over: list[int], pts, z) -> float:
