@@ -179,7 +179,7 @@ mod tests {
                 x: (unit() - 0.5) * 2e4,
                 y: (unit() - 0.5) * 2e4,
                 v,
-                psi: (unit() - 0.5) * 6.28,
+                psi: (unit() - 0.5) * std::f64::consts::TAU,
             };
             let raw = [(unit() - 0.5) * 4.0 * A_MAX, (unit() - 0.5) * 4.0 * A_MAX];
             let u = double_integrator::saturate_norm(raw, A_MAX);
