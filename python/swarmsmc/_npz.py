@@ -38,29 +38,31 @@ MAX_HEADER_BYTES = 10_000
 #: compressed size (plus a little) lies about its size.
 MAX_RATIO = 1100
 
-#: name -> (dtype kind, shape in the symbols T, N, P (the path's points), 2).
+#: name -> (dtype kind, shape in the symbols T, N, P (the path's points), D (2, or 3 for
+#: a 3-D run: the positions' last axis)).
 SPEC: dict[str, tuple[str, tuple[str | int, ...]]] = {
     "t": ("f", ("T",)),
-    "positions": ("f", ("T", "N", 2)),
-    "velocities": ("f", ("T", "N", 2)),
+    "positions": ("f", ("T", "N", "D")),
+    "velocities": ("f", ("T", "N", "D")),
     "speeds": ("f", ("T", "N")),
     "headings": ("f", ("T", "N")),
-    "controls": ("f", ("T", "N", 2)),
-    "sliding": ("f", ("T", "N", 2)),
-    "sgc": ("f", ("T", 2)),
-    "reference": ("f", ("T", 2)),
+    "controls": ("f", ("T", "N", "D")),
+    "sliding": ("f", ("T", "N", "D")),
+    "sgc": ("f", ("T", "D")),
+    "reference": ("f", ("T", "D")),
     "active": ("b", ("T", "N")),
-    "path": ("f", ("P", 2)),
+    "path": ("f", ("P", "D")),
     "min_inter_uav": ("f", ("N",)),
     "min_known_obstacle": ("f", ("N",)),
     "min_popup": ("f", ("N",)),
 }
 #: Arrays a file may have (written since they were added; an older file has none).
 OPTIONAL: dict[str, tuple[str, tuple[str | int, ...]]] = {
-    "sgc_estimates": ("f", ("T", "N", 2)),
+    "sgc_estimates": ("f", ("T", "N", "D")),
     "components": ("i", ("T",)),
-    "nominal_controls": ("f", ("T", "N", 2)),
+    "nominal_controls": ("f", ("T", "N", "D")),
     "safety": ("u", ("T", "N")),
+    "flight_path": ("f", ("T", "N")),
 }
 _KIND = {
     "f": "floating-point",
@@ -207,7 +209,14 @@ def _read(zf: zipfile.ZipFile, p: Path) -> tuple[dict[str, np.ndarray], dict[str
             )
         if len(shape) != len(dims):
             raise _Bad(f"{k!r} must have {len(dims)} dimension(s), got shape {list(shape)}")
-    sym = {"T": heads["t"][1][0], "N": heads["positions"][1][1], "P": heads["path"][1][0]}
+    sym = {
+        "T": heads["t"][1][0],
+        "N": heads["positions"][1][1],
+        "P": heads["path"][1][0],
+        "D": heads["positions"][1][2],
+    }
+    if sym["D"] not in (2, 3):
+        raise _Bad(f"'positions' must have 2 or 3 coordinates, got shape {list(heads['positions'][1])}")
     if t_max is not None and sym["T"] > t_max:
         raise _Bad(
             f"'t' holds {sym['T']} frames, but the run took {doc['meta']['steps']} steps "

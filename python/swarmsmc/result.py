@@ -25,7 +25,7 @@ ARRAYS = (
 )
 
 #: Arrays added after the first file format: loaded when present.
-OPTIONAL_ARRAYS = ("sgc_estimates", "components", "nominal_controls", "safety")
+OPTIONAL_ARRAYS = ("sgc_estimates", "components", "nominal_controls", "safety", "flight_path")
 
 
 #: Event kinds that the summary counts.
@@ -324,6 +324,15 @@ class MinDistances:
     __hash__ = None  # type: ignore[assignment]
 
 
+def _norm(d: np.ndarray) -> np.ndarray:
+    """‖d‖ over the last axis: ``hypot`` of the two columns in 2-D (the bits every
+    earlier version printed), the root of the sum of squares in 3-D."""
+    d = np.asarray(d, dtype=float)
+    if d.shape[-1] == 2:
+        return np.hypot(d[..., 0], d[..., 1])
+    return np.sqrt(np.sum(d * d, axis=-1))
+
+
 def _same(a: Any, b: Any) -> bool:
     """Equal arrays (same shape and values; NaN equals NaN in float arrays)."""
     a, b = np.asarray(a), np.asarray(b)
@@ -379,6 +388,14 @@ class Result:
     #: (T, N) uint8: what the filter did to each command: 0 kept, 1 changed, 2 the
     #: limits allowed no safe one (the least violating was taken). None without a filter.
     safety: np.ndarray | None = None
+    #: (T, N): each UAV's flight-path angle γ, rad, in a 3-D run (``world.dimension =
+    #: 3``, where positions are (T, N, 3)); None in 2-D.
+    flight_path: np.ndarray | None = None
+
+    @property
+    def dimension(self) -> int:
+        """2, or 3 for a 3-D run (the positions' last axis)."""
+        return int(self.positions.shape[-1]) if self.positions.ndim == 3 else 2
 
     def __eq__(self, other: object) -> bool:
         if not isinstance(other, Result):
@@ -439,7 +456,8 @@ class Result:
 
     def tracking_error(self) -> np.ndarray:
         """‖SGC − reference‖ at each recorded frame, ft (NaN once no UAV is left)."""
-        return np.hypot(*(self.sgc - self.reference).T)
+        d = self.sgc - self.reference
+        return np.hypot(*d.T) if d.shape[-1] == 2 else _norm(d)
 
     def tracking_rms(self) -> float:
         e = self.tracking_error()
@@ -460,7 +478,7 @@ class Result:
     @property
     def paths(self) -> list[np.ndarray]:
         """Every path flown, one per relocation (``path`` holds them joined by NaN rows)."""
-        p = np.asarray(self.path, dtype=float).reshape(-1, 2)
+        p = np.asarray(self.path, dtype=float).reshape(-1, self.dimension)
         cut = np.flatnonzero(np.isnan(p[:, 0]))
         parts = (q[~np.isnan(q[:, 0])] for q in np.split(p, cut))
         return [q for q in parts if len(q)]
@@ -634,6 +652,11 @@ class Result:
                 f"Time at the limits: |u1| {f[0]:.1f}%, |u2| {f[1]:.1f}%, V_min {f[2]:.1f}%, "
                 f"V_max {f[3]:.1f}% of UAV-steps."
             )
+        u3, gam = st.get("at_u3_limit"), st.get("at_gamma_limit")
+        if u3 is not None and math.isfinite(u3):
+            text = text[:-len(" of UAV-steps.")] + (
+                f", |u3| {100 * u3:.1f}%, γ at a bound {100 * gam:.1f}% of UAV-steps."
+            )
         if any(o.get("danger") or o.get("danger_radius") for o in self.meta.get("obstacles", [])):
             text += f" Time with a UAV inside a danger area: {st.get('danger_time', 0.0):.1f} s."
         return text
@@ -701,11 +724,11 @@ class Result:
         if self.meta.get("guidance") == "goal":
             parts[1] = ""
         if not self.meta.get("has_goal") and self.t.size:
-            sgc_drift = float(np.hypot(*(self.sgc[-1] - self.sgc[0])))
+            sgc_drift = float(_norm(self.sgc[-1] - self.sgc[0]))
             parts[1] = f"SGC drift from its start: {sgc_drift:.3g} ft."
             fin = self.positions[-1][self.active[-1]]
             if len(fin) > 1:
-                dd = np.hypot(*(fin[:, None] - fin[None]).transpose(2, 0, 1))
+                dd = _norm(fin[:, None] - fin[None])
                 np.fill_diagonal(dd, np.inf)
                 nn = dd.min(axis=1)
                 parts.append(

@@ -291,7 +291,7 @@ impl PySimulator3 {
     }
 
     /// What the trackers measured: Table 1's per-UAV minima, limit counts, the sliding
-    /// layer, effort, and the events as `(t, kind, agent, other, value)` tuples (-1 for
+    /// layer, effort, and the events as `(t, kind, agent, other, value, until)` tuples (-1 for
     /// no agent or other).
     fn trackers<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let tr = self.inner.trackers();
@@ -305,6 +305,8 @@ impl PySimulator3 {
         d.set_item("popup", to_numpy(py, tr.popup.clone(), &[n])?)?;
         d.set_item("effort", to_numpy(py, tr.effort.clone(), &[n])?)?;
         d.set_item("chattering", to_numpy(py, tr.chattering.clone(), &[n])?)?;
+        d.set_item("near_miss_episodes", tr.near_episodes.clone())?;
+        d.set_item("near_miss_time", to_numpy(py, tr.near_time.clone(), &[n])?)?;
         let l = &tr.limits;
         for (k, v) in [
             ("steps", l.steps),
@@ -314,7 +316,6 @@ impl PySimulator3 {
             ("at_v_min", l.v_min),
             ("at_v_max", l.v_max),
             ("at_gamma_limit", l.gamma),
-            ("near_misses", tr.near_misses),
             ("left_layer", tr.left_layer),
             ("in_layer_steps", tr.in_layer_steps),
         ] {
@@ -326,7 +327,7 @@ impl PySimulator3 {
         let ev = PyList::empty(py);
         let id = |x: usize| if x == usize::MAX { -1 } else { x as i64 };
         for e in &tr.events {
-            ev.append((e.t, e.kind, id(e.agent), id(e.other), e.value))?;
+            ev.append((e.t, e.kind, id(e.agent), id(e.other), e.value, e.until))?;
         }
         d.set_item("events", ev)?;
         Ok(d)

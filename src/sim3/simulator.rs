@@ -193,6 +193,7 @@ impl Simulator3 {
                     agent: usize::MAX,
                     other: usize::MAX,
                     value: norm(sub(sgc, goal)),
+                    until: f64::NAN,
                 });
                 return self.finish(t);
             }
@@ -251,6 +252,7 @@ impl Simulator3 {
                     agent: a,
                     other: usize::MAX,
                     value: f64::NAN,
+                    until: f64::NAN,
                 });
             }
         }
@@ -267,6 +269,7 @@ impl Simulator3 {
                     agent: usize::MAX,
                     other: k,
                     value: f64::NAN,
+                    until: f64::NAN,
                 });
             }
         }
@@ -330,7 +333,7 @@ impl Simulator3 {
     fn track(&mut self, t: f64, _sn: &Sensed) {
         let (collide, near) = (self.cfg.collision_distance, self.cfg.near_miss_distance);
         self.trackers
-            .pairs(t, &self.ids, &self.fleet.p, collide, near);
+            .pairs(t, self.cfg.dt, &self.ids, &self.fleet.p, collide, near);
         let holonomic = self.cfg.model == Model3::DoubleIntegrator;
         let phi = self.phi();
         let mut danger = false;
@@ -442,7 +445,7 @@ impl Simulator3 {
         }
         let (collide, near) = (self.cfg.collision_distance, self.cfg.near_miss_distance);
         self.trackers
-            .pairs(t, &self.ids, &self.fleet.p, collide, near);
+            .pairs(t, self.cfg.dt, &self.ids, &self.fleet.p, collide, near);
         for &i in &self.ids {
             for k in 0..self.cfg.obstacles.len() {
                 if self.field.is_active(k) {

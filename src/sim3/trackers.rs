@@ -17,8 +17,11 @@ pub struct Event3 {
     pub agent: usize,
     /// The other UAV or the obstacle (or usize::MAX).
     pub other: usize,
-    /// The distance, ft (NaN where none applies).
+    /// The distance, ft (NaN where none applies): for a collision, the closest the pair
+    /// came while it lasted; inside an obstacle, the deepest signed distance.
     pub value: f64,
+    /// When a collision or obstacle episode ended, s (NaN: it lasted to the end).
+    pub until: f64,
 }
 
 /// Counts of UAV-steps at each hard limit.
@@ -54,8 +57,10 @@ pub struct Trackers3 {
     pub events: Vec<Event3>,
     /// Hard limits.
     pub limits: LimitCounts3,
-    /// Pair-episodes closer than the near-miss distance (not collisions).
-    pub near_misses: u64,
+    /// Per UAV, episodes with its nearest neighbour closer than the near-miss distance.
+    pub near_episodes: Vec<u64>,
+    /// Per UAV, s with its nearest neighbour closer than the near-miss distance.
+    pub near_time: Vec<f64>,
     /// Per UAV, Σ‖u‖·dt.
     pub effort: Vec<f64>,
     /// Per UAV, Σ‖Δu‖.
@@ -70,8 +75,11 @@ pub struct Trackers3 {
     pub in_layer_steps: u64,
     /// Largest ‖s‖∞ after entering the layer.
     pub s_max_after_entry: f64,
-    close: Vec<u8>,
-    inside: Vec<bool>,
+    near: Vec<bool>,
+    /// Per UAV, its open collision event (index into `events`), or usize::MAX.
+    open_pair: Vec<usize>,
+    /// Per (obstacle, UAV), the open "obstacle" event, or usize::MAX.
+    inside: Vec<usize>,
     last_u: Vec<Option<[f64; 3]>>,
 }
 
@@ -85,7 +93,9 @@ impl Trackers3 {
             popup: vec![f64::INFINITY; n],
             events: Vec::new(),
             limits: LimitCounts3::default(),
-            near_misses: 0,
+            near_episodes: vec![0; n],
+            near_time: vec![0.0; n],
+            near: vec![false; n],
             effort: vec![0.0; n],
             chattering: vec![0.0; n],
             danger_time: 0.0,
@@ -93,42 +103,57 @@ impl Trackers3 {
             left_layer: 0,
             in_layer_steps: 0,
             s_max_after_entry: 0.0,
-            close: vec![0; n * n],
-            inside: vec![false; n * m.max(1)],
+            open_pair: vec![usize::MAX; n],
+            inside: vec![usize::MAX; n * m.max(1)],
             last_u: vec![None; n],
         }
     }
 
-    /// Pair distances among the UAVs `ids` at `p`: minima, collision events (once per
-    /// episode below `collide`), near-miss episodes (below `near`).
-    pub fn pairs(&mut self, t: f64, ids: &[usize], p: &[P3], collide: f64, near: f64) {
-        for (a, &i) in ids.iter().enumerate() {
-            for &j in &ids[a + 1..] {
-                let d = norm(sub(p[i], p[j]));
-                self.inter_uav[i] = self.inter_uav[i].min(d);
-                self.inter_uav[j] = self.inter_uav[j].min(d);
-                let state = if d < collide {
-                    2
-                } else if d < near {
-                    1
-                } else {
-                    0
-                };
-                let k = i * self.n + j;
-                let was = self.close[k];
-                if state == 2 && was < 2 {
+    /// Each UAV's nearest neighbour among `ids` at `p`, as the planar trackers count
+    /// them: per UAV, the minimum, a "collision" episode while the nearest is closer
+    /// than `collide` (the event names it and keeps the closest distance), and
+    /// near-miss episodes and time below `near`. `dt` is the step about to be flown.
+    pub fn pairs(&mut self, t: f64, dt: f64, ids: &[usize], p: &[P3], collide: f64, near: f64) {
+        for &i in ids {
+            let (mut best, mut who) = (f64::INFINITY, usize::MAX);
+            for &j in ids {
+                if j != i {
+                    let d = norm(sub(p[i], p[j]));
+                    if d < best {
+                        (best, who) = (d, j);
+                    }
+                }
+            }
+            if who == usize::MAX {
+                continue;
+            }
+            self.inter_uav[i] = self.inter_uav[i].min(best);
+            let open = self.open_pair[i];
+            if best < collide {
+                if open == usize::MAX {
+                    self.open_pair[i] = self.events.len();
                     self.events.push(Event3 {
                         t,
                         kind: "collision",
                         agent: i,
-                        other: j,
-                        value: d,
+                        other: who,
+                        value: best,
+                        until: f64::NAN,
                     });
-                } else if state == 1 && was == 0 {
-                    self.near_misses += 1;
+                } else {
+                    let e = &mut self.events[open];
+                    e.value = e.value.min(best);
                 }
-                self.close[k] = state;
+            } else if open != usize::MAX {
+                self.events[open].until = t;
+                self.open_pair[i] = usize::MAX;
             }
+            let close = best < near;
+            if close {
+                self.near_episodes[i] += u64::from(!self.near[i]);
+                self.near_time[i] += dt;
+            }
+            self.near[i] = close;
         }
     }
 
@@ -143,19 +168,28 @@ impl Trackers3 {
         *m = m.min(sd);
         let slot = k * self.n + i;
         if slot >= self.inside.len() {
-            self.inside.resize(slot + 1, false);
+            self.inside.resize(slot + 1, usize::MAX);
         }
-        let now = sd < 0.0;
-        if now && !self.inside[slot] {
-            self.events.push(Event3 {
-                t,
-                kind: "obstacle",
-                agent: i,
-                other: k,
-                value: sd,
-            });
+        let open = self.inside[slot];
+        if sd < 0.0 {
+            if open == usize::MAX {
+                self.inside[slot] = self.events.len();
+                self.events.push(Event3 {
+                    t,
+                    kind: "obstacle",
+                    agent: i,
+                    other: k,
+                    value: sd,
+                    until: f64::NAN,
+                });
+            } else {
+                let e = &mut self.events[open];
+                e.value = e.value.min(sd);
+            }
+        } else if open != usize::MAX {
+            self.events[open].until = t;
+            self.inside[slot] = usize::MAX;
         }
-        self.inside[slot] = now;
     }
 
     /// UAV `i`'s control `u`, its state `(V, γ)` and sliding variable `s` this step.

@@ -1,0 +1,536 @@
+"""Three dimensions (issue 27, docs/3d.md): from a ``world.dimension = 3`` scenario to a
+run of the 3-D core (``_core.Simulator3``) and its :class:`~swarmsmc.Result`.
+
+The method is the paper's, written over ``[f64; D]`` in Rust (``src/space``): Gazi's
+potential (eq. 6), Khatib's (eq. 33) on the exact 3-D distances, the SGC (eqs. 8, 9)
+and the sliding surface (eq. 15). The route is the planar Voronoi route around what is
+too high to overfly plus the lowest climb-limited altitude profile over the rest
+(:func:`swarmsmc.planning.plan3`); its vertical kinks are blended by parabolas over
+``planner.turn_radius``.
+
+:func:`swarmsmc.simulate` and :class:`swarmsmc.Simulator` hand a 3-D scenario here.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from typing import Any
+
+import numpy as np
+
+from . import _core
+from .result import Event, MinDistances, Result
+from .scenario import Scenario
+
+__all__ = ["Simulator3", "build3", "obstacles3", "plan3d"]
+
+#: A double integrator's virtual target speeds up and slows down at this fraction of
+#: a_max (as in 2-D).
+RAMP_FRACTION = 0.25
+
+
+def obstacles3(sc: Scenario) -> list[dict[str, Any]]:
+    """Each ``[[obstacle]]`` of a 3-D scenario with its index, label, resolved η and ρ0,
+    and the ``popup`` and ``moving`` flags the planner reads."""
+    d = sc.resolved()
+    od = d["obstacle_defaults"]
+    out = []
+    for i, o in enumerate(d["obstacle"]):
+        e = dict(o)
+        e["index"] = i
+        e["popup"] = o.get("appear_at") is not None
+        v = o.get("velocity")
+        e["moving"] = v is not None and any(x != 0.0 for x in v)
+        pre = "popup_" if e["popup"] else ""
+        e["eta"] = o["eta"] if o.get("eta") is not None else od[f"{pre}eta"]
+        inf = o.get("influence")
+        e["influence"] = inf if inf is not None else od[f"{pre}influence"]
+        e["label"] = o.get("name") or f"obstacle[{i}]"
+        out.append(e)
+    return out
+
+
+def _shape2(d: dict[str, Any]) -> Any:
+    """A 2-D footprint table as the core's shape."""
+    k = d["kind"]
+    if k in ("circle", "radar"):
+        return _core.Circle(d["center"][:2], d["radius"])
+    if k == "polygon":
+        return _core.Polygon(d["vertices"])
+    return _core.Ellipse(d["center"], d["semi_axes"], math.radians(d.get("angle_deg", 0.0)))
+
+
+def _shape3(o: dict[str, Any], radius_key: str = "radius") -> dict[str, Any]:
+    """A 3-D obstacle table as the core's shape dict (a radar is its sphere)."""
+    k = o["kind"]
+    if k in ("sphere", "radar"):
+        return {"kind": "sphere", "center": o["center"], "radius": o[radius_key]}
+    if k == "cuboid":
+        return {
+            "kind": "cuboid",
+            "center": o["center"],
+            "half_extents": [0.5 * s for s in o["size"]],
+            "yaw": math.radians(o.get("angle_deg", 0.0)),
+        }
+    if k == "cylinder":
+        return {
+            "kind": "cylinder",
+            "axis": o["center"][:2],
+            "radius": o["radius"],
+            "floor": o["floor"],
+            "ceiling": o["ceiling"],
+        }
+    return {
+        "kind": "prism",
+        "footprint": _shape2(o["shape"]),
+        "floor": o["floor"],
+        "ceiling": o["ceiling"],
+    }
+
+
+def _core_obstacle(o: dict[str, Any]) -> dict[str, Any]:
+    danger = None
+    if o["kind"] == "radar" and o.get("danger_radius") is not None:
+        danger = _shape3(o, "danger_radius")
+    return {
+        "shape": _shape3(o),
+        "eta": o["eta"],
+        "influence": o["influence"],
+        "appear_at": o.get("appear_at"),
+        "velocity": o.get("velocity"),
+        "danger": danger,
+    }
+
+
+def _plan2d(sc: Scenario, half_width: float):
+    """The 2-D planner with the scenario's settings, as :func:`plan3` calls it."""
+    from .planning.route import plan_route
+
+    pl = sc["planner"]
+    dc = pl.get("danger_clearance")
+    b = np.asarray(sc.bounds(), dtype=float)[:, :2]
+
+    def plan2d(s: np.ndarray, g: np.ndarray, obs: list[dict]) -> tuple[Any, Any]:
+        if not obs:
+            wp = np.vstack([s, g])
+            return wp, np.asarray(_core.round_path(wp, pl["turn_radius"]), dtype=float)
+        hard = [_shape2(o) for o in obs]
+        soft = [_core.Circle(o["center"][:2], o["danger_radius"]) for o in obs if _soft(o)]
+        route = plan_route(
+            s,
+            g,
+            hard,
+            soft,
+            bounds=b,
+            clearance=pl["clearance"],
+            danger_clearance=pl["clearance"] if dc is None else dc,
+            turn_radius=pl["turn_radius"],
+            half_width=half_width,
+            names=[o["name"] for o in obs],
+            soft_names=[f"{o['name']} danger area" for o in obs if _soft(o)],
+            start_label="mission.start",
+            goal_label="mission.goal",
+        )
+        return route.waypoints, route.path
+
+    return plan2d
+
+
+def _soft(o: dict[str, Any]) -> bool:
+    return o["kind"] == "radar" and o.get("danger_radius") is not None
+
+
+def plan3d(sc: Scenario) -> Any:
+    """The 3-D reference route of a 3-D scenario (:class:`swarmsmc.planning.Plan3`),
+    its clearances counted from the swarm's edge (the planar equilibrium's half-width,
+    an upper bound on the 3-D one)."""
+    from .errors import PlanningError
+    from .planning import plan3, swarm_half_width
+
+    d = sc.resolved()
+    m, pl = d["mission"], d["planner"]
+    hw = swarm_half_width(sc)
+    obs = [{**o, "name": o["label"]} for o in obstacles3(sc)]
+    z_max = float(np.asarray(sc.bounds(), dtype=float)[1, 2])
+    try:
+        return plan3(
+            m["start"],
+            m["goal"],
+            obs,
+            pl["clearance"] + hw,
+            pl["turn_radius"],
+            pl["max_climb_deg"],
+            z_max,
+            _plan2d(sc, hw),
+        )
+    except PlanningError as e:
+        raise PlanningError(f"{sc.source}: {e}") from None
+
+
+def _given_route(sc: Scenario) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``mission.waypoints`` as given: horizontal corners, and the altitude at each
+    corner against the horizontal distance along the corners."""
+    m = sc["mission"]
+    p = np.vstack([m["start"], np.asarray(m["waypoints"], float), m["goal"]])
+    s = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(p[:, :2], axis=0).T))])
+    return p[:, :2], s, p[:, 2]
+
+
+def _kinks(s: np.ndarray, z: np.ndarray, tol: float = 1e-6) -> tuple[np.ndarray, np.ndarray]:
+    """The profile's vertices: the samples where its slope changes (and the ends)."""
+    if len(s) <= 2:
+        return s, z
+    m = np.diff(z) / np.diff(s)
+    keep = np.concatenate([[True], np.abs(np.diff(m)) > tol, [True]])
+    return s[keep], z[keep]
+
+
+def _route(sc: Scenario) -> tuple[dict[str, Any], dict[str, Any]]:
+    """The path guidance and the route's metadata."""
+    d = sc.resolved()
+    m, pl = d["mission"], d["planner"]
+    if m["waypoints"]:
+        wp, s, z = _given_route(sc)
+        meta = {"source": "given"}
+    else:
+        plan = plan3d(sc)
+        wp, (s, z) = plan.waypoints, _kinks(plan.s, plan.z)
+        meta = {
+            "source": "planned",
+            "overflown": plan.overflown,
+            "around": plan.around,
+            "min_clearance": plan.min_clearance,
+        }
+    rounded = np.asarray(_core.round_path(wp, pl["turn_radius"]), dtype=float)
+    # The profile is over the planner's horizontal arc length; the core's rounded path
+    # has its own (a few ft shorter at the corners): stretch to match.
+    length = float(np.hypot(*np.diff(rounded, axis=0).T).sum())
+    s = np.asarray(s, float) * (length / s[-1] if s[-1] > 0 else 1.0)
+    guidance = {
+        "kind": "path",
+        "waypoints": wp,
+        "turn_radius": pl["turn_radius"],
+        "altitude_s": s,
+        "altitude_z": np.asarray(z, float),
+        "blend": pl["turn_radius"],
+        "speed": m["speed"],
+        "gain": m["tracking_gain"],
+        "max_correction": m["max_correction"],
+    }
+    zz = np.interp(np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(rounded, axis=0).T))]), s, z)
+    meta["waypoints"] = wp
+    meta["path"] = np.column_stack([rounded, zz])
+    return guidance, meta
+
+
+def _limits(d: dict[str, Any]) -> dict[str, float]:
+    veh, g, model = d["vehicle"], d["world"]["g"], d["swarm"]["model"]
+    lo, hi = veh["speed_range"]
+    if model == "double-integrator":
+        a = veh["accel_max_g"] * g
+        return {"v_min": lo, "v_max": hi, "u1_max": a, "u2_max": a, "u3_max": a,
+                "gamma_min": -math.radians(80.0), "gamma_max": math.radians(80.0)}  # fmt: skip
+    gl, gh = veh["flight_path_deg"]
+    return {
+        "v_min": lo,
+        "v_max": hi,
+        "u1_max": veh["u1_max_g"] * g,
+        "u2_max": veh["u2_max_g"] * g,
+        "u3_max": veh["u3_max_g"] * g,
+        "gamma_min": math.radians(gl),
+        "gamma_max": math.radians(gh),
+    }
+
+
+def _guidance(sc: Scenario, x0: np.ndarray) -> tuple[dict[str, Any], dict[str, Any], Any]:
+    d = sc.resolved()
+    m, model = d["mission"], d["swarm"]["model"]
+    if model != "kinematic":
+        guidance, meta = _route(sc)
+        if model == "double-integrator":
+            guidance["ramp"] = RAMP_FRACTION * _limits(d)["u1_max"]
+            guidance["v_start"] = min(d["swarm"]["speed"], m["speed"])
+        return guidance, meta, m["goal"]
+    empty = {"waypoints": np.zeros((0, 2)), "path": np.zeros((0, 3)), "source": None}
+    if m is not None and m["goal"] is not None:
+        g = {"kind": "goal", "goal": m["goal"], "speed": m["speed"], "gain": m["tracking_gain"]}
+        return g, empty, m["goal"]
+    v = (m["v_cmd"] if m is not None else None) or [0.0, 0.0, 0.0]
+    return {"kind": "constant", "v": v, "origin": x0.mean(axis=0)}, empty, None
+
+
+def build3(sc: Scenario) -> tuple[dict[str, Any], dict[str, Any]]:
+    """The 3-D core's configuration dict and the run's metadata (route, obstacles)."""
+    from .simulate import _near_miss_distance
+
+    d = sc.resolved()
+    sw, ctl, unc = d["swarm"], d["controller"], d["uncertainty"]
+    n = sc.count
+    x0 = np.asarray(sc.initial_positions(), dtype=float)
+    guidance, meta, goal = _guidance(sc, x0)
+    path = meta["path"]
+    if sw["heading_deg"] is not None:
+        heading = math.radians(sw["heading_deg"])
+    elif len(path) >= 2:
+        heading = math.atan2(path[1, 1] - path[0, 1], path[1, 0] - path[0, 0])
+    else:
+        heading = 0.0
+    phases = np.zeros((n, 3))
+    rng = np.random.default_rng([sc.seed, 1])
+    for k, f in enumerate(("f1", "f2", "f3")):
+        ph = unc[f]["phase"]
+        phases[:, k] = rng.uniform(0, 2 * math.pi, n) if ph == "random" else float(ph)
+    pot = sc.potential()
+    obstacles = obstacles3(sc)
+    cfg = {
+        "model": sw["model"],
+        "integrator": d["sim"]["integrator"],
+        "dt": d["sim"]["dt"],
+        "duration": d["sim"]["duration"],
+        "record_every": d["sim"]["record_every"],
+        "positions": x0,
+        "speeds": np.full(n, float(sw["speed"])),
+        "headings": np.full(n, heading),
+        "gammas": np.full(n, math.radians(sw["flight_path_deg"])),
+        "c1": sw["c1"],
+        "c3": sw["c3"],
+        "c2": pot.c2,
+        "formation": np.asarray(sw["formation"]) if sw["formation"] is not None else None,
+        **_limits(d),
+        "f_amplitude": [unc[f]["amplitude"] for f in ("f1", "f2", "f3")],
+        "f_omega": [unc[f]["omega"] for f in ("f1", "f2", "f3")],
+        "phases": phases,
+        "gain": ctl["gain"],
+        "switching": ctl["switching"],
+        "boundary_layer": ctl["boundary_layer"],
+        "epsilon": ctl["epsilon"],
+        "guidance": guidance,
+        "goal": goal,
+        "goal_tolerance": d["mission"]["goal_tolerance"] if d["mission"] else 500.0,
+        "obstacles": [_core_obstacle(o) for o in obstacles],
+        "failures": [(f["agent"], f["at"]) for f in d["failure"]],
+        "collision_distance": d["sim"]["collision_distance"],
+        "near_miss_distance": _near_miss_distance(sc),
+    }
+    meta["obstacles"] = obstacles
+    meta["guidance"] = guidance["kind"]
+    return cfg, meta
+
+
+def _events(tr: dict[str, Any], labels: list[str], final: dict[str, Any]) -> list[Event]:
+    """The core's events as :class:`Event`, in the 2-D forms (a UAV inside an obstacle is
+    a "collision" with it)."""
+    out = []
+    for t, kind, agent, other, value, until in tr["events"]:
+        a = None if agent < 0 else int(agent)
+        end = None if math.isnan(until) else float(until)
+        if kind == "collision":
+            det = {"with": "uav", "other": int(other), "distance": value, "until": end}
+        elif kind == "obstacle":
+            det = {"with": "obstacle", "obstacle": int(other), "name": labels[other],
+                   "distance": value, "until": end}  # fmt: skip
+            kind = "collision"
+        elif kind == "goal":
+            det = {"distance": value, **final}
+        elif kind == "popup":
+            det = {"obstacle": int(other), "name": labels[other], "reshaped": False}
+        else:
+            det = {}
+        out.append(Event(float(t), kind, a, det))
+    return out
+
+
+def _stats(tr: dict[str, Any], cfg: dict[str, Any], model: str) -> dict[str, Any]:
+    """The per-step measurements in the 2-D names (a double integrator has one ‖u‖
+    limit, counted as u1's, and no u2, u3, V_min or γ limits: those are NaN)."""
+    steps = int(tr["steps"])
+
+    def frac(k: str) -> float:
+        return tr[k] / steps if steps else math.nan
+
+    di = model == "double-integrator"
+    nan_di = (lambda k: math.nan) if di else frac
+    return {
+        "uav_steps": steps,
+        "at_u1_limit": frac("at_u1_limit"),
+        "at_u2_limit": nan_di("at_u2_limit"),
+        "at_u3_limit": nan_di("at_u3_limit"),
+        "at_v_min": nan_di("at_v_min"),
+        "at_v_max": frac("at_v_max"),
+        "at_gamma_limit": nan_di("at_gamma_limit"),
+        "effort": tr["effort"].tolist(),
+        "chattering": tr["chattering"].tolist(),
+        "danger_time": float(tr["danger_time"]),
+        "near_miss_episodes": list(tr["near_miss_episodes"]),
+        "near_miss_time": tr["near_miss_time"].tolist(),
+        "near_miss_distance": float(cfg["near_miss_distance"]),
+        "collision_distance": float(cfg["collision_distance"]),
+        "sliding_layer": {
+            "entered": int(tr["entered_layer"]),
+            "steps_after_entry": int(tr["in_layer_steps"]),
+            "steps_outside_after_entry": int(tr["left_layer"]),
+            "max_after_entry": float(tr["s_max_after_entry"]),
+        },
+        "unlisted_collisions": 0,
+    }
+
+
+class Simulator3:
+    """Step-wise access to a 3-D run (``world.dimension = 3``): ``sim.step(100)``,
+    ``sim.time``, ``sim.positions`` (N, 3), :meth:`run`, :meth:`result`.
+    :class:`swarmsmc.Simulator` returns one for a 3-D scenario. Changes in flight
+    (obstacles, goals, formations, commands) are not available in 3-D yet."""
+
+    __slots__ = ("_scenario", "_core", "_cfg", "_meta", "_wall")
+
+    def __init__(self, scenario: Scenario | str, threads: int | None = None):
+        if not isinstance(scenario, Scenario):
+            scenario = Scenario.resolve(scenario)
+        self._scenario = scenario
+        self._cfg, self._meta = build3(scenario)
+        try:
+            self._core = _core.Simulator3(self._cfg)
+        except _core.ScenarioError as e:
+            raise _core.ScenarioError(f"{scenario.source}: {e}") from None
+        self._wall = 0.0
+
+    def __setattr__(self, name: str, value: Any) -> None:
+        if name in Simulator3.__slots__ and not hasattr(self, name):
+            object.__setattr__(self, name, value)
+            return
+        raise AttributeError(f"Simulator3.{name} is read-only")
+
+    @property
+    def scenario(self) -> Scenario:
+        return self._scenario
+
+    @property
+    def dimension(self) -> int:
+        return 3
+
+    @property
+    def time(self) -> float:
+        return float(self._core.time)
+
+    @property
+    def steps_taken(self) -> int:
+        return int(self._core.steps_taken)
+
+    @property
+    def done(self) -> bool:
+        return bool(self._core.done)
+
+    @property
+    def positions(self) -> np.ndarray:
+        """(N, 3) ft."""
+        return self._core.positions
+
+    @property
+    def velocities(self) -> np.ndarray:
+        """(N, 3) ft/s."""
+        return self._core.velocities
+
+    @property
+    def speeds(self) -> np.ndarray:
+        return self._core.attitudes()[:, 0]
+
+    @property
+    def headings(self) -> np.ndarray:
+        return self._core.attitudes()[:, 1]
+
+    @property
+    def flight_path(self) -> np.ndarray:
+        """(N,) γ, rad."""
+        return self._core.attitudes()[:, 2]
+
+    @property
+    def active(self) -> np.ndarray:
+        return self._core.active
+
+    @property
+    def sgc(self) -> np.ndarray:
+        return self._core.sgc
+
+    @property
+    def goal(self) -> np.ndarray | None:
+        g = self._cfg["goal"]
+        return None if g is None else np.asarray(g, dtype=float)
+
+    @property
+    def obstacles(self) -> list[dict[str, Any]]:
+        return [dict(o) for o in self._meta["obstacles"]]
+
+    def step(self, n: int = 1) -> int:
+        """Advances up to ``n`` steps; returns the steps taken."""
+        t0 = time.perf_counter()
+        try:
+            return int(self._core.step(int(n)))
+        finally:
+            object.__setattr__(self, "_wall", self._wall + time.perf_counter() - t0)
+
+    def advance(self, seconds: float) -> int:
+        """Advances by ``seconds`` of simulated time (rounded to steps)."""
+        return self.step(max(0, round(float(seconds) / float(self._cfg["dt"]))))
+
+    def run(self, progress: bool = False, chunk: int = 2000) -> Result:
+        """Runs to the end (goal or duration) and returns the :class:`Result`; with
+        ``progress`` a tqdm bar counts simulated seconds."""
+        bar = None
+        if progress:
+            from tqdm.auto import tqdm
+
+            total = round(self._core.steps_total * self._cfg["dt"], 2)
+            bar = tqdm(total=total, unit="s", desc=self._scenario.name, leave=False)
+        try:
+            while not self._core.done:
+                before = self.time
+                self.step(chunk)
+                if bar is not None:
+                    bar.update(round(self.time - before, 2))
+        finally:
+            if bar is not None:
+                bar.close()
+        return self.result()
+
+    def result(self) -> Result:
+        """The run so far as a :class:`Result` with (T, N, 3) arrays."""
+        f, tr = self._core.frames(), self._core.trackers()
+        labels = [o["label"] for o in self._meta["obstacles"]]
+        goal = self.goal
+        final: dict[str, Any] = {}
+        if goal is not None and len(f["t"]):
+            act = f["active"][-1]
+            d = np.sqrt(np.sum((f["positions"][-1][act] - goal) ** 2, axis=1))
+            final = {"within": int(np.sum(d <= self._cfg["goal_tolerance"])), "of": int(act.sum())}
+        model = self._scenario["swarm.model"]
+        meta = {
+            "wall_time": self._wall,
+            "done": self.done,
+            "has_goal": goal is not None,
+            "guidance": self._meta["guidance"],
+            "model": model,
+            "dimension": 3,
+            "steps": self.steps_taken,
+            "waypoints": np.asarray(self._meta["waypoints"]).tolist(),
+            "route": {k: v for k, v in self._meta.items() if k in ("source", "overflown",
+                      "around", "min_clearance")},  # fmt: skip
+            "stats": _stats(tr, self._cfg, model),
+            "obstacles": [_plain(o) for o in self._meta["obstacles"]],
+            "goal": None if goal is None else goal.tolist(),
+        }
+        return Result(
+            **{k: f[k] for k in ("t", "positions", "velocities", "speeds", "headings",
+                                 "controls", "sliding", "sgc", "reference", "active")},  # fmt: skip
+            flight_path=f["flight_path"],
+            path=np.asarray(self._meta["path"], dtype=float).reshape(-1, 3),
+            events=_events(tr, labels, final),
+            minima=MinDistances(tr["inter_uav"], tr["known_obstacle"], tr["popup"]),
+            scenario=self._scenario.to_dict(),
+            meta=meta,
+        )
+
+
+def _plain(o: dict[str, Any]) -> dict[str, Any]:
+    """An obstacle entry as JSON takes it."""
+    return {k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in o.items()}
