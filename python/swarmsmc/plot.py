@@ -250,7 +250,14 @@ def trajectories(
     G sits at the mean final position of the UAVs still in the swarm (failed UAVs stop
     where they fail). `title` defaults to ``"name: description"`` of the run's scenario
     (the name alone when the description is empty); ``title=""`` draws none.
+
+    A 3-D result (positions (T, N, 3)) is drawn by :func:`swarmsmc.plot3d.top_view`
+    (its obstacles from ``result.meta["obstacles"]``; `scenario` is not used).
     """
+    if np.shape(result.positions)[-1:] == (3,):
+        from . import plot3d
+
+        return plot3d.top_view(result, ax=ax, every=every, legend=legend, title=title)
     ax = _ax(ax)
     sc = scenario if scenario is not None else (result.scenario or None)
     draw_obstacles(ax, sc, result, moving=False)
