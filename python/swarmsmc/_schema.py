@@ -122,7 +122,8 @@ def _short(x: float) -> str:
 
 @dataclass
 class Point:
-    """[x, y], finite, each within ±`limit` (`why` says why, in the error)."""
+    """[x, y], finite, each within ±`limit` (`why` says why, in the error). A point in
+    space (`space`) is [x, y, z] in a 3-D world (`dim` = 3)."""
 
     default: Any = REQUIRED
     doc: str = ""
@@ -130,10 +131,12 @@ class Point:
     # 190 million miles across).
     limit: float = 1e12
     why: str = ""
+    space: bool = False
+    dim: int = 2
 
     def check(self, v: Any, path: str) -> Any:
-        if not isinstance(v, list | tuple) or len(v) != 2:
-            raise Invalid(path, f"must be a pair [x, y], got {_show(v)}")
+        if not isinstance(v, list | tuple) or len(v) != self.dim:
+            raise Invalid(path, self._wrong_length(v))
         out = []
         for k, c in enumerate(v):
             x = Num().check(c, f"{path}[{k}]")
@@ -145,24 +148,89 @@ class Point:
             out.append(x)
         return out
 
+    def _wrong_length(self, v: Any) -> str:
+        if self.dim == 3 and self.space:
+            return f"world.dimension = 3 wants [x, y, z], got {_show(v)}"
+        if self.dim == 3:
+            return f"must be 3 numbers, got {_show(v)}"
+        if self.space and isinstance(v, list | tuple) and len(v) == 3:
+            return f"must be a pair [x, y], got {_show(v)} (world.dimension = 3 wants [x, y, z])"
+        return f"must be a pair [x, y], got {_show(v)}"
+
 
 @dataclass
 class Points:
-    """[[x, y], ...] with at least `min_len` rows."""
+    """[[x, y], ...] with at least `min_len` rows ([[x, y, z], ...] for `dim` = 3)."""
 
     default: Any = REQUIRED
     min_len: int = 1
     doc: str = ""
     max_len: int | None = None
+    space: bool = False
+    dim: int = 2
 
     def check(self, v: Any, path: str) -> Any:
         if not isinstance(v, list | tuple):
-            raise Invalid(path, f"must be a list of [x, y] pairs, got {_show(v)}")
+            what = "[x, y, z] points" if self.dim == 3 else "[x, y] pairs"
+            raise Invalid(path, f"must be a list of {what}, got {_show(v)}")
         if len(v) < self.min_len:
             raise Invalid(path, f"needs at least {self.min_len} points, got {len(v)}")
         if self.max_len is not None and len(v) > self.max_len:
             raise Invalid(path, f"has at most {self.max_len} points, got {len(v)}")
-        return [Point().check(p, f"{path}[{i}]") for i, p in enumerate(v)]
+        row = Point(space=self.space, dim=self.dim)
+        return [row.check(p, f"{path}[{i}]") for i, p in enumerate(v)]
+
+
+#: The default of a key that is left out of the resolved dict when it is not given.
+ABSENT = object()
+
+
+@dataclass
+class IntChoice:
+    """One of some integers."""
+
+    default: Any = REQUIRED
+    choices: tuple[int, ...] = ()
+    doc: str = ""
+
+    def check(self, v: Any, path: str) -> Any:
+        if _is_num(v) and float(v).is_integer() and int(v) in self.choices:
+            return int(v)
+        opts = " or ".join(str(c) for c in self.choices)
+        raise Invalid(path, f"must be {opts}, got {_show(v)}")
+
+
+@dataclass
+class Only3D:
+    """A key of 3-D worlds (`spec` there): in a 2-D world it is an error, and it is not
+    in the resolved dict."""
+
+    spec: Any
+    default: Any = ABSENT
+
+    @property
+    def doc(self) -> str:
+        return self.spec.doc
+
+    def check(self, v: Any, path: str) -> Any:
+        raise Invalid(path, "only with world.dimension = 3")
+
+
+#: What a feature that 3-D worlds do not have yet says.
+NOT_IN_3D = "not available with world.dimension = 3 (yet); see docs/3d.md"
+
+
+@dataclass
+class Refused3D:
+    """An array of tables that 3-D worlds do not have yet: absent or empty only."""
+
+    default: Any = field(default_factory=list)
+    doc: str = ""
+
+    def check(self, v: Any, path: str) -> Any:
+        if isinstance(v, list | tuple) and not v:
+            return []
+        raise Invalid(path, NOT_IN_3D)
 
 
 @dataclass
@@ -221,6 +289,21 @@ class Table:
 
 
 @dataclass
+class Tagged:
+    """A table whose keys depend on its contents (`fields(item, path)`), e.g. on its
+    `kind`."""
+
+    fields: Callable[[Mapping, str], dict[str, Any]]
+    default: Any = REQUIRED
+    doc: str = ""
+
+    def check(self, v: Any, path: str) -> Any:
+        if not isinstance(v, Mapping):
+            raise Invalid(path, f"must be a table, got {_show(v)}")
+        return validate_fields(self.fields(v, path), v, path)
+
+
+@dataclass
 class TableList:
     """An array of tables; `fields` may depend on a discriminating key."""
 
@@ -266,6 +349,8 @@ def validate_fields(fields: dict[str, Any], data: Mapping, path: str) -> dict[st
             out[k] = validate_fields(spec.fields, {}, p)
         elif spec.default is REQUIRED:
             raise Invalid(p, "is required")
+        elif spec.default is ABSENT:
+            continue
         else:
             d = spec.default
             out[k] = list(d) if isinstance(d, list) else d

@@ -24,17 +24,22 @@ import numpy as np
 from . import _core, _limits, derived
 from ._core import ScenarioError
 from ._schema import (
+    NOT_IN_3D,
     REQUIRED,
     Bool,
+    IntChoice,
     Invalid,
     Matrix,
     Num,
     OneOf,
+    Only3D,
     Point,
     Points,
+    Refused3D,
     Str,
     Table,
     TableList,
+    Tagged,
     raise_in,
     validate_fields,
 )
@@ -45,7 +50,7 @@ from .physics import (
     fill_vehicle,
     lattice_potential,
 )
-from .spawn import DEFAULT_COVER, SpawnError, room_needed, spawn_disc
+from .spawn import DEFAULT_COVER, DEFAULT_COVER_3D, SpawnError, room_needed, spawn_ball, spawn_disc
 
 _log = logging.getLogger("swarmsmc.scenario")
 
@@ -129,6 +134,7 @@ _COMMON_OBSTACLE = {
     ),
     "velocity": Point(
         default=None,
+        space=True,
         doc="ft/s: a moving obstacle (not planned around); its center (vertices) is "
         "where it is at t = 0, even when it appears later; each component within ±1e6",
         limit=_limits.MAX_OBSTACLE_SPEED,
@@ -140,7 +146,7 @@ _COMMON_OBSTACLE = {
 
 _OBSTACLE_KINDS = {
     "radar": {
-        "center": Point(),
+        "center": Point(space=True),
         "radius": Num(gt=0, le=1e12, doc="critical area, ft"),
         "danger_radius": Num(default=None, gt=0, le=1e12, doc="danger area for the planner, ft"),
     },
@@ -158,6 +164,8 @@ def _obstacle_fields(item: Mapping, path: str) -> dict[str, Any]:
     kind = item.get("kind", None)
     if kind is None:
         raise Invalid(f"{path}.kind", "is required (radar | circle | polygon | ellipse)")
+    if kind in _KINDS_3D:
+        raise Invalid(f"{path}.kind", f"{kind!r} only with world.dimension = 3")
     Str(choices=tuple(_OBSTACLE_KINDS)).check(kind, f"{path}.kind")
     return {**_COMMON_OBSTACLE, **_OBSTACLE_KINDS[kind]}
 
@@ -250,7 +258,13 @@ SCHEMA: dict[str, Any] = {
     "description": Str(default=""),
     "world": Table(
         {
-            "bounds": Points(default=None, min_len=2, doc="[[xmin, ymin], [xmax, ymax]]"),
+            "dimension": IntChoice(default=2, choices=(2, 3)),
+            "bounds": Points(
+                default=None,
+                min_len=2,
+                space=True,
+                doc="[[xmin, ymin], [xmax, ymax]]; in 3-D [[xmin, ymin, zmin], [xmax, ymax, zmax]]",
+            ),
             "g": Num(default=G0, gt=0, doc="ft/s²"),
         }
     ),
@@ -282,10 +296,13 @@ SCHEMA: dict[str, Any] = {
             "lattice": Table(dict(LATTICE_FIELDS)),
             "count": Num(default=None, integer=True, ge=1, le=100_000),
             "spawn": Table(
-                {"center": Point(default=None), "radius": Num(default=None, gt=0, le=1e12)},
+                {
+                    "center": Point(default=None, space=True),
+                    "radius": Num(default=None, gt=0, le=1e12),
+                },
                 optional=True,
             ),
-            "positions": Points(default=None, max_len=100_000),
+            "positions": Points(default=None, max_len=100_000, space=True),
             "speed": Num(
                 default=200.0, ge=0, doc="initial speed, ft/s; within vehicle.speed_range"
             ),
@@ -297,6 +314,9 @@ SCHEMA: dict[str, Any] = {
             "formation": Matrix(default=None),
             "formation_slots": Points(default=None),
             "slot_gain": Num(default=0.5, gt=0),
+            "flight_path_deg": Only3D(
+                Num(default=0.0, ge=-90, le=90, doc="initial flight-path angle γ of every UAV")
+            ),
         }
     ),
     "vehicle": Table(
@@ -313,6 +333,21 @@ SCHEMA: dict[str, Any] = {
             "accel_max_g": Num(
                 default=None, gt=0, le=1e4, doc="double-integrator: ‖u‖ limit, g; default 1.5"
             ),
+            "u3_max_g": Only3D(
+                Num(
+                    default=None,
+                    gt=0,
+                    le=1e4,
+                    doc="point-mass: |u3| limit (normal acceleration), g; default 2",
+                )
+            ),
+            "flight_path_deg": Only3D(
+                Point(
+                    default=None,
+                    doc="point-mass: [γ_min, γ_max], degrees, γ_min < 0 < γ_max, each "
+                    "within ±80; default [-20, 20]",
+                )
+            ),
         }
     ),
     "controller": Table(
@@ -323,17 +358,19 @@ SCHEMA: dict[str, Any] = {
             "epsilon": Num(default=20.0, gt=0),
         }
     ),
-    "uncertainty": Table({"f1": Table(dict(_F)), "f2": Table(dict(_F))}),
+    "uncertainty": Table(
+        {"f1": Table(dict(_F)), "f2": Table(dict(_F)), "f3": Only3D(Table(dict(_F)))}
+    ),
     "mission": Table(
         {
-            "start": Point(default=None),
-            "goal": Point(default=None),
+            "start": Point(default=None, space=True),
+            "goal": Point(default=None, space=True),
             "speed": Num(default=200.0, gt=0),
             "goal_tolerance": Num(default=500.0, gt=0, le=1e12),
-            "waypoints": Points(default=None),
+            "waypoints": Points(default=None, space=True),
             "tracking_gain": Num(default=0.1, ge=0, doc="k of the SGC law, 1/s"),
             "max_correction": Num(default=50.0, gt=0, doc="cap on ‖k·(p_ref − x_SGC)‖, ft/s"),
-            "v_cmd": Point(default=None, doc="kinematic runs: constant command"),
+            "v_cmd": Point(default=None, space=True, doc="kinematic runs: constant command"),
             "arrival": Str(default="stop", choices=("stop", "loiter")),
             "loiter_radius": Num(
                 default=None, gt=0, le=1e12, doc="point-mass orbit radius, ft; default 1500"
@@ -346,6 +383,15 @@ SCHEMA: dict[str, Any] = {
             "clearance": Num(default=600.0, ge=0, le=1e12),
             "turn_radius": Num(default=800.0, gt=0, le=1e12),
             "danger_clearance": Num(default=None, ge=0, le=1e12),
+            "max_climb_deg": Only3D(
+                Num(
+                    default=10.0,
+                    gt=0,
+                    lt=90,
+                    doc="steepest climb or descent of the planned path, degrees; below "
+                    "the smaller |vehicle.flight_path_deg| bound",
+                )
+            ),
         }
     ),
     "obstacle_defaults": Table(
@@ -372,7 +418,263 @@ SCHEMA: dict[str, Any] = {
 }
 
 
+# ----------------------------------------------------------------------------------
+# Three dimensions (SPEC "Three dimensions", issue 27): `world.dimension = 3`.
+# ----------------------------------------------------------------------------------
+#: The obstacle kinds of a 3-D world (a radar there is a sphere).
+_KINDS_3D = ("sphere", "cuboid", "cylinder", "prism")
+#: The swarm models that fly in 3-D.
+MODELS_3D = ("point-mass", "double-integrator", "kinematic")
+#: `[vehicle]` keys of a 3-D world per model, with their defaults (the double integrator
+#: has one ‖u‖ limit and no flight-path angle: it may hover).
+VEHICLE_KEYS_3D = {
+    "point-mass": {"u3_max_g": 2.0, "flight_path_deg": [-20.0, 20.0]},
+    "kinematic": {"u3_max_g": 2.0, "flight_path_deg": [-20.0, 20.0]},
+    "double-integrator": {},
+}
+#: A flight-path angle limit stays this far from the vertical, degrees.
+MAX_FLIGHT_PATH_DEG = 80.0
+
+
+def _lift(spec: Any) -> Any:
+    """`spec` in a 3-D world: points in space take [x, y, z], 3-D-only keys exist."""
+    import dataclasses
+
+    if isinstance(spec, Only3D):
+        return spec.spec
+    if isinstance(spec, Point | Points) and spec.space:
+        return dataclasses.replace(spec, dim=3)
+    if isinstance(spec, Table):
+        return dataclasses.replace(spec, fields={k: _lift(v) for k, v in spec.fields.items()})
+    return spec
+
+
+_ALTITUDE = {"ge": -1e12, "le": 1e12}
+_COMMON_OBSTACLE_3D = {
+    **{k: _lift(v) for k, v in _COMMON_OBSTACLE.items()},
+    "kind": Str(
+        choices=(*_KINDS_3D, "radar"),
+        doc="sphere | cuboid | cylinder | prism | radar (a sphere of `radius`; the planner "
+        "also avoids the sphere of `danger_radius`)",
+    ),
+}
+
+
+def _footprint_fields(item: Mapping, path: str) -> dict[str, Any]:
+    """A prism's `shape`: a 2-D circle, polygon or ellipse, with that obstacle's keys."""
+    kinds = ("circle", "polygon", "ellipse")
+    kind = item.get("kind", None)
+    if kind is None:
+        raise Invalid(f"{path}.kind", "is required (circle | polygon | ellipse)")
+    Str(choices=kinds).check(kind, f"{path}.kind")
+    return {"kind": Str(choices=kinds), **_OBSTACLE_KINDS[kind]}
+
+
+_OBSTACLE_KINDS_3D = {
+    "sphere": {"center": Point(space=True, dim=3), "radius": Num(gt=0, le=1e12, doc="ft")},
+    "cuboid": {
+        "center": Point(space=True, dim=3),
+        "size": Point(dim=3, doc="[lx, ly, lz], ft, each > 0 (full lengths)"),
+        "angle_deg": Num(default=0.0, doc="yaw about the vertical, counter-clockwise"),
+    },
+    "cylinder": {
+        "center": Point(doc="the vertical axis [x, y]: 2 numbers, also in 3-D"),
+        "radius": Num(gt=0, le=1e12, doc="ft"),
+        "floor": Num(**_ALTITUDE, doc="bottom altitude, ft"),
+        "ceiling": Num(**_ALTITUDE, doc="top altitude, ft; > floor"),
+    },
+    "prism": {
+        "shape": Tagged(
+            _footprint_fields,
+            doc='a 2-D obstacle table (kind = "circle" | "polygon" | "ellipse" and its keys)',
+        ),
+        "floor": Num(**_ALTITUDE, doc="bottom altitude, ft"),
+        "ceiling": Num(**_ALTITUDE, doc="top altitude, ft; > floor"),
+    },
+    "radar": {k: _lift(v) for k, v in _OBSTACLE_KINDS["radar"].items()},
+}
+
+
+def _obstacle_fields_3d(item: Mapping, path: str) -> dict[str, Any]:
+    kind = item.get("kind", None)
+    if kind is None:
+        raise Invalid(f"{path}.kind", "is required (" + " | ".join(_OBSTACLE_KINDS_3D) + ")")
+    if kind in _OBSTACLE_KINDS and kind != "radar":
+        raise Invalid(
+            f"{path}.kind",
+            f'{kind!r} is 2-D: in 3-D, give it a floor and ceiling as kind = "prism" '
+            f'(shape = {{ kind = "{kind}", ... }})',
+        )
+    Str(choices=tuple(_OBSTACLE_KINDS_3D)).check(kind, f"{path}.kind")
+    return {**_COMMON_OBSTACLE_3D, **_OBSTACLE_KINDS_3D[kind]}
+
+
+#: The schema of a 3-D world: SCHEMA with points in space as [x, y, z], the 3-D-only
+#: keys, the 3-D obstacle kinds, and no events or zones yet.
+SCHEMA3: dict[str, Any] = {
+    **{k: _lift(v) for k, v in SCHEMA.items()},
+    "obstacle": TableList(_obstacle_fields_3d),
+    "zone": Refused3D(),
+    "event": Refused3D(),
+}
+
+
+def _dimension(raw: Mapping) -> int:
+    """`world.dimension` of a raw scenario (2 when absent; a bad world table is reported
+    by the validator)."""
+    w = raw.get("world")
+    if not isinstance(w, Mapping) or w.get("dimension") is None:
+        return 2
+    return SCHEMA["world"].fields["dimension"].check(w["dimension"], "world.dimension")
+
+
+def _refuse_3d(d: dict[str, Any]) -> None:
+    """What 3-D worlds do not have yet is refused, naming the key ([[event]] and
+    [[zone]] are refused by the schema)."""
+    refused = [
+        *(f"sensing.{k}" for k, v in SENSING_FIELDS.items() if d["sensing"][k] != v.default),
+        *(
+            f"communication.{k}"
+            for k, v in COMMUNICATION_FIELDS.items()
+            if d["communication"][k] != v.default
+        ),
+    ]
+    if d["safety"]["filter"] != "none":
+        refused.append("safety.filter")
+    if d["swarm"]["formation_slots"] is not None:
+        refused.append("swarm.formation_slots")
+    if d["swarm"]["model"] not in MODELS_3D:
+        refused.append("swarm.model")
+    if refused:
+        raise Invalid(refused[0], NOT_IN_3D)
+
+
+def _fill_vehicle(d: dict[str, Any]) -> None:
+    """physics.fill_vehicle, and in 3-D the u3 and flight-path limits of the model."""
+    if d["world"]["dimension"] != 3:
+        fill_vehicle(d)
+        return
+    veh, model = d["vehicle"], d["swarm"]["model"]
+    given = {k: veh.pop(k) for k in ("u3_max_g", "flight_path_deg")}
+    fill_vehicle(d)
+    mine = VEHICLE_KEYS_3D[model]
+    for k, v in given.items():
+        if v is not None and k not in mine:
+            raise Invalid(
+                f"vehicle.{k}",
+                f"does not apply to swarm.model = {model!r} (its ‖u‖ limit is "
+                "vehicle.accel_max_g; it may hover)",
+            )
+        default = mine.get(k)
+        veh[k] = v if v is not None else (list(default) if isinstance(default, list) else default)
+
+
+def _check_3d(d: dict[str, Any]) -> None:
+    """The 3-D keys together: f3's amplitude bound, the flight-path angle limits, the
+    initial γ within them and the planner's climb below them."""
+    a = d["uncertainty"]["f3"]["amplitude"]
+    if a > _limits.MAX_AMPLITUDE:
+        raise Invalid(
+            "uncertainty.f3.amplitude",
+            f"must be <= {_limits.MAX_AMPLITUDE:g} ft/s² "
+            f"({_limits.MAX_AMPLITUDE / 32.174:.0f} g), got {a!r}",
+        )
+    fpa = d["vehicle"]["flight_path_deg"]
+    if fpa is None:
+        return
+    lo, hi = fpa
+    m = MAX_FLIGHT_PATH_DEG
+    if not (-m < lo < 0 < hi < m):
+        raise Invalid(
+            "vehicle.flight_path_deg",
+            f"needs -{m:g} < γ_min < 0 < γ_max < {m:g} (degrees), got {fpa}",
+        )
+    g0 = d["swarm"]["flight_path_deg"]
+    if not lo <= g0 <= hi:
+        raise Invalid(
+            "swarm.flight_path_deg", f"must be within vehicle.flight_path_deg {fpa}, got {g0!r}"
+        )
+    climb, steepest = d["planner"]["max_climb_deg"], min(-lo, hi)
+    if not climb < steepest:
+        raise Invalid(
+            "planner.max_climb_deg",
+            f"must be < {steepest:g}, the smaller |vehicle.flight_path_deg| bound {fpa}, "
+            f"got {climb!r}",
+        )
+
+
+def _check_obstacles_3d(d: dict[str, Any]) -> None:
+    """The 3-D obstacles: sizes > 0, ceilings above floors, a prism's footprint checked
+    as the 2-D obstacle of its kind (at its own key path), and the core builds each."""
+    for i, o in enumerate(d["obstacle"]):
+        p = f"obstacle[{i}]"
+        _check_danger(o, p)
+        if o["kind"] == "cuboid" and min(o["size"]) <= 0:
+            raise Invalid(f"{p}.size", f"must all be > 0, got {o['size']}")
+        if o["kind"] in ("cylinder", "prism") and not o["ceiling"] > o["floor"]:
+            raise Invalid(f"{p}.ceiling", f"must be > floor ({o['floor']!r}), got {o['ceiling']!r}")
+        if o["kind"] == "prism":
+            f = o["shape"]
+            if f["kind"] == "ellipse" and min(f["semi_axes"]) <= 0:
+                raise Invalid(f"{p}.shape.semi_axes", f"must both be > 0, got {f['semi_axes']}")
+            _check_built(f, f"{p}.shape")
+        if o["appear_at"] is None and o["detect_range"] is not None:
+            raise Invalid(f"{p}.detect_range", "only applies to pop-ups (set appear_at)")
+        _check_built(o, p)
+
+
+def _shape_3d(o: Mapping):
+    """The core 3-D shape of a 3-D obstacle entry (a sphere for a radar)."""
+    k = o["kind"]
+    if k in ("sphere", "radar"):
+        return _built_shape_3d("sphere", tuple(o["center"]), o["radius"])
+    if k == "cuboid":
+        return _built_shape_3d("cuboid", tuple(o["center"]), tuple(o["size"]), o["angle_deg"])
+    if k == "cylinder":
+        return _built_shape_3d(
+            "cylinder", tuple(o["center"]), o["radius"], o["floor"], o["ceiling"]
+        )
+    return _core.Prism(_shape(o["shape"]), o["floor"], o["ceiling"])
+
+
+@functools.lru_cache(maxsize=256)
+def _built_shape_3d(kind: str, *args: Any):
+    return {"sphere": _core.Sphere, "cuboid": _core.Cuboid, "cylinder": _core.Cylinder}[kind](*args)
+
+
+def _check_start_3d(sc: Scenario, x0: np.ndarray) -> None:
+    """For ``controller.gain = "paper"`` in 3-D: the bound J̄ of eq. (21) at the spawn is
+    finite (derived.check_start in 2-D). α = max ‖∇_i J‖ is bounded above here, not
+    computed: each other UAV adds at most c1·r + c2·√(c3/(2e)) with r at most the
+    spawn's diameter."""
+    d = sc._d
+    sw = d["swarm"]
+    if d["controller"]["gain"] != "paper" or sw["model"] not in SECOND_ORDER or len(x0) < 2:
+        return
+    pot = sc.potential()
+    if pot.c2 is None and pot.c2_matrix is None:
+        return  # the lattice: its own finite Hessian bound
+    c2m = pot.c2 if pot.c2 is not None else float(np.max(pot.c2_matrix))
+    n = len(x0)
+    with np.errstate(all="ignore"):
+        span = 2.0 * float(np.max(np.linalg.norm(x0 - x0.mean(axis=0), axis=1)))
+        alpha = (n - 1) * (sw["c1"] * span + c2m * math.sqrt(sw["c3"] / (2.0 * math.e)))
+        m = d["mission"]
+        v = d["vehicle"]["speed_range"][1] + m["speed"] + m["max_correction"]
+        jbar = n * derived.beta_max(n, sw["c1"], c2m) * (2 * alpha + 2 * v)
+    if not jbar < 1e300:
+        raise Invalid(
+            "swarm.c1",
+            f'with controller.gain = "paper", c1 = {sw["c1"]:g} (c2 = {c2m:.3g}) makes the '
+            "bound J̄ = N·β·(K + α + ‖ẋ_cmd‖) of eq. (21) overflow at the spawn; use a "
+            'smaller c1 or gain = "equivalent"',
+        )
+
+
 def _cross_checks(d: dict[str, Any]) -> None:
+    three_d = d["world"]["dimension"] == 3
+    if three_d:
+        _refuse_3d(d)
     sw = d["swarm"]
     n_pos = None if sw["positions"] is None else len(sw["positions"])
     if sw["count"] is None and n_pos is None:
@@ -400,7 +702,7 @@ def _cross_checks(d: dict[str, Any]) -> None:
                 )
     if sw["c1"] is None:
         sw["c1"] = C1_DEFAULT
-    fill_vehicle(d)
+    _fill_vehicle(d)
     derived.fill_c3(sw)
     check_physics(d)
     if sw["formation"] is not None:
@@ -419,37 +721,12 @@ def _cross_checks(d: dict[str, Any]) -> None:
                 raise Invalid(f"mission.{k}", f"is required for {sw['model']} runs")
     if m is not None and m["v_cmd"] is not None and m["goal"] is not None:
         raise Invalid("mission.v_cmd", "give either mission.v_cmd or mission.goal, not both")
-    b = d["world"]["bounds"]
-    if b is not None:
-        if len(b) != 2 or not (b[0][0] < b[1][0] and b[0][1] < b[1][1]):
-            raise Invalid(
-                "world.bounds", f"must be [[xmin, ymin], [xmax, ymax]] with min < max, got {b}"
-            )
-    for i, o in enumerate(d["obstacle"]):
-        p = f"obstacle[{i}]"
-        if (
-            o["kind"] == "radar"
-            and o["danger_radius"] is not None
-            and o["danger_radius"] < o["radius"]
-        ):
-            raise Invalid(
-                f"{p}.danger_radius",
-                f"must be >= radius ({o['radius']!r}), got {o['danger_radius']!r}",
-            )
-        if o["kind"] == "ellipse" and min(o["semi_axes"]) <= 0:
-            raise Invalid(f"{p}.semi_axes", f"must both be > 0, got {o['semi_axes']}")
-        if o["appear_at"] is None and o["detect_range"] is not None:
-            raise Invalid(f"{p}.detect_range", "only applies to pop-ups (set appear_at)")
-        try:
-            _shape(o)
-        except ScenarioError as e:
-            key, _, msg = str(e).partition(": ")
-            # The core names its argument (radius, semi_axes, vertices[3], ...): report
-            # it under the user's key when it is one, else under the shape's main key.
-            m = re.fullmatch(r"([a-z_]+)(\[\d+\])?", key)
-            if not (m and m.group(1) in o):
-                key, msg = _shape_key(o), str(e).split(": ", 1)[-1]
-            raise Invalid(f"{p}.{key}", msg) from None
+    _check_bounds(d)
+    if three_d:
+        _check_obstacles_3d(d)
+        _check_3d(d)
+    else:
+        _check_obstacles(d)
     _check_names(d["obstacle"])
     _check_names(d["zone"], "zone")
     for i, f in enumerate(d["failure"]):
@@ -467,6 +744,57 @@ def _cross_checks(d: dict[str, Any]) -> None:
     _check_safety(d)
     _check_within_run(d)
     _check_waypoints_clear(d)
+
+
+def _check_bounds(d: dict[str, Any]) -> None:
+    b = d["world"]["bounds"]
+    if b is None:
+        return
+    if d["world"]["dimension"] == 3:
+        if len(b) != 2 or not all(b[0][k] < b[1][k] for k in range(3)):
+            raise Invalid(
+                "world.bounds",
+                f"must be [[xmin, ymin, zmin], [xmax, ymax, zmax]] with min < max, got {b}",
+            )
+    elif len(b) != 2 or not (b[0][0] < b[1][0] and b[0][1] < b[1][1]):
+        raise Invalid(
+            "world.bounds", f"must be [[xmin, ymin], [xmax, ymax]] with min < max, got {b}"
+        )
+
+
+def _check_obstacles(d: dict[str, Any]) -> None:
+    """The 2-D obstacles: a radar's danger area holds its critical area, an ellipse has
+    two axes, detect_range is for pop-ups, and the core builds the shape."""
+    for i, o in enumerate(d["obstacle"]):
+        p = f"obstacle[{i}]"
+        _check_danger(o, p)
+        if o["kind"] == "ellipse" and min(o["semi_axes"]) <= 0:
+            raise Invalid(f"{p}.semi_axes", f"must both be > 0, got {o['semi_axes']}")
+        if o["appear_at"] is None and o["detect_range"] is not None:
+            raise Invalid(f"{p}.detect_range", "only applies to pop-ups (set appear_at)")
+        _check_built(o, p)
+
+
+def _check_danger(o: Mapping, p: str) -> None:
+    if o["kind"] == "radar" and o["danger_radius"] is not None and o["danger_radius"] < o["radius"]:
+        raise Invalid(
+            f"{p}.danger_radius",
+            f"must be >= radius ({o['radius']!r}), got {o['danger_radius']!r}",
+        )
+
+
+def _check_built(o: Mapping, p: str) -> None:
+    """The core builds the shape of entry `o` (at key path `p`), or the error names the key."""
+    try:
+        _shape(o)
+    except ScenarioError as e:
+        key, _, msg = str(e).partition(": ")
+        # The core names its argument (radius, semi_axes, vertices[3], ...): report
+        # it under the user's key when it is one, else under the shape's main key.
+        m = re.fullmatch(r"([a-z_]+)(\[\d+\])?", key)
+        if not (m and m.group(1) in o):
+            key, msg = _shape_key(o), str(e).split(": ", 1)[-1]
+        raise Invalid(f"{p}.{key}", msg) from None
 
 
 def _check_within_run(d: dict[str, Any]) -> None:
@@ -691,13 +1019,15 @@ def _check_formation(f: list, n: int, path: str) -> None:
 
 
 def _shape_key(o: Mapping) -> str:
-    return "vertices" if o["kind"] == "polygon" else "center"
+    return {"polygon": "vertices", "prism": "shape"}.get(o["kind"], "center")
 
 
 def _shape(o: Mapping):
     """The core shape of an obstacle entry (the critical area for a radar). Built once
     per distinct geometry: shapes are immutable, and a concave polygon is expensive."""
     k = o["kind"]
+    if k in _KINDS_3D or (k == "radar" and len(o["center"]) == 3):
+        return _shape_3d(o)
     if k in ("radar", "circle"):
         return _built_shape("circle", tuple(o["center"]), o["radius"])
     if k == "polygon":
@@ -800,7 +1130,8 @@ class Scenario:
         except RecursionError:
             raise ScenarioError(f"{source}: the scenario is nested too deeply") from None
         try:
-            data = validate_fields(SCHEMA, raw, "")
+            schema = SCHEMA3 if _dimension(raw) == 3 else SCHEMA
+            data = validate_fields(schema, raw, "")
             _cross_checks(data)
             _limits.check(data)
             sc = cls(data, source, _strip_none(raw))
@@ -815,7 +1146,10 @@ class Scenario:
             x0 = self.initial_positions()
         except SpawnError as e:
             raise Invalid("swarm.spawn.radius", str(e)) from None
-        derived.check_start(self, x0)
+        if self.dimension == 3:
+            _check_start_3d(self, x0)
+        else:
+            derived.check_start(self, x0)
         self._x0 = x0
         self._check_goals_in_world()
 
@@ -926,6 +1260,11 @@ class Scenario:
         return sw["count"] if sw["count"] is not None else len(sw["positions"])
 
     @property
+    def dimension(self) -> int:
+        """2 (the paper's plane) or 3 (``world.dimension``): the columns of a position."""
+        return self._d["world"]["dimension"]
+
+    @property
     def seed(self) -> int:
         return self._d["sim"]["seed"]
 
@@ -964,16 +1303,18 @@ class Scenario:
             e["influence"] = o["influence"] if o["influence"] is not None else od[f"{pre}influence"]
             e["label"] = o["name"] or f"obstacle[{i}]"
             if o["kind"] == "radar" and o["danger_radius"] is not None:
-                e["danger"] = _core.Circle(o["center"], o["danger_radius"])
+                danger = _core.Sphere if self.dimension == 3 else _core.Circle
+                e["danger"] = danger(o["center"], o["danger_radius"])
             else:
                 e["danger"] = None
             out.append(e)
         return out
 
     def initial_positions(self) -> np.ndarray:
-        """Given positions, or a seeded uniform draw in the spawn disc in which no two UAVs
-        are closer than half the spacing (δ/2; the smallest δ_ij/2 for a formation).
-        A disc without room for that is refused when the scenario is loaded."""
+        """Given positions, or a seeded uniform draw in the spawn disc (a ball in 3-D) in
+        which no two UAVs are closer than half the spacing (δ/2; the smallest δ_ij/2 for
+        a formation): (N, 2), or (N, 3) in 3-D. A disc without room for that is refused
+        when the scenario is loaded."""
         x0 = getattr(self, "_x0", None)
         if x0 is not None:
             return x0.copy()
@@ -982,12 +1323,17 @@ class Scenario:
             return np.asarray(sw["positions"], dtype=float)
         spawn = sw["spawn"] or {"center": None, "radius": None}
         c = spawn["center"]
+        dim = self.dimension
         if c is None:
             m = self._d["mission"]
-            c = m["start"] if m is not None and m["start"] is not None else [0.0, 0.0]
+            c = m["start"] if m is not None and m["start"] is not None else [0.0] * dim
         n = self.count
         sep = 0.5 * derived.min_spacing(sw)
         r = spawn["radius"]
+        if dim == 3:
+            if r is None:
+                r = max(300.0, room_needed(n, sep, DEFAULT_COVER_3D, dim=3))
+            return spawn_ball(c, r, n, sep, self.seed)
         if r is None:  # 300 ft, widened for a large swarm to leave room for the spacing
             r = max(300.0, room_needed(n, sep, DEFAULT_COVER))
         return spawn_disc(c, r, n, sep, self.seed)
@@ -1005,7 +1351,9 @@ class Scenario:
 
     def bounds(self) -> np.ndarray:
         """World bounds [[xmin, ymin], [xmax, ymax]]; default: the box around start, goal,
-        spawn and obstacles (danger areas included), plus 10% (at least 2000 ft).
+        spawn and obstacles (danger areas included), plus 10% (at least 2000 ft). In 3-D
+        [[xmin, ymin, zmin], [xmax, ymax, zmax]], with the same margin, except that z
+        starts at min(0, the lowest point).
 
         Events do not count: a relocation's goal grows the planner's box when the path
         is replanned (as ``Simulator.set_goal`` does), so the path planned at t = 0 does
@@ -1013,6 +1361,15 @@ class Scenario:
         b = self._d["world"]["bounds"]
         if b is not None:
             return np.asarray(b, dtype=float)
+        allp = self._extent_points()
+        lo, hi = allp.min(0), allp.max(0)
+        margin = max(2000.0, 0.1 * float((hi - lo).max()))
+        if self.dimension == 3:  # from the ground (or the lowest point) up
+            return np.array([[*(lo[:2] - margin), min(0.0, lo[2])], hi + margin])
+        return np.array([lo - margin, hi + margin])
+
+    def _extent_points(self) -> np.ndarray:
+        """The spawn, start, goal, waypoints and every obstacle's (danger area's) box."""
         pts = [self.initial_positions()]
         m = self._d["mission"]
         if m is not None:
@@ -1023,18 +1380,17 @@ class Scenario:
             s = o["danger"] or o["shape"]
             lo, hi = s.aabb()
             pts.append(np.asarray([lo, hi]))
-        allp = np.vstack(pts)
-        lo, hi = allp.min(0), allp.max(0)
-        margin = max(2000.0, 0.1 * float((hi - lo).max()))
-        return np.array([lo - margin, hi + margin])
+        return np.vstack(pts)
 
 
-__all__ = ["G0", "SCHEMA", "Scenario", "REQUIRED"]
+__all__ = ["G0", "SCHEMA", "SCHEMA3", "Scenario", "REQUIRED"]
 
 
 #: What each key means, for the generated reference.
 MEANING = {
     "name": "shown in plots and reports",
+    "world.dimension": "2: the paper's plane (as before, bit for bit); 3: flight in [x, y, z] "
+    "(see Three dimensions)",
     "description": "one line for `swarmsmc list`",
     "sim.dt": "fixed step, s",
     "sim.duration": "upper bound on simulated time, s; the run ends early at the goal",
@@ -1139,48 +1495,124 @@ DERIVED_NOTE = [
 ]
 
 
+def _md_kind(spec: Any) -> str:
+    """The type column of the reference."""
+    if isinstance(spec, Only3D):
+        return _md_kind(spec.spec)
+    if isinstance(spec, Num):
+        t = "integer" if spec.integer else "number"
+        bounds = []
+        if spec.gt is not None:
+            bounds.append(f"> {spec.gt:g}")
+        if spec.ge is not None:
+            bounds.append(f"≥ {spec.ge:g}")
+        if spec.le is not None:
+            bounds.append(f"≤ {spec.le:g}")
+        if spec.lt is not None:
+            bounds.append(f"< {spec.lt:g}")
+        return t + (f" ({', '.join(bounds)})" if bounds else "")
+    if isinstance(spec, Str):
+        return " \\| ".join(f'"{c}"' for c in spec.choices) if spec.choices else "string"
+    if isinstance(spec, OneOf):
+        return " \\| ".join(f'"{c}"' for c in spec.choices) + " \\| number"
+    if isinstance(spec, IntChoice):
+        return " \\| ".join(str(c) for c in spec.choices)
+    if isinstance(spec, Bool):
+        return "true \\| false"
+    if isinstance(spec, Point):
+        if spec.dim == 3:
+            return "[x, y, z]" if spec.space else "[a, b, c]"
+        return "[x, y] ([x, y, z] in 3-D)" if spec.space else "[x, y]"
+    if isinstance(spec, Points):
+        rows = "[[x, y], ...]" + (" ([[x, y, z], ...] in 3-D)" if spec.space else "")
+        return f"{rows} (≥ {spec.min_len})"
+    if isinstance(spec, Matrix):
+        return "N×N matrix"
+    if isinstance(spec, Tagged):
+        return "table"
+    return type(spec).__name__
+
+
+def _md_default(spec: Any) -> str:
+    """The default column of the reference."""
+    if isinstance(spec, Only3D):
+        return _md_default(spec.spec)
+    if spec.default is REQUIRED:
+        return "**required**"
+    if spec.default is None:
+        return "—"
+    if isinstance(spec.default, str):
+        return f'"{spec.default}"'
+    if isinstance(spec.default, bool):
+        return "true" if spec.default else "false"
+    return f"{spec.default!r}"
+
+
+def _md_table(lines: list[str], fields: dict[str, Any], prefix: str) -> None:
+    """The rows of `fields` (keys under `prefix`), then a section per sub-table."""
+    rows = []
+    subs = []
+    for k, spec in fields.items():
+        inner = spec.spec if isinstance(spec, Only3D) else spec
+        if isinstance(inner, Table):
+            subs.append((f"{prefix}{k}", inner.fields, spec is not inner))
+            continue
+        if isinstance(spec, TableList | Refused3D):
+            continue
+        doc = spec.doc or MEANING.get(f"{prefix}{k}", MEANING.get(k, ""))
+        if isinstance(spec, Only3D):
+            doc = f"**3-D only**: {doc}"
+        doc = doc.replace("|", "\\|")
+        rows.append(f"| `{prefix}{k}` | {_md_kind(spec)} | {_md_default(spec)} | {doc} |")
+    if rows:
+        lines.extend(["| key | type | default | meaning |", "|---|---|---|---|", *rows, ""])
+    for name, f, only3d in subs:
+        lines.extend([f"## `[{name}]`" + (" (3-D only)" if only3d else ""), ""])
+        _md_table(lines, f, f"{name}.")
+
+
+#: The 3-D part of the reference, before its tables.
+THREE_D_NOTE = [
+    "## Three dimensions",
+    "",
+    "With `world.dimension = 3` every point in space is `[x, y, z]` (ft, z up): "
+    "`swarm.spawn.center`,",
+    "the rows of `swarm.positions`, `mission.start`, `mission.goal`, `mission.v_cmd`, the rows of",
+    "`mission.waypoints`, obstacle centres (sphere, cuboid, radar), an obstacle's `velocity`",
+    "and `world.bounds` (`[[xmin, ymin, zmin], [xmax, ymax, zmax]]`; default: the 2-D box and",
+    "margin in x and y, and in z from min(0, the lowest point) to the highest top plus the "
+    "margin).",
+    "A 2-element point in 3-D, or a 3-element one in 2-D, is an error. The spawn is a seeded",
+    "uniform draw in a ball of `swarm.spawn.radius`, no two UAVs closer than δ/2. The keys marked",
+    "**3-D only** above are errors in a 2-D world. A cylinder's `center` is its vertical axis",
+    "`[x, y]`, and a prism's `shape` is a 2-D circle, polygon or ellipse table, checked as that",
+    "2-D obstacle is. In 3-D the 2-D kinds are errors (give them a floor and a ceiling as "
+    '`kind = "prism"`),',
+    "and so are the 3-D kinds in 2-D.",
+    "",
+    "Not available with `world.dimension = 3` yet (refused when the scenario is loaded, naming the",
+    "key): `[[event]]`, `[[zone]]`, any `[sensing]` or `[communication]` key other than its "
+    "default,",
+    '`[safety] filter = "cbf"` and `swarm.formation_slots`. `[[failure]]` works as in 2-D.',
+    "",
+    "### `[[obstacle]]` in 3-D",
+    "",
+    "Common keys (as in 2-D; `velocity` is `[vx, vy, vz]`):",
+    "",
+]
+
+
+def _markdown_3d(lines: list[str]) -> None:
+    lines.extend(THREE_D_NOTE)
+    _md_table(lines, _COMMON_OBSTACLE_3D, "")
+    for kname, f in _OBSTACLE_KINDS_3D.items():
+        lines.extend([f'`kind = "{kname}"` (3-D):', ""])
+        _md_table(lines, f, "")
+
+
 def schema_markdown() -> str:
-    """The scenario reference (``docs/scenario.md``), generated from :data:`SCHEMA`."""
-    from ._schema import Bool, Matrix, Num, OneOf, Point, Points, Str, Table, TableList
-
-    def kind(spec: Any) -> str:
-        if isinstance(spec, Num):
-            t = "integer" if spec.integer else "number"
-            bounds = []
-            if spec.gt is not None:
-                bounds.append(f"> {spec.gt:g}")
-            if spec.ge is not None:
-                bounds.append(f"≥ {spec.ge:g}")
-            if spec.le is not None:
-                bounds.append(f"≤ {spec.le:g}")
-            if spec.lt is not None:
-                bounds.append(f"< {spec.lt:g}")
-            return t + (f" ({', '.join(bounds)})" if bounds else "")
-        if isinstance(spec, Str):
-            return " \\| ".join(f'"{c}"' for c in spec.choices) if spec.choices else "string"
-        if isinstance(spec, OneOf):
-            return " \\| ".join(f'"{c}"' for c in spec.choices) + " \\| number"
-        if isinstance(spec, Bool):
-            return "true \\| false"
-        if isinstance(spec, Point):
-            return "[x, y]"
-        if isinstance(spec, Points):
-            return f"[[x, y], ...] (≥ {spec.min_len})"
-        if isinstance(spec, Matrix):
-            return "N×N matrix"
-        return type(spec).__name__
-
-    def default(spec: Any) -> str:
-        if spec.default is REQUIRED:
-            return "**required**"
-        if spec.default is None:
-            return "—"
-        if isinstance(spec.default, str):
-            return f'"{spec.default}"'
-        if isinstance(spec.default, bool):
-            return "true" if spec.default else "false"
-        return f"{spec.default!r}"
-
+    """The scenario reference (``docs/scenario.md``), generated from :data:`SCHEMA` and
+    :data:`SCHEMA3`."""
     lines = [
         "# Scenario files",
         "",
@@ -1195,44 +1627,26 @@ def schema_markdown() -> str:
         "(≥ 2000 ft). `swarm.spawn.center` defaults",
         "to `mission.start`; `swarm.heading_deg` to the direction of the path's first leg. An",
         "obstacle's `eta` and `influence` default to `[obstacle_defaults]`. A radar's",
-        "`danger_radius` is seen by the planner only.",
+        "`danger_radius` is seen by the planner only. `world.dimension = 3` flies in",
+        "`[x, y, z]` (see [Three dimensions](#three-dimensions)).",
         "",
         *POPUP_NOTE,
         "",
         *DERIVED_NOTE,
         "",
     ]
-
-    def table(fields: dict[str, Any], prefix: str) -> None:
-        rows = []
-        subs = []
-        for k, spec in fields.items():
-            if isinstance(spec, Table):
-                subs.append((f"{prefix}{k}", spec.fields))
-                continue
-            if isinstance(spec, TableList):
-                continue
-            doc = spec.doc or MEANING.get(f"{prefix}{k}", MEANING.get(k, ""))
-            doc = doc.replace("|", "\\|")
-            rows.append(f"| `{prefix}{k}` | {kind(spec)} | {default(spec)} | {doc} |")
-        if rows:
-            lines.extend(["| key | type | default | meaning |", "|---|---|---|---|", *rows, ""])
-        for name, f in subs:
-            lines.extend([f"## `[{name}]`", ""])
-            table(f, f"{name}.")
-
-    table({k: v for k, v in SCHEMA.items() if not isinstance(v, Table | TableList)}, "")
+    _md_table(lines, {k: v for k, v in SCHEMA.items() if not isinstance(v, Table | TableList)}, "")
     for k, v in SCHEMA.items():
         if isinstance(v, Table):
             lines.extend([f"## `[{k}]`", ""])
-            table(v.fields, f"{k}.")
+            _md_table(lines, v.fields, f"{k}.")
     lines.extend(["## `[[obstacle]]`", "", "Common keys:", ""])
-    table(_COMMON_OBSTACLE, "")
+    _md_table(lines, _COMMON_OBSTACLE, "")
     for kname, f in _OBSTACLE_KINDS.items():
         lines.extend([f'`kind = "{kname}"`:', ""])
-        table(f, "")
+        _md_table(lines, f, "")
     lines.extend(["## `[[failure]]`", ""])
-    table(_failure_fields({}, ""), "")
+    _md_table(lines, _failure_fields({}, ""), "")
     lines.extend(
         [
             "## `[[event]]`",
@@ -1246,7 +1660,8 @@ def schema_markdown() -> str:
     )
     for kname, f in _EVENT_KINDS.items():
         lines.extend([f'`kind = "{kname}"`:', ""])
-        table(f, "")
+        _md_table(lines, f, "")
     lines.extend(["## `[[zoom]]` (figures only)", ""])
-    table(_zoom_fields({}, ""), "")
+    _md_table(lines, _zoom_fields({}, ""), "")
+    _markdown_3d(lines)
     return "\n".join(lines).rstrip() + "\n"

@@ -1,4 +1,5 @@
-"""The seeded spawn: N points uniform in a disc, no two closer than a minimum spacing.
+"""The seeded spawn: N points uniform in a disc (a ball in 3-D, :func:`spawn_ball`), no
+two closer than a minimum spacing.
 
 The scenario promises that spawned UAVs start at least half the swarm spacing apart
 (δ/2; the smallest δ_ij/2 for a formation). :func:`spawn_disc` keeps that promise or
@@ -31,20 +32,35 @@ CANDIDATES = 16
 MAX_COVER = 0.4
 #: The cover of the default spawn disc of a large swarm (half the largest accepted).
 DEFAULT_COVER = 0.2
+#: The same for a ball (the volume fraction of balls of diameter `sep`): random
+#: sequential packing jams at about 0.384 in 3-D.
+MAX_COVER_3D = 0.2
+DEFAULT_COVER_3D = 0.1
 
 
 class SpawnError(ValueError):
     """The disc has no room for the points at the minimum spacing."""
 
 
-def room_needed(n: int, sep: float, cover: float = MAX_COVER) -> float:
-    """The radius at which discs of diameter `sep` around `n` points cover the fraction
-    `cover` of the disc; with the default, the smallest radius :func:`spawn_disc`
-    accepts."""
-    return 0.5 * sep * math.sqrt(n / cover) if n > 1 else 0.0
+def room_needed(n: int, sep: float, cover: float | None = None, dim: int = 2) -> float:
+    """The radius at which discs (balls for `dim` = 3) of diameter `sep` around `n`
+    points cover the fraction `cover` of the disc (ball); with the default cover
+    (:data:`MAX_COVER`, :data:`MAX_COVER_3D`), the smallest radius :func:`spawn_disc`
+    (:func:`spawn_ball`) accepts."""
+    if cover is None:
+        cover = MAX_COVER_3D if dim == 3 else MAX_COVER
+    if n <= 1:
+        return 0.0
+    return 0.5 * sep * (n / cover) ** (1.0 / 3.0) if dim == 3 else 0.5 * sep * math.sqrt(n / cover)
 
 
 def _draw(rng: np.random.Generator, center: np.ndarray, r: float, k: int) -> np.ndarray:
+    if len(center) == 3:  # uniform in the ball: a uniform direction, radius r·u^(1/3)
+        g = rng.standard_normal((k, 3))
+        norm = np.linalg.norm(g, axis=1)
+        norm[norm == 0.0] = 1.0
+        rr = r * np.cbrt(rng.uniform(0.0, 1.0, k))
+        return center + g * (rr / norm)[:, None]
     a = rng.uniform(0.0, 2 * math.pi, k)
     rr = r * np.sqrt(rng.uniform(0.0, 1.0, k))
     return center + np.c_[rr * np.cos(a), rr * np.sin(a)]
@@ -69,11 +85,11 @@ def spawn_disc(center, radius: float, n: int, sep: float, seed: int) -> np.ndarr
     pts = _draw(rng, c, radius, n)
     if n < 2 or sep <= 0:
         return pts
-    need = room_needed(n, sep)
+    need = room_needed(n, sep, dim=len(c))
     if radius < need:
         raise SpawnError(
-            f"no room for {n} UAVs at least {sep:g} ft apart in a disc of radius {radius:g} ft;"
-            f" give a radius of at least {math.ceil(need):d} ft, or swarm.positions"
+            f"no room for {n} UAVs at least {sep:g} ft apart in a {_region(c)} of radius "
+            f"{radius:g} ft; give a radius of at least {math.ceil(need):d} ft, or swarm.positions"
         )
     bad = _too_close(pts, sep)
     if n <= SMALL:
@@ -83,6 +99,19 @@ def spawn_disc(center, radius: float, n: int, sep: float, seed: int) -> np.ndarr
             pts[bad] = _draw(rng, c, radius, len(bad))
             bad = _too_close(pts, sep)
     return _place_rest(pts, bad, rng, c, radius, sep)
+
+
+def spawn_ball(center, radius: float, n: int, sep: float, seed: int) -> np.ndarray:
+    """`n` points uniform in the ball about `center` [x, y, z], every pair at least
+    `sep` apart, from `seed`: :func:`spawn_disc` in 3-D (the same rounds and errors)."""
+    c = np.asarray(center, dtype=float)
+    if c.shape != (3,):
+        raise ValueError(f"center must be [x, y, z], got {center!r}")
+    return spawn_disc(c, radius, n, sep, seed)
+
+
+def _region(c: np.ndarray) -> str:
+    return "ball" if len(c) == 3 else "disc"
 
 
 def _place_rest(pts, bad, rng, c, radius, sep) -> np.ndarray:
@@ -98,9 +127,10 @@ def _place_rest(pts, bad, rng, c, radius, sep) -> np.ndarray:
     for _ in range(PLACE_ROUNDS):
         if not todo.size:
             return pts
-        cand = _draw(rng, c, radius, len(todo) * CANDIDATES).reshape(len(todo), CANDIDATES, 2)
+        dim = len(c)
+        cand = _draw(rng, c, radius, len(todo) * CANDIDATES).reshape(len(todo), CANDIDATES, dim)
         if placed.any():
-            d, _ = cKDTree(pts[placed]).query(cand.reshape(-1, 2), distance_upper_bound=sep)
+            d, _ = cKDTree(pts[placed]).query(cand.reshape(-1, dim), distance_upper_bound=sep)
             free = (d >= sep).reshape(len(todo), CANDIDATES)
         else:
             free = np.ones((len(todo), CANDIDATES), dtype=bool)
@@ -116,10 +146,19 @@ def _place_rest(pts, bad, rng, c, radius, sep) -> np.ndarray:
         todo = np.delete(todo, ok)
     if todo.size:
         raise SpawnError(
-            f"found no room for {len(pts)} UAVs at least {sep:g} ft apart in a disc of "
+            f"found no room for {len(pts)} UAVs at least {sep:g} ft apart in a {_region(c)} of "
             f"radius {radius:g} ft; give a larger radius, or swarm.positions"
         )
     return pts
 
 
-__all__ = ["DEFAULT_COVER", "MAX_COVER", "SpawnError", "room_needed", "spawn_disc"]
+__all__ = [
+    "DEFAULT_COVER",
+    "DEFAULT_COVER_3D",
+    "MAX_COVER",
+    "MAX_COVER_3D",
+    "SpawnError",
+    "room_needed",
+    "spawn_ball",
+    "spawn_disc",
+]

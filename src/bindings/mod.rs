@@ -13,6 +13,7 @@ mod planning;
 mod potential;
 mod safety;
 mod shapes;
+mod shapes3;
 mod sim;
 
 /// The native core of swarmsmc.
@@ -23,6 +24,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     planning::register(m)?;
     potential::register(m)?;
     shapes::register(m)?;
+    shapes3::register(m)?;
     sim::register(m)?;
     batch::register(m)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
