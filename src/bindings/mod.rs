@@ -13,6 +13,7 @@ mod planning;
 mod potential;
 mod safety;
 mod shapes;
+mod shapes3;
 mod sim;
 mod sim3;
 
@@ -24,6 +25,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     planning::register(m)?;
     potential::register(m)?;
     shapes::register(m)?;
+    shapes3::register(m)?;
     sim::register(m)?;
     sim3::register(m)?;
     batch::register(m)?;
