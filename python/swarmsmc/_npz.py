@@ -216,7 +216,9 @@ def _read(zf: zipfile.ZipFile, p: Path) -> tuple[dict[str, np.ndarray], dict[str
         "D": heads["positions"][1][2],
     }
     if sym["D"] not in (2, 3):
-        raise _Bad(f"'positions' must have 2 or 3 coordinates, got shape {list(heads['positions'][1])}")
+        raise _Bad(
+            f"'positions' must have 2 or 3 coordinates, got shape {list(heads['positions'][1])}"
+        )
     if t_max is not None and sym["T"] > t_max:
         raise _Bad(
             f"'t' holds {sym['T']} frames, but the run took {doc['meta']['steps']} steps "

@@ -69,6 +69,12 @@ def cmd_run(a) -> int:
     from .simulator import Simulator
 
     sc = _load(a.scenario, a.set)
+    if sc.dimension == 3 and (a.animate or a.html):
+        flag = "--animate" if a.animate else "--html"
+        raise ScenarioError(
+            f"{sc.source}: {flag}: not available with world.dimension = 3 yet (the plots "
+            "are: a top view, an altitude profile and a 3-D view; see docs/3d.md)"
+        )
     out = _out_dir(a.out)
     print(f"swarmsmc: running {sc.name!r} ({sc.count} UAVs) from {sc.source}", file=sys.stderr)
     t0 = time.perf_counter()
@@ -89,7 +95,9 @@ def cmd_run(a) -> int:
     print(f"(wall time {wall:.2f} s)")
     npz = res.save(out / "trajectory.npz")
     print(f"wrote {npz}")
-    if not a.no_plot:
+    if not a.no_plot and sc.dimension == 3:
+        _plots3d(res, sc, out)
+    elif not a.no_plot:
         ax = plot.trajectories(res, scenario=sc)  # titled "name: description" (or name)
         plot.save(ax, out / "trajectory.png")
         print(f"wrote {out / 'trajectory.png'}")
@@ -103,6 +111,20 @@ def cmd_run(a) -> int:
     if a.html:
         print(f"wrote {res.to_html(out / 'trajectory.html')}")
     return 1 if res.collisions else 0
+
+
+def _plots3d(res, sc, out: Path) -> None:
+    """A 3-D run's pictures: the top view over the altitude profile, and a 3-D view."""
+    from . import plot, plot3d
+
+    title = plot.run_title(sc.name, sc.description)
+    plot.save(plot3d.overview(res, title=title), out / "trajectory.png")
+    print(f"wrote {out / 'trajectory.png'}")
+    plot.save(plot3d.figure3d(res, title=title), out / "trajectory3d.png")
+    print(f"wrote {out / 'trajectory3d.png'}")
+    if sc["swarm.model"] != "kinematic":
+        plot.save(plot.time_series(res, g=sc.g), out / "time_series.png")
+        print(f"wrote {out / 'time_series.png'}")
 
 
 def _length(path: np.ndarray) -> float:

@@ -654,7 +654,7 @@ class Result:
             )
         u3, gam = st.get("at_u3_limit"), st.get("at_gamma_limit")
         if u3 is not None and math.isfinite(u3):
-            text = text[:-len(" of UAV-steps.")] + (
+            text = text[: -len(" of UAV-steps.")] + (
                 f", |u3| {100 * u3:.1f}%, γ at a bound {100 * gam:.1f}% of UAV-steps."
             )
         if any(o.get("danger") or o.get("danger_radius") for o in self.meta.get("obstacles", [])):

@@ -171,6 +171,15 @@ class Simulator:
         "_labels",
     )
 
+    def __new__(cls, scenario: Scenario | str, threads: int | None = None) -> Any:
+        # A 3-D scenario (world.dimension = 3) runs on the 3-D core: its own class.
+        sc = scenario if isinstance(scenario, Scenario) else Scenario.resolve(scenario)
+        if sc.dimension == 3:
+            from .space import Simulator3
+
+            return Simulator3(sc, threads=threads)
+        return super().__new__(cls)
+
     def __init__(self, scenario: Scenario, threads: int | None = None):
         if not isinstance(scenario, Scenario):
             scenario = Scenario.resolve(scenario)

@@ -177,13 +177,32 @@ def _given_route(sc: Scenario) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return p[:, :2], s, p[:, 2]
 
 
-def _kinks(s: np.ndarray, z: np.ndarray, tol: float = 1e-6) -> tuple[np.ndarray, np.ndarray]:
-    """The profile's vertices: the samples where its slope changes (and the ends)."""
-    if len(s) <= 2:
+def smooth_profile(s: Any, z: Any, half_width: float) -> tuple[np.ndarray, np.ndarray]:
+    """The planned altitude profile made flyable: C¹ with ``|z″| ≤ max|z′|/b`` for the
+    half-width ``b``, and never below the plan (so no clearance is lost).
+
+    A running maximum over ±b, then a running mean over ±b, on a uniform grid of at most
+    b/8 (the ends held level beyond the path). The maximum lifts every point to the
+    highest plan within b, so the mean of it over ±b is ≥ the plan at the centre; the
+    mean of a function whose slope is at most m has a slope at most m and a slope that
+    changes by at most m/b per ft. The price: a cap is flown up to m·b higher, and the
+    first and last b of a climb that starts or ends at once start up to m·b high.
+    """
+    from scipy.ndimage import maximum_filter1d, uniform_filter1d
+
+    s, z = np.asarray(s, dtype=float), np.asarray(z, dtype=float)
+    if len(s) < 2 or s[-1] <= 0 or half_width <= 0:
         return s, z
-    m = np.diff(z) / np.diff(s)
-    keep = np.concatenate([[True], np.abs(np.diff(m)) > tol, [True]])
-    return s[keep], z[keep]
+    m = max(2, math.ceil(8 * s[-1] / half_width))
+    grid = np.linspace(0.0, s[-1], m + 1)
+    zg = np.interp(grid, s, z)
+    # Between two grid points the plan rises at most slope·h/2 above the higher one: add
+    # that, so the grid misses nothing of it.
+    h = grid[1]
+    slope = np.abs(np.diff(z) / np.maximum(np.diff(s), 1e-12)).max(initial=0.0)
+    w = 2 * math.ceil(half_width / h) + 1
+    lifted = maximum_filter1d(zg, size=w, mode="nearest") + 0.5 * slope * h
+    return grid, uniform_filter1d(lifted, size=w, mode="nearest")
 
 
 def _route(sc: Scenario) -> tuple[dict[str, Any], dict[str, Any]]:
@@ -195,13 +214,14 @@ def _route(sc: Scenario) -> tuple[dict[str, Any], dict[str, Any]]:
         meta = {"source": "given"}
     else:
         plan = plan3d(sc)
-        wp, (s, z) = plan.waypoints, _kinks(plan.s, plan.z)
+        wp, s, z = plan.waypoints, plan.s, plan.z
         meta = {
             "source": "planned",
             "overflown": plan.overflown,
             "around": plan.around,
             "min_clearance": plan.min_clearance,
         }
+    s, z = smooth_profile(s, z, 0.5 * pl["turn_radius"])
     rounded = np.asarray(_core.round_path(wp, pl["turn_radius"]), dtype=float)
     # The profile is over the planner's horizontal arc length; the core's rounded path
     # has its own (a few ft shorter at the corners): stretch to match.
@@ -213,7 +233,8 @@ def _route(sc: Scenario) -> tuple[dict[str, Any], dict[str, Any]]:
         "turn_radius": pl["turn_radius"],
         "altitude_s": s,
         "altitude_z": np.asarray(z, float),
-        "blend": pl["turn_radius"],
+        # The profile is smooth on its grid: each vertex blends over its own cell.
+        "blend": float(s[1] - s[0]) if len(s) > 1 else 0.0,
         "speed": m["speed"],
         "gain": m["tracking_gain"],
         "max_correction": m["max_correction"],
@@ -513,15 +534,31 @@ class Simulator3:
             "dimension": 3,
             "steps": self.steps_taken,
             "waypoints": np.asarray(self._meta["waypoints"]).tolist(),
-            "route": {k: v for k, v in self._meta.items() if k in ("source", "overflown",
-                      "around", "min_clearance")},  # fmt: skip
+            "route": {
+                k: v
+                for k, v in self._meta.items()
+                if k in ("source", "overflown", "around", "min_clearance")
+            },  # fmt: skip
             "stats": _stats(tr, self._cfg, model),
             "obstacles": [_plain(o) for o in self._meta["obstacles"]],
             "goal": None if goal is None else goal.tolist(),
         }
         return Result(
-            **{k: f[k] for k in ("t", "positions", "velocities", "speeds", "headings",
-                                 "controls", "sliding", "sgc", "reference", "active")},  # fmt: skip
+            **{
+                k: f[k]
+                for k in (
+                    "t",
+                    "positions",
+                    "velocities",
+                    "speeds",
+                    "headings",
+                    "controls",
+                    "sliding",
+                    "sgc",
+                    "reference",
+                    "active",
+                )
+            },  # fmt: skip
             flight_path=f["flight_path"],
             path=np.asarray(self._meta["path"], dtype=float).reshape(-1, 3),
             events=_events(tr, labels, final),
