@@ -141,6 +141,41 @@ pub(crate) fn points(obj: &Bound<'_, PyAny>, key: &str) -> PyResult<Vec<[f64; 2]
     Ok(out)
 }
 
+/// The number of columns of a 2-D array-like (`None` if it is not one): how the
+/// potential's bindings tell planar points from 3-D ones.
+pub(crate) fn columns(obj: &Bound<'_, PyAny>) -> Option<usize> {
+    let a = as_f64(obj, "X").ok()?;
+    let shape = a.shape();
+    (shape.len() == 2).then(|| shape[1])
+}
+
+/// An (N, 3) array of finite floats within ±[`MAX_COORD`], as 3-D points.
+pub(crate) fn points3(obj: &Bound<'_, PyAny>, key: &str) -> PyResult<Vec<[f64; 3]>> {
+    let a = as_f64(obj, key)?;
+    let shape = a.shape().to_vec();
+    if shape.len() != 2 || shape[1] != 3 {
+        return Err(invalid(
+            key,
+            format!("must be an (N, 3) array, got shape {}", shape_str(&shape)),
+        ));
+    }
+    let mut out = try_with_capacity(key, shape[0]).py_err()?;
+    for row in a.as_array().outer_iter() {
+        let p = [row[0], row[1], row[2]];
+        if let Some(v) = p.iter().find(|v| !v.is_finite() || v.abs() > MAX_COORD) {
+            return Err(invalid(
+                key,
+                format!(
+                    "row {}: {p:?} has {v}, not finite within ±{MAX_COORD:e} ft",
+                    out.len()
+                ),
+            ));
+        }
+        out.push(p);
+    }
+    Ok(out)
+}
+
 /// Structure-of-arrays form of an (N, 2) array.
 pub(crate) fn points_soa(obj: &Bound<'_, PyAny>, key: &str) -> PyResult<(Vec<f64>, Vec<f64>)> {
     let a = as_f64(obj, key)?;

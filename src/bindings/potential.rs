@@ -1,6 +1,6 @@
 //! `SwarmPotential` (eqs. 6, 7) and the obstacle potential field (eq. 33).
 
-use super::convert::{points, points_soa, square, to_numpy, vector, Real};
+use super::convert::{columns, points, points3, points_soa, square, to_numpy, vector, Real};
 use super::errors::{invalid, IntoPy};
 use super::interrupt;
 use super::shapes::extract_shapes;
@@ -14,6 +14,25 @@ use pyo3::prelude::*;
 #[derive(Clone)]
 pub(crate) struct PySwarmPotential {
     pub(crate) inner: SwarmPotential,
+}
+
+impl PySwarmPotential {
+    /// 3-D points for this potential: eq. (6) only (the lattice has no 3-D form), and
+    /// as many as a per-pair potential was made for.
+    fn points3(&self, x: &Bound<'_, PyAny>, key: &str) -> PyResult<Vec<[f64; 3]>> {
+        if matches!(
+            self.inner.repulsion,
+            crate::potential::Repulsion::Lattice(_)
+        ) {
+            return Err(invalid(
+                key,
+                "the α-lattice has no 3-D form; give (N, 2) points",
+            ));
+        }
+        let p = points3(x, key)?;
+        self.inner.check_count(p.len()).py_err()?;
+        Ok(p)
+    }
 }
 
 #[pymethods]
@@ -120,13 +139,24 @@ impl PySwarmPotential {
         self.inner.equilibrium_distance()
     }
 
-    /// ∇J: row i is ∇_{x_i} J. X is (N, 2).
+    /// ∇J: row i is ∇_{x_i} J. X is (N, 2), or (N, 3) for a 3-D swarm (eq. 6 in any
+    /// dimension; not the lattice).
     #[allow(non_snake_case)]
     fn gradient<'py>(
         &self,
         py: Python<'py>,
         X: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        if columns(X) == Some(3) {
+            let x = self.points3(X, "X")?;
+            let pot = &self.inner;
+            let g = interrupt::detached(py, || {
+                let mut g = vec![[0.0; 3]; x.len()];
+                crate::space::gradient(pot, &x, &mut g, &mut vec![f64::INFINITY; x.len()]);
+                g
+            })?;
+            return to_numpy(py, g.as_flattened().to_vec(), &[x.len(), 3]);
+        }
         let (xs, ys) = points_soa(X, "X")?;
         self.inner.check_count(xs.len()).py_err()?;
         let n = xs.len();
@@ -146,6 +176,10 @@ impl PySwarmPotential {
     /// J(x) of eq. (1).
     #[allow(non_snake_case)]
     fn energy(&self, py: Python<'_>, X: &Bound<'_, PyAny>) -> PyResult<f64> {
+        if columns(X) == Some(3) {
+            let x = self.points3(X, "X")?;
+            return interrupt::detached(py, || crate::space::energy(&self.inner, &x));
+        }
         let (xs, ys) = points_soa(X, "X")?;
         self.inner.check_count(xs.len()).py_err()?;
         if xs.len() >= 64 {
@@ -163,6 +197,27 @@ impl PySwarmPotential {
         X: &Bound<'py, PyAny>,
         V: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        if columns(X) == Some(3) {
+            let x = self.points3(X, "X")?;
+            let v = points3(V, "V")?;
+            if v.len() != x.len() {
+                return Err(invalid(
+                    "V",
+                    format!(
+                        "must have the shape of X, ({}, 3), got ({}, 3)",
+                        x.len(),
+                        v.len()
+                    ),
+                ));
+            }
+            let pot = &self.inner;
+            let r = interrupt::detached(py, || {
+                let mut r = vec![[0.0; 3]; x.len()];
+                crate::space::gradient_rate(pot, &x, &v, &mut r);
+                r
+            })?;
+            return to_numpy(py, r.as_flattened().to_vec(), &[x.len(), 3]);
+        }
         let (xs, ys) = points_soa(X, "X")?;
         let (vx, vy) = points_soa(V, "V")?;
         if vx.len() != xs.len() {
