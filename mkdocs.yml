@@ -39,6 +39,7 @@ nav:
       - Big swarms and vehicles that hover: tutorials/physics.md
       - What each UAV knows: tutorials/decentralized.md
       - Keeping UAVs apart: tutorials/safety.md
+      - Flying in three dimensions: tutorials/terrain.md
   - Guides:
       - Sweeps and Monte Carlo: sweeps.md
       - Changing a run in flight: runtime.md
@@ -47,6 +48,7 @@ nav:
       - Physics options (lattice, loiter, slots): physics.md
       - Learning environments: envs.md
       - The HTML viewer: viewer.md
+      - Three dimensions: 3d.md
   - Reference:
       - Scenario files: scenario.md
       - Python API: api.md

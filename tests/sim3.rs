@@ -188,6 +188,7 @@ fn the_swarm_climbs_over_a_sphere_with_clearance_and_runs_are_repeatable() {
         khatib: Khatib::new(1e9, 400.0).unwrap(),
         appear_at: None,
         velocity: [0.0; 3],
+        reshape: false,
         danger: None,
     });
     let mut a = Simulator3::new(cfg.clone()).unwrap();

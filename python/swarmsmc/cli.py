@@ -120,7 +120,8 @@ def _plots3d(res, sc, out: Path) -> None:
     title = plot.run_title(sc.name, sc.description)
     plot.save(plot3d.overview(res, title=title), out / "trajectory.png")
     print(f"wrote {out / 'trajectory.png'}")
-    plot.save(plot3d.figure3d(res, title=title), out / "trajectory3d.png")
+    # Ridges of a few thousand feet over tens of miles: height drawn five times over.
+    plot.save(plot3d.figure3d(res, title=title, z_exaggeration=5.0), out / "trajectory3d.png")
     print(f"wrote {out / 'trajectory3d.png'}")
     if sc["swarm.model"] != "kinematic":
         plot.save(plot.time_series(res, g=sc.g), out / "time_series.png")

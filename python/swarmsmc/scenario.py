@@ -545,6 +545,14 @@ def _refuse_3d(d: dict[str, Any]) -> None:
         refused.append("swarm.formation_slots")
     if d["swarm"]["model"] not in MODELS_3D:
         refused.append("swarm.model")
+    if d["swarm"]["potential"] == "lattice":
+        refused.append("swarm.potential")
+    if d["mission"] is not None and d["mission"]["arrival"] != "stop":
+        refused.append("mission.arrival")
+    for i, o in enumerate(d["obstacle"]):
+        refused += [
+            f"obstacle[{i}].{k}" for k in ("detect_range", "disappear_at") if o.get(k) is not None
+        ]
     if refused:
         raise Invalid(refused[0], NOT_IN_3D)
 

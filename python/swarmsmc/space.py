@@ -23,7 +23,7 @@ from . import _core
 from .result import Event, MinDistances, Result
 from .scenario import Scenario
 
-__all__ = ["Simulator3", "build3", "obstacles3", "plan3d"]
+__all__ = ["Simulator3", "build3", "obstacles3", "plan3d", "smooth_profile"]
 
 #: A double integrator's virtual target speeds up and slows down at this fraction of
 #: a_max (as in 2-D).
@@ -99,6 +99,7 @@ def _core_obstacle(o: dict[str, Any]) -> dict[str, Any]:
         "influence": o["influence"],
         "appear_at": o.get("appear_at"),
         "velocity": o.get("velocity"),
+        "reshape": bool(o.get("reshape")) and o.get("appear_at") is not None,
         "danger": danger,
     }
 
@@ -250,8 +251,9 @@ def _limits(d: dict[str, Any]) -> dict[str, float]:
     lo, hi = veh["speed_range"]
     if model == "double-integrator":
         a = veh["accel_max_g"] * g
+        # One ‖u‖ limit, no flight-path limits (the core reads neither γ bound for it).
         return {"v_min": lo, "v_max": hi, "u1_max": a, "u2_max": a, "u3_max": a,
-                "gamma_min": -math.radians(80.0), "gamma_max": math.radians(80.0)}  # fmt: skip
+                "gamma_min": -math.pi / 2, "gamma_max": math.pi / 2}  # fmt: skip
     gl, gh = veh["flight_path_deg"]
     return {
         "v_min": lo,
@@ -355,7 +357,7 @@ def _events(tr: dict[str, Any], labels: list[str], final: dict[str, Any]) -> lis
         elif kind == "goal":
             det = {"distance": value, **final}
         elif kind == "popup":
-            det = {"obstacle": int(other), "name": labels[other], "reshaped": False}
+            det = {"obstacle": int(other), "name": labels[other], "reshaped": bool(value)}
         else:
             det = {}
         out.append(Event(float(t), kind, a, det))

@@ -83,6 +83,12 @@ fn parse_obstacle3(od: &Bound<'_, PyDict>, key: &str) -> PyResult<Obstacle3> {
         khatib,
         appear_at: get_opt_f64(od, "appear_at", &format!("{key}.appear_at"))?,
         velocity,
+        reshape: match get_opt(od, "reshape")? {
+            Some(v) => v
+                .extract::<bool>()
+                .map_err(|_| invalid(&format!("{key}.reshape"), "must be true or false"))?,
+            None => false,
+        },
         danger,
     })
 }

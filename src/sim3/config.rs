@@ -30,6 +30,9 @@ pub struct Obstacle3 {
     pub appear_at: Option<f64>,
     /// Constant velocity, ft/s.
     pub velocity: P3,
+    /// A pop-up is replaced, when it appears, by the oval prism of eqs. (34)–(36): the
+    /// oval of its footprint between its floor and ceiling ([`super::popup`]).
+    pub reshape: bool,
     /// A radar's danger volume (for the `danger_time` tracker).
     pub danger: Option<Shape3>,
 }
@@ -150,6 +153,9 @@ impl Config3 {
                 format!("needs 0 ≤ lo < hi, got [{}, {}]", l.v_min, l.v_max),
             ));
         }
+        if self.model != Model3::PointMass {
+            return Ok(()); // no flight-path angle limits: they bound the point mass only
+        }
         let lim = 80f64.to_radians();
         if !(l.gamma_min < 0.0 && l.gamma_max > 0.0 && -l.gamma_min < lim && l.gamma_max < lim) {
             return Err(Error::invalid(
@@ -161,18 +167,16 @@ impl Config3 {
                 ),
             ));
         }
-        if self.model == Model3::PointMass {
-            if let Some(i) = self
-                .gammas
-                .iter()
-                .position(|g| *g < l.gamma_min || *g > l.gamma_max)
-            {
-                return Err(Error::invalid(
-                    "swarm.flight_path_deg",
-                    format!("UAV {i}: outside vehicle.flight_path_deg"),
-                ));
-            }
+        match self
+            .gammas
+            .iter()
+            .position(|g| *g < l.gamma_min || *g > l.gamma_max)
+        {
+            Some(i) => Err(Error::invalid(
+                "swarm.flight_path_deg",
+                format!("UAV {i}: outside vehicle.flight_path_deg"),
+            )),
+            None => Ok(()),
         }
-        Ok(())
     }
 }

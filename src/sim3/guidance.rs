@@ -112,6 +112,31 @@ impl Guidance3 {
         }
     }
 
+    /// The horizontal unit direction of travel near `q` (eq. 34's ort axis).
+    pub fn tangent_near(&self, q: [f64; 2], x_sgc: P3) -> [f64; 2] {
+        let unit = |a: [f64; 2]| {
+            let l = a[0].hypot(a[1]);
+            if l > 0.0 {
+                [a[0] / l, a[1] / l]
+            } else {
+                [1.0, 0.0]
+            }
+        };
+        match self {
+            Guidance3::Constant { v, .. } => unit([v[0], v[1]]),
+            Guidance3::Goal { goal, .. } => unit([goal[0] - x_sgc[0], goal[1] - x_sgc[1]]),
+            Guidance3::Path { path, .. } => path.eval(path.nearest(q)).t,
+        }
+    }
+
+    /// The speed the swarm is told to fly at, ft/s.
+    pub fn cruise_speed(&self) -> f64 {
+        match self {
+            Guidance3::Constant { v, .. } => crate::space::norm(*v),
+            Guidance3::Goal { speed, .. } | Guidance3::Path { speed, .. } => *speed,
+        }
+    }
+
     /// The length of the horizontal route (0 without one).
     pub fn path_length(&self) -> f64 {
         match self {

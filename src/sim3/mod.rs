@@ -19,6 +19,7 @@ mod config;
 mod fleet;
 mod guidance;
 mod law;
+mod popup;
 mod profile;
 mod recorder;
 mod simulator;

@@ -4,11 +4,12 @@
 use super::config::{Config3, Model3};
 use super::fleet::{disturbance, Fleet};
 use super::law::{Inputs, Law3};
+use super::popup;
 use super::recorder::Recorder3;
 use super::trackers::{Event3, Trackers3};
 use crate::control::Switching;
 use crate::error::Result;
-use crate::obstacles3d::P3;
+use crate::obstacles3d::{Shape3, P3};
 use crate::potential::SwarmPotential;
 use crate::space::{self, add, norm, scale, sub, Field3};
 
@@ -179,7 +180,7 @@ impl Simulator3 {
 
     fn step_once(&mut self) -> Result<()> {
         let t = self.time();
-        self.apply_due(t);
+        self.apply_due(t)?;
         if self.ids.is_empty() {
             return self.finish(t);
         }
@@ -234,7 +235,7 @@ impl Simulator3 {
     }
 
     /// Failures and pop-ups due at this step (failures first).
-    fn apply_due(&mut self, t: f64) {
+    fn apply_due(&mut self, t: f64) -> Result<()> {
         while let Some(&(k, a)) = self.failures.last() {
             if k > self.k {
                 break;
@@ -256,23 +257,59 @@ impl Simulator3 {
                 });
             }
         }
-        for (k, o) in self.cfg.obstacles.iter().enumerate() {
-            if !self.appeared[k]
-                && o.appear_at
-                    .is_some_and(|at| step_of(at, self.cfg.dt) <= self.k)
-            {
-                self.appeared[k] = true;
-                self.field.set_active(k, true);
-                self.trackers.events.push(Event3 {
-                    t,
-                    kind: "popup",
-                    agent: usize::MAX,
-                    other: k,
-                    value: f64::NAN,
-                    until: f64::NAN,
-                });
+        for k in 0..self.cfg.obstacles.len() {
+            let o = &self.cfg.obstacles[k];
+            let due = o
+                .appear_at
+                .is_some_and(|at| step_of(at, self.cfg.dt) <= self.k);
+            if self.appeared[k] || !due {
+                continue;
             }
+            self.appeared[k] = true;
+            let reshaped = o.reshape && !self.ids.is_empty();
+            if reshaped {
+                let oval = self.oval(k)?;
+                self.field.replace(k, oval);
+            }
+            self.field.set_active(k, true);
+            self.trackers.events.push(Event3 {
+                t,
+                kind: "popup",
+                agent: usize::MAX,
+                other: k,
+                value: f64::from(u8::from(reshaped)),
+                until: f64::NAN,
+            });
         }
+        Ok(())
+    }
+
+    /// Pop-up `k`'s oval prism (eqs. 34–36 in 3-D, [`super::popup`]): the ort axis is
+    /// the horizontal direction of approach, the route's tangent near the threat less
+    /// the threat's own velocity; the UAVs are taken in the threat's frame.
+    fn oval(&self, k: usize) -> Result<Shape3> {
+        let o = &self.cfg.obstacles[k];
+        let off = self.field.offset(k);
+        let c = o.shape.center();
+        let here = [c[0] + off[0], c[1] + off[1]];
+        let tan = self.cfg.guidance.tangent_near(here, self.sgc());
+        let speed = self.cfg.guidance.cruise_speed();
+        let rel = [
+            speed * tan[0] - o.velocity[0],
+            speed * tan[1] - o.velocity[1],
+        ];
+        let l = rel[0].hypot(rel[1]);
+        let axis = if l > 0.0 {
+            [rel[0] / l, rel[1] / l]
+        } else {
+            tan
+        };
+        let uavs: Vec<P3> = self
+            .ids
+            .iter()
+            .map(|&i| sub(self.fleet.p[i], off))
+            .collect();
+        popup::oval_prism(&o.shape, axis, &uavs, o.khatib.rho0)
     }
 
     fn sense(&self) -> Sensed {
@@ -343,7 +380,8 @@ impl Simulator3 {
                 if !self.field.is_active(k) {
                     continue;
                 }
-                let sd = self.field.signed_distance(k, p);
+                // Table 1 measures to the threat as given, not to its oval.
+                let sd = self.field.signed_distance_of(&o.shape, k, p);
                 self.trackers.obstacle(t, i, k, sd, o.appear_at.is_some());
                 if let Some(d) = &o.danger {
                     danger |= d.contains(sub(p, scale(t, o.velocity)));
@@ -449,7 +487,8 @@ impl Simulator3 {
         for &i in &self.ids {
             for k in 0..self.cfg.obstacles.len() {
                 if self.field.is_active(k) {
-                    let sd = self.field.signed_distance(k, self.fleet.p[i]);
+                    let shape = &self.cfg.obstacles[k].shape;
+                    let sd = self.field.signed_distance_of(shape, k, self.fleet.p[i]);
                     let popup = self.cfg.obstacles[k].appear_at.is_some();
                     self.trackers.obstacle(t, i, k, sd, popup);
                 }

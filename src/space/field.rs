@@ -71,6 +71,22 @@ impl Field3 {
         pr
     }
 
+    /// Replaces obstacle `k`'s shape (a pop-up reshaped on detection), in its own frame.
+    pub fn replace(&mut self, k: usize, shape: Shape3) {
+        self.shapes[k] = shape;
+    }
+
+    /// Where obstacle `k` has moved from where it was given, ft.
+    pub fn offset(&self, k: usize) -> P3 {
+        self.offset[k]
+    }
+
+    /// The signed distance from `p` to `shape` carried with obstacle `k` (the threat as
+    /// given, where the potential acts on its reshaped form).
+    pub fn signed_distance_of(&self, shape: &Shape3, k: usize, p: P3) -> f64 {
+        shape.signed_distance(sub(p, self.offset[k]))
+    }
+
     /// The signed distance from `p` to obstacle `k` (negative inside).
     pub fn signed_distance(&self, k: usize, p: P3) -> f64 {
         self.project(k, p).signed_distance(p)

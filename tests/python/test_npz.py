@@ -58,7 +58,13 @@ def _cases(p, tmp_path):
     case("missing-key", "missing 'sliding'", {k: v for k, v in a.items() if k != "sliding"})
     case(
         "wrong-shape",
-        r"'positions' has shape \[51, 6, 3\]",
+        r"'positions' must have 2 or 3 coordinates, got shape \[51, 6, 4\]",
+        {**a, "positions": np.zeros((T, N, 4))},
+    )
+    # 3 coordinates are a 3-D run's: then every (T, N, D) array must have 3 as well.
+    case(
+        "mixed-dimensions",
+        r"'velocities' has shape \[51, 6, 2\], expected \[51, 6, 3\]",
         {**a, "positions": np.zeros((T, N, 3))},
     )
     case("wrong-ndim", "'speeds' must have 2 dimension", {**a, "speeds": np.zeros(T)})

@@ -244,6 +244,11 @@ def make_batch(
     δ_ij of a formation), `clearance` to that spacing.
     """
     sc = scenario if isinstance(scenario, Scenario) else Scenario.resolve(scenario)
+    if sc.dimension == 3:
+        raise _core.ScenarioError(
+            f"{sc.source}: world.dimension: the learning environments take 2-D scenarios "
+            "only (3-D: not available yet; see docs/3d.md)"
+        )
     cfg, meta = _config(sc)
     delta = min_spacing({k: sc[f"swarm.{k}"] for k in ("formation", "c1", "c2", "c3", "spacing")})
     delta = delta if math.isfinite(delta) and delta > 0 else 100.0

@@ -320,6 +320,13 @@ def to_html(result, path: str | Path, title: str | None = None) -> Path:
     pause, speed and a timeline; pan and zoom to scale; obstacles, danger areas,
     pop-ups and their ovals; trails, SGC and reference point; ‖s‖, u1, u2 and V with
     their limits; the events as links; per-UAV details on hover. Returns the path."""
+    if getattr(result, "dimension", 2) == 3:
+        from .._core import ScenarioError
+
+        raise ScenarioError(
+            "to_html: the viewer replays 2-D runs only; a 3-D run has swarmsmc.plot3d "
+            "(top view, altitude profile, 3-D view; see docs/3d.md)"
+        )
     from .._io import write_text
 
     return write_text(Path(path), render(result, title))
