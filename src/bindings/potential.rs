@@ -33,6 +33,50 @@ impl PySwarmPotential {
         self.inner.check_count(p.len()).py_err()?;
         Ok(p)
     }
+
+    #[allow(non_snake_case)]
+    fn gradient3<'py>(
+        &self,
+        py: Python<'py>,
+        X: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let x = self.points3(X, "X")?;
+        let pot = &self.inner;
+        let g = interrupt::detached(py, || {
+            let mut g = vec![[0.0; 3]; x.len()];
+            crate::space::gradient(pot, &x, &mut g, &mut vec![f64::INFINITY; x.len()]);
+            g
+        })?;
+        to_numpy(py, g.as_flattened().to_vec(), &[x.len(), 3])
+    }
+
+    #[allow(non_snake_case)]
+    fn rate3<'py>(
+        &self,
+        py: Python<'py>,
+        X: &Bound<'py, PyAny>,
+        V: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let x = self.points3(X, "X")?;
+        let v = points3(V, "V")?;
+        if v.len() != x.len() {
+            return Err(invalid(
+                "V",
+                format!(
+                    "must have the shape of X, ({}, 3), got ({}, 3)",
+                    x.len(),
+                    v.len()
+                ),
+            ));
+        }
+        let pot = &self.inner;
+        let r = interrupt::detached(py, || {
+            let mut r = vec![[0.0; 3]; x.len()];
+            crate::space::gradient_rate(pot, &x, &v, &mut r);
+            r
+        })?;
+        to_numpy(py, r.as_flattened().to_vec(), &[x.len(), 3])
+    }
 }
 
 #[pymethods]
@@ -147,17 +191,12 @@ impl PySwarmPotential {
         py: Python<'py>,
         X: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
-        if columns(X) == Some(3) {
-            let x = self.points3(X, "X")?;
-            let pot = &self.inner;
-            let g = interrupt::detached(py, || {
-                let mut g = vec![[0.0; 3]; x.len()];
-                crate::space::gradient(pot, &x, &mut g, &mut vec![f64::INFINITY; x.len()]);
-                g
-            })?;
-            return to_numpy(py, g.as_flattened().to_vec(), &[x.len(), 3]);
-        }
-        let (xs, ys) = points_soa(X, "X")?;
+        // The planar path first, as it was; (N, 3) points only when (N, 2) is refused.
+        let (xs, ys) = match points_soa(X, "X") {
+            Ok(v) => v,
+            Err(e) if columns(X) != Some(3) => return Err(e),
+            Err(_) => return self.gradient3(py, X),
+        };
         self.inner.check_count(xs.len()).py_err()?;
         let n = xs.len();
         let work = || -> crate::Result<Vec<f64>> {
@@ -176,11 +215,14 @@ impl PySwarmPotential {
     /// J(x) of eq. (1).
     #[allow(non_snake_case)]
     fn energy(&self, py: Python<'_>, X: &Bound<'_, PyAny>) -> PyResult<f64> {
-        if columns(X) == Some(3) {
-            let x = self.points3(X, "X")?;
-            return interrupt::detached(py, || crate::space::energy(&self.inner, &x));
-        }
-        let (xs, ys) = points_soa(X, "X")?;
+        let (xs, ys) = match points_soa(X, "X") {
+            Ok(v) => v,
+            Err(e) if columns(X) != Some(3) => return Err(e),
+            Err(_) => {
+                let x = self.points3(X, "X")?;
+                return interrupt::detached(py, || crate::space::energy(&self.inner, &x));
+            }
+        };
         self.inner.check_count(xs.len()).py_err()?;
         if xs.len() >= 64 {
             interrupt::detached(py, || self.inner.energy(&xs, &ys))
@@ -197,28 +239,11 @@ impl PySwarmPotential {
         X: &Bound<'py, PyAny>,
         V: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
-        if columns(X) == Some(3) {
-            let x = self.points3(X, "X")?;
-            let v = points3(V, "V")?;
-            if v.len() != x.len() {
-                return Err(invalid(
-                    "V",
-                    format!(
-                        "must have the shape of X, ({}, 3), got ({}, 3)",
-                        x.len(),
-                        v.len()
-                    ),
-                ));
-            }
-            let pot = &self.inner;
-            let r = interrupt::detached(py, || {
-                let mut r = vec![[0.0; 3]; x.len()];
-                crate::space::gradient_rate(pot, &x, &v, &mut r);
-                r
-            })?;
-            return to_numpy(py, r.as_flattened().to_vec(), &[x.len(), 3]);
-        }
-        let (xs, ys) = points_soa(X, "X")?;
+        let (xs, ys) = match points_soa(X, "X") {
+            Ok(v) => v,
+            Err(e) if columns(X) != Some(3) => return Err(e),
+            Err(_) => return self.rate3(py, X, V),
+        };
         let (vx, vy) = points_soa(V, "V")?;
         if vx.len() != xs.len() {
             return Err(invalid(
