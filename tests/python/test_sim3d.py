@@ -585,8 +585,9 @@ def test_to_frame_keeps_the_third_axis(climb):
 
 @pytest.mark.xfail(
     strict=True,
-    reason="Result.to_html on a 3-D run dies in the viewer with a raw ValueError (too many values to "
-    "unpack, or cannot reshape) instead of refusing; `swarmsmc view run3d.npz` prints a traceback",
+    reason="Result.to_html on a 3-D run dies in the viewer with a raw ValueError (too many "
+    "values to unpack, or cannot reshape) instead of refusing; `swarmsmc view run3d.npz` "
+    "prints a traceback",
 )
 def test_to_html_refuses_a_3d_result_clearly(climb, tmp_path):
     with pytest.raises(sw.ScenarioError, match="dimension"):
