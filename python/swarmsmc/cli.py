@@ -113,6 +113,36 @@ def cmd_run(a) -> int:
     return 1 if res.collisions else 0
 
 
+def _plan3d(sc, a) -> int:
+    """``swarmsmc plan`` for a 3-D scenario: the planar route, what it climbs over and
+    what it passes around, the altitude profile's range, and a picture of the plan."""
+    from . import plot
+    from .space import plan3d
+
+    p = plan3d(sc)
+    names = [o.get("name") or f"obstacle[{i}]" for i, o in enumerate(sc["obstacle"])]
+    print(
+        f"{sc.name}: {len(p.waypoints)} waypoints, ground track {p.s[-1]:.0f} ft, altitude "
+        f"{p.z.min():.0f}–{p.z.max():.0f} ft at most {sc['planner.max_climb_deg']:g}°"
+    )
+    print(f"  overflown: {', '.join(names[k] for k in p.overflown) or 'none'}")
+    print(f"  around:    {', '.join(names[k] for k in p.around) or 'none'}")
+    for i, w in enumerate(p.waypoints):
+        print(f"  {i:3d}  {w[0]:10.1f}  {w[1]:10.1f}")
+    if not a.no_plot:
+        out = _out_dir(a.out)
+        plt = plot._plt()
+        fig, (top, side) = plt.subplots(2, 1, figsize=(9, 8), dpi=110)
+        top.plot(p.path[:, 0], p.path[:, 1], "k-", lw=1.2)
+        top.set(xlabel="x (ft)", ylabel="y (ft)", title=f"{sc.name}: planned route")
+        top.set_aspect("equal", adjustable="datalim")
+        side.plot(p.s, p.z, "k-", lw=1.2)
+        side.set(xlabel="distance along the route (ft)", ylabel="altitude (ft)")
+        plot.save(fig, out / "plan.png")
+        print(f"wrote {out / 'plan.png'}")
+    return 0
+
+
 def _plots3d(res, sc, out: Path) -> None:
     """A 3-D run's pictures: the top view over the altitude profile, and a 3-D view."""
     from . import plot, plot3d
@@ -137,6 +167,8 @@ def cmd_plan(a) -> int:
     from .simulate import _plan
 
     sc = _load(a.scenario, a.set)
+    if sc.dimension == 3:
+        return _plan3d(sc, a)
     wp, path, route = _plan(sc)
     print(f"{sc.name}: {len(wp)} waypoints, path length {_length(path):.0f} ft")
     for i, p in enumerate(wp):

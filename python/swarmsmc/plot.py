@@ -668,8 +668,16 @@ def animate(
     matplotlib). An ``.mp4`` needs ffmpeg, through ``FFMpegWriter``: without it
     (``matplotlib.animation.FFMpegWriter.isAvailable()`` is False) this raises
     ``RuntimeError("ffmpeg not found: install ffmpeg or write a .gif")`` before any work
-    is done. Other suffixes raise ``ValueError``.
+    is done. Other suffixes raise ``ValueError``. A 3-D run is refused
+    (``ScenarioError``): :mod:`swarmsmc.plot3d` draws it.
     """
+    if getattr(result, "dimension", 2) == 3:
+        from ._core import ScenarioError
+
+        raise ScenarioError(
+            "animate: world.dimension = 3: the animation draws 2-D runs only; "
+            "swarmsmc.plot3d has the top view, altitude profile and 3-D view"
+        )
     from matplotlib import animation
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.collections import LineCollection

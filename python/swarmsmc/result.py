@@ -62,6 +62,13 @@ _FRAME_COLUMNS = (
     ("s2", "sliding", 1),
     ("active", "active", None),
 )
+#: The columns a 3-D run adds (after "active").
+_FRAME_COLUMNS_3D = (
+    ("z", "positions", 2),
+    ("gamma", "flight_path", None),
+    ("u3", "controls", 2),
+    ("s3", "sliding", 2),
+)
 
 
 @dataclass(frozen=True)
@@ -231,11 +238,13 @@ def _shape_of(core: Any, g: dict[str, Any]) -> Any:
 def _track(
     t: np.ndarray, moves: list, v0: Any, born: float, t0: float
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Offsets (T, 2) and visibility (T,) of one obstacle, moving with `v0` from `t0`
+    """Offsets (T, D) and visibility (T,) of one obstacle, moving with `v0` (D = 2, or 3
+    in a 3-D run) from `t0`
     (0 for a scenario's obstacle, however late it appears), then as its velocity
     changes: the same piecewise-linear motion as the core's."""
-    base, tc, v = np.zeros(2), t0, np.asarray(v0, float)
-    off = np.zeros((len(t), 2))
+    v = np.asarray(v0, float)
+    base, tc = np.zeros(len(v)), t0
+    off = np.zeros((len(t), len(v)))
     vis = t >= born
     seg_start = -np.inf
     for e in [*moves, None]:
@@ -892,7 +901,8 @@ class Result:
         """The trajectories as a long-format ``pandas.DataFrame``, one row per recorded
         frame and UAV: ``t``, ``agent``, ``x``, ``y``, ``V`` (speed), ``psi`` (heading),
         ``u1``, ``u2`` (controls as applied), ``s1``, ``s2`` (sliding variables) and
-        ``active``. ``df.attrs["provenance"]`` holds :attr:`provenance`. Needs pandas
+        ``active``; a 3-D run adds ``z``, ``gamma`` (flight-path angle), ``u3`` and
+        ``s3``. ``df.attrs["provenance"]`` holds :attr:`provenance`. Needs pandas
         (``pip install 'swarmsmc[pandas]'``)."""
         try:
             import pandas as pd
@@ -905,7 +915,8 @@ class Result:
             "t": np.repeat(np.asarray(self.t, dtype=float), n),
             "agent": np.tile(np.arange(n), t_n),
         }
-        for name, arr, k in _FRAME_COLUMNS:
+        extra = _FRAME_COLUMNS_3D if self.dimension == 3 else ()
+        for name, arr, k in (*_FRAME_COLUMNS, *extra):
             a = np.asarray(getattr(self, arr))
             cols[name] = (a if k is None else a[..., k]).reshape(t_n * n)
         cols["active"] = cols["active"].astype(bool)

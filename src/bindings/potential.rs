@@ -16,6 +16,20 @@ pub(crate) struct PySwarmPotential {
     pub(crate) inner: SwarmPotential,
 }
 
+/// A 2-D array with neither 2 nor 3 columns is told that both are accepted.
+fn planar_or_3d(e: PyErr, x: &Bound<'_, PyAny>, key: &str) -> PyErr {
+    match columns(x) {
+        Some(c) if c != 2 => {
+            let n = x.len().unwrap_or(0);
+            invalid(
+                key,
+                format!("must be an (N, 2) array, or (N, 3) for a 3-D swarm, got shape ({n}, {c})"),
+            )
+        }
+        _ => e,
+    }
+}
+
 impl PySwarmPotential {
     /// 3-D points for this potential: eq. (6) only (the lattice has no 3-D form), and
     /// as many as a per-pair potential was made for.
@@ -194,7 +208,7 @@ impl PySwarmPotential {
         // The planar path first, as it was; (N, 3) points only when (N, 2) is refused.
         let (xs, ys) = match points_soa(X, "X") {
             Ok(v) => v,
-            Err(e) if columns(X) != Some(3) => return Err(e),
+            Err(e) if columns(X) != Some(3) => return Err(planar_or_3d(e, X, "X")),
             Err(_) => return self.gradient3(py, X),
         };
         self.inner.check_count(xs.len()).py_err()?;
@@ -217,7 +231,7 @@ impl PySwarmPotential {
     fn energy(&self, py: Python<'_>, X: &Bound<'_, PyAny>) -> PyResult<f64> {
         let (xs, ys) = match points_soa(X, "X") {
             Ok(v) => v,
-            Err(e) if columns(X) != Some(3) => return Err(e),
+            Err(e) if columns(X) != Some(3) => return Err(planar_or_3d(e, X, "X")),
             Err(_) => {
                 let x = self.points3(X, "X")?;
                 return interrupt::detached(py, || crate::space::energy(&self.inner, &x));
@@ -241,7 +255,7 @@ impl PySwarmPotential {
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let (xs, ys) = match points_soa(X, "X") {
             Ok(v) => v,
-            Err(e) if columns(X) != Some(3) => return Err(e),
+            Err(e) if columns(X) != Some(3) => return Err(planar_or_3d(e, X, "X")),
             Err(_) => return self.rate3(py, X, V),
         };
         let (vx, vy) = points_soa(V, "V")?;

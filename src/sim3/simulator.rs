@@ -216,7 +216,7 @@ impl Simulator3 {
         };
         self.law
             .control(t, self.cfg.model, &cmd, &inputs, &self.cfg.limits)?;
-        self.track(t, &sn);
+        self.track(t);
         if self.k % self.cfg.record_every == 0 {
             self.record(t);
         }
@@ -367,12 +367,13 @@ impl Simulator3 {
         }
     }
 
-    fn track(&mut self, t: f64, _sn: &Sensed) {
+    /// The state's measurements at `t`: pair distances, obstacle distances (to each
+    /// threat as given, not to its oval), and whether a UAV is in a danger volume; `dt`
+    /// is the time the state is held (0 for the final state: it is measured, not flown).
+    fn track_state(&mut self, t: f64, dt: f64) {
         let (collide, near) = (self.cfg.collision_distance, self.cfg.near_miss_distance);
         self.trackers
-            .pairs(t, self.cfg.dt, &self.ids, &self.fleet.p, collide, near);
-        let holonomic = self.cfg.model == Model3::DoubleIntegrator;
-        let phi = self.phi();
+            .pairs(t, dt, &self.ids, &self.fleet.p, collide, near);
         let mut danger = false;
         for &i in &self.ids {
             let p = self.fleet.p[i];
@@ -380,21 +381,28 @@ impl Simulator3 {
                 if !self.field.is_active(k) {
                     continue;
                 }
-                // Table 1 measures to the threat as given, not to its oval.
                 let sd = self.field.signed_distance_of(&o.shape, k, p);
                 self.trackers.obstacle(t, i, k, sd, o.appear_at.is_some());
                 if let Some(d) = &o.danger {
                     danger |= d.contains(sub(p, scale(t, o.velocity)));
                 }
             }
-            let (v, _, gamma) = self.fleet.speed_heading_gamma(i);
-            let (u, s) = (self.law.u[i], self.law.s[i]);
-            let lim = self.cfg.limits;
-            self.trackers
-                .control(i, u, holonomic, v, gamma, s, phi, &lim, self.cfg.dt);
         }
         if danger {
-            self.trackers.danger_time += self.cfg.dt;
+            self.trackers.danger_time += dt;
+        }
+    }
+
+    /// [`Simulator3::track_state`] for the step about to be flown, and the controls.
+    fn track(&mut self, t: f64) {
+        self.track_state(t, self.cfg.dt);
+        let holonomic = self.cfg.model == Model3::DoubleIntegrator;
+        let (phi, lim, dt) = (self.phi(), self.cfg.limits, self.cfg.dt);
+        for &i in &self.ids {
+            let (v, _, gamma) = self.fleet.speed_heading_gamma(i);
+            let (u, s) = (self.law.u[i], self.law.s[i]);
+            self.trackers
+                .control(i, u, holonomic, v, gamma, s, phi, &lim, dt);
         }
     }
 
@@ -411,6 +419,8 @@ impl Simulator3 {
     fn finish(&mut self, t: f64) -> Result<()> {
         if !self.done {
             self.done = true;
+            // The final state is measured too (Table 1 is over every state flown).
+            self.track_state(t, 0.0);
             self.record(t);
         }
         Ok(())
@@ -481,19 +491,7 @@ impl Simulator3 {
             self.law.u[i] = [0.0; 3];
             self.law.s[i] = [0.0; 3];
         }
-        let (collide, near) = (self.cfg.collision_distance, self.cfg.near_miss_distance);
-        self.trackers
-            .pairs(t, self.cfg.dt, &self.ids, &self.fleet.p, collide, near);
-        for &i in &self.ids {
-            for k in 0..self.cfg.obstacles.len() {
-                if self.field.is_active(k) {
-                    let shape = &self.cfg.obstacles[k].shape;
-                    let sd = self.field.signed_distance_of(shape, k, self.fleet.p[i]);
-                    let popup = self.cfg.obstacles[k].appear_at.is_some();
-                    self.trackers.obstacle(t, i, k, sd, popup);
-                }
-            }
-        }
+        self.track_state(t, self.cfg.dt);
         if self.k % self.cfg.record_every == 0 {
             self.record(t);
         }

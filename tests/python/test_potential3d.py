@@ -267,11 +267,6 @@ def test_empty_cloud():
     assert pot.energy(np.zeros((0, 3))) == 0.0
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="an (N, 4) array is refused as 'must be an (N, 2) array': the message omits "
-    "that (N, 3) is accepted too (issue 27)",
-)
 def test_four_columns_message_names_both_shapes():
     msg = _raises(sw.SwarmPotential(C1, C2, C3).gradient, np.zeros((5, 4)))
     assert "(N, 3)" in msg, msg

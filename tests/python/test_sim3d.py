@@ -4,7 +4,7 @@ limits of section 5.2 and the sliding layer on every recorded frame, the inverse
 rotation ẍ = T(ψ, γ)·(u − f) with T built in numpy from the documented columns, and
 Table 1 of `terrain` against closed-form / shapely distances over the frames. Then
 determinism, persistence, the CLI, the 3-D double integrator, and a hostile review of
-3-D features (the xfail tests are defects found, each with its reason)."""
+3-D features (the review's defects, fixed since, each guarded by a test that names it)."""
 
 import copy
 import math
@@ -331,11 +331,6 @@ def test_terrain_closest_pair_matches_frames(terrain):
     assert tracker.min() > 50.0
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="the 3-D trackers skip the final state: the frame recorded at the end is "
-    "never tracked, so Table 1 can be larger than a recorded distance (2-D tracks it)",
-)
 def test_table1_includes_the_final_state():
     """Two UAVs approaching for the whole run: the closest recorded distance is the last
     frame's, and Table 1 must not exceed it."""
@@ -453,13 +448,6 @@ HOVER3 = {
 }
 
 
-@pytest.mark.xfail(
-    strict=True,
-    raises=sw.ScenarioError,
-    reason="every 3-D double-integrator run is refused: space._limits hands the core "
-    "gamma limits of exactly ±80°, and the core wants −80° < lo (the message names "
-    "vehicle.flight_path_deg, a key the double integrator does not have)",
-)
 def test_double_integrator_in_3d_reaches_its_goal_within_limits():
     sc = sw.Scenario.from_dict(HOVER3)
     r = sw.simulate(sc)
@@ -574,29 +562,19 @@ def test_sweep_over_a_3d_scenario():
 
 
 # ----------------------------------------------------------------------------------
-# hostile review: defects (each xfail strict, with its reason)
+# hostile review: the defects found, each guarded now
 # ----------------------------------------------------------------------------------
-@pytest.mark.xfail(strict=True, reason="Result.to_frame drops z, γ, u3 and s3 of a 3-D run")
 def test_to_frame_keeps_the_third_axis(climb):
     pytest.importorskip("pandas")
     cols = set(climb.to_frame().columns)
     assert {"z", "u3", "s3"} <= cols
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="Result.to_html on a 3-D run dies in the viewer with a raw ValueError (too many "
-    "values to unpack, or cannot reshape) instead of refusing; `swarmsmc view run3d.npz` "
-    "prints a traceback",
-)
 def test_to_html_refuses_a_3d_result_clearly(climb, tmp_path):
     with pytest.raises(sw.ScenarioError, match="dimension"):
         climb.to_html(tmp_path / "x.html")
 
 
-@pytest.mark.xfail(
-    strict=True, reason="plot.animate on a 3-D run: AttributeError ('Prism' has no vertices)"
-)
 def test_animate_refuses_a_3d_result_clearly(terrain, tmp_path):
     from swarmsmc import plot
 
@@ -604,11 +582,6 @@ def test_animate_refuses_a_3d_result_clearly(terrain, tmp_path):
         plot.animate(terrain, tmp_path / "x.gif")
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="gymnasium.make with a 3-D scenario raises PlanningError 'mission.start: must "
-    "be a finite point [x, y]' instead of refusing world.dimension = 3",
-)
 def test_envs_refuse_3d_clearly():
     gymnasium = pytest.importorskip("gymnasium")
     import swarmsmc.envs  # noqa: F401
@@ -617,21 +590,11 @@ def test_envs_refuse_3d_clearly():
         gymnasium.make("swarmsmc/Swarm-v0", scenario=sw.Scenario.builtin("terrain"))
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="`swarmsmc plan terrain` fails with 'mission.start: must be a finite point "
-    "[x, y]' (the 2-D planner is called with a 3-D start)",
-)
 def test_cli_plan_on_a_3d_scenario(tmp_path):
     p = cli("plan", "terrain", "--out", str(tmp_path / "o"), cwd=tmp_path)
     assert p.returncode == 0 or "dimension" in p.stderr, p.stderr
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="an obstacle with a 3-D velocity (even [0, 0, 0]) breaks obstacle_tracks (a 2-D "
-    "offset broadcast with a 3-D velocity), so Result.load refuses the saved run",
-)
 def test_moving_obstacle_run_saves_and_loads(tmp_path):
     r = run_small(
         sim={"duration": 20.0},
@@ -640,51 +603,30 @@ def test_moving_obstacle_run_saves_and_loads(tmp_path):
     assert sw.Result.load(r.save(tmp_path / "m.npz")) == r
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="obstacle.disappear_at is accepted in 3-D and silently ignored (the pop-up "
-    "keeps acting)",
-)
-def test_disappear_at_acts_in_3d():
-    a = run_small(obstacle=[{**POPUP, "appear_at": 30.0}])
-    b = run_small(obstacle=[{**POPUP, "appear_at": 30.0, "disappear_at": 35.0}])
-    assert not np.array_equal(a.positions, b.positions)
+def test_disappear_at_is_refused_in_3d():
+    """Guards defect 3 of the review: disappear_at was accepted and ignored."""
+    with pytest.raises(sw.ScenarioError, match=r"obstacle\[0\]\.disappear_at: not available"):
+        run_small(obstacle=[{**POPUP, "appear_at": 30.0, "disappear_at": 35.0}])
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="obstacle.detect_range is accepted in 3-D and silently ignored",
-)
-def test_detect_range_acts_in_3d():
-    a = run_small(obstacle=[POPUP])
-    b = run_small(obstacle=[{**POPUP, "detect_range": 600.0}])
-    assert not np.array_equal(a.positions, b.positions)
+def test_detect_range_is_refused_in_3d():
+    """Guards defect 4 of the review: detect_range was accepted and ignored."""
+    with pytest.raises(sw.ScenarioError, match=r"obstacle\[0\]\.detect_range: not available"):
+        run_small(obstacle=[{**POPUP, "detect_range": 600.0}])
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="obstacle.reshape (default true) does nothing in 3-D: pop-ups are never "
-    "reshaped (eqs. 34-36 have no 3-D form yet), and nothing says so",
-)
 def test_reshape_acts_in_3d():
     a = run_small(obstacle=[{**POPUP, "reshape": False}])
     b = run_small(obstacle=[POPUP])
     assert not np.array_equal(a.positions, b.positions)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason='mission.arrival = "loiter" is accepted in 3-D and ignored: the run stops at the goal',
-)
-def test_loiter_acts_in_3d():
-    r = run_small(mission={"arrival": "loiter"})
-    assert r.reached_goal and r.t[-1] > r.time_to_goal + 10.0
+def test_loiter_is_refused_in_3d():
+    """Guards defect 6 of the review: arrival = "loiter" was accepted and ignored."""
+    with pytest.raises(sw.ScenarioError, match=r"mission\.arrival: not available"):
+        run_small(mission={"arrival": "loiter"})
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="docs/3d.md, which every 3-D refusal message points to, does not exist",
-)
 def test_the_3d_doc_exists():
     from pathlib import Path
 

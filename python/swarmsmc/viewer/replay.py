@@ -324,8 +324,8 @@ def to_html(result, path: str | Path, title: str | None = None) -> Path:
         from .._core import ScenarioError
 
         raise ScenarioError(
-            "to_html: the viewer replays 2-D runs only; a 3-D run has swarmsmc.plot3d "
-            "(top view, altitude profile, 3-D view; see docs/3d.md)"
+            "to_html: world.dimension = 3: the viewer replays 2-D runs only; a 3-D run "
+            "has swarmsmc.plot3d (top view, altitude profile, 3-D view; see docs/3d.md)"
         )
     from .._io import write_text
 
