@@ -98,6 +98,7 @@ fn config(n: usize, spheres: bool) -> Config3 {
         },
         goal: None,
         goal_tolerance: 500.0,
+        hover: false,
         obstacles,
         failures: vec![],
         collision_distance: 1.0,

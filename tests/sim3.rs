@@ -51,6 +51,7 @@ fn base(model: Model3, positions: Vec<[f64; 3]>, guidance: Guidance3) -> Config3
         guidance,
         goal: None,
         goal_tolerance: 500.0,
+        hover: false,
         obstacles: vec![],
         failures: vec![],
         collision_distance: 10.0,

@@ -547,8 +547,9 @@ def _refuse_3d(d: dict[str, Any]) -> None:
         refused.append("swarm.model")
     if d["swarm"]["potential"] == "lattice":
         refused.append("swarm.potential")
-    if d["mission"] is not None and d["mission"]["arrival"] != "stop":
-        refused.append("mission.arrival")
+    m = d["mission"]
+    if m is not None and m["arrival"] != "stop" and d["swarm"]["model"] != "double-integrator":
+        refused.append("mission.arrival")  # a double integrator hovers; orbits are 2-D
     for i, o in enumerate(d["obstacle"]):
         refused += [
             f"obstacle[{i}].{k}" for k in ("detect_range", "disappear_at") if o.get(k) is not None

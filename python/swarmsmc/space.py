@@ -331,6 +331,8 @@ def build3(sc: Scenario) -> tuple[dict[str, Any], dict[str, Any]]:
         "guidance": guidance,
         "goal": goal,
         "goal_tolerance": d["mission"]["goal_tolerance"] if d["mission"] else 500.0,
+        # A double integrator with mission.arrival = "loiter" hovers at the goal.
+        "hover": bool(d["mission"] and d["mission"]["arrival"] == "loiter"),
         "obstacles": [_core_obstacle(o) for o in obstacles],
         "failures": [(f["agent"], f["at"]) for f in d["failure"]],
         "collision_distance": d["sim"]["collision_distance"],
@@ -341,12 +343,12 @@ def build3(sc: Scenario) -> tuple[dict[str, Any], dict[str, Any]]:
     return cfg, meta
 
 
-def _events(tr: dict[str, Any], labels: list[str], final: dict[str, Any]) -> list[Event]:
+def _events(tr: dict[str, Any], labels: list[str]) -> list[Event]:
     """The core's events as :class:`Event`, in the 2-D forms (a UAV inside an obstacle is
     a "collision" with it)."""
     out = []
     for t, kind, agent, other, value, until in tr["events"]:
-        a = None if agent < 0 else int(agent)
+        a = None if agent < 0 or kind == "goal" else int(agent)
         end = None if math.isnan(until) else float(until)
         if kind == "collision":
             det = {"with": "uav", "other": int(other), "distance": value, "until": end}
@@ -355,7 +357,8 @@ def _events(tr: dict[str, Any], labels: list[str], final: dict[str, Any]) -> lis
                    "distance": value, "until": end}  # fmt: skip
             kind = "collision"
         elif kind == "goal":
-            det = {"distance": value, **final}
+            # The core's goal event counts the UAVs within the tolerance, of those left.
+            det = {"distance": value, "within": int(agent), "of": int(other)}
         elif kind == "popup":
             det = {"obstacle": int(other), "name": labels[other], "reshaped": bool(value)}
         else:
@@ -396,6 +399,7 @@ def _stats(tr: dict[str, Any], cfg: dict[str, Any], model: str) -> dict[str, Any
             "max_after_entry": float(tr["s_max_after_entry"]),
         },
         "unlisted_collisions": 0,
+        "all_within_goal_at": tr["all_within_goal_at"],
     }
 
 
@@ -521,11 +525,6 @@ class Simulator3:
         f, tr = self._core.frames(), self._core.trackers()
         labels = [o["label"] for o in self._meta["obstacles"]]
         goal = self.goal
-        final: dict[str, Any] = {}
-        if goal is not None and len(f["t"]):
-            act = f["active"][-1]
-            d = np.sqrt(np.sum((f["positions"][-1][act] - goal) ** 2, axis=1))
-            final = {"within": int(np.sum(d <= self._cfg["goal_tolerance"])), "of": int(act.sum())}
         model = self._scenario["swarm.model"]
         meta = {
             "wall_time": self._wall,
@@ -563,7 +562,7 @@ class Simulator3:
             },  # fmt: skip
             flight_path=f["flight_path"],
             path=np.asarray(self._meta["path"], dtype=float).reshape(-1, 3),
-            events=_events(tr, labels, final),
+            events=_events(tr, labels),
             minima=MinDistances(tr["inter_uav"], tr["known_obstacle"], tr["popup"]),
             scenario=self._scenario.to_dict(),
             meta=meta,

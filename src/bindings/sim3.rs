@@ -180,6 +180,12 @@ fn parse_config3(d: &Bound<'_, PyDict>) -> PyResult<Config3> {
         guidance: parse_guidance3(dict(&get(d, "guidance")?, "guidance")?)?,
         goal,
         goal_tolerance: get_f64(d, "goal_tolerance")?,
+        hover: match get_opt(d, "hover")? {
+            Some(v) => v
+                .extract::<bool>()
+                .map_err(|_| invalid("hover", "must be a bool"))?,
+            None => false,
+        },
         obstacles: parse_list(d, "obstacles", "obstacle", parse_obstacle3)?,
         failures: parse_failures(d)?
             .into_iter()
@@ -330,6 +336,8 @@ impl PySimulator3 {
         d.set_item("entered_layer", tr.entered.iter().filter(|e| **e).count())?;
         d.set_item("s_max_after_entry", tr.s_max_after_entry)?;
         d.set_item("danger_time", tr.danger_time)?;
+        let all = tr.all_within_goal_at;
+        d.set_item("all_within_goal_at", (!all.is_nan()).then_some(all))?;
         let ev = PyList::empty(py);
         let id = |x: usize| if x == usize::MAX { -1 } else { x as i64 };
         for e in &tr.events {

@@ -74,6 +74,9 @@ pub struct Config3 {
     pub goal: Option<P3>,
     /// ft.
     pub goal_tolerance: f64,
+    /// The swarm hovers at the goal (a double integrator, `mission.arrival = "loiter"`):
+    /// the run goes on after the arrival until its duration ends.
+    pub hover: bool,
     /// Obstacles, known and pop-up.
     pub obstacles: Vec<Obstacle3>,
     /// `(agent, time)`: the agent drops out of the swarm at that time.
@@ -129,6 +132,12 @@ impl Config3 {
         }
         self.potential.check_count(n)?;
         positive("mission.goal_tolerance", self.goal_tolerance)?;
+        if self.hover && self.model != Model3::DoubleIntegrator {
+            return Err(Error::invalid(
+                "mission.arrival",
+                "\"loiter\" in 3-D: only a double integrator (it hovers at the goal)",
+            ));
+        }
         positive("sim.collision_distance", self.collision_distance)?;
         for &(a, t) in &self.failures {
             if a >= n || !t.is_finite() {

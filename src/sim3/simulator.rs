@@ -26,6 +26,8 @@ pub struct Simulator3 {
     pot: SwarmPotential,
     k: usize,
     done: bool,
+    /// The SGC has reached the goal (a hovering swarm flies on).
+    arrived: bool,
     /// Pending failures `(step, agent)`, soonest last.
     failures: Vec<(usize, usize)>,
     appeared: Vec<bool>,
@@ -83,6 +85,7 @@ impl Simulator3 {
             pot: cfg.potential.clone(),
             k: 0,
             done: false,
+            arrived: false,
             failures,
             appeared,
             rec: Recorder3 {
@@ -186,18 +189,8 @@ impl Simulator3 {
         }
         let mut sn = self.sense();
         let sgc = mean(&sn.x);
-        if let Some(goal) = self.cfg.goal {
-            if norm(sub(sgc, goal)) <= self.cfg.goal_tolerance {
-                self.trackers.events.push(Event3 {
-                    t,
-                    kind: "goal",
-                    agent: usize::MAX,
-                    other: usize::MAX,
-                    value: norm(sub(sgc, goal)),
-                    until: f64::NAN,
-                });
-                return self.finish(t);
-            }
+        if self.arrive(t, sgc) && !self.cfg.hover {
+            return self.finish(t);
         }
         if self.cfg.model == Model3::Kinematic {
             return self.kinematic_step(t, &sn);
@@ -232,6 +225,41 @@ impl Simulator3 {
             return self.finish(t);
         }
         Ok(())
+    }
+
+    /// The goal test at `t` for an SGC at `sgc`: the first arrival is a "goal" event
+    /// (its `agent` and `other` say how many UAVs were within the tolerance, and of how
+    /// many); whether every UAV is within it is watched from then on. True at arrival.
+    fn arrive(&mut self, t: f64, sgc: P3) -> bool {
+        let Some(goal) = self.cfg.goal else {
+            return false;
+        };
+        let tol = self.cfg.goal_tolerance;
+        let d = norm(sub(sgc, goal));
+        let first = !self.arrived && d <= tol;
+        if !(self.arrived || first) {
+            return false;
+        }
+        let within = self
+            .ids
+            .iter()
+            .filter(|&&i| norm(sub(self.fleet.p[i], goal)) <= tol)
+            .count();
+        if within == self.ids.len() && self.trackers.all_within_goal_at.is_nan() {
+            self.trackers.all_within_goal_at = t;
+        }
+        if first {
+            self.arrived = true;
+            self.trackers.events.push(Event3 {
+                t,
+                kind: "goal",
+                agent: within,
+                other: self.ids.len(),
+                value: d,
+                until: f64::NAN,
+            });
+        }
+        first
     }
 
     /// Failures and pop-ups due at this step (failures first).

@@ -75,6 +75,8 @@ pub struct Trackers3 {
     pub in_layer_steps: u64,
     /// Largest ‖s‖∞ after entering the layer.
     pub s_max_after_entry: f64,
+    /// When every UAV in the swarm was first within the goal tolerance, s (NaN: never).
+    pub all_within_goal_at: f64,
     near: Vec<bool>,
     /// Per UAV, its open collision event (index into `events`), or usize::MAX.
     open_pair: Vec<usize>,
@@ -103,6 +105,7 @@ impl Trackers3 {
             left_layer: 0,
             in_layer_steps: 0,
             s_max_after_entry: 0.0,
+            all_within_goal_at: f64::NAN,
             open_pair: vec![usize::MAX; n],
             inside: vec![usize::MAX; n * m.max(1)],
             last_u: vec![None; n],

@@ -462,6 +462,31 @@ def test_double_integrator_in_3d_reaches_its_goal_within_limits():
     assert r.positions[-1, :, 2].mean() > 700.0  # it climbed
 
 
+def test_a_3d_double_integrator_hovers_at_the_goal():
+    """mission.arrival = "loiter" holds a 3-D double integrator at the goal until the run
+    ends: from 150 s after the arrival the SGC stays within the tolerance of the goal and
+    the UAVs barely move (an oracle: the goal point itself); the summary's "all within"
+    time is a time at which every recorded UAV is within the tolerance."""
+    d = {**HOVER3, "sim": {**HOVER3["sim"], "duration": 700.0}}
+    d["mission"] = {**HOVER3["mission"], "arrival": "loiter"}
+    r = sw.simulate(sw.Scenario.from_dict(d))
+    assert r.reached_goal and r.t[-1] == pytest.approx(700.0)
+    goal = np.asarray(d["mission"]["goal"])
+    late = r.t > r.time_to_goal + 150.0
+    assert late.sum() > 100
+    hold = np.linalg.norm(r.sgc[late] - goal, axis=1).max()
+    still = np.linalg.norm(r.velocities[late], axis=2).max()
+    print(f"\nhover3 loiter: arrival {r.time_to_goal:.1f} s, SGC within {hold:.2f} ft, "
+          f"top speed {still:.3f} ft/s after 150 s")  # fmt: skip
+    assert hold < d["mission"]["goal_tolerance"] and still < 1.0
+    at = r.stats["all_within_goal_at"]
+    assert at is not None
+    k = np.searchsorted(r.t, at)
+    if k < len(r.t) and r.t[k] == at:
+        dist = np.linalg.norm(r.positions[k] - goal, axis=1)
+        assert dist.max() <= d["mission"]["goal_tolerance"]
+
+
 def test_double_integrator_core_in_3d_with_a_valid_gamma_range():
     """The same hover scenario on the core directly, its γ range set just inside ±80°
     (working around the defect above): goal reached, ‖u‖ ≤ a_max and ‖v‖ ≤ v_max on
