@@ -554,7 +554,12 @@ class Result:
         for k, o in enumerate(self.meta.get("obstacles", [])):
             if k < len(given):
                 shape, born, t0 = given[k]["shape"], o.get("appear_at") or 0.0, 0.0
-                v0 = o.get("velocity") or [0.0, 0.0]
+                v0 = o.get("velocity") or [0.0] * self.dimension
+            elif self.dimension == 3:  # added in flight: its table is the entry itself
+                from ._space_changes import shape3_of
+
+                shape, v0 = shape3_of(o), o["velocity"]
+                born = t0 = o["added_at"]
             else:
                 shape, v0 = _shape_of(_core, o["geometry"]), o["velocity"]
                 born = t0 = o["added_at"]

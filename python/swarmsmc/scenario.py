@@ -182,7 +182,7 @@ _EVENT_KINDS = {
             default=10.0, ge=0, le=1e12, doc="seconds over which the change blends (0: at once)"
         ),
     },
-    "relocate": {"goal": Point(doc="the new goal; the path is replanned from the SGC")},
+    "relocate": {"goal": Point(space=True, doc="the new goal; the path is replanned from the SGC")},
     "controller": {
         "gain": OneOf(default=None, choices=("equivalent", "paper"), number=Num(ge=0)),
         "switching": Str(default=None, choices=("sign", "sat", "tanh")),
@@ -515,8 +515,20 @@ SCHEMA3: dict[str, Any] = {
     **{k: _lift(v) for k, v in SCHEMA.items()},
     "obstacle": TableList(_obstacle_fields_3d),
     "zone": Refused3D(),
-    "event": Refused3D(),
+    "event": TableList(lambda item, path: _event_fields_3d(item, path)),
 }
+
+
+#: The [[event]] kinds of a 3-D world (formation, sensing, communication and safety
+#: changes are 2-D only).
+EVENT_KINDS_3D = ("failure", "relocate", "controller")
+
+
+def _event_fields_3d(item: Mapping, path: str) -> dict[str, Any]:
+    kind = item.get("kind", None)
+    if kind in _EVENT_KINDS and kind not in EVENT_KINDS_3D:
+        raise Invalid(f"{path}.kind", f"{kind!r}: {NOT_IN_3D} ({' | '.join(EVENT_KINDS_3D)} are)")
+    return {k: _lift(v) for k, v in _event_fields(item, path).items()}
 
 
 def _dimension(raw: Mapping) -> int:
@@ -952,7 +964,8 @@ def _check_events(d: dict[str, Any], n: int) -> None:
             raise Invalid(
                 p, f"a {kind} event needs at least one of " + ", ".join(_EVENT_KINDS[kind])
             )
-        if kind == "relocate":
+        if kind == "relocate" and d["world"]["dimension"] == 2:
+            # (in 3-D the planner refuses a goal inside an obstacle when the event comes)
             _check_goal_clear(d, e["goal"], f"{p}.goal")
         if (
             kind == "relocate"

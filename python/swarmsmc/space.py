@@ -20,6 +20,8 @@ from typing import Any
 import numpy as np
 
 from . import _core
+from ._space_changes import CONTROLLER_KEYS, Changes
+from .errors import PlanningError
 from .result import Event, MinDistances, Result
 from .scenario import Scenario
 
@@ -142,22 +144,23 @@ def _soft(o: dict[str, Any]) -> bool:
     return o["kind"] == "radar" and o.get("danger_radius") is not None
 
 
-def plan3d(sc: Scenario) -> Any:
-    """The 3-D reference route of a 3-D scenario (:class:`swarmsmc.planning.Plan3`),
-    its clearances counted from the swarm's edge (the planar equilibrium's half-width,
-    an upper bound on the 3-D one)."""
+def plan3d(sc: Scenario, start: Any = None, goal: Any = None, obstacles: Any = None) -> Any:
+    """The 3-D reference route of a 3-D scenario (:class:`swarmsmc.planning.Plan3`) from
+    `start` to `goal` (default: the mission's) around `obstacles` (default: the
+    scenario's, as :func:`obstacles3` gives them), its clearances counted from the
+    swarm's edge (the planar equilibrium's half-width, an upper bound on the 3-D one)."""
     from .errors import PlanningError
     from .planning import plan3, swarm_half_width
 
     d = sc.resolved()
     m, pl = d["mission"], d["planner"]
     hw = swarm_half_width(sc)
-    obs = [{**o, "name": o["label"]} for o in obstacles3(sc)]
+    obs = [{**o, "name": o["label"]} for o in (obstacles3(sc) if obstacles is None else obstacles)]
     z_max = float(np.asarray(sc.bounds(), dtype=float)[1, 2])
     try:
         return plan3(
-            m["start"],
-            m["goal"],
+            m["start"] if start is None else start,
+            m["goal"] if goal is None else goal,
             obs,
             pl["clearance"] + hw,
             pl["turn_radius"],
@@ -208,20 +211,30 @@ def smooth_profile(s: Any, z: Any, half_width: float) -> tuple[np.ndarray, np.nd
 
 def _route(sc: Scenario) -> tuple[dict[str, Any], dict[str, Any]]:
     """The path guidance and the route's metadata."""
+    if sc["mission.waypoints"]:
+        wp, s, z = _given_route(sc)
+        return path_guidance(sc, wp, s, z, {"source": "given"})
+    return planned_guidance(sc, plan3d(sc))
+
+
+def planned_guidance(sc: Scenario, plan: Any) -> tuple[dict[str, Any], dict[str, Any]]:
+    """The path guidance dict of a :class:`~swarmsmc.planning.Plan3`, and its metadata."""
+    meta = {
+        "source": "planned",
+        "overflown": plan.overflown,
+        "around": plan.around,
+        "min_clearance": plan.min_clearance,
+    }
+    return path_guidance(sc, plan.waypoints, plan.s, plan.z, meta)
+
+
+def path_guidance(
+    sc: Scenario, wp: np.ndarray, s: np.ndarray, z: np.ndarray, meta: dict[str, Any]
+) -> tuple[dict[str, Any], dict[str, Any]]:
+    """The core's path guidance for horizontal corners `wp` and the altitude `z` along
+    the horizontal arc length `s` (smoothed: :func:`smooth_profile`)."""
     d = sc.resolved()
     m, pl = d["mission"], d["planner"]
-    if m["waypoints"]:
-        wp, s, z = _given_route(sc)
-        meta = {"source": "given"}
-    else:
-        plan = plan3d(sc)
-        wp, s, z = plan.waypoints, plan.s, plan.z
-        meta = {
-            "source": "planned",
-            "overflown": plan.overflown,
-            "around": plan.around,
-            "min_clearance": plan.min_clearance,
-        }
     s, z = smooth_profile(s, z, 0.5 * pl["turn_radius"])
     rounded = np.asarray(_core.round_path(wp, pl["turn_radius"]), dtype=float)
     # The profile is over the planner's horizontal arc length; the core's rounded path
@@ -240,10 +253,11 @@ def _route(sc: Scenario) -> tuple[dict[str, Any], dict[str, Any]]:
         "gain": m["tracking_gain"],
         "max_correction": m["max_correction"],
     }
+    if d["swarm"]["model"] == "double-integrator":
+        guidance["ramp"] = RAMP_FRACTION * _limits(d)["u1_max"]
+        guidance["v_start"] = min(d["swarm"]["speed"], m["speed"])
     zz = np.interp(np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(rounded, axis=0).T))]), s, z)
-    meta["waypoints"] = wp
-    meta["path"] = np.column_stack([rounded, zz])
-    return guidance, meta
+    return guidance, {**meta, "waypoints": wp, "path": np.column_stack([rounded, zz])}
 
 
 def _limits(d: dict[str, Any]) -> dict[str, float]:
@@ -271,9 +285,6 @@ def _guidance(sc: Scenario, x0: np.ndarray) -> tuple[dict[str, Any], dict[str, A
     m, model = d["mission"], d["swarm"]["model"]
     if model != "kinematic":
         guidance, meta = _route(sc)
-        if model == "double-integrator":
-            guidance["ramp"] = RAMP_FRACTION * _limits(d)["u1_max"]
-            guidance["v_start"] = min(d["swarm"]["speed"], m["speed"])
         return guidance, meta, m["goal"]
     empty = {"waypoints": np.zeros((0, 2)), "path": np.zeros((0, 3)), "source": None}
     if m is not None and m["goal"] is not None:
@@ -403,13 +414,17 @@ def _stats(tr: dict[str, Any], cfg: dict[str, Any], model: str) -> dict[str, Any
     }
 
 
-class Simulator3:
+class Simulator3(Changes):
     """Step-wise access to a 3-D run (``world.dimension = 3``): ``sim.step(100)``,
     ``sim.time``, ``sim.positions`` (N, 3), :meth:`run`, :meth:`result`.
-    :class:`swarmsmc.Simulator` returns one for a 3-D scenario. Changes in flight
-    (obstacles, goals, formations, commands) are not available in 3-D yet."""
+    :class:`swarmsmc.Simulator` returns one for a 3-D scenario. Changes in flight, each
+    an event of the result: :meth:`fail`, :meth:`add_obstacle`, :meth:`remove_obstacle`,
+    :meth:`set_obstacle_velocity`, :meth:`set_goal`, :meth:`set_controller`,
+    :meth:`command`, :meth:`release` (formation changes are 2-D only). The pair kernel
+    runs on one thread in 3-D: ``threads`` is accepted and has no effect."""
 
-    __slots__ = ("_scenario", "_core", "_cfg", "_meta", "_wall")
+    __slots__ = ("_scenario", "_core", "_cfg", "_meta", "_wall", "_notes", "_controller",
+                 "_paths", "_pending")  # fmt: skip
 
     def __init__(self, scenario: Scenario | str, threads: int | None = None):
         if not isinstance(scenario, Scenario):
@@ -421,9 +436,17 @@ class Simulator3:
         except _core.ScenarioError as e:
             raise _core.ScenarioError(f"{scenario.source}: {e}") from None
         self._wall = 0.0
+        self._notes = []
+        self._controller = {k: scenario[f"controller.{k}"] for k in CONTROLLER_KEYS}
+        self._paths = [np.asarray(self._meta["path"], dtype=float).reshape(-1, 3)]
+        dt = float(self._cfg["dt"])
+        self._pending = [
+            (max(0, math.ceil(e["at"] / dt - 1e-9)), i, e) for i, e in enumerate(scenario["event"])
+        ]
+        self._pending.sort(key=lambda q: q[:2])
 
     def __setattr__(self, name: str, value: Any) -> None:
-        if name in Simulator3.__slots__ and not hasattr(self, name):
+        if name in Simulator3.__slots__ and (not hasattr(self, name) or name == "_controller"):
             object.__setattr__(self, name, value)
             return
         raise AttributeError(f"Simulator3.{name} is read-only")
@@ -489,12 +512,44 @@ class Simulator3:
         return [dict(o) for o in self._meta["obstacles"]]
 
     def step(self, n: int = 1) -> int:
-        """Advances up to ``n`` steps; returns the steps taken."""
+        """Advances up to ``n`` steps; returns the steps taken (the file's [[event]]
+        entries are applied at their steps)."""
+        if isinstance(n, bool) or not isinstance(n, int | np.integer) or n < 0:
+            raise _core.ScenarioError(f"n: must be an integer ≥ 0, got {n!r}")
         t0 = time.perf_counter()
+        taken = 0
         try:
-            return int(self._core.step(int(n)))
+            while taken < n and not self._core.done:
+                self._apply_due()
+                k = self._core.steps_taken
+                nxt = next((q[0] for q in self._pending if q[0] > k), None)
+                chunk = n - taken if nxt is None else min(n - taken, nxt - k)
+                got = int(self._core.step(int(chunk)))
+                taken += got
+                if got < chunk:
+                    break
         finally:
             object.__setattr__(self, "_wall", self._wall + time.perf_counter() - t0)
+        return taken
+
+    def _apply_due(self) -> None:
+        """The [[event]] entries due at this step, in file order."""
+        k = self._core.steps_taken
+        while self._pending and self._pending[0][0] <= k:
+            _, i, e = self._pending.pop(0)
+            keys = {c: v for c, v in e.items() if c not in ("at", "kind") and v is not None}
+            try:
+                if e["kind"] == "failure":
+                    self.fail(e["agent"])
+                elif e["kind"] == "relocate":
+                    try:
+                        self.set_goal(e["goal"])
+                    except PlanningError:
+                        pass  # a "replan_failed" event; the swarm flies on
+                else:
+                    self.set_controller(**keys)
+            except _core.ScenarioError as err:
+                raise type(err)(f"{self._scenario.source}: event[{i}].{err}") from None
 
     def advance(self, seconds: float) -> int:
         """Advances by ``seconds`` of simulated time (rounded to steps)."""
@@ -543,6 +598,7 @@ class Simulator3:
             "stats": _stats(tr, self._cfg, model),
             "obstacles": [_plain(o) for o in self._meta["obstacles"]],
             "goal": None if goal is None else goal.tolist(),
+            "paths": [p.tolist() for p in self._paths],
         }
         return Result(
             **{
@@ -561,12 +617,37 @@ class Simulator3:
                 )
             },  # fmt: skip
             flight_path=f["flight_path"],
-            path=np.asarray(self._meta["path"], dtype=float).reshape(-1, 3),
-            events=_events(tr, labels),
+            path=_joined(self._paths),
+            events=_merged(_events(tr, labels), self._notes),
             minima=MinDistances(tr["inter_uav"], tr["known_obstacle"], tr["popup"]),
             scenario=self._scenario.to_dict(),
             meta=meta,
         )
+
+
+def _joined(paths: list[np.ndarray]) -> np.ndarray:
+    """Every path flown, in order, separated by a row of NaN."""
+    rows: list[np.ndarray] = []
+    for p in paths:
+        if len(p):
+            if rows:
+                rows.append(np.full((1, 3), np.nan))
+            rows.append(p)
+    return np.vstack(rows) if rows else np.zeros((0, 3))
+
+
+def _merged(core: list[Event], notes: list[tuple[int, Event]]) -> list[Event]:
+    """The core's events with this layer's, each note after the core events it followed."""
+    out: list[Event] = []
+    it = iter(notes)
+    note = next(it, None)
+    for j, e in enumerate([*core, None]):
+        while note is not None and note[0] <= j:
+            out.append(note[1])
+            note = next(it, None)
+        if e is not None:
+            out.append(e)
+    return out
 
 
 def _plain(o: dict[str, Any]) -> dict[str, Any]:

@@ -235,6 +235,17 @@ impl PySimulator3 {
         self.inner.steps_taken()
     }
 
+    /// How many events the core has recorded so far.
+    #[getter]
+    fn event_count(&self) -> usize {
+        self.inner.trackers().events.len()
+    }
+
+    /// Whether UAV `agent` is under an outside command.
+    fn is_commanded(&self, agent: usize) -> bool {
+        self.inner.is_commanded(agent)
+    }
+
     #[getter]
     fn steps_total(&self) -> usize {
         self.inner.config().steps
@@ -345,6 +356,61 @@ impl PySimulator3 {
         }
         d.set_item("events", ev)?;
         Ok(d)
+    }
+
+    /// Takes UAV `agent` out of the swarm now; False if it already was.
+    fn fail(&mut self, agent: usize) -> PyResult<bool> {
+        self.inner.fail(agent).py_err()
+    }
+
+    /// An obstacle (a dict as in the configuration's `obstacles`) enters now; returns
+    /// its index.
+    fn add_obstacle(&mut self, spec: &Bound<'_, PyDict>) -> PyResult<usize> {
+        let k = self.inner.config().obstacles.len();
+        Ok(self
+            .inner
+            .add_obstacle(parse_obstacle3(spec, &format!("obstacle[{k}]"))?))
+    }
+
+    /// Obstacle `k` leaves now.
+    fn remove_obstacle(&mut self, k: usize) -> PyResult<()> {
+        self.inner.remove_obstacle(k).py_err()
+    }
+
+    /// Obstacle `k` moves at `velocity` (3,) ft/s from now on.
+    fn set_obstacle_velocity(&mut self, k: usize, velocity: &Bound<'_, PyAny>) -> PyResult<()> {
+        let v = triple(velocity, "velocity")?;
+        self.inner.set_obstacle_velocity(k, v).py_err()
+    }
+
+    /// How far obstacle `k` has moved from where it was given, (3,) ft.
+    fn obstacle_offset<'py>(&self, py: Python<'py>, k: usize) -> PyResult<Bound<'py, PyAny>> {
+        let o = self.inner.obstacle_offset(k).py_err()?;
+        Ok(to_numpy(py, o.to_vec(), &[3])?.into_any())
+    }
+
+    /// A new goal (3,) and the guidance dict that flies to it (as in the configuration).
+    fn set_goal(&mut self, goal: &Bound<'_, PyAny>, guidance: &Bound<'_, PyDict>) -> PyResult<()> {
+        let g = triple(goal, "goal")?;
+        let guidance = parse_guidance3(guidance)?;
+        self.inner.set_goal(g, guidance).py_err()
+    }
+
+    /// The controller from now on: a dict with gain, switching, boundary_layer, epsilon.
+    fn set_controller(&mut self, settings: &Bound<'_, PyDict>) -> PyResult<()> {
+        self.inner.set_controller(parse_smc(settings)?);
+        Ok(())
+    }
+
+    /// UAV `agent` flies the inertial acceleration `accel` (3,) ft/s² from now on.
+    fn command(&mut self, agent: usize, accel: &Bound<'_, PyAny>) -> PyResult<bool> {
+        let a = triple(accel, "accel")?;
+        self.inner.command(agent, a).py_err()
+    }
+
+    /// UAV `agent` returns to the swarm law; False if it was not under command.
+    fn release(&mut self, agent: usize) -> PyResult<bool> {
+        self.inner.release(agent).py_err()
     }
 
     /// Signed distances (ft, negative inside) from each of `points` (M, 3) to each

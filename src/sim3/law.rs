@@ -35,6 +35,8 @@ pub(crate) struct Inputs<'a> {
     pub j_bar: f64,
     /// f̄.
     pub f_bar: f64,
+    /// Per agent id, an outside command `(acceleration, reference velocity)`.
+    pub commanded: &'a [Option<(P3, P3)>],
 }
 
 impl Law3 {
@@ -70,9 +72,15 @@ impl Law3 {
         lim: &Limits3,
     ) -> Result<()> {
         let u0 = self.smc.u0(inp.f_bar, inp.j_bar);
+        let u0_own = inp.f_bar + self.smc.epsilon;
         for (a, &i) in inp.ids.iter().enumerate() {
-            let s = sub(add(inp.v[a], inp.g[a]), cmd.v);
-            let w = self.smc.inertial_n(s, cmd.a, inp.ff[a], u0);
+            // A UAV under outside command tracks its own reference velocity (s = v − v_ref)
+            // with the commanded acceleration fed forward, as in 2-D.
+            let (s, a_cmd, ff, k) = match inp.commanded[i] {
+                Some((acc, v_ref)) => (sub(inp.v[a], v_ref), acc, [0.0; 3], u0_own),
+                None => (sub(add(inp.v[a], inp.g[a]), cmd.v), cmd.a, inp.ff[a], u0),
+            };
+            let w = self.smc.inertial_n(s, a_cmd, ff, k);
             let u = match model {
                 Model3::DoubleIntegrator => holonomic::saturate_norm_n(w, lim.u1_max),
                 _ => {

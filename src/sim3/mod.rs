@@ -15,6 +15,7 @@ pub use self::recorder::Recorder3;
 pub use self::simulator::Simulator3;
 pub use self::trackers::{Event3, Trackers3};
 
+mod change;
 mod config;
 mod fleet;
 mod guidance;

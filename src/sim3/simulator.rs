@@ -16,23 +16,27 @@ use crate::space::{self, add, norm, scale, sub, Field3};
 /// A 3-D run, stepped at a fixed `dt`.
 #[derive(Debug, Clone)]
 pub struct Simulator3 {
-    cfg: Config3,
-    fleet: Fleet,
-    field: Field3,
-    law: Law3,
+    pub(super) cfg: Config3,
+    pub(super) fleet: Fleet,
+    pub(super) field: Field3,
+    pub(super) law: Law3,
     /// The UAVs still in the swarm, and the potential among them.
-    ids: Vec<usize>,
-    active: Vec<bool>,
-    pot: SwarmPotential,
-    k: usize,
-    done: bool,
+    pub(super) ids: Vec<usize>,
+    pub(super) active: Vec<bool>,
+    pub(super) pot: SwarmPotential,
+    pub(super) k: usize,
+    pub(super) done: bool,
     /// The SGC has reached the goal (a hovering swarm flies on).
-    arrived: bool,
+    pub(super) arrived: bool,
+    /// When the guidance in force was given (a relocation restarts the path), s.
+    pub(super) t_path: f64,
+    /// Per UAV, an outside command: `(acceleration, reference velocity)`.
+    pub(super) commanded: Vec<Option<(P3, P3)>>,
     /// Pending failures `(step, agent)`, soonest last.
-    failures: Vec<(usize, usize)>,
-    appeared: Vec<bool>,
-    rec: Recorder3,
-    trackers: Trackers3,
+    pub(super) failures: Vec<(usize, usize)>,
+    pub(super) appeared: Vec<bool>,
+    pub(super) rec: Recorder3,
+    pub(super) trackers: Trackers3,
 }
 
 /// The swarm as sensed this step (indexed like `ids`).
@@ -63,7 +67,7 @@ impl Simulator3 {
         let mut field = Field3::default();
         for o in &cfg.obstacles {
             let k = field.push(o.shape.clone(), o.khatib);
-            field.set_velocity(k, o.velocity);
+            field.set_velocity(k, o.velocity, 0.0);
             field.set_active(k, o.appear_at.is_none_or(|t| t <= 0.0));
         }
         let mut failures: Vec<(usize, usize)> = cfg
@@ -86,6 +90,8 @@ impl Simulator3 {
             k: 0,
             done: false,
             arrived: false,
+            t_path: 0.0,
+            commanded: vec![None; n],
             failures,
             appeared,
             rec: Recorder3 {
@@ -195,7 +201,7 @@ impl Simulator3 {
         if self.cfg.model == Model3::Kinematic {
             return self.kinematic_step(t, &sn);
         }
-        let cmd = self.cfg.guidance.command(t, sgc, mean(&sn.v));
+        let cmd = self.cfg.guidance.command(t - self.t_path, sgc, mean(&sn.v));
         self.potential(&mut sn);
         let j_bar = self.j_bar(&sn, cmd.v);
         let inputs = Inputs {
@@ -206,6 +212,7 @@ impl Simulator3 {
             attitude: &sn.attitude,
             j_bar,
             f_bar: self.cfg.uncertainty.bound(),
+            commanded: &self.commanded,
         };
         self.law
             .control(t, self.cfg.model, &cmd, &inputs, &self.cfg.limits)?;
@@ -225,6 +232,28 @@ impl Simulator3 {
             return self.finish(t);
         }
         Ok(())
+    }
+
+    /// UAV `a` leaves the swarm now (a failure): false if it had already.
+    pub(super) fn drop_out(&mut self, a: usize, t: f64) -> bool {
+        if !self.active[a] {
+            return false;
+        }
+        self.active[a] = false;
+        self.ids.retain(|&i| i != a);
+        self.pot = self.cfg.potential.subset(&self.ids);
+        self.law.u[a] = [0.0; 3];
+        self.law.s[a] = [0.0; 3];
+        self.commanded[a] = None;
+        self.trackers.events.push(Event3 {
+            t,
+            kind: "failure",
+            agent: a,
+            other: usize::MAX,
+            value: f64::NAN,
+            until: f64::NAN,
+        });
+        true
     }
 
     /// The goal test at `t` for an SGC at `sgc`: the first arrival is a "goal" event
@@ -269,21 +298,7 @@ impl Simulator3 {
                 break;
             }
             self.failures.pop();
-            if self.active[a] {
-                self.active[a] = false;
-                self.ids.retain(|&i| i != a);
-                self.pot = self.cfg.potential.subset(&self.ids);
-                self.law.u[a] = [0.0; 3];
-                self.law.s[a] = [0.0; 3];
-                self.trackers.events.push(Event3 {
-                    t,
-                    kind: "failure",
-                    agent: a,
-                    other: usize::MAX,
-                    value: f64::NAN,
-                    until: f64::NAN,
-                });
-            }
+            self.drop_out(a, t);
         }
         for k in 0..self.cfg.obstacles.len() {
             let o = &self.cfg.obstacles[k];
@@ -412,7 +427,7 @@ impl Simulator3 {
                 let sd = self.field.signed_distance_of(&o.shape, k, p);
                 self.trackers.obstacle(t, i, k, sd, o.appear_at.is_some());
                 if let Some(d) = &o.danger {
-                    danger |= d.contains(sub(p, scale(t, o.velocity)));
+                    danger |= d.contains(sub(p, self.field.offset(k)));
                 }
             }
         }
@@ -436,6 +451,21 @@ impl Simulator3 {
 
     fn fly(&mut self, t: f64) {
         let (dt, integ) = (self.cfg.dt, self.cfg.integrator);
+        let (lo, hi) = (self.cfg.limits.v_min, self.cfg.limits.v_max);
+        for (a, v_ref) in self.commanded.iter_mut().flatten() {
+            // The reference velocity moves on by a·dt, kept within the speed range (a
+            // reference the vehicle cannot fly would wind up).
+            let v = add(*v_ref, scale(dt, *a));
+            let m = norm(v);
+            let k = if m > hi {
+                hi / m
+            } else if m < lo && m > 0.0 {
+                lo / m
+            } else {
+                1.0
+            };
+            *v_ref = scale(k, v);
+        }
         for idx in 0..self.ids.len() {
             let i = self.ids[idx];
             let f = disturbance(&self.cfg.uncertainty, self.cfg.phases[i], t, dt);
@@ -460,7 +490,11 @@ impl Simulator3 {
         }
         let sgc = self.sgc();
         // The reference point depends on t alone (or on the SGC, for foraging).
-        let reference = self.cfg.guidance.command(t, sgc, [0.0; 3]).p_ref;
+        let reference = self
+            .cfg
+            .guidance
+            .command(t - self.t_path, sgc, [0.0; 3])
+            .p_ref;
         let r = &mut self.rec;
         r.t.push(t);
         for i in 0..self.fleet.p.len() {
@@ -485,7 +519,10 @@ impl Simulator3 {
             let m = x.len();
             let mut g = vec![[0.0; 3]; m];
             space::gradient(&self.pot, x, &mut g, &mut vec![f64::INFINITY; m]);
-            let c = self.cfg.guidance.command(tau, mean(x), [0.0; 3]);
+            let c = self
+                .cfg
+                .guidance
+                .command(tau - self.t_path, mean(x), [0.0; 3]);
             (0..m)
                 .map(|a| add(scale(-1.0, add(g[a], self.field.gradient_at(x[a]))), c.v))
                 .collect()

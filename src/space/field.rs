@@ -18,6 +18,8 @@ pub struct Field3 {
     active: Vec<bool>,
     velocity: Vec<P3>,
     offset: Vec<P3>,
+    /// Where each obstacle's current leg of motion starts: `(offset, time)`.
+    leg: Vec<(P3, f64)>,
 }
 
 impl Field3 {
@@ -28,6 +30,7 @@ impl Field3 {
         self.active.push(true);
         self.velocity.push([0.0; 3]);
         self.offset.push([0.0; 3]);
+        self.leg.push(([0.0; 3], 0.0));
         self.shapes.len() - 1
     }
 
@@ -51,15 +54,19 @@ impl Field3 {
         self.active[k]
     }
 
-    /// Gives obstacle `k` a constant velocity, ft/s.
-    pub fn set_velocity(&mut self, k: usize, v: P3) {
+    /// Gives obstacle `k` the velocity `v`, ft/s, from time `t` on (it keeps the place
+    /// its earlier motion took it to).
+    pub fn set_velocity(&mut self, k: usize, v: P3, t: f64) {
+        let (base, t0) = self.leg[k];
+        self.leg[k] = (add(base, scale(t - t0, self.velocity[k])), t);
         self.velocity[k] = v;
     }
 
-    /// Moves every obstacle to where its velocity has it at `t` (from where it was given).
+    /// Moves every obstacle to where its motion has it at `t`.
     pub fn move_to(&mut self, t: f64) {
-        for (o, v) in self.offset.iter_mut().zip(&self.velocity) {
-            *o = scale(t, *v);
+        for k in 0..self.len() {
+            let (base, t0) = self.leg[k];
+            self.offset[k] = add(base, scale(t - t0, self.velocity[k]));
         }
     }
 

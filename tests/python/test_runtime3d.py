@@ -1,0 +1,112 @@
+"""Changing a 3-D run in flight (issue 27): each call acts from its step on, is an event
+of the result, and a file's [[event]] is exactly the API call at its step. Oracles: the
+commanded acceleration's integral, the obstacle's straight-line motion, the new goal's
+position, and a second run of the same changes (bit for bit)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import swarmsmc as sw
+
+G = 32.174
+BASE = {
+    "name": "rt3",
+    "world": {"dimension": 3, "bounds": [[-5000, -15000, 0], [45000, 15000, 6000]]},
+    "sim": {"dt": 0.01, "duration": 260.0, "record_every": 10},
+    "swarm": {"count": 4, "spawn": {"center": [0.0, 0.0, 1000.0], "radius": 200.0}},
+    "mission": {"start": [0.0, 0.0, 1000.0], "goal": [30000.0, 0.0, 1500.0]},
+    "planner": {"clearance": 400.0, "turn_radius": 1500.0},
+}
+
+
+def scenario(**extra):
+    return sw.Scenario.from_dict({**BASE, **extra})
+
+
+def test_a_relocation_flies_to_the_new_goal():
+    sim = sw.Simulator(scenario())
+    sim.advance(40.0)
+    goal = [25000.0, 9000.0, 2500.0]
+    sim.set_goal(goal)
+    r = sim.run()
+    assert [e.kind for e in r.events].count("relocate") == 1
+    assert r.reached_goal and r.time_to_goal > 40.0
+    k = np.searchsorted(r.t, r.time_to_goal)
+    assert np.linalg.norm(r.sgc[k] - goal) <= BASE["mission"].get("goal_tolerance", 500.0)
+    assert len(r.paths) == 2 and np.allclose(r.paths[1][-1, :2], goal[:2], atol=1.0)
+
+
+def test_a_relocation_from_the_file_is_the_call_at_its_step():
+    ev = [{"kind": "relocate", "at": 40.0, "goal": [25000.0, 9000.0, 2500.0]}]
+    a = sw.simulate(scenario(event=ev))
+    sim = sw.Simulator(scenario())
+    sim.step(4000)
+    sim.set_goal([25000.0, 9000.0, 2500.0])
+    b = sim.run()
+    for k in ("positions", "velocities", "controls", "sliding", "sgc", "reference"):
+        assert np.array_equal(getattr(a, k), getattr(b, k)), k
+    assert [e.kind for e in a.events] == [e.kind for e in b.events]
+
+
+def test_an_outside_command_is_flown_and_released():
+    """UAV 0 under a climb command of 4 ft/s² for 5 s gains 20 ft/s of climb rate (the
+    command's integral; the law tracks the reference velocity within its layer)."""
+    sim = sw.Simulator(scenario(sim={"dt": 0.01, "duration": 120.0, "record_every": 1}))
+    sim.advance(20.0)
+    vz0 = sim.velocities[0, 2]
+    sim.command(0, [0.0, 0.0, 4.0])
+    sim.advance(5.0)
+    vz1 = sim.velocities[0, 2]
+    sim.release(0)
+    r = sim.run()
+    assert vz1 - vz0 == pytest.approx(20.0, abs=6.0)  # the layer φ = 5 ft/s, plus f
+    kinds = [(e.kind, e.agent, e.detail.get("engaged")) for e in r.events if e.kind == "command"]
+    assert kinds == [("command", 0, True), ("command", 0, False)]
+    assert np.abs(r.controls[..., 2]).max() <= 2.0 * G * (1 + 1e-12)
+
+
+def test_an_added_obstacle_moves_as_told_and_counts_as_a_popup():
+    sim = sw.Simulator(scenario())
+    sim.advance(10.0)
+    k = sim.add_obstacle(sw.Sphere([15000.0, 3000.0, 1200.0], 500.0), name="balloon")
+    sim.set_obstacle_velocity("balloon", [0.0, -20.0, 5.0])
+    t_set = sim.time
+    sim.advance(30.0)
+    r = sim.run()
+    tr = r.obstacle_tracks()[k]
+    i = np.searchsorted(r.t, t_set + 30.0)
+    assert tr["offset"][i] == pytest.approx([0.0, -20.0 * (r.t[i] - t_set), 5.0 * (r.t[i] - t_set)])
+    assert np.isfinite(r.min_distances().popup).all()
+    assert (r.min_distances().popup > 0).all() and not r.collisions
+    assert [e.detail["action"] for e in r.events if e.kind == "obstacle"] == ["added", "velocity"]
+
+
+def test_a_controller_change_acts_and_is_recorded():
+    a = sw.simulate(scenario())
+    sim = sw.Simulator(scenario())
+    sim.advance(30.0)
+    sim.set_controller(epsilon=30.0, boundary_layer=3.0)
+    b = sim.run()
+    assert not np.array_equal(a.controls, b.controls)
+    ctl = [e for e in b.events if e.kind == "controller"]
+    assert len(ctl) == 1 and ctl[0].detail["epsilon"] == 30.0
+
+
+def test_bad_changes_are_clear_errors():
+    sim = sw.Simulator(scenario())
+    with pytest.raises(sw.ScenarioError, match="Sphere, Cuboid, Cylinder or Prism"):
+        sim.add_obstacle(sw.Circle([0.0, 0.0], 100.0))
+    with pytest.raises(sw.ScenarioError, match="agent"):
+        sim.command(99, [0.0, 0.0, 1.0])
+    with pytest.raises(sw.ScenarioError, match="accel"):
+        sim.command(0, [0.0, 1.0])
+    with pytest.raises(sw.ScenarioError, match="no obstacle named"):
+        sim.remove_obstacle("nothing")
+    with pytest.raises(sw.ScenarioError, match="formation"):
+        sw.Scenario.from_dict(
+            {**BASE, "event": [{"kind": "formation", "at": 1.0, "spacing": 50.0}]}
+        )
+    sim.run()
+    with pytest.raises(sw.SimulationError, match="over"):
+        sim.fail(0)
