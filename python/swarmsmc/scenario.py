@@ -499,7 +499,7 @@ def _obstacle_fields_3d(item: Mapping, path: str) -> dict[str, Any]:
     kind = item.get("kind", None)
     if kind is None:
         raise Invalid(f"{path}.kind", "is required (" + " | ".join(_OBSTACLE_KINDS_3D) + ")")
-    if kind in _OBSTACLE_KINDS and kind != "radar":
+    if isinstance(kind, str) and kind in _OBSTACLE_KINDS and kind != "radar":
         raise Invalid(
             f"{path}.kind",
             f'{kind!r} is 2-D: in 3-D, give it a floor and ceiling as kind = "prism" '
@@ -526,8 +526,11 @@ EVENT_KINDS_3D = ("failure", "relocate", "controller")
 
 def _event_fields_3d(item: Mapping, path: str) -> dict[str, Any]:
     kind = item.get("kind", None)
-    if kind in _EVENT_KINDS and kind not in EVENT_KINDS_3D:
-        raise Invalid(f"{path}.kind", f"{kind!r}: {NOT_IN_3D} ({' | '.join(EVENT_KINDS_3D)} are)")
+    if isinstance(kind, str) and kind in _EVENT_KINDS and kind not in EVENT_KINDS_3D:
+        raise Invalid(
+            f"{path}.kind",
+            f"{NOT_IN_3D}: {kind!r} events are 2-D only (3-D has {' | '.join(EVENT_KINDS_3D)})",
+        )
     return {k: _lift(v) for k, v in _event_fields(item, path).items()}
 
 

@@ -22,7 +22,7 @@ import numpy as np
 from . import _core
 from ._space_changes import CONTROLLER_KEYS, Changes
 from .errors import PlanningError
-from .result import Event, MinDistances, Result
+from .result import ARRAYS, Event, MinDistances, Result
 from .scenario import Scenario
 
 __all__ = ["Simulator3", "build3", "obstacles3", "plan3d", "smooth_profile"]
@@ -601,21 +601,7 @@ class Simulator3(Changes):
             "paths": [p.tolist() for p in self._paths],
         }
         return Result(
-            **{
-                k: f[k]
-                for k in (
-                    "t",
-                    "positions",
-                    "velocities",
-                    "speeds",
-                    "headings",
-                    "controls",
-                    "sliding",
-                    "sgc",
-                    "reference",
-                    "active",
-                )
-            },  # fmt: skip
+            **{k: f[k] for k in ARRAYS if k != "path"},
             flight_path=f["flight_path"],
             path=_joined(self._paths),
             events=_merged(_events(tr, labels), self._notes),

@@ -15,7 +15,7 @@ import textwrap
 import pytest
 
 PRELUDE = """
-import resource, sys
+import gc, resource, sys
 import numpy as np
 import swarmsmc as sw
 
@@ -28,6 +28,12 @@ rng = np.random.default_rng(0)
 hard = resource.getrlimit(resource.RLIMIT_AS)[1]
 
 def ladder(fn, top_mb, rungs=12):
+    # Free heap the imports left behind would serve a small call even at the lowest
+    # rung (no new address space needed), where it must not fit: take it up first with
+    # blocks below the mmap threshold, and keep the collector from freeing any.
+    gc.collect()
+    gc.disable()
+    ballast = [bytearray(32 * 1024) for _ in range(256)]  # 8 MB
     base = vm()
     seen = set()
     for k in range(rungs + 1):
@@ -41,6 +47,7 @@ def ladder(fn, top_mb, rungs=12):
             seen.add("MemoryError")
         finally:
             resource.setrlimit(resource.RLIMIT_AS, (hard, hard))
+    del ballast
     print(" ".join(sorted(seen)))
 """
 

@@ -169,7 +169,9 @@ def _bad_value_values(kind, valid):
         out.update(
             {
                 "shape-(M,)": v[:, 0].copy(),
-                "shape-(M,3)": np.c_[v, v[:, :1]],
+                # (M, 3) is a 3-D swarm's points for SwarmPotential (issue 27): 4 columns
+                # are wrong for every points argument.
+                "shape-(M,4)": np.c_[v, v],
                 "shape-(M,1)": v[:, :1].copy(),
                 "shape-(M,2,1)": v[:, :, None].copy(),
                 "scalar": 5.0,

@@ -345,9 +345,10 @@ def test_fig4a_aggregation_without_collision(seed):
 # ----------------------------------------------------------------------------------
 # input validation and array handling
 # ----------------------------------------------------------------------------------
-@pytest.mark.parametrize("shape", [(3, 3), (4,), (2, 2, 2), (3, 1)])
+@pytest.mark.parametrize("shape", [(3, 4), (4,), (2, 2, 2), (3, 1)])
 def test_wrong_shape_rejected(shape):
-    """X that is not (N,2) raises ValueError in gradient, energy and gradient_rate."""
+    """X that is neither (N, 2) nor (N, 3) (a 3-D swarm, issue 27) raises ValueError in
+    gradient, energy and gradient_rate."""
     pot = sw.SwarmPotential()
     X = np.zeros(shape)
     for call in (pot.gradient, pot.energy, lambda A: pot.gradient_rate(A, A)):

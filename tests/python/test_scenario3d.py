@@ -198,7 +198,7 @@ def test_two_d_kinds_are_refused_in_three_d(kind):
 
 
 REFUSALS = [
-    ({"event": [{"at": 1.0, "kind": "controller", "epsilon": 30.0}]}, "event"),
+    ({"event": [{"at": 1.0, "kind": "formation", "spacing": 80.0}]}, "event[0].kind"),
     (
         {"zone": [{"effect": "jamming", "kind": "circle", "center": [0.0, 0.0], "radius": 9.0}]},
         "zone",
@@ -214,7 +214,7 @@ REFUSALS = [
 @pytest.mark.parametrize(("extra", "key"), REFUSALS, ids=[k for _, k in REFUSALS])
 def test_features_not_in_three_d_are_refused(extra, key):
     """Each is refused in 3-D naming the key, and accepted by the same 2-D scenario."""
-    assert error(base3(**extra)) == f"s3.toml: {key}: {REFUSED}"
+    assert error(base3(**extra)).startswith(f"s3.toml: {key}: {REFUSED}")
     d2 = {"swarm": {"count": 4}, "mission": {"start": [0.0, 0.0], "goal": [20000.0, 0.0]}}
     sw.Scenario.from_dict({**d2, **copy.deepcopy(extra)})
 
