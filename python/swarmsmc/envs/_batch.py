@@ -99,15 +99,15 @@ def check_reset_options(options: Any, tolerated: tuple[str, ...] = ()) -> None:
         )
 
 
-def per_agent_action(agent: str, act: Any) -> np.ndarray:
-    """One agent's action as a float64 pair: exactly the action space's shape (2,),
-    never a scalar broadcast to both components."""
+def per_agent_action(agent: str, act: Any, dim: int = 2) -> np.ndarray:
+    """One agent's action as `dim` float64 numbers: exactly the action space's shape
+    (dim,), never a scalar broadcast to every component."""
     try:
         a = np.asarray(act, dtype=np.float64)
     except (TypeError, ValueError):
-        raise _err(f"actions[{agent!r}]", f"must be 2 numbers, got {act!r}") from None
-    if a.shape != (2,):
-        raise _err(f"actions[{agent!r}]", f"must have shape (2,), got {a.shape}")
+        raise _err(f"actions[{agent!r}]", f"must be {dim} numbers, got {act!r}") from None
+    if a.shape != (dim,):
+        raise _err(f"actions[{agent!r}]", f"must have shape ({dim},), got {a.shape}")
     return a
 
 
@@ -156,9 +156,9 @@ class OneCopy:
             logger.warn("render: the environment was made without a render_mode")
             return None
         if self._renderer is None:
-            from .render import Renderer
+            from .render import make_renderer
 
-            self._renderer = Renderer(self._cfg, self._meta, self.options.spacing, self.render_mode)
+            self._renderer = make_renderer(self._cfg, self._meta, self.options, self.render_mode)
         frame = self._renderer.frame(self._batch, 0)
         return frame if self.render_mode == "rgb_array" else None
 
@@ -178,7 +178,8 @@ class Options:
     obstacles: int
     action: str
     accel_scale: float
-    u_max: tuple[float, float]
+    #: (u1_max, u2_max), and u3_max in 3-D.
+    u_max: tuple[float, ...]
     reward: dict[str, float]
     spawn_jitter: float
     pos_scale: float
@@ -193,6 +194,9 @@ class Options:
     #: The scenario's safety filter is on: every agent's action is shielded, and the
     #: infos say in how many core steps of the decision it changed the command.
     shielded: bool = False
+    #: The scenario's world.dimension: actions and the vectors observed have this many
+    #: components.
+    dimension: int = 2
 
 
 def _config(sc: Scenario) -> tuple[dict[str, Any], dict[str, Any]]:
@@ -245,10 +249,13 @@ def make_batch(
     """
     sc = scenario if isinstance(scenario, Scenario) else Scenario.resolve(scenario)
     if sc.dimension == 3:
-        raise _core.ScenarioError(
-            f"{sc.source}: world.dimension: the learning environments take 2-D scenarios "
-            "only (3-D: not available yet; see docs/3d.md)"
-        )
+        from ._batch3 import make_batch3
+
+        kw = dict(decision_dt=decision_dt, neighbours=neighbours, obstacles=obstacles,
+                  action=action, accel_scale=accel_scale, reward=reward,
+                  spawn_jitter=spawn_jitter, pos_scale=pos_scale, vel_scale=vel_scale,
+                  spacing=spacing, clearance=clearance, reward_fn=reward_fn)  # fmt: skip
+        return make_batch3(sc, copies, threads=threads, **kw)
     cfg, meta = _config(sc)
     delta = min_spacing({k: sc[f"swarm.{k}"] for k in ("formation", "c1", "c2", "c3", "spacing")})
     delta = delta if math.isfinite(delta) and delta > 0 else 100.0
@@ -369,7 +376,10 @@ def step_batch(
         out = step_buffers(batch) if out is None else out
         batch.step_into(a, out, skip=flags, scale=opts.accel_scale)
         return out
-    accel = to_accel(a, batch.headings(), opts)  # clips
+    if opts.dimension == 3:
+        accel = batch.to_accel(a, opts)  # clips
+    else:
+        accel = to_accel(a, batch.headings(), opts)  # clips
     fn = opts.reward_fn
     was = batch.active() if fn is not None else None
     obs, rew, term, hit, ending, terms = batch.step(accel, skip=flags)

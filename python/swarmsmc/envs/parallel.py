@@ -24,7 +24,13 @@ from ._batch import (
     step_batch,
 )
 from ._reward import REWARD_TERMS
-from .render import RENDER_MODES, Renderer, check_render_mode, render_metadata
+from .render import (
+    RENDER_MODES,
+    Renderer,
+    check_render_dimension,
+    check_render_mode,
+    render_metadata,
+)
 
 
 class SwarmParallelEnv(Remade, OneCopy, ParallelEnv):
@@ -41,7 +47,9 @@ class SwarmParallelEnv(Remade, OneCopy, ParallelEnv):
     leaves ``agents``); all terminate when the SGC reaches the goal and are truncated
     when the duration is used up. Rewards: the weighted terms of ``DEFAULT_REWARD``
     (``reward={...}`` changes weights), or ``reward_fn(state)``; see docs/envs.md.
-    ``render_mode="rgb_array"`` makes :meth:`render` return a frame.
+    ``render_mode="rgb_array"`` makes :meth:`render` return a frame. A 3-D scenario
+    (``world.dimension = 3``) takes actions in [-1, 1]³ and observes the 3-D layout of
+    docs/envs.md ("Three dimensions").
     """
 
     metadata = {
@@ -54,13 +62,15 @@ class SwarmParallelEnv(Remade, OneCopy, ParallelEnv):
         self._remember(scenario, render_mode=render_mode, **options)
         self.render_mode = check_render_mode(render_mode)
         self._batch, self._cfg, self._meta, self.options = make_batch(scenario, 1, **options)
-        self.metadata = render_metadata(type(self).metadata, self.options.decision_dt)
+        dim = self.options.dimension
+        check_render_dimension(self.render_mode, dim)
+        self.metadata = render_metadata(type(self).metadata, self.options.decision_dt, dim)
         n, d = self._batch.n_agents, self._batch.obs_dim
         self.possible_agents = [f"uav_{i}" for i in range(n)]
         self._index = {a: i for i, a in enumerate(self.possible_agents)}
         b = self._batch.obs_bound
         obs = spaces.Box(-b, b, (d,), np.float32)
-        act = spaces.Box(-1.0, 1.0, (2,), np.float32)
+        act = spaces.Box(-1.0, 1.0, (dim,), np.float32)
         self.observation_spaces = {a: obs for a in self.possible_agents}
         self.action_spaces = {a: act for a in self.possible_agents}
         self.agents: list[str] = []
@@ -97,11 +107,12 @@ class SwarmParallelEnv(Remade, OneCopy, ParallelEnv):
         if self._needs_reset:
             raise ResetNeeded("step: call reset() before the first step")
         n = len(self.possible_agents)
-        a = np.zeros((1, n, 2))
+        dim = self.options.dimension
+        a = np.zeros((1, n, dim))
         for agent, act in actions.items():
             if agent not in self._index:
                 raise _err("actions", f"no agent {agent!r} (agents: uav_0 … uav_{n - 1})")
-            a[0, self._index[agent]] = per_agent_action(agent, act)
+            a[0, self._index[agent]] = per_agent_action(agent, act, dim)
         before = shield_before(self._batch, self.options)
         obs, rew, term, hit, ending, terms = step_batch(self._batch, a, self.options)
         shield = shield_info(self._batch, before)

@@ -35,10 +35,13 @@ def has_display() -> bool:
     return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
 
 
-def render_metadata(cls_metadata: dict[str, Any], decision_dt: float) -> dict[str, Any]:
+def render_metadata(
+    cls_metadata: dict[str, Any], decision_dt: float, dimension: int = 2
+) -> dict[str, Any]:
     """An environment's metadata: its frame rate (one frame per decision), and the
-    render modes that can work here ("human" only where there is a display)."""
-    modes = [m for m in RENDER_MODES if m != "human" or has_display()]
+    render modes that can work here ("human" only where there is a display, and only
+    in 2-D)."""
+    modes = [m for m in RENDER_MODES if m != "human" or (has_display() and dimension == 2)]
     return {**cls_metadata, "render_modes": modes, "render_fps": 1.0 / decision_dt}
 
 
@@ -58,6 +61,24 @@ def check_render_mode(mode: Any) -> str | None:
             "is set); use render_mode='rgb_array' and write the frames to a video"
         )
     return mode
+
+
+def check_render_dimension(mode: str | None, dimension: int) -> None:
+    """A 3-D environment draws ``"rgb_array"`` frames only."""
+    if mode == "human" and dimension == 3:
+        raise _core.ScenarioError(
+            "render_mode: 'human' is not available for a 3-D scenario (world.dimension = 3); "
+            "use render_mode='rgb_array' (a top view and a side view) and show or save "
+            "the frames"
+        )
+
+
+def make_renderer(cfg: dict[str, Any], meta: dict[str, Any], options: Any, mode: str) -> Any:
+    """The renderer of an environment: :class:`Renderer` in 2-D, :class:`TopRenderer`
+    in 3-D."""
+    if options.dimension == 3:
+        return TopRenderer(cfg, meta)
+    return Renderer(cfg, meta, options.spacing, mode)
 
 
 def _dynamic(o: dict[str, Any]) -> bool:
@@ -283,3 +304,58 @@ class Renderer:
 
             plt.close(self._window[0])
             self._window = None
+
+
+class TopRenderer:
+    """A 3-D environment's frame (480, 960, 3): left, the top view (x–y: the route, the
+    obstacles' footprints, the goal, every UAV coloured by altitude, failed ones as grey
+    crosses); right, the side view (x–z: the route's altitude profile and the UAVs).
+    Each frame is drawn afresh (3-D frames are not blitted)."""
+
+    def __init__(self, cfg: dict[str, Any], meta: dict[str, Any]):
+        from matplotlib.backends.backend_agg import FigureCanvasAgg
+        from matplotlib.figure import Figure
+
+        from ..plot3d import footprint
+
+        self._path = np.asarray(meta["path"], float).reshape(-1, 3)
+        self._outlines = [footprint(o) for o in meta["obstacles"]]
+        self._goal = None if cfg.get("goal") is None else np.asarray(cfg["goal"], float)
+        w, h = FRAME_SIZE
+        self.fig = Figure(figsize=(w / _DPI, h / _DPI), dpi=_DPI)
+        self.canvas = FigureCanvasAgg(self.fig)
+        self.top = self.fig.add_axes((0.07, 0.1, 0.42, 0.8))
+        self.side = self.fig.add_axes((0.57, 0.1, 0.4, 0.8))
+
+    def reset(self) -> None:
+        pass
+
+    def frame(self, batch: Any, copy: int) -> np.ndarray:
+        x = batch.positions()[copy]
+        on = batch.active()[copy]
+        t = batch.times()[copy]
+        top, side = self.top, self.side
+        top.clear()
+        side.clear()
+        for o in self._outlines:
+            top.fill(o[:, 0], o[:, 1], color="0.8", ec="0.4", lw=0.8)
+        if len(self._path):
+            top.plot(self._path[:, 0], self._path[:, 1], "--", color="tab:blue", lw=0.8)
+            side.plot(self._path[:, 0], self._path[:, 2], "--", color="tab:blue", lw=0.8)
+        if self._goal is not None:
+            top.plot(*self._goal[:2], "*", color="tab:green", ms=12)
+            side.plot(self._goal[0], self._goal[2], "*", color="tab:green", ms=12)
+        top.scatter(x[on, 0], x[on, 1], c=x[on, 2], s=12, cmap="viridis")
+        top.scatter(x[~on, 0], x[~on, 1], marker="x", color="0.5", s=16)
+        side.scatter(x[on, 0], x[on, 2], color="k", s=8)
+        side.scatter(x[~on, 0], x[~on, 2], marker="x", color="0.5", s=16)
+        top.set_aspect("equal", adjustable="datalim")
+        top.set_title(f"top view (ft), t = {t:.1f} s", fontsize=9)
+        side.set_title("side view: x (ft) against altitude z (ft)", fontsize=9)
+        for a in (top, side):
+            a.tick_params(labelsize=7)
+        self.canvas.draw()
+        return np.asarray(self.canvas.buffer_rgba())[..., :3].copy()
+
+    def close(self) -> None:
+        pass

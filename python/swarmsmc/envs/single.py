@@ -24,23 +24,32 @@ from ._batch import (
     swarm_obs,
 )
 from ._reward import terms_dict
-from .render import RENDER_MODES, Renderer, check_render_mode, render_metadata
+from .render import (
+    RENDER_MODES,
+    Renderer,
+    check_render_dimension,
+    check_render_mode,
+    render_metadata,
+)
 
 CONTROLS = ("swarm", "sgc")
 
 
-def swarm_spaces(n: int, d: int, bound: float, control: str) -> tuple[spaces.Box, spaces.Box]:
+def swarm_spaces(
+    n: int, d: int, bound: float, control: str, dim: int = 2
+) -> tuple[spaces.Box, spaces.Box]:
     """The observation space (N, obs_dim + 1: each UAV's observation and whether it is
-    still in the swarm) and the action space ((N, 2) per UAV, or (2,) for the SGC)."""
+    still in the swarm) and the action space ((N, dim) per UAV, or (dim,) for the SGC;
+    dim the scenario's dimension, 2 or 3)."""
     obs = spaces.Box(-bound, bound, (n, d + 1), np.float32)
-    shape = (n, 2) if control == "swarm" else (2,)
+    shape = (n, dim) if control == "swarm" else (dim,)
     return obs, spaces.Box(-1.0, 1.0, shape, np.float32)
 
 
-def per_uav(action: Any, k: int, n: int, control: str) -> np.ndarray:
-    """A batch of actions (K, N, 2) or (K, 2) as (K, N, 2)."""
+def per_uav(action: Any, k: int, n: int, control: str, dim: int = 2) -> np.ndarray:
+    """A batch of actions (K, N, dim) or (K, dim) as (K, N, dim)."""
     a = np.asarray(action, dtype=np.float64)
-    want = (k, n, 2) if control == "swarm" else (k, 2)
+    want = (k, n, dim) if control == "swarm" else (k, dim)
     if a.shape != want:
         raise _core.ScenarioError(f"action: must have shape {want}, got {a.shape}")
     return a if control == "swarm" else np.repeat(a[:, None, :], n, axis=1)
@@ -57,7 +66,8 @@ def check_control(control: str) -> str:
 class SwarmEnv(Remade, OneCopy, gym.Env):
     """The whole swarm of `scenario` as one Gymnasium environment.
 
-    ``control="swarm"`` (default): the action (N, 2) in [-1, 1] commands each UAV's
+    ``control="swarm"`` (default): the action (N, 2) in [-1, 1] ((N, 3) for a 3-D
+    scenario, ``world.dimension = 3``; read 2 as 3 below) commands each UAV's
     inertial acceleration, as in :class:`SwarmParallelEnv`. ``control="sgc"``: the
     action (2,) is the acceleration asked of the SGC; every UAV still in the swarm is
     commanded that same acceleration (so the SGC, their mean, follows it while they
@@ -82,10 +92,12 @@ class SwarmEnv(Remade, OneCopy, gym.Env):
         self._remember(scenario, control, render_mode=render_mode, **options)
         self.render_mode = check_render_mode(render_mode)
         self._batch, self._cfg, self._meta, self.options = make_batch(scenario, 1, **options)
-        self.metadata = render_metadata(type(self).metadata, self.options.decision_dt)
+        dim = self.options.dimension
+        check_render_dimension(self.render_mode, dim)
+        self.metadata = render_metadata(type(self).metadata, self.options.decision_dt, dim)
         n, d = self._batch.n_agents, self._batch.obs_dim
         self.observation_space, self.action_space = swarm_spaces(
-            n, d, self._batch.obs_bound, control
+            n, d, self._batch.obs_bound, control, dim
         )
         self._n = n
         self._needs_reset = True
@@ -108,7 +120,7 @@ class SwarmEnv(Remade, OneCopy, gym.Env):
         if self._needs_reset:
             # As gymnasium's OrderEnforcing does for its own environments.
             raise ResetNeeded("step: call reset() before the first step")
-        a = per_uav(np.asarray(action)[None], 1, self._n, self.control)
+        a = per_uav(np.asarray(action)[None], 1, self._n, self.control, self.options.dimension)
         before = shield_before(self._batch, self.options)
         obs, rew, term, hit, ending, terms = step_batch(self._batch, a, self.options)
         end = int(ending[0])

@@ -26,12 +26,21 @@ from ._batch import (
     swarm_obs,
 )
 from ._reward import terms_dict
-from .render import RENDER_MODES, Renderer, check_render_mode, render_metadata
+from .render import (
+    RENDER_MODES,
+    Renderer,
+    check_render_dimension,
+    check_render_mode,
+    make_renderer,
+    render_metadata,
+)
 from .single import check_control, per_uav, swarm_spaces
 
 
 class SwarmVectorEnv(Remade, VectorEnv):
-    """`num_envs` independent copies of ``SwarmEnv(scenario, control, **options)``.
+    """`num_envs` independent copies of ``SwarmEnv(scenario, control, **options)``
+    (a 3-D scenario's copies are stepped one after the other in Python, `threads`
+    then has no effect).
 
     Gymnasium's vector API with next-step autoreset (the default of Gymnasium 1.x): the
     step after a copy's episode ended resets that copy (its action is ignored, its reward
@@ -74,10 +83,13 @@ class SwarmVectorEnv(Remade, VectorEnv):
         self._batch, self._cfg, self._meta, self.options = make_batch(
             scenario, num_envs, threads=threads, **options
         )
-        self.metadata = render_metadata(type(self).metadata, self.options.decision_dt)
+        dim = self.options.dimension
+        check_render_dimension(self.render_mode, dim)
+        self.metadata = render_metadata(type(self).metadata, self.options.decision_dt, dim)
         self.num_envs = self._batch.copies
         self._n = self._batch.n_agents
-        obs, act = swarm_spaces(self._n, self._batch.obs_dim, self._batch.obs_bound, control)
+        b = self._batch
+        obs, act = swarm_spaces(self._n, b.obs_dim, b.obs_bound, control, dim)
         self.single_observation_space, self.single_action_space = obs, act
         self.observation_space = batch_space(obs, self.num_envs)
         self.action_space = batch_space(act, self.num_envs)
@@ -125,7 +137,7 @@ class SwarmVectorEnv(Remade, VectorEnv):
     def step(self, actions: Any):
         if self._needs_reset:
             raise ResetNeeded("step: call reset() before the first step")
-        a = per_uav(actions, self.num_envs, self._n, self.control)
+        a = per_uav(actions, self.num_envs, self._n, self.control, self.options.dimension)
         if self._ended.any():
             self._reset_copies(np.flatnonzero(self._ended).tolist())
         before = shield_before(self._batch, self.options)
@@ -145,7 +157,7 @@ class SwarmVectorEnv(Remade, VectorEnv):
             logger.warn("render: the environment was made without a render_mode")
             return None
         if self._renderer is None:
-            self._renderer = Renderer(self._cfg, self._meta, self.options.spacing, self.render_mode)
+            self._renderer = make_renderer(self._cfg, self._meta, self.options, self.render_mode)
         if self.render_mode == "human":
             self._renderer.frame(self._batch, 0)
             return None
