@@ -144,7 +144,7 @@ class OneCopy:
 
     @property
     def positions(self) -> np.ndarray:
-        """Every UAV's position (N, 2), ft (failed ones frozen)."""
+        """Every UAV's position (N, 2), (N, 3) in 3-D, ft (failed ones frozen)."""
         return self._batch.positions()[0]
 
     def render(self) -> np.ndarray | None:
@@ -245,7 +245,8 @@ def make_batch(
 
     `neighbours`: slots for the nearest other UAVs, at most N − 1 (default
     ``min(3, N − 1)``). `spacing` (cohesion) defaults to the swarm's δ (the smallest
-    δ_ij of a formation), `clearance` to that spacing.
+    δ_ij of a formation), `clearance` to that spacing. A 3-D scenario gets a
+    :class:`~swarmsmc.envs._batch3.Batch3` (K ``Simulator3`` copies stepped in Python).
     """
     sc = scenario if isinstance(scenario, Scenario) else Scenario.resolve(scenario)
     if sc.dimension == 3:
