@@ -245,7 +245,7 @@ class Changes:
             )  # fmt: skip
             if removed or (o.get("appear_at") is not None and o["appear_at"] > self.time):
                 continue
-            out.append({**_moved(o, off), "popup": False})
+            out.append({**moved(o, off), "popup": False})
         return out
 
 
@@ -262,7 +262,7 @@ def _center(o: dict[str, Any]) -> list[float]:
     return list(o["center"])
 
 
-def _moved(o: dict[str, Any], off: np.ndarray) -> dict[str, Any]:
+def moved(o: dict[str, Any], off: np.ndarray) -> dict[str, Any]:
     """Obstacle table `o` translated by `off` (3,)."""
     dx, dy, dz = (float(v) for v in off)
     if dx == dy == dz == 0.0:

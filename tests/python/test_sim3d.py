@@ -607,17 +607,22 @@ def test_animate_refuses_a_3d_result_clearly(terrain, tmp_path):
         plot.animate(terrain, tmp_path / "x.gif")
 
 
-def test_envs_refuse_3d_clearly():
+def test_envs_take_3d_scenarios():
+    """Guards defect 9 of the review (a misleading "[x, y]" error): the registered env
+    makes a 3-D scenario's env, with actions of 3 per UAV (test_envs3d.py checks it)."""
     gymnasium = pytest.importorskip("gymnasium")
     import swarmsmc.envs  # noqa: F401
 
-    with pytest.raises(sw.ScenarioError, match="dimension"):
-        gymnasium.make("swarmsmc/Swarm-v0", scenario=sw.Scenario.builtin("terrain"))
+    env = gymnasium.make("swarmsmc/Swarm-v0", scenario=sw.Scenario.builtin("terrain"))
+    assert env.action_space.shape[-1] % 3 == 0 and env.action_space.shape[-1] >= 3
+    env.close()
 
 
 def test_cli_plan_on_a_3d_scenario(tmp_path):
     p = cli("plan", "terrain", "--out", str(tmp_path / "o"), cwd=tmp_path)
-    assert p.returncode == 0 or "dimension" in p.stderr, p.stderr
+    assert p.returncode == 0, p.stderr
+    assert "overflown: west ridge, east ridge" in p.stdout and "around:    peak" in p.stdout
+    assert (tmp_path / "o" / "plan.png").stat().st_size > 0
 
 
 def test_moving_obstacle_run_saves_and_loads(tmp_path):

@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 
 from .. import _core
-from .._space_changes import _moved, shape3_of
+from .._space_changes import moved, shape3_of
 from ._reward import REWARD_TERMS
 
 #: Observation entries before the neighbour slots (docs/envs.md, the 3-D table).
@@ -153,7 +153,7 @@ class Batch3:
             off = tuple(float(x) for x in sim.obstacle_offset(k))
             key = (k, off)
             if key not in self._shapes:
-                self._shapes[key] = shape3_of(_moved(o, np.asarray(off)))
+                self._shapes[key] = shape3_of(moved(o, np.asarray(off)))
             out.append((k, self._shapes[key]))
         return out
 
