@@ -424,11 +424,20 @@ impl Simulator3 {
                 if !self.field.is_active(k) {
                     continue;
                 }
-                let sd = self.field.signed_distance_of(&o.shape, k, p);
-                self.trackers.obstacle(t, i, k, sd, o.appear_at.is_some());
                 if let Some(d) = &o.danger {
                     danger |= d.contains(sub(p, self.field.offset(k)));
                 }
+                // The acting shape's box bounds the threat as given (a reshaped pop-up's
+                // oval holds it): a UAV farther from it than its smallest distance so
+                // far, outside, with no episode open, changes nothing in Table 1.
+                let popup = o.appear_at.is_some();
+                let lb = self.field.lower_bound(k, p);
+                if lb > 0.0 && lb >= self.trackers.minimum(i, popup) && !self.trackers.inside(i, k)
+                {
+                    continue;
+                }
+                let sd = self.field.signed_distance_of(&o.shape, k, p);
+                self.trackers.obstacle(t, i, k, sd, popup);
             }
         }
         if danger {

@@ -238,6 +238,22 @@ impl Trackers3 {
         }
     }
 
+    /// UAV `i`'s smallest distance so far to a known obstacle, or to a pop-up.
+    pub fn minimum(&self, i: usize, popup: bool) -> f64 {
+        if popup {
+            self.popup[i]
+        } else {
+            self.known_obstacle[i]
+        }
+    }
+
+    /// Whether UAV `i` is inside obstacle `k` now (an episode is open).
+    pub fn inside(&self, i: usize, k: usize) -> bool {
+        self.inside
+            .get(k * self.n + i)
+            .is_some_and(|&e| e != usize::MAX)
+    }
+
     /// The smallest distance between two UAVs over the run, ft.
     pub fn closest_pair(&self) -> f64 {
         self.inter_uav.iter().copied().fold(f64::INFINITY, f64::min)

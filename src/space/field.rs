@@ -20,6 +20,16 @@ pub struct Field3 {
     offset: Vec<P3>,
     /// Where each obstacle's current leg of motion starts: `(offset, time)`.
     leg: Vec<(P3, f64)>,
+    /// Each shape's bounding box in its own frame (the broad phase).
+    boxes: Vec<(P3, P3)>,
+}
+
+/// The distance from `p` to the box `(lo, hi)` (0 inside): a lower bound on the distance
+/// to anything in the box.
+#[inline]
+pub fn box_distance(p: P3, (lo, hi): (P3, P3)) -> f64 {
+    let d: P3 = std::array::from_fn(|k| (lo[k] - p[k]).max(p[k] - hi[k]).max(0.0));
+    norm(d)
 }
 
 impl Field3 {
@@ -31,6 +41,7 @@ impl Field3 {
         self.velocity.push([0.0; 3]);
         self.offset.push([0.0; 3]);
         self.leg.push(([0.0; 3], 0.0));
+        self.boxes.push(self.shapes[self.shapes.len() - 1].aabb());
         self.shapes.len() - 1
     }
 
@@ -80,7 +91,14 @@ impl Field3 {
 
     /// Replaces obstacle `k`'s shape (a pop-up reshaped on detection), in its own frame.
     pub fn replace(&mut self, k: usize, shape: Shape3) {
+        self.boxes[k] = shape.aabb();
         self.shapes[k] = shape;
+    }
+
+    /// A lower bound on the distance from `p` to obstacle `k` where it is now (its
+    /// bounding box's distance): 0 does not mean inside.
+    pub fn lower_bound(&self, k: usize, p: P3) -> f64 {
+        box_distance(sub(p, self.offset[k]), self.boxes[k])
     }
 
     /// Where obstacle `k` has moved from where it was given, ft.
@@ -112,8 +130,13 @@ impl Field3 {
                 continue;
             }
             let o = add(self.offset[k], scale(s, self.velocity[k]));
-            let pr = self.shapes[k].project(sub(p, o));
+            let q = sub(p, o);
             let kh = &self.params[k];
+            // The box is no nearer than the shape: beyond ρ0 from it, no push.
+            if box_distance(q, self.boxes[k]) > kh.rho0 {
+                continue;
+            }
+            let pr = self.shapes[k].project(q);
             if pr.distance <= kh.rho0 {
                 g = sub(g, scale(kh.push(pr.distance), pr.normal));
             }
@@ -146,6 +169,9 @@ impl Field3 {
                 continue;
             }
             let kh = &self.params[k];
+            if self.lower_bound(k, p) > kh.rho0 {
+                continue;
+            }
             let pr = self.project(k, p);
             if pr.distance > kh.rho0 {
                 continue;

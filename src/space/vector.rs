@@ -27,10 +27,12 @@ pub fn dot<const D: usize>(a: Vector<D>, b: Vector<D>) -> f64 {
     (0..D).map(|k| a[k] * b[k]).sum()
 }
 
-/// `‖a‖` (without overflow for large components).
+/// `‖a‖` as the root of the sum of squares: coordinates are bounded by ±1e12 ft (the
+/// bindings refuse more), so the squares cannot overflow, and this is about ten times
+/// faster than chaining `hypot`, which the profile of the 3-D loop was dominated by.
 #[inline]
 pub fn norm<const D: usize>(a: Vector<D>) -> f64 {
-    a.iter().fold(0.0, |m: f64, x| m.hypot(*x))
+    dot(a, a).sqrt()
 }
 
 /// `c = sat_m(k·e)` and its time derivative for `ė`: `k·ė` inside the cap, else
