@@ -235,6 +235,15 @@ impl PySimulator3 {
         self.inner.steps_taken()
     }
 
+    /// The SGC command now: `(p_ref (3,), ẋ_cmd (3,))`.
+    fn reference<'py>(&self, py: Python<'py>) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>)> {
+        let c = self.inner.reference();
+        Ok((
+            to_numpy(py, c.p_ref.to_vec(), &[3])?.into_any(),
+            to_numpy(py, c.v.to_vec(), &[3])?.into_any(),
+        ))
+    }
+
     /// How many events the core has recorded so far.
     #[getter]
     fn event_count(&self) -> usize {
@@ -286,9 +295,9 @@ impl PySimulator3 {
         Ok(to_numpy(py, v, &[n, 3])?.into_any())
     }
 
-    /// The recorded frames as arrays.
+    /// The recorded frames as arrays, ending with one at the current state.
     fn frames<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        let r = self.inner.recorder();
+        let r = &self.inner.frames_now();
         let (t, n) = (r.len(), r.n);
         let d = PyDict::new(py);
         d.set_item("t", to_numpy(py, r.t.clone(), &[t])?)?;

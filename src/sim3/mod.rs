@@ -9,7 +9,7 @@
 //! fly (eq. 10 in 3-D), track (Table 1, limits, events) and record.
 
 pub use self::config::{Config3, Model3, Obstacle3};
-pub use self::guidance::Guidance3;
+pub use self::guidance::{Command3, Guidance3};
 pub use self::profile::Profile;
 pub use self::recorder::Recorder3;
 pub use self::simulator::Simulator3;

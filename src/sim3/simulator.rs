@@ -168,6 +168,15 @@ impl Simulator3 {
         )
     }
 
+    /// The SGC command now: the reference point `p_ref`, `ẋ_cmd` and `ẍ_cmd` (eq. 9) for
+    /// the swarm as it is (the learning environments' tracking term reads it).
+    pub fn reference(&self) -> super::guidance::Command3 {
+        let v: Vec<P3> = self.ids.iter().map(|&i| self.fleet.v[i]).collect();
+        self.cfg
+            .guidance
+            .command(self.time() - self.t_path, self.sgc(), mean(&v))
+    }
+
     /// The obstacle field (as it is now).
     pub fn field(&self) -> &Field3 {
         &self.field
@@ -494,7 +503,14 @@ impl Simulator3 {
     }
 
     fn record(&mut self, t: f64) {
-        if self.rec.t.last() == Some(&t) {
+        let mut r = std::mem::take(&mut self.rec);
+        self.push_frame(&mut r, t);
+        self.rec = r;
+    }
+
+    /// Appends the state at `t` to `r` (nothing if its last frame is at `t`).
+    fn push_frame(&self, r: &mut Recorder3, t: f64) {
+        if r.t.last() == Some(&t) {
             return;
         }
         let sgc = self.sgc();
@@ -504,7 +520,6 @@ impl Simulator3 {
             .guidance
             .command(t - self.t_path, sgc, [0.0; 3])
             .p_ref;
-        let r = &mut self.rec;
         r.t.push(t);
         for i in 0..self.fleet.p.len() {
             let (v, psi, gamma) = self.fleet.speed_heading_gamma(i);
@@ -519,6 +534,14 @@ impl Simulator3 {
         }
         r.sgc.extend_from_slice(&sgc);
         r.reference.extend_from_slice(&reference);
+    }
+
+    /// The frames so far, ending with one at the current state (as the 2-D
+    /// `Simulator.result()` does): the recorded frames, untouched, plus the state now.
+    pub fn frames_now(&self) -> Recorder3 {
+        let mut r = self.rec.clone();
+        self.push_frame(&mut r, self.time());
+        r
     }
 
     /// Eq. (9) in 3-D: `ẋ_i = −∇_i J + ẋ_cmd`, by the configured integrator.

@@ -229,3 +229,26 @@ def test_a_2d_action_is_refused_in_3d():
     p.reset(seed=0)
     with pytest.raises(sw.ScenarioError, match=r"shape \(3,\)"):
         p.step({"uav_0": np.zeros(2)})
+
+
+def test_the_tracking_term_is_the_sgc_error_of_a_lockstep_run():
+    """The 3-D tracking term is −‖SGC − p_ref‖·Δt, as in 2-D: p_ref and the SGC read off
+    the Result of a Simulator commanded in lockstep (its recorded reference, not the
+    env's code), at the end of each decision."""
+    sc = hover().replace(**{"sim.record_every": 1})
+    e = SwarmEnv(sc)
+    e.reset(seed=0)
+    sim = sw.Simulator(sc)
+    rng = np.random.default_rng(3)
+    dt = e.options.repeat * sc["sim.dt"]
+    for _ in range(8):
+        a = rng.uniform(-1, 1, (5, 3))
+        _, _, _, _, info = e.step(a)
+        for i in range(5):
+            sim.command(i, a[i] * e.options.accel_scale)
+        sim.step(e.options.repeat)
+        r = sim.result()
+        want = -np.linalg.norm(r.sgc[-1] - r.reference[-1]) * dt
+        got = np.asarray(info["reward_terms"]["tracking"])
+        assert got.ravel() == pytest.approx(np.full(got.size, want), rel=1e-12, abs=1e-12)
+        assert want < 0.0

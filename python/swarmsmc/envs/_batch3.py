@@ -269,7 +269,8 @@ class Batch3:
         cmin = sd.min(axis=1) if sd.shape[1] else np.full(len(p), np.inf)
         t = {
             "progress": prog - c.progress,
-            "tracking": np.zeros(len(p)),
+            # The SGC's tracking error of eq. (9), as in 2-D: −‖SGC − p_ref‖·Δt.
+            "tracking": np.full(len(p), -_gap(sim) * dt),
             "cohesion": np.where(np.isfinite(dmin), -np.abs(dmin / o.spacing - 1.0) * dt, 0.0),
             "separation": -(nm - c.near_miss),
             "clearance": -np.maximum(0.0, 1.0 - cmin / o.clearance) * dt,
@@ -428,3 +429,9 @@ def make_batch3(sc: Any, copies: int, *, threads: int | None = None, **kw: Any):
         dimension=3,
     )
     return Batch3(cfg, meta, b._count(copies, "copies"), opts), cfg, meta, opts
+
+
+def _gap(sim: Any) -> float:
+    """‖SGC − p_ref‖ now, ft (0 once no UAV is left)."""
+    g = np.asarray(sim.sgc) - np.asarray(sim.reference()[0])
+    return float(np.sqrt(np.sum(g * g))) if np.isfinite(g).all() else 0.0
