@@ -169,6 +169,24 @@ class Changes:
         self._note("obstacle", None, {"obstacle": k, "name": label, "action": "velocity",
                                       "velocity": v})  # fmt: skip
 
+    def set_formation(
+        self, spacing: float | None = None, D: Any = None, blend: float = 10.0
+    ) -> None:
+        """A new formation: one `spacing` δ for every pair, or an N×N matrix `D` of δ_ij,
+        blended over `blend` seconds (δ² interpolates with a smoothstep; the
+        feed-forward includes the potential's own rate), as in 2-D."""
+        self._live("set_formation")
+        if (spacing is None) == (D is None):
+            raise _core.ScenarioError("set_formation: give exactly one of spacing and D")
+        d: dict[str, Any] = {"blend": blend}
+        if spacing is not None:
+            d["spacing"] = spacing
+        else:
+            d["formation"] = np.asarray(D, dtype=float)
+        self._core.set_formation(d)
+        self._note("formation", None, {"blend": float(blend),
+                                       "spacing": None if spacing is None else float(spacing)})  # fmt: skip
+
     def set_controller(self, **settings: Any) -> None:
         """New ``[controller]`` settings from now on (``gain``, ``switching``,
         ``boundary_layer``, ``epsilon``); the others keep their values."""

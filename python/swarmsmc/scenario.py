@@ -519,9 +519,9 @@ SCHEMA3: dict[str, Any] = {
 }
 
 
-#: The [[event]] kinds of a 3-D world (formation, sensing, communication and safety
-#: changes are 2-D only).
-EVENT_KINDS_3D = ("failure", "relocate", "controller")
+#: The [[event]] kinds of a 3-D world (sensing, communication and safety changes are
+#: 2-D only).
+EVENT_KINDS_3D = ("failure", "relocate", "controller", "formation")
 
 
 def _event_fields_3d(item: Mapping, path: str) -> dict[str, Any]:

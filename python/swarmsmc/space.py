@@ -420,7 +420,7 @@ class Simulator3(Changes):
     :class:`swarmsmc.Simulator` returns one for a 3-D scenario. Changes in flight, each
     an event of the result: :meth:`fail`, :meth:`add_obstacle`, :meth:`remove_obstacle`,
     :meth:`set_obstacle_velocity`, :meth:`set_goal`, :meth:`set_controller`,
-    :meth:`command`, :meth:`release` (formation changes are 2-D only). The pair kernel
+    :meth:`command`, :meth:`release`, :meth:`set_formation`. The pair kernel
     runs on one thread in 3-D: ``threads`` is accepted and has no effect."""
 
     __slots__ = ("_scenario", "_core", "_cfg", "_meta", "_wall", "_notes", "_controller",
@@ -541,6 +541,9 @@ class Simulator3(Changes):
             try:
                 if e["kind"] == "failure":
                     self.fail(e["agent"])
+                elif e["kind"] == "formation":
+                    D = keys.pop("formation", None)
+                    self.set_formation(D=D, **keys)
                 elif e["kind"] == "relocate":
                     try:
                         self.set_goal(e["goal"])

@@ -405,6 +405,15 @@ impl PySimulator3 {
         self.inner.set_goal(g, guidance).py_err()
     }
 
+    /// A formation change: a dict with `spacing` (a number) or `formation` (N×N), and
+    /// `blend` (s).
+    fn set_formation(&mut self, d: &Bound<'_, PyDict>) -> PyResult<()> {
+        let spacing = super::config::parse_spacing(d, "formation")?;
+        self.inner
+            .set_formation(&spacing, get_f64(d, "blend")?)
+            .py_err()
+    }
+
     /// The controller from now on: a dict with gain, switching, boundary_layer, epsilon.
     fn set_controller(&mut self, settings: &Bound<'_, PyDict>) -> PyResult<()> {
         self.inner.set_controller(parse_smc(settings)?);

@@ -8,6 +8,7 @@ pub use self::communicate::{Comms, EstimateStats};
 pub use self::config::{Failure, Model, ObstacleSpec, SimConfig};
 pub use self::episode::{Ending, Episode, RewardWeights, StepOut};
 pub use self::events::{Event, EventKind};
+pub use self::formation::Blend;
 pub use self::kinematic::{aggregate, aggregate_until, kinematic_rhs};
 pub use self::mission::{Arrival, Mission};
 pub use self::observe::{observe, observe_rows, ObserveSpec, OBS_BOUND};

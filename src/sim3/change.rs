@@ -98,6 +98,25 @@ impl Simulator3 {
         Ok(())
     }
 
+    /// A new formation (eq. 7's spacing for every pair, or a δ_ij matrix over all N),
+    /// blended over `duration` seconds from the potential in force now: the planar
+    /// [`crate::sim::Blend`], whose time term the feed-forward adds.
+    pub fn set_formation(&mut self, spacing: &crate::sim::Spacing, duration: f64) -> Result<()> {
+        let n = self.active.len();
+        let t = self.time();
+        if let Some(b) = self.blend.as_mut() {
+            let all: Vec<usize> = (0..n).collect();
+            let mut now = self.cfg.potential.clone();
+            b.apply(t, &all, &mut now);
+            self.cfg.potential = now;
+        }
+        let b = crate::sim::Blend::new(&self.cfg.potential, spacing, n, t, duration)?;
+        self.cfg.potential = b.target(self.cfg.potential.c1, self.cfg.potential.c3);
+        self.blend = Some(b);
+        self.blend_to(t);
+        Ok(())
+    }
+
     /// The sliding-mode law from now on.
     pub fn set_controller(&mut self, smc: Smc) {
         self.law.smc = smc;

@@ -32,6 +32,8 @@ pub struct Simulator3 {
     pub(super) t_path: f64,
     /// Per UAV, an outside command: `(acceleration, reference velocity)`.
     pub(super) commanded: Vec<Option<(P3, P3)>>,
+    /// A formation change in progress (the planar [`crate::sim::Blend`], over all N).
+    pub(super) blend: Option<crate::sim::Blend>,
     /// Pending failures `(step, agent)`, soonest last.
     pub(super) failures: Vec<(usize, usize)>,
     pub(super) appeared: Vec<bool>,
@@ -92,6 +94,7 @@ impl Simulator3 {
             arrived: false,
             t_path: 0.0,
             commanded: vec![None; n],
+            blend: None,
             failures,
             appeared,
             rec: Recorder3 {
@@ -199,6 +202,7 @@ impl Simulator3 {
     fn step_once(&mut self) -> Result<()> {
         let t = self.time();
         self.apply_due(t)?;
+        self.blend_to(t);
         if self.ids.is_empty() {
             return self.finish(t);
         }
@@ -243,6 +247,20 @@ impl Simulator3 {
         Ok(())
     }
 
+    /// The potential of the UAVs in the swarm at `t` while a formation blends (and the
+    /// target's, once the blend is over).
+    pub(super) fn blend_to(&mut self, t: f64) {
+        let Some(b) = self.blend.as_mut() else {
+            return;
+        };
+        if b.finished(t) {
+            self.blend = None;
+            self.pot = self.cfg.potential.subset(&self.ids);
+        } else {
+            b.apply(t, &self.ids, &mut self.pot);
+        }
+    }
+
     /// UAV `a` leaves the swarm now (a failure): false if it had already.
     pub(super) fn drop_out(&mut self, a: usize, t: f64) -> bool {
         if !self.active[a] {
@@ -251,6 +269,7 @@ impl Simulator3 {
         self.active[a] = false;
         self.ids.retain(|&i| i != a);
         self.pot = self.cfg.potential.subset(&self.ids);
+        self.blend_to(t);
         self.law.u[a] = [0.0; 3];
         self.law.s[a] = [0.0; 3];
         self.commanded[a] = None;
@@ -394,6 +413,9 @@ impl Simulator3 {
         }
         if self.law.smc.feeds_forward() {
             space::gradient_rate(&self.pot, &sn.x, &sn.v, &mut sn.ff);
+            if let Some(b) = &self.blend {
+                space::add_blend_term(b, self.pot.c3, &sn.x, &mut sn.ff);
+            }
             for a in 0..m {
                 sn.ff[a] = add(sn.ff[a], self.field.gradient_rate_at(sn.x[a], sn.v[a]));
             }

@@ -81,6 +81,29 @@ pub fn gradient_rate<const D: usize>(
     }
 }
 
+/// Adds the explicit time term of a potential that moves (a formation blend,
+/// [`crate::sim::Blend`]): `r[a] += ∂/∂t ∇_a J = −Σ_b ċ2_ab·exp(−‖x_ab‖²/c3)·x_ab`,
+/// with `ċ2` from `blend` for the `m` UAVs at `x`.
+pub fn add_blend_term<const D: usize>(
+    blend: &crate::sim::Blend,
+    c3: f64,
+    x: &[Vector<D>],
+    r: &mut [Vector<D>],
+) {
+    let m = x.len();
+    for a in 0..m {
+        for b in (a + 1)..m {
+            let d: Vector<D> = std::array::from_fn(|k| x[a][k] - x[b][k]);
+            let r2: f64 = d.iter().map(|v| v * v).sum();
+            let w = blend.c2_rate(a, b, m) * (-r2 / c3).max(EXP_CLAMP).exp();
+            for k in 0..D {
+                r[a][k] -= w * d[k];
+                r[b][k] += w * d[k];
+            }
+        }
+    }
+}
+
 /// β(x) of eq. (19), as [`SwarmPotential::hessian_bound`]: each off-diagonal block
 /// `−[w_ij·I − c1·I + (2·w_ij/c3)·d·dᵀ]` is bounded by `|c1 − w_ij| + 2·w_ij·r²/c3`, a
 /// diagonal block by its row's sum.
@@ -145,6 +168,33 @@ mod tests {
             assert!((hessian_bound(&pot, &x) - hb).abs() <= 1e-12 * hb);
             let e = pot.energy(&xs, &ys);
             assert!((energy(&pot, &x) - e).abs() <= 1e-12 * e.abs());
+        }
+    }
+
+    #[test]
+    fn the_blend_term_in_two_dimensions_is_the_planar_one() {
+        // The planar Blend's own time term (tested against a finite difference in
+        // time there) is the oracle for the D-dimensional one.
+        use crate::sim::{Blend, Spacing};
+        let pot = SwarmPotential::with_spacing(100.0, 0.01, 2000.0).unwrap();
+        let n = 7;
+        let x = cloud::<2>(n, 11);
+        let ids: Vec<usize> = (0..n).collect();
+        let mut b = Blend::new(&pot, &Spacing::Uniform(160.0), n, 0.0, 20.0).unwrap();
+        let mut now = pot.clone();
+        b.apply(7.5, &ids, &mut now);
+        let (xs, ys): (Vec<f64>, Vec<f64>) = x.iter().map(|p| (p[0], p[1])).unzip();
+        let (mut fx, mut fy) = (vec![0.0; n], vec![0.0; n]);
+        b.add_time_term(pot.c3, &xs, &ys, &mut fx, &mut fy);
+        let mut r = vec![[0.0; 2]; n];
+        add_blend_term(&b, pot.c3, &x, &mut r);
+        let scale = fx.iter().chain(&fy).fold(1e-300f64, |m, v| m.max(v.abs()));
+        assert!(scale > 1e-9);
+        for i in 0..n {
+            assert!(
+                (r[i][0] - fx[i]).abs() <= 1e-12 * scale
+                    && (r[i][1] - fy[i]).abs() <= 1e-12 * scale
+            );
         }
     }
 

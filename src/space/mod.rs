@@ -5,7 +5,7 @@
 //! the tests here check that `D = 2` agrees with them.
 
 pub use self::field::Field3;
-pub use self::gazi::{energy, gradient, gradient_rate, hessian_bound};
+pub use self::gazi::{add_blend_term, energy, gradient, gradient_rate, hessian_bound};
 pub use self::vector::{add, dot, norm, saturated, scale, sub, Vector};
 
 mod field;

@@ -93,6 +93,46 @@ def test_a_controller_change_acts_and_is_recorded():
     assert len(ctl) == 1 and ctl[0].detail["epsilon"] == 30.0
 
 
+def test_a_formation_change_settles_at_the_new_spacing_of_eq_7():
+    """Two kinematic UAVs in 3-D, re-spaced from δ = 100 to 160 ft over a 20 s blend:
+    they settle at 160 ft (eq. 7: c1 = c2·exp(−δ²/c3)) along the line they started on;
+    the file's formation event is the call at its step, bit for bit."""
+    d = {
+        "name": "pair3",
+        "world": {"dimension": 3},
+        "sim": {"dt": 0.01, "duration": 240.0, "record_every": 100},
+        "swarm": {"model": "kinematic", "positions": [[0.0, 0.0, 500.0], [60.0, 30.0, 540.0]],
+                  "c1": 0.01, "c3": 2000.0, "spacing": 100.0},
+    }  # fmt: skip
+    sim = sw.Simulator(sw.Scenario.from_dict(d))
+    sim.advance(100.0)
+    sim.set_formation(spacing=160.0, blend=20.0)
+    r = sim.run()
+    p = r.positions[-1]
+    gap = np.linalg.norm(p[1] - p[0])
+    assert gap == pytest.approx(160.0, abs=1e-6)
+    axis = np.array([60.0, 30.0, 40.0]) / np.linalg.norm([60.0, 30.0, 40.0])
+    assert np.allclose((p[1] - p[0]) / gap, axis, atol=1e-9)
+    ev = [{"kind": "formation", "at": 100.0, "spacing": 160.0, "blend": 20.0}]
+    f = sw.simulate(sw.Scenario.from_dict({**d, "event": ev}))
+    assert np.array_equal(f.positions, r.positions)
+    assert [e.kind for e in f.events] == [e.kind for e in r.events] == ["formation"]
+
+
+def test_a_point_mass_swarm_reforms_in_flight():
+    """Four 3-D point masses widen their spacing to 180 ft in flight (blend 30 s) and keep
+    flying: at the goal their closest pair is far above the old 100 ft equilibrium and
+    no collision happens."""
+    sim = sw.Simulator(scenario())
+    sim.advance(30.0)
+    sim.set_formation(spacing=180.0, blend=30.0)
+    r = sim.run()
+    assert r.reached_goal and not r.collisions
+    p = r.positions[-1]
+    d = np.linalg.norm(p[:, None] - p[None], axis=-1)[np.triu_indices(4, 1)]
+    assert d.min() > 140.0, d
+
+
 def test_bad_changes_are_clear_errors():
     sim = sw.Simulator(scenario())
     with pytest.raises(sw.ScenarioError, match="Sphere, Cuboid, Cylinder or Prism"):
@@ -103,10 +143,10 @@ def test_bad_changes_are_clear_errors():
         sim.command(0, [0.0, 1.0])
     with pytest.raises(sw.ScenarioError, match="no obstacle named"):
         sim.remove_obstacle("nothing")
-    with pytest.raises(sw.ScenarioError, match="formation"):
-        sw.Scenario.from_dict(
-            {**BASE, "event": [{"kind": "formation", "at": 1.0, "spacing": 50.0}]}
-        )
+    with pytest.raises(sw.ScenarioError, match="'sensing' events are 2-D only"):
+        sw.Scenario.from_dict({**BASE, "event": [{"kind": "sensing", "at": 1.0, "range": 5e3}]})
+    with pytest.raises(sw.ScenarioError, match="exactly one of spacing and D"):
+        sim.set_formation()
     sim.run()
     with pytest.raises(sw.SimulationError, match="over"):
         sim.fail(0)

@@ -198,7 +198,7 @@ def test_two_d_kinds_are_refused_in_three_d(kind):
 
 
 REFUSALS = [
-    ({"event": [{"at": 1.0, "kind": "formation", "spacing": 80.0}]}, "event[0].kind"),
+    ({"event": [{"at": 1.0, "kind": "sensing", "range": 5000.0}]}, "event[0].kind"),
     (
         {"zone": [{"effect": "jamming", "kind": "circle", "center": [0.0, 0.0], "radius": 9.0}]},
         "zone",
