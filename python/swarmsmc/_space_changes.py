@@ -184,8 +184,8 @@ class Changes:
         else:
             d["formation"] = np.asarray(D, dtype=float)
         self._core.set_formation(d)
-        self._note("formation", None, {"blend": float(blend),
-                                       "spacing": None if spacing is None else float(spacing)})  # fmt: skip
+        delta = None if spacing is None else float(spacing)
+        self._note("formation", None, {"blend": float(blend), "spacing": delta})
 
     def set_controller(self, **settings: Any) -> None:
         """New ``[controller]`` settings from now on (``gain``, ``switching``,
