@@ -7,6 +7,7 @@ import base64
 import html
 import json
 import math
+import re
 import zlib
 from importlib import resources
 from pathlib import Path
@@ -167,6 +168,8 @@ def page_data(result, title: str | None = None) -> dict[str, Any]:
     T, N = result.positions.shape[:2]
     if T == 0:
         raise _core.ScenarioError("to_html: the run has no recorded frame")
+    if getattr(result, "dimension", 2) == 3:
+        return _page_data3d(result, title)
     sc = result._resolved_scenario()
     obstacles, corners = _obstacles(result)
     events, ovals = _events(result)
@@ -203,6 +206,181 @@ def page_data(result, title: str | None = None) -> dict[str, Any]:
         **_information(result),
         **_marks(result, sc),
     }
+
+
+def _thin(a: np.ndarray, n: int) -> np.ndarray:
+    """At most about `n` rows of `a`, its first and last kept."""
+    if len(a) <= n:
+        return a
+    return a[np.unique(np.r_[np.linspace(0, len(a) - 1, n).round().astype(int)])]
+
+
+def _obstacles3d(result) -> tuple[list[dict[str, Any]], list[np.ndarray], list[dict[str, Any]]]:
+    """A 3-D run's obstacles for the page: their footprints for the top view (as the
+    2-D page draws its obstacles, moving and appearing as the tracks say), their
+    corners over the run, and their sections along the side view's ground track."""
+    from .. import plot3d
+
+    tables = list(result.meta.get("obstacles") or [])
+    tracks = obstacle_tracks(result)
+    x, ground = plot3d.along_track(result)
+    if x is None:
+        x = np.asarray(result.t, dtype=float)
+    out, corners, sections = [], [], []
+    for o, tr in zip(tables, tracks, strict=False):
+        off = np.asarray(tr["offset"], dtype=float).reshape(len(result.t), -1)
+        vis = np.asarray(tr["visible"], dtype=bool)
+        kind = str(o["kind"])
+        if kind in ("sphere", "cylinder", "radar"):
+            c = o["center"]
+            shape = {"type": "circle", "c": [float(c[0]), float(c[1])], "r": float(o["radius"])}
+        else:
+            v = plot3d.footprint(o, 96)[:-1]
+            shape = {"type": "polygon", "v": v.tolist(), "c": v.mean(axis=0).tolist()}
+        fp = plot3d.footprint(o, 96)
+        reach = float(o.get("danger_radius") or 0.0) if kind == "radar" else 0.0
+        lo, hi = fp.min(axis=0), fp.max(axis=0)
+        cx, cy = (lo + hi) / 2
+        lo = np.minimum(lo, [cx - reach, cy - reach])
+        hi = np.maximum(hi, [cx + reach, cy + reach])
+        box = np.array([lo, hi])
+        corners += [box + off[:, :2].min(axis=0), box + off[:, :2].max(axis=0)]
+        moving = bool(np.any(off != 0.0))
+        bottom, top = plot3d.vertical_extent(o)
+        out.append(
+            {
+                "label": str(tr["label"]),
+                "kind": kind,
+                "shape": shape,
+                "size": float(max(hi - lo)),
+                "danger_radius": (float(o["danger_radius"]) if kind == "radar" and o.get("danger_radius") else None),
+                "popup": bool(tr["popup"]),
+                "offset": _packed(off[:, :2]) if moving else None,
+                "visible": None if vis.all() else _b64(vis, "u1"),
+                "bottom": float(bottom),
+                "top": float(top),
+            }
+        )
+        parts = []
+        for xs, zb, zt in plot3d.silhouette(o, ground, x, samples=512):
+            q = np.column_stack([xs, zb, zt])
+            q = _thin(q[np.isfinite(q).all(axis=1)], 600)
+            if len(q) > 1:
+                parts.append(np.round(q, 3).tolist())
+        sections.append(
+            {
+                "label": str(tr["label"]),
+                "parts": parts,
+                "dz": _packed(off[:, 2]) if off.shape[1] > 2 and np.any(off[:, 2] != 0.0) else None,
+                "visible": out[-1]["visible"],
+                "moving": moving,
+            }
+        )
+    return out, corners, sections
+
+
+def _page_data3d(result, title: str | None) -> dict[str, Any]:
+    """A 3-D run for the page: what the 2-D page draws, in x–y (the top view), and the
+    side view's data: altitude against the distance along the reference's ground track
+    (each UAV and the SGC at that distance plus their offset along the track's
+    direction), or against time where the run has no path."""
+    from .. import plot3d
+
+    P = np.asarray(result.positions, dtype=float)
+    T, N = P.shape[:2]
+    sc = result._resolved_scenario()
+    obstacles, corners, sections = _obstacles3d(result)
+    events, ovals = _events(result)
+    dur = float(result.t[-1] - result.t[0])
+    speed = min(SPEEDS, key=lambda s: abs(s - dur / 60.0)) if dur > 0 else 1
+    s = np.sqrt(np.sum(np.asarray(result.sliding, dtype=float) ** 2, axis=-1))
+    name = sc.name if sc is not None else "swarmsmc run"
+    ref = np.asarray(result.reference, dtype=float).reshape(T, 3)
+    sgc = np.asarray(result.sgc, dtype=float).reshape(T, 3)
+    x, ground = plot3d.along_track(result)
+    if x is None:  # no path: against time, every UAV at its frame's time
+        xa = np.asarray(result.t, dtype=float)
+        ua = np.repeat(xa[:, None], N, axis=1)
+        ga, label = xa, "t (s)"
+    else:
+        g = np.asarray(ground, dtype=float)
+        d = np.gradient(np.nan_to_num(g), axis=0) if T > 1 else np.zeros((T, 2))
+        n = np.hypot(d[:, 0], d[:, 1])
+        tan = np.zeros((T, 2))
+        last = np.array([1.0, 0.0])
+        for k in range(T):  # the track's direction (the last one where it stood still)
+            if n[k] > 0:
+                last = d[k] / n[k]
+            tan[k] = last
+        base = np.nan_to_num(g)
+        ua = x[:, None] + np.einsum("tnc,tc->tn", P[..., :2] - base[:, None, :], tan)
+        ga = x + np.einsum("tc,tc->t", sgc[:, :2] - base, tan)
+        xa, label = x, "distance along the reference's ground track (ft)"
+    zs = [P[..., 2].ravel(), sgc[:, 2], ref[:, 2]]
+    ss = [ua.ravel(), ga, xa]
+    for sec in sections:
+        for q in sec["parts"]:
+            q = np.asarray(q)
+            ss.append(q[:, 0])
+            zs += [q[:, 1], q[:, 2]]
+    zz, sa = np.concatenate(zs), np.concatenate(ss)
+    zz, sa = zz[np.isfinite(zz)], sa[np.isfinite(sa)]
+    z0, z1 = (float(min(zz.min(), 0.0)), float(zz.max())) if zz.size else (0.0, 1.0)
+    s0, s1 = (float(sa.min()), float(sa.max())) if sa.size else (0.0, 1.0)
+    paths = [q[:, :2].tolist() for q in result.paths]
+    return {
+        "title": title or f"{name}: {N} UAVs, {T} frames (3-D)",
+        "subtitle": result.summary(),
+        "T": int(T),
+        "N": int(N),
+        "dim": 3,
+        "t": _b64(result.t, "<f8"),
+        "pos": _packed(P[..., :2]),
+        "heading": _packed(result.headings),
+        "V": _packed(result.speeds),
+        "u1": _packed(result.controls[..., 0]),
+        "u2": _packed(result.controls[..., 1]),
+        "s": _packed(s),
+        "active": _b64(result.active, "u1"),
+        "sgc": _packed(sgc[:, :2]),
+        "ref": _packed(ref[:, :2]),
+        "paths": paths,
+        "obstacles": obstacles,
+        "ovals": ovals,
+        "events": events,
+        "limits": _limits(sc),
+        "bounds": _bounds2(P, ref, result.paths, corners),
+        "speed": speed,
+        "spacing": sc.spacing if sc is not None else None,
+        "controls": list(control_names(sc["swarm.model"] if sc is not None else None)),
+        **_information(result),
+        **_marks(result, sc),
+        # the side view
+        "z": _packed(P[..., 2]),
+        "gamma": _packed(plot3d.flight_path(result)),
+        "sgcz": _packed(sgc[:, 2]),
+        "refz": _packed(ref[:, 2]),
+        "ua": _packed(ua),
+        "sgca": _packed(ga),
+        "refa": _packed(xa),
+        "side_label": label,
+        "sections": sections,
+        "side_bounds": [s0, z0, s1, z1],
+    }
+
+
+def _bounds2(P, ref, paths, corners) -> list[float]:
+    pts = [P[..., :2].reshape(-1, 2), ref[:, :2]] + [np.asarray(q)[:, :2] for q in paths]
+    return _bounds_of(pts + corners)
+
+
+def _bounds_of(pts) -> list[float]:
+    p = np.concatenate([np.asarray(a, dtype=float).reshape(-1, 2) for a in pts if np.size(a)])
+    p = p[np.isfinite(p).all(axis=1)]
+    if not p.size:
+        return [-1.0, -1.0, 1.0, 1.0]
+    lo, hi = p.min(axis=0), p.max(axis=0)
+    return [float(lo[0]), float(lo[1]), float(hi[0]), float(hi[1])]
 
 
 def _marks(result, sc) -> dict[str, Any]:
@@ -311,8 +489,21 @@ def render(result, title: str | None = None) -> str:
     """The page as a string."""
     d = page_data(result, title)
     data = script_json(d)
-    tpl = resources.files(__package__).joinpath("replay.html").read_text(encoding="utf-8")
+    tpl = _template(d.get("dim") == 3)
     return tpl.replace("__TITLE__", _html_text(d["title"])).replace("__DATA__", data)
+
+
+#: The 3-D page's additions in replay.html: ``/*3D{*/ … /*}3D*/`` (script and style)
+#: and ``<!--3D{--> … <!--}3D-->`` (markup). A 2-D page drops them, markers and all (so
+#: it is the 2-D page byte for byte); a 3-D page keeps their content.
+_BLOCK3D = re.compile(r"/\*3D\{\*/(.*?)/\*\}3D\*/|<!--3D\{-->(.*?)<!--\}3D-->", re.S)
+
+
+def _template(three_d: bool) -> str:
+    tpl = resources.files(__package__).joinpath("replay.html").read_text(encoding="utf-8")
+    if three_d:
+        return _BLOCK3D.sub(lambda m: m.group(1) if m.group(1) is not None else m.group(2), tpl)
+    return _BLOCK3D.sub("", tpl)
 
 
 def to_html(result, path: str | Path, title: str | None = None) -> Path:
@@ -320,13 +511,6 @@ def to_html(result, path: str | Path, title: str | None = None) -> Path:
     pause, speed and a timeline; pan and zoom to scale; obstacles, danger areas,
     pop-ups and their ovals; trails, SGC and reference point; ‖s‖, u1, u2 and V with
     their limits; the events as links; per-UAV details on hover. Returns the path."""
-    if getattr(result, "dimension", 2) == 3:
-        from .._core import ScenarioError
-
-        raise ScenarioError(
-            "to_html: world.dimension = 3: the viewer replays 2-D runs only; a 3-D run "
-            "has swarmsmc.plot3d (top view, altitude profile, 3-D view; see docs/3d.md)"
-        )
     from .._io import write_text
 
     return write_text(Path(path), render(result, title))
