@@ -253,7 +253,11 @@ def _obstacles3d(result) -> tuple[list[dict[str, Any]], list[np.ndarray], list[d
                 "kind": kind,
                 "shape": shape,
                 "size": float(max(hi - lo)),
-                "danger_radius": (float(o["danger_radius"]) if kind == "radar" and o.get("danger_radius") else None),
+                "danger_radius": (
+                    float(o["danger_radius"])
+                    if kind == "radar" and o.get("danger_radius")
+                    else None
+                ),
                 "popup": bool(tr["popup"]),
                 "offset": _packed(off[:, :2]) if moving else None,
                 "visible": None if vis.all() else _b64(vis, "u1"),
