@@ -69,11 +69,11 @@ def cmd_run(a) -> int:
     from .simulator import Simulator
 
     sc = _load(a.scenario, a.set)
-    if sc.dimension == 3 and (a.animate or a.html):
-        flag = "--animate" if a.animate else "--html"
+    if sc.dimension == 3 and a.animate:
         raise ScenarioError(
-            f"{sc.source}: {flag}: not available with world.dimension = 3 yet (the plots "
-            "are: a top view, an altitude profile and a 3-D view; see docs/3d.md)"
+            f"{sc.source}: --animate: not available with world.dimension = 3 yet (the "
+            "plots are a top view, an altitude profile and a 3-D view, and --html replays "
+            "the run in a top and a side view; see docs/3d.md)"
         )
     out = _out_dir(a.out)
     print(f"swarmsmc: running {sc.name!r} ({sc.count} UAVs) from {sc.source}", file=sys.stderr)

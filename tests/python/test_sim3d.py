@@ -411,12 +411,23 @@ def test_cli_run_terrain_writes_the_3d_figures(tmp_path):
     assert sw.Result.load(out / "trajectory.npz").dimension == 3
 
 
-def test_cli_html_is_refused_before_running(tmp_path):
+def test_cli_animate_is_refused_before_running(tmp_path):
     out = tmp_path / "out"
-    p = cli("run", "terrain", "--out", str(out), "--html", "--no-progress", cwd=tmp_path)
+    p = cli("run", "terrain", "--out", str(out), "--animate", "--no-progress", cwd=tmp_path)
     assert p.returncode != 0
-    assert "--html" in p.stderr and "world.dimension = 3" in p.stderr
+    assert "--animate" in p.stderr and "world.dimension = 3" in p.stderr
     assert "running" not in p.stderr and not out.exists()
+
+
+def test_cli_html_replays_a_3d_run(tmp_path):
+    """The viewer takes 3-D runs (a top and a side view; test_viewer3d.py drives it in
+    chromium): `run --html` writes the page."""
+    out = tmp_path / "out"
+    p = cli("run", "terrain", "--out", str(out), "--html", "--no-plot", "--no-progress",
+            cwd=tmp_path)  # fmt: skip
+    assert p.returncode == 0, p.stderr
+    page = (out / "trajectory.html").read_text(encoding="utf-8")
+    assert "side view" in page
 
 
 # ----------------------------------------------------------------------------------
@@ -595,9 +606,9 @@ def test_to_frame_keeps_the_third_axis(climb):
     assert {"z", "u3", "s3"} <= cols
 
 
-def test_to_html_refuses_a_3d_result_clearly(climb, tmp_path):
-    with pytest.raises(sw.ScenarioError, match="dimension"):
-        climb.to_html(tmp_path / "x.html")
+def test_to_html_writes_a_3d_page(climb, tmp_path):
+    """Guards defect 8 of the review (a raw ValueError): the page is written."""
+    assert climb.to_html(tmp_path / "x.html").stat().st_size > 10_000
 
 
 def test_animate_refuses_a_3d_result_clearly(terrain, tmp_path):
