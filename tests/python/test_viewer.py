@@ -6,7 +6,6 @@ shows the .npz's positions at the time it is moved to."""
 from __future__ import annotations
 
 import copy
-import io
 import math
 import re
 import shutil
@@ -15,6 +14,7 @@ import time
 import numpy as np
 import pytest
 import swarmsmc as sw
+from _browser import _near, _open, _pixels, _rgb, _severe
 from selenium import webdriver
 from selenium.webdriver.chrome.service import Service
 from selenium.webdriver.common.action_chains import ActionChains
@@ -62,36 +62,6 @@ def run(tmp_path_factory):
     html = d / "run.html"
     assert cli.main(["view", str(npz), "--out", str(html)]) == 0
     return Result.load(npz), html
-
-
-def _open(browser, path):
-    browser.get_log("browser")  # drop what an earlier page logged
-    browser.get(path.as_uri())
-    WebDriverWait(browser, 30).until(
-        lambda b: b.execute_script("return document.body.dataset.ready === '1'")
-    )
-    return browser
-
-
-def _severe(browser) -> list[str]:
-    return [e["message"] for e in browser.get_log("browser") if e["level"] == "SEVERE"]
-
-
-def _pixels(browser, element_id: str) -> np.ndarray:
-    from matplotlib import image
-
-    png = browser.find_element(By.ID, element_id).screenshot_as_png
-    return (image.imread(io.BytesIO(png))[..., :3] * 255).round()
-
-
-def _rgb(hexcolor: str) -> np.ndarray:
-    return np.array([int(hexcolor[i : i + 2], 16) for i in (1, 3, 5)], dtype=float)
-
-
-def _near(img: np.ndarray, xy, rgb: np.ndarray, r: int = 3, tol: float = 40.0) -> bool:
-    x, y = round(xy[0]), round(xy[1])
-    patch = img[max(y - r, 0) : y + r + 1, max(x - r, 0) : x + r + 1].reshape(-1, 3)
-    return bool(np.any(np.abs(patch - rgb).max(axis=1) <= tol))
 
 
 def _screen(browser, p) -> list[float]:
