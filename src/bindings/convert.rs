@@ -38,7 +38,10 @@ fn is_numpy_bool(obj: &pyo3::Borrowed<'_, '_, PyAny>) -> bool {
 }
 
 /// Reads any array-like of floats into an owned ndarray (float64).
-fn as_f64<'py>(obj: &Bound<'py, PyAny>, key: &str) -> PyResult<PyReadonlyArrayDyn<'py, f64>> {
+pub(crate) fn as_f64<'py>(
+    obj: &Bound<'py, PyAny>,
+    key: &str,
+) -> PyResult<PyReadonlyArrayDyn<'py, f64>> {
     if let Ok(a) = obj.extract::<PyReadonlyArrayDyn<'py, f64>>() {
         return Ok(a);
     }
@@ -63,7 +66,7 @@ fn as_f64<'py>(obj: &Bound<'py, PyAny>, key: &str) -> PyResult<PyReadonlyArrayDy
         .map_err(|e| invalid(key, e))
 }
 
-fn shape_str(s: &[usize]) -> String {
+pub(crate) fn shape_str(s: &[usize]) -> String {
     let inner: Vec<String> = s.iter().map(|d| d.to_string()).collect();
     if inner.len() == 1 {
         format!("({},)", inner[0])

@@ -2,7 +2,7 @@
 //! with the queries of the 2-D shapes (distance, signed distance, nearest boundary
 //! point, containment, outward normal) for one point `[x, y, z]` or an (M, 3) array.
 
-use super::convert::{pair, Real};
+use super::convert::{as_f64, pair, shape_str, Real};
 use super::errors::{invalid, IntoPy};
 use super::interrupt;
 use super::shapes::{extract_shape, shape_to_py};
@@ -10,7 +10,7 @@ use crate::error::{finite, try_with_capacity};
 use crate::obstacles::{check_length, MAX_COORD};
 use crate::obstacles3d::{Projection3, Shape3, P3};
 use numpy::ndarray::{Array1, Array2};
-use numpy::{IntoPyArray, PyReadonlyArrayDyn, PyUntypedArrayMethods};
+use numpy::{IntoPyArray, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use pyo3::IntoPyObjectExt;
 
@@ -20,41 +20,9 @@ struct Query {
     single: bool,
 }
 
-fn shape_text(shape: &[usize]) -> String {
-    match shape {
-        [n] => format!("({n},)"),
-        _ => {
-            let parts: Vec<String> = shape.iter().map(|d| d.to_string()).collect();
-            format!("({})", parts.join(", "))
-        }
-    }
-}
-
-/// Any array-like of real numbers (not strings, complex or booleans) as float64.
-fn real_array<'py>(obj: &Bound<'py, PyAny>, key: &str) -> PyResult<PyReadonlyArrayDyn<'py, f64>> {
-    if let Ok(a) = obj.extract::<PyReadonlyArrayDyn<'py, f64>>() {
-        return Ok(a);
-    }
-    let np = obj.py().import("numpy")?;
-    let raw = np
-        .call_method1("asarray", (obj,))
-        .map_err(|e| invalid(key, format!("must be an array of numbers ({e})")))?;
-    let kind: String = raw.getattr("dtype")?.getattr("kind")?.extract()?;
-    if !matches!(kind.as_str(), "i" | "u" | "f") {
-        let dt = raw.getattr("dtype")?.str()?.to_string();
-        return Err(invalid(
-            key,
-            format!("must be an array of real numbers, got dtype {dt}"),
-        ));
-    }
-    np.call_method1("asarray", (raw, "float64"))?
-        .extract::<PyReadonlyArrayDyn<'py, f64>>()
-        .map_err(|e| invalid(key, e))
-}
-
 /// `[x, y, z]` or an (M, 3) array of finite coordinates within ±1e12 ft.
 fn query(obj: &Bound<'_, PyAny>, key: &str) -> PyResult<Query> {
-    let a = real_array(obj, key)?;
+    let a = as_f64(obj, key)?;
     let shape = a.shape().to_vec();
     let single = shape == [3];
     if !(single || (shape.len() == 2 && shape[1] == 3)) {
@@ -62,7 +30,7 @@ fn query(obj: &Bound<'_, PyAny>, key: &str) -> PyResult<Query> {
             key,
             format!(
                 "must be a point [x, y, z] or an (M, 3) array, got shape {}",
-                shape_text(&shape)
+                shape_str(&shape)
             ),
         ));
     }
@@ -132,14 +100,11 @@ fn vectors<'py>(py: Python<'py>, q: &Query, v: Vec<P3>) -> PyResult<Bound<'py, P
 
 /// A finite `[x, y, z]` within ±1e12 ft.
 fn point3(obj: &Bound<'_, PyAny>, key: &str) -> PyResult<P3> {
-    let shape = real_array(obj, key)?.shape().to_vec();
+    let shape = as_f64(obj, key)?.shape().to_vec();
     if shape != [3] {
         return Err(invalid(
             key,
-            format!(
-                "must be a point [x, y, z], got shape {}",
-                shape_text(&shape)
-            ),
+            format!("must be a point [x, y, z], got shape {}", shape_str(&shape)),
         ));
     }
     Ok(query(obj, key)?.points[0])

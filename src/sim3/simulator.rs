@@ -34,6 +34,8 @@ pub struct Simulator3 {
     pub(super) commanded: Vec<Option<(P3, P3)>>,
     /// A formation change in progress (the planar [`crate::sim::Blend`], over all N).
     pub(super) blend: Option<crate::sim::Blend>,
+    /// The sense stage's buffers, kept between steps (no allocation per step).
+    scratch: Sensed,
     /// Pending failures `(step, agent)`, soonest last.
     pub(super) failures: Vec<(usize, usize)>,
     pub(super) appeared: Vec<bool>,
@@ -42,8 +44,10 @@ pub struct Simulator3 {
 }
 
 /// The swarm as sensed this step (indexed like `ids`).
-#[derive(Default)]
+#[derive(Debug, Clone, Default)]
 struct Sensed {
+    /// Each UAV's squared distance to its nearest other (the gradient lowers it).
+    d2: Vec<f64>,
     x: Vec<P3>,
     v: Vec<P3>,
     g: Vec<P3>,
@@ -95,6 +99,7 @@ impl Simulator3 {
             t_path: 0.0,
             commanded: vec![None; n],
             blend: None,
+            scratch: Sensed::default(),
             failures,
             appeared,
             rec: Recorder3 {
@@ -206,16 +211,24 @@ impl Simulator3 {
         if self.ids.is_empty() {
             return self.finish(t);
         }
-        let mut sn = self.sense();
+        let mut sn = std::mem::take(&mut self.scratch);
+        self.sense(&mut sn);
+        let out = self.fly_sensed(t, &mut sn);
+        self.scratch = sn;
+        out
+    }
+
+    /// The rest of a step, from the swarm as sensed.
+    fn fly_sensed(&mut self, t: f64, sn: &mut Sensed) -> Result<()> {
         let sgc = mean(&sn.x);
         if self.arrive(t, sgc) && !self.cfg.hover {
             return self.finish(t);
         }
         if self.cfg.model == Model3::Kinematic {
-            return self.kinematic_step(t, &sn);
+            return self.kinematic_step(t, sn);
         }
         let cmd = self.cfg.guidance.command(t - self.t_path, sgc, mean(&sn.v));
-        self.potential(&mut sn);
+        self.potential(sn);
         let j_bar = self.j_bar(&sn, cmd.v);
         let inputs = Inputs {
             ids: &self.ids,
@@ -383,31 +396,31 @@ impl Simulator3 {
         popup::oval_prism(&o.shape, axis, &uavs, o.khatib.rho0)
     }
 
-    fn sense(&self) -> Sensed {
+    fn sense(&self, sn: &mut Sensed) {
         let f = &self.fleet;
         let m = self.ids.len();
-        Sensed {
-            x: self.ids.iter().map(|&i| f.p[i]).collect(),
-            v: self.ids.iter().map(|&i| f.v[i]).collect(),
-            g: vec![[0.0; 3]; m],
-            ff: vec![[0.0; 3]; m],
-            attitude: self
-                .ids
-                .iter()
-                .map(|&i| match f.model {
-                    Model3::PointMass => (f.pm[i].psi, f.pm[i].gamma),
-                    _ => f.attitude[i],
-                })
-                .collect(),
+        sn.x.clear();
+        sn.x.extend(self.ids.iter().map(|&i| f.p[i]));
+        sn.v.clear();
+        sn.v.extend(self.ids.iter().map(|&i| f.v[i]));
+        sn.attitude.clear();
+        sn.attitude.extend(self.ids.iter().map(|&i| match f.model {
+            Model3::PointMass => (f.pm[i].psi, f.pm[i].gamma),
+            _ => f.attitude[i],
+        }));
+        for buf in [&mut sn.g, &mut sn.ff] {
+            buf.clear();
+            buf.resize(m, [0.0; 3]);
         }
+        sn.d2.clear();
+        sn.d2.resize(m, f64::INFINITY);
     }
 
     /// ∇J (eq. 6 plus eq. 33) into `sn.g`, and d/dt ∇J into `sn.ff` when the law feeds
     /// it forward.
     fn potential(&self, sn: &mut Sensed) {
         let m = sn.x.len();
-        let mut d2 = vec![f64::INFINITY; m];
-        space::gradient(&self.pot, &sn.x, &mut sn.g, &mut d2);
+        space::gradient(&self.pot, &sn.x, &mut sn.g, &mut sn.d2);
         for a in 0..m {
             sn.g[a] = add(sn.g[a], self.field.gradient_at(sn.x[a]));
         }
