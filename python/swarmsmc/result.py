@@ -349,6 +349,19 @@ def _same(a: Any, b: Any) -> bool:
     return a.shape == b.shape and bool(np.array_equal(a, b, equal_nan=nan_ok))
 
 
+def _same_doc(a: Any, b: Any) -> bool:
+    """Equal JSON-like documents, with NaN equal to NaN (a stat that has no value for a
+    model, as a double integrator's |u2| fraction, is NaN; one read back from a file is
+    a new NaN object, which == alone calls different)."""
+    if isinstance(a, float) and isinstance(b, float) and math.isnan(a) and math.isnan(b):
+        return True
+    if isinstance(a, dict) and isinstance(b, dict):
+        return a.keys() == b.keys() and all(_same_doc(a[k], b[k]) for k in a)
+    if isinstance(a, list | tuple) and isinstance(b, list | tuple):
+        return len(a) == len(b) and all(_same_doc(x, y) for x, y in zip(a, b, strict=True))
+    return bool(a == b)
+
+
 #: Metadata that describes how a run went on this machine, or where a file came from,
 #: not what it computed.
 _TIMING = ("wall_time", "provenance")
@@ -423,7 +436,7 @@ class Result:
             self.events == other.events
             and self.minima == other.minima
             and self.scenario == other.scenario
-            and meta(self) == meta(other)
+            and _same_doc(meta(self), meta(other))
         )
 
     __hash__ = None  # type: ignore[assignment]

@@ -2,6 +2,7 @@
 (0-based) shared by Table 1, the events, `[[failure]] agent`, `Simulator.fail` and the
 plot legends (issue 12, items 9, 10 and 13)."""
 
+import math
 import re
 
 import matplotlib.pyplot as plt
@@ -185,3 +186,16 @@ def test_two_runs_of_a_replanning_scenario_compare_equal():
     a, b = sw.simulate("relocate"), sw.simulate("relocate")
     assert any("plan_ms" in p for p in a.meta["paths"] if isinstance(p, dict))
     assert a == b
+
+
+def test_a_run_with_nan_stats_equals_itself_read_back(tmp_path):
+    """Regression: a double integrator has no |u2| limit, so its stats hold NaN; the copy
+    read back from a file has new NaN objects, and == called the two results different
+    (2-D `hover` and every 3-D kinematic run)."""
+    r = sw.simulate(sw.Scenario.builtin("hover").replace(**{"sim.duration": 5.0}))
+    assert math.isnan(r.stats["at_u2_limit"])
+    back = sw.Result.load(r.save(tmp_path / "h.npz"))
+    assert back == r
+    changed = sw.Result.load(r.save(tmp_path / "h2.npz"))
+    changed.meta["stats"]["at_u1_limit"] = 0.5
+    assert changed != r
