@@ -229,7 +229,7 @@ impl Simulator3 {
         }
         let cmd = self.cfg.guidance.command(t - self.t_path, sgc, mean(&sn.v));
         self.potential(sn);
-        let j_bar = self.j_bar(&sn, cmd.v);
+        let j_bar = self.j_bar(sn, cmd.v);
         let inputs = Inputs {
             ids: &self.ids,
             v: &sn.v,
