@@ -1,11 +1,37 @@
 """What the viewer's browser tests share: opening a page in the session's chromium,
-its severe console messages, and reading pixels off a canvas."""
+its severe console messages, and reading pixels off a canvas; the chromium session."""
 
 import io
+import shutil
 
 import numpy as np
+import pytest
+from selenium import webdriver
+from selenium.webdriver.chrome.service import Service
 from selenium.webdriver.common.by import By
 from selenium.webdriver.support.ui import WebDriverWait
+
+
+def _binary(*names: str) -> str:
+    for n in names:
+        p = shutil.which(n)
+        if p:
+            return p
+    pytest.fail(f"none of {names} on PATH: .ci/run installs Debian's chromium and chromium-driver")
+
+
+def chromium():
+    """A headless chromium session (a fixture's body: yields the driver, then quits)."""
+    opts = webdriver.ChromeOptions()
+    opts.binary_location = _binary("chromium", "chromium-browser")
+    for a in ("--headless=new", "--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage"):
+        opts.add_argument(a)
+    opts.add_argument("--window-size=1400,1000")
+    opts.add_argument("--force-device-scale-factor=1")
+    opts.set_capability("goog:loggingPrefs", {"browser": "ALL"})
+    drv = webdriver.Chrome(service=Service(_binary("chromedriver")), options=opts)
+    yield drv
+    drv.quit()
 
 
 def _open(browser, path):

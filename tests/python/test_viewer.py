@@ -8,15 +8,12 @@ from __future__ import annotations
 import copy
 import math
 import re
-import shutil
 import time
 
 import numpy as np
 import pytest
 import swarmsmc as sw
-from _browser import _near, _open, _pixels, _rgb, _severe
-from selenium import webdriver
-from selenium.webdriver.chrome.service import Service
+from _browser import _near, _open, _pixels, _rgb, _severe, chromium
 from selenium.webdriver.common.action_chains import ActionChains
 from selenium.webdriver.common.actions.wheel_input import ScrollOrigin
 from selenium.webdriver.common.by import By
@@ -30,26 +27,9 @@ from swarmsmc.viewer import obstacle_tracks, sweep_report
 PALETTE = ["#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b"]
 
 
-def _binary(*names: str) -> str:
-    for n in names:
-        p = shutil.which(n)
-        if p:
-            return p
-    pytest.fail(f"none of {names} on PATH: .ci/run installs Debian's chromium and chromium-driver")
-
-
 @pytest.fixture(scope="module")
 def browser():
-    opts = webdriver.ChromeOptions()
-    opts.binary_location = _binary("chromium", "chromium-browser")
-    for a in ("--headless=new", "--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage"):
-        opts.add_argument(a)
-    opts.add_argument("--window-size=1400,1000")
-    opts.add_argument("--force-device-scale-factor=1")
-    opts.set_capability("goog:loggingPrefs", {"browser": "ALL"})
-    drv = webdriver.Chrome(service=Service(_binary("chromedriver")), options=opts)
-    yield drv
-    drv.quit()
+    yield from chromium()
 
 
 @pytest.fixture(scope="module")

@@ -9,15 +9,12 @@ import base64
 import hashlib
 import json
 import re
-import shutil
 import zlib
 
 import numpy as np
 import pytest
 import swarmsmc as sw
-from _browser import _near, _open, _pixels, _rgb, _severe
-from selenium import webdriver
-from selenium.webdriver.chrome.service import Service
+from _browser import _near, _open, _pixels, _rgb, _severe, chromium
 from selenium.webdriver.common.by import By
 from selenium.webdriver.common.keys import Keys
 from swarmsmc import cli
@@ -34,26 +31,9 @@ TEMPLATE_2D_SHA256 = "916423a0016ac8473db3b588b182e1bd49b5b48b3d9ff640499e56dda5
 TACTICAL_120_SHA256 = "650bedd9e9b2109279d7679c3fd21573c594e199031a3714d702e05cfb3bfcca"
 
 
-def _binary(*names: str) -> str:
-    for n in names:
-        p = shutil.which(n)
-        if p:
-            return p
-    pytest.fail(f"none of {names} on PATH: .ci/run installs Debian's chromium and chromium-driver")
-
-
 @pytest.fixture(scope="module")
 def browser():
-    opts = webdriver.ChromeOptions()
-    opts.binary_location = _binary("chromium", "chromium-browser")
-    for a in ("--headless=new", "--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage"):
-        opts.add_argument(a)
-    opts.add_argument("--window-size=1400,1000")
-    opts.add_argument("--force-device-scale-factor=1")
-    opts.set_capability("goog:loggingPrefs", {"browser": "ALL"})
-    drv = webdriver.Chrome(service=Service(_binary("chromedriver")), options=opts)
-    yield drv
-    drv.quit()
+    yield from chromium()
 
 
 @pytest.fixture(scope="module")
