@@ -191,6 +191,43 @@ def test_a_second_ctrl_c_does_not_hang(tmp_path, workers):
         assert_none_left(tag)
 
 
+LATE_CTRL_C = """
+import os, signal, sys
+from swarmsmc import cli
+from swarmsmc.sweep import _engine
+
+shielded = _engine._once_shielded
+
+def then_ctrl_c(fn):  # the clean-up ran shielded; a Ctrl-C lands as the shield lifts
+    out = shielded(fn)
+    os.kill(os.getpid(), signal.SIGINT)
+    return out
+
+_engine._once_shielded = then_ctrl_c
+sys.exit(cli.main(sys.argv[1:]))
+"""
+
+
+@pytest.mark.parametrize("workers", ["1", "2"])
+def test_a_ctrl_c_after_the_clean_up_still_reports_what_was_kept(tmp_path, workers):
+    """Regression (CI, stop 32): a second Ctrl-C landing after the engine's clean-up
+    lifted its shield, but before the command printed what was kept, cut the report
+    down to "swarmsmc: interrupted". The script sends itself that Ctrl-C at that instant;
+    the command ignores every Ctrl-C after the first."""
+    out, tag = tmp_path / "late.csv", uuid.uuid4().hex
+    hook = tmp_path / "late.py"
+    hook.write_text(LATE_CTRL_C, encoding="utf-8")
+    p = start([sys.executable, str(hook), *cli(out, "--workers", workers)[3:]], tag)
+    wait_rows(out, 1, p)
+    p.send_signal(signal.SIGINT)
+    rc, _, err = finish(p, timeout=20)
+    assert rc == 130, err
+    assert "interrupted by SIGINT" in err and "Traceback" not in err, err
+    kept = SweepTable.read_csv(out)
+    assert f"{len(kept)} of 8 run(s) finished, in {out}; {8 - len(kept)} missing" in err
+    assert_none_left(tag)
+
+
 # -- SIGTERM, SIGKILL ------------------------------------------------------------------
 @pytest.mark.parametrize("executor", ["process", "serial"])
 def test_sigterm_stops_keeps_rows_and_leaves_nothing_running(tmp_path, executor):

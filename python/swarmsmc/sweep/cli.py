@@ -13,7 +13,7 @@ from typing import Any
 from .._core import ScenarioError
 from .._values import parse_value, split_top
 from ._codec import encode as _encode
-from ._engine import SweepAborted, SweepInterrupted, _idents, _points, sweep
+from ._engine import SweepAborted, SweepInterrupted, _idents, _main_thread, _points, sweep
 from ._task import METRICS
 
 #: The most runs one command may ask for (a typo such as --seeds 10000000000 is an error).
@@ -182,6 +182,15 @@ def _stopped(e: SweepInterrupted | SweepAborted) -> int:
     return 1
 
 
+def _first_ctrl_c_only(signum, frame):
+    """The command's SIGINT handler: the first Ctrl-C stops the sweep (a
+    KeyboardInterrupt, as Python's own handler raises); every later one is ignored from
+    that instant, so a second Ctrl-C landing between the engine's clean-up and the report
+    of what was kept cannot cut that report short."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    raise KeyboardInterrupt
+
+
 def cmd_sweep(args) -> int:
     """``swarmsmc sweep``: 0 if every run completed, 1 if any failed or the sweep could
     not go on, 130 after Ctrl-C and 143 after SIGTERM (the finished rows are in --out).
@@ -198,6 +207,9 @@ def cmd_sweep(args) -> int:
         f"swarmsmc: sweep {sc.name!r}: {npoints} grid point(s) × {len(seeds)} seed(s) = {n} run(s)",
         file=sys.stderr,
     )
+    ours = _main_thread() and signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    if ours:
+        signal.signal(signal.SIGINT, _first_ctrl_c_only)
     try:
         table = sweep(
             sc,
@@ -213,6 +225,9 @@ def cmd_sweep(args) -> int:
         )
     except (SweepInterrupted, SweepAborted) as e:
         return _stopped(e)
+    finally:
+        if ours and signal.getsignal(signal.SIGINT) is _first_ctrl_c_only:
+            signal.signal(signal.SIGINT, signal.default_int_handler)
     _report(table, args.out, plots, sc, len(seeds))
     failed = table.failed
     if failed:
