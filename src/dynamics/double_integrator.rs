@@ -22,9 +22,12 @@ fn deriv(s: &State, u: [f64; 2], f: [f64; 2], v_max: f64) -> State {
     let v2 = s[2] * s[2] + s[3] * s[3];
     let cap = v_max * v_max * (1.0 - 1e-12);
     let out = a[0] * s[2] + a[1] * s[3];
+    // Both sides formed and one selected: at the speed limit under random commands
+    // this branch is a coin toss, and a select costs less than its mispredictions.
+    let m = out / v2;
+    let dropped = [a[0] - m * s[2], a[1] - m * s[3]];
     if out > 0.0 && v2 >= cap {
-        a[0] -= out / v2 * s[2];
-        a[1] -= out / v2 * s[3];
+        a = dropped;
     }
     let k = if v2 > v_max * v_max {
         v_max / v2.sqrt()

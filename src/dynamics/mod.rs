@@ -4,7 +4,7 @@
 
 pub use self::holonomic::{saturate_norm_n, step_n};
 pub use self::integrator::Integrator;
-pub use self::point_mass::{Limits, PointMass, Uncertainty};
+pub use self::point_mass::{Limits, PointMass, TrigCarry, Uncertainty};
 pub use self::point_mass3::{body_frame, from_body, to_body, Limits3, PointMass3, Uncertainty3};
 
 pub mod double_integrator;

@@ -58,6 +58,27 @@ impl Uncertainty {
         [at(t), at(t + 0.5 * dt), at(t + dt)]
     }
 
+    /// [`Uncertainty::trig`], taking `τ = t` from `carry` when the last step's `t + dt`
+    /// was this same float (it usually is: `t = k·dt`), and leaving this step's `t + dt`
+    /// in it: 4 `sin_cos` calls a step instead of 6, the same bits.
+    pub fn trig_carried(&self, t: f64, dt: f64, carry: &mut TrigCarry) -> [[(f64, f64); 2]; 3] {
+        let at = |tau: f64| {
+            [
+                (self.omega[0] * tau).sin_cos(),
+                (self.omega[1] * tau).sin_cos(),
+            ]
+        };
+        let key = |tau: f64| (tau.to_bits(), self.omega.map(f64::to_bits));
+        let first = match carry.0 {
+            Some((k, v)) if k == key(t) => v,
+            _ => at(t),
+        };
+        let end = t + dt;
+        let out = [first, at(t + 0.5 * dt), at(end)];
+        carry.0 = Some((key(end), out[2]));
+        out
+    }
+
     /// `f` at the three stage times for a UAV whose phases have `(cos φ_k, sin φ_k)`:
     /// `A·sin(ωτ + φ) = A·(sin ωτ·cos φ + cos ωτ·sin φ)`.
     #[inline]
@@ -73,6 +94,14 @@ impl Uncertainty {
         self.amplitude[0].hypot(self.amplitude[1])
     }
 }
+
+/// The bits of a time `τ` and of the frequencies `ω_k`.
+type TrigKey = (u64, [u64; 2]);
+
+/// What [`Uncertainty::trig_carried`] keeps from one step to the next: the last step's
+/// `t + dt` (and the frequencies, bit for bit) with its `(sin, cos)` pairs.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct TrigCarry(Option<(TrigKey, [(f64, f64); 2])>);
 
 /// One UAV's state `(x, y, V, ψ)`.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -196,6 +225,35 @@ mod tests {
         u1_max: 48.0,
         u2_max: 96.0,
     };
+
+    /// Guards [`Uncertainty::trig_carried`]: over steps `t = k·dt` (where `t + dt` and
+    /// `(k + 1)·dt` sometimes differ in the last bit), a jump in time and a change of
+    /// frequency, it gives the bits of [`Uncertainty::trig`], and it does reuse.
+    #[test]
+    fn carried_trig_is_the_trig_bit_for_bit() {
+        let bits = |a: [[(f64, f64); 2]; 3]| a.map(|p| p.map(|(s, c)| (s.to_bits(), c.to_bits())));
+        let mut u = Uncertainty {
+            amplitude: [1.0, 2.0],
+            omega: [0.7, 1.3],
+        };
+        let mut carry = TrigCarry::default();
+        let (mut reused, mut differ) = (0, 0);
+        for dt in [0.01, 0.005, 0.1 / 3.0] {
+            for k in (0..3000u64).chain(10_000_000..10_000_200) {
+                if k == 1500 {
+                    u.omega = [0.7000000000000001, 1.3];
+                }
+                let t = k as f64 * dt;
+                reused += usize::from(carry.0.is_some_and(|(key, _)| key.0 == t.to_bits()));
+                differ += usize::from((t + dt).to_bits() != ((k + 1) as f64 * dt).to_bits());
+                assert_eq!(bits(u.trig_carried(t, dt, &mut carry)), bits(u.trig(t, dt)));
+            }
+        }
+        assert!(
+            reused > 5000 && differ > 100,
+            "{reused} reused, {differ} differ"
+        );
+    }
 
     #[test]
     fn constant_turn_rate_traces_the_analytic_circle() {

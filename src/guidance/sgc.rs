@@ -15,6 +15,17 @@ pub struct Command {
     pub a: P2,
 }
 
+impl Command {
+    /// All zeros: a placeholder where no UAV reads the command.
+    pub const fn zero() -> Self {
+        Self {
+            p_ref: [0.0; 2],
+            v: [0.0; 2],
+            a: [0.0; 2],
+        }
+    }
+}
+
 /// How `ẋ_cmd` is formed.
 #[derive(Debug, Clone)]
 pub enum Guidance {

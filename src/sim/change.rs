@@ -147,8 +147,14 @@ impl Scheduled {
                         "an outside command needs point-mass or double-integrator UAVs (a kinematic agent has no acceleration)",
                     ));
                 }
-                finite(&format!("{key}.accel[0]"), accel[0])?;
-                finite(&format!("{key}.accel[1]"), accel[1]).map(|_| ())
+                // The key is formed only for the error (an env applies one per UAV
+                // per decision).
+                for (k, &a) in accel.iter().enumerate() {
+                    if !a.is_finite() {
+                        finite(&format!("{key}.accel[{k}]"), a)?;
+                    }
+                }
+                Ok(())
             }
             Change::Formation { spacing, blend } => {
                 if !(blend.is_finite() && *blend >= 0.0) {

@@ -12,6 +12,7 @@ use super::world::World;
 use crate::control::{Gain, Smc};
 use crate::dynamics::{double_integrator, Limits, Uncertainty};
 use crate::error::{Error, Result};
+use crate::guidance::Command;
 use crate::obstacles::P2;
 
 /// The controller: its settings and what it applies.
@@ -25,6 +26,9 @@ pub struct Law {
     pub u: Vec<P2>,
     /// s per UAV.
     pub s: Vec<P2>,
+    /// f̄ of eq. (11) with the amplitudes it was formed from (bit for bit): a `hypot`
+    /// per run, not per step.
+    f_bar: ([u64; 2], f64),
 }
 
 impl Law {
@@ -35,6 +39,7 @@ impl Law {
             k_bound: None,
             u: vec![[0.0; 2]; n],
             s: vec![[0.0; 2]; n],
+            f_bar: ([f64::NAN.to_bits(); 2], f64::NAN),
         }
     }
 
@@ -94,15 +99,27 @@ impl Law {
             sc.vx.iter().sum::<f64>() * inv,
             sc.vy.iter().sum::<f64>() * inv,
         ];
-        let cmd = mission.command(t, sgc, vsgc);
+        // Nothing reads the SGC's command, the feed-forward or J̄ when every UAV is
+        // commanded (and K is fixed): the command is formed only if it is read (a
+        // recorded frame, the start of a loiter).
+        let uses = self.uses_gradient(swarm, model);
+        let cmd = if uses {
+            mission.command(t, sgc, vsgc)
+        } else {
+            mission.defer(t, sgc, vsgc);
+            Command::zero()
+        };
         let heading = swarm.slots.as_ref().and_then(|_| mission.heading(t));
-        // Nothing reads the feed-forward, or J̄, when every UAV is commanded.
-        let j_bar = if self.uses_gradient(swarm, model) {
+        let j_bar = if uses {
             self.feed_forward(swarm, world, sc, cmd.v, heading)
         } else {
             0.0
         };
-        let f_bar = unc.bound();
+        let amp = unc.amplitude.map(f64::to_bits);
+        if self.f_bar.0 != amp {
+            self.f_bar = (amp, unc.bound());
+        }
+        let f_bar = self.f_bar.1;
         let u0 = self.smc.u0(f_bar, j_bar);
         let u0_own = f_bar + self.smc.epsilon;
         // The double integrator is driven in the inertial frame: T(ψ) = I.

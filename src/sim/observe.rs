@@ -10,7 +10,6 @@
 
 use super::simulator::Simulator;
 use crate::decentral::{normals, Stream};
-use crate::dynamics::PointMass;
 use crate::guidance::{Command, Guidance};
 use crate::obstacles::P2;
 
@@ -55,33 +54,28 @@ impl ObserveSpec {
 /// The SGC (eq. 8) of the active UAVs and its velocity, summed in index order and
 /// scaled by 1/n exactly as the control law forms them; `None` when none is left.
 pub fn sgc(sim: &Simulator) -> Option<(P2, P2)> {
-    let on: Vec<&PointMass> = sim
-        .agents()
-        .iter()
-        .zip(sim.active())
-        .filter_map(|(a, &on)| on.then_some(a))
-        .collect();
-    if on.is_empty() {
+    let sw = sim.swarm();
+    let on = || (0..sw.len()).filter(|&i| sw.active[i]);
+    let count = on().count();
+    if count == 0 {
         return None;
     }
-    let inv = 1.0 / on.len() as f64;
-    let vel: Vec<P2> = on.iter().map(|a| a.velocity()).collect();
-    let x = [
-        on.iter().map(|a| a.x).sum::<f64>() * inv,
-        on.iter().map(|a| a.y).sum::<f64>() * inv,
-    ];
-    let v = [
-        vel.iter().map(|v| v[0]).sum::<f64>() * inv,
-        vel.iter().map(|v| v[1]).sum::<f64>() * inv,
-    ];
-    Some((x, v))
+    let inv = 1.0 / count as f64;
+    // Summed from −0.0 in index order, as `Iterator::sum` does (the same bits).
+    let (mut x, mut v) = ([-0.0; 2], [-0.0; 2]);
+    for i in on() {
+        let (a, vi) = (&sw.agents[i], sw.velocity_of(i));
+        (x[0], x[1]) = (x[0] + a.x, x[1] + a.y);
+        (v[0], v[1]) = (v[0] + vi[0], v[1] + vi[1]);
+    }
+    Some(([x[0] * inv, x[1] * inv], [v[0] * inv, v[1] * inv]))
 }
 
 /// The reference of eq. (9) now, formed from the current SGC (not the last step's).
 pub fn reference(sim: &Simulator) -> Option<Command> {
     let (x, v) = sgc(sim)?;
     let m = sim.mission();
-    Some(m.guidance.command(m.local_time(sim.time()), x, v))
+    Some(m.guidance().command(m.local_time(sim.time()), x, v))
 }
 
 /// UAV `i`'s own reference under consensus: formed from its own SGC estimate (as of
@@ -97,7 +91,7 @@ fn own_reference(sim: &Simulator, i: usize) -> Option<Command> {
     }
     let m = sim.mission();
     Some(
-        m.guidance
+        m.guidance()
             .command(m.local_time(sim.time()), [e[0], e[1]], [e[2], e[3]]),
     )
 }
@@ -107,7 +101,7 @@ fn own_reference(sim: &Simulator, i: usize) -> Option<Command> {
 /// its position along the constant command (constant guidance; 0 if that is zero).
 pub fn progress(sim: &Simulator, i: usize) -> f64 {
     let a = &sim.agents()[i];
-    match &sim.mission().guidance {
+    match sim.mission().guidance() {
         Guidance::Path { path, .. } => path.nearest([a.x, a.y]),
         Guidance::Goal { goal, .. } => -(goal[0] - a.x).hypot(goal[1] - a.y),
         Guidance::Constant { v, .. } => {
@@ -189,8 +183,8 @@ fn own_state(
     out: &mut [f32],
 ) {
     let a = &sim.agents()[i];
-    let v = a.velocity();
-    let (s, c) = a.psi.sin_cos();
+    let (s, c) = sim.swarm().heading_trig(i);
+    let v = a.velocity_rotated((s, c));
     let (ps, vs) = (spec.pos_scale, spec.vel_scale);
     let (r, rv) = cmd.map_or(([a.x, a.y], [0.0; 2]), |c| (c.p_ref, c.v));
     let vals = [
@@ -243,11 +237,11 @@ fn neighbours(
     }
     nearest_first(by, spec.neighbours);
     let (ps, vs) = (spec.pos_scale, spec.vel_scale);
-    let mv = me.velocity();
+    let mv = sim.swarm().velocity_of(i);
     let k = sim.steps_taken();
     for (slot, &(_, j)) in out.chunks_exact_mut(NEIGHBOUR_DIM).zip(by.iter()) {
         let a = &ags[j];
-        let v = a.velocity();
+        let v = sim.swarm().velocity_of(j);
         let mut vals = [a.x - me.x, a.y - me.y, v[0] - mv[0], v[1] - mv[1], 1.0];
         let (i, j) = (i as u64, j as u64);
         if s.position_noise > 0.0 {

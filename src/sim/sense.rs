@@ -118,7 +118,7 @@ impl Scratch {
             self.xs[a] = s.x;
             self.ys[a] = s.y;
             if model.is_second_order() {
-                self.trig[a] = s.psi.sin_cos();
+                self.trig[a] = swarm.heading_trig(i);
                 let v = s.velocity_rotated(self.trig[a]);
                 self.vx[a] = v[0];
                 self.vy[a] = v[1];

@@ -31,7 +31,7 @@ use super::timeline::Timeline;
 use super::trackers::Trackers;
 use super::world::World;
 use crate::control::{Gain, Smc, Switching};
-use crate::dynamics::{double_integrator, PointMass};
+use crate::dynamics::{double_integrator, PointMass, TrigCarry};
 use crate::error::{Error, Result};
 use crate::obstacles::P2;
 use crate::potential::{threads, ObstacleField};
@@ -74,6 +74,7 @@ pub struct Simulator {
     rec: Recorder,
     sc: Scratch,
     phase_cs: Vec<[(f64, f64); 2]>,
+    trig_carry: TrigCarry,
     perception: Perception,
     comms: Comms,
     shield: Shield,
@@ -149,6 +150,7 @@ impl Simulator {
                 n,
             ),
             all_at_goal: f64::NAN,
+            trig_carry: TrigCarry::default(),
             phase_cs: cfg
                 .phases
                 .iter()
@@ -227,7 +229,7 @@ impl Simulator {
             }
         }
         if let Arrival::Loiter { radius } = arrival {
-            let v = match &self.mission.guidance {
+            let v = match self.mission.guidance() {
                 crate::guidance::Guidance::Path { speed, .. }
                 | crate::guidance::Guidance::Goal { speed, .. } => *speed,
                 crate::guidance::Guidance::Constant { .. } => 0.0,
@@ -679,7 +681,7 @@ impl Simulator {
         let sx: f64 = self.swarm.ids.iter().map(|&i| self.swarm.agents[i].x).sum();
         let sy: f64 = self.swarm.ids.iter().map(|&i| self.swarm.agents[i].y).sum();
         let pts = self.sc.points(&self.swarm);
-        let g = &self.mission.guidance;
+        let g = self.mission.guidance();
         self.world
             .update(t, eps, pts, [sx / n, sy / n], g, &mut self.events)?;
         self.swarm.blend_to(t);
@@ -722,7 +724,9 @@ impl Simulator {
         let range = self.perception.sensing.range;
         let (k, dt) = (self.clock.k, self.cfg.dt);
         self.comms.step(k, t, dt, &self.swarm, &self.sc, range);
-        if let (Some(s), Some((hd, _))) = (&self.swarm.slots, self.mission.heading(t)) {
+        // The heading only with slots to turn (it evaluates the path).
+        let slots = self.swarm.slots.as_ref();
+        if let Some((s, (hd, _))) = slots.and_then(|s| Some((s, self.mission.heading(t)?))) {
             let sc = &mut self.sc;
             s.add_gradient(
                 &self.swarm.ids,
@@ -793,8 +797,7 @@ impl Simulator {
     /// Stage 4: records the frame if due; returns whether the run ends here.
     fn record_or_stop(&mut self, t: f64) -> bool {
         let due = self.clock.k % self.cfg.record_every as u64 == 0;
-        let dist = self.mission.goal_distance();
-        let at_goal = dist.is_some_and(|d| d <= self.mission.goal_tolerance);
+        let at_goal = self.mission.at_goal();
         let at_end = self.clock.k >= self.clock.n_steps;
         if self.all_at_goal.is_nan() && at_goal {
             let (k, m) = self.within_goal();
@@ -812,7 +815,8 @@ impl Simulator {
         if arrives {
             // The test is the SGC's: say too how many UAVs were within the tolerance.
             let (k, m) = self.within_goal();
-            let data = vec![dist.unwrap_or(f64::NAN), k as f64, m as f64];
+            let dist = self.mission.goal_distance().unwrap_or(f64::NAN);
+            let data = vec![dist, k as f64, m as f64];
             self.events.push(Event::new(t, EventKind::Goal, None, data));
             if loiters {
                 // Radius and speed were checked by set_arrival.
@@ -847,7 +851,7 @@ impl Simulator {
         }
         r.components.push(self.perception.groups as u32);
         r.sgc.extend_from_slice(&self.mission.sgc);
-        r.reference.extend_from_slice(&self.mission.cmd.p_ref);
+        r.reference.extend_from_slice(&self.mission.cmd().p_ref);
         self.clock.recorded = Some(self.clock.k);
     }
 
@@ -863,10 +867,11 @@ impl Simulator {
         }
         match c.model {
             Model::PointMass | Model::DoubleIntegrator => {
-                let trig = c.uncertainty.trig(t, dt);
+                let trig = c.uncertainty.trig_carried(t, dt, &mut self.trig_carry);
                 let di = c.model == Model::DoubleIntegrator;
                 let sc = &self.sc;
-                for (k, &i) in sw.ids.iter().enumerate() {
+                for k in 0..sw.ids.len() {
+                    let i = sw.ids[k];
                     let a = &mut sw.agents[i];
                     let before = [a.x, a.y];
                     let f = c.uncertainty.stages(&trig, self.phase_cs[i]);
@@ -880,13 +885,15 @@ impl Simulator {
                         a.step_rotated(sc.trig[k], u, &f, dt, lim, integ);
                     }
                     tr.travel[i] += hyp(before, [a.x, a.y]);
+                    // The next sense stage's (sin ψ, cos ψ), and the observations'.
+                    sw.remember_trig(i);
                 }
                 sw.advance_commands(dt, &c.limits);
             }
             Model::Kinematic => {
                 let sc = &mut self.sc;
                 let lt = self.mission.local_time(t);
-                let g = &self.mission.guidance;
+                let g = self.mission.guidance();
                 let field = self.world.field();
                 let k1 = Some((&sc.fx[..], &sc.fy[..]));
                 sc.kin.step(

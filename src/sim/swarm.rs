@@ -42,6 +42,9 @@ pub struct Swarm {
     pub commanded: Vec<Option<Commanded>>,
     /// Formation slots in the path frame (`swarm.formation_slots`).
     pub slots: Option<Slots>,
+    /// `(sin ψ, cos ψ)` of each UAV's heading as it was last remembered, with the bits
+    /// of that ψ: [`Swarm::heading_trig`] answers from it while ψ is unchanged.
+    trig: Vec<(u64, (f64, f64))>,
 }
 
 impl Swarm {
@@ -64,7 +67,12 @@ impl Swarm {
     pub fn new(agents: Vec<PointMass>, full: SwarmPotential) -> Self {
         let n = agents.len();
         let vel = agents.iter().map(|a| a.velocity()).collect();
+        let trig = agents
+            .iter()
+            .map(|a| (a.psi.to_bits(), a.psi.sin_cos()))
+            .collect();
         Self {
+            trig,
             agents,
             vel,
             active: vec![true; n],
@@ -75,6 +83,36 @@ impl Swarm {
             commanded: vec![None; n],
             slots: None,
         }
+    }
+
+    /// `(sin ψ, cos ψ)` of UAV `i`'s heading now: the remembered pair while ψ has the
+    /// bits it was remembered with, else computed (the same bits either way).
+    #[inline]
+    pub fn heading_trig(&self, i: usize) -> (f64, f64) {
+        let psi = self.agents[i].psi;
+        match self.trig.get(i) {
+            Some(&(b, sc)) if b == psi.to_bits() => sc,
+            _ => psi.sin_cos(),
+        }
+    }
+
+    /// Remembers UAV `i`'s `(sin ψ, cos ψ)` (the integrate stage, after a step: the
+    /// next sense stage and the environments' observations then read it).
+    #[inline]
+    pub fn remember_trig(&mut self, i: usize) {
+        let psi = self.agents[i].psi;
+        if let Some(slot) = self.trig.get_mut(i) {
+            if slot.0 != psi.to_bits() {
+                *slot = (psi.to_bits(), psi.sin_cos());
+            }
+        }
+    }
+
+    /// UAV `i`'s inertial velocity `V·(cos ψ, sin ψ)` (bit for bit
+    /// [`PointMass::velocity`]), from [`Swarm::heading_trig`].
+    #[inline]
+    pub fn velocity_of(&self, i: usize) -> P2 {
+        self.agents[i].velocity_rotated(self.heading_trig(i))
     }
 
     /// Number of UAVs, failed ones included.
