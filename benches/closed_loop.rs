@@ -12,6 +12,8 @@
 //! Group `closed_loop_decentralized` (issue 24): N = 200 and 1000 with exact
 //! information, a sensing range of 4 δ, and that range with the SGC by consensus.
 //!
+//! Group `episode` (issue 28): one environment copy's decisions (`hover`-like).
+//!
 //! `cargo bench --bench closed_loop`
 
 use criterion::{
@@ -277,9 +279,87 @@ fn closed_loop_safety(c: &mut Criterion) {
     group.finish();
 }
 
+/// Group `episode` (issue 28): an environment copy's decision, the hot path of
+/// `SwarmVectorEnv` on `hover`: 6 double integrators (‖u‖ ≤ 0.5 g, ‖ẋ‖ ≤ 50 ft/s), all
+/// under outside command, 3 circles far off, 10 core steps per decision, rewards and
+/// terminations formed; the actions cycle through a fixed seeded list. Throughput:
+/// decisions, so "elem/s" reads as env steps/s of one copy.
+fn episode(c: &mut Criterion) {
+    use swarmsmc::sim::{Episode, RewardWeights, StepOut};
+    let mut group = c.benchmark_group("episode");
+    group
+        .sample_size(20)
+        .warm_up_time(Duration::from_millis(300))
+        .measurement_time(Duration::from_secs(2))
+        .sampling_mode(SamplingMode::Flat);
+    let mut cfg = config(
+        6,
+        &[
+            (4000.0, 900.0, 500.0),
+            (11000.0, 4500.0, 600.0),
+            (16000.0, 7000.0, 600.0),
+        ],
+    );
+    cfg.model = Model::DoubleIntegrator;
+    cfg.limits = Limits {
+        v_min: 0.0,
+        v_max: 50.0,
+        u1_max: 0.5 * G,
+        u2_max: 0.5 * G,
+    };
+    cfg.speeds = vec![0.0; 6];
+    cfg.controller.epsilon = 4.0;
+    cfg.controller.switching = Switching::Sat(2.0);
+    let ep0 = Episode::new(ok(Simulator::new(cfg)));
+    let mut seed = 0x2545_f491_4f6c_dd1d_u64;
+    let mut unit = move || {
+        seed ^= seed << 13;
+        seed ^= seed >> 7;
+        seed ^= seed << 17;
+        (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+    };
+    let actions: Vec<Vec<P2>> = (0..64)
+        .map(|_| {
+            (0..6)
+                .map(|_| [unit() * 0.5 * G, unit() * 0.5 * G])
+                .collect()
+        })
+        .collect();
+    let w = RewardWeights {
+        w: [1.0; RewardWeights::N],
+        spacing: 100.0,
+        clearance: 400.0,
+        accel_scale: 0.5 * G,
+    };
+    let decisions = 100u64;
+    group.throughput(Throughput::Elements(decisions));
+    group.bench_function(BenchmarkId::new("hover_n6", decisions), |b| {
+        b.iter_batched_ref(
+            || ep0.clone(),
+            |ep| {
+                let (mut r, mut te, mut co) = ([0.0; 6], [false; 6], [false; 6]);
+                let mut terms = [0.0; 6 * RewardWeights::N];
+                for d in 0..decisions as usize {
+                    let out = StepOut {
+                        reward: &mut r,
+                        terminated: &mut te,
+                        collided: &mut co,
+                        terms: &mut terms,
+                    };
+                    ok(ep.step(&actions[d % actions.len()], 10, &w, out));
+                }
+                black_box(r)
+            },
+            BatchSize::PerIteration,
+        )
+    });
+    group.finish();
+}
+
 criterion_group!(
     benches,
     closed_loop,
+    episode,
     closed_loop_lattice,
     closed_loop_decentralized,
     closed_loop_safety

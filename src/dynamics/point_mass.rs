@@ -61,14 +61,21 @@ impl Uncertainty {
     /// [`Uncertainty::trig`], taking `τ = t` from `carry` when the last step's `t + dt`
     /// was this same float (it usually is: `t = k·dt`), and leaving this step's `t + dt`
     /// in it: 4 `sin_cos` calls a step instead of 6, the same bits.
+    ///
+    /// `t + dt/2` and `t + dt` come from a small per-thread memo when another simulator
+    /// on this thread asked for the same time and frequencies (the copies of an
+    /// environment batch, stepped in lockstep): the value is a function of its key
+    /// alone, so a hit and a miss give the same bits.
     pub fn trig_carried(&self, t: f64, dt: f64, carry: &mut TrigCarry) -> [[(f64, f64); 2]; 3] {
-        let at = |tau: f64| {
-            [
-                (self.omega[0] * tau).sin_cos(),
-                (self.omega[1] * tau).sin_cos(),
-            ]
-        };
         let key = |tau: f64| (tau.to_bits(), self.omega.map(f64::to_bits));
+        let at = |tau: f64| {
+            memo_trig(key(tau), || {
+                [
+                    (self.omega[0] * tau).sin_cos(),
+                    (self.omega[1] * tau).sin_cos(),
+                ]
+            })
+        };
         let first = match carry.0 {
             Some((k, v)) if k == key(t) => v,
             _ => at(t),
@@ -97,6 +104,34 @@ impl Uncertainty {
 
 /// The bits of a time `τ` and of the frequencies `ω_k`.
 type TrigKey = (u64, [u64; 2]);
+
+/// Slots of the per-thread memo of [`Uncertainty::trig_carried`] (direct-mapped).
+const MEMO_SLOTS: usize = 128;
+
+/// One memo slot: its key (when filled) and the `(sin, cos)` pairs.
+type MemoSlot = (Option<TrigKey>, [(f64, f64); 2]);
+
+thread_local! {
+    static TRIG_MEMO: std::cell::RefCell<[MemoSlot; MEMO_SLOTS]> =
+        const { std::cell::RefCell::new([(None, [(0.0, 0.0); 2]); MEMO_SLOTS]) };
+}
+
+/// `f()`, the pairs for `key`, from this thread's memo when it holds that key.
+fn memo_trig(key: TrigKey, f: impl FnOnce() -> [(f64, f64); 2]) -> [(f64, f64); 2] {
+    let h = key.0 ^ key.1[0].rotate_left(17) ^ key.1[1].rotate_left(41);
+    let slot = (h.wrapping_mul(0x9E37_79B9_7F4A_7C15) >> 57) as usize % MEMO_SLOTS;
+    TRIG_MEMO.with(|m| {
+        let mut m = m.borrow_mut();
+        match m[slot] {
+            (Some(k), v) if k == key => v,
+            _ => {
+                let v = f();
+                m[slot] = (Some(key), v);
+                v
+            }
+        }
+    })
+}
 
 /// What [`Uncertainty::trig_carried`] keeps from one step to the next: the last step's
 /// `t + dt` (and the frequencies, bit for bit) with its `(sin, cos)` pairs.
@@ -253,6 +288,24 @@ mod tests {
             reused > 5000 && differ > 100,
             "{reused} reused, {differ} differ"
         );
+        // The per-thread memo holds these times now: asked again with other
+        // frequencies (another simulator on this thread), it must not answer with theirs.
+        let v = Uncertainty {
+            amplitude: [1.0, 2.0],
+            omega: [0.3, 1.3],
+        };
+        let (mut cv, mut cu) = (TrigCarry::default(), TrigCarry::default());
+        for k in (0..3000u64).rev() {
+            let t = k as f64 * 0.01;
+            assert_eq!(
+                bits(v.trig_carried(t, 0.01, &mut cv)),
+                bits(v.trig(t, 0.01))
+            );
+            assert_eq!(
+                bits(u.trig_carried(t, 0.01, &mut cu)),
+                bits(u.trig(t, 0.01))
+            );
+        }
     }
 
     #[test]
