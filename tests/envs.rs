@@ -225,3 +225,50 @@ fn reaching_the_goal_terminates_without_an_empty_decision() {
         .filter(|e| e.kind == swarmsmc::sim::EventKind::Goal);
     assert_eq!(goal.count(), 1);
 }
+
+/// Guards `Simulator::skip_obstacle_minima` (what every environment copy runs with):
+/// UAVs commanded straight through two circles and past a third open and close the
+/// same collision episodes, at the same steps with the same depths, as a run that keeps
+/// Table 1; the skipped run's obstacle minima read NaN, not a number it did not keep.
+#[test]
+fn skipping_the_obstacle_minima_keeps_every_collision_episode() {
+    let mut cfg = config(vec![[0.0, 0.0], [0.0, 150.0], [0.0, -400.0]], 30.0);
+    cfg.obstacles = vec![
+        circle([1500.0, 0.0], 200.0, [0.0, 0.0]),
+        circle([3200.0, 150.0], 120.0, [0.0, 0.0]),
+        circle([2500.0, -700.0], 250.0, [0.0, 0.0]),
+    ];
+    let mut kept = Simulator::new(cfg).unwrap();
+    let mut skipped = kept.clone();
+    skipped.skip_obstacle_minima();
+    for sim in [&mut kept, &mut skipped] {
+        for i in 0..3 {
+            let accel = [0.0, if i == 2 { 4.0 } else { 0.0 }];
+            sim.apply(swarmsmc::sim::Change::Command { agent: i, accel }, "test")
+                .unwrap();
+        }
+        sim.step(3000).unwrap();
+    }
+    let episodes = |s: &Simulator| -> Vec<(u64, Option<usize>, Vec<u64>)> {
+        let hits = s
+            .events()
+            .iter()
+            .filter(|e| e.kind == swarmsmc::sim::EventKind::Collision);
+        hits.map(|e| {
+            (
+                e.t.to_bits(),
+                e.agent,
+                e.data.iter().map(|v| v.to_bits()).collect(),
+            )
+        })
+        .collect()
+    };
+    let (a, b) = (episodes(&kept), episodes(&skipped));
+    assert!(a.len() >= 3, "the test must fly through obstacles: {a:?}");
+    assert_eq!(a, b);
+    let (mk, ms) = (kept.min_distances(), skipped.min_distances());
+    assert!(mk.known_obstacle.iter().all(|d| d.is_finite()));
+    assert!(ms.known_obstacle.iter().all(|d| d.is_nan()));
+    assert_eq!(mk.inter_uav, ms.inter_uav);
+    assert_eq!(kept.agents(), skipped.agents());
+}

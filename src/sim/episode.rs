@@ -126,6 +126,8 @@ impl Episode {
     pub fn new(mut sim: Simulator) -> Self {
         // Rewards, observations and terminations read none of the control statistics.
         sim.set_control_stats(false);
+        // Nor Table 1's obstacle minima: only the collisions, which stay exact.
+        sim.skip_obstacle_minima();
         let n = sim.agents().len();
         let last_progress = (0..n).map(|i| progress(&sim, i)).collect();
         Self {

@@ -295,6 +295,17 @@ impl Simulator {
         self.trackers.control_stats = on;
     }
 
+    /// Stops keeping Table 1's obstacle minima for the rest of the run (they read NaN
+    /// from now on): an environment's copies, which report no Table 1, then query a
+    /// fixed obstacle only once a UAV could have reached it. Collision episodes, and
+    /// everything else, are unchanged.
+    pub fn skip_obstacle_minima(&mut self) {
+        let tr = &mut self.trackers;
+        tr.obstacle_minima = false;
+        tr.min_known.fill(f64::NAN);
+        tr.min_popup.fill(f64::NAN);
+    }
+
     /// Simulated time, s.
     pub fn time(&self) -> f64 {
         self.clock.k as f64 * self.cfg.dt

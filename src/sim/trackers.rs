@@ -89,6 +89,11 @@ pub struct Trackers {
     /// Whether [`Trackers::controls`] runs: false for a learning environment's copies
     /// (nothing reads their limits, effort or chattering, which stay zero).
     pub control_stats: bool,
+    /// Whether Table 1's obstacle minima are kept (default true). Without them (a
+    /// learning environment's copies, [`crate::sim::Simulator::skip_obstacle_minima`])
+    /// a fixed obstacle is queried only once the UAV could have reached it, which is
+    /// all the collision episodes need; the minima then read NaN, not a stale number.
+    pub obstacle_minima: bool,
     u_prev: Vec<Option<[f64; 2]>>,
 }
 
@@ -120,6 +125,7 @@ impl Trackers {
             chatter: vec![0.0; n],
             u_prev: vec![None; n],
             control_stats: true,
+            obstacle_minima: true,
         }
     }
 
@@ -236,13 +242,16 @@ impl Trackers {
         popup: bool,
         events: &mut Vec<Event>,
     ) {
-        let rec = if popup {
-            &mut self.min_popup[i]
+        // Without the minima, only entering matters: as if rec were 0.
+        let rec = if !self.obstacle_minima {
+            0.0
+        } else if popup {
+            self.min_popup[i] = self.min_popup[i].min(d);
+            self.min_popup[i]
         } else {
-            &mut self.min_known[i]
+            self.min_known[i] = self.min_known[i].min(d);
+            self.min_known[i]
         };
-        *rec = rec.min(d);
-        let rec = *rec;
         // Outside, a new minimum needs d − rec of travel and entering this obstacle d:
         // the smaller is d − max(rec, 0) (rec ≥ 0 until a UAV has been inside one).
         // Inside, the next step is queried whatever the travel.
