@@ -157,7 +157,7 @@ pub fn observe_rows(sim: &Simulator, spec: &ObserveSpec, out: &mut [f32], flagge
     debug_assert_eq!(out.len(), sim.agents().len() * stride);
     out.fill(0.0);
     let cmd = reference(sim);
-    let mut scratch = Vec::new();
+    let (mut scratch, mut pts) = (Vec::new(), Vec::new());
     for (i, row) in out.chunks_exact_mut(stride).enumerate() {
         if !sim.active()[i] {
             continue;
@@ -171,7 +171,7 @@ pub fn observe_rows(sim: &Simulator, spec: &ObserveSpec, out: &mut [f32], flagge
         own_state(sim, spec, i, mine.as_ref().or(cmd.as_ref()), own);
         let (nb, ob) = rest.split_at_mut(NEIGHBOUR_DIM * spec.neighbours);
         neighbours(sim, spec, i, nb, &mut scratch);
-        obstacles(sim, spec, i, ob, &mut scratch);
+        obstacles(sim, spec, i, ob, &mut scratch, &mut pts);
     }
 }
 
@@ -268,6 +268,7 @@ fn obstacles(
     i: usize,
     out: &mut [f32],
     by: &mut Vec<(f64, usize)>,
+    pts: &mut Vec<P2>,
 ) {
     if spec.obstacles == 0 {
         return;
@@ -288,7 +289,7 @@ fn obstacles(
         let n: P2 = normals(gps, p.seed, Stream::Gps, k, i as u64, 0);
         own = [own[0] + n[0], own[1] + n[1]];
     }
-    let mut pts: Vec<P2> = Vec::new();
+    pts.clear();
     by.clear();
     for o in sim.world().obstacles.iter().filter(|o| o.present()) {
         let off = o.offset(t);
