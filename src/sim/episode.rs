@@ -119,6 +119,9 @@ pub struct Episode {
     last_danger: Vec<f64>,
     last_near: Vec<f64>,
     events_seen: usize,
+    /// Who was in the swarm at the start of the decision (kept between decisions, so
+    /// that a step allocates nothing).
+    before: Vec<bool>,
 }
 
 impl Episode {
@@ -134,6 +137,7 @@ impl Episode {
             last_danger: sim.trackers().danger_time.clone(),
             last_near: sim.trackers().near_time.clone(),
             events_seen: sim.events().len(),
+            before: Vec::with_capacity(n),
             last_progress,
             sim,
         }
@@ -199,7 +203,9 @@ impl Episode {
         out: StepOut<'_>,
     ) -> Result<()> {
         let n = self.sim.agents().len();
-        let before: Vec<bool> = self.sim.active().to_vec();
+        let mut before = std::mem::take(&mut self.before);
+        before.clear();
+        before.extend_from_slice(self.sim.active());
         let t0 = self.sim.time();
         if !self.sim.is_done() {
             for (i, &a) in accel.iter().enumerate().take(n) {
@@ -238,6 +244,7 @@ impl Episode {
         let tr = self.sim.trackers();
         self.last_danger.clone_from(&tr.danger_time);
         self.last_near.clone_from(&tr.near_time);
+        self.before = before;
         Ok(())
     }
 

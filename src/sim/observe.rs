@@ -157,22 +157,33 @@ pub fn observe_rows(sim: &Simulator, spec: &ObserveSpec, out: &mut [f32], flagge
     debug_assert_eq!(out.len(), sim.agents().len() * stride);
     out.fill(0.0);
     let cmd = reference(sim);
-    let (mut scratch, mut pts) = (Vec::new(), Vec::new());
-    for (i, row) in out.chunks_exact_mut(stride).enumerate() {
-        if !sim.active()[i] {
-            continue;
+    // The sort lists live per thread: an environment observes every copy every step.
+    SCRATCH.with(|cell| {
+        let (scratch, pts) = &mut *cell.borrow_mut();
+        for (i, row) in out.chunks_exact_mut(stride).enumerate() {
+            if !sim.active()[i] {
+                continue;
+            }
+            let (row, flag) = row.split_at_mut(d);
+            if let Some(f) = flag.first_mut() {
+                *f = 1.0;
+            }
+            let (own, rest) = row.split_at_mut(OWN_DIM);
+            let mine = own_reference(sim, i);
+            own_state(sim, spec, i, mine.as_ref().or(cmd.as_ref()), own);
+            let (nb, ob) = rest.split_at_mut(NEIGHBOUR_DIM * spec.neighbours);
+            neighbours(sim, spec, i, nb, scratch);
+            obstacles(sim, spec, i, ob, scratch, pts);
         }
-        let (row, flag) = row.split_at_mut(d);
-        if let Some(f) = flag.first_mut() {
-            *f = 1.0;
-        }
-        let (own, rest) = row.split_at_mut(OWN_DIM);
-        let mine = own_reference(sim, i);
-        own_state(sim, spec, i, mine.as_ref().or(cmd.as_ref()), own);
-        let (nb, ob) = rest.split_at_mut(NEIGHBOUR_DIM * spec.neighbours);
-        neighbours(sim, spec, i, nb, &mut scratch);
-        obstacles(sim, spec, i, ob, &mut scratch, &mut pts);
-    }
+    });
+}
+
+/// The (distance, index) list and the nearest points [`observe_rows`] sorts.
+type Lists = (Vec<(f64, usize)>, Vec<P2>);
+
+thread_local! {
+    static SCRATCH: std::cell::RefCell<Lists> =
+        const { std::cell::RefCell::new((Vec::new(), Vec::new())) };
 }
 
 fn own_state(
