@@ -62,27 +62,30 @@ impl Uncertainty {
     /// was this same float (it usually is: `t = k·dt`), and leaving this step's `t + dt`
     /// in it: 4 `sin_cos` calls a step instead of 6, the same bits.
     ///
-    /// `t + dt/2` and `t + dt` come from a small per-thread memo when another simulator
-    /// on this thread asked for the same time and frequencies (the copies of an
-    /// environment batch, stepped in lockstep): the value is a function of its key
-    /// alone, so a hit and a miss give the same bits.
+    /// With a [`TrigCarry::shared`] carry, `t + dt/2` and `t + dt` come from a small
+    /// per-thread memo when another simulator on this thread asked for the same time
+    /// and frequencies (the copies of an environment batch, stepped in lockstep): the
+    /// value is a function of its key alone, so a hit and a miss give the same bits.
     pub fn trig_carried(&self, t: f64, dt: f64, carry: &mut TrigCarry) -> [[(f64, f64); 2]; 3] {
         let key = |tau: f64| (tau.to_bits(), self.omega.map(f64::to_bits));
-        let at = |tau: f64| {
-            memo_trig(key(tau), || {
-                [
-                    (self.omega[0] * tau).sin_cos(),
-                    (self.omega[1] * tau).sin_cos(),
-                ]
-            })
+        let pairs = |tau: f64| {
+            [
+                (self.omega[0] * tau).sin_cos(),
+                (self.omega[1] * tau).sin_cos(),
+            ]
         };
-        let first = match carry.0 {
+        let shared = carry.shared;
+        let at = |tau: f64| match shared {
+            true => memo_trig(key(tau), || pairs(tau)),
+            false => pairs(tau),
+        };
+        let first = match carry.last {
             Some((k, v)) if k == key(t) => v,
             _ => at(t),
         };
         let end = t + dt;
         let out = [first, at(t + 0.5 * dt), at(end)];
-        carry.0 = Some((key(end), out[2]));
+        carry.last = Some((key(end), out[2]));
         out
     }
 
@@ -134,9 +137,24 @@ fn memo_trig(key: TrigKey, f: impl FnOnce() -> [(f64, f64); 2]) -> [(f64, f64); 
 }
 
 /// What [`Uncertainty::trig_carried`] keeps from one step to the next: the last step's
-/// `t + dt` (and the frequencies, bit for bit) with its `(sin, cos)` pairs.
+/// `t + dt` (and the frequencies, bit for bit) with its `(sin, cos)` pairs, and
+/// whether the per-thread memo is asked (for many simulators stepped in lockstep; a
+/// lone simulator never meets its own times again, and skips it).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub struct TrigCarry(Option<(TrigKey, [(f64, f64); 2])>);
+pub struct TrigCarry {
+    last: Option<(TrigKey, [(f64, f64); 2])>,
+    shared: bool,
+}
+
+impl TrigCarry {
+    /// A carry that asks the per-thread memo (an environment batch's copies).
+    pub fn shared() -> Self {
+        Self {
+            last: None,
+            shared: true,
+        }
+    }
+}
 
 /// One UAV's state `(x, y, V, ψ)`.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -271,7 +289,7 @@ mod tests {
             amplitude: [1.0, 2.0],
             omega: [0.7, 1.3],
         };
-        let mut carry = TrigCarry::default();
+        let mut carry = TrigCarry::shared();
         let (mut reused, mut differ) = (0, 0);
         for dt in [0.01, 0.005, 0.1 / 3.0] {
             for k in (0..3000u64).chain(10_000_000..10_000_200) {
@@ -279,7 +297,7 @@ mod tests {
                     u.omega = [0.7000000000000001, 1.3];
                 }
                 let t = k as f64 * dt;
-                reused += usize::from(carry.0.is_some_and(|(key, _)| key.0 == t.to_bits()));
+                reused += usize::from(carry.last.is_some_and(|(key, _)| key.0 == t.to_bits()));
                 differ += usize::from((t + dt).to_bits() != ((k + 1) as f64 * dt).to_bits());
                 assert_eq!(bits(u.trig_carried(t, dt, &mut carry)), bits(u.trig(t, dt)));
             }
@@ -294,7 +312,7 @@ mod tests {
             amplitude: [1.0, 2.0],
             omega: [0.3, 1.3],
         };
-        let (mut cv, mut cu) = (TrigCarry::default(), TrigCarry::default());
+        let (mut cv, mut cu) = (TrigCarry::shared(), TrigCarry::shared());
         for k in (0..3000u64).rev() {
             let t = k as f64 * 0.01;
             assert_eq!(

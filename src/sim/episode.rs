@@ -131,6 +131,8 @@ impl Episode {
         sim.set_control_stats(false);
         // Nor Table 1's obstacle minima: only the collisions, which stay exact.
         sim.skip_obstacle_minima();
+        // Its copies meet the same times: they share the uncertainty's sin/cos.
+        sim.share_trig();
         let n = sim.agents().len();
         let last_progress = (0..n).map(|i| progress(&sim, i)).collect();
         Self {

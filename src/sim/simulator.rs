@@ -295,6 +295,13 @@ impl Simulator {
         self.trackers.control_stats = on;
     }
 
+    /// Takes the uncertainty's sin/cos from a per-thread memo shared with the other
+    /// simulators stepped on this thread (an environment batch's copies, in lockstep):
+    /// the same bits, fewer `sin_cos` calls.
+    pub fn share_trig(&mut self) {
+        self.trig_carry = TrigCarry::shared();
+    }
+
     /// Stops keeping Table 1's obstacle minima for the rest of the run (they read NaN
     /// from now on): an environment's copies, which report no Table 1, then query a
     /// fixed obstacle only once a UAV could have reached it. Collision episodes, and
