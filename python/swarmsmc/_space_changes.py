@@ -14,11 +14,11 @@ from typing import Any
 import numpy as np
 
 from . import _core
+from ._live import formation_change, merged_controller
 from .errors import PlanningError
 from .result import Event
 
 #: The [controller] keys set_controller takes.
-CONTROLLER_KEYS = ("gain", "switching", "boundary_layer", "epsilon")
 
 
 def triple(v: Any, what: str) -> list[float]:
@@ -176,14 +176,7 @@ class Changes:
         blended over `blend` seconds (δ² interpolates with a smoothstep; the
         feed-forward includes the potential's own rate), as in 2-D."""
         self._live("set_formation")
-        if (spacing is None) == (D is None):
-            raise _core.ScenarioError("set_formation: give exactly one of spacing and D")
-        d: dict[str, Any] = {"blend": blend}
-        if spacing is not None:
-            d["spacing"] = spacing
-        else:
-            d["formation"] = np.asarray(D, dtype=float)
-        self._core.set_formation(d)
+        self._core.set_formation(formation_change(spacing, D, blend))
         delta = None if spacing is None else float(spacing)
         self._note("formation", None, {"blend": float(blend), "spacing": delta})
 
@@ -191,14 +184,7 @@ class Changes:
         """New ``[controller]`` settings from now on (``gain``, ``switching``,
         ``boundary_layer``, ``epsilon``); the others keep their values."""
         self._live("set_controller")
-        bad = [k for k in settings if k not in CONTROLLER_KEYS]
-        if bad or not settings:
-            raise _core.ScenarioError(
-                f"set_controller: give some of {', '.join(CONTROLLER_KEYS)}"
-                + (f" (unknown: {bad[0]!r})" if bad else "")
-            )
-        merged = {**self._controller, **settings}
-        self._scenario.replace(**{f"controller.{k}": v for k, v in merged.items()})
+        merged = merged_controller(self._controller, settings, self._scenario)
         self._core.set_controller(merged)
         self._controller = merged
         self._note("controller", None, dict(merged))

@@ -10,7 +10,6 @@ bit-identical arrays.
 
 from __future__ import annotations
 
-import math
 import operator
 import re
 import time
@@ -20,12 +19,15 @@ from typing import Any
 import numpy as np
 
 from . import _core
+from ._live import CONTROLLER_KEYS as _CONTROLLER_KEYS
+from ._live import Stepping, formation_change, merged_controller
+from ._live import plain_index as _plain_index
+from ._live import step_of as _step_of
 from .errors import PlanningError, SimulatorBusy
 from .result import ARRAYS, Event, MinDistances, Result, _event_detail
 from .scenario import Scenario
 from .simulate import build, resolved_safety
 
-_CONTROLLER_KEYS = ("gain", "switching", "boundary_layer", "epsilon")
 #: pyo3's messages when a call finds the core borrowed by a call in another thread.
 _BORROWED = ("Already borrowed", "Already mutably borrowed")
 #: Unnamed obstacles are called ``obstacle[k]``: a user's name may not take that form
@@ -97,29 +99,6 @@ def _label(name: Any, k: int, table: str = "obstacle") -> str:
     return name
 
 
-def _plain_index(v: Any, what: str) -> int:
-    """An integer index; a bool is refused (True is not obstacle 1)."""
-    if isinstance(v, bool):
-        raise _core.ScenarioError(f"{what}: must be an index or a name, got {v!r}")
-    try:
-        return operator.index(v)
-    except TypeError:
-        raise _core.ScenarioError(
-            f"{what}: must be an integer index, got {type(v).__name__} {v!r}"
-        ) from None
-
-
-def _step_of(at: float, dt: float) -> int:
-    """The first step k whose time k·dt is at or after `at` (as the core's timeline has it)."""
-    eps = 1e-9 * dt
-    k = max(0, math.ceil((at - eps) / dt))
-    while k * dt + eps < at:
-        k += 1
-    while k > 0 and (k - 1) * dt + eps >= at:
-        k -= 1
-    return k
-
-
 def _shape_kind(shape: Any) -> str:
     for cls, kind in (
         (_core.Circle, "circle"),
@@ -143,7 +122,7 @@ def _pair(v: Any, what: str) -> tuple[float, float]:
     return float(a[0]), float(a[1])
 
 
-class Simulator:
+class Simulator(Stepping):
     """Step-wise access to a run: ``sim.step(100); sim.time; sim.positions``.
 
     Changes in flight (each becomes an event of the result): :meth:`add_obstacle`,
@@ -330,69 +309,6 @@ class Simulator:
         return self._core.field_shapes()
 
     # -- stepping -------------------------------------------------------------------
-    def step(self, n: int = 1) -> int:
-        """Advances up to `n` steps; returns the steps taken (fewer once the run ends)."""
-        n = _plain_index(n, "n")
-        if n < 0:
-            raise _core.ScenarioError(f"n: must be ≥ 0, got {n}")
-        t0 = time.perf_counter()
-        taken = 0
-        try:
-            while taken < n and not self._core.done:
-                self._apply_due()
-                k = self._core.steps_taken
-                nxt = next((q[0] for q in self._pending if q[0] > k), None)
-                chunk = n - taken if nxt is None else min(n - taken, nxt - k)
-                got = self._core.step(chunk)
-                taken += got
-                if got < chunk:
-                    break
-        finally:
-            self._wall += time.perf_counter() - t0
-        return taken
-
-    def advance(self, seconds: float) -> int:
-        """Advances by `seconds` of simulated time: to the first step at or after
-        ``time + seconds``, the rule of the file's events (``ceil(seconds / dt)`` steps,
-        within 1e-9 of a step; any ``seconds > 0`` takes at least one step). Returns the
-        steps taken (fewer once the run ends)."""
-        s = float(seconds)
-        if not (math.isfinite(s) and s >= 0):
-            raise _core.ScenarioError(f"seconds: must be finite and ≥ 0, got {seconds!r}")
-        return self.step(_step_of(s, self._dt))
-
-    def run(self, progress: bool = False, chunk: int | None = None) -> Result:
-        """Runs to the end (goal or duration) and returns the :class:`Result`.
-
-        The loop runs in Rust with the GIL released, in chunks; between chunks Python
-        handles Ctrl-C and updates the progress bar (simulated seconds).
-        """
-        total = self._core.steps_total
-        adaptive = chunk is None
-        chunk = chunk or 1000
-        bar = None
-        if progress:
-            from tqdm.auto import tqdm
-
-            bar = tqdm(
-                total=round(total * self._dt, 2), unit="s", desc=self._scenario.name, leave=False
-            )
-        try:
-            while not self._core.done:
-                before = self._core.time
-                t0 = time.perf_counter()
-                self.step(chunk)
-                if adaptive:
-                    # About 0.1 s of simulation between progress updates.
-                    el = time.perf_counter() - t0
-                    chunk = int(min(max(chunk * 0.1 / el, 100), 10**8)) if el > 0 else chunk * 2
-                if bar is not None:
-                    bar.update(round(self._core.time - before, 2))
-        finally:
-            if bar is not None:
-                bar.close()
-        return self.result()
-
     def _apply_due(self) -> None:
         k = self._core.steps_taken
         while self._pending and self._pending[0][0] <= k:
@@ -530,13 +446,7 @@ class Simulator:
         δ_ij, blended over `blend` seconds (the potential moves as δ² interpolates with
         a smoothstep; the feed-forward includes the potential's own rate)."""
         self._live("set_formation")
-        if (spacing is None) == (D is None):
-            raise _core.ScenarioError("set_formation: give exactly one of spacing and D")
-        d: dict[str, Any] = {"blend": blend}
-        if spacing is not None:
-            d["spacing"] = spacing
-        else:
-            d["formation"] = np.asarray(D, dtype=float)
+        d = formation_change(spacing, D, blend)
         self._core.set_formation(d)
         self._formation = ("spacing", float(spacing)) if D is None else ("matrix", d["formation"])
 
@@ -544,19 +454,7 @@ class Simulator:
         """New ``[controller]`` settings from now on (``gain``, ``switching``,
         ``boundary_layer``, ``epsilon``); the others keep their values."""
         self._live("set_controller")
-        bad = [k for k in settings if k not in _CONTROLLER_KEYS]
-        if bad:
-            raise _core.ScenarioError(
-                f"set_controller: unknown key {bad[0]!r} (keys: {', '.join(_CONTROLLER_KEYS)})"
-            )
-        if not settings:
-            # A change of nothing would still be recorded as a controller event.
-            raise _core.ScenarioError(
-                f"set_controller: give at least one of {', '.join(_CONTROLLER_KEYS)}"
-            )
-        merged = {**self._controller, **settings}
-        # Validate as the schema would, naming the key.
-        self._scenario.replace(**{f"controller.{k}": v for k, v in merged.items()})
+        merged = merged_controller(self._controller, settings, self._scenario)
         self._core.set_controller(merged)
         self._controller = merged
 

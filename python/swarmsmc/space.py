@@ -14,13 +14,13 @@ too high to overfly plus the lowest climb-limited altitude profile over the rest
 from __future__ import annotations
 
 import math
-import time
 from typing import Any
 
 import numpy as np
 
 from . import _core
-from ._space_changes import CONTROLLER_KEYS, Changes
+from ._live import CONTROLLER_KEYS, Stepping, step_of
+from ._space_changes import Changes
 from .errors import PlanningError
 from .result import ARRAYS, Event, MinDistances, Result
 from .scenario import Scenario
@@ -414,7 +414,7 @@ def _stats(tr: dict[str, Any], cfg: dict[str, Any], model: str) -> dict[str, Any
     }
 
 
-class Simulator3(Changes):
+class Simulator3(Changes, Stepping):
     """Step-wise access to a 3-D run (``world.dimension = 3``): ``sim.step(100)``,
     ``sim.time``, ``sim.positions`` (N, 3), :meth:`run`, :meth:`result`.
     :class:`swarmsmc.Simulator` returns one for a 3-D scenario. Changes in flight, each
@@ -424,7 +424,7 @@ class Simulator3(Changes):
     runs on one thread in 3-D: ``threads`` is accepted and has no effect."""
 
     __slots__ = ("_scenario", "_core", "_cfg", "_meta", "_wall", "_notes", "_controller",
-                 "_paths", "_pending")  # fmt: skip
+                 "_paths", "_pending", "_dt")  # fmt: skip
 
     def __init__(self, scenario: Scenario | str, threads: int | None = None):
         if not isinstance(scenario, Scenario):
@@ -439,9 +439,9 @@ class Simulator3(Changes):
         self._notes = []
         self._controller = {k: scenario[f"controller.{k}"] for k in CONTROLLER_KEYS}
         self._paths = [np.asarray(self._meta["path"], dtype=float).reshape(-1, 3)]
-        dt = float(self._cfg["dt"])
+        self._dt = float(self._cfg["dt"])
         self._pending = [
-            (max(0, math.ceil(e["at"] / dt - 1e-9)), i, e) for i, e in enumerate(scenario["event"])
+            (step_of(e["at"], self._dt), i, e) for i, e in enumerate(scenario["event"])
         ]
         self._pending.sort(key=lambda q: q[:2])
 
@@ -511,27 +511,6 @@ class Simulator3(Changes):
     def obstacles(self) -> list[dict[str, Any]]:
         return [dict(o) for o in self._meta["obstacles"]]
 
-    def step(self, n: int = 1) -> int:
-        """Advances up to ``n`` steps; returns the steps taken (the file's [[event]]
-        entries are applied at their steps)."""
-        if isinstance(n, bool) or not isinstance(n, int | np.integer) or n < 0:
-            raise _core.ScenarioError(f"n: must be an integer ≥ 0, got {n!r}")
-        t0 = time.perf_counter()
-        taken = 0
-        try:
-            while taken < n and not self._core.done:
-                self._apply_due()
-                k = self._core.steps_taken
-                nxt = next((q[0] for q in self._pending if q[0] > k), None)
-                chunk = n - taken if nxt is None else min(n - taken, nxt - k)
-                got = int(self._core.step(int(chunk)))
-                taken += got
-                if got < chunk:
-                    break
-        finally:
-            object.__setattr__(self, "_wall", self._wall + time.perf_counter() - t0)
-        return taken
-
     def _apply_due(self) -> None:
         """The [[event]] entries due at this step, in file order."""
         k = self._core.steps_taken
@@ -553,30 +532,6 @@ class Simulator3(Changes):
                     self.set_controller(**keys)
             except _core.ScenarioError as err:
                 raise type(err)(f"{self._scenario.source}: event[{i}].{err}") from None
-
-    def advance(self, seconds: float) -> int:
-        """Advances by ``seconds`` of simulated time (rounded to steps)."""
-        return self.step(max(0, round(float(seconds) / float(self._cfg["dt"]))))
-
-    def run(self, progress: bool = False, chunk: int = 2000) -> Result:
-        """Runs to the end (goal or duration) and returns the :class:`Result`; with
-        ``progress`` a tqdm bar counts simulated seconds."""
-        bar = None
-        if progress:
-            from tqdm.auto import tqdm
-
-            total = round(self._core.steps_total * self._cfg["dt"], 2)
-            bar = tqdm(total=total, unit="s", desc=self._scenario.name, leave=False)
-        try:
-            while not self._core.done:
-                before = self.time
-                self.step(chunk)
-                if bar is not None:
-                    bar.update(round(self.time - before, 2))
-        finally:
-            if bar is not None:
-                bar.close()
-        return self.result()
 
     def result(self) -> Result:
         """The run so far as a :class:`Result` with (T, N, 3) arrays."""

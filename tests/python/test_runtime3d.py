@@ -150,3 +150,19 @@ def test_bad_changes_are_clear_errors():
     sim.run()
     with pytest.raises(sw.SimulationError, match="over"):
         sim.fail(0)
+
+
+@pytest.mark.parametrize(("seconds", "steps"), [(0.0, 0), (0.005, 1), (0.014, 2), (0.025, 3)])
+def test_advance_takes_the_first_step_at_or_after_like_a_file_event_in_3d(seconds, steps):
+    """Regression: the 3-D simulator rounded (advance(0.005) took 0 steps, 0.014 took 1)
+    where the planar one and a file's event take the first step at or after; it now
+    shares that loop. Oracle: the step at which an event at that time is recorded."""
+    assert sw.Simulator(scenario()).advance(seconds) == steps
+    if seconds > 0:
+        sc = scenario(event=[{"at": seconds, "kind": "controller", "boundary_layer": 2.0}])
+        sim = sw.Simulator(sc)
+        sim.advance(0.1)
+        (ev,) = [e for e in sim.result().events if e.kind == "controller"]
+        assert ev.t == pytest.approx(steps * 0.01, abs=1e-12)
+    with pytest.raises(sw.ScenarioError, match="seconds: must be finite"):
+        sw.Simulator(scenario()).advance(float("nan"))

@@ -1,0 +1,150 @@
+"""What the planar simulator (:mod:`swarmsmc.simulator`) and the 3-D one
+(:mod:`swarmsmc.space`) share in Python, written once: the controller's keys, the rule
+that turns a time into a step, the checks of ``set_formation`` and ``set_controller``,
+and the loop that steps between the scheduled changes (``step``, ``advance``, ``run``).
+Neither simulator module imports the other for these."""
+
+from __future__ import annotations
+
+import math
+import operator
+import time
+from typing import Any
+
+import numpy as np
+
+from . import _core
+
+#: The ``[controller]`` keys ``set_controller`` takes.
+CONTROLLER_KEYS = ("gain", "switching", "boundary_layer", "epsilon")
+
+
+def plain_index(v: Any, what: str) -> int:
+    """An integer index; a bool is refused (True is not obstacle 1)."""
+    if isinstance(v, bool):
+        raise _core.ScenarioError(f"{what}: must be an index or a name, got {v!r}")
+    try:
+        return operator.index(v)
+    except TypeError:
+        raise _core.ScenarioError(
+            f"{what}: must be an integer index, got {type(v).__name__} {v!r}"
+        ) from None
+
+
+def step_of(at: float, dt: float) -> int:
+    """The first step k whose time k·dt is at or after `at` (as the core's timeline has it)."""
+    eps = 1e-9 * dt
+    k = max(0, math.ceil((at - eps) / dt))
+    while k * dt + eps < at:
+        k += 1
+    while k > 0 and (k - 1) * dt + eps >= at:
+        k -= 1
+    return k
+
+
+def formation_change(spacing: float | None, D: Any, blend: float) -> dict[str, Any]:
+    """The core's ``set_formation`` argument: exactly one of `spacing` and `D`."""
+    if (spacing is None) == (D is None):
+        raise _core.ScenarioError("set_formation: give exactly one of spacing and D")
+    d: dict[str, Any] = {"blend": blend}
+    if spacing is not None:
+        d["spacing"] = spacing
+    else:
+        d["formation"] = np.asarray(D, dtype=float)
+    return d
+
+
+def merged_controller(current: dict[str, Any], settings: dict[str, Any], scenario: Any):
+    """`current` with `settings` over it, every key known and every value checked as
+    the schema checks it (naming the key)."""
+    bad = [k for k in settings if k not in CONTROLLER_KEYS]
+    if bad:
+        raise _core.ScenarioError(
+            f"set_controller: unknown key {bad[0]!r} (keys: {', '.join(CONTROLLER_KEYS)})"
+        )
+    if not settings:
+        # A change of nothing would still be recorded as a controller event.
+        raise _core.ScenarioError(
+            f"set_controller: give at least one of {', '.join(CONTROLLER_KEYS)}"
+        )
+    merged = {**current, **settings}
+    scenario.replace(**{f"controller.{k}": v for k, v in merged.items()})
+    return merged
+
+
+class Stepping:
+    """``step``, ``advance`` and ``run`` over a core simulator, applying the scheduled
+    changes at their steps. The host has ``_core``, ``_dt``, ``_scenario``, ``_wall``,
+    ``_pending`` (sorted, each entry's first item its step), ``_apply_due()`` and
+    ``result()``."""
+
+    __slots__ = ()
+    _core: Any
+    _dt: float
+    _scenario: Any
+    _wall: float
+    _pending: list[Any]
+
+    def step(self, n: int = 1) -> int:
+        """Advances up to `n` steps; returns the steps taken (fewer once the run ends)."""
+        n = plain_index(n, "n")
+        if n < 0:
+            raise _core.ScenarioError(f"n: must be ≥ 0, got {n}")
+        t0 = time.perf_counter()
+        taken = 0
+        try:
+            while taken < n and not self._core.done:
+                self._apply_due()
+                k = self._core.steps_taken
+                nxt = next((q[0] for q in self._pending if q[0] > k), None)
+                chunk = n - taken if nxt is None else min(n - taken, nxt - k)
+                got = int(self._core.step(chunk))
+                taken += got
+                if got < chunk:
+                    break
+        finally:
+            # Through object: the 3-D simulator's attributes are read-only otherwise.
+            object.__setattr__(self, "_wall", self._wall + time.perf_counter() - t0)
+        return taken
+
+    def advance(self, seconds: float) -> int:
+        """Advances by `seconds` of simulated time: to the first step at or after
+        ``time + seconds``, the rule of the file's events (``ceil(seconds / dt)`` steps,
+        within 1e-9 of a step; any ``seconds > 0`` takes at least one step). Returns the
+        steps taken (fewer once the run ends)."""
+        s = float(seconds)
+        if not (math.isfinite(s) and s >= 0):
+            raise _core.ScenarioError(f"seconds: must be finite and ≥ 0, got {seconds!r}")
+        return self.step(step_of(s, self._dt))
+
+    def run(self, progress: bool = False, chunk: int | None = None) -> Any:
+        """Runs to the end (goal or duration) and returns the :class:`Result`.
+
+        The loop runs in Rust with the GIL released, in chunks; between chunks Python
+        handles Ctrl-C and updates the progress bar (simulated seconds).
+        """
+        total = self._core.steps_total
+        adaptive = chunk is None
+        chunk = chunk or 1000
+        bar = None
+        if progress:
+            from tqdm.auto import tqdm
+
+            bar = tqdm(
+                total=round(total * self._dt, 2), unit="s", desc=self._scenario.name, leave=False
+            )
+        try:
+            while not self._core.done:
+                before = self._core.time
+                t0 = time.perf_counter()
+                self.step(chunk)
+                if adaptive:
+                    # About 0.1 s of simulation between progress updates.
+                    el = time.perf_counter() - t0
+                    chunk = int(min(max(chunk * 0.1 / el, 100), 10**8)) if el > 0 else chunk * 2
+                if bar is not None:
+                    bar.update(round(self._core.time - before, 2))
+        finally:
+            if bar is not None:
+                bar.close()
+        return self.result()
