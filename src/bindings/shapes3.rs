@@ -75,6 +75,21 @@ fn each<T: Send>(py: Python<'_>, q: &Query, f: impl Fn(P3) -> T + Sync) -> PyRes
     .py_err()
 }
 
+/// `f` of each query point in `P`: a scalar for one point, a 1-D array for (M, 3).
+#[allow(non_snake_case)]
+fn per_point<'py, T>(
+    py: Python<'py>,
+    P: &Bound<'py, PyAny>,
+    f: impl Fn(P3) -> T + Sync,
+) -> PyResult<Bound<'py, PyAny>>
+where
+    T: numpy::Element + Copy + Send + IntoPyObject<'py>,
+{
+    let q = query(P, "P")?;
+    let v = each(py, &q, f)?;
+    scalars(py, &q, v)
+}
+
 /// A scalar for one point, a 1-D array for (M, 3).
 fn scalars<'py, T>(py: Python<'py>, q: &Query, v: Vec<T>) -> PyResult<Bound<'py, PyAny>>
 where
@@ -123,24 +138,18 @@ macro_rules! shape3_class {
             /// ρ of eq. (32) at `P` ([x, y, z] or (M, 3)): 0 on or inside the solid.
             #[allow(non_snake_case)]
             fn distance<'py>(&self, py: Python<'py>, P: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
-                let q = query(P, "P")?;
-                let v = each(py, &q, |p| self.inner.distance(p))?;
-                scalars(py, &q, v)
+                per_point(py, P, |p| self.inner.distance(p))
             }
             /// ρ outside, minus the depth (distance to the nearest boundary point)
             /// inside, 0 on the boundary.
             #[allow(non_snake_case)]
             fn signed_distance<'py>(&self, py: Python<'py>, P: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
-                let q = query(P, "P")?;
-                let v = each(py, &q, |p| self.inner.signed_distance(p))?;
-                scalars(py, &q, v)
+                per_point(py, P, |p| self.inner.signed_distance(p))
             }
             /// Whether each point is on or inside the (closed) solid.
             #[allow(non_snake_case)]
             fn contains<'py>(&self, py: Python<'py>, P: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
-                let q = query(P, "P")?;
-                let v = each(py, &q, |p| self.inner.contains(p))?;
-                scalars(py, &q, v)
+                per_point(py, P, |p| self.inner.contains(p))
             }
             /// The nearest point of the boundary surface (also from inside).
             #[allow(non_snake_case)]
