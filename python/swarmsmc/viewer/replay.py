@@ -173,8 +173,6 @@ def page_data(result, title: str | None = None) -> dict[str, Any]:
     sc = result._resolved_scenario()
     obstacles, corners = _obstacles(result)
     events, ovals = _events(result)
-    dur = float(result.t[-1] - result.t[0])
-    speed = min(SPEEDS, key=lambda s: abs(s - dur / 60.0)) if dur > 0 else 1
     s = np.hypot(result.sliding[..., 0], result.sliding[..., 1])
     name = sc.name if sc is not None else "swarmsmc run"
     return {
@@ -182,16 +180,7 @@ def page_data(result, title: str | None = None) -> dict[str, Any]:
         "subtitle": result.summary(),
         "T": int(T),
         "N": int(N),
-        "t": _b64(result.t, "<f8"),
-        "pos": _packed(result.positions),
-        "heading": _packed(result.headings),
-        "V": _packed(result.speeds),
-        "u1": _packed(result.controls[..., 0]),
-        "u2": _packed(result.controls[..., 1]),
-        "s": _packed(s),
-        "active": _b64(result.active, "u1"),
-        "sgc": _packed(result.sgc),
-        "ref": _packed(result.reference),
+        **_frames(result, result.positions, result.sgc, result.reference, s),
         # one polyline per path flown: `result.path` joins them with NaN rows, which JSON
         # cannot carry
         "paths": [q.tolist() for q in result.paths],
@@ -200,7 +189,32 @@ def page_data(result, title: str | None = None) -> dict[str, Any]:
         "events": events,
         "limits": _limits(sc),
         "bounds": _bounds(result, corners),
-        "speed": speed,
+        **_settings(result, sc),
+    }
+
+
+def _frames(result, pos, sgc, ref, s) -> dict[str, Any]:
+    """The frames both the 2-D page and a 3-D run's top view draw, in x–y (`pos`, `sgc`
+    and `ref` already planar; `s` the sliding variable's norm)."""
+    return {
+        "t": _b64(result.t, "<f8"),
+        "pos": _packed(pos),
+        "heading": _packed(result.headings),
+        "V": _packed(result.speeds),
+        "u1": _packed(result.controls[..., 0]),
+        "u2": _packed(result.controls[..., 1]),
+        "s": _packed(s),
+        "active": _b64(result.active, "u1"),
+        "sgc": _packed(sgc),
+        "ref": _packed(ref),
+    }
+
+
+def _settings(result, sc) -> dict[str, Any]:
+    """The replay speed, spacing, control names, information and marks of both pages."""
+    dur = float(result.t[-1] - result.t[0])
+    return {
+        "speed": min(SPEEDS, key=lambda v: abs(v - dur / 60.0)) if dur > 0 else 1,
         "spacing": sc.spacing if sc is not None else None,
         "controls": list(control_names(sc["swarm.model"] if sc is not None else None)),
         **_information(result),
@@ -295,8 +309,6 @@ def _page_data3d(result, title: str | None) -> dict[str, Any]:
     sc = result._resolved_scenario()
     obstacles, corners, sections = _obstacles3d(result)
     events, ovals = _events(result)
-    dur = float(result.t[-1] - result.t[0])
-    speed = min(SPEEDS, key=lambda s: abs(s - dur / 60.0)) if dur > 0 else 1
     s = np.sqrt(np.sum(np.asarray(result.sliding, dtype=float) ** 2, axis=-1))
     name = sc.name if sc is not None else "swarmsmc run"
     ref = np.asarray(result.reference, dtype=float).reshape(T, 3)
@@ -338,27 +350,14 @@ def _page_data3d(result, title: str | None) -> dict[str, Any]:
         "T": int(T),
         "N": int(N),
         "dim": 3,
-        "t": _b64(result.t, "<f8"),
-        "pos": _packed(P[..., :2]),
-        "heading": _packed(result.headings),
-        "V": _packed(result.speeds),
-        "u1": _packed(result.controls[..., 0]),
-        "u2": _packed(result.controls[..., 1]),
-        "s": _packed(s),
-        "active": _b64(result.active, "u1"),
-        "sgc": _packed(sgc[:, :2]),
-        "ref": _packed(ref[:, :2]),
+        **_frames(result, P[..., :2], sgc[:, :2], ref[:, :2], s),
         "paths": paths,
         "obstacles": obstacles,
         "ovals": ovals,
         "events": events,
         "limits": _limits(sc),
         "bounds": _bounds2(P, ref, result.paths, corners),
-        "speed": speed,
-        "spacing": sc.spacing if sc is not None else None,
-        "controls": list(control_names(sc["swarm.model"] if sc is not None else None)),
-        **_information(result),
-        **_marks(result, sc),
+        **_settings(result, sc),
         # the side view
         "z": _packed(P[..., 2]),
         "gamma": _packed(plot3d.flight_path(result)),
