@@ -226,7 +226,7 @@ fn reaching_the_goal_terminates_without_an_empty_decision() {
     assert_eq!(goal.count(), 1);
 }
 
-/// Guards `Simulator::skip_obstacle_minima` (what every environment copy runs with):
+/// Guards `Simulator::as_environment_copy` (what every environment copy runs with):
 /// UAVs commanded straight through two circles and past a third open and close the
 /// same collision episodes, at the same steps with the same depths, as a run that keeps
 /// Table 1; the skipped run's obstacle minima read NaN, not a number it did not keep.
@@ -240,7 +240,7 @@ fn skipping_the_obstacle_minima_keeps_every_collision_episode() {
     ];
     let mut kept = Simulator::new(cfg).unwrap();
     let mut skipped = kept.clone();
-    skipped.skip_obstacle_minima();
+    skipped.as_environment_copy();
     for sim in [&mut kept, &mut skipped] {
         for i in 0..3 {
             let accel = [0.0, if i == 2 { 4.0 } else { 0.0 }];

@@ -127,12 +127,9 @@ pub struct Episode {
 impl Episode {
     /// An episode at the simulator's current state.
     pub fn new(mut sim: Simulator) -> Self {
-        // Rewards, observations and terminations read none of the control statistics.
-        sim.set_control_stats(false);
-        // Nor Table 1's obstacle minima: only the collisions, which stay exact.
-        sim.skip_obstacle_minima();
-        // Its copies meet the same times: they share the uncertainty's sin/cos.
-        sim.share_trig();
+        // Rewards, observations and terminations read neither the control statistics
+        // nor Table 1 (the collisions stay exact).
+        sim.as_environment_copy();
         let n = sim.agents().len();
         let last_progress = (0..n).map(|i| progress(&sim, i)).collect();
         Self {

@@ -289,28 +289,20 @@ impl Simulator {
         self.sc.threads
     }
 
-    /// Whether the limits, effort and chattering of the controls are kept (default
-    /// true): an environment's copies switch them off, as nothing reads them.
-    pub fn set_control_stats(&mut self, on: bool) {
-        self.trackers.control_stats = on;
-    }
-
-    /// Takes the uncertainty's sin/cos from a per-thread memo shared with the other
-    /// simulators stepped on this thread (an environment batch's copies, in lockstep):
-    /// the same bits, fewer `sin_cos` calls.
-    pub fn share_trig(&mut self) {
-        self.trig_carry = TrigCarry::shared();
-    }
-
-    /// Stops keeping Table 1's obstacle minima for the rest of the run (they read NaN
-    /// from now on): an environment's copies, which report no Table 1, then query a
-    /// fixed obstacle only once a UAV could have reached it. Collision episodes, and
-    /// everything else, are unchanged.
-    pub fn skip_obstacle_minima(&mut self) {
+    /// Makes this simulator an environment's copy from now on, which reports no
+    /// Table 1 and no control statistics: it keeps neither (the limits, effort and
+    /// chattering stay zero; the obstacle minima read NaN, and a fixed obstacle is
+    /// queried only once a UAV could have reached it, which is all the collision
+    /// episodes need), and it takes the uncertainty's sin/cos from a per-thread memo
+    /// shared with the other copies stepped on its thread. Trajectories, events,
+    /// rewards and observations keep their bits.
+    pub fn as_environment_copy(&mut self) {
         let tr = &mut self.trackers;
+        tr.control_stats = false;
         tr.obstacle_minima = false;
         tr.min_known.fill(f64::NAN);
         tr.min_popup.fill(f64::NAN);
+        self.trig_carry = TrigCarry::shared();
     }
 
     /// Simulated time, s.

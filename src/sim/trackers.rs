@@ -90,7 +90,7 @@ pub struct Trackers {
     /// (nothing reads their limits, effort or chattering, which stay zero).
     pub control_stats: bool,
     /// Whether Table 1's obstacle minima are kept (default true). Without them (a
-    /// learning environment's copies, [`crate::sim::Simulator::skip_obstacle_minima`])
+    /// learning environment's copies, [`crate::sim::Simulator::as_environment_copy`])
     /// a fixed obstacle is queried only once the UAV could have reached it, which is
     /// all the collision episodes need; the minima then read NaN, not a stale number.
     pub obstacle_minima: bool,
