@@ -171,7 +171,7 @@ impl Episode {
             return Ending::Running;
         }
         let m = self.sim.mission();
-        let at_goal = m.goal_distance().is_some_and(|d| d <= m.goal_tolerance);
+        let at_goal = m.at_goal();
         if at_goal || self.sim.steps_taken() < self.sim.steps_total() {
             Ending::Terminated
         } else {
@@ -185,11 +185,7 @@ impl Episode {
         if self.sim.steps_taken() >= self.sim.steps_total() {
             return true;
         }
-        let m = self.sim.mission();
-        match (m.goal, sgc(&self.sim)) {
-            (Some(g), Some((x, _))) => (g[0] - x[0]).hypot(g[1] - x[1]) <= m.goal_tolerance,
-            _ => false,
-        }
+        sgc(&self.sim).is_some_and(|(x, _)| self.sim.mission().reached_from(x))
     }
 
     /// Every active UAV tracks `accel[i]` (ft/s², inertial) through its own SMC for

@@ -204,10 +204,15 @@ impl Mission {
     /// margin of 1e−12 that covers the few ulps of `dx² + dy²`; near the circle, for a
     /// tiny tolerance, or with a NaN or an overflow, `hypot` decides).
     pub fn at_goal(&self) -> bool {
+        self.reached_from(self.sgc)
+    }
+
+    /// [`Mission::at_goal`] for an SGC at `x`.
+    pub fn reached_from(&self, x: P2) -> bool {
         let Some(g) = self.goal else {
             return false;
         };
-        let (dx, dy) = (g[0] - self.sgc[0], g[1] - self.sgc[1]);
+        let (dx, dy) = (g[0] - x[0], g[1] - x[1]);
         let tol = self.goal_tolerance;
         let d2 = dx * dx + dy * dy;
         if tol > 1e-150 && d2.is_finite() && d2 > tol * tol * (1.0 + 1e-12) {
