@@ -121,17 +121,22 @@ impl Comms {
             sc.vx.iter().sum::<f64>() * inv,
             sc.vy.iter().sum::<f64>() * inv,
         ];
-        for e in self.estimates.iter_mut() {
-            *e = [f64::NAN; 4];
-        }
         if !self.comm.consensus() {
-            for &i in &swarm.ids {
-                self.estimates[i] = [sgc[0], sgc[1], vsgc[0], vsgc[1]];
+            // Each UAV in the swarm knows the SGC; a failed one, nothing.
+            let z = [sgc[0], sgc[1], vsgc[0], vsgc[1]];
+            if m == self.estimates.len() {
+                self.estimates.fill(z);
+            } else {
+                self.estimates.fill([f64::NAN; 4]);
+                for &i in &swarm.ids {
+                    self.estimates[i] = z;
+                }
             }
             // Exact: no error, counted so that the RMS is over every UAV-step.
             self.stats.count += m as u64;
             return;
         }
+        self.estimates.fill([f64::NAN; 4]);
         let n = swarm.len();
         let mut r = std::mem::take(&mut self.inputs);
         r.clear();

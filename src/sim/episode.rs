@@ -12,7 +12,7 @@
 //! weights `progress`, `danger`, `collision` alone give the former reward bit for bit.
 
 use super::events::EventKind;
-use super::observe::{clearance, nearest_uav, progress, reference, sgc};
+use super::observe::{clearance, nearest_uav, progress, reference, reference_at, sgc};
 use super::simulator::Simulator;
 use crate::error::Result;
 use crate::obstacles::P2;
@@ -258,10 +258,10 @@ impl Episode {
         out.fill(0.0);
         let sim = &self.sim;
         let tr = sim.trackers();
-        let track = match (sgc(sim), reference(sim)) {
-            (Some((x, _)), Some(c)) => (x[0] - c.p_ref[0]).hypot(x[1] - c.p_ref[1]),
-            _ => 0.0,
-        };
+        let track = sgc(sim).map_or(0.0, |(x, v)| {
+            let c = reference_at(sim, x, v);
+            (x[0] - c.p_ref[0]).hypot(x[1] - c.p_ref[1])
+        });
         // The run ended with UAVs left (at the goal, as [`Episode::ending`] tells).
         let arrived = self.ending() == Ending::Terminated && sim.active().iter().any(|&a| a);
         for (i, row) in out.chunks_exact_mut(RewardWeights::N).enumerate() {

@@ -74,8 +74,13 @@ pub fn sgc(sim: &Simulator) -> Option<(P2, P2)> {
 /// The reference of eq. (9) now, formed from the current SGC (not the last step's).
 pub fn reference(sim: &Simulator) -> Option<Command> {
     let (x, v) = sgc(sim)?;
+    Some(reference_at(sim, x, v))
+}
+
+/// [`reference`] for the SGC `x` moving at `v` (what [`sgc`] gives now).
+pub fn reference_at(sim: &Simulator, x: P2, v: P2) -> Command {
     let m = sim.mission();
-    Some(m.guidance().command(m.local_time(sim.time()), x, v))
+    m.guidance().command(m.local_time(sim.time()), x, v)
 }
 
 /// UAV `i`'s own reference under consensus: formed from its own SGC estimate (as of

@@ -97,6 +97,28 @@ impl Scratch {
     /// Gathers the active UAVs' states.
     pub fn gather(&mut self, swarm: &Swarm, model: Model) {
         let m = swarm.ids.len();
+        let lens = [&self.xs, &self.ys, &self.vx, &self.vy, &self.gx, &self.gy];
+        let more = [&self.fx, &self.fy, &self.ox, &self.oy, &self.d2];
+        let same = lens.iter().chain(&more).all(|v| v.len() == m);
+        if !same || self.trig.len() != m {
+            self.resize(m);
+        }
+        for (a, &i) in swarm.ids.iter().enumerate() {
+            let s = &swarm.agents[i];
+            self.xs[a] = s.x;
+            self.ys[a] = s.y;
+            if model.is_second_order() {
+                self.trig[a] = swarm.heading_trig(i);
+                let v = s.velocity_rotated(self.trig[a]);
+                self.vx[a] = v[0];
+                self.vy[a] = v[1];
+            }
+        }
+    }
+
+    /// Every per-UAV buffer to `m` entries (they change length together, when the
+    /// swarm does: a step with the same swarm calls nothing).
+    fn resize(&mut self, m: usize) {
         for v in [
             &mut self.xs,
             &mut self.ys,
@@ -113,17 +135,6 @@ impl Scratch {
             v.resize(m, 0.0);
         }
         self.trig.resize(m, (0.0, 1.0));
-        for (a, &i) in swarm.ids.iter().enumerate() {
-            let s = &swarm.agents[i];
-            self.xs[a] = s.x;
-            self.ys[a] = s.y;
-            if model.is_second_order() {
-                self.trig[a] = swarm.heading_trig(i);
-                let v = s.velocity_rotated(self.trig[a]);
-                self.vx[a] = v[0];
-                self.vy[a] = v[1];
-            }
-        }
     }
 
     /// Only what the trackers need of the pair pass when no UAV uses the gradient

@@ -687,13 +687,18 @@ impl Simulator {
         }
         self.world.place(t);
         self.comms.zones.update(t, eps, &mut self.events);
-        let n = self.swarm.ids.len().max(1) as f64;
-        let sx: f64 = self.swarm.ids.iter().map(|&i| self.swarm.agents[i].x).sum();
-        let sy: f64 = self.swarm.ids.iter().map(|&i| self.swarm.agents[i].y).sum();
-        let pts = self.sc.points(&self.swarm);
+        // The UAVs' positions and SGC only while some obstacle may yet appear or be
+        // detected (the only parts of the update that read them).
+        let (pts, sgc) = if self.world.awaits_detection() {
+            let n = self.swarm.ids.len().max(1) as f64;
+            let sx: f64 = self.swarm.ids.iter().map(|&i| self.swarm.agents[i].x).sum();
+            let sy: f64 = self.swarm.ids.iter().map(|&i| self.swarm.agents[i].y).sum();
+            (self.sc.points(&self.swarm), [sx / n, sy / n])
+        } else {
+            (&[][..], [f64::NAN; 2])
+        };
         let g = self.mission.guidance();
-        self.world
-            .update(t, eps, pts, [sx / n, sy / n], g, &mut self.events)?;
+        self.world.update(t, eps, pts, sgc, g, &mut self.events)?;
         self.swarm.blend_to(t);
         Ok(())
     }

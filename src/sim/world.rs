@@ -153,6 +153,12 @@ impl World {
         self.obstacles.is_empty()
     }
 
+    /// Whether some obstacle has yet to appear or to be detected: only then does
+    /// [`World::update`] read the UAVs' positions and SGC.
+    pub fn awaits_detection(&self) -> bool {
+        self.obstacles.iter().any(|o| !o.gone && !o.detected)
+    }
+
     /// The field as it acts now.
     pub fn field(&self) -> &ObstacleField {
         &self.field
