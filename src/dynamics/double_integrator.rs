@@ -93,9 +93,24 @@ pub fn step_from(
     lim: &Limits,
     integ: Integrator,
 ) {
-    let y: State = [s.x, s.y, v[0], v[1]];
-    let vm = lim.v_max;
-    let next = match integ {
+    let next = advance([s.x, s.y], v, u, f, dt, lim.v_max, integ);
+    settle(s, next, lim.v_max);
+}
+
+/// The arithmetic of [`step_from`]: `[x, y, ẋ, ẏ]` after one step from position `p`
+/// and velocity `v` (no libm call, so that a loop of these over the UAVs overlaps).
+#[inline]
+pub fn advance(
+    p: [f64; 2],
+    v: [f64; 2],
+    u: [f64; 2],
+    f: &[[f64; 2]; 3],
+    dt: f64,
+    vm: f64,
+    integ: Integrator,
+) -> [f64; 4] {
+    let y: State = [p[0], p[1], v[0], v[1]];
+    match integ {
         Integrator::Euler => add(&y, &deriv(&y, u, f[0], vm), dt),
         Integrator::Rk4 => {
             let k1 = deriv(&y, u, f[0], vm);
@@ -105,7 +120,13 @@ pub fn step_from(
             let d = [0, 1, 2, 3].map(|k| (k1[k] + 2.0 * k2[k] + 2.0 * k3[k] + k4[k]) / 6.0);
             add(&y, &d, dt)
         }
-    };
+    }
+}
+
+/// The state after [`advance`]'s `next`: its position, and its velocity as speed and
+/// heading (the speed capped at `vm`; the heading kept while it hovers).
+#[inline]
+pub fn settle(s: &mut PointMass, next: [f64; 4], vm: f64) {
     s.x = next[0];
     s.y = next[1];
     let speed = next[2].hypot(next[3]);

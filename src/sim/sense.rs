@@ -42,6 +42,9 @@ pub struct Scratch {
     pub trig: Vec<(f64, f64)>,
     /// Positions as points (for pop-up detection and ovals).
     pub pts: Vec<P2>,
+    /// The double integrator's `[x, y, ẋ, ẏ]` after the step, per active UAV, between
+    /// the integrate stage's two passes.
+    pub(crate) next: Vec<[f64; 4]>,
     pub(crate) kin: KinematicWork,
     pub(crate) ws: Workspace,
     pub(crate) rate: Vec<f64>,
@@ -73,6 +76,7 @@ impl Scratch {
             d2: z,
             trig: vec![(0.0, 1.0); n],
             pts: Vec::with_capacity(n),
+            next: Vec::with_capacity(n),
             kin: KinematicWork::new(n),
             ws: Workspace::default(),
             rate: Vec::new(),

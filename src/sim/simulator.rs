@@ -881,9 +881,36 @@ impl Simulator {
             tr.controls(dt, &sw.ids, &self.law.u, &sw.agents, &c.limits, c.model);
         }
         match c.model {
-            Model::PointMass | Model::DoubleIntegrator => {
+            Model::DoubleIntegrator => {
                 let trig = c.uncertainty.trig_carried(t, dt, &mut self.trig_carry);
-                let di = c.model == Model::DoubleIntegrator;
+                let (vm, integ) = (c.limits.v_max, c.integrator);
+                let sc = &mut self.sc;
+                // Two passes: the steps' arithmetic, then their libm calls (hypot,
+                // atan2, sin_cos), so that neither waits on the other UAV by UAV.
+                sc.next.clear();
+                for (k, &i) in sw.ids.iter().enumerate() {
+                    let (a, u) = (&sw.agents[i], self.law.u[i]);
+                    let f = c.uncertainty.stages(&trig, self.phase_cs[i]);
+                    // The sense stage's velocity, of this same state.
+                    let v = [sc.vx[k], sc.vy[k]];
+                    let next = double_integrator::advance([a.x, a.y], v, u, &f, dt, vm, integ);
+                    sc.next.push(next);
+                }
+                for (k, &next) in sc.next.iter().enumerate() {
+                    let i = sw.ids[k];
+                    let a = &mut sw.agents[i];
+                    let before = [a.x, a.y];
+                    double_integrator::settle(a, next, vm);
+                    tr.travel[i] += hyp(before, [a.x, a.y]);
+                }
+                // The next sense stage's (sin ψ, cos ψ), and the observations'.
+                for k in 0..sw.ids.len() {
+                    sw.remember_trig(sw.ids[k]);
+                }
+                sw.advance_commands(dt, &c.limits);
+            }
+            Model::PointMass => {
+                let trig = c.uncertainty.trig_carried(t, dt, &mut self.trig_carry);
                 let sc = &self.sc;
                 for k in 0..sw.ids.len() {
                     let i = sw.ids[k];
@@ -891,14 +918,9 @@ impl Simulator {
                     let before = [a.x, a.y];
                     let f = c.uncertainty.stages(&trig, self.phase_cs[i]);
                     let u = self.law.u[i];
-                    // The sense stage's (sin ψ, cos ψ) and velocity, of this same state.
+                    // The sense stage's (sin ψ, cos ψ), of this same state.
                     let (lim, integ) = (&c.limits, c.integrator);
-                    if di {
-                        let v = [sc.vx[k], sc.vy[k]];
-                        double_integrator::step_from(a, v, u, &f, dt, lim, integ);
-                    } else {
-                        a.step_rotated(sc.trig[k], u, &f, dt, lim, integ);
-                    }
+                    a.step_rotated(sc.trig[k], u, &f, dt, lim, integ);
                     tr.travel[i] += hyp(before, [a.x, a.y]);
                     // The next sense stage's (sin ψ, cos ψ), and the observations'.
                     sw.remember_trig(i);
