@@ -245,20 +245,48 @@ impl PointMass {
         lim: &Limits,
         integ: Integrator,
     ) {
-        let next = match integ {
-            Integrator::Euler => self.add(self.deriv_rotated(trig, u, f[0], lim), dt),
+        match integ {
+            Integrator::Euler => {
+                let next = self.add(self.deriv_rotated(trig, u, f[0], lim), dt);
+                self.settle(next, lim);
+            }
             Integrator::Rk4 => {
                 let k1 = self.deriv_rotated(trig, u, f[0], lim);
-                let k2 = self.add(k1, 0.5 * dt).deriv(u, f[1], lim);
-                let k3 = self.add(k2, 0.5 * dt).deriv(u, f[1], lim);
-                let k4 = self.add(k3, dt).deriv(u, f[2], lim);
-                let mut d = [0.0; 4];
-                for i in 0..4 {
-                    d[i] = (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]) / 6.0;
-                }
-                self.add(d, dt)
+                let k2 = self.rk4_stage(k1, 0.5 * dt, u, f[1], lim);
+                let k3 = self.rk4_stage(k2, 0.5 * dt, u, f[1], lim);
+                let k4 = self.rk4_stage(k3, dt, u, f[2], lim);
+                self.rk4_finish(&[k1, k2, k3, k4], dt, lim);
             }
-        };
+        }
+    }
+
+    /// RK4's first stage `k1` of [`PointMass::step_rotated`] (no libm call).
+    #[inline]
+    pub fn rk4_first(&self, trig: (f64, f64), u: [f64; 2], f: [f64; 2], lim: &Limits) -> [f64; 4] {
+        self.deriv_rotated(trig, u, f, lim)
+    }
+
+    /// RK4's next stage: the derivative at this state advanced by `h·k` (one
+    /// `sin_cos`). A loop of these over the UAVs lets their calls overlap.
+    #[inline]
+    pub fn rk4_stage(&self, k: [f64; 4], h: f64, u: [f64; 2], f: [f64; 2], lim: &Limits) -> [f64; 4] {
+        self.add(k, h).deriv(u, f, lim)
+    }
+
+    /// The step from the four stages (as [`PointMass::step_rotated`] ends it).
+    #[inline]
+    pub fn rk4_finish(&mut self, k: &[[f64; 4]; 4], dt: f64, lim: &Limits) {
+        let mut d = [0.0; 4];
+        for i in 0..4 {
+            d[i] = (k[0][i] + 2.0 * k[1][i] + 2.0 * k[2][i] + k[3][i]) / 6.0;
+        }
+        let next = self.add(d, dt);
+        self.settle(next, lim);
+    }
+
+    /// The state `next`, V clamped to the range and ψ wrapped to (−π, π].
+    #[inline]
+    fn settle(&mut self, next: PointMass, lim: &Limits) {
         *self = next;
         self.v = self.v.clamp(lim.v_min, lim.v_max);
         let pi = std::f64::consts::PI;

@@ -45,6 +45,9 @@ pub struct Scratch {
     /// The double integrator's `[x, y, ẋ, ẏ]` after the step, per active UAV, between
     /// the integrate stage's two passes.
     pub(crate) next: Vec<[f64; 4]>,
+    /// The point mass's uncertainty at RK4's stage times and its four stages, per
+    /// active UAV, between the integrate stage's passes.
+    pub(crate) rk4: Vec<([[f64; 2]; 3], [[f64; 4]; 4])>,
     pub(crate) kin: KinematicWork,
     pub(crate) ws: Workspace,
     pub(crate) rate: Vec<f64>,
@@ -77,6 +80,7 @@ impl Scratch {
             trig: vec![(0.0, 1.0); n],
             pts: Vec::with_capacity(n),
             next: Vec::with_capacity(n),
+            rk4: Vec::with_capacity(n),
             kin: KinematicWork::new(n),
             ws: Workspace::default(),
             rate: Vec::new(),

@@ -31,7 +31,7 @@ use super::timeline::Timeline;
 use super::trackers::Trackers;
 use super::world::World;
 use crate::control::{Gain, Smc, Switching};
-use crate::dynamics::{double_integrator, PointMass, TrigCarry};
+use crate::dynamics::{double_integrator, Integrator, PointMass, TrigCarry};
 use crate::error::{Error, Result};
 use crate::obstacles::P2;
 use crate::potential::{threads, ObstacleField};
@@ -901,6 +901,38 @@ impl Simulator {
                     let a = &mut sw.agents[i];
                     let before = [a.x, a.y];
                     double_integrator::settle(a, next, vm);
+                    tr.travel[i] += hyp(before, [a.x, a.y]);
+                }
+                // The next sense stage's (sin ψ, cos ψ), and the observations'.
+                for k in 0..sw.ids.len() {
+                    sw.remember_trig(sw.ids[k]);
+                }
+                sw.advance_commands(dt, &c.limits);
+            }
+            Model::PointMass if c.integrator == Integrator::Rk4 => {
+                let trig = c.uncertainty.trig_carried(t, dt, &mut self.trig_carry);
+                let lim = &c.limits;
+                let sc = &mut self.sc;
+                // Stage by stage over the UAVs, so that their sin_cos calls (one per
+                // later stage) overlap instead of each waiting on the last.
+                sc.rk4.clear();
+                for (k, &i) in sw.ids.iter().enumerate() {
+                    let f = c.uncertainty.stages(&trig, self.phase_cs[i]);
+                    let k1 = sw.agents[i].rk4_first(sc.trig[k], self.law.u[i], f[0], lim);
+                    sc.rk4.push((f, [k1, [0.0; 4], [0.0; 4], [0.0; 4]]));
+                }
+                for (s, h, at) in [(1, 0.5 * dt, 1), (2, 0.5 * dt, 1), (3, dt, 2)] {
+                    for (k, (f, ks)) in sc.rk4.iter_mut().enumerate() {
+                        let i = sw.ids[k];
+                        let a = &sw.agents[i];
+                        ks[s] = a.rk4_stage(ks[s - 1], h, self.law.u[i], f[at], lim);
+                    }
+                }
+                for (k, (_, ks)) in sc.rk4.iter().enumerate() {
+                    let i = sw.ids[k];
+                    let a = &mut sw.agents[i];
+                    let before = [a.x, a.y];
+                    a.rk4_finish(ks, dt, lim);
                     tr.travel[i] += hyp(before, [a.x, a.y]);
                 }
                 // The next sense stage's (sin ψ, cos ψ), and the observations'.
