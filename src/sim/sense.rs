@@ -213,11 +213,28 @@ impl Scratch {
 /// kernel's cell list is the faster way to the same minima.
 pub const NEAREST_ONLY_MAX: usize = 256;
 
+/// Up to this many UAVs [`nearest_d2`] takes each row's minimum on its own.
+const ROW_MIN_MAX: usize = 16;
+
 /// `d2[i]`: the smallest `dx² + dy²` from UAV `i` to another (∞ alone), by the plain
 /// pair loop. O(N²) without an `exp`; the kernel's cell list finds the same minima.
 fn nearest_d2(xs: &[f64], ys: &[f64], d2: &mut [f64]) {
-    d2.iter_mut().for_each(|d| *d = f64::INFINITY);
     let n = xs.len();
+    if n <= ROW_MIN_MAX {
+        // Each row on its own: twice the pairs, but no row waits on another's stores.
+        // `min` drops NaN and r² is never −0, so any order gives the same bits.
+        for (i, d) in d2.iter_mut().enumerate().take(n) {
+            let (xi, yi) = (xs[i], ys[i]);
+            let mut m = f64::INFINITY;
+            for j in (0..n).filter(|&j| j != i) {
+                let (dx, dy) = (xi - xs[j], yi - ys[j]);
+                m = m.min(dx * dx + dy * dy);
+            }
+            *d = m;
+        }
+        return;
+    }
+    d2.iter_mut().for_each(|d| *d = f64::INFINITY);
     for i in 0..n {
         let (xi, yi) = (xs[i], ys[i]);
         let mut mi = f64::INFINITY;
@@ -246,6 +263,8 @@ mod tests {
             (1, 1.0),
             (2, 50.0),
             (6, 300.0),
+            (16, 400.0),
+            (17, 400.0),
             (40, 900.0),
             (256, 3000.0),
             (700, 40000.0),
