@@ -269,7 +269,14 @@ impl PointMass {
     /// RK4's next stage: the derivative at this state advanced by `h·k` (one
     /// `sin_cos`). A loop of these over the UAVs lets their calls overlap.
     #[inline]
-    pub fn rk4_stage(&self, k: [f64; 4], h: f64, u: [f64; 2], f: [f64; 2], lim: &Limits) -> [f64; 4] {
+    pub fn rk4_stage(
+        &self,
+        k: [f64; 4],
+        h: f64,
+        u: [f64; 2],
+        f: [f64; 2],
+        lim: &Limits,
+    ) -> [f64; 4] {
         self.add(k, h).deriv(u, f, lim)
     }
 

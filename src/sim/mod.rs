@@ -28,6 +28,7 @@ mod config;
 mod episode;
 mod events;
 mod formation;
+mod integrate;
 mod kinematic;
 mod law;
 mod mission;

@@ -11,6 +11,9 @@ use super::world::World;
 use crate::obstacles::P2;
 use crate::potential::{threads, Workspace};
 
+/// One point mass's uncertainty at RK4's three stage times and its four stages.
+pub(crate) type Rk4Stages = ([[f64; 2]; 3], [[f64; 4]; 4]);
+
 /// Per-step arrays over the active UAVs; owned by the simulator so a step never allocates.
 #[derive(Debug, Clone)]
 pub struct Scratch {
@@ -47,7 +50,7 @@ pub struct Scratch {
     pub(crate) next: Vec<[f64; 4]>,
     /// The point mass's uncertainty at RK4's stage times and its four stages, per
     /// active UAV, between the integrate stage's passes.
-    pub(crate) rk4: Vec<([[f64; 2]; 3], [[f64; 4]; 4])>,
+    pub(crate) rk4: Vec<Rk4Stages>,
     pub(crate) kin: KinematicWork,
     pub(crate) ws: Workspace,
     pub(crate) rate: Vec<f64>,

@@ -19,6 +19,7 @@ use super::change::{check_decentral, check_spacing, Change, Scheduled, Spacing};
 use super::communicate::Comms;
 use super::config::{Model, SimConfig};
 use super::events::{Event, EventKind};
+use super::integrate::{self, hyp};
 use super::law::Law;
 use super::mission::{Arrival, Mission};
 use super::perceive::Perception;
@@ -31,7 +32,7 @@ use super::timeline::Timeline;
 use super::trackers::Trackers;
 use super::world::World;
 use crate::control::{Gain, Smc, Switching};
-use crate::dynamics::{double_integrator, Integrator, PointMass, TrigCarry};
+use crate::dynamics::{Integrator, PointMass, TrigCarry};
 use crate::error::{Error, Result};
 use crate::obstacles::P2;
 use crate::potential::{threads, ObstacleField};
@@ -83,10 +84,22 @@ pub struct Simulator {
     all_at_goal: f64,
 }
 
-fn hyp(a: P2, b: P2) -> f64 {
-    // Plain sqrt: libm's hypot guards against overflow we cannot have, at 5× the cost.
-    let (dx, dy) = (a[0] - b[0], a[1] - b[1]);
-    (dx * dx + dy * dy).sqrt()
+/// An error naming the first active UAV (and the first of its x, y, speed, heading)
+/// that is not finite at time `t`.
+fn check_finite(ids: &[usize], agents: &[PointMass], t: f64) -> Result<()> {
+    for &i in ids {
+        let a = &agents[i];
+        for (name, v) in [("x", a.x), ("y", a.y), ("speed", a.v), ("heading", a.psi)] {
+            if !v.is_finite() {
+                return Err(Error::Simulation {
+                    t,
+                    agent: i,
+                    what: format!("{name} is not finite"),
+                });
+            }
+        }
+    }
+    Ok(())
 }
 
 fn controller_data(c: &Smc) -> Vec<f64> {
@@ -881,83 +894,24 @@ impl Simulator {
             tr.controls(dt, &sw.ids, &self.law.u, &sw.agents, &c.limits, c.model);
         }
         match c.model {
-            Model::DoubleIntegrator => {
-                let trig = c.uncertainty.trig_carried(t, dt, &mut self.trig_carry);
-                let (vm, integ) = (c.limits.v_max, c.integrator);
-                let sc = &mut self.sc;
-                // Two passes: the steps' arithmetic, then their libm calls (hypot,
-                // atan2, sin_cos), so that neither waits on the other UAV by UAV.
-                sc.next.clear();
-                for (k, &i) in sw.ids.iter().enumerate() {
-                    let (a, u) = (&sw.agents[i], self.law.u[i]);
-                    let f = c.uncertainty.stages(&trig, self.phase_cs[i]);
-                    // The sense stage's velocity, of this same state.
-                    let v = [sc.vx[k], sc.vy[k]];
-                    let next = double_integrator::advance([a.x, a.y], v, u, &f, dt, vm, integ);
-                    sc.next.push(next);
-                }
-                for (k, &next) in sc.next.iter().enumerate() {
-                    let i = sw.ids[k];
-                    let a = &mut sw.agents[i];
-                    let before = [a.x, a.y];
-                    double_integrator::settle(a, next, vm);
-                    tr.travel[i] += hyp(before, [a.x, a.y]);
-                }
-                // The next sense stage's (sin ψ, cos ψ), and the observations'.
-                for k in 0..sw.ids.len() {
-                    sw.remember_trig(sw.ids[k]);
-                }
-                sw.advance_commands(dt, &c.limits);
-            }
-            Model::PointMass if c.integrator == Integrator::Rk4 => {
-                let trig = c.uncertainty.trig_carried(t, dt, &mut self.trig_carry);
-                let lim = &c.limits;
-                let sc = &mut self.sc;
-                // Stage by stage over the UAVs, so that their sin_cos calls (one per
-                // later stage) overlap instead of each waiting on the last.
-                sc.rk4.clear();
-                for (k, &i) in sw.ids.iter().enumerate() {
-                    let f = c.uncertainty.stages(&trig, self.phase_cs[i]);
-                    let k1 = sw.agents[i].rk4_first(sc.trig[k], self.law.u[i], f[0], lim);
-                    sc.rk4.push((f, [k1, [0.0; 4], [0.0; 4], [0.0; 4]]));
-                }
-                for (s, h, at) in [(1, 0.5 * dt, 1), (2, 0.5 * dt, 1), (3, dt, 2)] {
-                    for (k, (f, ks)) in sc.rk4.iter_mut().enumerate() {
-                        let i = sw.ids[k];
-                        let a = &sw.agents[i];
-                        ks[s] = a.rk4_stage(ks[s - 1], h, self.law.u[i], f[at], lim);
+            Model::PointMass | Model::DoubleIntegrator => {
+                let s = integrate::Step {
+                    dt,
+                    lim: &c.limits,
+                    integ: c.integrator,
+                    unc: &c.uncertainty,
+                    trig: c.uncertainty.trig_carried(t, dt, &mut self.trig_carry),
+                    u: &self.law.u,
+                    phase_cs: &self.phase_cs,
+                };
+                let (sc, travel) = (&mut self.sc, &mut tr.travel);
+                match (c.model, c.integrator) {
+                    (Model::DoubleIntegrator, _) => {
+                        integrate::double_integrator(&s, sw, sc, travel)
                     }
+                    (_, Integrator::Rk4) => integrate::point_mass_rk4(&s, sw, sc, travel),
+                    _ => integrate::point_mass(&s, sw, sc, travel),
                 }
-                for (k, (_, ks)) in sc.rk4.iter().enumerate() {
-                    let i = sw.ids[k];
-                    let a = &mut sw.agents[i];
-                    let before = [a.x, a.y];
-                    a.rk4_finish(ks, dt, lim);
-                    tr.travel[i] += hyp(before, [a.x, a.y]);
-                }
-                // The next sense stage's (sin ψ, cos ψ), and the observations'.
-                for k in 0..sw.ids.len() {
-                    sw.remember_trig(sw.ids[k]);
-                }
-                sw.advance_commands(dt, &c.limits);
-            }
-            Model::PointMass => {
-                let trig = c.uncertainty.trig_carried(t, dt, &mut self.trig_carry);
-                let sc = &self.sc;
-                for k in 0..sw.ids.len() {
-                    let i = sw.ids[k];
-                    let a = &mut sw.agents[i];
-                    let before = [a.x, a.y];
-                    let f = c.uncertainty.stages(&trig, self.phase_cs[i]);
-                    let u = self.law.u[i];
-                    // The sense stage's (sin ψ, cos ψ), of this same state.
-                    let (lim, integ) = (&c.limits, c.integrator);
-                    a.step_rotated(sc.trig[k], u, &f, dt, lim, integ);
-                    tr.travel[i] += hyp(before, [a.x, a.y]);
-                    // The next sense stage's (sin ψ, cos ψ), and the observations'.
-                    sw.remember_trig(i);
-                }
-                sw.advance_commands(dt, &c.limits);
             }
             Model::Kinematic => {
                 let sc = &mut self.sc;
@@ -984,19 +938,7 @@ impl Simulator {
                 }
             }
         }
-        for &i in &sw.ids {
-            let a = &sw.agents[i];
-            for (name, v) in [("x", a.x), ("y", a.y), ("speed", a.v), ("heading", a.psi)] {
-                if !v.is_finite() {
-                    return Err(Error::Simulation {
-                        t: t + dt,
-                        agent: i,
-                        what: format!("{name} is not finite"),
-                    });
-                }
-            }
-        }
-        Ok(())
+        check_finite(&sw.ids, &sw.agents, t + dt)
     }
 
     fn step_once(&mut self) -> Result<()> {
