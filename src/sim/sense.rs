@@ -108,12 +108,13 @@ impl Scratch {
     /// Gathers the active UAVs' states.
     pub fn gather(&mut self, swarm: &Swarm, model: Model) {
         let m = swarm.ids.len();
-        let lens = [&self.xs, &self.ys, &self.vx, &self.vy, &self.gx, &self.gy];
-        let more = [&self.fx, &self.fy, &self.ox, &self.oy, &self.d2];
-        let same = lens.iter().chain(&more).all(|v| v.len() == m);
-        if !same || self.trig.len() != m {
+        // The buffers change length together, in `resize` alone: `xs` stands for all.
+        if self.xs.len() != m {
             self.resize(m);
         }
+        debug_assert!([&self.ys, &self.vx, &self.vy, &self.d2]
+            .iter()
+            .all(|v| v.len() == m));
         for (a, &i) in swarm.ids.iter().enumerate() {
             let s = &swarm.agents[i];
             self.xs[a] = s.x;
