@@ -412,6 +412,26 @@ def test_bad_reward_options_name_the_key(kw, match):
         SwarmEnv(short(), **kw)
 
 
+@pytest.mark.parametrize(
+    ("threads", "match"),
+    [
+        (2.5, r"threads: must be an integer, got 2\.5"),
+        ("2", r"threads: must be an integer, got '2'"),
+        (True, r"threads: must be an integer, got True"),
+        (0, r"threads: must be ≥ 1, got 0"),
+    ],
+)
+@pytest.mark.parametrize("dim", [2, 3])
+def test_a_bad_thread_count_names_threads_and_the_file(threads, match, dim):
+    # Guards issue 28's vector env: a float or a string once surfaced as Python's
+    # unnamed "cannot be interpreted as an integer", True was taken as 1 thread, and a
+    # 3-D batch (which runs its copies in Python) took any value at all.
+    sc = short() if dim == 2 else sw.Scenario.builtin("terrain")
+    with pytest.raises(sw.ScenarioError, match=match) as e:
+        SwarmVectorEnv(sc, 2, threads=threads)
+    assert str(e.value).startswith(sc.source)
+
+
 # -- reward_fn ----------------------------------------------------------------------------
 def test_reward_fn_sees_the_documented_state():
     """A reward_fn of positions alone, against numpy on the Simulator flown alongside;

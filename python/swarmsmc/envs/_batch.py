@@ -57,6 +57,19 @@ def _count(v: Any, what: str) -> int:
     return k
 
 
+def _threads(v: Any) -> int:
+    """A thread count: an integer ≥ 1 (not a bool: ``threads=True`` is not a count)."""
+    if isinstance(v, bool):
+        raise _err("threads", f"must be an integer, got {v!r}")
+    try:
+        k = operator.index(v)
+    except TypeError:
+        raise _err("threads", f"must be an integer, got {v!r}") from None
+    if k < 1:
+        raise _err("threads", f"must be ≥ 1, got {k}")
+    return k
+
+
 #: Obstacle slots per observation: more only pads every observation with zeros.
 MAX_OBSTACLE_SLOTS = 10_000
 
@@ -249,6 +262,12 @@ def make_batch(
     :class:`~swarmsmc.envs._batch3.Batch3` (K ``Simulator3`` copies stepped in Python).
     """
     sc = scenario if isinstance(scenario, Scenario) else Scenario.resolve(scenario)
+    if threads is not None:
+        # Checked here for both dimensions (a 3-D batch has no threads to give them).
+        try:
+            threads = _threads(threads)
+        except _core.ScenarioError as e:
+            raise _core.ScenarioError(f"{sc.source}: {e}") from None
     if sc.dimension == 3:
         from ._batch3 import make_batch3
 
