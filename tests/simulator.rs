@@ -71,6 +71,26 @@ fn same_configuration_same_bits_for_any_thread_count() {
 }
 
 #[test]
+fn two_threads_keep_the_bits_of_one_when_uavs_fail() {
+    // Guards the fused pair pass's two blocks (64 to 255 UAVs; with two threads the
+    // first calls are timed on one thread and on two) through failures: gaps in the
+    // active ids, next to the middle one, must change nothing.
+    let run = |threads: usize| {
+        let mut cfg = config(101);
+        cfg.failures = [0, 49, 50, 51, 100]
+            .map(|agent| swarmsmc::sim::Failure { agent, at: 0.03 })
+            .to_vec();
+        let mut sim = Simulator::new(cfg).unwrap();
+        sim.set_threads(threads);
+        sim.step(120).unwrap();
+        let r = sim.recorder();
+        (r.positions.clone(), r.speeds.clone(), r.headings.clone())
+    };
+    let one = run(1);
+    assert_eq!(one, run(2));
+}
+
+#[test]
 fn a_failed_uav_stops_and_the_rest_fly_on() {
     let mut cfg = config(6);
     cfg.failures = vec![swarmsmc::sim::Failure { agent: 2, at: 10.0 }];

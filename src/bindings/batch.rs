@@ -156,8 +156,8 @@ impl PyBatch {
     }
 
     /// Steps every copy that is still running; fills `out`. The copies are cut into
-    /// `threads` chunks: the calling thread steps the first, spawned threads the rest
-    /// (so one copy, or one thread, spawns nothing).
+    /// `threads` chunks, run on the batch's persistent pool (the calling thread takes
+    /// its share; one copy, or one thread, wakes no worker).
     fn step_all(&mut self, accel: &[P2], skip: &[bool], out: Outputs<'_>) -> crate::Result<()> {
         let (n, d) = (self.n(), self.spec.dim() + out.flagged as usize);
         let per = self.eps.len().div_ceil(self.threads.max(1));

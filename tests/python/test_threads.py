@@ -35,6 +35,40 @@ def test_point_mass_run_is_bit_identical_for_any_thread_count():
     assert np.array_equal(a.min_distances().inter_uav, b.min_distances().inter_uav)
 
 
+def test_untimed_two_threads_keep_the_bits_of_one_through_failures():
+    """Guards the fused pair pass's two blocks on the pool: with SWARMSMC_TUNE=0 every
+    call runs on the thread count given, so each step of a 2-thread run at 101 UAVs puts
+    the second block on a worker. UAVs fail mid-run (gaps in the active ids, next to
+    the middle one) and the arrays must equal a 1-thread run bit for bit."""
+    import json
+    import os
+    import subprocess
+    import sys
+
+    code = """
+import json, sys, numpy as np, swarmsmc as sw
+sc = sw.Scenario.builtin("tracking").replace(**{
+    "swarm.count": 101, "swarm.potential": "gazi", "swarm.spawn.radius": 500.0,
+    "sim.duration": 3.0})
+out = {}
+for t in (1, 2):
+    s = sw.Simulator(sc)
+    s.threads = t
+    for i in [0, 49, 50, 51, 100, 7]:
+        s.step(40)
+        s.fail(i)
+    s.step(40)
+    r = s.result()
+    out[t] = [np.asarray(a).tobytes().hex() for a in
+              (s.positions, s.velocities, s.headings, r.positions, r.controls)]
+print(json.dumps(out[1] == out[2]))
+"""
+    env = {**os.environ, "SWARMSMC_TUNE": "0"}
+    run = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True)
+    assert run.returncode == 0, run.stderr
+    assert json.loads(run.stdout.strip().splitlines()[-1]) is True
+
+
 def test_set_threads_rejects_negative_counts():
     """A negative thread count is a ScenarioError, not a crash."""
     import pytest
