@@ -11,14 +11,16 @@
 //! Every value is computed by the same operations, and summed in the same order, as in
 //! the separate passes ([`super::kernel`]'s gradient rows and rate rows), so the results
 //! are bit-identical to theirs: fusing changes the cost, never a trajectory. It covers
-//! `SMALL_AGENTS < N < PAR_MIN_AGENTS`, in the same block layout as the separate
+//! `N < PAR_MIN_AGENTS`: up to `SMALL_AGENTS` in the small loop's order
+//! ([`small_gradient_rate`], issue 28), above in the same block layout as the separate
 //! passes (one block, or two from `SPLIT_MIN_AGENTS`, the second on a worker when that
-//! pays); elsewhere the caller runs the two passes.
+//! pays); from `PAR_MIN_AGENTS` the caller runs the two passes.
 
 use super::fastexp::exp_nonpos;
 pub(crate) use super::kernel::Vel;
 use super::kernel::{
     add_tail, lane_sum, rate_term, simd_level, split_row, Kind, Pairs, Simd, Workspace, C2,
+    SMALL_AGENTS,
 };
 use crate::pool::join_on;
 use std::ops::Range;
@@ -291,6 +293,76 @@ pub(crate) fn gradient_rate(
     ws.finish(Kind::Fused, probe);
 }
 
+/// The one pass for a handful of agents (`N ≤ SMALL_AGENTS`, the closed loop of a
+/// 6-UAV swarm): each pair's `exp` once, for the gradient in the kernel's small loop's
+/// order (sequential row sums, [`super::kernel`]'s `small`) and for the rate in the
+/// rate rows' order (the row's terms stored, then [`lane_sum`]). Every array gets the
+/// same operations in the same order as in the two passes, so the same bits. Polls for
+/// an interrupt where the rate rows do (an interrupted pass leaves `r` partial).
+pub(crate) fn small_gradient_rate(
+    p: &Pairs<'_>,
+    v: Vel<'_>,
+    (gx, gy): (&mut [f64], &mut [f64]),
+    (rx, ry): (&mut [f64], &mut [f64]),
+    d2: &mut [f64],
+) {
+    match p.c2 {
+        C2::Uniform(c) => small_rows(p, v, (gx, gy), (rx, ry), d2, |_, _| c),
+        C2::Matrix(m) => {
+            let n = p.xs.len();
+            small_rows(p, v, (gx, gy), (rx, ry), d2, |i, j| m[i * n + j]);
+        }
+    }
+}
+
+#[inline(always)]
+fn small_rows<F: Fn(usize, usize) -> f64>(
+    p: &Pairs<'_>,
+    v: Vel<'_>,
+    (gx, gy): (&mut [f64], &mut [f64]),
+    (rx, ry): (&mut [f64], &mut [f64]),
+    d2: &mut [f64],
+    c2_of: F,
+) {
+    let n = p.xs.len();
+    let (xs, ys, inv) = (p.xs, p.ys, p.inv_c3);
+    debug_assert!(n <= SMALL_AGENTS);
+    let (mut tx, mut ty) = ([0.0; SMALL_AGENTS], [0.0; SMALL_AGENTS]);
+    let every = crate::interrupt::rows_per_poll(n);
+    for i in 0..n {
+        if i % every == 0 && crate::interrupt::poll() {
+            return;
+        }
+        let (xi, yi, vxi, vyi) = (xs[i], ys[i], v.vx[i], v.vy[i]);
+        let (mut ax, mut ay, mut mi) = (0.0, 0.0, f64::INFINITY);
+        for j in (i + 1)..n {
+            let dx = xi - xs[j];
+            let dy = yi - ys[j];
+            let r2 = dx * dx + dy * dy;
+            let w = c2_of(i, j) * exp_nonpos(-r2 * inv);
+            let (fx, fy) = (dx * w, dy * w);
+            ax += fx;
+            ay += fy;
+            gx[j] += fx;
+            gy[j] += fy;
+            mi = mi.min(r2);
+            d2[j] = d2[j].min(r2);
+            let dv = [vxi - v.vx[j], vyi - v.vy[j]];
+            let [ex, ey] = rate_term([dx, dy], dv, w, inv);
+            rx[j] += ex;
+            ry[j] += ey;
+            tx[j - i - 1] = ex;
+            ty[j - i - 1] = ey;
+        }
+        gx[i] -= ax;
+        gy[i] -= ay;
+        d2[i] = d2[i].min(mi);
+        let m = n - i - 1;
+        rx[i] -= lane_sum(&tx[..m]);
+        ry[i] -= lane_sum(&ty[..m]);
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use crate::potential::{SwarmPotential, Workspace};
@@ -352,25 +424,48 @@ mod tests {
     }
 
     #[test]
-    fn one_pass_equals_the_two_passes_for_a_formation() {
-        let n = 40;
+    fn the_small_pass_equals_the_two_passes_bit_for_bit() {
+        // Guards the one pass for N ≤ SMALL_AGENTS (the 6-UAV closed loop): the
+        // gradient in the small loop's order and the rate in the rate rows' order.
+        let p = SwarmPotential::with_spacing(100.0, 0.01, 2000.0).unwrap();
+        for n in 1..=super::SMALL_AGENTS {
+            check(&p, n);
+        }
+        // Far pairs (the exp at its clamp).
+        let far = SwarmPotential::with_spacing(100.0, 0.01, 20.0).unwrap();
+        check(&far, 7);
+    }
+
+    /// A formation of `n` with spacings `base + ((i + j) % kinds)·step`.
+    fn formation(n: usize, base: f64, kinds: usize, step: f64) -> SwarmPotential {
         let d: Vec<f64> = (0..n * n)
             .map(|k| {
                 if k / n == k % n {
                     0.0
                 } else {
-                    80.0 + ((k / n + k % n) % 5) as f64 * 20.0
+                    base + ((k / n + k % n) % kinds) as f64 * step
                 }
             })
             .collect();
-        let p = SwarmPotential::formation(&d, n, 0.01, 2000.0).unwrap();
-        check(&p, n);
+        SwarmPotential::formation(&d, n, 0.01, 2000.0).unwrap()
+    }
+
+    #[test]
+    fn the_small_pass_equals_the_two_passes_for_a_formation() {
+        for n in [2, 6, 24] {
+            check(&formation(n, 60.0, 4, 25.0), n);
+        }
+    }
+
+    #[test]
+    fn one_pass_equals_the_two_passes_for_a_formation() {
+        check(&formation(40, 80.0, 5, 20.0), 40);
     }
 
     #[test]
     fn outside_the_range_it_leaves_the_rate_to_the_caller() {
         let p = SwarmPotential::with_spacing(100.0, 0.01, 2000.0).unwrap();
-        for n in [6, 300] {
+        for n in [256, 300] {
             let [xs, ys, vx, vy] = state(n);
             let (mut gx, mut gy, mut d2) = (vec![0.0; n], vec![0.0; n], vec![f64::INFINITY; n]);
             let (mut rx, mut ry) = (vec![0.0; n], vec![0.0; n]);

@@ -1,7 +1,7 @@
 //! Gazi's swarm potential, eq. (6):
 //! `J_ij = c1/2·‖x_i − x_j‖² + c2_ij·c3/2·exp(−‖x_i − x_j‖²/c3)`.
 
-use super::fused::{gradient_rate, Vel};
+use super::fused::{gradient_rate, small_gradient_rate, Vel};
 use super::grid::Grid;
 use super::kernel::{
     rate_rows, rate_scratch, repulsion, threads, Pairs, Workspace, C2, PAR_MIN_AGENTS, SMALL_AGENTS,
@@ -430,7 +430,7 @@ impl SwarmPotential {
     /// The gradient ([`SwarmPotential::gradient_with`], with each agent's smallest
     /// squared distance lowered into `min_d2`) and its exact rate along `(vx, vy)`
     /// ([`SwarmPotential::gradient_rate_with`]) into `(rx, ry)`, in one pair pass where
-    /// the kernel has one (eq. 6 with `SMALL_AGENTS < N < PAR_MIN_AGENTS`,
+    /// the kernel has one (eq. 6 with `0 < N < PAR_MIN_AGENTS`,
     /// [`super::fused`]; the α-lattice at every N, [`Lattice::gradient_and_rate_into`]); the results are bit-identical to the two calls. Returns
     /// whether the rate was computed (`false`: only the gradient was, and the caller
     /// computes the rate itself).
@@ -453,10 +453,7 @@ impl SwarmPotential {
             return true;
         }
         let (gx, gy) = g;
-        let Some(p) = self
-            .pairs(xs, ys)
-            .filter(|_| n > SMALL_AGENTS && n < PAR_MIN_AGENTS)
-        else {
+        let Some(p) = self.pairs(xs, ys).filter(|_| n > 0 && n < PAR_MIN_AGENTS) else {
             self.gradient_with(xs, ys, gx, gy, Some(min_d2), ws, threads);
             return false;
         };
@@ -471,7 +468,11 @@ impl SwarmPotential {
             ry[i] = k * (vy[i] - cvy);
         }
         let v = Vel { vx, vy };
-        gradient_rate(&p, v, (gx, gy), (rx, ry), min_d2, ws, threads);
+        if n <= SMALL_AGENTS {
+            small_gradient_rate(&p, v, (gx, gy), (rx, ry), min_d2);
+        } else {
+            gradient_rate(&p, v, (gx, gy), (rx, ry), min_d2, ws, threads);
+        }
         true
     }
 
