@@ -19,8 +19,8 @@
 use super::fastexp::exp_nonpos;
 pub(crate) use super::kernel::Vel;
 use super::kernel::{
-    add_tail, lane_sum, rate_term, simd_level, split_row, Kind, Pairs, Simd, Workspace, C2,
-    SMALL_AGENTS,
+    add_tail, lane_sum, rate_term, simd_level, small, split_row, Kind, PairSink, Pairs, Simd,
+    Workspace, C2, SMALL_AGENTS,
 };
 use crate::pool::join_on;
 use std::ops::Range;
@@ -294,72 +294,68 @@ pub(crate) fn gradient_rate(
 }
 
 /// The one pass for a handful of agents (`N ≤ SMALL_AGENTS`, the closed loop of a
-/// 6-UAV swarm): each pair's `exp` once, for the gradient in the kernel's small loop's
-/// order (sequential row sums, [`super::kernel`]'s `small`) and for the rate in the
-/// rate rows' order (the row's terms stored, then [`lane_sum`]). Every array gets the
-/// same operations in the same order as in the two passes, so the same bits. Polls for
-/// an interrupt where the rate rows do (an interrupted pass leaves `r` partial).
+/// 6-UAV swarm): the kernel's small loop ([`small`], sequential row sums) with the rate
+/// taken from each pair's weight in the rate rows' order (the row's terms stored, then
+/// [`lane_sum`]). Every array gets the same operations in the same order as in the two
+/// passes, so the same bits. Polls for an interrupt where the rate rows do (an
+/// interrupted pass leaves `g` and `r` partial).
 pub(crate) fn small_gradient_rate(
     p: &Pairs<'_>,
     v: Vel<'_>,
-    (gx, gy): (&mut [f64], &mut [f64]),
+    g: (&mut [f64], &mut [f64]),
     (rx, ry): (&mut [f64], &mut [f64]),
     d2: &mut [f64],
 ) {
+    let n = p.xs.len();
+    debug_assert!(n <= SMALL_AGENTS);
+    let mut rate = SmallRate {
+        v,
+        inv: p.inv_c3,
+        rx,
+        ry,
+        t: [[0.0; SMALL_AGENTS]; 2],
+        every: crate::interrupt::rows_per_poll(n),
+        n,
+    };
     match p.c2 {
-        C2::Uniform(c) => small_rows(p, v, (gx, gy), (rx, ry), d2, |_, _| c),
-        C2::Matrix(m) => {
-            let n = p.xs.len();
-            small_rows(p, v, (gx, gy), (rx, ry), d2, |i, j| m[i * n + j]);
-        }
+        C2::Uniform(c) => small::<true, _, _>(p, g, d2, |_, _| c, &mut rate),
+        C2::Matrix(m) => small::<true, _, _>(p, g, d2, |i, j| m[i * n + j], &mut rate),
     }
 }
 
-#[inline(always)]
-fn small_rows<F: Fn(usize, usize) -> f64>(
-    p: &Pairs<'_>,
-    v: Vel<'_>,
-    (gx, gy): (&mut [f64], &mut [f64]),
-    (rx, ry): (&mut [f64], &mut [f64]),
-    d2: &mut [f64],
-    c2_of: F,
-) {
-    let n = p.xs.len();
-    let (xs, ys, inv) = (p.xs, p.ys, p.inv_c3);
-    debug_assert!(n <= SMALL_AGENTS);
-    let (mut tx, mut ty) = ([0.0; SMALL_AGENTS], [0.0; SMALL_AGENTS]);
-    let every = crate::interrupt::rows_per_poll(n);
-    for i in 0..n {
-        if i % every == 0 && crate::interrupt::poll() {
-            return;
-        }
-        let (xi, yi, vxi, vyi) = (xs[i], ys[i], v.vx[i], v.vy[i]);
-        let (mut ax, mut ay, mut mi) = (0.0, 0.0, f64::INFINITY);
-        for j in (i + 1)..n {
-            let dx = xi - xs[j];
-            let dy = yi - ys[j];
-            let r2 = dx * dx + dy * dy;
-            let w = c2_of(i, j) * exp_nonpos(-r2 * inv);
-            let (fx, fy) = (dx * w, dy * w);
-            ax += fx;
-            ay += fy;
-            gx[j] += fx;
-            gy[j] += fy;
-            mi = mi.min(r2);
-            d2[j] = d2[j].min(r2);
-            let dv = [vxi - v.vx[j], vyi - v.vy[j]];
-            let [ex, ey] = rate_term([dx, dy], dv, w, inv);
-            rx[j] += ex;
-            ry[j] += ey;
-            tx[j - i - 1] = ex;
-            ty[j - i - 1] = ey;
-        }
-        gx[i] -= ax;
-        gy[i] -= ay;
-        d2[i] = d2[i].min(mi);
-        let m = n - i - 1;
-        rx[i] -= lane_sum(&tx[..m]);
-        ry[i] -= lane_sum(&ty[..m]);
+/// The rate rows' part of [`small_gradient_rate`]: `r` (the attraction part, then the
+/// pairs') and row i's terms, summed at its end.
+struct SmallRate<'a> {
+    v: Vel<'a>,
+    inv: f64,
+    rx: &'a mut [f64],
+    ry: &'a mut [f64],
+    t: [[f64; SMALL_AGENTS]; 2],
+    every: usize,
+    n: usize,
+}
+
+impl PairSink for SmallRate<'_> {
+    #[inline(always)]
+    fn row_start(&mut self, i: usize) -> bool {
+        !(i % self.every == 0 && crate::interrupt::poll())
+    }
+
+    #[inline(always)]
+    fn pair(&mut self, i: usize, j: usize, d: [f64; 2], w: f64) {
+        let (vx, vy) = (self.v.vx, self.v.vy);
+        let [ex, ey] = rate_term(d, [vx[i] - vx[j], vy[i] - vy[j]], w, self.inv);
+        self.rx[j] += ex;
+        self.ry[j] += ey;
+        self.t[0][j - i - 1] = ex;
+        self.t[1][j - i - 1] = ey;
+    }
+
+    #[inline(always)]
+    fn row_end(&mut self, i: usize) {
+        let m = self.n - i - 1;
+        self.rx[i] -= lane_sum(&self.t[0][..m]);
+        self.ry[i] -= lane_sum(&self.t[1][..m]);
     }
 }
 

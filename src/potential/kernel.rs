@@ -547,17 +547,43 @@ pub(crate) fn blocks(n: usize, k: usize) -> Vec<Range<usize>> {
 /// (the closed loop of a 6-UAV swarm runs it every step).
 pub const SMALL_AGENTS: usize = 24;
 
-/// The pair loop for a handful of agents: one pass, sequential sums.
+/// What else a pass of [`small`] computes from each pair's weight, beside the gradient:
+/// nothing (`()`), or the rate ([`super::fused::small_gradient_rate`]).
+pub(crate) trait PairSink {
+    /// Before row `i`; `false` stops the pass.
+    fn row_start(&mut self, i: usize) -> bool;
+    /// The pair (i, j > i) with `d = x_i − x_j` and `w = c2_ij·e^{−r²/c3}`.
+    fn pair(&mut self, i: usize, j: usize, d: [f64; 2], w: f64);
+    /// After row `i`.
+    fn row_end(&mut self, i: usize);
+}
+
+impl PairSink for () {
+    #[inline(always)]
+    fn row_start(&mut self, _: usize) -> bool {
+        true
+    }
+    #[inline(always)]
+    fn pair(&mut self, _: usize, _: usize, _: [f64; 2], _: f64) {}
+    #[inline(always)]
+    fn row_end(&mut self, _: usize) {}
+}
+
+/// The pair loop for a handful of agents: one pass, sequential sums; `sink` sees each
+/// pair's weight too.
 #[inline(always)]
-fn small<const TRACK: bool, F: Fn(usize, usize) -> f64>(
+pub(crate) fn small<const TRACK: bool, F: Fn(usize, usize) -> f64, S: PairSink>(
     p: &Pairs<'_>,
-    gx: &mut [f64],
-    gy: &mut [f64],
+    (gx, gy): (&mut [f64], &mut [f64]),
     d2: &mut [f64],
     c2_of: F,
+    sink: &mut S,
 ) {
     let n = p.xs.len();
     for i in 0..n {
+        if !sink.row_start(i) {
+            return;
+        }
         let (xi, yi) = (p.xs[i], p.ys[i]);
         let (mut ax, mut ay, mut mi) = (0.0, 0.0, f64::INFINITY);
         for j in (i + 1)..n {
@@ -574,12 +600,14 @@ fn small<const TRACK: bool, F: Fn(usize, usize) -> f64>(
                 mi = mi.min(r2);
                 d2[j] = d2[j].min(r2);
             }
+            sink.pair(i, j, [dx, dy], w);
         }
         gx[i] -= ax;
         gy[i] -= ay;
         if TRACK {
             d2[i] = d2[i].min(mi);
         }
+        sink.row_end(i);
     }
 }
 
@@ -756,10 +784,14 @@ pub(crate) fn repulsion(
     }
     if n <= SMALL_AGENTS {
         match (p.c2, d2) {
-            (C2::Uniform(c), Some(d)) => small::<true, _>(p, gx, gy, d, |_, _| c),
-            (C2::Uniform(c), None) => small::<false, _>(p, gx, gy, &mut [], |_, _| c),
-            (C2::Matrix(m), Some(d)) => small::<true, _>(p, gx, gy, d, |i, j| m[i * n + j]),
-            (C2::Matrix(m), None) => small::<false, _>(p, gx, gy, &mut [], |i, j| m[i * n + j]),
+            (C2::Uniform(c), Some(d)) => small::<true, _, _>(p, (gx, gy), d, |_, _| c, &mut ()),
+            (C2::Uniform(c), None) => small::<false, _, _>(p, (gx, gy), &mut [], |_, _| c, &mut ()),
+            (C2::Matrix(m), Some(d)) => {
+                small::<true, _, _>(p, (gx, gy), d, |i, j| m[i * n + j], &mut ())
+            }
+            (C2::Matrix(m), None) => {
+                small::<false, _, _>(p, (gx, gy), &mut [], |i, j| m[i * n + j], &mut ())
+            }
         }
         return;
     }
