@@ -40,13 +40,12 @@ def test_untimed_two_threads_keep_the_bits_of_one_through_failures():
     call runs on the thread count given, so each step of a 2-thread run at 101 UAVs puts
     the second block on a worker. UAVs fail mid-run (gaps in the active ids, next to
     the middle one) and the arrays must equal a 1-thread run bit for bit."""
-    import json
     import os
     import subprocess
     import sys
 
     code = """
-import json, sys, numpy as np, swarmsmc as sw
+import numpy as np, swarmsmc as sw
 sc = sw.Scenario.builtin("tracking").replace(**{
     "swarm.count": 101, "swarm.potential": "gazi", "swarm.spawn.radius": 500.0,
     "sim.duration": 3.0})
@@ -61,12 +60,12 @@ for t in (1, 2):
     r = s.result()
     out[t] = [np.asarray(a).tobytes().hex() for a in
               (s.positions, s.velocities, s.headings, r.positions, r.controls)]
-print(json.dumps(out[1] == out[2]))
+print(out[1] == out[2])
 """
     env = {**os.environ, "SWARMSMC_TUNE": "0"}
     run = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True)
     assert run.returncode == 0, run.stderr
-    assert json.loads(run.stdout.strip().splitlines()[-1]) is True
+    assert run.stdout.strip().splitlines()[-1] == "True"
 
 
 def test_set_threads_rejects_negative_counts():

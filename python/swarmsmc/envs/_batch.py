@@ -47,13 +47,13 @@ def _positive(v: Any, what: str) -> float:
     return x
 
 
-def _count(v: Any, what: str) -> int:
+def _count(v: Any, what: str, least: int = 0) -> int:
     try:
         k = operator.index(v)
     except TypeError:
         raise _err(what, f"must be an integer, got {v!r}") from None
-    if k < 0:
-        raise _err(what, f"must be ≥ 0, got {k}")
+    if k < least:
+        raise _err(what, f"must be ≥ {least}, got {k}")
     return k
 
 
@@ -61,13 +61,7 @@ def _threads(v: Any) -> int:
     """A thread count: an integer ≥ 1 (not a bool: ``threads=True`` is not a count)."""
     if isinstance(v, bool):
         raise _err("threads", f"must be an integer, got {v!r}")
-    try:
-        k = operator.index(v)
-    except TypeError:
-        raise _err("threads", f"must be an integer, got {v!r}") from None
-    if k < 1:
-        raise _err("threads", f"must be ≥ 1, got {k}")
-    return k
+    return _count(v, "threads", least=1)
 
 
 #: Obstacle slots per observation: more only pads every observation with zeros.
