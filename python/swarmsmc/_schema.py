@@ -194,7 +194,9 @@ class IntChoice:
     doc: str = ""
 
     def check(self, v: Any, path: str) -> Any:
-        if _is_num(v) and float(v).is_integer() and int(v) in self.choices:
+        # `==` against each choice takes an integral float (3.0) and never converts an
+        # int to float, which overflows for one too large (10**400).
+        if _is_num(v) and v in self.choices:
             return int(v)
         opts = " or ".join(str(c) for c in self.choices)
         raise Invalid(path, f"must be {opts}, got {_show(v)}")

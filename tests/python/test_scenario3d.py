@@ -120,7 +120,8 @@ def test_two_d_gains_only_the_dimension():
 def test_dimension_values():
     """world.dimension is 2 or 3 (an integral float is taken); anything else is named."""
     assert load3(world={"dimension": 3.0}).dimension == 3
-    for bad in (4, 1, 2.5, True, "3"):
+    # 10**400 (found by test_properties) once raised OverflowError converting to float.
+    for bad in (4, 1, 2.5, True, "3", 10**400, -(10**400), float("inf"), float("nan")):
         d = base3(world={"dimension": bad})
         msg = error(d)
         assert msg.startswith("s3.toml: world.dimension: must be 2 or 3"), msg
