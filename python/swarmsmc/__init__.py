@@ -8,6 +8,7 @@ and pop-up ovals (eqs. 34-36). The core is Rust (``swarmsmc._core``).
 
 from . import _env
 from ._core import (
+    MAX_THREADS,
     Circle,
     Cuboid,
     Cylinder,
@@ -40,6 +41,7 @@ __all__ = [
     "Cylinder",
     "Ellipse",
     "Event",
+    "MAX_THREADS",
     "MinDistances",
     "PlanningError",
     "Polygon",

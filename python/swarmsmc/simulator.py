@@ -173,10 +173,10 @@ class Simulator(Stepping):
         cfg["failures"], cfg["events"] = [], []
         try:
             self._core = _Guarded(_core.Simulator(cfg))
+            if threads is not None:
+                self._core.threads = threads
         except _core.ScenarioError as e:
             raise _core.ScenarioError(f"{scenario.source}: {e}") from None
-        if threads is not None:
-            self._core.threads = threads
         self._wall = 0.0
         self._obstacles = list(self._meta["obstacles"])
         self._labels = {o["label"]: o["index"] for o in self._obstacles}

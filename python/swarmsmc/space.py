@@ -430,6 +430,11 @@ class Simulator3(Changes, Stepping):
         if not isinstance(scenario, Scenario):
             scenario = Scenario.resolve(scenario)
         self._scenario = scenario
+        if threads is not None:  # no effect in 3-D, but a wrong count is still wrong
+            try:
+                _core.check_threads(threads)
+            except _core.ScenarioError as e:
+                raise _core.ScenarioError(f"{scenario.source}: {e}") from None
         self._cfg, self._meta = build3(scenario)
         try:
             self._core = _core.Simulator3(self._cfg)

@@ -3,7 +3,7 @@
 //! is stepped by one thread alone, so the results do not depend on the thread count.
 
 use super::config::parse_config;
-use super::convert::points;
+use super::convert::{points, thread_count};
 use super::errors::{invalid, IntoPy};
 use crate::obstacles::P2;
 use crate::pool::Pool;
@@ -419,7 +419,7 @@ impl PyBatch {
         spacing: f64,
         clearance: f64,
         accel_scale: f64,
-        threads: Option<i64>,
+        threads: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
         let base = parse_config(config)?;
         let k = positive_count(copies, "copies")?;
@@ -435,7 +435,7 @@ impl PyBatch {
         };
         let weights = reward_weights(weights, spacing, clearance, accel_scale)?;
         let threads = match threads {
-            Some(t) => positive_count(t, "threads")?,
+            Some(t) => thread_count(t, 1)?,
             None => crate::potential::threads(),
         }
         .min(k);

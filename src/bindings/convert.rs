@@ -27,6 +27,43 @@ impl<'a, 'py> FromPyObject<'a, 'py> for Real {
     }
 }
 
+/// A thread count from Python: an integer from `least` to [`MAX_THREADS`], not a bool
+/// (`threads=True` is not a count) and not a float (2.5 threads is not a count either);
+/// anything else is a `ScenarioError` naming `threads`.
+pub(crate) fn thread_count(obj: &Bound<'_, PyAny>, least: usize) -> PyResult<usize> {
+    // An integer of any type has `__index__` (a float has not); so has a bool.
+    let is_int = obj.hasattr("__index__")?;
+    if !is_int || obj.is_instance_of::<pyo3::types::PyBool>() || is_numpy_bool(&obj.as_borrowed()) {
+        return Err(invalid(
+            "threads",
+            format!("must be an integer, got {}", obj.repr()?),
+        ));
+    }
+    let what = || match least {
+        0 => format!("must be ≥ 0 (0: the default), got {obj}"),
+        _ => format!("must be ≥ {least}, got {obj}"),
+    };
+    let n: i128 = match obj.extract::<i128>() {
+        Ok(n) => n,
+        Err(_) if obj.gt(0)? => i128::MAX,
+        Err(_) => return Err(invalid("threads", what())),
+    };
+    if n < least as i128 {
+        return Err(invalid("threads", what()));
+    }
+    if n > MAX_THREADS as i128 {
+        return Err(invalid(
+            "threads",
+            format!("must be ≤ {MAX_THREADS}, got {obj}"),
+        ));
+    }
+    Ok(n as usize)
+}
+
+/// The most threads any call may be given: far more than any machine's cores, few
+/// enough that a mistyped count does not start a million threads.
+pub(crate) const MAX_THREADS: usize = 1024;
+
 /// Whether `obj` is a numpy boolean scalar (`np.bool_`), which converts to 0.0/1.0.
 fn is_numpy_bool(obj: &pyo3::Borrowed<'_, '_, PyAny>) -> bool {
     if obj.is_instance_of::<pyo3::types::PyFloat>() || obj.is_instance_of::<pyo3::types::PyInt>() {

@@ -3,7 +3,7 @@
 use super::config::{
     parse_arrival, parse_config, parse_obstacle, parse_slots, parse_smc, parse_spacing,
 };
-use super::convert::{pair, points, points_to_numpy, to_numpy, Real};
+use super::convert::{pair, points, points_to_numpy, thread_count, to_numpy, Real, MAX_THREADS};
 use super::errors::{invalid, IntoPy};
 use super::potential::{field_with_defaults, PySwarmPotential};
 use super::shapes::shape_to_py;
@@ -386,14 +386,8 @@ impl PySimulator {
     }
 
     #[setter]
-    fn set_threads(&mut self, n: i64) -> PyResult<()> {
-        if n < 0 {
-            return Err(invalid(
-                "threads",
-                format!("must be ≥ 0 (0: the default), got {n}"),
-            ));
-        }
-        self.inner.set_threads(n as usize);
+    fn set_threads(&mut self, n: &Bound<'_, PyAny>) -> PyResult<()> {
+        self.inner.set_threads(thread_count(n, 0)?);
         Ok(())
     }
 
@@ -517,15 +511,17 @@ impl PySimulator {
 /// machine's cores): the most it may use; whether more than one pays is measured per
 /// simulator (and per calling thread). Results do not depend on it.
 #[pyfunction]
-fn set_threads(n: i64) -> PyResult<()> {
-    if n < 0 {
-        return Err(invalid(
-            "threads",
-            format!("must be ≥ 0 (0: the default), got {n}"),
-        ));
-    }
-    crate::potential::set_threads(n as usize);
+fn set_threads(n: &Bound<'_, PyAny>) -> PyResult<()> {
+    crate::potential::set_threads(thread_count(n, 0)?);
     Ok(())
+}
+
+/// `n` as a thread count of at least `least` (up to `MAX_THREADS`), or the
+/// `ScenarioError` naming `threads` that `Simulator.threads = n` would raise.
+#[pyfunction]
+#[pyo3(signature = (n, least = 0))]
+fn check_threads(n: &Bound<'_, PyAny>, least: usize) -> PyResult<usize> {
+    thread_count(n, least)
 }
 
 /// The default thread count for the pair kernel.
@@ -536,6 +532,8 @@ fn get_threads() -> usize {
 
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(set_threads, m)?)?;
+    m.add_function(wrap_pyfunction!(check_threads, m)?)?;
+    m.add("MAX_THREADS", MAX_THREADS)?;
     m.add_function(wrap_pyfunction!(get_threads, m)?)?;
     m.add_function(wrap_pyfunction!(aggregate, m)?)?;
     m.add_function(wrap_pyfunction!(round_path, m)?)?;

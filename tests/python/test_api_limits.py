@@ -196,3 +196,17 @@ def test_obstacle_slots_are_bounded():
 
     with pytest.raises(sw.ScenarioError, match="obstacles: must be ≤ 10000"):
         SwarmEnv(sw.Scenario.builtin("tracking"), obstacles=10**6)
+
+
+@pytest.mark.parametrize("key", ["copies", "neighbours", "obstacles"])
+@pytest.mark.parametrize("value", [True, np.bool_(False)])
+def test_a_bool_is_not_a_count(key, value):
+    """Regression: `copies=True` made one copy, `neighbours=True` one slot, without a word."""
+    from swarmsmc.envs import SwarmEnv, SwarmVectorEnv
+
+    sc = sw.Scenario.builtin("tracking")
+    with pytest.raises(sw.ScenarioError, match=rf"{key}: must be an integer, got "):
+        if key == "copies":
+            SwarmVectorEnv(sc, value)
+        else:
+            SwarmEnv(sc, **{key: value})

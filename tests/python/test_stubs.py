@@ -31,9 +31,23 @@ def _functions() -> dict[str, ast.FunctionDef]:
 
 def test_every_public_core_name_is_stubbed():
     """A name exported by _core without a stub is drift."""
-    stubbed = set(_classes()) | set(_functions()) | {"__version__"}
+    stubbed = set(_classes()) | set(_functions()) | set(_constants())
     public = {n for n in dir(_core) if not n.startswith("_")}
     assert not public - stubbed, f"in _core but not in _core.pyi: {sorted(public - stubbed)}"
+
+
+def _constants() -> dict[str, str]:
+    """The stub's module-level `NAME: type` lines."""
+    return {
+        n.target.id: ast.unparse(n.annotation)
+        for n in TREE.body
+        if isinstance(n, ast.AnnAssign) and isinstance(n.target, ast.Name)
+    }
+
+
+def test_stubbed_constants_exist_with_their_type():
+    for name, kind in _constants().items():
+        assert type(getattr(_core, name)).__name__ == kind, name
 
 
 def test_class_members_match_both_ways():

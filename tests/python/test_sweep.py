@@ -233,6 +233,10 @@ def test_bad_arguments_raise_before_running(sc):
         sw.sweep(sc, seeds=[0], grid={KEY: 2.0})
     with pytest.raises(ValueError, match="executor"):
         sw.sweep(sc, seeds=[0], executor="threads")
+    # workers=2.5 once ran on 2 workers and True on 1, without a word.
+    for workers in (0, 2.5, True, "2"):
+        with pytest.raises(ValueError, match=r"workers: must be an integer >= 1, got "):
+            sw.sweep(sc, seeds=[0], workers=workers)
     assert len(sw.sweep(sc, seeds=2, executor="serial")) == 2  # an int n means range(n)
 
 

@@ -1,6 +1,7 @@
 """Results do not depend on the thread count (the pair kernel's fixed blocks)."""
 
 import numpy as np
+import pytest
 import swarmsmc as sw
 
 
@@ -70,8 +71,6 @@ print(out[1] == out[2])
 
 def test_set_threads_rejects_negative_counts():
     """A negative thread count is a ScenarioError, not a crash."""
-    import pytest
-
     with pytest.raises(sw.ScenarioError):
         sw.set_threads(-1)
     sim = sw.Simulator(sw.Scenario.builtin("tracking"))
@@ -79,3 +78,38 @@ def test_set_threads_rejects_negative_counts():
         sim.threads = -2
     sim.threads = 2
     assert sim.threads == 2
+
+
+BAD_COUNTS = [
+    (2.5, r"threads: must be an integer, got 2\.5"),
+    (True, r"threads: must be an integer, got True"),
+    (np.bool_(True), r"threads: must be an integer, got np\.True_"),
+    ("2", r"threads: must be an integer, got '2'"),
+    (float("nan"), r"threads: must be an integer, got nan"),
+    (-(10**30), r"threads: must be ≥ 0 \(0: the default\), got -1000000000000000000000000000000"),
+    (sw.MAX_THREADS + 1, rf"threads: must be ≤ {sw.MAX_THREADS}, got {sw.MAX_THREADS + 1}"),
+    (10**30, rf"threads: must be ≤ {sw.MAX_THREADS}, got 1000000000000000000000000000000"),
+]
+
+
+@pytest.mark.parametrize(("n", "match"), BAD_COUNTS)
+def test_a_bad_thread_count_is_a_named_error_everywhere(n, match):
+    # Guards the thread-count setters: 2.5 once raised Python's unnamed TypeError,
+    # True was taken as 1 thread, 10**30 raised OverflowError and 10**9 was kept.
+    with pytest.raises(sw.ScenarioError, match=match):
+        sw.set_threads(n)
+    sim = sw.Simulator(sw.Scenario.builtin("tracking"), threads=2)
+    with pytest.raises(sw.ScenarioError, match=match):
+        sim.threads = n
+    assert sim.threads == 2  # a refused count leaves the old one
+    for sc in (sw.Scenario.builtin("tracking"), sw.Scenario.builtin("terrain")):
+        with pytest.raises(sw.ScenarioError, match=match) as e:
+            sw.Simulator(sc, threads=n)
+        assert str(e.value).startswith(sc.source)
+
+
+def test_integral_counts_of_any_integer_type_are_taken():
+    sim = sw.Simulator(sw.Scenario.builtin("tracking"))
+    for n in (np.int64(3), np.uint8(1), sw.MAX_THREADS, 0):
+        sim.threads = n
+        assert sim.threads == (int(n) or sw.get_threads())

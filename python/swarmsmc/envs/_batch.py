@@ -48,7 +48,10 @@ def _positive(v: Any, what: str) -> float:
 
 
 def _count(v: Any, what: str, least: int = 0) -> int:
+    """An integer ≥ `least`; not a bool (``copies=True`` is not a count)."""
     try:
+        if isinstance(v, bool | np.bool_):
+            raise TypeError
         k = operator.index(v)
     except TypeError:
         raise _err(what, f"must be an integer, got {v!r}") from None
@@ -58,19 +61,18 @@ def _count(v: Any, what: str, least: int = 0) -> int:
 
 
 def _threads(v: Any) -> int:
-    """A thread count: an integer ≥ 1 (not a bool: ``threads=True`` is not a count)."""
-    if isinstance(v, bool):
-        raise _err("threads", f"must be an integer, got {v!r}")
-    return _count(v, "threads", least=1)
+    """A thread count: an integer from 1 to `_core.MAX_THREADS`."""
+    return _core.check_threads(v, 1)
 
 
 #: Obstacle slots per observation: more only pads every observation with zeros.
 MAX_OBSTACLE_SLOTS = 10_000
+_SLOT_SIZE = " (each slot is 3 floats in every observation)"
 
 
-def _at_most(k: int, limit: int, what: str) -> int:
+def _at_most(k: int, limit: int, what: str, why: str) -> int:
     if k > limit:
-        raise _err(what, f"must be ≤ {limit} (each slot is 3 floats in every observation), got {k}")
+        raise _err(what, f"must be ≤ {limit}{why}, got {k}")
     return k
 
 
@@ -285,7 +287,9 @@ def make_batch(
         decision_dt=repeat * dt,
         repeat=repeat,
         neighbours=_neighbours(neighbours, others),
-        obstacles=_at_most(_count(obstacles, "obstacles"), MAX_OBSTACLE_SLOTS, "obstacles"),
+        obstacles=_at_most(
+            _count(obstacles, "obstacles"), MAX_OBSTACLE_SLOTS, "obstacles", _SLOT_SIZE
+        ),
         action=action,
         accel_scale=max(u_max) if accel_scale is None else _positive(accel_scale, "accel_scale"),
         u_max=u_max,

@@ -270,8 +270,10 @@ def sweep(
     seed_list = _seeds(seeds)
     if isinstance(executor, str) and executor not in ("serial", "process"):
         raise ValueError(f"executor: an Executor, 'serial', 'process' or None, got {executor!r}")
-    if workers is not None and int(workers) < 1:
-        raise ValueError(f"workers: must be >= 1, got {workers!r}")
+    if workers is not None and (
+        isinstance(workers, bool) or not hasattr(type(workers), "__index__") or workers < 1
+    ):
+        raise ValueError(f"workers: must be an integer >= 1, got {workers!r}")
     if resume and out is None:
         raise ValueError("resume=True needs out=, the file to complete")
     if resume and overwrite:
