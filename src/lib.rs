@@ -13,6 +13,7 @@ pub mod control;
 pub mod decentral;
 pub mod dynamics;
 pub mod error;
+pub mod events;
 pub mod guidance;
 pub mod interrupt;
 pub mod obstacles;

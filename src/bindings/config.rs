@@ -3,6 +3,7 @@
 
 use super::convert::{pair, points, square, vector, Real};
 use super::decentral::{parse_communication, parse_sensing, parse_zone};
+use super::dict::{dict, get, get_f64, get_opt, get_opt_f64, get_str};
 use super::errors::{invalid, IntoPy};
 use super::shapes::extract_shape;
 use crate::control::{Gain, Smc, Switching};
@@ -14,51 +15,6 @@ use crate::sim::{
 };
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
-
-pub(crate) fn get<'py>(d: &Bound<'py, PyDict>, key: &str) -> PyResult<Bound<'py, PyAny>> {
-    d.get_item(key)?
-        .ok_or_else(|| invalid(key, "is missing from the simulator configuration"))
-}
-
-pub(crate) fn get_f64(d: &Bound<'_, PyDict>, key: &str) -> PyResult<f64> {
-    let v = get(d, key)?
-        .extract::<Real>()
-        .map_err(|_| invalid(key, "must be a number"))?
-        .0;
-    if v.is_finite() {
-        Ok(v)
-    } else {
-        Err(invalid(key, format!("must be finite, got {v}")))
-    }
-}
-
-pub(crate) fn get_opt<'py>(
-    d: &Bound<'py, PyDict>,
-    key: &str,
-) -> PyResult<Option<Bound<'py, PyAny>>> {
-    Ok(d.get_item(key)?.filter(|v| !v.is_none()))
-}
-
-pub(crate) fn get_opt_f64(d: &Bound<'_, PyDict>, key: &str, name: &str) -> PyResult<Option<f64>> {
-    get_opt(d, key)?
-        .map(|v| v.extract::<Real>().map(|r| r.0))
-        .transpose()
-        .map_err(|_| invalid(name, "must be a number"))
-}
-
-pub(crate) fn get_str(d: &Bound<'_, PyDict>, key: &str) -> PyResult<String> {
-    get(d, key)?
-        .extract::<String>()
-        .map_err(|_| invalid(key, "must be a string"))
-}
-
-pub(crate) fn dict<'a, 'py>(
-    obj: &'a Bound<'py, PyAny>,
-    key: &str,
-) -> PyResult<&'a Bound<'py, PyDict>> {
-    obj.cast::<PyDict>()
-        .map_err(|_| invalid(key, "must be a dict"))
-}
 
 /// `controller.gain`, `switching`, `boundary_layer` and `epsilon` from `d`.
 pub(crate) fn parse_smc(d: &Bound<'_, PyDict>) -> PyResult<Smc> {

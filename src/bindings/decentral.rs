@@ -1,41 +1,13 @@
 //! `[sensing]`, `[communication]` and `[[zone]]` dicts (resolved by the scenario layer)
 //! into [`Sensing`], [`Communication`] and [`ZoneSpec`]. Conversion only.
 
-use super::config::{get, get_opt, get_str};
-use super::convert::{pair, Real};
+use super::convert::pair;
+use super::dict::{f64_or, get, get_opt, get_str, known_keys, opt_f64};
 use super::errors::invalid;
 use super::shapes::extract_shape;
 use crate::decentral::{Communication, ConsensusGains, Sensing, SgcMode, ZoneEffect, ZoneSpec};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-
-/// A number under `key` of `d`, `None` when absent or None; `name` in errors.
-pub(crate) fn opt_f64(d: &Bound<'_, PyDict>, key: &str, name: &str) -> PyResult<Option<f64>> {
-    get_opt(d, key)?
-        .map(|v| v.extract::<Real>().map(|r| r.0))
-        .transpose()
-        .map_err(|_| invalid(&format!("{name}.{key}"), "must be a number"))
-}
-
-/// Refuses a key of `d` that is not in `known` (no setting is silently ignored).
-pub(crate) fn known_keys(d: &Bound<'_, PyDict>, name: &str, known: &[&str]) -> PyResult<()> {
-    for k in d.keys() {
-        let k: String = k
-            .extract()
-            .map_err(|_| invalid(name, "keys must be strings"))?;
-        if !known.contains(&k.as_str()) {
-            return Err(invalid(
-                &format!("{name}.{k}"),
-                format!("unknown key; expected one of {}", known.join(", ")),
-            ));
-        }
-    }
-    Ok(())
-}
-
-pub(crate) fn f64_or(d: &Bound<'_, PyDict>, key: &str, name: &str, default: f64) -> PyResult<f64> {
-    Ok(opt_f64(d, key, name)?.unwrap_or(default))
-}
 
 /// The `[sensing]` dict (`range` None for unlimited, `rate` None for every step).
 pub(crate) fn parse_sensing(d: &Bound<'_, PyDict>) -> PyResult<Sensing> {

@@ -7,6 +7,7 @@ mod batch;
 mod config;
 mod convert;
 mod decentral;
+mod dict;
 mod errors;
 mod interrupt;
 mod planning;

@@ -1,7 +1,6 @@
 //! The `[safety]` dict (resolved by the scenario layer) into [`Safety`]. Conversion only.
 
-use super::config::{get_opt, get_str};
-use super::decentral::{f64_or, known_keys};
+use super::dict::{f64_or, get_opt, get_str, known_keys};
 use super::errors::invalid;
 use crate::safety::{Filter, Safety};
 use pyo3::prelude::*;

@@ -157,7 +157,7 @@ impl PySimulator {
     /// A formation change: a dict with `spacing` or `formation`, and `blend` (s).
     fn set_formation(&mut self, d: &Bound<'_, PyDict>) -> PyResult<()> {
         let spacing = parse_spacing(d, "set_formation")?;
-        let blend = super::config::get_f64(d, "blend")?;
+        let blend = super::dict::get_f64(d, "blend")?;
         self.apply(Change::Formation { spacing, blend }, "set_formation")
     }
 
@@ -326,50 +326,8 @@ impl PySimulator {
         d.set_item("unlisted_collisions", tr.unlisted_collisions)?;
         d.set_item("near_miss_distance", self.inner.config().near_miss_distance)?;
         d.set_item("collision_distance", self.inner.config().collision_distance)?;
-        let c = self.inner.comms();
-        let e = c.stats;
-        let rms = if e.count > 0 {
-            (e.sum2 / e.count as f64).sqrt()
-        } else {
-            f64::NAN
-        };
-        d.set_item("sgc_estimate_rms", rms)?;
-        d.set_item(
-            "sgc_estimate_max",
-            if e.count > 0 { e.max } else { f64::NAN },
-        )?;
-        let iso = if e.steps > 0 {
-            e.isolated as f64 / e.steps as f64
-        } else {
-            0.0
-        };
-        d.set_item("sgc_isolated", iso)?;
-        let m = c.links.counts;
-        d.set_item("messages_sent", m.sent)?;
-        d.set_item("messages_delivered", m.delivered)?;
-        d.set_item("messages_lost", m.lost)?;
-        d.set_item("messages_jammed", m.jammed)?;
-        d.set_item("components_max", self.inner.perception().groups_max)?;
-        let s = self.inner.shield().counts;
-        let of = |c: u64| {
-            if s.filtered > 0 {
-                c as f64 / s.filtered as f64
-            } else {
-                0.0
-            }
-        };
-        d.set_item("safety_filtered_steps", s.filtered)?;
-        d.set_item("safety_active_steps", s.changed)?;
-        d.set_item("safety_infeasible_steps", s.infeasible)?;
-        d.set_item("safety_active", of(s.changed))?;
-        d.set_item("safety_infeasible", of(s.infeasible))?;
-        d.set_item("safety_max_violation", s.max_slack)?;
-        // What the filter kept while it was on: the closest pair then, and the most a
-        // pair came inside the distance in force then (None: no filtered step, or no
-        // pair).
-        let fin = |v: f64| v.is_finite().then_some(v);
-        d.set_item("safety_closest_pair", fin(s.closest))?;
-        d.set_item("safety_shortfall", fin(s.shortfall))?;
+        comms_stats(&self.inner, &d)?;
+        safety_stats(&self.inner, &d)?;
         Ok(d)
     }
 
@@ -528,6 +486,61 @@ fn check_threads(n: &Bound<'_, PyAny>, least: usize) -> PyResult<usize> {
 #[pyfunction]
 fn get_threads() -> usize {
     crate::potential::threads()
+}
+
+/// The sensing and communication part of `Simulator.stats`: the SGC estimates' error,
+/// isolation, the message counts and the largest number of groups.
+fn comms_stats(sim: &Simulator, d: &Bound<'_, PyDict>) -> PyResult<()> {
+    let c = sim.comms();
+    let e = c.stats;
+    let rms = if e.count > 0 {
+        (e.sum2 / e.count as f64).sqrt()
+    } else {
+        f64::NAN
+    };
+    d.set_item("sgc_estimate_rms", rms)?;
+    d.set_item(
+        "sgc_estimate_max",
+        if e.count > 0 { e.max } else { f64::NAN },
+    )?;
+    let iso = if e.steps > 0 {
+        e.isolated as f64 / e.steps as f64
+    } else {
+        0.0
+    };
+    d.set_item("sgc_isolated", iso)?;
+    let m = c.links.counts;
+    d.set_item("messages_sent", m.sent)?;
+    d.set_item("messages_delivered", m.delivered)?;
+    d.set_item("messages_lost", m.lost)?;
+    d.set_item("messages_jammed", m.jammed)?;
+    d.set_item("components_max", sim.perception().groups_max)?;
+    Ok(())
+}
+
+/// The safety filter's part of `Simulator.stats`.
+fn safety_stats(sim: &Simulator, d: &Bound<'_, PyDict>) -> PyResult<()> {
+    let s = sim.shield().counts;
+    let of = |c: u64| {
+        if s.filtered > 0 {
+            c as f64 / s.filtered as f64
+        } else {
+            0.0
+        }
+    };
+    d.set_item("safety_filtered_steps", s.filtered)?;
+    d.set_item("safety_active_steps", s.changed)?;
+    d.set_item("safety_infeasible_steps", s.infeasible)?;
+    d.set_item("safety_active", of(s.changed))?;
+    d.set_item("safety_infeasible", of(s.infeasible))?;
+    d.set_item("safety_max_violation", s.max_slack)?;
+    // What the filter kept while it was on: the closest pair then, and the most a
+    // pair came inside the distance in force then (None: no filtered step, or no
+    // pair).
+    let fin = |v: f64| v.is_finite().then_some(v);
+    d.set_item("safety_closest_pair", fin(s.closest))?;
+    d.set_item("safety_shortfall", fin(s.shortfall))?;
+    Ok(())
 }
 
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {

@@ -1,11 +1,9 @@
 //! `_core.Simulator3`: the 3-D closed loop ([`crate::sim3`]) from the configuration dict
 //! `swarmsmc.space.build` makes. Conversion only.
 
-use super::config::{
-    dict, get, get_f64, get_opt, get_opt_f64, get_str, parse_failures, parse_list, parse_potential,
-    parse_smc,
-};
+use super::config::{parse_failures, parse_list, parse_potential, parse_smc};
 use super::convert::{pair, to_numpy, vector};
+use super::dict::{dict, get, get_f64, get_opt, get_opt_f64, get_str};
 use super::errors::{invalid, IntoPy};
 use super::shapes::extract_shape;
 use crate::dynamics::{Integrator, Limits3, Uncertainty3};

@@ -5,8 +5,9 @@
 //! velocity from then on.
 
 use crate::error::{Error, Result};
+use crate::events::{Event, EventKind};
+use crate::obstacles::check_velocity;
 use crate::obstacles::{Shape, P2};
-use crate::sim::{Event, EventKind};
 
 /// What a zone does to a UAV inside it.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -38,7 +39,7 @@ pub struct ZoneSpec {
 impl ZoneSpec {
     /// Checks the values; errors name `key.field`.
     pub fn validate(&self, key: &str) -> Result<()> {
-        crate::sim::check_velocity(&format!("{key}.velocity"), self.velocity)?;
+        check_velocity(&format!("{key}.velocity"), self.velocity)?;
         if let ZoneEffect::GpsDenied { position_noise } = self.effect {
             if !(position_noise.is_finite() && position_noise >= 0.0) {
                 return Err(Error::invalid(

@@ -49,44 +49,15 @@ impl RoundedPath {
     /// Builds the path from at least two waypoints.
     pub fn new(waypoints: &[P2], turn_radius: f64) -> Result<Self> {
         positive("turn_radius", turn_radius)?;
-        let mut w: Vec<P2> = Vec::with_capacity(waypoints.len());
-        for (i, &p) in waypoints.iter().enumerate() {
-            crate::obstacles::check_point(&format!("waypoints[{i}]"), p)?;
-            if w.last() != Some(&p) {
-                w.push(p);
-            }
-        }
-        if w.len() < 2 {
-            return Err(Error::invalid(
-                "waypoints",
-                "need at least two distinct points",
-            ));
-        }
+        let w = distinct(waypoints)?;
         let m = w.len();
         let legs: Vec<(P2, f64)> = (0..m - 1).map(|i| unit(w[i], w[i + 1])).collect();
-        // Tangent length at each interior corner.
-        let mut tl = vec![0.0; m];
-        let mut rad = vec![0.0; m];
-        let mut theta = vec![0.0; m];
-        let mut sgn = vec![0.0; m];
-        for i in 1..m - 1 {
-            let (d0, _) = legs[i - 1];
-            let (d1, _) = legs[i];
-            let cr = d0[0] * d1[1] - d0[1] * d1[0];
-            let dt = (d0[0] * d1[0] + d0[1] * d1[1]).clamp(-1.0, 1.0);
-            let th = cr.atan2(dt).abs();
-            if th < 1e-9 {
-                continue;
-            }
-            theta[i] = th;
-            sgn[i] = cr.signum();
-            let half = (th / 2.0).tan();
-            let l = (turn_radius * half)
-                .min(0.5 * legs[i - 1].1)
-                .min(0.5 * legs[i].1);
-            tl[i] = l;
-            rad[i] = l / half;
-        }
+        let Corners {
+            tl,
+            rad,
+            theta,
+            sgn,
+        } = corners(&legs, turn_radius);
         let mut segs = Vec::new();
         let mut min_radius = f64::INFINITY;
         let mut cursor = w[0];
@@ -269,6 +240,68 @@ impl RoundedPath {
         out.extend((0..=n).map(|i| self.eval(l * i as f64 / n as f64).p));
         Ok(out)
     }
+}
+
+/// The waypoints with repeats dropped (each checked), at least two of them.
+fn distinct(waypoints: &[P2]) -> Result<Vec<P2>> {
+    let mut w: Vec<P2> = Vec::with_capacity(waypoints.len());
+    for (i, &p) in waypoints.iter().enumerate() {
+        crate::obstacles::check_point(&format!("waypoints[{i}]"), p)?;
+        if w.last() != Some(&p) {
+            w.push(p);
+        }
+    }
+    if w.len() < 2 {
+        return Err(Error::invalid(
+            "waypoints",
+            "need at least two distinct points",
+        ));
+    }
+    Ok(w)
+}
+
+/// Each waypoint's corner (0 at the two ends and where the legs are straight on).
+struct Corners {
+    /// Tangent length: how far before and after the corner the arc starts and ends.
+    tl: Vec<f64>,
+    /// The arc's radius.
+    rad: Vec<f64>,
+    /// The turn angle.
+    theta: Vec<f64>,
+    /// The turn's side: +1 left, −1 right.
+    sgn: Vec<f64>,
+}
+
+/// The corners between `legs` (unit direction and length of each), each arc of radius
+/// `turn_radius` unless the legs are too short for it (its tangents then take half of
+/// the shorter leg).
+fn corners(legs: &[(P2, f64)], turn_radius: f64) -> Corners {
+    let m = legs.len() + 1;
+    let mut c = Corners {
+        tl: vec![0.0; m],
+        rad: vec![0.0; m],
+        theta: vec![0.0; m],
+        sgn: vec![0.0; m],
+    };
+    for i in 1..m - 1 {
+        let (d0, _) = legs[i - 1];
+        let (d1, _) = legs[i];
+        let cr = d0[0] * d1[1] - d0[1] * d1[0];
+        let dt = (d0[0] * d1[0] + d0[1] * d1[1]).clamp(-1.0, 1.0);
+        let th = cr.atan2(dt).abs();
+        if th < 1e-9 {
+            continue;
+        }
+        c.theta[i] = th;
+        c.sgn[i] = cr.signum();
+        let half = (th / 2.0).tan();
+        let l = (turn_radius * half)
+            .min(0.5 * legs[i - 1].1)
+            .min(0.5 * legs[i].1);
+        c.tl[i] = l;
+        c.rad[i] = l / half;
+    }
+    c
 }
 
 #[cfg(test)]

@@ -8,6 +8,7 @@ pub use self::grid::ObstacleGrid;
 pub use self::polygon::{Polygon, MAX_VERTICES};
 pub use self::segment::SegmentField;
 pub use self::shape::{Projection, Shape};
+pub use self::velocity::{check_velocity, MAX_OBSTACLE_SPEED};
 
 mod circle;
 mod ellipse;
@@ -15,6 +16,7 @@ mod grid;
 mod polygon;
 mod segment;
 mod shape;
+mod velocity;
 
 /// A 2-D point or vector, `[x, y]`, in ft.
 pub type P2 = [f64; 2];

@@ -7,7 +7,7 @@
 //! half-shell of neighbours visit every pair within `r_c` exactly once.
 
 use super::fastexp::exp_nonpos;
-use super::kernel::{Pairs, C2};
+use super::pairs::{Pairs, C2};
 
 /// Pairs whose repulsion is below this fraction of their attraction are skipped.
 pub const CUTOFF_RATIO: f64 = 1e-16;
@@ -47,6 +47,43 @@ impl Cells {
             v.try_reserve(n.saturating_sub(v.len())).map_err(short)?;
         }
         Ok(())
+    }
+
+    /// Counting sort of the agents by cell of `g` (stable: increasing index within a
+    /// cell): `start`, `order` and the sorted positions `sx, sy`, with the sorted sums
+    /// `gx, gy` zeroed.
+    fn sort(&mut self, p: &Pairs<'_>, g: &Grid) {
+        let (n, cs, nc) = (p.xs.len(), self, g.nx * g.ny);
+        cs.cell_of.clear();
+        cs.start.clear();
+        cs.start.resize(nc + 1, 0);
+        for i in 0..n {
+            let cx = (((p.xs[i] - g.x0) / g.rc) as usize).min(g.nx - 1);
+            let cy = (((p.ys[i] - g.y0) / g.rc) as usize).min(g.ny - 1);
+            let c = (cy * g.nx + cx) as u32;
+            cs.cell_of.push(c);
+            cs.start[c as usize + 1] += 1;
+        }
+        for c in 0..nc {
+            cs.start[c + 1] += cs.start[c];
+        }
+        cs.order.clear();
+        cs.order.resize(n, 0);
+        cs.fill.clear();
+        cs.fill.extend_from_slice(&cs.start);
+        for i in 0..n {
+            let c = cs.cell_of[i] as usize;
+            cs.order[cs.fill[c] as usize] = i as u32;
+            cs.fill[c] += 1;
+        }
+        cs.sx.clear();
+        cs.sy.clear();
+        cs.sx.extend(cs.order.iter().map(|&i| p.xs[i as usize]));
+        cs.sy.extend(cs.order.iter().map(|&i| p.ys[i as usize]));
+        cs.gx.clear();
+        cs.gx.resize(n, 0.0);
+        cs.gy.clear();
+        cs.gy.resize(n, 0.0);
     }
 }
 
@@ -111,43 +148,12 @@ pub(crate) fn repulsion_cells(
     gy: &mut [f64],
     cs: &mut Cells,
 ) -> bool {
-    let Some(Grid { x0, y0, rc, nx, ny }) = grid(p, c1) else {
+    let Some(g) = grid(p, c1) else {
         return false;
     };
+    let Grid { rc, nx, ny, .. } = g;
     let C2::Uniform(c2) = p.c2 else { return false };
-    let n = p.xs.len();
-    let nc = nx * ny;
-    // Counting sort of the agents by cell (stable: increasing index within a cell).
-    cs.cell_of.clear();
-    cs.start.clear();
-    cs.start.resize(nc + 1, 0);
-    for i in 0..n {
-        let cx = (((p.xs[i] - x0) / rc) as usize).min(nx - 1);
-        let cy = (((p.ys[i] - y0) / rc) as usize).min(ny - 1);
-        let c = (cy * nx + cx) as u32;
-        cs.cell_of.push(c);
-        cs.start[c as usize + 1] += 1;
-    }
-    for c in 0..nc {
-        cs.start[c + 1] += cs.start[c];
-    }
-    cs.order.clear();
-    cs.order.resize(n, 0);
-    cs.fill.clear();
-    cs.fill.extend_from_slice(&cs.start);
-    for i in 0..n {
-        let c = cs.cell_of[i] as usize;
-        cs.order[cs.fill[c] as usize] = i as u32;
-        cs.fill[c] += 1;
-    }
-    cs.sx.clear();
-    cs.sy.clear();
-    cs.sx.extend(cs.order.iter().map(|&i| p.xs[i as usize]));
-    cs.sy.extend(cs.order.iter().map(|&i| p.ys[i as usize]));
-    cs.gx.clear();
-    cs.gx.resize(n, 0.0);
-    cs.gy.clear();
-    cs.gy.resize(n, 0.0);
+    cs.sort(p, &g);
     let rc2 = rc * rc;
     let inv = p.inv_c3;
     let (sx, sy, sgx, sgy) = (&cs.sx, &cs.sy, &mut cs.gx, &mut cs.gy);

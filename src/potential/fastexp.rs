@@ -3,7 +3,10 @@
 //! scheme, and 2^n built from the exponent bits. Valid on `[EXP_CLAMP, 0]`, where it is
 //! within a few ulp of `f64::exp` (tested below).
 
-use super::swarm::EXP_CLAMP;
+/// Lower clamp on the exponent `−r²/c3`. `exp(−500) ≈ 7e−218`, so clamping changes
+/// nothing a double can resolve next to the attraction term, and it keeps `exp`
+/// off its slow underflow path.
+pub const EXP_CLAMP: f64 = -500.0;
 
 const LOG2E: f64 = std::f64::consts::LOG2_E;
 /// ln 2 split so that `n·LN2_HI` is exact for |n| < 2^11.

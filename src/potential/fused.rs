@@ -19,9 +19,10 @@
 use super::fastexp::exp_nonpos;
 pub(crate) use super::kernel::Vel;
 use super::kernel::{
-    add_tail, lane_sum, rate_term, simd_level, small, split_row, Kind, PairSink, Pairs, Simd,
-    Workspace, C2, SMALL_AGENTS,
+    add_tail, lane_sum, rate_term, simd_level, small, split_row, Kind, PairSink, Simd, Workspace,
+    SMALL_AGENTS,
 };
+use super::pairs::{Pairs, C2};
 use crate::pool::join_on;
 use std::ops::Range;
 

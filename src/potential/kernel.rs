@@ -17,6 +17,7 @@
 
 use super::cells::{repulsion_cells, takes, Cells};
 use super::fastexp::exp_nonpos;
+use super::pairs::{Pairs, C2};
 use super::tune::{tuning_enabled, Choice, Probe};
 use crate::pool::{join_on, Pool};
 use std::ops::Range;
@@ -129,23 +130,6 @@ pub fn threads() -> usize {
 /// Sets the thread count (0 restores the default). Results do not depend on it.
 pub fn set_threads(n: usize) {
     THREADS.store(n, Ordering::Relaxed);
-}
-
-/// The per-pair repulsion magnitudes `c2`.
-#[derive(Clone, Copy)]
-pub(crate) enum C2<'a> {
-    Uniform(f64),
-    /// Row-major N×N.
-    Matrix(&'a [f64]),
-}
-
-/// What one pass over a block of rows needs.
-#[derive(Clone, Copy)]
-pub(crate) struct Pairs<'a> {
-    pub xs: &'a [f64],
-    pub ys: &'a [f64],
-    pub c2: C2<'a>,
-    pub inv_c3: f64,
 }
 
 /// One block's output: repulsion sums (to be subtracted from the attraction) and the

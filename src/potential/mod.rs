@@ -5,7 +5,7 @@
 //! loops vectorise.
 
 pub use self::cells::CUTOFF_RATIO;
-pub use self::fastexp::exp_neg;
+pub use self::fastexp::{exp_neg, EXP_CLAMP};
 pub use self::grid::Grid;
 pub use self::kernel::{
     available_simd, set_threads, simd_level, threads, Simd, Workspace, BLOCKS, PAR_MIN_AGENTS,
@@ -13,7 +13,7 @@ pub use self::kernel::{
 };
 pub use self::khatib::{Khatib, ObstacleField, KHATIB_FLOOR_FRACTION};
 pub use self::lattice::Lattice;
-pub use self::swarm::{centroid as swarm_centroid, Repulsion, SwarmPotential, EXP_CLAMP};
+pub use self::swarm::{centroid as swarm_centroid, Repulsion, SwarmPotential};
 
 mod cells;
 mod fastexp;
@@ -22,5 +22,6 @@ mod grid;
 mod kernel;
 mod khatib;
 mod lattice;
+mod pairs;
 mod swarm;
 pub mod tune;

@@ -1,19 +1,16 @@
 //! Gazi's swarm potential, eq. (6):
 //! `J_ij = c1/2·‖x_i − x_j‖² + c2_ij·c3/2·exp(−‖x_i − x_j‖²/c3)`.
 
+use super::fastexp::EXP_CLAMP;
 use super::fused::{gradient_rate, small_gradient_rate, Vel};
 use super::grid::Grid;
 use super::kernel::{
-    rate_rows, rate_scratch, repulsion, threads, Pairs, Workspace, C2, PAR_MIN_AGENTS, SMALL_AGENTS,
+    rate_rows, rate_scratch, repulsion, threads, Workspace, PAR_MIN_AGENTS, SMALL_AGENTS,
 };
 use super::lattice::Lattice;
+use super::pairs::{Pairs, C2};
 use crate::error::try_filled;
 use crate::error::{finite, positive, Error, Result};
-
-/// Lower clamp on the exponent `−r²/c3`. `exp(−500) ≈ 7e−218`, so clamping changes
-/// nothing a double can resolve next to the attraction term, and it keeps `exp`
-/// off its slow underflow path.
-pub const EXP_CLAMP: f64 = -500.0;
 
 /// The repulsion magnitude `c2`: one value for every pair, or one per pair (a formation).
 #[derive(Debug, Clone, PartialEq)]

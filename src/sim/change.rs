@@ -4,11 +4,12 @@
 //! it is applied by [`super::Simulator::apply`] between two steps, so the same change at
 //! the same step gives the same bits.
 
-use super::config::{Model, ObstacleSpec};
-use super::world::check_velocity;
+use super::model::Model;
+use super::obstacle_spec::ObstacleSpec;
 use crate::control::Smc;
 use crate::decentral::{Communication, Sensing, ZoneSpec};
 use crate::error::{finite, positive, Error, Result};
+use crate::obstacles::check_velocity;
 use crate::obstacles::P2;
 use crate::safety::Safety;
 

@@ -2,74 +2,17 @@
 //! and builds this; [`SimConfig::validate`] checks it again on the Rust side.
 
 use super::change::{check_decentral, Scheduled};
+use super::model::Model;
+use super::obstacle_spec::ObstacleSpec;
 use crate::control::Smc;
 use crate::decentral::{Communication, Sensing, ZoneSpec};
 use crate::dynamics::{Integrator, Limits, Uncertainty};
 use crate::error::{positive, Error, Result};
 use crate::guidance::Guidance;
-use crate::obstacles::{Shape, P2};
-use crate::potential::{Khatib, SwarmPotential};
+use crate::obstacles::check_velocity;
+use crate::obstacles::P2;
+use crate::potential::SwarmPotential;
 use crate::safety::Safety;
-
-/// Which vehicle model the agents follow.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Model {
-    /// Eq. (10) under sliding-mode control.
-    PointMass,
-    /// Eq. (9): `ẋ_i = −∇_i J + ẋ_cmd`.
-    Kinematic,
-    /// `ẍ = u + f(t)`, `‖u‖ ≤ a_max`, `‖ẋ‖ ≤ v_max` under the same sliding surface
-    /// (eq. 15), with the law in the inertial frame: a holonomic vehicle that may hover
-    /// ([`crate::dynamics::double_integrator`]). Its `a_max` is carried as both
-    /// `Limits::u1_max` and `Limits::u2_max`, and `Limits::v_min` is 0.
-    DoubleIntegrator,
-}
-
-impl Model {
-    /// Whether the agents have a velocity state and fly under the sliding-mode law
-    /// (everything but the kinematic swarm).
-    pub fn is_second_order(self) -> bool {
-        self != Model::Kinematic
-    }
-}
-
-/// One obstacle of the scenario.
-#[derive(Debug, Clone)]
-pub struct ObstacleSpec {
-    /// The shape as given (the critical area, for a radar).
-    pub shape: Shape,
-    /// η and ρ0 of eq. (33).
-    pub khatib: Khatib,
-    /// A pop-up: appears at this time (s); `None` for a known obstacle.
-    pub appear_at: Option<f64>,
-    /// A pop-up enters the potential once the nearest active UAV is this close (ft);
-    /// `None`: as soon as it appears.
-    pub detect_range: Option<f64>,
-    /// A pop-up is replaced by the oval of eqs. (34) to (36) when detected.
-    pub reshape: bool,
-    /// The obstacle moves at this velocity from t = 0 (ft/s); `[0, 0]` for a fixed one.
-    pub velocity: P2,
-    /// The obstacle leaves the potential at this time (s); `None`: it stays.
-    pub disappear_at: Option<f64>,
-    /// A radar's danger area (a larger circle around it), for the `danger_time` tracker.
-    pub danger: Option<Shape>,
-}
-
-impl ObstacleSpec {
-    /// A fixed obstacle, known from the start, with no danger area.
-    pub fn fixed(shape: Shape, khatib: Khatib) -> Self {
-        Self {
-            shape,
-            khatib,
-            appear_at: None,
-            detect_range: None,
-            reshape: false,
-            velocity: [0.0; 2],
-            disappear_at: None,
-            danger: None,
-        }
-    }
-}
 
 /// A UAV that stops and drops out of the swarm.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -174,6 +117,37 @@ impl SimConfig {
 
     /// Checks the configuration; the error names the field.
     pub fn validate(&self) -> Result<()> {
+        let n = self.validate_run()?;
+        self.validate_swarm(n)?;
+        self.validate_schedule(n)?;
+        positive("mission.goal_tolerance", self.goal_tolerance)?;
+        positive("sim.collision_distance", self.collision_distance)?;
+        if !(self.near_miss_distance.is_finite() && self.near_miss_distance >= 0.0) {
+            return Err(Error::invalid(
+                "sim.near_miss_distance",
+                format!("must be ≥ 0, got {}", self.near_miss_distance),
+            ));
+        }
+        self.validate_motion()?;
+        for (i, c) in self.changes.iter().enumerate() {
+            c.validate(&format!("event[{i}]"), n, self.model, self.dt)?;
+        }
+        self.sensing.validate("sensing", self.dt)?;
+        self.communication.validate("communication", self.dt)?;
+        check_decentral("sensing", self.model, !self.sensing.is_exact())?;
+        check_decentral("communication", self.model, self.communication.consensus())?;
+        for (i, z) in self.zones.iter().enumerate() {
+            z.validate(&format!("zone[{i}]"))?;
+        }
+        self.safety.validate("safety")?;
+        let on = self.safety.on();
+        super::change::check_safety("safety", self.model, on)?;
+        let f_bar = self.uncertainty.bound();
+        super::change::check_brake("safety", self.model, &self.limits, f_bar, on)
+    }
+
+    /// The run's own settings and the swarm's size; returns N.
+    fn validate_run(&self) -> Result<usize> {
         let n = self.positions.len();
         if n == 0 {
             return Err(Error::invalid("swarm.count", "need at least one UAV"));
@@ -194,6 +168,11 @@ impl SimConfig {
                 "speeds, headings and phases need one entry per UAV",
             ));
         }
+        Ok(n)
+    }
+
+    /// Positions, the potential's size, the vehicle limits and the initial speeds.
+    fn validate_swarm(&self, n: usize) -> Result<()> {
         for (i, p) in self.positions.iter().enumerate() {
             crate::obstacles::check_point(&format!("swarm.positions[{i}]"), *p)?;
         }
@@ -213,6 +192,11 @@ impl SimConfig {
                 }
             }
         }
+        Ok(())
+    }
+
+    /// The failures' UAVs and times, and when pop-ups appear and are detected.
+    fn validate_schedule(&self, n: usize) -> Result<()> {
         for (i, f) in self.failures.iter().enumerate() {
             if f.agent >= n {
                 return Err(Error::invalid(
@@ -240,16 +224,13 @@ impl SimConfig {
                 positive(&format!("obstacle[{i}].detect_range"), r)?;
             }
         }
-        positive("mission.goal_tolerance", self.goal_tolerance)?;
-        positive("sim.collision_distance", self.collision_distance)?;
-        if !(self.near_miss_distance.is_finite() && self.near_miss_distance >= 0.0) {
-            return Err(Error::invalid(
-                "sim.near_miss_distance",
-                format!("must be ≥ 0, got {}", self.near_miss_distance),
-            ));
-        }
+        Ok(())
+    }
+
+    /// How the obstacles move and when they leave.
+    fn validate_motion(&self) -> Result<()> {
         for (i, o) in self.obstacles.iter().enumerate() {
-            super::world::check_velocity(&format!("obstacle[{i}].velocity"), o.velocity)?;
+            check_velocity(&format!("obstacle[{i}].velocity"), o.velocity)?;
             if let Some(a) = o.disappear_at {
                 if !(a.is_finite() && a >= o.appear_at.unwrap_or(0.0)) {
                     return Err(Error::invalid(
@@ -259,20 +240,6 @@ impl SimConfig {
                 }
             }
         }
-        for (i, c) in self.changes.iter().enumerate() {
-            c.validate(&format!("event[{i}]"), n, self.model, self.dt)?;
-        }
-        self.sensing.validate("sensing", self.dt)?;
-        self.communication.validate("communication", self.dt)?;
-        check_decentral("sensing", self.model, !self.sensing.is_exact())?;
-        check_decentral("communication", self.model, self.communication.consensus())?;
-        for (i, z) in self.zones.iter().enumerate() {
-            z.validate(&format!("zone[{i}]"))?;
-        }
-        self.safety.validate("safety")?;
-        let on = self.safety.on();
-        super::change::check_safety("safety", self.model, on)?;
-        let f_bar = self.uncertainty.bound();
-        super::change::check_brake("safety", self.model, &self.limits, f_bar, on)
+        Ok(())
     }
 }

@@ -11,10 +11,10 @@
 //! failure is. A term whose weight is 0 adds nothing (not even a signed zero), so the
 //! weights `progress`, `danger`, `collision` alone give the former reward bit for bit.
 
-use super::events::EventKind;
 use super::observe::{clearance, nearest_uav, progress, reference, reference_at, sgc};
 use super::simulator::Simulator;
 use crate::error::Result;
+use crate::events::EventKind;
 use crate::obstacles::P2;
 
 /// The reward's weights, one per term of [`RewardWeights::TERMS`], and the lengths the

@@ -96,41 +96,36 @@ impl KinematicWork {
         k1: Option<(&[f64], &[f64])>,
     ) {
         let n = xs.len();
-        let [k1x, k1y, k2x, k2y, k3x, k3y, k4x, k4y] = &mut self.k;
-        for v in [
-            &mut *k1x,
-            &mut *k1y,
-            &mut *k2x,
-            &mut *k2y,
-            &mut *k3x,
-            &mut *k3y,
-            &mut *k4x,
-            &mut *k4y,
-            &mut self.gx,
-            &mut self.gy,
-            &mut self.tx,
-            &mut self.ty,
-        ] {
+        for v in self
+            .k
+            .iter_mut()
+            .chain([&mut self.gx, &mut self.gy, &mut self.tx, &mut self.ty])
+        {
             v.resize(n, 0.0);
         }
+        let threads = self.threads;
+        let rhs = |t: f64,
+                   x: &[f64],
+                   y: &[f64],
+                   g: [&mut Vec<f64>; 2],
+                   k: [&mut [f64]; 2],
+                   ws: &mut Workspace| {
+            let ([gx, gy], [kx, ky]) = (g, k);
+            kinematic_rhs(pot, field, guidance, t, x, y, gx, gy, kx, ky, ws, threads);
+        };
+        let [k1x, k1y, ..] = &mut self.k;
         match k1 {
             Some((a, b)) => {
                 k1x.copy_from_slice(a);
                 k1y.copy_from_slice(b);
             }
-            None => kinematic_rhs(
-                pot,
-                field,
-                guidance,
+            None => rhs(
                 t,
                 xs,
                 ys,
-                &mut self.gx,
-                &mut self.gy,
-                k1x,
-                k1y,
+                [&mut self.gx, &mut self.gy],
+                [k1x, k1y],
                 &mut self.ws,
-                self.threads,
             ),
         }
         if integ == Integrator::Euler {
@@ -140,57 +135,20 @@ impl KinematicWork {
             }
             return;
         }
-        let stage = |h: f64, kx: &[f64], ky: &[f64], tx: &mut [f64], ty: &mut [f64]| {
+        // Stages 2 to 4 of RK4: each from the state moved along the last stage's slope
+        // (by dt/2, dt/2, then dt), evaluated at t + dt/2, t + dt/2 and t + dt.
+        for (s, c) in [(1, 0.5), (2, 0.5), (3, 1.0)] {
+            let (done, next) = self.k.split_at_mut(2 * s);
+            let (kx, ky, h) = (&done[2 * s - 2], &done[2 * s - 1], c * dt);
             for i in 0..n {
-                tx[i] = xs[i] + h * kx[i];
-                ty[i] = ys[i] + h * ky[i];
+                self.tx[i] = xs[i] + h * kx[i];
+                self.ty[i] = ys[i] + h * ky[i];
             }
-        };
-        stage(0.5 * dt, k1x, k1y, &mut self.tx, &mut self.ty);
-        kinematic_rhs(
-            pot,
-            field,
-            guidance,
-            t + 0.5 * dt,
-            &self.tx,
-            &self.ty,
-            &mut self.gx,
-            &mut self.gy,
-            k2x,
-            k2y,
-            &mut self.ws,
-            self.threads,
-        );
-        stage(0.5 * dt, k2x, k2y, &mut self.tx, &mut self.ty);
-        kinematic_rhs(
-            pot,
-            field,
-            guidance,
-            t + 0.5 * dt,
-            &self.tx,
-            &self.ty,
-            &mut self.gx,
-            &mut self.gy,
-            k3x,
-            k3y,
-            &mut self.ws,
-            self.threads,
-        );
-        stage(dt, k3x, k3y, &mut self.tx, &mut self.ty);
-        kinematic_rhs(
-            pot,
-            field,
-            guidance,
-            t + dt,
-            &self.tx,
-            &self.ty,
-            &mut self.gx,
-            &mut self.gy,
-            k4x,
-            k4y,
-            &mut self.ws,
-            self.threads,
-        );
+            let [nx, ny, ..] = next else { unreachable!() };
+            let g = [&mut self.gx, &mut self.gy];
+            rhs(t + h, &self.tx, &self.ty, g, [nx, ny], &mut self.ws);
+        }
+        let [k1x, k1y, k2x, k2y, k3x, k3y, k4x, k4y] = &self.k;
         let h = dt / 6.0;
         for i in 0..n {
             xs[i] += h * (k1x[i] + 2.0 * k2x[i] + 2.0 * k3x[i] + k4x[i]);

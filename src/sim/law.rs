@@ -4,8 +4,8 @@
 //! same surface and law with `T = I` (the inertial frame), saturated to `‖u‖ ≤ a_max`. A UAV under outside command
 //! switches on its own surface `s = ẋ_i − v_ref` instead, with `v̇_ref` the commanded acceleration.
 
-use super::config::Model;
 use super::mission::Mission;
+use super::model::Model;
 use super::sense::Scratch;
 use super::swarm::Swarm;
 use super::world::World;
@@ -86,13 +86,7 @@ impl Law {
             sc.ys.iter().sum::<f64>() * inv,
         ];
         if model == Model::Kinematic {
-            let cmd = mission.command(t, sgc, [0.0, 0.0]);
-            for (a, &i) in swarm.ids.iter().enumerate() {
-                // ẋ at the start of the step: also stage 1 of the kinematic RK4.
-                sc.fx[a] = -sc.gx[a] + cmd.v[0];
-                sc.fy[a] = -sc.gy[a] + cmd.v[1];
-                swarm.vel[i] = [sc.fx[a], sc.fy[a]];
-            }
+            kinematic(mission.command(t, sgc, [0.0, 0.0]), swarm, sc);
             return Ok(());
         }
         let vsgc = [
@@ -115,13 +109,7 @@ impl Law {
         } else {
             0.0
         };
-        let amp = unc.amplitude.map(f64::to_bits);
-        if self.f_bar.0 != amp {
-            self.f_bar = (amp, unc.bound());
-        }
-        let f_bar = self.f_bar.1;
-        let u0 = self.smc.u0(f_bar, j_bar);
-        let u0_own = f_bar + self.smc.epsilon;
+        let (u0, u0_own) = self.gains(unc, j_bar);
         // The double integrator is driven in the inertial frame: T(ψ) = I.
         let holonomic = model == Model::DoubleIntegrator;
         for (a, &i) in swarm.ids.iter().enumerate() {
@@ -153,21 +141,25 @@ impl Law {
             } else {
                 lim.saturate(self.smc.control_rotated(sc.trig[a], s, a_cmd, ff, k))
             };
-            if !(u[0].is_finite() && u[1].is_finite()) {
-                return Err(Error::Simulation {
-                    t,
-                    agent: i,
-                    what: format!(
-                        "control is not finite (u = [{}, {}], s = [{}, {}])",
-                        u[0], u[1], s[0], s[1]
-                    ),
-                });
-            }
+            finite(t, i, u, s)?;
             self.s[i] = s;
             self.u[i] = u;
             swarm.vel[i] = v;
         }
         Ok(())
+    }
+
+    /// The switching gains: the swarm's `u0` (ε of eq. 24 plus f̄, and J̄ of eq. 21 for
+    /// the "paper" gain) and a commanded UAV's `f̄ + ε`; f̄ is formed once per set of
+    /// amplitudes.
+    #[inline]
+    fn gains(&mut self, unc: &Uncertainty, j_bar: f64) -> (f64, f64) {
+        let amp = unc.amplitude.map(f64::to_bits);
+        if self.f_bar.0 != amp {
+            self.f_bar = (amp, unc.bound());
+        }
+        let f_bar = self.f_bar.1;
+        (self.smc.u0(f_bar, j_bar), f_bar + self.smc.epsilon)
     }
 
     /// The feed-forward `d/dt ∇J` into `(fx, fy)` for the "equivalent" law (with the
@@ -229,4 +221,30 @@ impl Law {
         let beta = swarm.pot.hessian_bound(&sc.xs, &sc.ys) + beta_obs + beta_slots;
         n as f64 * beta * (k + alpha + vc[0].hypot(vc[1]))
     }
+}
+
+/// The kinematic swarm's velocity (eq. 9), `ẋ = −∇J + ẋ_cmd`, at the start of the step:
+/// also stage 1 of its RK4.
+fn kinematic(cmd: Command, swarm: &mut Swarm, sc: &mut Scratch) {
+    for (a, &i) in swarm.ids.iter().enumerate() {
+        sc.fx[a] = -sc.gx[a] + cmd.v[0];
+        sc.fy[a] = -sc.gy[a] + cmd.v[1];
+        swarm.vel[i] = [sc.fx[a], sc.fy[a]];
+    }
+}
+
+/// UAV `i`'s control `u`, or the error that stops the run at `t` when it is not finite.
+#[inline]
+fn finite(t: f64, i: usize, u: [f64; 2], s: [f64; 2]) -> Result<()> {
+    if u[0].is_finite() && u[1].is_finite() {
+        return Ok(());
+    }
+    Err(Error::Simulation {
+        t,
+        agent: i,
+        what: format!(
+            "control is not finite (u = [{}, {}], s = [{}, {}])",
+            u[0], u[1], s[0], s[1]
+        ),
+    })
 }

@@ -1,8 +1,8 @@
 //! The mission: where the SGC (eq. 8) is told to go (eq. 9), the goal, and relocation
 //! to a new goal along a path replanned in flight.
 
-use super::events::{Event, EventKind};
 use crate::error::{Error, Result};
+use crate::events::{Event, EventKind};
 use crate::guidance::{target, Command, Guidance, Orbit, RoundedPath};
 use crate::obstacles::P2;
 

@@ -54,21 +54,7 @@ impl ObserveSpec {
 /// The SGC (eq. 8) of the active UAVs and its velocity, summed in index order and
 /// scaled by 1/n exactly as the control law forms them; `None` when none is left.
 pub fn sgc(sim: &Simulator) -> Option<(P2, P2)> {
-    let sw = sim.swarm();
-    let on = || (0..sw.len()).filter(|&i| sw.active[i]);
-    let count = on().count();
-    if count == 0 {
-        return None;
-    }
-    let inv = 1.0 / count as f64;
-    // Summed from −0.0 in index order, as `Iterator::sum` does (the same bits).
-    let (mut x, mut v) = ([-0.0; 2], [-0.0; 2]);
-    for i in on() {
-        let (a, vi) = (&sw.agents[i], sw.velocity_of(i));
-        (x[0], x[1]) = (x[0] + a.x, x[1] + a.y);
-        (v[0], v[1]) = (v[0] + vi[0], v[1] + vi[1]);
-    }
-    Some(([x[0] * inv, x[1] * inv], [v[0] * inv, v[1] * inv]))
+    sim.swarm().sgc()
 }
 
 /// The reference of eq. (9) now, formed from the current SGC (not the last step's).

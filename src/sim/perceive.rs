@@ -10,11 +10,11 @@
 //! Each UAV's sum runs over its neighbours in index order, with its own noise per
 //! neighbour ([`crate::decentral::noise`]): the result does not depend on the threads.
 
-use super::events::{Event, EventKind};
 use super::sense::Scratch;
 use super::swarm::Swarm;
 use super::world::World;
 use crate::decentral::{components, normals, Neighbours, Sensing, Stream, Zones};
+use crate::events::{Event, EventKind};
 use crate::obstacles::P2;
 use crate::potential::{exp_neg, Repulsion};
 

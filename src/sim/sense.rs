@@ -4,8 +4,8 @@
 //! neighbour distance for the trackers and, for the feed-forward law, the exact rate
 //! of the obstacle part (moving obstacles included).
 
-use super::config::Model;
 use super::kinematic::KinematicWork;
+use super::model::Model;
 use super::swarm::Swarm;
 use super::world::World;
 use crate::obstacles::P2;

@@ -12,12 +12,12 @@
 //! Each UAV's program depends only on the state, so the result does not depend on the
 //! order or the threads.
 
-use super::config::Model;
-use super::events::{Event, EventKind};
+use super::model::Model;
 use super::sense::Scratch;
 use super::swarm::Swarm;
 use crate::decentral::{normals, Buckets, Sensing, Stream, Zones};
 use crate::dynamics::Limits;
+use crate::events::{Event, EventKind};
 use crate::obstacles::P2;
 use crate::potential::ObstacleField;
 use crate::safety::{

@@ -17,11 +17,11 @@
 
 use super::change::{check_decentral, check_spacing, Change, Scheduled, Spacing};
 use super::communicate::Comms;
-use super::config::{Model, SimConfig};
-use super::events::{Event, EventKind};
+use super::config::SimConfig;
 use super::integrate::{self, hyp};
 use super::law::Law;
 use super::mission::{Arrival, Mission};
+use super::model::Model;
 use super::perceive::Perception;
 use super::recorder::Recorder;
 use super::sense::Scratch;
@@ -34,6 +34,7 @@ use super::world::World;
 use crate::control::{Gain, Smc, Switching};
 use crate::dynamics::{Integrator, PointMass, TrigCarry};
 use crate::error::{Error, Result};
+use crate::events::{Event, EventKind};
 use crate::obstacles::P2;
 use crate::potential::{threads, ObstacleField};
 
@@ -431,7 +432,7 @@ impl Simulator {
             return self.comms.estimates.iter().map(|z| [z[0], z[1]]).collect();
         }
         let mut out = vec![[f64::NAN; 2]; n];
-        if let Some((x, _)) = super::observe::sgc(self) {
+        if let Some((x, _)) = self.swarm.sgc() {
             for &i in &self.swarm.ids {
                 out[i] = x;
             }

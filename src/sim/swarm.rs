@@ -2,8 +2,8 @@
 //! active ones, a formation change in progress, and the UAVs under outside command.
 
 use super::change::Spacing;
-use super::config::Model;
 use super::formation::Blend;
+use super::model::Model;
 use super::slots::Slots;
 use crate::dynamics::double_integrator::within;
 use crate::dynamics::{Limits, PointMass};
@@ -113,6 +113,25 @@ impl Swarm {
     #[inline]
     pub fn velocity_of(&self, i: usize) -> P2 {
         self.agents[i].velocity_rotated(self.heading_trig(i))
+    }
+
+    /// The SGC (eq. 8) of the active UAVs and its velocity, summed in index order and
+    /// scaled by 1/n exactly as the control law forms them; `None` when none is left.
+    pub fn sgc(&self) -> Option<(P2, P2)> {
+        let on = || (0..self.len()).filter(|&i| self.active[i]);
+        let count = on().count();
+        if count == 0 {
+            return None;
+        }
+        let inv = 1.0 / count as f64;
+        // Summed from −0.0 in index order, as `Iterator::sum` does (the same bits).
+        let (mut x, mut v) = ([-0.0; 2], [-0.0; 2]);
+        for i in on() {
+            let (a, vi) = (&self.agents[i], self.velocity_of(i));
+            (x[0], x[1]) = (x[0] + a.x, x[1] + a.y);
+            (v[0], v[1]) = (v[0] + vi[0], v[1] + vi[1]);
+        }
+        Some(([x[0] * inv, x[1] * inv], [v[0] * inv, v[1] * inv]))
     }
 
     /// Number of UAVs, failed ones included.

@@ -2,10 +2,10 @@
 //! Table 1's minimum distances, collision episodes, near misses, time inside danger
 //! areas, time at the hard limits, control effort and chattering.
 
-use super::config::Model;
-use super::events::{Event, EventKind};
+use super::model::Model;
 use super::world::World;
 use crate::dynamics::{Limits, PointMass};
+use crate::events::{Event, EventKind};
 use crate::obstacles::P2;
 
 /// At most this many collision episodes are listed as events; the rest are counted

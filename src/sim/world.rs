@@ -4,34 +4,13 @@
 //! obstacle's position is exact and piecewise linear in time: `o(t) = o_c + v·(t − t_c)`
 //! since its last change of velocity at `t_c`.
 
-use super::config::ObstacleSpec;
-use super::events::{Event, EventKind};
+use super::obstacle_spec::ObstacleSpec;
 use super::popup::oval;
 use crate::error::{Error, Result};
+use crate::events::{Event, EventKind};
 use crate::guidance::Guidance;
 use crate::obstacles::{Shape, P2};
 use crate::potential::ObstacleField;
-
-/// The fastest an obstacle may move, ft/s (about 900 times the speed of sound). Much
-/// faster, it leaves the ±1e12 ft world that coordinates are limited to within a run,
-/// and later calls (a relocation's planning, the viewer) fail on its position instead.
-pub const MAX_OBSTACLE_SPEED: f64 = 1e6;
-
-/// Checks an obstacle velocity: finite, each component within ±[`MAX_OBSTACLE_SPEED`].
-pub fn check_velocity(key: &str, v: P2) -> Result<()> {
-    for (i, &c) in v.iter().enumerate() {
-        if !(c.is_finite() && c.abs() <= MAX_OBSTACLE_SPEED) {
-            return Err(Error::invalid(
-                format!("{key}[{i}]"),
-                format!(
-                    "must be finite and within ±{MAX_OBSTACLE_SPEED:e} ft/s (faster, the \
-                     obstacle leaves the ±1e12 ft world within a run), got {c}"
-                ),
-            ));
-        }
-    }
-    Ok(())
-}
 
 /// One obstacle's life.
 #[derive(Debug, Clone)]
