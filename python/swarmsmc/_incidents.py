@@ -1,9 +1,11 @@
 """Where things went wrong, for the pictures (the viewer's marks, the PNGs' markers):
 where each collision episode began, and where each near miss began in the recorded
-frames."""
+frames; and an obstacle collision episode (an :class:`~swarmsmc.Event`) in numbers and
+words, for a result's summary and the viewer's incident list."""
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
@@ -52,3 +54,30 @@ def near_miss_marks(result, limit: int = MAX_NEAR_MARKS) -> tuple[list[dict[str,
                 out.append({"t": float(result.t[k]), "x": float(m[0]), "y": float(m[1])})
         prev = pairs
     return out, total
+
+
+def _depth(e: Any) -> float | None:
+    """How deep (ft, ≥ 0) a UAV went in an obstacle collision episode; None where the
+    event does not say (a file saved before the depth was recorded)."""
+    d = e.detail.get("distance")
+    return None if d is None or not math.isfinite(d) else max(-d, 0.0)
+
+
+def _obstacle_name(d: dict[str, Any]) -> str:
+    """``obstacle 2 ("ridge")``; the name left out where it is only ``obstacle[2]``."""
+    k, name = d.get("obstacle"), d.get("name")
+    return f'obstacle {k} ("{name}")' if name and name != f"obstacle[{k}]" else f"obstacle {k}"
+
+
+def _inside_episode(e: Any, t: np.ndarray) -> str:
+    """One obstacle collision episode in words: who, which obstacle, when, how deep."""
+    d = e.detail
+    until = d.get("until")
+    if until is not None:
+        when = f"from t = {e.t:.1f} s to {until:.1f} s"
+    else:
+        end = f", t = {float(t[-1]):.1f} s" if t.size else ""
+        when = f"from t = {e.t:.1f} s on (still inside at the end{end})"
+    depth = _depth(e)
+    how = "its depth was not recorded" if depth is None else f"{depth:.1f} ft deep at most"
+    return f"UAV {e.agent} was inside {_obstacle_name(d)} {when}, {how}"

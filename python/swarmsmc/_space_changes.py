@@ -15,6 +15,8 @@ import numpy as np
 
 from . import _core
 from ._live import formation_change, merged_controller
+from ._space_route import plan3d, planned_guidance
+from ._space_shapes import _core_obstacle
 from .errors import PlanningError
 from .result import Event
 
@@ -66,20 +68,6 @@ def obstacle_table(shape: Any) -> dict[str, Any]:
     )
 
 
-def shape3_of(o: dict[str, Any]) -> Any:
-    """The 3-D shape of an obstacle table (the inverse of :func:`obstacle_table`)."""
-    k = o["kind"]
-    if k in ("sphere", "radar"):
-        return _core.Sphere(o["center"], o["radius"])
-    if k == "cuboid":
-        return _core.Cuboid(o["center"], o["size"], o.get("angle_deg", 0.0))
-    if k == "cylinder":
-        return _core.Cylinder(o["center"], o["radius"], o["floor"], o["ceiling"])
-    from .space import _shape2
-
-    return _core.Prism(_shape2(o["shape"]), o["floor"], o["ceiling"])
-
-
 class Changes:
     """The in-flight API; mixed into :class:`swarmsmc.space.Simulator3`."""
 
@@ -126,8 +114,6 @@ class Changes:
         """A threat enters the potential now (it counts as a pop-up in Table 1): a
         :class:`swarmsmc.Sphere`, ``Cuboid``, ``Cylinder`` or ``Prism``; η and ρ0 default
         to ``obstacle_defaults.popup_eta`` and ``popup_influence``. Returns its index."""
-        from .space import _core_obstacle
-
         self._live("add_obstacle")
         od = self._scenario["obstacle_defaults"]
         k = len(self._meta["obstacles"])
@@ -209,8 +195,6 @@ class Changes:
         from the SGC, around and over the obstacles known now (fixed ones present now).
         Returns the planning time in ms. A route that cannot be planned is a
         PlanningError, recorded as a "replan_failed" event; the swarm flies on."""
-        from .space import plan3d, planned_guidance
-
         self._live("set_goal")
         g = triple(goal, "goal")
         start = self._core.sgc

@@ -319,11 +319,8 @@ _HELP = {
 }
 
 
-def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(
-        prog="swarmsmc", description="UAV swarm control with potential functions and sliding modes"
-    )
-    sub = p.add_subparsers(dest="cmd")
+def _add_run_parser(sub) -> None:
+    """The ``run`` subcommand and its options."""
     r = sub.add_parser(
         "run",
         help="run a scenario file or built-in (default: tactical)",
@@ -347,6 +344,15 @@ def main(argv: list[str] | None = None) -> int:
     r.add_argument(
         "--html", action="store_true", help="also write DIR/trajectory.html (an offline replay)"
     )
+
+
+def _parser() -> argparse.ArgumentParser:
+    """The ``swarmsmc`` argument parser, with every subcommand."""
+    p = argparse.ArgumentParser(
+        prog="swarmsmc", description="UAV swarm control with potential functions and sliding modes"
+    )
+    sub = p.add_subparsers(dest="cmd")
+    _add_run_parser(sub)
     v = sub.add_parser(
         "view", help="write a saved run (.npz) or sweep (.csv, .parquet) as an HTML page"
     )
@@ -381,10 +387,12 @@ def main(argv: list[str] | None = None) -> int:
         metavar="N",
         help="swarm sizes (default: 6 100 1000 4000)",
     )
-    a = p.parse_args(argv)
-    if a.cmd is None:
-        p.print_help()
-        return 2
+    return p
+
+
+def _dispatch(a) -> int:
+    """Runs the subcommand; an error it raises becomes a line on stderr and the exit
+    status (2 bad input, 1 failed, 130 interrupted)."""
     try:
         return {
             "run": cmd_run,
@@ -410,6 +418,15 @@ def main(argv: list[str] | None = None) -> int:
     except MemoryError as e:
         print(f"swarmsmc: out of memory{': ' + str(e) if str(e) else ''}", file=sys.stderr)
         return 1
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = _parser()
+    a = p.parse_args(argv)
+    if a.cmd is None:
+        p.print_help()
+        return 2
+    return _dispatch(a)
 
 
 if __name__ == "__main__":

@@ -16,20 +16,8 @@ from typing import Any
 import numpy as np
 
 from . import _core
+from ._mpl import _plt, run_title
 from .result import Result
-
-
-def _plt():
-    import matplotlib
-
-    if matplotlib.get_backend().lower() not in ("agg", "module://matplotlib_inline.backend_inline"):
-        try:
-            matplotlib.use("Agg", force=False)
-        except Exception:  # noqa: BLE001 - an interactive backend is fine too
-            pass
-    import matplotlib.pyplot as plt
-
-    return plt
 
 
 def _ax(ax):
@@ -178,13 +166,6 @@ def draw_zones(ax, result: Result):
 def _scenario_labels(result: Result) -> set[str]:
     n = len((result.scenario or {}).get("obstacle", []))
     return {o["label"] for o in result.meta.get("obstacles", [])[:n]}
-
-
-def run_title(name: str | None, description: str | None = None) -> str:
-    """``"name: description"``, or just the name when there is no description."""
-    name = (name or "").strip()
-    desc = (description or "").strip()
-    return f"{name}: {desc}" if name and desc else name or desc
 
 
 def _scenario_title(result: Result, scenario) -> str:
@@ -499,56 +480,67 @@ def compare(
         )
     ax = _ax(ax)
     if key in _SERIES:
-        if reference:
-            raise ValueError("compare: reference= only applies to the Table 1 metrics")
-        fn, ylabel, log = _SERIES[key]
-        for r, lab in zip(results, labels, strict=True):
-            y = np.asarray(fn(r), dtype=float)
-            ax.plot(r.t, y, lw=0.9, label=lab)
-        if log:
-            ax.set_yscale("log")
-        ax.set_xlabel("t (s)")
-        ax.set_ylabel(ylabel)
+        _compare_series(ax, results, labels, key, reference)
     else:
-        field_, ylabel = _BARS[key]
-        groups = [
-            (lab, np.asarray(r.min_distances()[field_], float))
-            for r, lab in zip(results, labels, strict=True)
-        ]
-        for lab, v in (reference or {}).items():
-            groups.append((f"{lab}", np.asarray(v, float)))
-        n = max(len(v) for _, v in groups)
-        width = 0.8 / len(groups)
-        x = np.arange(n)
-        for k, (lab, v) in enumerate(groups):
-            h = np.full(n, np.nan)
-            h[: len(v)] = v
-            keep = np.isfinite(h)
-            is_ref = k >= len(results)
-            ax.bar(
-                x[keep] - 0.4 + (k + 0.5) * width,
-                h[keep],
-                width=width,
-                label=lab,
-                color=None if is_ref else f"C{k % 10}",
-                hatch="//" if is_ref else None,
-                fill=not is_ref,
-                edgecolor="0.3" if is_ref else None,
-            )
-        ax.set_xticks(x, [str(i) for i in x])
-        ax.set_xlabel("UAV")
-        ax.set_ylabel(ylabel)
-        if any(np.nanmin(v, initial=np.inf) < 0 for _, v in groups):
-            ax.axhline(0.0, color="k", lw=0.8)
-            ax.annotate(
-                "inside (minus the depth)",
-                (0.01, 0.0),
-                xycoords=("axes fraction", "data"),
-                va="top",
-                fontsize=8,
-            )
+        _compare_bars(ax, results, labels, key, reference)
     ax.legend(fontsize=8, loc="best")
     return ax
+
+
+def _compare_series(ax, results: list[Result], labels: list[str], key: str, reference) -> None:
+    """:func:`compare`'s time histories: one line per run of the metric `key`."""
+    if reference:
+        raise ValueError("compare: reference= only applies to the Table 1 metrics")
+    fn, ylabel, log = _SERIES[key]
+    for r, lab in zip(results, labels, strict=True):
+        y = np.asarray(fn(r), dtype=float)
+        ax.plot(r.t, y, lw=0.9, label=lab)
+    if log:
+        ax.set_yscale("log")
+    ax.set_xlabel("t (s)")
+    ax.set_ylabel(ylabel)
+
+
+def _compare_bars(ax, results: list[Result], labels: list[str], key: str, reference) -> None:
+    """:func:`compare`'s Table 1 minima: a group of bars per UAV, a bar per run, then
+    a hatched bar per `reference`; a line at 0 marked "inside" if a bar goes below."""
+    field_, ylabel = _BARS[key]
+    groups = [
+        (lab, np.asarray(r.min_distances()[field_], float))
+        for r, lab in zip(results, labels, strict=True)
+    ]
+    for lab, v in (reference or {}).items():
+        groups.append((f"{lab}", np.asarray(v, float)))
+    n = max(len(v) for _, v in groups)
+    width = 0.8 / len(groups)
+    x = np.arange(n)
+    for k, (lab, v) in enumerate(groups):
+        h = np.full(n, np.nan)
+        h[: len(v)] = v
+        keep = np.isfinite(h)
+        is_ref = k >= len(results)
+        ax.bar(
+            x[keep] - 0.4 + (k + 0.5) * width,
+            h[keep],
+            width=width,
+            label=lab,
+            color=None if is_ref else f"C{k % 10}",
+            hatch="//" if is_ref else None,
+            fill=not is_ref,
+            edgecolor="0.3" if is_ref else None,
+        )
+    ax.set_xticks(x, [str(i) for i in x])
+    ax.set_xlabel("UAV")
+    ax.set_ylabel(ylabel)
+    if any(np.nanmin(v, initial=np.inf) < 0 for _, v in groups):
+        ax.axhline(0.0, color="k", lw=0.8)
+        ax.annotate(
+            "inside (minus the depth)",
+            (0.01, 0.0),
+            xycoords=("axes fraction", "data"),
+            va="top",
+            fontsize=8,
+        )
 
 
 # -- animation ------------------------------------------------------------------------
@@ -642,35 +634,10 @@ def _gif_writer(fps: int, palette_rgb: np.ndarray):
     return _Writer(fps=fps)
 
 
-def animate(
-    result: Result,
-    path,
-    scenario=None,
-    fps: int = 20,
-    max_frames: int = 300,
-    trail: int = 60,
-    follow: float | None = None,
-    size: float = 6.0,
-    dpi: int = 80,
-) -> Path:
-    """Writes an animation of the swarm flying the field to `path`; returns the path.
-
-    The known obstacles are drawn throughout; each pop-up threat appears at the time of
-    its "popup" event, first as its circle, then (from the next frame on) with the oval
-    that replaced it (eq. 36, from the event detail). Each UAV leaves a trail of its
-    last `trail` frames; failed UAVs turn into grey crosses; the SGC is a black plus.
-
-    The recorded frames are subsampled evenly to at most `max_frames`. `follow`, a
-    half-width in ft, keeps the view on the SGC instead of the whole field (slower: the
-    axes are redrawn every frame). The frame is ``size * dpi`` pixels square.
-
-    A ``.gif`` is written with matplotlib's Pillow writer (Pillow comes with
-    matplotlib). An ``.mp4`` needs ffmpeg, through ``FFMpegWriter``: without it
-    (``matplotlib.animation.FFMpegWriter.isAvailable()`` is False) this raises
-    ``RuntimeError("ffmpeg not found: install ffmpeg or write a .gif")`` before any work
-    is done. Other suffixes raise ``ValueError``. A 3-D run is refused
-    (``ScenarioError``): :mod:`swarmsmc.plot3d` draws it.
-    """
+def _animate_checks(result: Result, path, fps: int, max_frames: int, trail: int):
+    """:func:`animate`'s refusals, all before any work: a 3-D run, a suffix other than
+    .gif or .mp4, an .mp4 without ffmpeg, bad counts, no frames. Returns the path and
+    its lower-case suffix."""
     if getattr(result, "dimension", 2) == 3:
         from ._core import ScenarioError
 
@@ -679,9 +646,6 @@ def animate(
             "swarmsmc.plot3d has the top view, altitude profile and 3-D view"
         )
     from matplotlib import animation
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.collections import LineCollection
-    from matplotlib.figure import Figure
 
     path = Path(path)
     suffix = path.suffix.lower()
@@ -691,26 +655,31 @@ def animate(
         raise RuntimeError("ffmpeg not found: install ffmpeg or write a .gif")
     if fps <= 0 or max_frames < 1 or trail < 0:
         raise ValueError("animate: fps and max_frames must be positive, trail >= 0")
-    T = len(result.t)
-    if T == 0:
+    if len(result.t) == 0:
         raise ValueError("animate: the result has no recorded frames")
-    sc = scenario if scenario is not None else (result.scenario or None)
-    idx = _frame_indices(T, max_frames)
-    P = np.asarray(result.positions)
-    act = np.asarray(result.active, dtype=bool)
-    n = P.shape[1]
-    pops = _popup_schedule(result, sc)
+    return path, suffix
 
-    # Even pixel sizes keep video encoders happy.
-    px = 2 * round(size * dpi / 2)
-    rect = (0.12, 0.08, 0.84, 0.86)
 
-    def new_axes():
-        fig = Figure(figsize=(px / dpi, px / dpi), dpi=dpi)
-        FigureCanvasAgg(fig)
-        return fig, fig.add_axes(rect)
+def _anim_axes(px: int, dpi: int):
+    """A new Agg figure `px` pixels square and its Axes, at the animation's place."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
 
-    # A square view around the whole flight, the path and every obstacle outline.
+    fig = Figure(figsize=(px / dpi, px / dpi), dpi=dpi)
+    FigureCanvasAgg(fig)
+    return fig, fig.add_axes((0.12, 0.08, 0.84, 0.86))
+
+
+def _set_view(ax, c, h) -> None:
+    """A square view of half-width `h` (ft) centred on `c`."""
+    ax.set_aspect("equal", adjustable="box")
+    ax.set_xlim(c[0] - h, c[0] + h)
+    ax.set_ylim(c[1] - h, c[1] + h)
+
+
+def _anim_view(result: Result, P: np.ndarray, act: np.ndarray, sc, pops) -> tuple:
+    """The centre and half-width of a square view around the whole flight, the path
+    and every obstacle outline (the pop-ups' circles and ovals too)."""
     pts = [P[act].reshape(-1, 2) if act.any() else P.reshape(-1, 2)]
     if result.path.size:
         pts.append(result.path)
@@ -719,15 +688,14 @@ def animate(
     pts += [p["circle"] for p in pops] + [p["oval"] for p in pops if p["oval"] is not None]
     allp = np.vstack(pts)
     lo, hi = allp.min(axis=0), allp.max(axis=0)
-    mid, half = (lo + hi) / 2, max(float((hi - lo).max()) / 2 * 1.05, 100.0)
+    return (lo + hi) / 2, max(float((hi - lo).max()) / 2 * 1.05, 100.0)
 
-    def set_view(ax, c, h):
-        ax.set_aspect("equal", adjustable="box")
-        ax.set_xlim(c[0] - h, c[0] + h)
-        ax.set_ylim(c[1] - h, c[1] + h)
 
-    # The static layer: obstacles, path, axes and title.
-    fig, ax = new_axes()
+def _anim_static(result: Result, sc, px: int, dpi: int, mid, half: float, follow):
+    """The static layer: obstacles, path, axes and title. Without `follow` it is
+    rendered once, and the frames draw on a bare Axes laid over that picture. Returns
+    the figure and the Axes to animate."""
+    fig, ax = _anim_axes(px, dpi)
     draw_obstacles(ax, sc, labels=False, popups=False)
     if result.path.size:
         ax.plot(*result.path.T, color="k", lw=0.6, ls="--", alpha=0.7)
@@ -737,15 +705,21 @@ def animate(
     ax.set_xlabel("x (ft)", fontsize=8)
     ax.set_ylabel("y (ft)", fontsize=8)
     ax.tick_params(labelsize=7)
-    set_view(ax, mid, half)
+    _set_view(ax, mid, half)
     if follow is None:
         # Render it once, then animate on a bare Axes laid over that picture.
         background = _rgba(fig)
-        fig, ax = new_axes()
+        fig, ax = _anim_axes(px, dpi)
         fig.add_artist(_backdrop(background))
         ax.set_axis_off()
-        set_view(ax, mid, half)
+        _set_view(ax, mid, half)
+    return fig, ax
 
+
+def _popup_artists(ax, pops) -> tuple[list, list]:
+    """Each pop-up's filled circle and dotted oval: ``(t, circle artists, oval
+    artists)`` per pop-up, and ``(artist, outline at detection, (T, 2) translation)``
+    for each artist of a moving threat."""
     pop_art = []
     moved = []  # (artist, outline at detection, (T, 2) translation): moving threats
     for p in pops:
@@ -760,8 +734,17 @@ def animate(
             if np.any(p["oval_offset"]):
                 moved += [(a, p["oval"], p["oval_offset"]) for a in o_art]
         pop_art.append((p["t"], [c_fill], o_art))
+    return pop_art, moved
+
+
+def _frame_painter(ax, result: Result, P, act, idx, pops, follow):
+    """The frame's artists (pop-ups, trails, UAVs, failed UAVs, SGC, clock) and
+    ``show(k, t, sel, all_popups=False)``, which sets them to frame ``idx[k]``."""
+    from matplotlib.collections import LineCollection
+
+    pop_art, moved = _popup_artists(ax, pops)
     cmap = _plt().get_cmap("tab10")
-    colors = [cmap(i % 10) for i in range(n)]
+    colors = [cmap(i % 10) for i in range(P.shape[1])]
     trails = LineCollection([], colors=colors, linewidths=0.8, alpha=0.8)
     ax.add_collection(trails, autolim=False)
     heads = ax.scatter(P[0, :, 0], P[0, :, 1], s=12, c=colors, zorder=4)
@@ -799,7 +782,18 @@ def animate(
                 art.set_data(xy[:, 0], xy[:, 1])
         clock.set_text(f"t = {t:7.1f} s")
         if follow is not None:
-            set_view(ax, result.sgc[i], float(follow))
+            _set_view(ax, result.sgc[i], float(follow))
+
+    return show
+
+
+def _write_frames(fig, path: Path, suffix: str, fps: int, dpi: int, result, idx, trail, show):
+    """Grabs every frame of `idx` (each with its trail) into `path`, written whole or
+    not at all: a .gif on one palette, from a frame that shows every colour; an .mp4
+    through ffmpeg."""
+    from matplotlib import animation
+
+    from ._io import replacing
 
     if suffix == ".gif":
         # One palette for every frame, from a frame that shows every colour.
@@ -807,13 +801,54 @@ def animate(
         writer = _gif_writer(fps, _rgba(fig)[..., :3])
     else:
         writer = animation.FFMpegWriter(fps=fps)
-    from ._io import replacing
-
     with replacing(path) as tmp, writer.saving(fig, str(tmp), dpi=dpi):
         for k, i in enumerate(idx):
             sel = idx[max(0, k - trail) : k + 1] if trail else idx[k : k + 1]
             show(k, float(result.t[i]), sel)
             writer.grab_frame()
+
+
+def animate(
+    result: Result,
+    path,
+    scenario=None,
+    fps: int = 20,
+    max_frames: int = 300,
+    trail: int = 60,
+    follow: float | None = None,
+    size: float = 6.0,
+    dpi: int = 80,
+) -> Path:
+    """Writes an animation of the swarm flying the field to `path`; returns the path.
+
+    The known obstacles are drawn throughout; each pop-up threat appears at the time of
+    its "popup" event, first as its circle, then (from the next frame on) with the oval
+    that replaced it (eq. 36, from the event detail). Each UAV leaves a trail of its
+    last `trail` frames; failed UAVs turn into grey crosses; the SGC is a black plus.
+
+    The recorded frames are subsampled evenly to at most `max_frames`. `follow`, a
+    half-width in ft, keeps the view on the SGC instead of the whole field (slower: the
+    axes are redrawn every frame). The frame is ``size * dpi`` pixels square.
+
+    A ``.gif`` is written with matplotlib's Pillow writer (Pillow comes with
+    matplotlib). An ``.mp4`` needs ffmpeg, through ``FFMpegWriter``: without it
+    (``matplotlib.animation.FFMpegWriter.isAvailable()`` is False) this raises
+    ``RuntimeError("ffmpeg not found: install ffmpeg or write a .gif")`` before any work
+    is done. Other suffixes raise ``ValueError``. A 3-D run is refused
+    (``ScenarioError``): :mod:`swarmsmc.plot3d` draws it.
+    """
+    path, suffix = _animate_checks(result, path, fps, max_frames, trail)
+    sc = scenario if scenario is not None else (result.scenario or None)
+    idx = _frame_indices(len(result.t), max_frames)
+    P = np.asarray(result.positions)
+    act = np.asarray(result.active, dtype=bool)
+    pops = _popup_schedule(result, sc)
+    # Even pixel sizes keep video encoders happy.
+    px = 2 * round(size * dpi / 2)
+    mid, half = _anim_view(result, P, act, sc, pops)
+    fig, ax = _anim_static(result, sc, px, dpi, mid, half, follow)
+    show = _frame_painter(ax, result, P, act, idx, pops, follow)
+    _write_frames(fig, path, suffix, fps, dpi, result, idx, trail, show)
     return path
 
 

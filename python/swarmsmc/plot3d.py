@@ -32,7 +32,7 @@ from typing import Any
 
 import numpy as np
 
-from .plot import _plt, run_title
+from ._mpl import _plt, run_title
 
 #: The obstacle kinds of a 3-D world.
 KINDS = ("sphere", "cuboid", "cylinder", "prism", "radar")

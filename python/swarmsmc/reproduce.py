@@ -262,14 +262,8 @@ def _decentral_row(label: str, value: str, p: dict) -> str:
     )
 
 
-def reproduce(out: str | Path = "reproduce", progress: bool = False) -> Path:
-    """Runs the built-in scenarios, writes the figures and ``report.md``; returns its path."""
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    lines: list[str] = ["# swarmsmc: reproduction of §5", ""]
-    t_all = time.perf_counter()
-
-    # Fig. 4a: aggregation.
+def _fig4a(out: Path) -> list[str]:
+    """Fig. 4a: the aggregation run, its figure, δ against the paper's and the drift."""
     sc = Scenario.builtin("aggregation")
     res = simulate(sc)
     _trajectory_figure(res, sc, _fig("fig4a_aggregation", out), "Fig. 4a: swarm aggregation")
@@ -277,7 +271,7 @@ def reproduce(out: str | Path = "reproduce", progress: bool = False) -> Path:
     d = pot.equilibrium_distance
     pair_min = min(float(np.nanmin(res.min_distances().inter_uav)), math.inf)
     drift = float(np.hypot(*(res.sgc[-1] - res.sgc[0])))
-    lines += [
+    return [
         "## Fig. 4a: aggregation",
         "",
         "| quantity | swarmsmc | paper |",
@@ -291,13 +285,15 @@ def reproduce(out: str | Path = "reproduce", progress: bool = False) -> Path:
         "",
     ]
 
-    # Fig. 4b: formation.
+
+def _fig4b(out: Path) -> list[str]:
+    """Fig. 4b: the formation run, its figure and its largest pair-distance error."""
     sc = Scenario.builtin("formation")
     res = simulate(sc)
     _trajectory_figure(res, sc, _fig("fig4b_formation", out), "Fig. 4b: triangular formation")
     D = np.asarray(sc["swarm.formation"])
     err = np.abs(_pairs(res.positions[-1]) - D[np.triu_indices(len(D), 1)])
-    lines += [
+    return [
         "## Fig. 4b: formation",
         "",
         f"Six agents, δ_ij ∈ {{100, 100√3, 200}} ft. After {res.t[-1]:.0f} s the largest pair-distance "
@@ -307,7 +303,9 @@ def reproduce(out: str | Path = "reproduce", progress: bool = False) -> Path:
         "",
     ]
 
-    # Figs 5 and 6: potential field and foraging.
+
+def _figs5_6(out: Path) -> list[str]:
+    """Figs 5 and 6: the foraging field's potential, the foraging run and its minima."""
     sc = Scenario.builtin("foraging")
     plt = plot._plt()
     fig, ax = plt.subplots(figsize=(9, 7), dpi=110)
@@ -316,7 +314,7 @@ def reproduce(out: str | Path = "reproduce", progress: bool = False) -> Path:
     res = simulate(sc)
     _trajectory_figure(res, sc, _fig("fig6_foraging", out), "Fig. 6: foraging swarm")
     m = res.min_distances()
-    lines += [
+    return [
         "## Figs 5 and 6: potential field, foraging swarm",
         "",
         f"The swarm {'reaches' if res.reached_goal else 'does not reach'} the goal"
@@ -329,7 +327,9 @@ def reproduce(out: str | Path = "reproduce", progress: bool = False) -> Path:
         "",
     ]
 
-    # Fig. 7: tracking.
+
+def _fig7(out: Path) -> list[str]:
+    """Fig. 7: the tracking run, its time series, tracking error and control limits."""
     sc = Scenario.builtin("tracking")
     res = simulate(sc)
     _trajectory_figure(
@@ -338,7 +338,7 @@ def reproduce(out: str | Path = "reproduce", progress: bool = False) -> Path:
     axes = plot.time_series(res, g=sc.g)
     plot.save(axes, _fig("fig7_time_series", out))
     e = res.tracking_error()
-    lines += [
+    return [
         "## Fig. 7: reference tracking",
         "",
         f"Six UAVs at δ = 100 ft, f = 0.1·sin(0.2t), |u1| ≤ 1.5 G, |u2| ≤ 3 G, 100 ≤ V ≤ 300 ft/s. "
@@ -351,95 +351,130 @@ def reproduce(out: str | Path = "reproduce", progress: bool = False) -> Path:
         "",
     ]
 
-    # Figs 8 to 12 and Table 1: the tactical field.
-    if "tactical" in Scenario.builtins():
-        sc = Scenario.builtin("tactical")
-        res = simulate(sc, progress=progress)
-        res.save(out / "tactical.npz")
-        _trajectory_figure(
+
+def _zoom_figures(res: Result, sc: Scenario, out: Path) -> list[str]:
+    """Figs 9 to 12: one figure per ``[[zoom]]`` of the tactical scenario; their names."""
+    plt = plot._plt()
+    figs = []
+    for k, z in enumerate(sc["zoom"]):
+        name = f"fig{9 + k}_{z['name']}"
+        fig, ax = plt.subplots(figsize=(8, 8), dpi=110)
+        plot.zoom(
             res,
-            sc,
-            _fig("fig8_tactical", out),
-            "Fig. 8: tactical field, narrow districts N1, N2, pop-ups P1, P2",
+            z["center"],
+            z["half_width"],
+            ax=ax,
+            scenario=sc,
+            title=f"Fig. {9 + k}: {z['name']}",
         )
-        figs = []
-        for k, z in enumerate(sc["zoom"]):
-            name = f"fig{9 + k}_{z['name']}"
-            fig, ax = plt.subplots(figsize=(8, 8), dpi=110)
-            plot.zoom(
-                res,
-                z["center"],
-                z["half_width"],
-                ax=ax,
-                scenario=sc,
-                title=f"Fig. {9 + k}: {z['name']}",
-            )
-            plot.save(fig, _fig(name, out))
-            figs.append(name)
-        axes = plot.time_series(res, g=sc.g)
-        plot.save(axes, _fig("tactical_time_series", out))
-        m = res.min_distances()
-        lines += [
-            "## Figs 8 to 12 and Table 1: the tactical field",
-            "",
-            "The paper's field (its ref. 17) is not published in numbers; swarmsmc's `tactical` "
-            "scenario is one of the same kind (see its description): a 100 000 ft square, radars with "
-            "danger and critical areas, a concave no-fly polygon, two narrow passages N1 and N2 "
-            "narrower than the swarm, and two pop-up threats P1 and P2 on the route. The numbers "
-            "below therefore match the paper in kind and magnitude, not digit for digit.",
-            "",
-            res.summary(),
-            "",
-            "### Table 1: minimum distances (ft), swarmsmc vs the paper",
-            "",
-            "UAVs are numbered from 0, as in `[[failure]] agent` and the events; the paper's "
-            "rows are numbered from 1, so its row k + 1 stands beside our UAV k.",
-            "",
-            "| UAV | inter-UAV | paper | known obstacle | paper | pop-up | paper |",
-            "|---|---|---|---|---|---|---|",
-        ]
-        n = len(m)
-        for i in range(n):
+        plot.save(fig, _fig(name, out))
+        figs.append(name)
+    return figs
 
-            def p(k: str, i: int = i) -> str:
-                v = PAPER_TABLE1[k]
-                return f"{v[i]:.2f}" if i < len(v) else "—"
 
-            def f(v: float) -> str:
-                return "—" if np.isnan(v) else f"{v:.2f}"
+def _paper_cell(k: str, i: int) -> str:
+    """The paper's Table 1 entry `k` of its row i + 1, or "—" past its rows."""
+    v = PAPER_TABLE1[k]
+    return f"{v[i]:.2f}" if i < len(v) else "—"
 
-            lines.append(
-                f"| {i} | {f(m.inter_uav[i])} | {p('inter_uav')} | "
-                f"{obstacle_ft(m.known_obstacle[i])} | {p('known_obstacle')} | "
-                f"{obstacle_ft(m.popup[i])} | {p('popup')} |"
-            )
-        rng = {k: (min(v), max(v)) for k, v in PAPER_TABLE1.items()}
-        lines += [
-            "",
-            f"Ranges: inter-UAV {np.nanmin(m.inter_uav):.2f}–{np.nanmax(m.inter_uav):.2f} ft "
-            f"(paper {rng['inter_uav'][0]}–{rng['inter_uav'][1]}), known obstacles "
-            f"{obstacle_ft(float(np.nanmin(m.known_obstacle)))}–"
-            f"{np.nanmax(m.known_obstacle):.2f} ft "
-            f"(paper {rng['known_obstacle'][0]}–{rng['known_obstacle'][1]}), pop-ups "
-            f"{obstacle_ft(float(np.nanmin(m.popup)))}–{np.nanmax(m.popup):.2f} ft "
-            f"(paper {rng['popup'][0]}–{rng['popup'][1]}). Minima are over every integration step.",
-            "",
-            "Where the numbers differ: the pop-up distances are larger than the paper's because "
-            "the tactical pop-ups push harder and from further out (η = 3·10⁹, ρ0 = 600 ft, the "
-            "pop-up defaults, against 10⁹ and 400 ft for the radars; docs/scenario.md gives the "
-            "measured effect), and the route keeps `planner.danger_clearance` from the radars' "
-            "danger areas, counted from the swarm's edge. The known-obstacle minima come from "
-            "the 250 ft passages N1 and N2 (walls with η = 5·10⁷), narrower than the planner's "
-            "clearance: the planner takes them and says so. "
-            f"Time with a UAV inside a danger area: {res.stats.get('danger_time', 0.0):.1f} s.",
-            "",
-            "![Fig. 8](fig8_tactical.png)",
-            "",
-            " ".join(f"![{n}]({n}.png)" for n in figs),
-            "",
-            "![time series](tactical_time_series.png)",
-            "",
-        ]
+
+def _ft_cell(v: float) -> str:
+    """A distance (ft) to two decimals, "—" for NaN."""
+    return "—" if np.isnan(v) else f"{v:.2f}"
+
+
+def _table1_rows(m) -> list[str]:
+    """Table 1's rows: each UAV's minima beside the paper's."""
+    return [
+        f"| {i} | {_ft_cell(m.inter_uav[i])} | {_paper_cell('inter_uav', i)} | "
+        f"{obstacle_ft(m.known_obstacle[i])} | {_paper_cell('known_obstacle', i)} | "
+        f"{obstacle_ft(m.popup[i])} | {_paper_cell('popup', i)} |"
+        for i in range(len(m))
+    ]
+
+
+def _table1_notes(res: Result, m, figs: list[str]) -> list[str]:
+    """After Table 1: the ranges against the paper's, where they differ and why, and
+    the tactical figures."""
+    rng = {k: (min(v), max(v)) for k, v in PAPER_TABLE1.items()}
+    return [
+        "",
+        f"Ranges: inter-UAV {np.nanmin(m.inter_uav):.2f}–{np.nanmax(m.inter_uav):.2f} ft "
+        f"(paper {rng['inter_uav'][0]}–{rng['inter_uav'][1]}), known obstacles "
+        f"{obstacle_ft(float(np.nanmin(m.known_obstacle)))}–"
+        f"{np.nanmax(m.known_obstacle):.2f} ft "
+        f"(paper {rng['known_obstacle'][0]}–{rng['known_obstacle'][1]}), pop-ups "
+        f"{obstacle_ft(float(np.nanmin(m.popup)))}–{np.nanmax(m.popup):.2f} ft "
+        f"(paper {rng['popup'][0]}–{rng['popup'][1]}). Minima are over every integration step.",
+        "",
+        "Where the numbers differ: the pop-up distances are larger than the paper's because "
+        "the tactical pop-ups push harder and from further out (η = 3·10⁹, ρ0 = 600 ft, the "
+        "pop-up defaults, against 10⁹ and 400 ft for the radars; docs/scenario.md gives the "
+        "measured effect), and the route keeps `planner.danger_clearance` from the radars' "
+        "danger areas, counted from the swarm's edge. The known-obstacle minima come from "
+        "the 250 ft passages N1 and N2 (walls with η = 5·10⁷), narrower than the planner's "
+        "clearance: the planner takes them and says so. "
+        f"Time with a UAV inside a danger area: {res.stats.get('danger_time', 0.0):.1f} s.",
+        "",
+        "![Fig. 8](fig8_tactical.png)",
+        "",
+        " ".join(f"![{n}]({n}.png)" for n in figs),
+        "",
+        "![time series](tactical_time_series.png)",
+        "",
+    ]
+
+
+def _tactical(out: Path, progress: bool) -> list[str]:
+    """Figs 8 to 12 and Table 1: the tactical run (saved), its figures and minima."""
+    sc = Scenario.builtin("tactical")
+    res = simulate(sc, progress=progress)
+    res.save(out / "tactical.npz")
+    _trajectory_figure(
+        res,
+        sc,
+        _fig("fig8_tactical", out),
+        "Fig. 8: tactical field, narrow districts N1, N2, pop-ups P1, P2",
+    )
+    figs = _zoom_figures(res, sc, out)
+    axes = plot.time_series(res, g=sc.g)
+    plot.save(axes, _fig("tactical_time_series", out))
+    m = res.min_distances()
+    return [
+        "## Figs 8 to 12 and Table 1: the tactical field",
+        "",
+        "The paper's field (its ref. 17) is not published in numbers; swarmsmc's `tactical` "
+        "scenario is one of the same kind (see its description): a 100 000 ft square, radars with "
+        "danger and critical areas, a concave no-fly polygon, two narrow passages N1 and N2 "
+        "narrower than the swarm, and two pop-up threats P1 and P2 on the route. The numbers "
+        "below therefore match the paper in kind and magnitude, not digit for digit.",
+        "",
+        res.summary(),
+        "",
+        "### Table 1: minimum distances (ft), swarmsmc vs the paper",
+        "",
+        "UAVs are numbered from 0, as in `[[failure]] agent` and the events; the paper's "
+        "rows are numbered from 1, so its row k + 1 stands beside our UAV k.",
+        "",
+        "| UAV | inter-UAV | paper | known obstacle | paper | pop-up | paper |",
+        "|---|---|---|---|---|---|---|",
+        *_table1_rows(m),
+        *_table1_notes(res, m, figs),
+    ]
+
+
+def reproduce(out: str | Path = "reproduce", progress: bool = False) -> Path:
+    """Runs the built-in scenarios, writes the figures and ``report.md``; returns its path."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    lines: list[str] = ["# swarmsmc: reproduction of §5", ""]
+    t_all = time.perf_counter()
+    lines += _fig4a(out)
+    lines += _fig4b(out)
+    lines += _figs5_6(out)
+    lines += _fig7(out)
+    if "tactical" in Scenario.builtins():
+        lines += _tactical(out, progress)
     lines += _beyond_the_paper(out)
     lines += _hover(out)
     lines += three_d(out, simulate)

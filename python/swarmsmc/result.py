@@ -10,6 +10,8 @@ from typing import Any
 
 import numpy as np
 
+from ._incidents import _depth, _inside_episode, _obstacle_name
+
 ARRAYS = (
     "t",
     "positions",
@@ -198,33 +200,6 @@ def obstacle_ft(v: float, digits: int = 2) -> str:
     if math.isnan(v):
         return "—"
     return f"{v:.{digits}f} (inside)" if v < 0 else f"{v:.{digits}f}"
-
-
-def _depth(e: Event) -> float | None:
-    """How deep (ft, ≥ 0) a UAV went in an obstacle collision episode; None where the
-    event does not say (a file saved before the depth was recorded)."""
-    d = e.detail.get("distance")
-    return None if d is None or not math.isfinite(d) else max(-d, 0.0)
-
-
-def _obstacle_name(d: dict[str, Any]) -> str:
-    """``obstacle 2 ("ridge")``; the name left out where it is only ``obstacle[2]``."""
-    k, name = d.get("obstacle"), d.get("name")
-    return f'obstacle {k} ("{name}")' if name and name != f"obstacle[{k}]" else f"obstacle {k}"
-
-
-def _inside_episode(e: Event, t: np.ndarray) -> str:
-    """One obstacle collision episode in words: who, which obstacle, when, how deep."""
-    d = e.detail
-    until = d.get("until")
-    if until is not None:
-        when = f"from t = {e.t:.1f} s to {until:.1f} s"
-    else:
-        end = f", t = {float(t[-1]):.1f} s" if t.size else ""
-        when = f"from t = {e.t:.1f} s on (still inside at the end{end})"
-    depth = _depth(e)
-    how = "its depth was not recorded" if depth is None else f"{depth:.1f} ft deep at most"
-    return f"UAV {e.agent} was inside {_obstacle_name(d)} {when}, {how}"
 
 
 def _shape_of(core: Any, g: dict[str, Any]) -> Any:
@@ -569,7 +544,7 @@ class Result:
                 shape, born, t0 = given[k]["shape"], o.get("appear_at") or 0.0, 0.0
                 v0 = o.get("velocity") or [0.0] * self.dimension
             elif self.dimension == 3:  # added in flight: its table is the entry itself
-                from ._space_changes import shape3_of
+                from ._space_shapes import shape3_of
 
                 shape, v0 = shape3_of(o), o["velocity"]
                 born = t0 = o["added_at"]

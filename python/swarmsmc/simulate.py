@@ -44,14 +44,13 @@ def _plan(
     return rp.waypoints, rp.path, rp.route
 
 
-def build(sc: Scenario) -> tuple[dict[str, Any], dict[str, Any]]:
-    """The core configuration dict and the run's metadata (path, obstacles)."""
-    d = sc.resolved()
-    sw, m, veh, ctl, unc = d["swarm"], d["mission"], d["vehicle"], d["controller"], d["uncertainty"]
-    n = sc.count
-    x0 = sc.initial_positions()
+def _guidance(
+    sc: Scenario, d: dict[str, Any], x0: np.ndarray, u_max: Any
+) -> tuple[dict[str, Any], Any, np.ndarray, np.ndarray]:
+    """The SGC's guidance and the goal, with the planned waypoints and path (empty for
+    a kinematic swarm): the path, a goal, or a constant velocity."""
+    sw, m = d["swarm"], d["mission"]
     model = sw["model"]
-    u_max = accel_limits(d)
     path = np.zeros((0, 2))
     waypoints = np.zeros((0, 2))
     if model != "kinematic":
@@ -83,18 +82,55 @@ def build(sc: Scenario) -> tuple[dict[str, Any], dict[str, Any]]:
         v = (m["v_cmd"] if m is not None else None) or [0.0, 0.0]
         guidance = {"kind": "constant", "v": v, "origin": x0.mean(axis=0)}
         goal = None
-    if sw["heading_deg"] is not None:
-        heading = math.radians(sw["heading_deg"])
-    elif len(path) >= 2:
+    return guidance, goal, waypoints, path
+
+
+def _heading(heading_deg: float | None, path: np.ndarray) -> float:
+    """The swarm's initial heading (rad): `swarm.heading_deg`, else along the path's
+    first segment, else 0."""
+    if heading_deg is not None:
+        return math.radians(heading_deg)
+    if len(path) >= 2:
         dx, dy = path[1] - path[0]
-        heading = math.atan2(dy, dx)
-    else:
-        heading = 0.0
+        return math.atan2(dy, dx)
+    return 0.0
+
+
+def _phases(sc: Scenario, unc: dict[str, Any], n: int) -> np.ndarray:
+    """The (n, 2) phases of the disturbances f1, f2: seeded draws where "random"."""
     phases = np.zeros((n, 2))
     rng = np.random.default_rng([sc.seed, 1])
     for k, f in enumerate(("f1", "f2")):
         ph = unc[f]["phase"]
         phases[:, k] = rng.uniform(0, 2 * math.pi, n) if ph == "random" else float(ph)
+    return phases
+
+
+def _physics_options(cfg: dict[str, Any], pot: Any, sw: dict[str, Any], m: Any) -> None:
+    """Adds the physics options (issue 14) to `cfg`, only when used: a config without
+    them is the paper's."""
+    if pot.lattice_parameters is not None:
+        cfg["lattice"] = pot.lattice_parameters  # [d, r, h, ε, a, b]
+    if sw["formation_slots"] is not None:
+        cfg["formation_slots"] = np.asarray(sw["formation_slots"], dtype=float)
+        cfg["slot_gain"] = sw["slot_gain"]
+    if m is not None and m["arrival"] == "loiter":
+        cfg["arrival"] = "loiter"
+        if m["loiter_radius"] is not None:  # a double integrator hovers: no radius
+            cfg["loiter_radius"] = m["loiter_radius"]
+
+
+def build(sc: Scenario) -> tuple[dict[str, Any], dict[str, Any]]:
+    """The core configuration dict and the run's metadata (path, obstacles)."""
+    d = sc.resolved()
+    sw, m, veh, ctl, unc = d["swarm"], d["mission"], d["vehicle"], d["controller"], d["uncertainty"]
+    n = sc.count
+    x0 = sc.initial_positions()
+    model = sw["model"]
+    u_max = accel_limits(d)
+    guidance, goal, waypoints, path = _guidance(sc, d, x0, u_max)
+    heading = _heading(sw["heading_deg"], path)
+    phases = _phases(sc, unc, n)
     pot = sc.potential()
     obstacles = sc.obstacles()
     cfg = {
@@ -138,16 +174,7 @@ def build(sc: Scenario) -> tuple[dict[str, Any], dict[str, Any]]:
         "zones": [_core_zone(z) for z in sc.zones()],
         "safety": resolved_safety(sc, d["safety"]),
     }
-    # Physics options (issue 14), only when used: a config without them is the paper's.
-    if pot.lattice_parameters is not None:
-        cfg["lattice"] = pot.lattice_parameters  # [d, r, h, ε, a, b]
-    if sw["formation_slots"] is not None:
-        cfg["formation_slots"] = np.asarray(sw["formation_slots"], dtype=float)
-        cfg["slot_gain"] = sw["slot_gain"]
-    if m is not None and m["arrival"] == "loiter":
-        cfg["arrival"] = "loiter"
-        if m["loiter_radius"] is not None:  # a double integrator hovers: no radius
-            cfg["loiter_radius"] = m["loiter_radius"]
+    _physics_options(cfg, pot, sw, m)
     _warn_idle_zones(sc, d)
     meta = {
         "waypoints": waypoints,

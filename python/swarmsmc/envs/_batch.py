@@ -8,9 +8,7 @@ or :class:`~swarmsmc.envs.SwarmVectorEnv`.
 from __future__ import annotations
 
 import math
-import operator
 from collections.abc import Mapping
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -19,6 +17,18 @@ from .. import _core
 from ..derived import min_spacing
 from ..scenario import Scenario
 from ..simulate import build
+from ._options import (
+    _SLOT_SIZE,
+    ACTIONS,
+    MAX_OBSTACLE_SLOTS,
+    Options,
+    _at_most,
+    _count,
+    _err,
+    _neighbours,
+    _positive,
+    _threads,
+)
 from ._reward import (
     REWARD_TERMS,
     RewardFn,
@@ -27,67 +37,6 @@ from ._reward import (
     state,
     weights,
 )
-
-ACTIONS = ("accel", "raw")
-#: Neighbour slots when not given (fewer in a swarm of at most 3).
-DEFAULT_NEIGHBOURS = 3
-
-
-def _err(what: str, msg: str) -> _core.ScenarioError:
-    return _core.ScenarioError(f"{what}: {msg}")
-
-
-def _positive(v: Any, what: str) -> float:
-    try:
-        x = float(v)
-    except (TypeError, ValueError):
-        raise _err(what, f"must be a number, got {v!r}") from None
-    if isinstance(v, bool) or not (math.isfinite(x) and x > 0):
-        raise _err(what, f"must be finite and > 0, got {v!r}")
-    return x
-
-
-def _count(v: Any, what: str, least: int = 0) -> int:
-    """An integer ≥ `least`; not a bool (``copies=True`` is not a count)."""
-    try:
-        if isinstance(v, bool | np.bool_):
-            raise TypeError
-        k = operator.index(v)
-    except TypeError:
-        raise _err(what, f"must be an integer, got {v!r}") from None
-    if k < least:
-        raise _err(what, f"must be ≥ {least}, got {k}")
-    return k
-
-
-def _threads(v: Any) -> int:
-    """A thread count: an integer from 1 to `_core.MAX_THREADS`."""
-    return _core.check_threads(v, 1)
-
-
-#: Obstacle slots per observation: more only pads every observation with zeros.
-MAX_OBSTACLE_SLOTS = 10_000
-_SLOT_SIZE = " (each slot is 3 floats in every observation)"
-
-
-def _at_most(k: int, limit: int, what: str, why: str) -> int:
-    if k > limit:
-        raise _err(what, f"must be ≤ {limit}{why}, got {k}")
-    return k
-
-
-def _neighbours(v: Any, others: int) -> int:
-    """At most the `others` UAVs there are: a slot beyond them would always be empty,
-    and a huge count only inflates every observation."""
-    if v is None:
-        return min(DEFAULT_NEIGHBOURS, others)
-    k = _count(v, "neighbours")
-    if k > others:
-        raise _err(
-            "neighbours",
-            f"must be ≤ {others} (the other UAVs of a swarm of {others + 1}), got {k}",
-        )
-    return k
 
 
 def check_reset_options(options: Any, tolerated: tuple[str, ...] = ()) -> None:
@@ -177,37 +126,6 @@ class OneCopy:
             self._renderer = None
 
 
-@dataclass(frozen=True)
-class Options:
-    """The environment options, checked (see :func:`make_batch`)."""
-
-    decision_dt: float
-    repeat: int
-    neighbours: int
-    obstacles: int
-    action: str
-    accel_scale: float
-    #: (u1_max, u2_max), and u3_max in 3-D.
-    u_max: tuple[float, ...]
-    reward: dict[str, float]
-    spawn_jitter: float
-    pos_scale: float
-    vel_scale: float
-    #: A double integrator: (u1, u2) are inertial, not along/across the velocity.
-    holonomic: bool = False
-    #: Cohesion's spacing and clearance's distance, ft.
-    spacing: float = 100.0
-    clearance: float = 100.0
-    #: The user's reward over the state (None: the weighted terms).
-    reward_fn: RewardFn | None = None
-    #: The scenario's safety filter is on: every agent's action is shielded, and the
-    #: infos say in how many core steps of the decision it changed the command.
-    shielded: bool = False
-    #: The scenario's world.dimension: actions and the vectors observed have this many
-    #: components.
-    dimension: int = 2
-
-
 def _config(sc: Scenario) -> tuple[dict[str, Any], dict[str, Any]]:
     if sc["swarm.model"] == "kinematic":
         raise _core.ScenarioError(
@@ -264,15 +182,55 @@ def make_batch(
             threads = _threads(threads)
         except _core.ScenarioError as e:
             raise _core.ScenarioError(f"{sc.source}: {e}") from None
+    kw = dict(decision_dt=decision_dt, neighbours=neighbours, obstacles=obstacles,
+              action=action, accel_scale=accel_scale, reward=reward,
+              spawn_jitter=spawn_jitter, pos_scale=pos_scale, vel_scale=vel_scale,
+              spacing=spacing, clearance=clearance, reward_fn=reward_fn)  # fmt: skip
     if sc.dimension == 3:
         from ._batch3 import make_batch3
 
-        kw = dict(decision_dt=decision_dt, neighbours=neighbours, obstacles=obstacles,
-                  action=action, accel_scale=accel_scale, reward=reward,
-                  spawn_jitter=spawn_jitter, pos_scale=pos_scale, vel_scale=vel_scale,
-                  spacing=spacing, clearance=clearance, reward_fn=reward_fn)  # fmt: skip
         return make_batch3(sc, copies, threads=threads, **kw)
     cfg, meta = _config(sc)
+    opts = _options(sc, cfg, **kw)
+    try:
+        batch = _core.Batch(
+            cfg,
+            _count(copies, "copies"),
+            opts.repeat,
+            opts.neighbours,
+            opts.obstacles,
+            opts.pos_scale,
+            opts.vel_scale,
+            [opts.reward[t] for t in REWARD_TERMS],
+            opts.spacing,
+            opts.clearance,
+            opts.accel_scale,
+            threads=threads,
+        )
+    except _core.ScenarioError as e:
+        raise _core.ScenarioError(f"{sc.source}: {e}") from None
+    return batch, cfg, meta, opts
+
+
+def _options(
+    sc: Scenario,
+    cfg: dict[str, Any],
+    *,
+    decision_dt: float,
+    neighbours: int | None,
+    obstacles: int,
+    action: str,
+    accel_scale: float | None,
+    reward: Mapping[str, float] | None,
+    spawn_jitter: float,
+    pos_scale: float,
+    vel_scale: float | None,
+    spacing: float | None,
+    clearance: float | None,
+    reward_fn: RewardFn | None,
+) -> Options:
+    """:func:`make_batch`'s options checked, in order, and their defaults filled in
+    from the scenario and its core configuration."""
     delta = min_spacing({k: sc[f"swarm.{k}"] for k in ("formation", "c1", "c2", "c3", "spacing")})
     delta = delta if math.isfinite(delta) and delta > 0 else 100.0
     spacing = delta if spacing is None else _positive(spacing, "spacing")
@@ -283,7 +241,7 @@ def make_batch(
     ddt = _positive(decision_dt, "decision_dt")
     repeat = max(1, round(ddt / dt))
     u_max = (float(cfg["u1_max"]), float(cfg["u2_max"]))
-    opts = Options(
+    return Options(
         decision_dt=repeat * dt,
         repeat=repeat,
         neighbours=_neighbours(neighbours, others),
@@ -303,24 +261,6 @@ def make_batch(
         reward_fn=check_reward_fn(reward_fn),
         shielded=cfg["safety"].get("filter") == "cbf",
     )
-    try:
-        batch = _core.Batch(
-            cfg,
-            _count(copies, "copies"),
-            opts.repeat,
-            opts.neighbours,
-            opts.obstacles,
-            opts.pos_scale,
-            opts.vel_scale,
-            [opts.reward[t] for t in REWARD_TERMS],
-            opts.spacing,
-            opts.clearance,
-            opts.accel_scale,
-            threads=threads,
-        )
-    except _core.ScenarioError as e:
-        raise _core.ScenarioError(f"{sc.source}: {e}") from None
-    return batch, cfg, meta, opts
 
 
 def to_accel(a: np.ndarray, headings: np.ndarray, opts: Options) -> np.ndarray:

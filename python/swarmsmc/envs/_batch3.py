@@ -16,7 +16,8 @@ from typing import Any
 import numpy as np
 
 from .. import _core
-from .._space_changes import moved, shape3_of
+from .._space_changes import moved
+from .._space_shapes import shape3_of
 from ._reward import REWARD_TERMS
 
 #: Observation entries before the neighbour slots (docs/envs.md, the 3-D table).
@@ -393,7 +394,7 @@ def make_batch3(sc: Any, copies: int, *, threads: int | None = None, **kw: Any):
     """:func:`swarmsmc.envs._batch.make_batch` for a 3-D scenario: a :class:`Batch3`,
     the configuration, the metadata and the options (`threads` has no effect)."""
     from ..derived import min_spacing
-    from . import _batch as b
+    from . import _options as b
     from ._reward import check_reward_fn, weights
 
     cfg, meta = _config3(sc)

@@ -216,6 +216,32 @@ def _row_from_cells(cells, columns, keys, point, seed) -> dict[str, Any]:
     return row
 
 
+def _check_run_options(executor, workers, out, resume: bool, overwrite: bool) -> None:
+    """:func:`sweep`'s executor, pool size and out-file options, checked in order."""
+    if isinstance(executor, str) and executor not in ("serial", "process"):
+        raise ValueError(f"executor: an Executor, 'serial', 'process' or None, got {executor!r}")
+    if workers is not None and (
+        isinstance(workers, bool) or not hasattr(type(workers), "__index__") or workers < 1
+    ):
+        raise ValueError(f"workers: must be an integer >= 1, got {workers!r}")
+    if resume and out is None:
+        raise ValueError("resume=True needs out=, the file to complete")
+    if resume and overwrite:
+        raise ValueError(
+            "resume=True completes the file, overwrite=True starts it again: give one of them"
+        )
+
+
+def _done_rows(store: SweepFile | None, idents, keys, grid_of) -> list[dict[str, Any] | None]:
+    """One slot per run: the row already in the out file (resumed), else None."""
+    rows: list[dict[str, Any] | None] = [None] * len(idents)
+    if store is not None:
+        for i, ident in enumerate(idents):
+            if ident in store.done:
+                rows[i] = _row_from_cells(store.done[ident], store.columns, keys, *grid_of[i])
+    return rows
+
+
 # -- the sweep -------------------------------------------------------------------------
 def sweep(
     scenario,
@@ -268,18 +294,7 @@ def sweep(
     keys, points = _points(grid)
     _check_keys(keys)
     seed_list = _seeds(seeds)
-    if isinstance(executor, str) and executor not in ("serial", "process"):
-        raise ValueError(f"executor: an Executor, 'serial', 'process' or None, got {executor!r}")
-    if workers is not None and (
-        isinstance(workers, bool) or not hasattr(type(workers), "__index__") or workers < 1
-    ):
-        raise ValueError(f"workers: must be an integer >= 1, got {workers!r}")
-    if resume and out is None:
-        raise ValueError("resume=True needs out=, the file to complete")
-    if resume and overwrite:
-        raise ValueError(
-            "resume=True completes the file, overwrite=True starts it again: give one of them"
-        )
+    _check_run_options(executor, workers, out, resume, overwrite)
     base = sc.to_dict()
     prov = {
         "swarmsmc_version": version(),
@@ -291,11 +306,7 @@ def sweep(
     tasks = [(base, p, s, sc.source, jitter) for p, s in grid_of]
     idents = _idents(keys, points, seed_list)
     store = None if out is None else SweepFile(out, keys, prov, idents, resume, overwrite)
-    rows: list[dict[str, Any] | None] = [None] * len(tasks)
-    if store is not None:
-        for i, ident in enumerate(idents):
-            if ident in store.done:
-                rows[i] = _row_from_cells(store.done[ident], store.columns, keys, *grid_of[i])
+    rows = _done_rows(store, idents, keys, grid_of)
     todo = [i for i, r in enumerate(rows) if r is None]
     return _run(sc, tasks, todo, rows, keys, prov, store, executor, workers, progress)
 

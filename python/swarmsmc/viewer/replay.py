@@ -16,9 +16,9 @@ from typing import Any
 import numpy as np
 
 from .. import _core
+from .._incidents import _depth
 from .._information import zone_shape
 from ..physics import accel_limits, control_names
-from ..result import _depth
 from .tracks import obstacle_tracks
 
 SPEEDS = (0.25, 0.5, 1, 2, 5, 10, 20, 50, 100)

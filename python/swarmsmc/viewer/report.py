@@ -64,7 +64,7 @@ def _plot(records: list[dict[str, Any]], keys: list[str], key: str, metric: str)
     finite value): one series per combination of the other grid keys, set slightly
     apart so that series sharing an x do not hide each other, each with every run
     (dots) and the mean with its 95 % bootstrap interval over the seeds (bars)."""
-    from ..plot import _plt
+    from .._mpl import _plt
     from ..sweep._bands import dodge, interval
 
     y = np.array([r.get(metric, math.nan) for r in records], dtype=float)

@@ -1,0 +1,106 @@
+"""The environments' options and their checks, shared by the 2-D batch (Rust) and the
+3-D one (Python): each refused by name when the environment is made."""
+
+from __future__ import annotations
+
+import math
+import operator
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from .. import _core
+from ._reward import RewardFn
+
+ACTIONS = ("accel", "raw")
+#: Neighbour slots when not given (fewer in a swarm of at most 3).
+DEFAULT_NEIGHBOURS = 3
+
+
+def _err(what: str, msg: str) -> _core.ScenarioError:
+    return _core.ScenarioError(f"{what}: {msg}")
+
+
+def _positive(v: Any, what: str) -> float:
+    try:
+        x = float(v)
+    except (TypeError, ValueError):
+        raise _err(what, f"must be a number, got {v!r}") from None
+    if isinstance(v, bool) or not (math.isfinite(x) and x > 0):
+        raise _err(what, f"must be finite and > 0, got {v!r}")
+    return x
+
+
+def _count(v: Any, what: str, least: int = 0) -> int:
+    """An integer ≥ `least`; not a bool (``copies=True`` is not a count)."""
+    try:
+        if isinstance(v, bool | np.bool_):
+            raise TypeError
+        k = operator.index(v)
+    except TypeError:
+        raise _err(what, f"must be an integer, got {v!r}") from None
+    if k < least:
+        raise _err(what, f"must be ≥ {least}, got {k}")
+    return k
+
+
+def _threads(v: Any) -> int:
+    """A thread count: an integer from 1 to `_core.MAX_THREADS`."""
+    return _core.check_threads(v, 1)
+
+
+#: Obstacle slots per observation: more only pads every observation with zeros.
+MAX_OBSTACLE_SLOTS = 10_000
+_SLOT_SIZE = " (each slot is 3 floats in every observation)"
+
+
+def _at_most(k: int, limit: int, what: str, why: str) -> int:
+    if k > limit:
+        raise _err(what, f"must be ≤ {limit}{why}, got {k}")
+    return k
+
+
+def _neighbours(v: Any, others: int) -> int:
+    """At most the `others` UAVs there are: a slot beyond them would always be empty,
+    and a huge count only inflates every observation."""
+    if v is None:
+        return min(DEFAULT_NEIGHBOURS, others)
+    k = _count(v, "neighbours")
+    if k > others:
+        raise _err(
+            "neighbours",
+            f"must be ≤ {others} (the other UAVs of a swarm of {others + 1}), got {k}",
+        )
+    return k
+
+
+@dataclass(frozen=True)
+class Options:
+    """The environment options, checked (see :func:`make_batch`)."""
+
+    decision_dt: float
+    repeat: int
+    neighbours: int
+    obstacles: int
+    action: str
+    accel_scale: float
+    #: (u1_max, u2_max), and u3_max in 3-D.
+    u_max: tuple[float, ...]
+    reward: dict[str, float]
+    spawn_jitter: float
+    pos_scale: float
+    vel_scale: float
+    #: A double integrator: (u1, u2) are inertial, not along/across the velocity.
+    holonomic: bool = False
+    #: Cohesion's spacing and clearance's distance, ft.
+    spacing: float = 100.0
+    clearance: float = 100.0
+    #: The user's reward over the state (None: the weighted terms).
+    reward_fn: RewardFn | None = None
+    #: The scenario's safety filter is on: every agent's action is shielded, and the
+    #: infos say in how many core steps of the decision it changed the command.
+    shielded: bool = False
+    #: The scenario's world.dimension: actions and the vectors observed have this many
+    #: components.
+    dimension: int = 2
