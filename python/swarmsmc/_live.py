@@ -31,6 +31,15 @@ def plain_index(v: Any, what: str) -> int:
         ) from None
 
 
+def no_bools(v: Any, what: str) -> None:
+    """Refuses a bool where numbers are wanted (numpy would take True as 1), alone, as
+    an element, or as an array's dtype."""
+    items = v if isinstance(v, list | tuple) else [v]
+    kind = getattr(getattr(v, "dtype", None), "kind", None)
+    if kind == "b" or any(isinstance(x, bool | np.bool_) for x in items):
+        raise _core.ScenarioError(f"{what}: a bool is not a number, got {v!r}")
+
+
 def step_of(at: float, dt: float) -> int:
     """The first step k whose time k·dt is at or after `at` (as the core's timeline has it)."""
     eps = 1e-9 * dt
@@ -110,9 +119,15 @@ class Stepping:
     def advance(self, seconds: float) -> int:
         """Advances by `seconds` of simulated time: to the first step at or after
         ``time + seconds``, the rule of the file's events (``ceil(seconds / dt)`` steps,
-        within 1e-9 of a step; any ``seconds > 0`` takes at least one step). Returns the
-        steps taken (fewer once the run ends)."""
-        s = float(seconds)
+        within 1e-9 of a step: any `seconds` beyond 1e-9·dt takes at least one step).
+        Returns the steps taken (fewer once the run ends)."""
+        no_bools(seconds, "seconds")
+        try:
+            if isinstance(seconds, str | bytes):
+                raise TypeError
+            s = float(seconds)
+        except (TypeError, ValueError):
+            raise _core.ScenarioError(f"seconds: must be a number, got {seconds!r}") from None
         if not (math.isfinite(s) and s >= 0):
             raise _core.ScenarioError(f"seconds: must be finite and ≥ 0, got {seconds!r}")
         return self.step(step_of(s, self._dt))
@@ -123,6 +138,8 @@ class Stepping:
         The loop runs in Rust with the GIL released, in chunks; between chunks Python
         handles Ctrl-C and updates the progress bar (simulated seconds).
         """
+        if not isinstance(progress, bool):  # progress="no" would still draw a bar
+            raise _core.ScenarioError(f"progress: must be True or False, got {progress!r}")
         total = self._core.steps_total
         adaptive = chunk is None
         chunk = chunk or 1000

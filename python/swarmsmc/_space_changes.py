@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 
 from . import _core
-from ._live import formation_change, merged_controller
+from ._live import formation_change, merged_controller, no_bools
 from ._space_route import plan3d, planned_guidance
 from ._space_shapes import _core_obstacle
 from .errors import PlanningError
@@ -25,6 +25,7 @@ from .result import Event
 
 def triple(v: Any, what: str) -> list[float]:
     """Three finite numbers, or a ScenarioError naming `what`."""
+    no_bools(v, what)
     a = np.asarray(v, dtype=float) if not isinstance(v, str) else np.array([])
     if a.shape != (3,) or not np.isfinite(a).all() or np.abs(a).max() > 1e12:
         raise _core.ScenarioError(f"{what}: must be 3 finite numbers [x, y, z], got {v!r}")

@@ -30,6 +30,8 @@ def _overrides(items: list[str]) -> dict:
                 f"--set {it!r}: expected key=value, e.g. controller.boundary_layer=2.0"
             )
         k, v = it.split("=", 1)
+        if k.strip() in out:  # (the last would win in silence; `sweep --set` refuses it too)
+            raise ScenarioError(f"--set {k.strip()}: given twice; give it once")
         out[k.strip()] = _parse_value(v.strip())
     return out
 

@@ -773,8 +773,9 @@ class Result:
         for e in self.events:
             if e.kind == "replan_failed":
                 g = e.detail.get("goal", [math.nan, math.nan])
+                where = ", ".join(f"{c:.0f}" for c in g)  # (x, y), or (x, y, z) in 3-D
                 out.append(
-                    f"The relocation to ({g[0]:.0f}, {g[1]:.0f}) at t = {e.t:.1f} s could "
+                    f"The relocation to ({where}) at t = {e.t:.1f} s could "
                     f"not be planned ({e.detail.get('reason', '')}); the swarm flew on "
                     "along the path it had."
                 )

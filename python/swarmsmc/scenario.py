@@ -12,6 +12,7 @@ import copy
 import functools
 import logging
 import math
+import os
 import re
 import tomllib
 from collections.abc import Mapping
@@ -695,6 +696,26 @@ def _check_start_3d(sc: Scenario, x0: np.ndarray) -> None:
         )
 
 
+def _check_above_floor(sc: Scenario) -> None:
+    """A 3-D mission's start and goals are not below the world's floor (the lowest z of
+    world.bounds): the planner could only fail on them later, with a message about
+    the route instead of the typo."""
+    d = sc._d
+    floor = float(np.asarray(sc.bounds(), dtype=float)[0][2])
+    m = d["mission"] or {}
+    points = [(f"mission.{k}", m.get(k)) for k in ("start", "goal")]
+    points += [
+        (f"event[{i}].goal", e["goal"]) for i, e in enumerate(d["event"]) if e["kind"] == "relocate"
+    ]
+    for key, p in points:
+        if p is not None and len(p) == 3 and p[2] < floor:
+            raise Invalid(
+                key,
+                f"{list(p)}: z = {p[2]:g} ft is below the world's floor, z = {floor:g} ft "
+                "(world.bounds)",
+            )
+
+
 def _cross_checks(d: dict[str, Any]) -> None:
     three_d = d["world"]["dimension"] == 3
     if three_d:
@@ -949,6 +970,12 @@ def _check_safety(d: dict[str, Any]) -> None:
     )
 
 
+#: Why a controller change is refused for the kinematic swarm (the core says the same).
+KINEMATIC_CONTROLLER = (
+    'a kinematic swarm (swarm.model = "kinematic", eq. 9) has no sliding-mode controller to change'
+)
+
+
 def _check_events(d: dict[str, Any], n: int) -> None:
     sw = d["swarm"]
     for i, e in enumerate(d["event"]):
@@ -961,6 +988,8 @@ def _check_events(d: dict[str, Any], n: int) -> None:
                 p,
                 "a controller event needs at least one of " + ", ".join(_EVENT_KINDS["controller"]),
             )
+        if kind == "controller" and sw["model"] == "kinematic":
+            raise Invalid(p, KINEMATIC_CONTROLLER)
         if kind in ("sensing", "communication", "safety") and all(
             e[k] is None for k in _EVENT_KINDS[kind]
         ):
@@ -1018,6 +1047,23 @@ def _check_goal_clear(d: dict[str, Any], goal: list, path: str) -> None:
         if fixed and bool(_shape(o).contains(np.asarray([goal], dtype=float))[0]):
             name = o["name"] or f"obstacle[{i}]"
             raise Invalid(path, f"{goal} is inside {name} (a fixed obstacle)")
+
+
+def _check_spawn_clear(d: dict[str, Any], x0: np.ndarray) -> None:
+    """No UAV starts inside an obstacle there at t = 0: its run would open with a
+    collision episode it could not avoid (a waypoint or goal inside one is refused too)."""
+    key = "swarm.positions" if d["swarm"]["positions"] is not None else "swarm.spawn"
+    for i, o in enumerate(d["obstacle"]):
+        if o["appear_at"] is not None and o["appear_at"] > 0:
+            continue
+        inside = np.flatnonzero(_shape(o).contains(np.asarray(x0, dtype=float)))
+        if inside.size:
+            name = o["name"] or f"obstacle[{i}]"
+            raise Invalid(
+                key,
+                f"UAV {int(inside[0])} starts inside {name} at {x0[inside[0]].tolist()} "
+                f"({inside.size} of {len(x0)} UAVs do): move the spawn or the obstacle",
+            )
 
 
 def _deltas(e: Mapping) -> list[tuple[str, float]]:
@@ -1137,7 +1183,20 @@ def _read_text(p: Path) -> str:
 
 
 class Scenario:
-    """A validated scenario. Build one with :meth:`load`, :meth:`builtin` or :meth:`from_dict`."""
+    """A validated scenario. Build one with :meth:`load`, :meth:`builtin` or :meth:`from_dict`.
+
+    A scenario is changed with :meth:`replace`, which returns a new, validated one;
+    assigning an attribute (``sc.duration = 5``) raises ``AttributeError``."""
+
+    __slots__ = ("_d", "source", "_raw", "_x0")
+
+    def __setattr__(self, name: str, value: Any) -> None:
+        if name not in Scenario.__slots__:
+            raise AttributeError(
+                f"Scenario has no attribute {name!r} to set: change a scenario with "
+                f"replace(), which returns a new one, e.g. sc.replace(**{{'sim.duration': 5.0}})"
+            )
+        object.__setattr__(self, name, value)
 
     def __init__(self, data: dict[str, Any], source: str = "<dict>", raw: dict | None = None):
         self._d = data
@@ -1173,8 +1232,10 @@ class Scenario:
             raise Invalid("swarm.spawn.radius", str(e)) from None
         if self.dimension == 3:
             _check_start_3d(self, x0)
+            _check_above_floor(self)
         else:
             derived.check_start(self, x0)
+            _check_spawn_clear(self._d, x0)
         self._x0 = x0
         self._check_goals_in_world()
 
@@ -1234,6 +1295,16 @@ class Scenario:
     @classmethod
     def resolve(cls, name_or_path: str | Path) -> Scenario:
         """A path to a TOML file, or a built-in name."""
+        if not isinstance(name_or_path, str | os.PathLike):
+            hint = (
+                " (Scenario.from_dict makes one from a dict)"
+                if isinstance(name_or_path, Mapping)
+                else ""
+            )
+            raise ScenarioError(
+                "scenario: must be a Scenario, a built-in name or the path of a TOML file, "
+                f"got {type(name_or_path).__name__}{hint}"
+            )
         p = Path(name_or_path)
         # A directory that happens to share a built-in's name does not hide it.
         if p.suffix == ".toml" or p.is_file() or (p.exists() and str(p) not in cls.builtins()):

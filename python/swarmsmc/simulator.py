@@ -10,7 +10,6 @@ bit-identical arrays.
 
 from __future__ import annotations
 
-import operator
 import re
 import time
 from collections.abc import Sequence
@@ -20,7 +19,7 @@ import numpy as np
 
 from . import _core
 from ._live import CONTROLLER_KEYS as _CONTROLLER_KEYS
-from ._live import Stepping, formation_change, merged_controller
+from ._live import Stepping, formation_change, merged_controller, no_bools
 from ._live import plain_index as _plain_index
 from ._live import step_of as _step_of
 from .errors import PlanningError, SimulatorBusy
@@ -113,6 +112,7 @@ def _shape_kind(shape: Any) -> str:
 
 
 def _pair(v: Any, what: str) -> tuple[float, float]:
+    no_bools(v, what)
     try:
         a = np.asarray(v, dtype=float)
     except (TypeError, ValueError):
@@ -607,9 +607,7 @@ class Simulator(Stepping):
                 names = ", ".join(repr(z["label"]) for z in self._zones) or "none"
                 raise _core.ScenarioError(f"zone: no zone named {zone!r} (known: {names})")
         else:
-            if isinstance(zone, bool):
-                raise _core.ScenarioError(f"zone: must be an index or a name, got {zone!r}")
-            k = operator.index(zone)
+            k = _plain_index(zone, "zone")
         self._core.remove_zone(k)
 
     def command(self, agent: int, accel: Sequence[float]) -> None:

@@ -414,8 +414,7 @@ impl PySimulator3 {
 
     /// The controller from now on: a dict with gain, switching, boundary_layer, epsilon.
     fn set_controller(&mut self, settings: &Bound<'_, PyDict>) -> PyResult<()> {
-        self.inner.set_controller(parse_smc(settings)?);
-        Ok(())
+        self.inner.set_controller(parse_smc(settings)?).py_err()
     }
 
     /// UAV `agent` flies the inertial acceleration `accel` (3,) ft/s² from now on.

@@ -97,6 +97,18 @@ fn check_agent(key: &str, agent: usize, n: usize) -> Result<()> {
     Ok(())
 }
 
+/// Checks a formation change for `n` UAVs: its blend time finite and ≥ 0, and its
+/// spacing ([`check_spacing`]).
+pub fn check_formation(key: &str, spacing: &Spacing, blend: f64, n: usize) -> Result<()> {
+    if !(blend.is_finite() && blend >= 0.0) {
+        return Err(Error::invalid(
+            format!("{key}.blend"),
+            format!("must be ≥ 0, got {blend}"),
+        ));
+    }
+    check_spacing(key, spacing, n)
+}
+
 /// Checks a spacing change for `n` UAVs: every δ finite and > 0, the matrix N×N and
 /// symmetric.
 pub fn check_spacing(key: &str, s: &Spacing, n: usize) -> Result<()> {
@@ -157,15 +169,7 @@ impl Scheduled {
                 }
                 Ok(())
             }
-            Change::Formation { spacing, blend } => {
-                if !(blend.is_finite() && *blend >= 0.0) {
-                    return Err(Error::invalid(
-                        format!("{key}.blend"),
-                        format!("must be ≥ 0, got {blend}"),
-                    ));
-                }
-                check_spacing(key, spacing, n)
-            }
+            Change::Formation { spacing, blend } => check_formation(key, spacing, *blend, n),
             Change::ObstacleVelocity(_, v) => check_velocity(&format!("{key}.velocity"), *v),
             Change::AddObstacle(spec) => check_velocity(&format!("{key}.velocity"), spec.velocity),
             Change::Route {
@@ -196,7 +200,8 @@ impl Scheduled {
                 s.validate(key)?;
                 check_safety(key, model, s.on())
             }
-            Change::RemoveObstacle(_) | Change::Controller(_) | Change::RemoveZone(_) => Ok(()),
+            Change::Controller(_) => check_controller(key, model),
+            Change::RemoveObstacle(_) | Change::RemoveZone(_) => Ok(()),
         }
     }
 }
@@ -209,6 +214,19 @@ pub fn check_decentral(key: &str, model: Model, used: bool) -> Result<()> {
             key,
             "needs swarm.model = \"point-mass\" or \"double-integrator\" (the kinematic \
              swarm of eq. 9 knows every UAV exactly)",
+        ));
+    }
+    Ok(())
+}
+
+/// A controller change needs a sliding-mode law to change: the kinematic swarm of
+/// eq. (9) has none, and taking the change would record an event that does nothing.
+pub fn check_controller(key: &str, model: Model) -> Result<()> {
+    if model == Model::Kinematic {
+        return Err(Error::invalid(
+            key,
+            "a kinematic swarm (swarm.model = \"kinematic\", eq. 9) has no sliding-mode \
+             controller to change",
         ));
     }
     Ok(())

@@ -3,7 +3,7 @@
 //! reshaping (eqs. 34 to 36), stepped at a fixed `dt`, in a world that may change in
 //! flight (moving and added obstacles, formation changes, relocation, outside commands).
 
-pub use self::change::{Change, Scheduled, Spacing};
+pub use self::change::{check_controller, check_formation, Change, Scheduled, Spacing};
 pub use self::communicate::{Comms, EstimateStats};
 pub use self::config::{Failure, SimConfig};
 pub use self::episode::{Ending, Episode, RewardWeights, StepOut};

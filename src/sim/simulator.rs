@@ -125,8 +125,11 @@ impl Simulator {
         let steps_f = (cfg.duration / cfg.dt).round();
         if steps_f > 1e12 {
             return Err(Error::invalid(
-                "sim.duration",
-                format!("{steps_f} steps is too many"),
+                "sim.dt",
+                format!(
+                    "{:e} s makes sim.duration = {} s {steps_f:.3e} steps, more than 1e12",
+                    cfg.dt, cfg.duration
+                ),
             ));
         }
         let n_steps = steps_f as u64;

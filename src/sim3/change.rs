@@ -55,6 +55,13 @@ impl Simulator3 {
     /// Obstacle `k` leaves the potential now (for good: a pop-up not yet there never comes).
     pub fn remove_obstacle(&mut self, k: usize) -> Result<()> {
         self.obstacle_index(k)?;
+        // Removing it again would record nothing and say nothing (as in 2-D).
+        if self.appeared[k] && !self.field.is_active(k) {
+            return Err(Error::invalid(
+                "remove_obstacle",
+                format!("obstacle {k} has left already (removed)"),
+            ));
+        }
         self.field.set_active(k, false);
         self.appeared[k] = true;
         Ok(())
@@ -103,6 +110,7 @@ impl Simulator3 {
     /// [`crate::sim::Blend`], whose time term the feed-forward adds.
     pub fn set_formation(&mut self, spacing: &crate::sim::Spacing, duration: f64) -> Result<()> {
         let n = self.active.len();
+        crate::sim::check_formation("set_formation", spacing, duration, n)?;
         let t = self.time();
         if let Some(b) = self.blend.as_mut() {
             let all: Vec<usize> = (0..n).collect();
@@ -118,9 +126,13 @@ impl Simulator3 {
     }
 
     /// The sliding-mode law from now on.
-    pub fn set_controller(&mut self, smc: Smc) {
+    pub fn set_controller(&mut self, smc: Smc) -> Result<()> {
+        if self.cfg.model == super::Model3::Kinematic {
+            crate::sim::check_controller("set_controller", crate::sim::Model::Kinematic)?;
+        }
         self.law.smc = smc;
         self.law.k_bound = None;
+        Ok(())
     }
 
     /// UAV `i` is flown by an outside inertial acceleration command (ft/s², held until

@@ -210,3 +210,60 @@ def test_a_bool_is_not_a_count(key, value):
             SwarmVectorEnv(sc, value)
         else:
             SwarmEnv(sc, **{key: value})
+
+
+def test_a_scenario_attribute_cannot_be_set():
+    """Regression: ``sc.duration = 5.0`` was taken and ignored (the run kept its 300 s)."""
+    sc = sw.Scenario.builtin("tracking")
+    for name in ("duration", "name", "junk"):
+        with pytest.raises(AttributeError, match=r"replace\(\)"):
+            setattr(sc, name, 5.0)
+    assert sc["sim.duration"] == sw.Scenario.builtin("tracking")["sim.duration"]
+
+
+@pytest.mark.parametrize("bad", [{}, None, 3])
+def test_something_not_a_scenario_is_named(bad):
+    """Regression: ``simulate({})`` raised "expected str, bytes or os.PathLike"."""
+    for make in (sw.simulate, sw.Simulator):
+        with pytest.raises(sw.ScenarioError, match="scenario: must be a Scenario, a built-in"):
+            make(bad)
+
+
+def test_bools_and_strings_are_not_numbers_in_flight():
+    """Regression: ``advance(True)`` ran 100 steps, ``command(2, (True, False))`` flew
+    1 ft/s², ``remove_zone(1.5)`` raised an unnamed TypeError, ``run(progress="no")``
+    drew a bar."""
+    sim = sw.Simulator(sw.Scenario.builtin("tracking").replace(**{"sim.duration": 3.0}))
+    for v in (True, np.bool_(True), "1", None):
+        with pytest.raises(sw.ScenarioError, match="seconds: "):
+            sim.advance(v)
+    for v in ((True, False), np.array([True, False]), [1.0, True]):
+        with pytest.raises(sw.ScenarioError, match="accel: a bool is not a number"):
+            sim.command(2, v)
+    with pytest.raises(sw.ScenarioError, match="velocity: a bool is not a number"):
+        sim.add_obstacle(sw.Circle([3000.0, 3000.0], 100.0), velocity=(True, False))
+    with pytest.raises(sw.ScenarioError, match="zone: must be an integer index, got float 1.5"):
+        sim.remove_zone(1.5)
+    with pytest.raises(sw.ScenarioError, match="progress: must be True or False"):
+        sim.run(progress="no")
+    assert sim.time == 0.0 and not sim.result().events  # nothing was taken
+
+
+def test_a_spawn_inside_an_obstacle_is_refused_at_load():
+    """Regression: a spawn inside a fixed circle loaded and opened with 6 collision
+    episodes at t = 0. The oracle is the geometry: the spawn disc (radius 150 ft at the
+    origin) lies inside a 500-ft circle at the origin, and clear of one whose centre
+    is 651 ft away (150 + 500 + 1)."""
+    sc = sw.Scenario.builtin("tracking")
+    assert sc["swarm.spawn"] == {"center": [0.0, 0.0], "radius": 150.0}
+    with pytest.raises(sw.ScenarioError, match=r"swarm.spawn: UAV \d starts inside T1"):
+        sc.replace(**{"obstacle[0].center": [0.0, 0.0], "obstacle[0].radius": 500.0})
+    sc.replace(**{"obstacle[0].center": [651.0, 0.0], "obstacle[0].radius": 500.0})
+
+
+def test_a_time_step_that_makes_too_many_steps_names_sim_dt():
+    """Regression: ``sim.dt = 1e-300`` was filed under sim.duration with a number of
+    300 digits."""
+    with pytest.raises(sw.ScenarioError, match=r"sim.dt: 1e-300 s makes .* 3.000e302 steps") as e:
+        sw.simulate(sw.Scenario.builtin("tracking").replace(**{"sim.dt": 1e-300}))
+    assert len(str(e.value)) < 200

@@ -180,6 +180,8 @@ def test_bad_file_exits_2_with_one_line(tmp_path, name):
         (["--set", "sim.integrator=rk45"], "sim.integrator"),
         (["--set", "controller.boundary_layer"], "controller.boundary_layer"),
         (["--set", "obstacle[7].radius=5"], "obstacle[7]"),
+        # The last of two once won in silence (``sweep --set`` refused it already).
+        (["--set", "sim.duration=5", "--set", "sim.duration=6"], "sim.duration: given twice"),
     ],
 )
 def test_bad_override_exits_2(tmp_path, args, expect):

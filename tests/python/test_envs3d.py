@@ -228,3 +228,21 @@ def test_the_tracking_term_is_the_sgc_error_of_a_lockstep_run():
         got = np.asarray(info["reward_terms"]["tracking"])
         assert got.ravel() == pytest.approx(np.full(got.size, want), rel=1e-12, abs=1e-12)
         assert want < 0.0
+
+
+def test_a_refused_vector_step_moves_no_copy():
+    # Guards the 3-D batch: it stepped copy 0 before it found copy 1's NaN, so the
+    # copies were out of step for good. The oracle is an env that never saw the bad
+    # action: after the refusal, a clean step must give the same bits as its step.
+    envs = [SwarmVectorEnv(terrain(), 2) for _ in range(2)]
+    for v in envs:
+        v.reset(seed=4)
+    a = np.random.default_rng(1).uniform(-1, 1, (2, 6, 3))
+    poisoned = a.copy()
+    poisoned[1, 3, 0] = np.nan  # (an infinite action is clipped to the box, as in 2-D)
+    with pytest.raises(sw.ScenarioError, match=r"action: must be finite, got NaN at flat index 27"):
+        envs[0].step(poisoned)
+    assert envs[0]._batch.times() == [0.0, 0.0]
+    got, want = envs[0].step(a), envs[1].step(a)
+    for x, y in zip(got[:4], want[:4], strict=True):
+        np.testing.assert_array_equal(x, y)

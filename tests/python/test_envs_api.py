@@ -602,3 +602,94 @@ def test_the_obstacle_slots_do_not_depend_on_the_neighbour_count():
     for agent in a:
         np.testing.assert_array_equal(b[agent][9:], a[agent][k:])
         assert b[agent][11] == 1.0 and b[agent][14] == 1.0
+
+
+# -- hostile input (a reviewer's list) ------------------------------------------------
+def test_numpy_seeds_are_seeds_and_bools_are_not():
+    # Guards reset(seed=): np.int64(3) raised "'numpy.int64' object is not iterable",
+    # True was seed 1, -1 and 1.5 gave messages that did not name the seed.
+    sc = short()
+    a, b = SwarmVectorEnv(sc, 2), SwarmVectorEnv(sc, 2)
+    np.testing.assert_array_equal(a.reset(seed=np.int64(3))[0], b.reset(seed=3)[0])
+    np.testing.assert_array_equal(
+        SwarmEnv(sc).reset(seed=np.uint8(3))[0], SwarmEnv(sc).reset(seed=3)[0]
+    )
+    for made in (SwarmVectorEnv(sc, 2), SwarmEnv(sc), SwarmParallelEnv(sc)):
+        for bad, match in (
+            (True, "must be an integer"),
+            (-1, "must be ≥ 0"),
+            (1.5, "must be an integer"),
+        ):
+            with pytest.raises(sw.ScenarioError, match=f"seed: {match}"):
+                made.reset(seed=bad)
+    with pytest.raises(sw.ScenarioError, match=r"seed\[1\]: must be an integer, got True"):
+        SwarmVectorEnv(sc, 2).reset(seed=[1, True])
+
+
+@pytest.mark.parametrize("dtype", [bool, complex])
+def test_an_action_must_be_real_numbers(dtype):
+    # Guards the actions: a bool array flew as 0/1, a complex one lost its imaginary
+    # part with only a ComplexWarning.
+    sc = short()
+    env = SwarmEnv(sc)
+    env.reset(seed=0)
+    with pytest.raises(sw.ScenarioError, match="action: must be real numbers"):
+        env.step(np.ones(env.action_space.shape, dtype))
+    vec = SwarmVectorEnv(sc, 2)
+    vec.reset(seed=0)
+    with pytest.raises(sw.ScenarioError, match="action: must be real numbers"):
+        vec.step(np.ones(vec.action_space.shape, dtype))
+    par = SwarmParallelEnv(sc)
+    par.reset(seed=0)
+    with pytest.raises(sw.ScenarioError, match=r"actions\['uav_0'\]: must be real numbers"):
+        par.step({a: np.ones(2, dtype) for a in par.agents})
+
+
+def test_errors_name_what_the_user_gave():
+    # Guards three messages: SwarmEnv's shape error quoted the batch's (1, N, 2), an
+    # unknown option was Python's "make_batch() got an unexpected keyword argument",
+    # and a NaN in the parallel env was a flat index, not the agent.
+    env = SwarmEnv(short())
+    env.reset(seed=0)
+    with pytest.raises(sw.ScenarioError, match=r"must have shape \(6, 2\), got \(12,\)"):
+        env.step(np.zeros(12))
+    for make in (lambda: SwarmEnv(short(), foo=1), lambda: SwarmVectorEnv(short(), 2, foo=1)):
+        with pytest.raises(sw.ScenarioError, match="foo: not an environment option"):
+            make()
+    par = SwarmParallelEnv(short())
+    par.reset(seed=0)
+    acts = {a: np.zeros(2) for a in par.agents}
+    acts["uav_3"] = np.array([np.nan, 0.0])
+    with pytest.raises(sw.ScenarioError, match=r"actions\['uav_3'\]: must not be NaN"):
+        par.step(acts)
+
+
+@pytest.mark.parametrize(
+    ("kw", "match"),
+    [
+        ({"spacing": 5e-324}, r"spacing: must be ≥ 0.001 ft"),
+        ({"clearance": 1e-10}, r"clearance: must be ≥ 0.001 ft"),
+        ({"reward": {"cohesion": 1e300}}, r"reward.cohesion: must be within ±1e\+12"),
+        ({"spawn_jitter": False}, r"spawn_jitter: must be finite and > 0, got False"),
+    ],
+)
+def test_options_that_overflowed_the_reward_are_refused(kw, match):
+    # Guards the reward: spacing = 5e-324 passed "finite and > 0" and the first step's
+    # reward was -inf; spawn_jitter=False was read as 0.
+    with pytest.raises(sw.ScenarioError, match=match):
+        SwarmEnv(short(), **kw)
+
+
+def test_the_largest_options_keep_the_reward_finite():
+    # The bounds' promise: at the smallest lengths and the largest weights, with
+    # random actions, every reward and term is finite.
+    big = {t: 1e12 for t in ("progress", "tracking", "cohesion", "separation", "clearance")}
+    env = SwarmEnv(short(), spacing=1e-3, clearance=1e-3, reward=big)
+    env.reset(seed=0)
+    rng = np.random.default_rng(0)
+    for _ in range(20):
+        _, r, term, trunc, info = env.step(rng.uniform(-1, 1, env.action_space.shape))
+        assert np.isfinite(r)
+        assert all(np.isfinite(v).all() for v in info["reward_terms"].values())
+        if term or trunc:
+            break

@@ -157,7 +157,8 @@ def test_polygon_vertex_cap_is_a_clear_error_and_the_cap_itself_is_exact():
 def test_each_shape_is_built_once():
     """Guards item 7: loading and using a scenario reuses one core shape per obstacle."""
     d = TRACK.to_dict()
-    d["obstacle"] = [{"kind": "polygon", "vertices": star(400).tolist()}]
+    # (clear of the spawn at the origin: no UAV may start inside an obstacle)
+    d["obstacle"] = [{"kind": "polygon", "vertices": (star(400) + [0.0, 5000.0]).tolist()}]
     sc = sw.Scenario.from_dict(d)
     a, b = sc.obstacles()[0]["shape"], sc.obstacles()[0]["shape"]
     assert a is b

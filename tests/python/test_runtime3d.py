@@ -166,3 +166,97 @@ def test_advance_takes_the_first_step_at_or_after_like_a_file_event_in_3d(second
         assert ev.t == pytest.approx(steps * 0.01, abs=1e-12)
     with pytest.raises(sw.ScenarioError, match="seconds: must be finite"):
         sw.Simulator(scenario()).advance(float("nan"))
+
+
+BAD_FORMATIONS = [
+    {"D": np.full((3, 3), 100.0)},  # once a Rust panic (index out of bounds)
+    {"D": np.full((5, 5), 100.0)},
+    {"spacing": 0.0},
+    {"spacing": -150.0},
+    {"spacing": 150.0, "blend": -1.0},
+    {"D": np.arange(16.0).reshape(4, 4)},  # not symmetric
+    {"D": -np.ones((4, 4))},
+    {"D": np.zeros((4, 4))},
+]
+
+
+@pytest.mark.parametrize("kw", BAD_FORMATIONS)
+def test_a_bad_formation_is_refused_in_3d_as_in_2d_and_in_the_file(kw):
+    # Guards Simulator3.set_formation: it passed anything to the core, which took a
+    # negative spacing or an asymmetric D as a formation and panicked on a D of the
+    # wrong size. The oracles are the 2-D API's error on the same change and the
+    # 3-D file's refusal of the same [[event]].
+    two = sw.Simulator(
+        sw.Scenario.builtin("tracking").replace(**{"swarm.count": 4, "sim.duration": 5.0})
+    )
+    with pytest.raises(sw.ScenarioError) as e2:
+        two.set_formation(**kw)
+    sim = sw.Simulator(scenario())
+    sim.advance(1.0)
+    with pytest.raises(sw.ScenarioError) as e3:
+        sim.set_formation(**kw)
+    assert str(e3.value) == str(e2.value)
+    assert not [e for e in sim.result().events if e.kind == "formation"]
+    event = {"kind": "formation", "at": 1.0, "blend": kw.get("blend", 10.0)}
+    event.update({"spacing": kw["spacing"]} if "spacing" in kw else {"formation": kw["D"].tolist()})
+    with pytest.raises(sw.ScenarioError):
+        sw.Scenario.from_dict({**BASE, "event": [event]})
+
+
+def test_an_obstacle_removed_twice_is_refused_as_in_2d():
+    # Guards Simulator3.remove_obstacle: the second removal did nothing and still
+    # recorded a second "removed" event. The oracle is the 2-D API's refusal.
+    two = sw.Simulator(sw.Scenario.builtin("tracking"))
+    two.remove_obstacle(0)
+    with pytest.raises(sw.ScenarioError, match="obstacle 0 has left already") as e2:
+        two.remove_obstacle(0)
+    sim = sw.Simulator(sw.Scenario.builtin("terrain").replace(**{"sim.duration": 4.0}))
+    sim.advance(1.0)
+    sim.remove_obstacle("west ridge")
+    with pytest.raises(sw.ScenarioError, match="obstacle 0 has left already") as e3:
+        sim.remove_obstacle(0)
+    assert str(e3.value).split(" (")[0] == str(e2.value).split(" (")[0]
+    removed = [e for e in sim.run().events if e.detail.get("action") == "removed"]
+    assert len(removed) == 1
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_a_controller_change_of_a_kinematic_swarm_is_refused(dim):
+    # Guards set_controller and the controller [[event]]: the kinematic swarm of eq. 9
+    # has no sliding-mode law, yet the change was taken and recorded as an event that
+    # changed nothing (the trajectory stayed bit-identical).
+    if dim == 2:
+        sc = sw.Scenario.builtin("aggregation").replace(**{"sim.duration": 3.0})
+        d = sc.to_dict()
+    else:
+        d = {**BASE, "swarm": {**BASE["swarm"], "model": "kinematic"}}
+        sc = sw.Scenario.from_dict(d)
+    with pytest.raises(sw.ScenarioError, match="kinematic swarm .* no sliding-mode"):
+        sw.Simulator(sc).set_controller(boundary_layer=0.5)
+    event = {"kind": "controller", "at": 1.0, "boundary_layer": 0.5}
+    with pytest.raises(sw.ScenarioError, match=r"event\[0\]: a kinematic swarm"):
+        sw.Scenario.from_dict({**d, "event": [event]})
+
+
+def test_a_goal_below_the_floor_is_refused_at_load():
+    # Guards the 3-D mission: a goal at z = -100 loaded and failed only when the
+    # Simulator was made, with a planner message about a ridge's descent.
+    with pytest.raises(
+        sw.ScenarioError, match=r"mission.goal: .*z = -100 ft is below the world's floor, z = 0 ft"
+    ):
+        sw.Scenario.builtin("terrain").replace(**{"mission.goal": [62000.0, 0.0, -100.0]})
+    ev = {"kind": "relocate", "at": 1.0, "goal": [20000.0, 0.0, -5.0]}
+    with pytest.raises(sw.ScenarioError, match=r"event\[0\].goal: .*below the world's floor"):
+        sw.Scenario.from_dict({**BASE, "event": [ev]})
+
+
+def test_a_failed_3d_relocation_is_told_with_its_altitude():
+    # Guards the summary: it printed (x, y) only, so goals that differ only in z read
+    # the same.
+    sim = sw.Simulator(scenario())
+    sim.advance(1.0)
+    with pytest.raises(sw.PlanningError):
+        sim.set_goal([20000.0, 0.0, 50000.0])
+    assert "The relocation to (20000, 0, 50000) at t = 1.0 s could not be planned" in (
+        sim.run().summary()
+    )

@@ -237,6 +237,20 @@ def test_bad_arguments_raise_before_running(sc):
     for workers in (0, 2.5, True, "2"):
         with pytest.raises(ValueError, match=r"workers: must be an integer >= 1, got "):
             sw.sweep(sc, seeds=[0], workers=workers)
+    # An empty grid ran nothing and returned an empty table; a .txt out was CSV; bools
+    # and strings were taken as a jitter, resume=1 as True, progress="no" drew a bar.
+    for grid in ({KEY: []}, []):
+        with pytest.raises(ValueError, match="the sweep would run nothing"):
+            sw.sweep(sc, seeds=[0], grid=grid)
+    for out in ("sweep.txt", "sweep"):
+        with pytest.raises(sw.ScenarioError, match="its suffix says the format, .csv or .parquet"):
+            sw.sweep(sc, seeds=[0], out=out)
+    for jitter in (True, "1"):
+        with pytest.raises(ValueError, match="jitter_popups: must be a finite number"):
+            sw.sweep(sc, seeds=[0], jitter_popups=jitter)
+    for kw in ({"resume": 1}, {"overwrite": "no"}, {"progress": "no"}):
+        with pytest.raises(ValueError, match=f"{next(iter(kw))}: must be True or False"):
+            sw.sweep(sc, seeds=[0], out="s.csv", **kw)
     assert len(sw.sweep(sc, seeds=2, executor="serial")) == 2  # an int n means range(n)
 
 

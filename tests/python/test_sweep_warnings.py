@@ -49,7 +49,7 @@ def test_a_negative_clearance_is_explained(caplog):
             "sim": {"duration": 1.0},
             "swarm": {
                 "count": 6,
-                "spawn": {"center": [0.0, 0.0], "radius": 150.0},
+                "spawn": {"center": [0.0, -100.0], "radius": 150.0},  # no UAV inside "near"
                 "speed": 200.0,
                 "c1": 0.01,
                 "c3": 2000.0,

@@ -7,6 +7,7 @@ or :class:`~swarmsmc.envs.SwarmVectorEnv`.
 
 from __future__ import annotations
 
+import inspect
 import math
 from collections.abc import Mapping
 from typing import Any
@@ -25,9 +26,12 @@ from ._options import (
     _at_most,
     _count,
     _err,
+    _jitter,
+    _length,
     _neighbours,
     _positive,
     _threads,
+    real_actions,
 )
 from ._reward import (
     REWARD_TERMS,
@@ -60,12 +64,11 @@ def check_reset_options(options: Any, tolerated: tuple[str, ...] = ()) -> None:
 def per_agent_action(agent: str, act: Any, dim: int = 2) -> np.ndarray:
     """One agent's action as `dim` float64 numbers: exactly the action space's shape
     (dim,), never a scalar broadcast to every component."""
-    try:
-        a = np.asarray(act, dtype=np.float64)
-    except (TypeError, ValueError):
-        raise _err(f"actions[{agent!r}]", f"must be {dim} numbers, got {act!r}") from None
+    a = real_actions(act, f"actions[{agent!r}]")
     if a.shape != (dim,):
         raise _err(f"actions[{agent!r}]", f"must have shape ({dim},), got {a.shape}")
+    if np.isnan(a).any():  # (named here: the batch would name a flat index)
+        raise _err(f"actions[{agent!r}]", f"must not be NaN, got {a.tolist()}")
     return a
 
 
@@ -165,6 +168,7 @@ def make_batch(
     clearance: float | None = None,
     reward_fn: RewardFn | None = None,
     threads: int | None = None,
+    **unknown: Any,
 ) -> tuple[Any, dict[str, Any], dict[str, Any], Options]:
     """The core batch of `copies` episodes of `scenario`, its configuration, what
     :func:`swarmsmc.simulate.build` says besides (the path, the obstacles), and the
@@ -175,6 +179,10 @@ def make_batch(
     δ_ij of a formation), `clearance` to that spacing. A 3-D scenario gets a
     :class:`~swarmsmc.envs._batch3.Batch3` (K ``Simulator3`` copies stepped in Python).
     """
+    if unknown:  # (else Python's "make_batch() got an unexpected keyword argument")
+        known = [n for n, p in inspect.signature(make_batch).parameters.items()
+                 if p.kind is p.KEYWORD_ONLY]  # fmt: skip
+        raise _err(next(iter(unknown)), f"not an environment option (options: {', '.join(known)})")
     sc = scenario if isinstance(scenario, Scenario) else Scenario.resolve(scenario)
     if threads is not None:
         # Checked here for both dimensions (a 3-D batch has no threads to give them).
@@ -233,7 +241,7 @@ def _options(
     from the scenario and its core configuration."""
     delta = min_spacing({k: sc[f"swarm.{k}"] for k in ("formation", "c1", "c2", "c3", "spacing")})
     delta = delta if math.isfinite(delta) and delta > 0 else 100.0
-    spacing = delta if spacing is None else _positive(spacing, "spacing")
+    spacing = delta if spacing is None else _length(spacing, "spacing")
     others = max(len(cfg["positions"]) - 1, 0)
     if action not in ACTIONS:
         raise _err("action", f"must be one of {', '.join(map(repr, ACTIONS))}, got {action!r}")
@@ -252,12 +260,12 @@ def _options(
         accel_scale=max(u_max) if accel_scale is None else _positive(accel_scale, "accel_scale"),
         u_max=u_max,
         reward=weights(reward),
-        spawn_jitter=0.0 if spawn_jitter == 0 else _positive(spawn_jitter, "spawn_jitter"),
+        spawn_jitter=_jitter(spawn_jitter),
         pos_scale=_positive(pos_scale, "pos_scale"),
         vel_scale=float(cfg["v_max"]) if vel_scale is None else _positive(vel_scale, "vel_scale"),
         holonomic=cfg["model"] == "double-integrator",
         spacing=spacing,
-        clearance=spacing if clearance is None else _positive(clearance, "clearance"),
+        clearance=spacing if clearance is None else _length(clearance, "clearance"),
         reward_fn=check_reward_fn(reward_fn),
         shielded=cfg["safety"].get("filter") == "cbf",
     )

@@ -11,6 +11,7 @@ simulator from that configuration. See docs/envs.md, "Three dimensions".
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
@@ -294,6 +295,11 @@ class Batch3:
         k, n = self.copies, self.n_agents
         if accel.shape != (k, n, 3):
             raise _core.ScenarioError(f"action: must have shape {(k, n, 3)}, got {accel.shape}")
+        bad = np.flatnonzero(~np.isfinite(accel))
+        if bad.size:  # before any copy moves, as the 2-D batch refuses it
+            x = float(accel.flat[bad[0]])
+            txt = "NaN" if math.isnan(x) else "inf" if x > 0 else "-inf"
+            raise _core.ScenarioError(f"action: must be finite, got {txt} at flat index {bad[0]}")
         rew, term, hit = np.zeros((k, n)), np.zeros((k, n), bool), np.zeros((k, n), bool)
         ending = np.zeros(k, np.int8)
         terms = np.zeros((k, n, len(REWARD_TERMS)))
@@ -400,7 +406,7 @@ def make_batch3(sc: Any, copies: int, *, threads: int | None = None, **kw: Any):
     cfg, meta = _config3(sc)
     delta = min_spacing({k: sc[f"swarm.{k}"] for k in ("formation", "c1", "c2", "c3", "spacing")})
     delta = delta if np.isfinite(delta) and delta > 0 else 100.0
-    spacing = delta if kw["spacing"] is None else b._positive(kw["spacing"], "spacing")
+    spacing = delta if kw["spacing"] is None else b._length(kw["spacing"], "spacing")
     others = max(len(cfg["positions"]) - 1, 0)
     if kw["action"] not in b.ACTIONS:
         raise b._err("action", f"must be one of {', '.join(map(repr, b.ACTIONS))}, got "
@@ -419,12 +425,12 @@ def make_batch3(sc: Any, copies: int, *, threads: int | None = None, **kw: Any):
         accel_scale=max(u_max) if acc is None else b._positive(acc, "accel_scale"),
         u_max=u_max,
         reward=weights(kw["reward"]),
-        spawn_jitter=0.0 if jit == 0 else b._positive(jit, "spawn_jitter"),
+        spawn_jitter=b._jitter(jit),
         pos_scale=b._positive(kw["pos_scale"], "pos_scale"),
         vel_scale=float(cfg["v_max"]) if vel is None else b._positive(vel, "vel_scale"),
         holonomic=cfg["model"] == "double-integrator",
         spacing=spacing,
-        clearance=spacing if kw["clearance"] is None else b._positive(kw["clearance"], "clearance"),
+        clearance=spacing if kw["clearance"] is None else b._length(kw["clearance"], "clearance"),
         reward_fn=check_reward_fn(kw["reward_fn"]),
         shielded=False,
         dimension=3,

@@ -104,3 +104,43 @@ class Options:
     #: The scenario's world.dimension: actions and the vectors observed have this many
     #: components.
     dimension: int = 2
+
+
+def seed_of(v: Any, what: str = "seed") -> int | None:
+    """A reset's seed: None, or an integer ≥ 0 of any integer type (numpy's included),
+    as a Python int; not a bool (``seed=True`` is not seed 1) and not a float."""
+    return None if v is None else _count(v, what)
+
+
+def _jitter(v: Any) -> float:
+    """``spawn_jitter``: 0 (none) or a finite length > 0, ft; not a bool."""
+    if not isinstance(v, bool | np.bool_) and v == 0:
+        return 0.0
+    return _positive(v, "spawn_jitter")
+
+
+def real_actions(action: Any, what: str = "action") -> np.ndarray:
+    """Actions as float64: real numbers only (a bool array is not a set of
+    accelerations, and a complex one would lose its imaginary part in silence)."""
+    try:
+        raw = np.asarray(action)
+        kind = raw.dtype.kind
+        a = None if kind in "bc" else np.asarray(raw, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise _err(what, f"must be an array of numbers, got {action!r}"[:300]) from None
+    if a is None:
+        raise _err(what, f"must be real numbers, got an array of dtype {raw.dtype}")
+    return a
+
+
+#: The shortest `spacing` or `clearance`, ft: a term divides by it, and below this a
+#: reward over a world of ±1e12 ft could overflow to -inf.
+MIN_LENGTH = 1e-3
+
+
+def _length(v: Any, what: str) -> float:
+    """A reward term's length scale, ft: finite and ≥ :data:`MIN_LENGTH`."""
+    x = _positive(v, what)
+    if x < MIN_LENGTH:
+        raise _err(what, f"must be ≥ {MIN_LENGTH} ft (a term divides by it), got {v!r}")
+    return x

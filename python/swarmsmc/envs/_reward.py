@@ -40,6 +40,10 @@ assert set(DEFAULT_REWARD) == set(REWARD_TERMS), (DEFAULT_REWARD, REWARD_TERMS)
 
 RewardFn = Callable[[dict[str, Any]], Any]
 
+#: The largest weight of a term: with the lengths bounded below (envs._options), a
+#: weighted term stays finite.
+MAX_WEIGHT = 1e12
+
 
 def weights(reward: Mapping[str, float] | None) -> dict[str, float]:
     """The defaults with `reward`'s weights in their place; an unknown term or a weight
@@ -60,6 +64,11 @@ def weights(reward: Mapping[str, float] | None) -> dict[str, float]:
             raise _core.ScenarioError(f"reward.{k}: must be a number, got {v!r}") from None
         if isinstance(v, bool) or not math.isfinite(x):
             raise _core.ScenarioError(f"reward.{k}: must be a finite number, got {v!r}")
+        if abs(x) > MAX_WEIGHT:
+            raise _core.ScenarioError(
+                f"reward.{k}: must be within ±{MAX_WEIGHT:g} (a larger weight can make the "
+                f"reward overflow to infinity), got {v!r}"
+            )
         out[k] = x
     return out
 

@@ -23,6 +23,7 @@ from ._batch import (
     spawn,
     step_batch,
 )
+from ._options import seed_of
 from ._reward import REWARD_TERMS
 from .render import (
     RENDER_MODES,
@@ -92,7 +93,7 @@ class SwarmParallelEnv(Remade, OneCopy, ParallelEnv):
         # {"options": 1}; that key alone is ignored, any other refused.
         check_reset_options(options, tolerated=("options",))
         if seed is not None:
-            self._rng = np.random.default_rng(seed)
+            self._rng = np.random.default_rng(seed_of(seed))
         self._batch.reset(0, spawn(self._cfg, self._rng, self.options))
         self.agents = list(self.possible_agents)
         self._needs_reset = False

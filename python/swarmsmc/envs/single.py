@@ -23,6 +23,7 @@ from ._batch import (
     step_batch,
     swarm_obs,
 )
+from ._options import real_actions, seed_of
 from ._reward import terms_dict
 from .render import (
     RENDER_MODES,
@@ -48,7 +49,7 @@ def swarm_spaces(
 
 def per_uav(action: Any, k: int, n: int, control: str, dim: int = 2) -> np.ndarray:
     """A batch of actions (K, N, dim) or (K, dim) as (K, N, dim)."""
-    a = np.asarray(action, dtype=np.float64)
+    a = real_actions(action)
     want = (k, n, dim) if control == "swarm" else (k, dim)
     if a.shape != want:
         raise _core.ScenarioError(f"action: must have shape {want}, got {a.shape}")
@@ -107,7 +108,7 @@ class SwarmEnv(Remade, OneCopy, gym.Env):
         self, *, seed: int | None = None, options: Mapping[str, Any] | None = None
     ) -> tuple[np.ndarray, dict[str, Any]]:
         check_reset_options(options)
-        super().reset(seed=seed)
+        super().reset(seed=seed_of(seed))
         self._batch.reset(0, spawn(self._cfg, self.np_random, self.options))
         self._needs_reset = False
         if self._renderer is not None:
@@ -120,7 +121,12 @@ class SwarmEnv(Remade, OneCopy, gym.Env):
         if self._needs_reset:
             # As gymnasium's OrderEnforcing does for its own environments.
             raise ResetNeeded("step: call reset() before the first step")
-        a = per_uav(np.asarray(action)[None], 1, self._n, self.control, self.options.dimension)
+        a = real_actions(action)
+        if a.shape != self.action_space.shape:  # (the batch's own shape has K = 1 first)
+            raise _core.ScenarioError(
+                f"action: must have shape {self.action_space.shape}, got {a.shape}"
+            )
+        a = per_uav(a[None], 1, self._n, self.control, self.options.dimension)
         before = shield_before(self._batch, self.options)
         obs, rew, term, hit, ending, terms = step_batch(self._batch, a, self.options)
         end = int(ending[0])

@@ -3,7 +3,7 @@ in one call into Rust (GIL released, copies spread over threads)."""
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 from typing import Any
 
 import numpy as np
@@ -25,6 +25,7 @@ from ._batch import (
     step_buffers,
     swarm_obs,
 )
+from ._options import seed_of
 from ._reward import terms_dict
 from .render import (
     RENDER_MODES,
@@ -107,9 +108,14 @@ class SwarmVectorEnv(Remade, VectorEnv):
     def _seeds(self, seed: int | Sequence[int] | None) -> list[int | None]:
         if seed is None:
             return [None] * self.num_envs
-        if isinstance(seed, int):
-            return [seed + k for k in range(self.num_envs)]
-        seeds = list(seed)
+        if (
+            hasattr(type(seed), "__index__")
+            or not isinstance(seed, Iterable)
+            or isinstance(seed, str)
+        ):
+            first = seed_of(seed)
+            return [first + k for k in range(self.num_envs)]
+        seeds = [seed_of(s, f"seed[{k}]") for k, s in enumerate(seed)]
         if len(seeds) != self.num_envs:
             raise _core.ScenarioError(
                 f"seed: need one seed per copy ({self.num_envs}), got {len(seeds)}"

@@ -143,9 +143,13 @@ def _points(grid) -> tuple[list[str], list[dict[str, Any]]]:
                     f"grid[{k!r}]: give a list of values, e.g. [{v!r}], got {type(v).__name__}"
                 )
             vals.append(_distinct(k, [normalize(k, _plain(x)) for x in v], list(v)))
+            if not vals[-1]:  # (as seeds=[] is refused: a sweep of no runs is a slip)
+                raise ValueError(f"grid[{k!r}]: no values given (the sweep would run nothing)")
         return keys, [dict(zip(keys, c, strict=True)) for c in itertools.product(*vals)]
     # an explicit sequence of grid points
     points = [{str(k): normalize(str(k), _plain(v)) for k, v in dict(p).items()} for p in grid]
+    if not points:
+        raise ValueError("grid: no points given (the sweep would run nothing)")
     keys = list(dict.fromkeys(k for p in points for k in p))
     return keys, points
 
@@ -216,8 +220,11 @@ def _row_from_cells(cells, columns, keys, point, seed) -> dict[str, Any]:
     return row
 
 
-def _check_run_options(executor, workers, out, resume: bool, overwrite: bool) -> None:
+def _check_run_options(executor, workers, out, resume, overwrite, progress) -> None:
     """:func:`sweep`'s executor, pool size and out-file options, checked in order."""
+    for name, flag in (("resume", resume), ("overwrite", overwrite), ("progress", progress)):
+        if not isinstance(flag, bool):  # resume=1 or "no" would read as a choice made
+            raise ValueError(f"{name}: must be True or False, got {flag!r}")
     if isinstance(executor, str) and executor not in ("serial", "process"):
         raise ValueError(f"executor: an Executor, 'serial', 'process' or None, got {executor!r}")
     if workers is not None and (
@@ -288,13 +295,18 @@ def sweep(
     from ..scenario import Scenario
 
     sc = scenario if isinstance(scenario, Scenario) else Scenario.resolve(scenario)
-    jitter = float(jitter_popups)
+    try:
+        if isinstance(jitter_popups, bool | str):
+            raise TypeError
+        jitter = float(jitter_popups)
+    except (TypeError, ValueError):
+        jitter = math.nan
     if not (math.isfinite(jitter) and jitter >= 0):
         raise ValueError(f"jitter_popups: must be a finite number >= 0, got {jitter_popups!r}")
     keys, points = _points(grid)
     _check_keys(keys)
     seed_list = _seeds(seeds)
-    _check_run_options(executor, workers, out, resume, overwrite)
+    _check_run_options(executor, workers, out, resume, overwrite, progress)
     base = sc.to_dict()
     prov = {
         "swarmsmc_version": version(),

@@ -118,6 +118,8 @@ class SweepFile:
                 raise _bad(
                     p, f"{q} is not a regular file (a FIFO or a device); give a file name"
                 ) from None
+        if p.suffix.lower() not in (".csv", ".parquet"):  # (else written as CSV in silence)
+            raise _bad(p, f"its suffix says the format, .csv or .parquet, got {p.suffix or 'none'}")
         try:
             p.parent.mkdir(parents=True, exist_ok=True)
         except OSError as e:
