@@ -478,19 +478,19 @@ def compare(
         raise ValueError(
             f"compare: unknown metric {metric!r}; choose one of {', '.join(COMPARE_METRICS)}"
         )
+    if reference and key in _SERIES:  # (before a figure is opened, which would be left)
+        raise ValueError("compare: reference= only applies to the Table 1 metrics")
     ax = _ax(ax)
     if key in _SERIES:
-        _compare_series(ax, results, labels, key, reference)
+        _compare_series(ax, results, labels, key)
     else:
         _compare_bars(ax, results, labels, key, reference)
     ax.legend(fontsize=8, loc="best")
     return ax
 
 
-def _compare_series(ax, results: list[Result], labels: list[str], key: str, reference) -> None:
+def _compare_series(ax, results: list[Result], labels: list[str], key: str) -> None:
     """:func:`compare`'s time histories: one line per run of the metric `key`."""
-    if reference:
-        raise ValueError("compare: reference= only applies to the Table 1 metrics")
     fn, ylabel, log = _SERIES[key]
     for r, lab in zip(results, labels, strict=True):
         y = np.asarray(fn(r), dtype=float)

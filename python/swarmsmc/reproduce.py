@@ -98,7 +98,7 @@ def _hover(out: Path) -> list[str]:
         "| scenario | goal (s) | SGC to the goal, from 150 s after (ft) | top speed then (ft/s) "
         "| max ‖u‖ / a_max (ft/s²) | top speed / v_max (ft/s) | closest pair (ft) |",
         "|---|---|---|---|---|---|---|",
-        f"| `hover` | {ttg if ttg is None else f'{ttg:.1f}'} | ≤ {hold:.3f} | {still:.3f} "
+        f"| `hover` | {'not reached' if ttg is None else f'{ttg:.1f}'} | ≤ {hold:.3f} | {still:.3f} "
         f"| {u:.1f} / {a_max:.1f} | {res.speeds.max():.1f} / {v_max:.0f} "
         f"| {np.nanmin(res.min_distances().inter_uav):.1f} |",
         "",
@@ -342,7 +342,7 @@ def _fig7(out: Path) -> list[str]:
         "## Fig. 7: reference tracking",
         "",
         f"Six UAVs at δ = 100 ft, f = 0.1·sin(0.2t), |u1| ≤ 1.5 G, |u2| ≤ 3 G, 100 ≤ V ≤ 300 ft/s. "
-        f"Goal at t = {res.time_to_goal or float('nan'):.1f} s; SGC tracking error RMS {res.tracking_rms():.1f} ft, "
+        f"Goal at t = {float('nan') if res.time_to_goal is None else res.time_to_goal:.1f} s; SGC tracking error RMS {res.tracking_rms():.1f} ft, "
         f"max {e.max():.1f} ft; collisions: {len(res.collisions)}; "
         f"max |u1| = {np.abs(res.controls[..., 0]).max() / sc.g:.2f} G, max |u2| = "
         f"{np.abs(res.controls[..., 1]).max() / sc.g:.2f} G, V in [{res.speeds.min():.1f}, {res.speeds.max():.1f}] ft/s.",

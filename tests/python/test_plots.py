@@ -304,3 +304,12 @@ def test_trajectories_draw_the_zones_where_they_act(tmp_path):
     assert not [
         ln for ln in bare.lines if ln.get_color() == "#d62728" and ln.get_linestyle() == ":"
     ]
+
+
+def test_a_refused_reference_opens_no_figure(tracking):
+    # Guards compare(): reference= with a time-history metric raised only after it had
+    # opened a pyplot figure, which was left open.
+    before = plt.get_fignums()
+    with pytest.raises(ValueError, match="reference= only applies to the Table 1 metrics"):
+        plot.compare([tracking], metric="tracking_error", reference={"paper": [1.0] * 6})
+    assert plt.get_fignums() == before
