@@ -242,9 +242,17 @@ def _read(zf: zipfile.ZipFile, p: Path) -> tuple[dict[str, np.ndarray], dict[str
     t = arrays["t"]
     if not np.isfinite(t).all() or (t.size > 1 and np.any(np.diff(t) < 0)):
         raise _Bad("'t' must be finite and non-decreasing")
+    for k in _STATE:  # a run writes them finite (a UAV that failed keeps its last state)
+        if k in arrays and not np.isfinite(arrays[k]).all():
+            frame, uav = (int(x) for x in np.argwhere(~np.isfinite(arrays[k]))[0][:2])
+            raise _Bad(f"{k!r} holds NaN or inf (frame {frame}, UAV {uav}): not a run's state")
     _check_filter_arrays(arrays, heads)
     _check_events(doc["events"], sym["N"])
     return arrays, doc
+
+
+#: The state arrays, finite in every file a run writes.
+_STATE = ("positions", "velocities", "speeds", "headings")
 
 
 def _check_filter_arrays(arrays: dict[str, np.ndarray], heads: dict) -> None:

@@ -13,10 +13,10 @@ from typing import Any
 
 import numpy as np
 
-from . import _core
+from . import _core, _motion
 from ._live import formation_change, merged_controller, no_bools
 from ._space_route import plan3d, planned_guidance
-from ._space_shapes import _core_obstacle
+from ._space_shapes import _core_obstacle, shape3_of
 from .errors import PlanningError
 from .result import Event
 
@@ -125,7 +125,7 @@ class Changes:
                  "popup": True, "moving": False, "added_at": self.time,
                  "eta": od["popup_eta"] if eta is None else eta,
                  "influence": od["popup_influence"] if influence is None else influence,
-                 "velocity": triple(velocity, "velocity")}  # fmt: skip
+                 "velocity": self._speed_checked(shape, triple(velocity, "velocity"))}  # fmt: skip
         for key in ("eta", "influence"):
             v = entry[key]
             if not (isinstance(v, int | float) and not isinstance(v, bool) and 0 < v <= 1e12):
@@ -135,6 +135,12 @@ class Changes:
         self._note("obstacle", None, {"obstacle": k, "name": label, "action": "added",
                                       "center": _center(entry)})  # fmt: skip
         return k
+
+    def _speed_checked(self, shape: Any, v: list[float]) -> list[float]:
+        """`v`, unless `shape` would outrun the steps at it (swarmsmc._motion)."""
+        top = _motion.uav_top_speed({"vehicle": self._scenario["vehicle"]})
+        _motion.check_speed(shape, v, self._dt, top, "velocity")
+        return v
 
     def remove_obstacle(self, obstacle: int | str) -> None:
         """Obstacle `obstacle` (index or name) leaves the potential for good."""
@@ -148,7 +154,7 @@ class Changes:
         """Obstacle `obstacle` moves at `velocity` [vx, vy, vz] (ft/s) from now on."""
         self._live("set_obstacle_velocity")
         k = self._index(obstacle)
-        v = triple(velocity, "velocity")
+        v = self._speed_checked(shape3_of(self._meta["obstacles"][k]), triple(velocity, "velocity"))
         self._core.set_obstacle_velocity(k, v)
         o = self._meta["obstacles"][k]
         o["moving"] = o.get("moving", False) or any(v)  # not planned around from now on

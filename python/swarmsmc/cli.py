@@ -255,6 +255,9 @@ def _bench_rows(sizes: list[int]) -> list[dict]:
 
 
 def cmd_bench(a) -> int:
+    bad = [n for n in a.sizes if n < 1]
+    if bad:  # (0 raised numpy's "zero-size array", -5 an OverflowError)
+        raise ScenarioError(f"--sizes: each size must be ≥ 1 UAV, got {bad[0]}")
     rows = _bench_rows(a.sizes)
     rc = rows[0]["rc"] if rows else 0.0
     print(

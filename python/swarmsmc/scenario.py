@@ -114,10 +114,12 @@ C1_DEFAULT = 0.01
 _COMMON_OBSTACLE = {
     "kind": Str(choices=("radar", "circle", "polygon", "ellipse")),
     "name": Str(default=None, doc="label used in plots and messages"),
-    "eta": Num(default=None, gt=0, doc="η of eq. (33); default obstacle_defaults.eta (popup_eta)"),
+    "eta": Num(
+        default=None, gt=0, le=1e15, doc="η of eq. (33); default obstacle_defaults.eta (popup_eta)"
+    ),
     "influence": Num(
         default=None,
-        gt=0,
+        ge=1e-3,
         le=1e12,
         doc="ρ0; default obstacle_defaults.influence (popup_influence)",
     ),
@@ -137,7 +139,9 @@ _COMMON_OBSTACLE = {
         default=None,
         space=True,
         doc="ft/s: a moving obstacle (not planned around); its center (vertices) is "
-        "where it is at t = 0, even when it appears later; each component within ±1e6",
+        "where it is at t = 0, even when it appears later; each component within ±1e6, and "
+        "no faster than its inner radius per step, with a UAV's top speed against it (so "
+        "no crossing falls between two steps)",
         limit=_limits.MAX_OBSTACLE_SPEED,
         why=" ft/s (about 900 × the speed of sound; faster, the obstacle leaves the ±1e12 ft "
         "world within a run)",
@@ -251,7 +255,12 @@ def _zoom_fields(item: Mapping, path: str) -> dict[str, Any]:
 _F = {
     "amplitude": Num(default=0.1, ge=0, doc="A_k, ft/s²"),
     "omega": Num(default=0.2, doc="ω_k, rad/s"),
-    "phase": OneOf(default=0.0, choices=("random",), doc="rad, or 'random' (seeded, per UAV)"),
+    "phase": OneOf(
+        default=0.0,
+        choices=("random",),
+        number=Num(ge=-1e12, le=1e12),
+        doc="rad, or 'random' (seeded, per UAV)",
+    ),
 }
 
 SCHEMA: dict[str, Any] = {
@@ -308,10 +317,12 @@ SCHEMA: dict[str, Any] = {
                 default=200.0, ge=0, doc="initial speed, ft/s; within vehicle.speed_range"
             ),
             "heading_deg": Num(default=None, doc="default: along the first leg of the path"),
-            "c1": Num(default=None, gt=0, doc=f"attraction of eq. (6), 1/s; default {0.01:g}"),
-            "c3": Num(default=None, gt=0),
+            "c1": Num(
+                default=None, gt=0, le=1e12, doc=f"attraction of eq. (6), 1/s; default {0.01:g}"
+            ),
+            "c3": Num(default=None, gt=0, le=1e24),
             "spacing": Num(default=None, gt=0, le=1e12),
-            "c2": Num(default=None, gt=0),
+            "c2": Num(default=None, gt=0, le=1e250),
             "formation": Matrix(default=None),
             "formation_slots": Points(default=None),
             "slot_gain": Num(default=0.5, gt=0),
@@ -397,10 +408,10 @@ SCHEMA: dict[str, Any] = {
     ),
     "obstacle_defaults": Table(
         {
-            "eta": Num(default=1.0e9, gt=0),
-            "influence": Num(default=400.0, gt=0, le=1e12),
-            "popup_eta": Num(default=3.0e9, gt=0),
-            "popup_influence": Num(default=600.0, gt=0, le=1e12),
+            "eta": Num(default=1.0e9, gt=0, le=1e15),
+            "influence": Num(default=400.0, ge=1e-3, le=1e12),
+            "popup_eta": Num(default=3.0e9, gt=0, le=1e15),
+            "popup_influence": Num(default=600.0, ge=1e-3, le=1e12),
         }
     ),
     "obstacle": TableList(_obstacle_fields),
@@ -789,6 +800,7 @@ def _cross_checks(d: dict[str, Any]) -> None:
     _check_safety(d)
     _check_within_run(d)
     _check_waypoints_clear(d)
+    _check_distinct_ends(d)
 
 
 def _check_bounds(d: dict[str, Any]) -> None:
@@ -877,6 +889,53 @@ def _check_waypoints_clear(d: dict[str, Any]) -> None:
         return
     for j, w in enumerate(m["waypoints"]):
         _check_goal_clear(d, w, f"mission.waypoints[{j}]")
+    _check_waypoint_turns(d)
+
+
+def _check_distinct_ends(d: dict[str, Any]) -> None:
+    """A path needs two distinct points: a second-order swarm whose goal is its start
+    (and no waypoints between) has none (the planner said only "waypoints: need at
+    least two distinct points")."""
+    m = d["mission"]
+    if m is None or d["swarm"]["model"] not in SECOND_ORDER or m["waypoints"]:
+        return
+    if m["goal"] is not None and m["start"] is not None and list(m["goal"]) == list(m["start"]):
+        raise Invalid(
+            "mission.goal",
+            f"{list(m['goal'])} is mission.start: the reference path needs two distinct "
+            "points (give mission.waypoints for a round trip)",
+        )
+
+
+def _check_waypoint_turns(d: dict[str, Any]) -> None:
+    """Each given corner is rounded with planner.turn_radius R, its tangents cut back by
+    at most half of each leg (RoundedPath): where the legs are too short for the turn
+    (a reversal, say) the arc left is far tighter than R, and the path drawn cuts the
+    corner away. Refused below R/2, naming the waypoint, rather than flown unseen."""
+    m = d["mission"]
+    pts = [m["start"], *m["waypoints"], m["goal"]]
+    if any(p is None for p in pts):
+        return
+    r_turn = d["planner"]["turn_radius"]
+    p = np.asarray([q[:2] for q in pts], dtype=float)
+    keep = np.r_[True, (np.diff(p, axis=0) != 0).any(axis=1)]  # repeats are dropped
+    idx, p = np.flatnonzero(keep), p[keep]
+    for k in range(1, len(p) - 1):
+        a, b = p[k] - p[k - 1], p[k + 1] - p[k]
+        la, lb = float(np.hypot(*a)), float(np.hypot(*b))
+        th = abs(math.atan2(a[0] * b[1] - a[1] * b[0], float(a @ b)))
+        if th < 1e-9:
+            continue
+        half = math.tan(th / 2.0)
+        r = min(r_turn * half, 0.5 * la, 0.5 * lb) / half
+        if r < 0.5 * r_turn:
+            j = int(idx[k]) - 1
+            raise Invalid(
+                f"mission.waypoints[{j}]",
+                f"{list(pts[j + 1])}: the {math.degrees(th):.0f}° turn there leaves legs "
+                f"too short for planner.turn_radius = {r_turn:g} ft (an arc of {r:.3g} ft "
+                "would cut the corner away); move the waypoint, or add one to split the turn",
+            )
 
 
 def _check_decentral(d: dict[str, Any]) -> None:
@@ -1047,6 +1106,72 @@ def _check_goal_clear(d: dict[str, Any], goal: list, path: str) -> None:
         if fixed and bool(_shape(o).contains(np.asarray([goal], dtype=float))[0]):
             name = o["name"] or f"obstacle[{i}]"
             raise Invalid(path, f"{goal} is inside {name} (a fixed obstacle)")
+
+
+def _check_obstacle_speeds(d: dict[str, Any]) -> None:
+    """A moving obstacle does not outrun the steps (swarmsmc._motion)."""
+    from . import _motion
+
+    dt, top = d["sim"]["dt"], _motion.uav_top_speed(d)
+    for i, o in enumerate(d["obstacle"]):
+        v = o.get("velocity")
+        if v and any(v):
+            why = _motion.speed_problem(_shape(o), v, dt, top)
+            if why is not None:
+                raise Invalid(f"obstacle[{i}].velocity", why)
+
+
+#: The most steps a run may take (as the core has it).
+MAX_STEPS = 1e12
+
+
+def _check_steps(d: dict[str, Any]) -> None:
+    """sim.duration / sim.dt steps at most :data:`MAX_STEPS`, told at load (the core
+    refused it only when the Simulator was made)."""
+    s = d["sim"]
+    steps = s["duration"] / s["dt"]
+    if not steps <= MAX_STEPS:
+        raise Invalid(
+            "sim.duration",
+            f"{s['duration']:g} s at sim.dt = {s['dt']:g} s is {steps:.3e} steps, more than "
+            f"{MAX_STEPS:.0e}",
+        )
+
+
+def _check_in_bounds(d: dict[str, Any]) -> None:
+    """Given world.bounds hold the mission's start and goal: the planner would grow the
+    box to reach them, and the box used would silently not be the user's."""
+    b, m = d["world"]["bounds"], d["mission"]
+    if b is None or m is None:
+        return
+    lo, hi = np.asarray(b, dtype=float)
+    for k in ("start", "goal"):
+        p = m.get(k)
+        if p is None:
+            continue
+        q = np.asarray(p, dtype=float)[: len(lo)]
+        if (q < lo).any() or (q > hi).any():
+            raise Invalid(f"mission.{k}", f"{list(p)} is outside world.bounds {b}")
+
+
+def _check_apart(d: dict[str, Any], x0: np.ndarray) -> None:
+    """Given positions keep every pair beyond sim.collision_distance (a drawn spawn is
+    checked against δ/2 already): two UAVs at one point would start in collision and
+    never part, since eq. (6)'s gradient between them is 0."""
+    if d["swarm"]["positions"] is None or len(x0) < 2:
+        return
+    from scipy.spatial import cKDTree
+
+    cd = d["sim"]["collision_distance"]
+    pairs = cKDTree(x0).query_pairs(cd, output_type="ndarray")
+    if len(pairs):
+        i, j = sorted(int(k) for k in pairs[np.lexsort(pairs.T[::-1])][0])
+        gap = float(np.linalg.norm(x0[i] - x0[j]))
+        raise Invalid(
+            "swarm.positions",
+            f"UAVs {i} and {j} start {gap:g} ft apart, within sim.collision_distance = "
+            f"{cd:g} ft: they would start in collision",
+        )
 
 
 def _check_spawn_clear(d: dict[str, Any], x0: np.ndarray) -> None:
@@ -1230,9 +1355,14 @@ class Scenario:
             x0 = self.initial_positions()
         except SpawnError as e:
             raise Invalid("swarm.spawn.radius", str(e)) from None
+        _check_apart(self._d, x0)
+        if self.dimension == 3:
+            _check_above_floor(self)  # (more telling than "outside world.bounds")
+        _check_in_bounds(self._d)
+        _check_steps(self._d)
+        _check_obstacle_speeds(self._d)
         if self.dimension == 3:
             _check_start_3d(self, x0)
-            _check_above_floor(self)
         else:
             derived.check_start(self, x0)
             _check_spawn_clear(self._d, x0)
@@ -1265,7 +1395,9 @@ class Scenario:
     def load(cls, path: str | Path) -> Scenario:
         """Reads a TOML file. A syntax error gives the file and the line."""
         p = Path(path)
-        text = _read_text(p)
+        # A byte-order mark (some editors write one) is not TOML; it is dropped rather
+        # than reported as "Invalid statement (line 1, column 1)".
+        text = _read_text(p).removeprefix("\ufeff")
         try:
             d = tomllib.loads(text)
         except tomllib.TOMLDecodeError as e:

@@ -24,8 +24,17 @@ def plan_path(
     ``mission.waypoints`` are used as they are (start and goal added at the ends) when
     all three are defaults; otherwise the path is planned with a Voronoi roadmap and A*
     (:func:`swarmsmc.planning.plan`, cached). Corners are rounded to
-    ``planner.turn_radius``.
+    ``planner.turn_radius``. A 3-D scenario's route (docs/3d.md) is ``(waypoints (K, 2)
+    of its horizontal route, path (M, 3))``, planned by :func:`swarmsmc.space.plan3d`.
     """
+    if sc.dimension == 3:  # (it read [x, y, z] points as 2-D ones and refused them)
+        from ._space_route import _route, plan3d, planned_guidance
+
+        if start is None and goal is None and obstacles is None:
+            _, meta = _route(sc)
+        else:
+            _, meta = planned_guidance(sc, plan3d(sc, start, goal, obstacles))
+        return np.asarray(meta["waypoints"], dtype=float), np.asarray(meta["path"], dtype=float)
     wp, path, _ = _plan(sc, start, goal, obstacles)
     return wp, path
 
@@ -204,6 +213,14 @@ def _warn_idle_zones(sc: Scenario, d: dict[str, Any]) -> None:
     talks = d["communication"]["sgc"] == "consensus" or any(
         e["kind"] == "communication" for e in d["event"]
     )
+    given = [k for k in (sc.to_dict().get("communication") or {}) if k != "sgc"]
+    if given and not talks:  # (accepted keys that do nothing would leave one guessing)
+        logging.getLogger("swarmsmc").warning(
+            "%s: [communication] %s: messages only, and with communication.sgc = "
+            '"exact" no UAV sends any: this changes nothing',
+            sc.source,
+            ", ".join(given),
+        )
     for i, z in enumerate(d["zone"]):
         if z["effect"] == "jamming" and not talks:
             logging.getLogger("swarmsmc").warning(

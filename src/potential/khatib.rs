@@ -1,13 +1,19 @@
 //! Khatib's obstacle potential, eq. (33):
 //! `J_obs,i = ½·η·(1/ρ − 1/ρ0)²` for `ρ ≤ ρ0`, else 0, summed over the obstacles.
 
-use crate::error::{positive, Result};
+use crate::error::{positive, Error, Result};
 use crate::obstacles::{ObstacleGrid, Projection, Shape, P2};
 use std::sync::OnceLock;
 
 /// Below `KHATIB_FLOOR_FRACTION·ρ0` (and on or inside an obstacle) the push keeps the
 /// magnitude it has at that distance: large, finite, and along the outward normal.
 pub const KHATIB_FLOOR_FRACTION: f64 = 0.01;
+
+/// The shortest range of influence ρ0, ft (1/ρ⁴ at 1 % of it is 1e20).
+pub const MIN_INFLUENCE: f64 = 1e-3;
+
+/// The largest η, ft³/s (a million times the tactical field's 1e9).
+pub const MAX_ETA: f64 = 1e15;
 
 /// The parameters of eq. (33) for one obstacle.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -19,10 +25,24 @@ pub struct Khatib {
 }
 
 impl Khatib {
-    /// Checks η > 0 and ρ0 > 0.
+    /// Checks `0 < η ≤ MAX_ETA` and `MIN_INFLUENCE ≤ ρ0 ≤ 1e12`: within them every
+    /// push, slope and energy is finite (ρ is floored at 1 % of ρ0), so no input makes a
+    /// control NaN halfway through a run.
     pub fn new(eta: f64, rho0: f64) -> Result<Self> {
         positive("eta", eta)?;
         positive("influence", rho0)?;
+        if eta > MAX_ETA {
+            return Err(Error::invalid(
+                "eta",
+                format!("must be ≤ {MAX_ETA:e}, got {eta:e}"),
+            ));
+        }
+        if !(MIN_INFLUENCE..=1e12).contains(&rho0) {
+            return Err(Error::invalid(
+                "influence",
+                format!("must be within [{MIN_INFLUENCE}, 1e12] ft, got {rho0:e}"),
+            ));
+        }
         Ok(Self { eta, rho0 })
     }
 
@@ -466,6 +486,28 @@ impl ObstacleField {
 mod tests {
     use super::*;
     use crate::obstacles::{Circle, Ellipse, Polygon};
+
+    /// Guards the bounds of `Khatib::new`: within them the push, its slope and the
+    /// energy are finite at every distance (the floor is where they peak); outside them
+    /// a named error (ρ0 = 1e-160 once made a control NaN halfway through a run).
+    #[test]
+    fn within_the_bounds_every_term_is_finite() {
+        for (eta, rho0) in [
+            (MAX_ETA, MIN_INFLUENCE),
+            (MAX_ETA, 1e12),
+            (1e-300, MIN_INFLUENCE),
+        ] {
+            let k = Khatib::new(eta, rho0).unwrap();
+            for rho in [0.0, 1e-300, k.floor(), 0.5 * rho0, rho0] {
+                for v in [k.push(rho), k.push_slope(rho), k.energy(rho)] {
+                    assert!(v.is_finite(), "η {eta:e}, ρ0 {rho0:e}, ρ {rho:e}: {v}");
+                }
+            }
+        }
+        assert!(Khatib::new(1e9, 1e-160).is_err());
+        assert!(Khatib::new(1e9, 2e12).is_err());
+        assert!(Khatib::new(1e300, 400.0).is_err());
+    }
 
     /// Guards the fused evaluation of the hot loop: it must give `gradient` and
     /// `gradient_rate`'s bits, outside, at and below the floor, beyond ρ0 and inside.

@@ -12,6 +12,35 @@ use super::pairs::{Pairs, C2};
 use crate::error::try_filled;
 use crate::error::{finite, positive, Error, Result};
 
+/// The largest attraction `c1` (1/s): with coordinates within ±1e12 ft, `c1·r` and the
+/// sums over a swarm stay finite.
+pub const MAX_C1: f64 = 1e12;
+
+/// The largest `c3` (ft²).
+pub const MAX_C3: f64 = 1e24;
+
+/// The largest repulsion magnitude `c2`.
+pub const MAX_C2: f64 = 1e250;
+
+/// `0 < c1 ≤ MAX_C1` and `0 < c3 ≤ MAX_C3`.
+fn check_constants(c1: f64, c3: f64) -> Result<()> {
+    positive("c1", c1)?;
+    positive("c3", c3)?;
+    if c1 > MAX_C1 {
+        return Err(Error::invalid(
+            "c1",
+            format!("must be ≤ {MAX_C1:e}, got {c1:e}"),
+        ));
+    }
+    if c3 > MAX_C3 {
+        return Err(Error::invalid(
+            "c3",
+            format!("must be ≤ {MAX_C3:e}, got {c3:e}"),
+        ));
+    }
+    Ok(())
+}
+
 /// The repulsion magnitude `c2`: one value for every pair, or one per pair (a formation).
 #[derive(Debug, Clone, PartialEq)]
 pub enum Repulsion {
@@ -43,9 +72,14 @@ pub struct SwarmPotential {
 impl SwarmPotential {
     /// A potential with one `c2` for every pair.
     pub fn new(c1: f64, c2: f64, c3: f64) -> Result<Self> {
-        positive("c1", c1)?;
+        check_constants(c1, c3)?;
         positive("c2", c2)?;
-        positive("c3", c3)?;
+        if c2 > MAX_C2 {
+            return Err(Error::invalid(
+                "c2",
+                format!("must be ≤ {MAX_C2:e}, got {c2:e}"),
+            ));
+        }
         Ok(Self {
             c1,
             c3,
@@ -56,9 +90,18 @@ impl SwarmPotential {
     /// Solves eq. (7) for `c2`: `c2 = c1·exp(δ²/c3)`, so that pairs settle at `delta`.
     pub fn with_spacing(delta: f64, c1: f64, c3: f64) -> Result<Self> {
         positive("delta", delta)?;
-        positive("c1", c1)?;
-        positive("c3", c3)?;
+        check_constants(c1, c3)?;
         let c2 = c1 * (delta * delta / c3).exp();
+        if c2 <= c1 {
+            return Err(Error::invalid(
+                "delta",
+                format!(
+                    "δ²/c3 = {:e} is too small: c2 = c1·exp(δ²/c3) rounds to c1, which has \
+                     no spacing (eq. 7)",
+                    delta * delta / c3
+                ),
+            ));
+        }
         if !c2.is_finite() {
             return Err(Error::invalid(
                 "delta",
@@ -75,8 +118,7 @@ impl SwarmPotential {
     /// (docs/paper.md, Fig. 4b). `d` is the row-major N×N matrix of δ_ij; it must be
     /// symmetric with positive off-diagonal entries.
     pub fn formation(d: &[f64], n: usize, c1: f64, c3: f64) -> Result<Self> {
-        positive("c1", c1)?;
-        positive("c3", c3)?;
+        check_constants(c1, c3)?;
         if d.len() != n * n {
             return Err(Error::invalid(
                 "D",
@@ -152,7 +194,17 @@ impl SwarmPotential {
     /// `c2 ≤ c1` (no repulsion zone).
     pub fn equilibrium_distance(&self) -> Option<f64> {
         match &self.repulsion {
-            Repulsion::Uniform(c2) if *c2 > self.c1 => Some((self.c3 * (c2 / self.c1).ln()).sqrt()),
+            Repulsion::Uniform(c2) if *c2 > self.c1 => {
+                // ln(c2/c1), or ln c2 − ln c1 where the ratio leaves the doubles (the
+                // same bits wherever it does not).
+                let r = c2 / self.c1;
+                let l = if r.is_finite() {
+                    r.ln()
+                } else {
+                    c2.ln() - self.c1.ln()
+                };
+                Some((self.c3 * l).sqrt())
+            }
             Repulsion::Lattice(l) => Some(l.d),
             _ => None,
         }
@@ -546,6 +598,22 @@ pub fn centroid(xs: &[f64], ys: &[f64]) -> (f64, f64) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Guards eq. (7) where c2/c1 leaves the doubles (it gave ∞): δ² = c3·(ln c2 − ln c1).
+    #[test]
+    fn equilibrium_distance_survives_an_extreme_ratio() {
+        for (c1, c2, c3) in [(0.01, 1e200, 1e4), (1e-300, 1e10, 1e4)] {
+            let want = (c3 * (f64::ln(c2) - f64::ln(c1))).sqrt();
+            let got = SwarmPotential::new(c1, c2, c3)
+                .unwrap()
+                .equilibrium_distance()
+                .unwrap();
+            assert!((got - want).abs() <= 1e-12 * want, "{got} vs {want}");
+        }
+        assert!(SwarmPotential::new(1e300, 1e301, 1e4).is_err());
+        assert!(SwarmPotential::new(0.01, 1e308, 1e4).is_err());
+        assert!(SwarmPotential::with_spacing(1e-300, 0.01, 2000.0).is_err());
+    }
 
     fn naive_gradient(p: &SwarmPotential, xs: &[f64], ys: &[f64]) -> (Vec<f64>, Vec<f64>) {
         let n = xs.len();

@@ -38,7 +38,10 @@ def test_obstacle_velocity_is_bounded_in_the_file(v):
         sw.ScenarioError, match=r"obstacle\[0\]\.velocity\[\d\]: must be within ±1e6"
     ):
         tracking(obstacle=[{**CIRCLE, "velocity": v}])
-    tracking(obstacle=[{**CIRCLE, "velocity": [1e6, -1e6]}])
+    # (within ±1e6, a speed is also bounded by the obstacle's inner radius per step:
+    # test_an_obstacle_faster_than_its_inner_radius_per_step_is_refused)
+    r = CIRCLE["radius"]
+    tracking(obstacle=[{**CIRCLE, "velocity": [(r - 3.0) / 0.01, 0.0]}])
 
 
 def test_obstacle_velocity_is_bounded_in_the_api():
@@ -49,7 +52,7 @@ def test_obstacle_velocity_is_bounded_in_the_api():
     assert len(sim.obstacles()) == n
     with pytest.raises(sw.ScenarioError, match=r"velocity\[1\]: .*within ±1e6 ft/s"):
         sim.set_obstacle_velocity(0, (0.0, 1e7))
-    sim.set_obstacle_velocity(0, (0.0, 1e6))
+    sim.set_obstacle_velocity(0, (0.0, 4e4))  # 400 ft per step, within T1's 500 ft
 
 
 @pytest.mark.parametrize("call", ["remove_obstacle", "set_obstacle_velocity", "fail", "release"])
@@ -261,9 +264,131 @@ def test_a_spawn_inside_an_obstacle_is_refused_at_load():
     sc.replace(**{"obstacle[0].center": [651.0, 0.0], "obstacle[0].radius": 500.0})
 
 
-def test_a_time_step_that_makes_too_many_steps_names_sim_dt():
+def test_a_run_of_too_many_steps_is_refused_at_load_in_a_short_message():
     """Regression: ``sim.dt = 1e-300`` was filed under sim.duration with a number of
-    300 digits."""
-    with pytest.raises(sw.ScenarioError, match=r"sim.dt: 1e-300 s makes .* 3.000e302 steps") as e:
-        sw.simulate(sw.Scenario.builtin("tracking").replace(**{"sim.dt": 1e-300}))
-    assert len(str(e.value)) < 200
+    300 digits, and ``sim.duration = 1e300`` loaded and failed only in the Simulator."""
+    sc = sw.Scenario.builtin("tracking")
+    cases = [
+        ({"sim.dt": 1e-300}, r"300 s at sim.dt = 1e-300 s is 3.000e\+302"),
+        ({"sim.duration": 1e300}, r"1e\+300 s at sim.dt = 0.01 s is 1.000e\+302"),
+    ]
+    for kw, what in cases:
+        with pytest.raises(sw.ScenarioError, match=f"sim.duration: {what} steps") as e:
+            sc.replace(**kw)
+        assert len(str(e.value)) < 200
+
+
+# -- a second review's findings ---------------------------------------------------------
+def _mini(**extra):
+    d = {"swarm": {"count": 3}, "mission": {"start": [0.0, 0.0], "goal": [5000.0, 0.0]},
+         "sim": {"duration": 5.0}}  # fmt: skip
+    d.update(extra)
+    return d
+
+
+def test_an_obstacle_faster_than_its_inner_radius_per_step_is_refused():
+    """Regression: a 100-ft circle at 2e4 ft/s (200 ft per 0.01-s step) crossed UAVs
+    between two steps and the run said "no collision". The bound is geometric: one step,
+    with a UAV's 300 ft/s against it, may not exceed the inner radius."""
+    circle = {"kind": "circle", "center": [2000.0, 0.0], "radius": 100.0}
+    with pytest.raises(
+        sw.ScenarioError, match=r"obstacle\[0\].velocity: at 20000 ft/s .* inner radius 100 ft"
+    ):
+        sw.Scenario.from_dict(_mini(obstacle=[{**circle, "velocity": [-2e4, 0.0]}]))
+    # (100 - 3) ft per step is within the radius: taken.
+    sw.Scenario.from_dict(_mini(obstacle=[{**circle, "velocity": [-9700.0, 0.0]}]))
+    sim = sw.Simulator(sw.Scenario.builtin("tracking"))
+    with pytest.raises(sw.ScenarioError, match="velocity: at 1e\\+06 ft/s"):
+        sim.set_obstacle_velocity(0, (1e6, 0.0))
+    with pytest.raises(sw.ScenarioError, match="velocity: at 20000 ft/s"):
+        sim.add_obstacle(sw.Circle([3000.0, 3000.0], 100.0), velocity=(2e4, 0.0))
+    s3 = sw.Simulator(sw.Scenario.builtin("terrain"))
+    with pytest.raises(sw.ScenarioError, match="velocity: at 30000 ft/s .* inner radius 100 ft"):
+        s3.add_obstacle(sw.Sphere([20000.0, 0.0, 1000.0], 100.0), velocity=[3e4, 0.0, 0.0])
+
+
+def test_inner_radii_against_their_geometry():
+    from swarmsmc._motion import inner_radius
+
+    assert inner_radius(sw.Circle([0.0, 0.0], 100.0)) == 100.0
+    assert inner_radius(sw.Ellipse([0.0, 0.0], [100.0, 30.0], 0.3)) == 30.0
+    assert inner_radius(sw.Cuboid([0.0, 0.0, 0.0], [20.0, 40.0, 60.0])) == 10.0
+    rect = sw.Polygon([[0.0, 0.0], [1000.0, 0.0], [1000.0, 50.0], [0.0, 50.0]])
+    r = inner_radius(rect)  # 25 ft, from below within one grid step (50/63 ft)
+    assert 25.0 - 50.0 / 63 <= r <= 25.0
+    assert inner_radius(sw.Prism(rect, 0.0, 10.0)) == 5.0
+
+
+def test_a_reversal_in_the_given_waypoints_is_refused():
+    """Regression: waypoints [[2500, 0], [0, 100]] between (0, 0) and (5000, 0) were
+    rounded into a 5096-ft path that went near neither (each corner is cut back by at
+    most half of each leg). A right-angle turn with long legs is taken."""
+    with pytest.raises(sw.ScenarioError, match=r"mission.waypoints\[0\]: .* 178° turn"):
+        back = [[2500.0, 0.0], [0.0, 100.0]]
+        sw.Scenario.from_dict(
+            _mini(mission={"start": [0.0, 0.0], "goal": [5000.0, 0.0], "waypoints": back})
+        )
+    sw.Scenario.from_dict(_mini(mission={"start": [0.0, 0.0], "goal": [5000.0, 5000.0],
+                                         "waypoints": [[5000.0, 0.0]]}))  # fmt: skip
+
+
+def test_loads_that_used_to_fail_later():
+    """Regression: each loaded and failed only when run (or was silently changed)."""
+    circle = {"kind": "circle", "center": [2500.0, 3000.0], "radius": 500.0}
+    cases = [
+        ({"obstacle": [{**circle, "influence": 1e-160}]},
+         r"obstacle\[0\].influence: must be >= 0.001"),
+        ({"obstacle": [{**circle, "eta": 1e300}]}, r"obstacle\[0\].eta: must be <= 1e\+15"),
+        ({"swarm": {"positions": [[0.0, 0.0], [0.0, 0.0], [0.0, 200.0]]}},
+         r"swarm.positions: UAVs 0 and 1 start 0 ft apart"),
+        ({"world": {"bounds": [[-1000.0, -4000.0], [4000.0, 4000.0]]}},
+         r"mission.goal: \[5000.0, 0.0\] is outside world.bounds"),
+        ({"uncertainty": {"f1": {"phase": 1e15}}}, r"uncertainty.f1.phase: must be <= 1e\+12"),
+    ]  # fmt: skip
+    for extra, match in cases:
+        with pytest.raises(sw.ScenarioError, match=match):
+            sw.Scenario.from_dict(_mini(**extra))
+    with pytest.raises(sw.ScenarioError, match=r"influence: must be within \[0.001, 1e12\]"):
+        sw.obstacle_potential([[50.0, 0.0]], [sw.Circle((0.0, 0.0), 100.0)], influence=1e-100)
+
+
+def test_communication_settings_that_do_nothing_are_warned_of(caplog):
+    """Regression: latency and loss under communication.sgc = "exact" were taken, gave
+    the same bits as the defaults, and nothing was said (a jamming zone was warned of)."""
+    sc = sw.Scenario.builtin("tracking").replace(
+        **{"communication.latency": 0.5, "communication.loss": 0.5, "sim.duration": 1.0}
+    )
+    with caplog.at_level("WARNING", logger="swarmsmc"):
+        sw.simulate(sc)
+    (m,) = [r.getMessage() for r in caplog.records if "[communication]" in r.getMessage()]
+    assert "latency, loss" in m and "changes nothing" in m
+
+
+def test_plan_path_plans_a_3d_route():
+    """Regression: plan_path(terrain) read [x, y, z] points as 2-D ones and refused
+    mission.start. The oracle is the mission: the path runs from its start to its goal."""
+    sc = sw.Scenario.builtin("terrain")
+    wp, path = sw.plan_path(sc)
+    assert path.shape[1] == 3 and wp.shape[1] == 2
+    # (horizontally; the altitude profile is smoothed over planner.turn_radius)
+    np.testing.assert_allclose(path[-1][:2], sc["mission.goal"][:2], atol=1e-6)
+    np.testing.assert_allclose(path[0][:2], sc["mission.start"][:2], atol=1e-6)
+    lo, hi = np.asarray(sc.bounds(), dtype=float)
+    assert ((path >= lo) & (path <= hi)).all()
+
+
+def test_a_goal_at_the_start_names_mission_goal():
+    """Regression: it was "waypoints: need at least two distinct points", naming neither."""
+    with pytest.raises(sw.ScenarioError, match=r"mission.goal: \[0.0, 0.0\] is mission.start"):
+        sw.Scenario.from_dict(_mini(mission={"start": [0.0, 0.0], "goal": [0.0, 0.0]}))
+
+
+def test_a_byte_order_mark_is_not_a_syntax_error(tmp_path):
+    """Regression: a UTF-8 BOM gave "TOML syntax error: Invalid statement (line 1,
+    column 1)". The oracle is the same file without it."""
+    import importlib.resources as res
+
+    text = res.files("swarmsmc").joinpath("scenarios", "tracking.toml").read_text("utf-8")
+    (tmp_path / "bom.toml").write_text("\ufeff" + text, encoding="utf-8")
+    (tmp_path / "plain.toml").write_text(text, encoding="utf-8")
+    assert sw.Scenario.load(tmp_path / "bom.toml") == sw.Scenario.load(tmp_path / "plain.toml")

@@ -351,3 +351,12 @@ def test_view_takes_a_sweeps_parquet_and_says_what_it_takes(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "pickled" not in err and "no 'seed' column" in err and "a run's .npz" in err
     assert not (tmp_path / "run.html").exists()
+
+
+@pytest.mark.parametrize("size", ["0", "-5"])
+def test_a_bad_bench_size_exits_2(tmp_path, size):
+    """Regression: --sizes 0 ended in numpy's "zero-size array" traceback, -5 in an
+    OverflowError, both exit 1."""
+    proc = cli("bench", "--sizes", size, cwd=tmp_path)
+    assert proc.returncode == 2, (proc.returncode, proc.stderr)
+    assert f"--sizes: each size must be ≥ 1 UAV, got {size}" in one_line_error(proc)

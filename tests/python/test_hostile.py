@@ -591,9 +591,10 @@ def test_huge_swarm_count_fails_fast():
     ids=["1e15-steps", "duration-1e300", "dt-1e-300", "record-every-1"],
 )
 def test_too_long_runs_are_rejected_up_front(overrides):
-    """Durations whose step count or recording cannot fit are a ScenarioError at once."""
-    sc = sw.Scenario.builtin("tracking").replace(**overrides)
-    check_raises(lambda: sw.Simulator(sc), allowed=sw.ScenarioError)
+    """Durations whose step count or recording cannot fit are a ScenarioError at once
+    (the step count when the scenario is made, the recording when the Simulator is)."""
+    sc = sw.Scenario.builtin("tracking")
+    check_raises(lambda: sw.Simulator(sc.replace(**overrides)), allowed=sw.ScenarioError)
 
 
 def test_round_path_too_fine_is_rejected():

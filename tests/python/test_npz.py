@@ -56,6 +56,12 @@ def _cases(p, tmp_path):
         out[name] = (write(tmp_path / f"{name}.npz", arrays or a, d, **kw), match)
 
     case("missing-key", "missing 'sliding'", {k: v for k, v in a.items() if k != "sliding"})
+    # A NaN in the state loaded and was drawn by `swarmsmc view` (exit 0).
+    nan_pos = a["positions"].copy()
+    nan_pos[3, 5, 0] = np.nan
+    case(
+        "nan-state", r"'positions' holds NaN or inf \(frame 3, UAV 5\)", {**a, "positions": nan_pos}
+    )
     case(
         "wrong-shape",
         r"'positions' must have 2 or 3 coordinates, got shape \[51, 6, 4\]",

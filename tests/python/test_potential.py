@@ -502,3 +502,27 @@ def test_formation_accepts_list_and_fortran_matrix():
     Xs = np.array([[0.0, 0.0], [90.0, 10.0], [30.0, 140.0]])
     ref = ref_gradient(Xs, C1, c2_matrix(3, D=Di), C3)
     assert rel_err(sw.SwarmPotential.formation(Di).gradient(Xs), ref) < 1e-12
+
+
+def test_extreme_constants_give_eq7_or_a_named_error():
+    # Guards SwarmPotential: c2/c1 beyond the doubles made equilibrium_distance inf
+    # (eq. 7 gives δ = sqrt(c3·(ln c2 − ln c1)), finite), c1 = 1e300 made the gradient
+    # inf, and with_spacing(1e-300) gave a potential with no spacing at all.
+
+    for c1, c2, c3 in ((0.01, 1e200, 1e4), (1e-300, 1e10, 1e4)):
+        want = math.sqrt(c3 * (math.log(c2) - math.log(c1)))
+        got = sw.SwarmPotential(c1=c1, c2=c2, c3=c3).equilibrium_distance
+        assert got == pytest.approx(want, rel=1e-12)
+    # The ordinary case keeps ln(c2/c1), bit for bit.
+    assert sw.SwarmPotential(c1=0.01, c2=1.0, c3=2000.0).equilibrium_distance == math.sqrt(
+        2000.0 * math.log(1.0 / 0.01)
+    )
+    for kw, match in (
+        ({"c1": 1e300, "c2": 1e301, "c3": 1e4}, "c1: must be ≤ 1e12"),
+        ({"c1": 0.01, "c2": 1e308, "c3": 1e4}, "c2: must be ≤ 1e250"),
+        ({"c1": 0.01, "c2": 1.0, "c3": 1e30}, "c3: must be ≤ 1e24"),
+    ):
+        with pytest.raises(sw.ScenarioError, match=match):
+            sw.SwarmPotential(**kw)
+    with pytest.raises(sw.ScenarioError, match="delta: .* rounds to c1"):
+        sw.SwarmPotential.with_spacing(1e-300)
