@@ -157,6 +157,12 @@ def get_threads() -> int: ...
 def check_threads(n: int, least: int = 0) -> int: ...
 
 MAX_THREADS: int
+MAX_STEPS: float
+MAX_C1: float
+MAX_C2: float
+MAX_C3: float
+MAX_ETA: float
+MIN_INFLUENCE: float
 
 def round_path(
     waypoints: ArrayLike, turn_radius: float, spacing: float = 50.0

@@ -3,7 +3,8 @@ and 6): each one would otherwise surface late, under an internal name (``delta:`
 ``spacing:``) or as a non-finite control at t = 0. Every problem names the key the
 user wrote.
 
-- ``sim.dt``: at most ``sim.duration`` (else the run would take no step), and for
+- ``sim.dt``: at most ``sim.duration`` (else the run would take no step), at most
+  ``_core.MAX_STEPS`` steps over it (the core's bound, told at load), and for
   point-mass and double-integrator runs a UAV at top speed may move at most a quarter
   of the spacing δ in one step (``v_max·dt ≤ δ/4``): beyond that the fixed-step
   integration overshoots the potential's wells and the speed limits no longer describe
@@ -23,6 +24,7 @@ from __future__ import annotations
 import math
 from typing import Any
 
+from . import _core
 from ._schema import Invalid
 from .physics import SECOND_ORDER
 
@@ -35,7 +37,7 @@ MAX_ROUTE = 2.5e8
 #: Fastest obstacle, ft/s per component (about 900 × the speed of sound): much faster,
 #: it leaves the ±1e12 ft world within a run, and later calls (a relocation's planning)
 #: fail on its position and blame the goal. The core checks the same bound
-#: (src/sim/world.rs, MAX_OBSTACLE_SPEED) for ``add_obstacle`` and
+#: (src/obstacles/velocity.rs, MAX_OBSTACLE_SPEED) for ``add_obstacle`` and
 #: ``set_obstacle_velocity``.
 MAX_OBSTACLE_SPEED = 1e6
 
@@ -68,6 +70,12 @@ def _dt(d: dict[str, Any]) -> None:
     dt, duration = d["sim"]["dt"], d["sim"]["duration"]
     if duration > 0 and dt > duration:
         raise Invalid("sim.dt", f"must be <= sim.duration ({duration:g} s), got {dt!r}")
+    if not duration / dt <= _core.MAX_STEPS:
+        raise Invalid(
+            "sim.duration",
+            f"{duration:g} s at sim.dt = {dt:g} s is {duration / dt:.3e} steps, more than "
+            f"{_core.MAX_STEPS:.0e}",
+        )
     sw = d["swarm"]
     if sw["model"] not in SECOND_ORDER:
         return

@@ -115,11 +115,14 @@ _COMMON_OBSTACLE = {
     "kind": Str(choices=("radar", "circle", "polygon", "ellipse")),
     "name": Str(default=None, doc="label used in plots and messages"),
     "eta": Num(
-        default=None, gt=0, le=1e15, doc="η of eq. (33); default obstacle_defaults.eta (popup_eta)"
+        default=None,
+        gt=0,
+        le=_core.MAX_ETA,
+        doc="η of eq. (33); default obstacle_defaults.eta (popup_eta)",
     ),
     "influence": Num(
         default=None,
-        ge=1e-3,
+        ge=_core.MIN_INFLUENCE,
         le=1e12,
         doc="ρ0; default obstacle_defaults.influence (popup_influence)",
     ),
@@ -318,11 +321,14 @@ SCHEMA: dict[str, Any] = {
             ),
             "heading_deg": Num(default=None, doc="default: along the first leg of the path"),
             "c1": Num(
-                default=None, gt=0, le=1e12, doc=f"attraction of eq. (6), 1/s; default {0.01:g}"
+                default=None,
+                gt=0,
+                le=_core.MAX_C1,
+                doc=f"attraction of eq. (6), 1/s; default {0.01:g}",
             ),
-            "c3": Num(default=None, gt=0, le=1e24),
+            "c3": Num(default=None, gt=0, le=_core.MAX_C3),
             "spacing": Num(default=None, gt=0, le=1e12),
-            "c2": Num(default=None, gt=0, le=1e250),
+            "c2": Num(default=None, gt=0, le=_core.MAX_C2),
             "formation": Matrix(default=None),
             "formation_slots": Points(default=None),
             "slot_gain": Num(default=0.5, gt=0),
@@ -408,10 +414,10 @@ SCHEMA: dict[str, Any] = {
     ),
     "obstacle_defaults": Table(
         {
-            "eta": Num(default=1.0e9, gt=0, le=1e15),
-            "influence": Num(default=400.0, ge=1e-3, le=1e12),
-            "popup_eta": Num(default=3.0e9, gt=0, le=1e15),
-            "popup_influence": Num(default=600.0, ge=1e-3, le=1e12),
+            "eta": Num(default=1.0e9, gt=0, le=_core.MAX_ETA),
+            "influence": Num(default=400.0, ge=_core.MIN_INFLUENCE, le=1e12),
+            "popup_eta": Num(default=3.0e9, gt=0, le=_core.MAX_ETA),
+            "popup_influence": Num(default=600.0, ge=_core.MIN_INFLUENCE, le=1e12),
         }
     ),
     "obstacle": TableList(_obstacle_fields),
@@ -1121,23 +1127,6 @@ def _check_obstacle_speeds(d: dict[str, Any]) -> None:
                 raise Invalid(f"obstacle[{i}].velocity", why)
 
 
-#: The most steps a run may take (as the core has it).
-MAX_STEPS = 1e12
-
-
-def _check_steps(d: dict[str, Any]) -> None:
-    """sim.duration / sim.dt steps at most :data:`MAX_STEPS`, told at load (the core
-    refused it only when the Simulator was made)."""
-    s = d["sim"]
-    steps = s["duration"] / s["dt"]
-    if not steps <= MAX_STEPS:
-        raise Invalid(
-            "sim.duration",
-            f"{s['duration']:g} s at sim.dt = {s['dt']:g} s is {steps:.3e} steps, more than "
-            f"{MAX_STEPS:.0e}",
-        )
-
-
 def _check_in_bounds(d: dict[str, Any]) -> None:
     """Given world.bounds hold the mission's start and goal: the planner would grow the
     box to reach them, and the box used would silently not be the user's."""
@@ -1359,7 +1348,6 @@ class Scenario:
         if self.dimension == 3:
             _check_above_floor(self)  # (more telling than "outside world.bounds")
         _check_in_bounds(self._d)
-        _check_steps(self._d)
         _check_obstacle_speeds(self._d)
         if self.dimension == 3:
             _check_start_3d(self, x0)

@@ -383,5 +383,16 @@ fn obstacle_potential<'py>(
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PySwarmPotential>()?;
     m.add_function(wrap_pyfunction!(obstacle_potential, m)?)?;
+    // The bounds the constructors check, for the schema to check the same at load.
+    use crate::potential::{MAX_C1, MAX_C2, MAX_C3, MAX_ETA, MIN_INFLUENCE};
+    for (name, v) in [
+        ("MAX_C1", MAX_C1),
+        ("MAX_C2", MAX_C2),
+        ("MAX_C3", MAX_C3),
+        ("MAX_ETA", MAX_ETA),
+        ("MIN_INFLUENCE", MIN_INFLUENCE),
+    ] {
+        m.add(name, v)?;
+    }
     Ok(())
 }

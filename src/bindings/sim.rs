@@ -547,6 +547,7 @@ pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(set_threads, m)?)?;
     m.add_function(wrap_pyfunction!(check_threads, m)?)?;
     m.add("MAX_THREADS", MAX_THREADS)?;
+    m.add("MAX_STEPS", crate::sim::MAX_STEPS)?;
     m.add_function(wrap_pyfunction!(get_threads, m)?)?;
     m.add_function(wrap_pyfunction!(aggregate, m)?)?;
     m.add_function(wrap_pyfunction!(round_path, m)?)?;

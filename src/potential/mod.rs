@@ -11,9 +11,11 @@ pub use self::kernel::{
     available_simd, set_threads, simd_level, threads, Simd, Workspace, BLOCKS, PAR_MIN_AGENTS,
     SPLIT_MIN_AGENTS,
 };
-pub use self::khatib::{Khatib, ObstacleField, KHATIB_FLOOR_FRACTION};
+pub use self::khatib::{Khatib, ObstacleField, KHATIB_FLOOR_FRACTION, MAX_ETA, MIN_INFLUENCE};
 pub use self::lattice::Lattice;
-pub use self::swarm::{centroid as swarm_centroid, Repulsion, SwarmPotential};
+pub use self::swarm::{
+    centroid as swarm_centroid, Repulsion, SwarmPotential, MAX_C1, MAX_C2, MAX_C3,
+};
 
 mod cells;
 mod fastexp;

@@ -17,7 +17,7 @@ pub use self::perceive::Perception;
 pub use self::popup::oval;
 pub use self::recorder::Recorder;
 pub use self::shield::{Shield, ShieldCounts, CHANGED, INFEASIBLE, KEPT};
-pub use self::simulator::{MinDistances, Simulator};
+pub use self::simulator::{MinDistances, Simulator, MAX_STEPS};
 pub use self::slots::Slots;
 pub use self::swarm::{Commanded, Swarm};
 pub use self::trackers::{LimitCounts, Trackers, MAX_COLLISION_EVENTS};

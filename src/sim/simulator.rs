@@ -117,17 +117,20 @@ fn controller_data(c: &Smc) -> Vec<f64> {
     vec![g, u0, sw, phi, c.epsilon]
 }
 
+/// The most steps a run may take (`sim.duration / sim.dt`).
+pub const MAX_STEPS: f64 = 1e12;
+
 impl Simulator {
     /// Validates the configuration and sets up the run at t = 0.
     pub fn new(cfg: SimConfig) -> Result<Self> {
         cfg.validate()?;
         let n = cfg.positions.len();
         let steps_f = (cfg.duration / cfg.dt).round();
-        if steps_f > 1e12 {
+        if steps_f > MAX_STEPS {
             return Err(Error::invalid(
                 "sim.dt",
                 format!(
-                    "{:e} s makes sim.duration = {} s {steps_f:.3e} steps, more than 1e12",
+                    "{:e} s makes sim.duration = {} s {steps_f:.3e} steps, more than {MAX_STEPS:e}",
                     cfg.dt, cfg.duration
                 ),
             ));
