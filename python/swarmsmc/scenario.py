@@ -923,19 +923,14 @@ def _check_waypoint_turns(d: dict[str, Any]) -> None:
     if any(p is None for p in pts):
         return
     r_turn = d["planner"]["turn_radius"]
-    p = np.asarray([q[:2] for q in pts], dtype=float)
-    keep = np.r_[True, (np.diff(p, axis=0) != 0).any(axis=1)]  # repeats are dropped
-    idx, p = np.flatnonzero(keep), p[keep]
-    for k in range(1, len(p) - 1):
-        a, b = p[k] - p[k - 1], p[k + 1] - p[k]
-        la, lb = float(np.hypot(*a)), float(np.hypot(*b))
-        th = abs(math.atan2(a[0] * b[1] - a[1] * b[0], float(a @ b)))
-        if th < 1e-9:
-            continue
-        half = math.tan(th / 2.0)
-        r = min(r_turn * half, 0.5 * la, 0.5 * lb) / half
-        if r < 0.5 * r_turn:
-            j = int(idx[k]) - 1
+    try:
+        arcs = _core.corner_arcs([q[:2] for q in pts], r_turn)
+    except ScenarioError:
+        raise Invalid(
+            "mission.waypoints", "start, waypoints and goal are one point: there is no path"
+        ) from None
+    for j, (th, r) in enumerate(arcs[1:-1]):
+        if th > 0 and r < 0.5 * r_turn:
             raise Invalid(
                 f"mission.waypoints[{j}]",
                 f"{list(pts[j + 1])}: the {math.degrees(th):.0f}° turn there leaves legs "

@@ -84,6 +84,24 @@ fn round_path<'py>(
     points_to_numpy(py, &p.try_sample(spacing).py_err()?)
 }
 
+/// Each waypoint's corner as `round_path` rounds it: (turn angle θ in rad, arc radius
+/// in ft) per point, (0, 0) at the ends, at repeats and where the legs go straight on.
+#[pyfunction]
+fn corner_arcs<'py>(
+    py: Python<'py>,
+    waypoints: &Bound<'py, PyAny>,
+    turn_radius: f64,
+) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    let w = points(waypoints, "waypoints")?;
+    let a = RoundedPath::corner_arcs(&w, turn_radius).py_err()?;
+    let n = a.len();
+    to_numpy(
+        py,
+        a.into_iter().flat_map(|(t, r)| [t, r]).collect(),
+        &[n, 2],
+    )
+}
+
 fn index(k: i64, key: &str) -> PyResult<usize> {
     usize::try_from(k).map_err(|_| invalid(key, format!("must be ≥ 0, got {k}")))
 }
@@ -551,6 +569,7 @@ pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(get_threads, m)?)?;
     m.add_function(wrap_pyfunction!(aggregate, m)?)?;
     m.add_function(wrap_pyfunction!(round_path, m)?)?;
+    m.add_function(wrap_pyfunction!(corner_arcs, m)?)?;
     m.add_class::<PySimulator>()?;
     Ok(())
 }

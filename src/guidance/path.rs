@@ -46,6 +46,26 @@ fn unit(a: P2, b: P2) -> (P2, f64) {
 }
 
 impl RoundedPath {
+    /// Each of `waypoints`' corners as [`RoundedPath::new`] rounds it: its turn angle θ
+    /// (rad) and the radius of its arc, both 0 at the two ends, at a repeat of the point
+    /// before (dropped), and where the legs go straight on. An arc below `turn_radius`
+    /// is a corner whose legs were too short for it (its tangents take half of a leg).
+    pub fn corner_arcs(waypoints: &[P2], turn_radius: f64) -> Result<Vec<(f64, f64)>> {
+        positive("turn_radius", turn_radius)?;
+        let w = distinct(waypoints)?;
+        let legs: Vec<(P2, f64)> = (0..w.len() - 1).map(|i| unit(w[i], w[i + 1])).collect();
+        let c = corners(&legs, turn_radius);
+        let mut out = vec![(0.0, 0.0); waypoints.len()];
+        let mut k = 0;
+        for i in 0..waypoints.len() {
+            if i == 0 || waypoints[i] != waypoints[i - 1] {
+                out[i] = (c.theta[k], c.rad[k]);
+                k += 1;
+            }
+        }
+        Ok(out)
+    }
+
     /// Builds the path from at least two waypoints.
     pub fn new(waypoints: &[P2], turn_radius: f64) -> Result<Self> {
         positive("turn_radius", turn_radius)?;
@@ -307,6 +327,30 @@ fn corners(legs: &[(P2, f64)], turn_radius: f64) -> Corners {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Guards the corners the scenario's waypoint check reads: a right angle with long
+    /// legs keeps R = turn_radius (tangents of R·tan 45° = R), a reversal 2 000 ft out
+    /// and back keeps almost none, and a repeated point is dropped (0, 0).
+    #[test]
+    fn corner_arcs_are_the_rounded_corners() {
+        let w = [[0.0, 0.0], [5000.0, 0.0], [5000.0, 0.0], [5000.0, 5000.0]];
+        let a = RoundedPath::corner_arcs(&w, 800.0).unwrap();
+        assert_eq!(a[0], (0.0, 0.0));
+        assert!((a[1].0 - std::f64::consts::FRAC_PI_2).abs() < 1e-12);
+        assert!((a[1].1 - 800.0).abs() < 1e-9);
+        assert_eq!((a[2], a[3]), ((0.0, 0.0), (0.0, 0.0)));
+        let back = [[0.0, 0.0], [2000.0, 0.0], [0.0, 10.0]];
+        let b = RoundedPath::corner_arcs(&back, 800.0).unwrap();
+        // θ = π − atan(10/2000), tangents capped at 1000 ft: r = 1000 / tan(θ/2).
+        let th = std::f64::consts::PI - (10.0f64 / 2000.0).atan();
+        assert!((b[1].0 - th).abs() < 1e-9);
+        let want = 0.5 * (2000.0f64 * 2000.0 + 100.0).sqrt().min(2000.0) / (th / 2.0).tan();
+        assert!(
+            (b[1].1 - want).abs() < 1e-9 * want.max(1.0),
+            "{} vs {want}",
+            b[1].1
+        );
+    }
 
     /// Guards the pruned search: skipping the segments whose box is farther than the
     /// best point must give the full scan's arc length, bit for bit.

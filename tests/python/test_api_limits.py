@@ -381,6 +381,9 @@ def test_a_goal_at_the_start_names_mission_goal():
     """Regression: it was "waypoints: need at least two distinct points", naming neither."""
     with pytest.raises(sw.ScenarioError, match=r"mission.goal: \[0.0, 0.0\] is mission.start"):
         sw.Scenario.from_dict(_mini(mission={"start": [0.0, 0.0], "goal": [0.0, 0.0]}))
+    one = {"start": [0.0, 0.0], "goal": [0.0, 0.0], "waypoints": [[0.0, 0.0]]}
+    with pytest.raises(sw.ScenarioError, match=r"^<dict>: mission.waypoints: .* one point"):
+        sw.Scenario.from_dict(_mini(mission=one))
 
 
 def test_a_byte_order_mark_is_not_a_syntax_error(tmp_path):
