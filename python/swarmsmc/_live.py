@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-from . import _core
+from . import _core, _motion
 
 #: The ``[controller]`` keys ``set_controller`` takes.
 CONTROLLER_KEYS = ("gain", "switching", "boundary_layer", "epsilon")
@@ -93,6 +93,13 @@ class Stepping:
     _scenario: Any
     _wall: float
     _pending: list[Any]
+
+    def _speed_checked(self, shape: Any, v: Any) -> Any:
+        """`v` (ft/s), unless `shape` would outrun the steps at it (swarmsmc._motion):
+        ``add_obstacle`` and ``set_obstacle_velocity``, in 2-D and 3-D."""
+        top = _motion.uav_top_speed({"vehicle": self._scenario["vehicle"]})
+        _motion.check_speed(shape, v, self._dt, top, "velocity")
+        return v
 
     def step(self, n: int = 1) -> int:
         """Advances up to `n` steps; returns the steps taken (fewer once the run ends)."""

@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-from . import _core, _motion
+from . import _core
 from ._live import formation_change, merged_controller, no_bools
 from ._space_route import plan3d, planned_guidance
 from ._space_shapes import _core_obstacle, shape3_of
@@ -135,12 +135,6 @@ class Changes:
         self._note("obstacle", None, {"obstacle": k, "name": label, "action": "added",
                                       "center": _center(entry)})  # fmt: skip
         return k
-
-    def _speed_checked(self, shape: Any, v: list[float]) -> list[float]:
-        """`v`, unless `shape` would outrun the steps at it (swarmsmc._motion)."""
-        top = _motion.uav_top_speed({"vehicle": self._scenario["vehicle"]})
-        _motion.check_speed(shape, v, self._dt, top, "velocity")
-        return v
 
     def remove_obstacle(self, obstacle: int | str) -> None:
         """Obstacle `obstacle` (index or name) leaves the potential for good."""

@@ -1149,7 +1149,7 @@ def _check_apart(d: dict[str, Any], x0: np.ndarray) -> None:
     cd = d["sim"]["collision_distance"]
     pairs = cKDTree(x0).query_pairs(cd, output_type="ndarray")
     if len(pairs):
-        i, j = sorted(int(k) for k in pairs[np.lexsort(pairs.T[::-1])][0])
+        i, j = min(map(tuple, pairs.tolist()))  # (each pair is i < j)
         gap = float(np.linalg.norm(x0[i] - x0[j]))
         raise Invalid(
             "swarm.positions",

@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from . import _core, _motion
+from . import _core
 from ._live import CONTROLLER_KEYS as _CONTROLLER_KEYS
 from ._live import Stepping, formation_change, merged_controller, no_bools
 from ._live import plain_index as _plain_index
@@ -440,12 +440,6 @@ class Simulator(Stepping):
         k = self._index(obstacle)
         v = self._speed_checked(self._obstacles[k]["shape"], _pair(velocity, "velocity"))
         self._core.set_obstacle_velocity(k, v)
-
-    def _speed_checked(self, shape: Any, v: tuple[float, float]) -> tuple[float, float]:
-        """`v`, unless `shape` would outrun the steps at it (swarmsmc._motion)."""
-        top = _motion.uav_top_speed({"vehicle": self._scenario["vehicle"]})
-        _motion.check_speed(shape, v, self._dt, top, "velocity")
-        return v
 
     def set_formation(
         self, spacing: float | None = None, D: Any = None, blend: float = 10.0

@@ -27,7 +27,7 @@ def _positive(v: Any, what: str) -> float:
         x = float(v)
     except (TypeError, ValueError):
         raise _err(what, f"must be a number, got {v!r}") from None
-    if isinstance(v, bool) or not (math.isfinite(x) and x > 0):
+    if isinstance(v, bool | np.bool_) or not (math.isfinite(x) and x > 0):
         raise _err(what, f"must be finite and > 0, got {v!r}")
     return x
 
@@ -113,10 +113,9 @@ def seed_of(v: Any, what: str = "seed") -> int | None:
 
 
 def _jitter(v: Any) -> float:
-    """``spawn_jitter``: 0 (none) or a finite length > 0, ft; not a bool."""
-    if not isinstance(v, bool | np.bool_) and v == 0:
-        return 0.0
-    return _positive(v, "spawn_jitter")
+    """``spawn_jitter``: 0 (none) or a finite length > 0, ft (a bool goes to
+    :func:`_positive`, which refuses it)."""
+    return 0.0 if v == 0 and not isinstance(v, bool | np.bool_) else _positive(v, "spawn_jitter")
 
 
 def real_actions(action: Any, what: str = "action") -> np.ndarray:
