@@ -335,8 +335,7 @@ def _fig7(out: Path) -> list[str]:
     _trajectory_figure(
         res, sc, _fig("fig7_tracking", out), "Fig. 7: reference tracking with SGC control"
     )
-    axes = plot.time_series(res, g=sc.g)
-    plot.save(axes, _fig("fig7_time_series", out))
+    plot.save(plot.time_series(res, g=sc.g), _fig("fig7_time_series", out))
     e = res.tracking_error()
     return [
         "## Fig. 7: reference tracking",
@@ -437,8 +436,7 @@ def _tactical(out: Path, progress: bool) -> list[str]:
         "Fig. 8: tactical field, narrow districts N1, N2, pop-ups P1, P2",
     )
     figs = _zoom_figures(res, sc, out)
-    axes = plot.time_series(res, g=sc.g)
-    plot.save(axes, _fig("tactical_time_series", out))
+    plot.save(plot.time_series(res, g=sc.g), _fig("tactical_time_series", out))
     m = res.min_distances()
     return [
         "## Figs 8 to 12 and Table 1: the tactical field",
