@@ -60,8 +60,15 @@ def speed_problem(shape: Any, velocity: Any, dt: float, uav_speed: float) -> str
         f"at {speed:g} ft/s the obstacle moves {speed * dt:g} ft per step of sim.dt = "
         f"{dt:g} s ({step:g} ft against a UAV at {uav_speed:g} ft/s), more than its inner "
         f"radius {r:.3g} ft: it could cross a UAV between two steps unseen; lower sim.dt "
-        f"to {r / (speed + uav_speed):.3g} s or less, or the speed"
+        f"to {_down(r / (speed + uav_speed)):.3g} s or less, or the speed"
     )
+
+
+def _down(x: float) -> float:
+    """`x` > 0 rounded down to 3 significant digits (the dt a message suggests must
+    pass the check, which rounding to nearest may not)."""
+    q = 10.0 ** (math.floor(math.log10(x)) - 2)
+    return math.floor(x / q) * q
 
 
 def check_speed(shape: Any, velocity: Any, dt: float, uav_speed: float, key: str) -> None:

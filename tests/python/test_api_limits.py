@@ -395,3 +395,16 @@ def test_a_byte_order_mark_is_not_a_syntax_error(tmp_path):
     (tmp_path / "bom.toml").write_text("\ufeff" + text, encoding="utf-8")
     (tmp_path / "plain.toml").write_text(text, encoding="utf-8")
     assert sw.Scenario.load(tmp_path / "bom.toml") == sw.Scenario.load(tmp_path / "plain.toml")
+
+
+@pytest.mark.parametrize("speed", [2e5, 7.77e4, 9.99e5])
+def test_the_dt_a_speed_refusal_suggests_is_taken(speed):
+    """Regression: the message rounded its dt to nearest ("lower sim.dt to 0.0025 s"),
+    and 0.0025 s was refused in turn. The advice must work as given."""
+    import re
+
+    sc = sw.Scenario.builtin("tracking").replace(**{"sim.duration": 1.0})
+    with pytest.raises(sw.ScenarioError) as e:
+        sw.Simulator(sc).set_obstacle_velocity("T1", (speed, 0.0))
+    dt = float(re.search(r"lower sim.dt to ([0-9.e+-]+) s", str(e.value)).group(1))
+    sw.Simulator(sc.replace(**{"sim.dt": dt})).set_obstacle_velocity("T1", (speed, 0.0))
