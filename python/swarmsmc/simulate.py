@@ -216,10 +216,11 @@ def _warn_idle_zones(sc: Scenario, d: dict[str, Any]) -> None:
     given = [k for k in (sc.to_dict().get("communication") or {}) if k != "sgc"]
     if given and not talks:  # (accepted keys that do nothing would leave one guessing)
         logging.getLogger("swarmsmc").warning(
-            "%s: [communication] %s: messages only, and with communication.sgc = "
+            "%s: [communication] %s %s on messages only, and with communication.sgc = "
             '"exact" no UAV sends any: this changes nothing',
             sc.source,
             ", ".join(given),
+            "act" if len(given) > 1 else "acts",
         )
     for i, z in enumerate(d["zone"]):
         if z["effect"] == "jamming" and not talks:
