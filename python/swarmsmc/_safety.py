@@ -4,11 +4,35 @@ command: who, when, and by how much."""
 
 from __future__ import annotations
 
+import logging
 import math
 from typing import Any
 
 #: Runs of infeasible steps the summary names one by one; the rest are counted.
 LISTED = 4
+
+
+def warn_idle_safety(sc: Any, d: dict[str, Any]) -> None:
+    """[safety] keys given where no filter will ever run (no ``filter = "cbf"``, in the
+    table or an event; or a 3-D run, which has none yet): say so, as for the idle
+    [communication] keys (accepted keys that do nothing would leave one guessing)."""
+    given = sorted(k for k in (sc.to_dict().get("safety") or {}) if k != "filter")
+    turns_on = d["safety"]["filter"] == "cbf" or any(
+        e["kind"] == "safety" and e.get("filter") == "cbf" for e in d["event"]
+    )
+    if not given or (turns_on and d["world"]["dimension"] == 2):
+        return
+    why = (
+        "3-D runs have no safety filter yet"
+        if d["world"]["dimension"] == 3
+        else 'the filter is off (safety.filter = "none", and no event turns it on)'
+    )
+    logging.getLogger("swarmsmc").warning(
+        "%s: [safety] %s: %s, so this changes nothing",
+        sc.source,
+        ", ".join(given),
+        why,
+    )
 
 
 def filter_was_on(res: Any) -> bool:

@@ -1,8 +1,8 @@
 """Changing a 3-D run in flight (issue 27): the methods of
 :class:`swarmsmc.space.Simulator3` that add, remove and move obstacles, relocate the goal,
 change the controller and command a UAV. Each is an event of the result, in the 2-D forms
-(docs/runtime.md); [[event]] entries of kinds failure, relocate and controller call them
-at their step."""
+(docs/runtime.md); [[event]] entries of kinds failure, relocate, formation and
+controller call them at their step (failures first, then the others in file order)."""
 
 from __future__ import annotations
 
@@ -121,11 +121,14 @@ class Changes:
         label = name or f"obstacle[{k}]"
         if any(o["label"] == label for o in self._meta["obstacles"]):
             raise _core.ScenarioError(f"name: an obstacle named {label!r} exists already")
+        v = self._speed_checked(shape, triple(velocity, "velocity"))
+        # "moving": whether it moves now (a relocation leaves a moving one to the
+        # potential, and plans around a fixed one, as in 2-D).
         entry = {**obstacle_table(shape), "index": k, "label": label, "name": label,
-                 "popup": True, "moving": False, "added_at": self.time,
+                 "popup": True, "moving": any(v), "added_at": self.time,
                  "eta": od["popup_eta"] if eta is None else eta,
                  "influence": od["popup_influence"] if influence is None else influence,
-                 "velocity": self._speed_checked(shape, triple(velocity, "velocity"))}  # fmt: skip
+                 "velocity": v}  # fmt: skip
         for key in ("eta", "influence"):
             v = entry[key]
             if not (isinstance(v, int | float) and not isinstance(v, bool) and 0 < v <= 1e12):
@@ -151,7 +154,7 @@ class Changes:
         v = self._speed_checked(shape3_of(self._meta["obstacles"][k]), triple(velocity, "velocity"))
         self._core.set_obstacle_velocity(k, v)
         o = self._meta["obstacles"][k]
-        o["moving"] = o.get("moving", False) or any(v)  # not planned around from now on
+        o["moving"] = any(v)  # a moving one is left to the potential by a relocation
         label = o["label"]
         self._note("obstacle", None, {"obstacle": k, "name": label, "action": "velocity",
                                       "velocity": v})  # fmt: skip
@@ -196,6 +199,12 @@ class Changes:
         from the SGC, around and over the obstacles known now (fixed ones present now).
         Returns the planning time in ms. A route that cannot be planned is a
         PlanningError, recorded as a "replan_failed" event; the swarm flies on."""
+        if self._core.done and any(n.kind == "goal" for n in self.result().events):
+            raise _core.SimulationError(
+                f"set_goal: the run is over at t = {self.time:.2f} s (the SGC reached the "
+                "goal); in 3-D a relocation after the arrival does not continue the run yet "
+                "(in 2-D it does): set the next goal before the SGC reaches this one"
+            )
         self._live("set_goal")
         g = triple(goal, "goal")
         start = self._core.sgc

@@ -939,6 +939,35 @@ def _check_waypoint_turns(d: dict[str, Any]) -> None:
             )
 
 
+def _check_gains(d: dict[str, Any], dt: float) -> None:
+    """The estimator's gains (γ, kP, kI) ≤ 1/dt wherever consensus is on: in
+    [communication], and after each communication event in the order they apply (an
+    event may switch consensus on with gains set earlier)."""
+    state = dict(d["communication"])
+    source = {g: "communication" for g in _GAINS}
+    events = [(e["at"], i, e) for i, e in enumerate(d["event"]) if e["kind"] == "communication"]
+    for at, i, e in [(0.0, None, None), *sorted(events, key=lambda q: q[:2])]:
+        if e is not None:
+            for k, v in e.items():
+                if k not in ("at", "kind") and v is not None:
+                    state[k] = v
+                    source[k] = f"event[{i}]"
+        if state["sgc"] != "consensus":
+            continue
+        for g in _GAINS:
+            v = state[g]
+            if v is not None and v * dt > 1:
+                on = "" if i is None else f" (consensus is on from event[{i}], at t = {at:g} s)"
+                raise Invalid(
+                    f"{source[g]}.{g}",
+                    f"{v:g}/s is too fast for sim.dt = {dt:g} s (need {g}·dt ≤ 1){on}",
+                )
+
+
+#: The consensus estimator's gains, each at most 1/dt.
+_GAINS = ("leak", "kp", "ki")
+
+
 def _check_decentral(d: dict[str, Any]) -> None:
     """Sensing for oneself and estimating the SGC need a vehicle with a velocity state
     (not the kinematic swarm), do not combine with formation slots yet, and take rates
@@ -978,13 +1007,7 @@ def _check_decentral(d: dict[str, Any]) -> None:
                 f"{r:g} Hz is faster than the step (sim.dt = {dt:g} s allows at most "
                 f"{1 / dt:g} Hz)",
             )
-        consensus = d["communication"]["sgc"] == "consensus" or t.get("sgc") == "consensus"
-        for g in ("leak", "kp"):
-            v = t.get(g)
-            if consensus and v is not None and v * dt > 1:
-                raise Invalid(
-                    f"{key}.{g}", f"{v:g}/s is too fast for sim.dt = {dt:g} s (need {g}·dt ≤ 1)"
-                )
+    _check_gains(d, dt)
     for i, z in enumerate(d["zone"]):
         p = f"zone[{i}]"
         if z["effect"] != "gps_denied" and z["position_noise"] is not None:
@@ -1802,9 +1825,12 @@ THREE_D_NOTE = [
     "and so are the 3-D kinds in 2-D.",
     "",
     "Not available with `world.dimension = 3` yet (refused when the scenario is loaded, naming the",
-    "key): `[[event]]`, `[[zone]]`, any `[sensing]` or `[communication]` key other than its "
-    "default,",
-    '`[safety] filter = "cbf"` and `swarm.formation_slots`. `[[failure]]` works as in 2-D.',
+    "key): `[[event]]` of kinds `sensing`, `communication` and `safety`, `[[zone]]`, any",
+    '`[sensing]` or `[communication]` key other than its default, `[safety] filter = "cbf"`,',
+    "`swarm.formation_slots`, and an obstacle's `detect_range` and `disappear_at`. `[[failure]]`",
+    "and `[[event]]` of kinds `failure`, `relocate`, `formation` and `controller` work as in 2-D",
+    "(failures first at a step, then the others in file order; one at exactly `sim.duration`",
+    "applies at the last frame).",
     "",
     "### `[[obstacle]]` in 3-D",
     "",

@@ -20,6 +20,7 @@ import numpy as np
 
 from . import _core
 from ._live import CONTROLLER_KEYS, Stepping, step_of
+from ._safety import warn_idle_safety
 from ._space_changes import Changes
 from ._space_route import _limits, _route, plan3d, smooth_profile
 from ._space_shapes import _core_obstacle, obstacles3
@@ -49,6 +50,7 @@ def build3(sc: Scenario) -> tuple[dict[str, Any], dict[str, Any]]:
     from .simulate import _near_miss_distance
 
     d = sc.resolved()
+    warn_idle_safety(sc, d)
     sw, ctl, unc = d["swarm"], d["controller"], d["uncertainty"]
     n = sc.count
     x0 = np.asarray(sc.initial_positions(), dtype=float)
@@ -186,6 +188,9 @@ class Simulator3(Changes, Stepping):
             except _core.ScenarioError as e:
                 raise _core.ScenarioError(f"{scenario.source}: {e}") from None
         self._cfg, self._meta = build3(scenario)
+        # The [[failure]] tables are applied here with the events, first at their step
+        # (as in 2-D), so that a relocation at the same step plans without the UAV.
+        self._cfg["failures"] = []
         try:
             self._core = _core.Simulator3(self._cfg)
         except _core.ScenarioError as e:
@@ -195,10 +200,18 @@ class Simulator3(Changes, Stepping):
         self._controller = {k: scenario[f"controller.{k}"] for k in CONTROLLER_KEYS}
         self._paths = [np.asarray(self._meta["path"], dtype=float).reshape(-1, 3)]
         self._dt = float(self._cfg["dt"])
-        self._pending = [
-            (step_of(e["at"], self._dt), i, e) for i, e in enumerate(scenario["event"])
+        # Scheduled changes, in order: (step, failures first, place in the file, key, entry).
+        fails, events = scenario["failure"], scenario["event"]
+        queue = [
+            (step_of(f["at"], self._dt), 0, i, f"failure[{i}]", {**f, "kind": "failure"})
+            for i, f in enumerate(fails)
         ]
-        self._pending.sort(key=lambda q: q[:2])
+        queue += [
+            (step_of(e["at"], self._dt), int(e["kind"] != "failure"), len(fails) + i,
+             f"event[{i}]", e)
+            for i, e in enumerate(events)
+        ]  # fmt: skip
+        self._pending = sorted(queue, key=lambda q: q[:3])
 
     def __setattr__(self, name: str, value: Any) -> None:
         if name in Simulator3.__slots__ and (not hasattr(self, name) or name == "_controller"):
@@ -270,7 +283,7 @@ class Simulator3(Changes, Stepping):
         """The [[event]] entries due at this step, in file order."""
         k = self._core.steps_taken
         while self._pending and self._pending[0][0] <= k:
-            _, i, e = self._pending.pop(0)
+            _, _, _, where, e = self._pending.pop(0)
             keys = {c: v for c, v in e.items() if c not in ("at", "kind") and v is not None}
             try:
                 if e["kind"] == "failure":
@@ -286,10 +299,14 @@ class Simulator3(Changes, Stepping):
                 else:
                     self.set_controller(**keys)
             except _core.ScenarioError as err:
-                raise type(err)(f"{self._scenario.source}: event[{i}].{err}") from None
+                raise type(err)(f"{self._scenario.source}: {where}.{err}") from None
 
     def result(self) -> Result:
-        """The run so far as a :class:`Result` with (T, N, 3) arrays."""
+        """The run so far as a :class:`Result` with (T, N, 3) arrays, ending with a frame
+        at the current state (the frame the next step records, with the changes due at
+        this step applied), as in 2-D."""
+        if not self._core.done:
+            self._apply_due()
         f, tr = self._core.frames(), self._core.trackers()
         labels = [o["label"] for o in self._meta["obstacles"]]
         goal = self.goal
@@ -318,10 +335,20 @@ class Simulator3(Changes, Stepping):
             flight_path=f["flight_path"],
             path=_joined(self._paths),
             events=_merged(_events(tr, labels), self._notes),
-            minima=MinDistances(tr["inter_uav"], tr["known_obstacle"], tr["popup"]),
+            # A minimum over nothing (no other UAV, no pop-up yet) is NaN, as in 2-D.
+            minima=MinDistances(
+                *(_none_inf(tr[k]) for k in ("inter_uav", "known_obstacle", "popup"))
+            ),
             scenario=self._scenario.to_dict(),
             meta=meta,
         )
+
+
+def _none_inf(a: Any) -> np.ndarray:
+    """Per-UAV minima with +inf (nothing was measured) as NaN."""
+    a = np.array(a, dtype=float)
+    a[np.isposinf(a)] = np.nan
+    return a
 
 
 def _joined(paths: list[np.ndarray]) -> np.ndarray:

@@ -208,7 +208,10 @@ impl Simulator3 {
         let t = self.time();
         self.apply_due(t)?;
         self.blend_to(t);
-        if self.ids.is_empty() {
+        // The duration used up: this step senses and records the last state, with the
+        // changes due at it applied, and integrates nothing (as in 2-D, so that a
+        // failure or a pop-up at exactly `duration` shows in the last frame).
+        if self.ids.is_empty() || self.k >= self.cfg.steps {
             return self.finish(t);
         }
         let mut sn = std::mem::take(&mut self.scratch);
@@ -253,10 +256,6 @@ impl Simulator3 {
     fn advance(&mut self) -> Result<()> {
         self.k += 1;
         self.field.move_to(self.time());
-        if self.k >= self.cfg.steps {
-            let t = self.time();
-            return self.finish(t);
-        }
         Ok(())
     }
 

@@ -260,3 +260,112 @@ def test_a_failed_3d_relocation_is_told_with_its_altitude():
     assert "The relocation to (20000, 0, 50000) at t = 1.0 s could not be planned" in (
         sim.run().summary()
     )
+
+
+ARRAYS3 = ("positions", "velocities", "sgc", "reference", "active", "path")
+
+
+def test_a_failure_at_a_relocations_step_applies_first_as_in_2d():
+    """Guards docs/runtime.md's order ("failures apply first ([[failure]] tables, then
+    failure events), then the other events in file order") in 3-D: a [[failure]] table
+    and a relocation at one step give the API's fail-then-set_goal bit for bit (the new
+    route starts from the SGC without the failed UAV), whichever order the file lists
+    them in. Before, the relocation planned from the SGC with the UAV still in it."""
+    goal = [25000.0, 9000.0, 2500.0]
+    sim = sw.Simulator(scenario())
+    sim.advance(40.0)
+    sim.fail(0)
+    sim.set_goal(goal)
+    api = sim.run()
+    reloc = {"kind": "relocate", "at": 40.0, "goal": goal}
+    fail = {"kind": "failure", "at": 40.0, "agent": 0}
+    runs = [
+        sw.simulate(scenario(failure=[{"agent": 0, "at": 40.0}], event=[reloc])),
+        sw.simulate(scenario(event=[reloc, fail])),
+    ]
+    for r in runs:
+        assert [e.kind for e in r.events][:2] == ["failure", "relocate"]
+        for k in ARRAYS3:
+            assert np.array_equal(getattr(r, k), getattr(api, k), equal_nan=True), k
+    # The new route starts (in plan) at the SGC of the three UAVs left, not of all four.
+    k = np.searchsorted(api.t, 40.0)
+    start, left, all4 = api.paths[1][0, :2], api.positions[k, 1:, :2], api.positions[k, :, :2]
+    np.testing.assert_allclose(start, left.mean(axis=0), atol=1e-6)
+    assert np.linalg.norm(start - all4.mean(axis=0)) > 1.0
+
+
+@pytest.mark.parametrize("table", ["failure", "event"])
+def test_a_failure_at_exactly_the_duration_shows_in_the_last_frame_as_in_2d(table):
+    """Guards "one at exactly sim.duration applies at the last frame" (docs/runtime.md)
+    in 3-D: the failure is an event at t = duration and the last frame has the UAV out,
+    as the 2-D run of the same file has; every state before it is the plain run's. Before,
+    3-D dropped it in silence."""
+    dur = 10.0
+    base = {**BASE, "sim": {**BASE["sim"], "duration": dur}}
+    entry = (
+        {"agent": 2, "at": dur}
+        if table == "failure"
+        else {"kind": "failure", "agent": 2, "at": dur}
+    )
+    r = sw.simulate(sw.Scenario.from_dict({**base, table: [entry]}))
+    plain = sw.simulate(sw.Scenario.from_dict(base))
+    assert [(e.t, e.kind, e.agent) for e in r.events if e.kind == "failure"] == [
+        (dur, "failure", 2)
+    ]
+    assert not r.active[-1, 2] and r.active[-2].all()
+    assert np.array_equal(r.positions, plain.positions) and r.t[-1] == dur
+    two = sw.Scenario.builtin("tracking").replace(**{"sim.duration": dur})
+    r2 = sw.simulate(sw.Scenario.from_dict({**two.to_dict(), table: [entry]}))
+    assert not r2.active[-1, 2] and r2.active[-2].all()
+
+
+def test_result_applies_the_changes_due_now_as_in_2d():
+    """Guards `result()`'s "a frame at the current state ... with the changes due at this
+    step applied" in 3-D: advanced to a file failure's step, the result lists it, as the
+    2-D result does."""
+    ev = [{"kind": "failure", "at": 5.0, "agent": 1}]
+    sim = sw.Simulator(scenario(event=ev))
+    sim.advance(5.0)
+    assert [(e.t, e.kind, e.agent) for e in sim.result().events] == [(5.0, "failure", 1)]
+    assert not sim.active[1]
+
+
+def _clearance(path, center, radius):
+    """The least horizontal distance from the path's points to a cylinder's side."""
+    p = np.asarray(path)[:, :2]
+    return float(np.min(np.linalg.norm(p - center, axis=1)) - radius)
+
+
+def test_a_relocation_plans_around_what_is_fixed_now_and_leaves_moving_ones_as_in_2d():
+    """Guards docs/runtime.md's "moving ones are left to the potential" in 3-D: a
+    cylinder added moving is not planned around (the route crosses it), and once it is
+    stopped it is (the route clears it). Before, an added obstacle was always planned
+    around and a stopped file obstacle never."""
+    center, radius, goal = np.array([20000.0, 4000.0]), 1500.0, [30000.0, 8000.0, 1500.0]
+    straight = sw.Simulator(scenario())
+    straight.advance(20.0)
+    straight.set_goal(goal)
+    assert _clearance(straight.result().paths[1], center, radius) < 0  # through it if fixed
+    runs = {}
+    for moving in (True, False):
+        sim = sw.Simulator(scenario())
+        sim.advance(10.0)
+        k = sim.add_obstacle(sw.Cylinder(tuple(center), radius, 0.0, 9000.0), velocity=[1.0, 0, 0])
+        sim.advance(10.0)
+        if not moving:
+            sim.set_obstacle_velocity(k, [0.0, 0.0, 0.0])
+        sim.set_goal(goal)
+        runs[moving] = _clearance(sim.result().paths[1], center + [20.0, 0.0], radius)
+    assert runs[True] < 0 < runs[False]
+
+
+def test_set_goal_after_the_arrival_says_3d_does_not_continue_yet():
+    """Third hostile review: docs/runtime.md's one exception (set_goal after an arrival
+    continues a 2-D run) does not hold in 3-D; the error said only "the run is over".
+    It now says why and what to do, as docs/3d.md lists the gap; nothing is recorded."""
+    sim = sw.Simulator(scenario(mission={**BASE["mission"], "goal": [6000.0, 0.0, 1000.0]}))
+    r = sim.run()
+    assert r.reached_goal
+    with pytest.raises(sw.SimulationError, match="does not continue the run yet"):
+        sim.set_goal([12000.0, 0.0, 1000.0])
+    assert [e.kind for e in sim.result().events] == [e.kind for e in r.events]

@@ -15,6 +15,7 @@ Oracles, none of them read from the library's code:
 
 from __future__ import annotations
 
+import logging
 import math
 from pathlib import Path
 
@@ -774,3 +775,33 @@ def test_a_failed_uav_leaves_no_filter_state_behind():
     assert (res.safety[:-1] > 0).sum() == res.stats["safety_active_steps"]
     assert not res.safety[after, 0].any()
     assert not res.nominal_controls[after, 0].any()
+
+
+@pytest.mark.parametrize(
+    ("name", "keys", "why"),
+    [
+        ("tracking", {"safety.distance": 30.0, "safety.gain": 2.0}, "the filter is off"),
+        ("terrain", {"safety.distance": 30.0}, "3-D runs have no safety filter yet"),
+    ],
+)
+def test_safety_keys_that_change_nothing_are_warned_of(caplog, name, keys, why):
+    """Guards "a silent default is a bug": [safety] settings with no filter to use
+    them (2-D without filter = "cbf", or any 3-D run) are said to change nothing, as the
+    idle [communication] keys are; with the filter on, or an event turning it on, no
+    warning. The run itself is the same as without them, bit for bit."""
+    sc = sw.Scenario.builtin(name).replace(**{"sim.duration": 1.0, **keys})
+    with caplog.at_level(logging.WARNING, logger="swarmsmc"):
+        r = sw.simulate(sc)
+    msgs = [m for m in caplog.messages if "[safety]" in m]
+    assert len(msgs) == 1 and why in msgs[0] and "changes nothing" in msgs[0]
+    plain = sw.simulate(sw.Scenario.builtin(name).replace(**{"sim.duration": 1.0}))
+    assert np.array_equal(r.positions, plain.positions)
+    if name == "tracking":
+        caplog.clear()
+        on = {**keys, "safety.filter": "cbf"}
+        with caplog.at_level(logging.WARNING, logger="swarmsmc"):
+            sw.simulate(sw.Scenario.builtin(name).replace(**{"sim.duration": 1.0, **on}))
+            ev = [{"at": 0.5, "kind": "safety", "filter": "cbf"}]
+            d = {**sc.to_dict(), "event": ev}
+            sw.simulate(sw.Scenario.from_dict(d))
+        assert not [m for m in caplog.messages if "[safety]" in m]

@@ -429,4 +429,5 @@ def test_reference_lists_the_three_d_keys():
     assert "## `[uncertainty.f3]` (3-D only)" in text
     for kind in ("sphere", "cuboid", "cylinder", "prism", "radar"):
         assert f'`kind = "{kind}"` (3-D):' in text
-    assert "## Three dimensions" in text and "`[[event]]`, `[[zone]]`" in text
+    assert "## Three dimensions" in text
+    assert "`[[event]]` of kinds `sensing`, `communication` and `safety`, `[[zone]]`" in text

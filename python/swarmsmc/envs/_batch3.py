@@ -239,8 +239,11 @@ class Batch3:
             sim.command(int(i), accel[i])
         hit = np.zeros(self.n_agents, bool)
         arrived = False
-        for _ in range(self.repeat):
-            if sim.done:
+        for j in range(self.repeat + 1):
+            # One step more only where the duration is used up: the core's closing step,
+            # which records the last state and integrates nothing (so that the decision
+            # that uses up the duration ends the episode, not an empty one after it).
+            if sim.done or (j == self.repeat and sim.steps_taken < sim.steps_total):
                 break
             sim.step(1)
             if sim.event_count == c.events:
