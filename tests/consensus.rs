@@ -181,6 +181,58 @@ fn losses_follow_the_loss_probability() {
     let c = links.counts;
     let frac = c.lost as f64 / c.sent as f64;
     assert_eq!(c.sent, (n * (n - 1)) as u64);
-    assert_eq!(c.sent, c.lost + c.delivered);
+    // Not read yet: the ones not lost are in flight, none delivered.
+    assert_eq!((c.delivered, c.in_flight()), (0, c.sent - c.lost));
     assert!((frac - 0.3).abs() < 4.0 * 0.0023, "{frac}");
+    // Read a step later: delivered (once, however many receivers read the round).
+    let mut heard = Vec::new();
+    for i in 0..n {
+        links.read(i, 1, 0, 0.01, &mut heard);
+    }
+    let c = links.counts;
+    assert_eq!(c.sent, c.lost + c.delivered);
+    assert_eq!(c.in_flight(), 0);
+}
+
+#[test]
+fn a_round_overtaken_or_cleared_unread_is_dropped_not_delivered() {
+    // Three rounds in flight with a latency of 5 steps; reading at step 3 with no
+    // latency finds round 2 the newest readable, so rounds 0 and 1 were never read.
+    let mut links = Links::<2>::default();
+    let nb: Vec<Vec<u32>> = vec![vec![1], vec![0]];
+    let msg = || {
+        Some(Heard {
+            z: [0.0; 2],
+            drift: [0.0; 2],
+            w: [0.0; 2],
+            degree: 0,
+        })
+    };
+    for step in 0..3 {
+        links.send(step, 0, 0.0, vec![msg(), msg()], &[false, false], |i| {
+            &nb[i][..]
+        });
+    }
+    let mut heard = Vec::new();
+    links.read(0, 3, 0, 0.01, &mut heard);
+    assert_eq!(heard.len(), 1);
+    let c = links.counts;
+    assert_eq!(
+        (c.sent, c.delivered, c.dropped, c.in_flight()),
+        (6, 2, 4, 0)
+    );
+    links.send(
+        3,
+        0,
+        0.0,
+        vec![msg(), msg()],
+        &[false, false],
+        |i| &nb[i][..],
+    );
+    links.clear();
+    let c = links.counts;
+    assert_eq!(
+        (c.sent, c.delivered, c.dropped, c.in_flight()),
+        (8, 2, 6, 0)
+    );
 }

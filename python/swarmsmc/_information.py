@@ -12,22 +12,38 @@ def _ft(v: Any) -> str:
     return "unlimited" if v is None or not math.isfinite(v) else f"{v:g} ft"
 
 
-def _episodes(events: list, t_end: float) -> str:
-    """'split into 2 groups at t = 519.5 s, one again at t = 530.2 s; ...'."""
+def _episodes(events: list, t_end: float, start: int = 1) -> str:
+    """'split into 2 groups at t = 519.5 s, one again at t = 530.2 s; ...', after
+    'started in 3 groups' when the graph was not one group at the first step."""
     marks = sorted((e.t, e.kind, e.detail.get("groups", 0)) for e in events)
-    parts, t_split = [], None
+    parts, t_split, again = [], None, " again"
+    if start > 1:  # never one group yet: it becomes one, not one again
+        parts, t_split, again = [f"started in {start} groups"], 0.0, ""
     for t, kind, groups in marks:
         if kind == "split":
-            t_split = t
+            t_split, again = t, " again"
             parts.append(f"split into {groups} groups at t = {t:.1f} s")
         elif kind == "join" and t_split is not None:
-            parts[-1] += f", one again at t = {t:.1f} s"
+            parts[-1] += f", one{again} at t = {t:.1f} s"
             t_split = None
     if t_split is not None:
         parts[-1] += f", still split at the end (t = {t_end:.1f} s)"
     shown = parts[:4]
     more = f" and {len(parts) - 4} more" if len(parts) > 4 else ""
     return "; ".join(shown) + more
+
+
+def _unread(st: dict[str, Any]) -> str:
+    """', 12 dropped unread, 30 in flight at the end' (the parts that are not 0)."""
+    parts = [
+        f", {n} {what}"
+        for n, what in (
+            (int(st.get("messages_dropped", 0)), "dropped unread"),
+            (int(st.get("messages_in_flight", 0)), "in flight at the end"),
+        )
+        if n
+    ]
+    return "".join(parts)
 
 
 def zone_shape(g: dict[str, Any]):
@@ -78,7 +94,8 @@ def information_summary(res: Any) -> str:
     comm = meta.get("communication") or {}
     kinds = {e.kind for e in res.events}
     consensus = comm.get("sgc") == "consensus" or st.get("messages_sent", 0) > 0
-    limited = sensing.get("range") is not None or "split" in kinds
+    split = "split" in kinds or st.get("components_start", 1) > 1
+    limited = sensing.get("range") is not None or split
     noisy = bool(sensing.get("position_noise") or sensing.get("velocity_noise"))
     changed = bool(kinds & {"sensing", "communication", "zone"}) or bool(meta.get("zones"))
     if not (consensus or limited or noisy or changed):
@@ -94,8 +111,9 @@ def information_summary(res: Any) -> str:
     if sensing.get("rate"):
         text += f", sampled at {sensing['rate']:g} Hz"
     splits = [e for e in res.events if e.kind in ("split", "join")]
-    if splits:
-        text += f"; the sensing graph {_episodes(splits, t_end)}"
+    start = int(st.get("components_start", 1))
+    if splits or start > 1:
+        text += f"; the sensing graph {_episodes(splits, t_end, start)}"
     elif limited:
         text += "; the sensing graph stayed connected"
     text += "."
@@ -109,6 +127,6 @@ def information_summary(res: Any) -> str:
             f"{rms:.2f} ft, max {mx:.2f} ft over every UAV-step; "
             f"{100 * st.get('sgc_isolated', 0.0):.2f}% of UAV-steps heard nobody; "
             f"messages: {sent} sent, {int(st.get('messages_delivered', 0))} delivered, "
-            f"{lost} lost, {jam} jammed."
+            f"{lost} lost, {jam} jammed{_unread(st)}."
         )
     return text

@@ -508,6 +508,7 @@ class Simulator(Stepping):
         ``velocity_noise``, ``rate``; None restores an unlimited range or every-step
         sampling); the others keep their values. The next step takes a fresh sample."""
         self._live("set_sensing")
+        _no_nulls("set_sensing", settings, ("range", "rate"), "an unlimited range or every step")
         merged = self._decentral("sensing", self._sensing, settings)
         self._core.set_sensing(merged)
         self._sensing = merged
@@ -518,6 +519,7 @@ class Simulator(Stepping):
         their values. Switching ``sgc`` to "consensus" starts every UAV's estimator
         afresh from what it senses; messages in flight are kept."""
         self._live("set_communication")
+        _no_nulls("set_communication", settings, ("range", "rate"), "unlimited links or every step")
         merged = self._decentral("communication", self._communication, settings)
         self._core.set_communication(merged)
         self._communication = merged
@@ -534,12 +536,7 @@ class Simulator(Stepping):
         :meth:`command` is filtered too unless ``commanded=False``. Turning the filter
         off ends any run of infeasible steps going on."""
         self._live("set_safety")
-        nulls = [k for k, v in settings.items() if v is None and k != "distance"]
-        if nulls:
-            raise _core.ScenarioError(
-                f"set_safety: {nulls[0]}=None: give a value (only distance=None has a "
-                "meaning: sim.near_miss_distance)"
-            )
+        _no_nulls("set_safety", settings, ("distance",), "sim.near_miss_distance")
         current = {k: v for k, v in self._safety.items()}
         merged = self._decentral("safety", current, settings)
         merged = resolved_safety(self._scenario, merged)
@@ -756,6 +753,17 @@ class Simulator(Stepping):
             minima=MinDistances(mins["inter_uav"], mins["known_obstacle"], mins["popup"]),
             scenario=self._scenario.to_dict(),
             meta=meta,
+        )
+
+
+def _no_nulls(what: str, settings: dict[str, Any], allowed: tuple[str, ...], means: str) -> None:
+    """A ScenarioError for a None given to a key where None has no meaning (it would
+    silently restore the default)."""
+    nulls = [k for k, v in settings.items() if v is None and k not in allowed]
+    if nulls:
+        only = " or ".join(f"{k}=None" for k in allowed)
+        raise _core.ScenarioError(
+            f"{what}: {nulls[0]}=None: give a value (only {only} has a meaning: {means})"
         )
 
 

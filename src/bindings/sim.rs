@@ -532,7 +532,11 @@ fn comms_stats(sim: &Simulator, d: &Bound<'_, PyDict>) -> PyResult<()> {
     d.set_item("messages_delivered", m.delivered)?;
     d.set_item("messages_lost", m.lost)?;
     d.set_item("messages_jammed", m.jammed)?;
+    d.set_item("messages_dropped", m.dropped)?;
+    d.set_item("messages_in_flight", m.in_flight())?;
     d.set_item("components_max", sim.perception().groups_max)?;
+    let start = sim.perception().groups_start;
+    d.set_item("components_start", start.unwrap_or(sim.perception().groups))?;
     Ok(())
 }
 

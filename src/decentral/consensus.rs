@@ -66,13 +66,13 @@ impl ConsensusGains {
                 let want = if pos { "> 0" } else { "≥ 0" };
                 return Err(Error::invalid(
                     format!("{key}.{name}"),
-                    format!("must be finite and {want}, got {v}"),
+                    format!("must be finite and {want}, got {v:?}"),
                 ));
             }
             if dt * v > 1.0 {
                 return Err(Error::invalid(
                     format!("{key}.{name}"),
-                    format!("{v}/s is too fast for sim.dt = {dt} s (need {name}·dt ≤ 1)"),
+                    format!("{v:?}/s is too fast for sim.dt = {dt} s (need {name}·dt ≤ 1)"),
                 ));
             }
         }

@@ -100,23 +100,38 @@ impl Communication {
     }
 }
 
-/// Messages sent, delivered, lost at random and lost to jamming, so far.
+/// Messages sent, delivered, lost at random and lost to jamming, so far. A message
+/// neither lost nor jammed is in flight until its round becomes readable (`latency`
+/// later): then it is delivered, or it is dropped unread if a newer round or a
+/// reconfiguration of the links overtook it first. What is in flight at the end is
+/// `sent − delivered − lost − jammed − dropped`.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct MessageCounts {
     /// One per sender and receiver within range.
     pub sent: u64,
-    /// Reached the receiver (read `latency` later).
+    /// Reached the receiver: its round became readable.
     pub delivered: u64,
     /// Lost at random.
     pub lost: u64,
     /// Lost because the sender or the receiver was inside a jamming zone.
     pub jammed: u64,
+    /// Never readable: overtaken by a newer round, or forgotten when the links changed.
+    pub dropped: u64,
+}
+
+impl MessageCounts {
+    /// Sent and neither delivered, lost, jammed nor dropped: still in flight.
+    pub fn in_flight(&self) -> u64 {
+        self.sent - self.delivered - self.lost - self.jammed - self.dropped
+    }
 }
 
 /// One round of messages: what each sender said and who heard it.
 #[derive(Debug, Clone)]
 struct Round<const W: usize> {
     step: u64,
+    /// Whether it has been readable (its messages count as delivered from then).
+    read: bool,
     said: Vec<Option<Heard<W>>>,
     /// Per receiver, the senders whose message reached it (CSR).
     start: Vec<usize>,
@@ -168,7 +183,6 @@ impl<const W: usize> Links<W> {
                     {
                         self.counts.lost += 1;
                     } else {
-                        self.counts.delivered += 1;
                         from.push(j as u32);
                     }
                 }
@@ -177,6 +191,7 @@ impl<const W: usize> Links<W> {
         }
         self.rounds.push_back(Round {
             step,
+            read: false,
             said,
             start,
             from,
@@ -189,10 +204,24 @@ impl<const W: usize> Links<W> {
         let last = step.checked_sub(1 + latency)?;
         while self.rounds.len() > 1 && self.rounds[1].step <= last {
             if let Some(r) = self.rounds.pop_front() {
-                self.spare.push(r);
+                self.retire(r);
             }
         }
-        self.rounds.front().filter(|r| r.step <= last)
+        let r = self.rounds.front_mut().filter(|r| r.step <= last)?;
+        if !r.read {
+            r.read = true;
+            self.counts.delivered += r.from.len() as u64;
+        }
+        Some(r)
+    }
+
+    /// A round out of the queue: its messages count as dropped if it was never
+    /// readable; its memory is kept for reuse.
+    fn retire(&mut self, r: Round<W>) {
+        if !r.read {
+            self.counts.dropped += r.from.len() as u64;
+        }
+        self.spare.push(r);
     }
 
     /// What UAV `i` reads at `step`: each message that reached it, carried forward
@@ -216,7 +245,9 @@ impl<const W: usize> Links<W> {
 
     /// Forgets every message in flight (the links were reconfigured).
     pub fn clear(&mut self) {
-        self.rounds.clear();
+        while let Some(r) = self.rounds.pop_front() {
+            self.retire(r);
+        }
         self.spare.clear();
     }
 

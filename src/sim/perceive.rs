@@ -36,6 +36,9 @@ pub struct Perception {
     pub groups: usize,
     /// The largest number of groups seen.
     pub groups_max: usize,
+    /// The groups at the first step measured (`None` before it): a graph that starts in
+    /// several groups did not split.
+    pub groups_start: Option<usize>,
 }
 
 impl Perception {
@@ -51,6 +54,7 @@ impl Perception {
             pts: Vec::new(),
             groups: usize::from(n > 0),
             groups_max: usize::from(n > 0),
+            groups_start: None,
         }
     }
 
@@ -180,7 +184,10 @@ impl Perception {
         } else {
             usize::from(m > 0)
         };
-        if groups > 1 && self.groups <= 1 {
+        if self.groups_start.is_none() {
+            // The first state: nothing split or joined yet.
+            self.groups_start = Some(groups);
+        } else if groups > 1 && self.groups <= 1 {
             events.push(Event::new(t, EventKind::Split, None, vec![groups as f64]));
         } else if groups == 1 && self.groups > 1 {
             events.push(Event::new(t, EventKind::Join, None, vec![1.0]));

@@ -90,7 +90,9 @@ def test_components_match_scipy_on_every_frame_and_splits_and_joins_are_events()
     assert want.max() >= 4 and (want == 1).any()
     assert not res.active[-1, 2]
     expected = []
-    prev = 1  # before the first step the swarm is one group
+    # The first frame's groups are where the graph starts, not a split (a graph that
+    # starts in several groups never was one).
+    prev = want[0]
     for t, k in zip(res.t, want, strict=True):
         if prev == 1 and k > 1:
             expected.append((t, "split", {"groups": int(k)}))
@@ -128,7 +130,11 @@ def test_large_swarms_groups_and_links_match_brute_force(count, sensing, links):
     x = res.positions
     d = np.linalg.norm(x[:, :, None] - x[:, None], axis=-1)
     pairs = int(np.sum(d <= links)) - d.shape[0] * count
-    assert res.stats["messages_sent"] == pairs == res.stats["messages_delivered"]
+    # The round sent at the last state is never read: in flight at the end.
+    last = int(np.sum(d[-1] <= links)) - count
+    assert res.stats["messages_sent"] == pairs
+    assert res.stats["messages_delivered"] == pairs - last
+    assert res.stats["messages_in_flight"] == last > 0
 
 
 # ---------------------------------------------------------------------------------------
@@ -356,7 +362,8 @@ def test_losses_are_binomial_and_the_counts_add_up(rate):
     res = sw.simulate(_tracking(20.0, **keys))
     s = res.stats
     sent = s["messages_sent"]
-    assert sent == s["messages_delivered"] + s["messages_lost"] + s["messages_jammed"]
+    unread = s["messages_in_flight"] + s["messages_dropped"]
+    assert sent == s["messages_delivered"] + s["messages_lost"] + s["messages_jammed"] + unread
     assert s["messages_jammed"] == 0
     period = 1 if rate is None else round(1 / (rate * DT))
     k = np.round(res.t / DT).astype(int)
@@ -489,7 +496,9 @@ def test_a_jamming_zone_drops_exactly_the_messages_into_or_out_of_it(name):
     assert inside.any() and not inside.all()
     assert s["messages_jammed"] == jammed > 0
     assert s["messages_sent"] == n * (n - 1) * len(res.t)
-    assert s["messages_delivered"] == s["messages_sent"] - jammed
+    # The last state's round (its unjammed part) is never read: in flight at the end.
+    assert s["messages_in_flight"] == out[-1] * (out[-1] - 1)
+    assert s["messages_delivered"] == s["messages_sent"] - jammed - s["messages_in_flight"]
     assert s["sgc_isolated"] > 0
 
 
@@ -604,14 +613,19 @@ def test_live_estimates_under_exact_are_the_sgc_now():
 
 def test_the_summary_reports_splits_and_the_estimate_error():
     """Guards issue 24's "the summary says when the swarm split and joined again, and
-    how far the estimates were off": a consensus run whose sensing graph splits at 0 s
-    mentions the split and the estimate error."""
+    how far the estimates were off", and that a graph in several groups from the first
+    step is not called a split: the summary says it started so, as scipy counts the first
+    frame's groups, and the estimate error."""
     keys = {"sensing.range": 130.0, "communication.sgc": "consensus"}
     res = sw.simulate(_tracking(10.0, **keys))
-    assert [e.kind for e in res.events if e.kind in ("split", "join")] == ["split"]
+    first = int(_groups(res.positions[:1], 130.0)[0])
+    assert first > 1
+    assert [e.kind for e in res.events if e.kind in ("split", "join")] == []
+    assert res.stats["components_start"] == first
     assert res.stats["sgc_estimate_rms"] > 1.0
     text = res.summary().lower()
-    assert "split" in text and "estimate" in text
+    assert f"started in {first} groups" in text and "estimate" in text
+    assert "split into" not in text
 
 
 # ---------------------------------------------------------------------------------------
@@ -841,3 +855,66 @@ def test_batch_estimates_under_exact_are_the_sgc_now():
         env.step({a: np.zeros(2) for a in env.agents})
     est = np.asarray(env._batch.sgc_estimates()[0])
     np.testing.assert_allclose(est, np.tile(env.positions.mean(axis=0), (6, 1)), atol=1e-6)
+
+
+# ---------------------------------------------------------------------------------------
+# Third hostile review: load-time gains, None, and messages never read.
+
+
+@pytest.mark.parametrize("gain", ["kp", "leak", "ki"])
+def test_gains_too_fast_are_refused_at_load_when_a_later_event_turns_consensus_on(gain):
+    """Guards docs/decentralized.md's "clear errors at load" for the estimator's gains:
+    a gain above 1/dt in [communication] under sgc = "exact" is refused when a later
+    event switches consensus on, naming the key and that event (before, the run flew to
+    the event and died there, losing what it had flown). kI is held to the same bound."""
+    d = _tracking(20.0).to_dict()
+    d["communication"] = {**d.get("communication", {}), "sgc": "exact", gain: 500.0}
+    d["event"] = [{"at": 10.0, "kind": "communication", "sgc": "consensus"}]
+    with pytest.raises(sw.ScenarioError) as e:
+        sw.Scenario.from_dict(d)
+    msg = str(e.value)
+    assert f"communication.{gain}: 500/s is too fast" in msg and "event[0]" in msg
+    d["event"] = []
+    sw.Scenario.from_dict(d)  # never under consensus: nothing to refuse
+    with pytest.raises(sw.ScenarioError, match=r"communication\.ki: 1e\+300/s is too fast"):
+        _tracking(1.0, **{"communication.sgc": "consensus", "communication.ki": 1e300})
+
+
+@pytest.mark.parametrize(
+    ("call", "key"),
+    [
+        ("set_communication", "sgc"),
+        ("set_communication", "latency"),
+        ("set_communication", "loss"),
+        ("set_communication", "kp"),
+        ("set_sensing", "position_noise"),
+        ("set_sensing", "velocity_noise"),
+    ],
+)
+def test_none_where_it_means_nothing_is_refused(call, key):
+    """Guards the docstrings, which give None a meaning only for range and rate: before,
+    sgc=None switched consensus off and latency=None set 0 in silence. The settings are
+    unchanged after the refusal; range=None still means unlimited."""
+    sim = sw.Simulator(sw.Scenario.builtin("decentralized"))
+    sim.advance(0.5)
+    before = (sim.sensing, sim.communication)
+    with pytest.raises(sw.ScenarioError, match=rf"{call}: {key}=None: give a value"):
+        getattr(sim, call)(**{key: None})
+    assert (sim.sensing, sim.communication) == before
+    getattr(sim, call)(range=None)
+    assert getattr(sim, call.removeprefix("set_"))["range"] is None
+
+
+def test_messages_still_in_flight_at_the_end_are_not_counted_delivered():
+    """Guards the summary's "delivered": with a latency longer than the run, no message
+    is ever read, so none is delivered, every UAV-step heard nobody, and all the sent
+    ones are in flight at the end (before, all of them read as delivered)."""
+    res = sw.simulate(sw.Scenario.builtin("decentralized").replace(
+        **{"sim.duration": 2.0, "communication.latency": 3600.0, "communication.loss": 0.0}
+    ))  # fmt: skip
+    s = res.stats
+    assert s["messages_sent"] > 0 and s["messages_delivered"] == 0
+    assert s["messages_in_flight"] == s["messages_sent"] - s["messages_jammed"]
+    assert s["sgc_isolated"] == 1.0
+    text = res.summary()
+    assert "0 delivered" in text and f"{s['messages_in_flight']} in flight at the end" in text
