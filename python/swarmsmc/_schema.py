@@ -35,6 +35,10 @@ def _is_num(v: Any) -> bool:
     return isinstance(v, int | float) and not isinstance(v, bool)
 
 
+#: The largest integer a key takes (a float represents every integer up to it).
+MAX_INTEGER = 2**53
+
+
 @dataclass
 class Num:
     """A finite number with optional bounds."""
@@ -54,7 +58,7 @@ class Num:
                 if not (isinstance(v, float) and v.is_integer()):
                     raise Invalid(path, f"must be an integer, got {_show(v)}")
                 v = int(v)
-            if abs(v) > 2**53:
+            if abs(v) > MAX_INTEGER:
                 raise Invalid(path, f"is too large, got {_show(orig)}")
         elif not _is_num(v):
             raise Invalid(path, f"must be a number, got {_show(v)}")

@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from ._core import ScenarioError, SimulationError
+from ._signals import deferred_signals
 from ._values import parse_value as _parse_value
 from .errors import WriteError
 
@@ -91,12 +92,13 @@ def cmd_run(a) -> int:
         print(res.summary())
         print(f"wrote {npz} (the partial run, to t = {res.t[-1] if res.t.size else 0:.2f} s)")
         return 130
-    print(res.min_distances())
-    print()
-    print(res.summary())
-    print(f"(wall time {wall:.2f} s)")
-    npz = res.save(out / "trajectory.npz")
-    print(f"wrote {npz}")
+    with deferred_signals():  # the run is finished: Ctrl-C now must not lose it
+        npz = res.save(out / "trajectory.npz")
+        print(res.min_distances())
+        print()
+        print(res.summary())
+        print(f"(wall time {wall:.2f} s)")
+        print(f"wrote {npz}")
     if not a.no_plot and sc.dimension == 3:
         _plots3d(res, sc, out)
     elif not a.no_plot:

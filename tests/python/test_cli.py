@@ -360,3 +360,29 @@ def test_a_bad_bench_size_exits_2(tmp_path, size):
     proc = cli("bench", "--sizes", size, cwd=tmp_path)
     assert proc.returncode == 2, (proc.returncode, proc.stderr)
     assert f"--sizes: each size must be ≥ 1 UAV, got {size}" in one_line_error(proc)
+
+
+def test_ctrl_c_while_a_finished_run_is_saved_still_saves_it(tmp_path, monkeypatch, capsys):
+    """Third hostile review: a Ctrl-C that lands while `swarmsmc run` writes a finished
+    run's .npz threw the run away (the atomic write left no file at all). Now Ctrl-C is
+    held until the .npz is written and the summary printed, then interrupts as usual
+    (exit 130, no plots): the file is there and loads as the run."""
+    import signal
+
+    from swarmsmc import cli as cli_mod
+    from swarmsmc.result import Result
+
+    save = Result.save
+
+    def interrupted_save(self, path, *a, **k):
+        signal.raise_signal(signal.SIGINT)  # Ctrl-C in the middle of the write
+        return save(self, path, *a, **k)
+
+    monkeypatch.setattr(Result, "save", interrupted_save)
+    out = tmp_path / "o"
+    args = ["run", "tracking", "--set", "sim.duration=3", "--out", str(out), "--no-progress"]
+    assert cli_mod.main(args) == 130
+    npz = out / "trajectory.npz"
+    assert npz.exists() and not (out / "trajectory.png").exists()
+    r = sw.Result.load(npz)
+    assert r.t[-1] == pytest.approx(3.0) and "wrote" in capsys.readouterr().out

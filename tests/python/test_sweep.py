@@ -263,6 +263,8 @@ def test_bad_arguments_raise_before_running(sc):
         ([], "none given"),
         ([0, -1], "-1"),
         ([True], "True"),
+        ([5, 2**64], str(2**64)),  # third review: a failed row, after every run
+        ([2**53 + 1], str(2**53 + 1)),  # above what sim.seed takes
         (2.0, "an int n or a list"),
         ("3", "an int n or a list"),
     ],

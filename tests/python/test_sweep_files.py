@@ -229,6 +229,32 @@ def test_a_second_sweep_on_a_file_in_use_is_refused(sc, reference, tmp_path):
     assert out.read_bytes() == reference[1] and len(t) == 6
 
 
+def test_a_symlink_to_a_file_in_use_is_refused_too(sc, tmp_path):
+    """Third hostile review: a sweep writing `s.csv` and a second one given `l.csv`, a
+    symlink to it, took two locks (one per name) and wrote the same file, both exiting
+    0, leaving it unreadable. The lock now sits beside the file the writes reach."""
+    import subprocess
+    import sys
+
+    out = tmp_path / "s.csv"
+    out.touch()
+    link = tmp_path / "l.csv"
+    link.symlink_to(out.name)
+    holder = subprocess.Popen(
+        [sys.executable, "-c", HOLD, str(out)], stdout=subprocess.PIPE, text=True
+    )
+    try:
+        assert holder.stdout.readline().strip() == "locked"
+        held = out.read_bytes()
+        with pytest.raises(sw.ScenarioError, match="another sweep is writing it now"):
+            sw.sweep(sc, seeds=SEEDS, grid=GRID, executor="serial", out=link, overwrite=True)
+        assert out.read_bytes() == held
+    finally:
+        holder.kill()
+        holder.wait()
+        holder.stdout.close()
+
+
 def test_the_lock_is_released_however_the_sweep_ends(sc, tmp_path, monkeypatch):
     """After a completed, a refused and an interrupted sweep, the next one can write."""
     out = tmp_path / "s.csv"
@@ -403,6 +429,10 @@ def test_seeds_and_runs_are_bounded(tmp_path):
         cmd_sweep(_cli(["tracking", "--seeds", "3000", "--set", f"{KEY}={big}"]))
     with pytest.raises(sw.ScenarioError, match="twice"):
         cmd_sweep(_cli(["tracking", "--seeds", "1,1"]))
+    # Third review: a seed sim.seed refuses ran every other run first, then exited 1.
+    with pytest.raises(sw.ScenarioError, match=r"each in \[0, 2\*\*53\]"):
+        cmd_sweep(_cli(["tracking", "--seeds", f"{2**64},5", "--out", str(tmp_path / "y.csv")]))
+    assert not (tmp_path / "y.csv").exists()
     with pytest.raises(ValueError, match="twice"):
         sw.sweep("tracking", seeds=[1, 1])
 

@@ -19,11 +19,14 @@ from typing import Any
 import numpy as np
 
 from .._provenance import scenario_sha256, version
+from .._schema import MAX_INTEGER
+from .._signals import STOP_SIGNALS as _STOP_SIGNALS
+from .._signals import deferred_signals
 from ..errors import WriteError
 from ..overrides import normalize
 from ._codec import ROW_TAIL, decode, encode, row_cells
 from ._pool import Pool, PoolError
-from ._store import SweepFile, deferred_signals
+from ._store import SweepFile
 from ._task import _RESERVED, NOTES, _blank_row, _plain, error_text, run_row
 from .table import SweepTable
 
@@ -34,7 +37,6 @@ from .table import SweepTable
 POOL_START_S = 1.5
 #: Seconds a pool adds to each run (sending the task, pickling the row).
 POOL_TASK_S = 0.002
-_STOP_SIGNALS = tuple(s for s in (signal.SIGINT, getattr(signal, "SIGTERM", None)) if s)
 
 
 class _Partial:
@@ -182,10 +184,12 @@ def _seeds(seeds) -> list[int]:
     if isinstance(seeds, str | bytes) or not isinstance(seeds, Iterable):
         raise ValueError(f"seeds: an int n or a list of ints, got {type(seeds).__name__}")
     out = list(seeds)
-    bad = next((s for s in out if not _is_int(s) or s < 0), None)
+    bad = next((s for s in out if not _is_int(s) or not 0 <= s <= MAX_INTEGER), None)
     if bad is not None or not out:
         what = "none given" if not out else f"got {bad!r} ({type(bad).__name__})"
-        raise ValueError(f"seeds: need at least one seed, each an integer >= 0; {what}")
+        raise ValueError(
+            f"seeds: need at least one seed, each an integer in [0, 2**53] (as sim.seed); {what}"
+        )
     return [int(s) for s in out]
 
 

@@ -17,36 +17,17 @@ from __future__ import annotations
 import contextlib
 import errno
 import os
-import signal
-import threading
 from pathlib import Path
 
 from filelock import FileLock, Timeout
 
 from .._core import ScenarioError
 from .._io import check_target
+from .._signals import deferred_signals
 from ..errors import WriteError
 from . import _codec
 from ._codec import Cells, csv_line
 from ._task import PROVENANCE
-
-_STOP_SIGNALS = tuple(s for s in (signal.SIGINT, getattr(signal, "SIGTERM", None)) if s)
-
-
-@contextlib.contextmanager
-def deferred_signals():
-    """Holds SIGINT and SIGTERM back while a line is written, so that an interrupt never
-    leaves half a line: a signal that comes meanwhile is handled right after."""
-    if not hasattr(signal, "pthread_sigmask") or threading.current_thread() is not (
-        threading.main_thread()
-    ):
-        yield
-        return
-    old = signal.pthread_sigmask(signal.SIG_BLOCK, _STOP_SIGNALS)
-    try:
-        yield
-    finally:
-        signal.pthread_sigmask(signal.SIG_SETMASK, old)
 
 
 def _first_file(p: Path) -> Path | None:
@@ -128,7 +109,9 @@ class SweepFile:
             raise _bad(p, "Parquet needs pyarrow: pip install 'swarmsmc[parquet]', or use .csv")
 
     def _take_lock(self) -> None:
-        lock = self.path.with_name(f".{self.path.name}.lock")
+        # Beside the file the writes reach: a symlink to it must not get a lock of its own.
+        real = Path(os.path.realpath(self.path))
+        lock = real.with_name(f".{real.name}.lock")
         self._lock = FileLock(lock, timeout=0)
         try:
             self._lock.acquire()

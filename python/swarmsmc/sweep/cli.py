@@ -11,6 +11,7 @@ from collections.abc import Sequence
 from typing import Any
 
 from .._core import ScenarioError
+from .._schema import MAX_INTEGER
 from .._values import parse_value, split_top
 from ._codec import encode as _encode
 from ._engine import SweepAborted, SweepInterrupted, _idents, _main_thread, _points, sweep
@@ -58,8 +59,10 @@ def parse_seeds(text: str) -> list[int]:
     if count > MAX_RUNS:
         raise ScenarioError(f"--seeds {text!r}: {count} seeds, at most {MAX_RUNS}")
     seeds = list(seeds)
-    if not seeds or min(seeds) < 0:
-        raise ScenarioError(f"--seeds {text!r}: need at least one seed, all >= 0")
+    if not seeds or min(seeds) < 0 or max(seeds) > MAX_INTEGER:
+        raise ScenarioError(
+            f"--seeds {text!r}: need at least one seed, each in [0, 2**53] (as sim.seed)"
+        )
     if len(set(seeds)) != len(seeds):
         raise ScenarioError(f"--seeds {text!r}: a seed is given twice")
     return seeds
