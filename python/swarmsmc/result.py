@@ -576,7 +576,8 @@ class Result:
         if self.t.size and failed == n:
             t_last = max((e.t for e in self.events if e.kind == "failure"), default=self.t[-1])
             return f"All {n} UAVs failed (the last at t = {t_last:.1f} s); no UAV reached the goal"
-        who = f"{n} UAVs" if not failed else f"{n - failed} of {n} UAVs ({failed} failed)"
+        uavs = "UAV" if n == 1 else "UAVs"
+        who = f"{n} {uavs}" if not failed else f"{n - failed} of {n} UAVs ({failed} failed)"
         moved = max((e.t for e in self.events if e.kind == "relocate"), default=None)
         goal = "the goal" if moved is None else f"the new goal (set at t = {moved:.1f} s)"
         if not self.t.size:
@@ -622,7 +623,12 @@ class Result:
         d = self.minima
         inter = np.nanmin(d.inter_uav) if np.isfinite(d.inter_uav).any() else float("nan")
         st = self.stats
-        text = f"Closest approach between UAVs: {inter:.1f} ft"
+        if math.isfinite(inter):
+            text = f"Closest approach between UAVs: {inter:.1f} ft"
+        elif self.positions.ndim == 3 and self.positions.shape[1] == 1:
+            text = "Closest approach between UAVs: none (a single UAV)"
+        else:
+            text = "Closest approach between UAVs: none (never two UAVs in the swarm at once)"
         near = st.get("near_miss_distance")
         if near:
             ep = int(sum(st.get("near_miss_episodes", [])))

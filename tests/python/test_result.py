@@ -199,3 +199,18 @@ def test_a_run_with_nan_stats_equals_itself_read_back(tmp_path):
     changed = sw.Result.load(r.save(tmp_path / "h2.npz"))
     changed.meta["stats"]["at_u1_limit"] = 0.5
     assert changed != r
+
+
+@pytest.mark.parametrize("name", ["tracking", "terrain"])
+def test_a_single_uav_has_no_closest_approach_and_no_inf(name):
+    """Third hostile review: with one UAV the summary said "Closest approach between
+    UAVs: nan ft" and "1 UAVs", and the 3-D Table 1 printed inf where 2-D prints "—".
+    A minimum over no pair is NaN in both dimensions, and the summary says why."""
+    sc = sw.Scenario.builtin(name)
+    pos = [[0.0, 0.0, 1000.0]] if name == "terrain" else [[0.0, 0.0]]
+    keys = {"sim.duration": 2.0, "swarm.spawn": None, "swarm.count": None}
+    r = sw.simulate(sc.replace(**keys, **{"swarm.positions": pos}))
+    assert np.isnan(r.minima.inter_uav).all() and not np.isinf(r.minima.popup).any()
+    text = r.summary()
+    assert "none (a single UAV)" in text and "nan" not in text and text.startswith("1 UAV ")
+    assert "inf" not in str(r.minima)
