@@ -31,6 +31,8 @@ from ._options import (
     _neighbours,
     _positive,
     _threads,
+    accel_scale_of,
+    decision_steps,
     real_actions,
 )
 from ._reward import (
@@ -184,12 +186,14 @@ def make_batch(
                  if p.kind is p.KEYWORD_ONLY]  # fmt: skip
         raise _err(next(iter(unknown)), f"not an environment option (options: {', '.join(known)})")
     sc = scenario if isinstance(scenario, Scenario) else Scenario.resolve(scenario)
-    if threads is not None:
-        # Checked here for both dimensions (a 3-D batch has no threads to give them).
-        try:
+    try:
+        # Checked here for both dimensions, the same way (a 3-D batch has no threads to
+        # give them, and would take 0 copies until its first reset).
+        copies = _count(copies, "copies", least=1)
+        if threads is not None:
             threads = _threads(threads)
-        except _core.ScenarioError as e:
-            raise _core.ScenarioError(f"{sc.source}: {e}") from None
+    except _core.ScenarioError as e:
+        raise _core.ScenarioError(f"{sc.source}: {e}") from None
     kw = dict(decision_dt=decision_dt, neighbours=neighbours, obstacles=obstacles,
               action=action, accel_scale=accel_scale, reward=reward,
               spawn_jitter=spawn_jitter, pos_scale=pos_scale, vel_scale=vel_scale,
@@ -203,7 +207,7 @@ def make_batch(
     try:
         batch = _core.Batch(
             cfg,
-            _count(copies, "copies"),
+            copies,
             opts.repeat,
             opts.neighbours,
             opts.obstacles,
@@ -246,8 +250,7 @@ def _options(
     if action not in ACTIONS:
         raise _err("action", f"must be one of {', '.join(map(repr, ACTIONS))}, got {action!r}")
     dt = float(cfg["dt"])
-    ddt = _positive(decision_dt, "decision_dt")
-    repeat = max(1, round(ddt / dt))
+    repeat = decision_steps(decision_dt, dt, float(cfg["duration"]))
     u_max = (float(cfg["u1_max"]), float(cfg["u2_max"]))
     return Options(
         decision_dt=repeat * dt,
@@ -257,7 +260,7 @@ def _options(
             _count(obstacles, "obstacles"), MAX_OBSTACLE_SLOTS, "obstacles", _SLOT_SIZE
         ),
         action=action,
-        accel_scale=max(u_max) if accel_scale is None else _positive(accel_scale, "accel_scale"),
+        accel_scale=accel_scale_of(accel_scale, max(u_max)),
         u_max=u_max,
         reward=weights(reward),
         spawn_jitter=_jitter(spawn_jitter),

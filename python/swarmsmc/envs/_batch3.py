@@ -415,7 +415,7 @@ def make_batch3(sc: Any, copies: int, *, threads: int | None = None, **kw: Any):
         raise b._err("action", f"must be one of {', '.join(map(repr, b.ACTIONS))}, got "
                      f"{kw['action']!r}")  # fmt: skip
     dt = float(cfg["dt"])
-    repeat = max(1, round(b._positive(kw["decision_dt"], "decision_dt") / dt))
+    repeat = b.decision_steps(kw["decision_dt"], dt, float(cfg["duration"]))
     u_max = (float(cfg["u1_max"]), float(cfg["u2_max"]), float(cfg["u3_max"]))
     acc, vel, jit = kw["accel_scale"], kw["vel_scale"], kw["spawn_jitter"]
     n_obs = b._count(kw["obstacles"], "obstacles")
@@ -425,7 +425,7 @@ def make_batch3(sc: Any, copies: int, *, threads: int | None = None, **kw: Any):
         neighbours=b._neighbours(kw["neighbours"], others),
         obstacles=b._at_most(n_obs, b.MAX_OBSTACLE_SLOTS, "obstacles", b._SLOT_SIZE),
         action=kw["action"],
-        accel_scale=max(u_max) if acc is None else b._positive(acc, "accel_scale"),
+        accel_scale=b.accel_scale_of(acc, max(u_max)),
         u_max=u_max,
         reward=weights(kw["reward"]),
         spawn_jitter=b._jitter(jit),
@@ -438,7 +438,7 @@ def make_batch3(sc: Any, copies: int, *, threads: int | None = None, **kw: Any):
         shielded=False,
         dimension=3,
     )
-    return Batch3(cfg, meta, b._count(copies, "copies"), opts), cfg, meta, opts
+    return Batch3(cfg, meta, b._count(copies, "copies", least=1), opts), cfg, meta, opts
 
 
 def _gap(sim: Any) -> float:

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import math
 import operator
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
@@ -87,7 +88,8 @@ class Options:
     accel_scale: float
     #: (u1_max, u2_max), and u3_max in 3-D.
     u_max: tuple[float, ...]
-    reward: dict[str, float]
+    #: Read-only (`_reward.Weights`): the weights are fixed when the environment is made.
+    reward: Mapping[str, float]
     spawn_jitter: float
     pos_scale: float
     vel_scale: float
@@ -142,4 +144,43 @@ def _length(v: Any, what: str) -> float:
     x = _positive(v, what)
     if x < MIN_LENGTH:
         raise _err(what, f"must be ≥ {MIN_LENGTH} ft (a term divides by it), got {v!r}")
+    return x
+
+
+def decision_steps(v: Any, dt: float, duration: float) -> int:
+    """``decision_dt`` as whole core steps of `dt` (at least one): finite, > 0 and no
+    longer than the episode, `duration` (what rounds to more core steps than the
+    episode has is refused: a decision cannot outlast the episode, and the time it
+    would report, ``options.decision_dt``, would be one the episode never ran)."""
+    ddt = _positive(v, "decision_dt")
+    steps = max(1, round(duration / dt))
+    if not ddt / dt < steps + 0.5:  # (compared unrounded: round(inf) would overflow)
+        raise _err(
+            "decision_dt",
+            f"must be ≤ the scenario's duration, sim.duration = {duration:g} s (a decision "
+            f"cannot outlast the episode), got {v!r}",
+        )
+    return max(1, round(ddt / dt))
+
+
+#: The range of `accel_scale`, ft/s², well inside where the effort term (‖a‖ over the
+#: scale, squared) would stop being finite or exact: the norm of an ``"accel"`` action
+#: overflows to inf beyond about 1e150 (in 3-D; and underflows to 0 below about 1e-150),
+#: and a ``"raw"`` action's ‖u‖ over a scale below about 1e-140 overflows.
+MIN_ACCEL_SCALE, MAX_ACCEL_SCALE = 1e-3, 1e12
+
+
+def accel_scale_of(v: Any, default: float) -> float:
+    """``accel_scale``, ft/s²: `default` if None, else finite and within
+    [:data:`MIN_ACCEL_SCALE`, :data:`MAX_ACCEL_SCALE`] (so that the effort term and the
+    reward stay finite, the same in 2-D and 3-D)."""
+    if v is None:
+        return default
+    x = _positive(v, "accel_scale")
+    if not MIN_ACCEL_SCALE <= x <= MAX_ACCEL_SCALE:
+        raise _err(
+            "accel_scale",
+            f"must be within [{MIN_ACCEL_SCALE:g}, {MAX_ACCEL_SCALE:g}] ft/s² (beyond it the "
+            f"effort term can overflow to infinity), got {v!r}",
+        )
     return x

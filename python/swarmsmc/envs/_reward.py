@@ -45,9 +45,38 @@ RewardFn = Callable[[dict[str, Any]], Any]
 MAX_WEIGHT = 1e12
 
 
-def weights(reward: Mapping[str, float] | None) -> dict[str, float]:
-    """The defaults with `reward`'s weights in their place; an unknown term or a weight
-    that is not a finite number is refused, by name."""
+class Weights(dict):
+    """The weights an environment was made with (``env.options.reward``): read-only, as
+    the frozen options holding them. The weights are fixed when the environment is made
+    (the 2-D core keeps its own copy), so a change here would act in 3-D only, or not at
+    all: every mutation raises TypeError. Still a dict for reading (``repr``, ``json``,
+    ``dict(w)`` and ``w | {...}`` give what a dict does; the last two are mutable plain
+    dicts), and it copies and pickles as one."""
+
+    __slots__ = ()
+
+    def __init__(self, *args: Any, **kwargs: Any):
+        if self:  # (dict.__init__ on a made one would update it)
+            self._refuse()
+        super().__init__(*args, **kwargs)
+
+    def _refuse(self, *args: Any, **kwargs: Any) -> Any:
+        raise TypeError(
+            "reward weights are read-only (fixed when the environment is made): make a new "
+            "environment with reward={...}"
+        )
+
+    __setitem__ = __delitem__ = __ior__ = _refuse
+    clear = pop = popitem = setdefault = update = _refuse
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        return (type(self), (dict(self),))
+
+
+def weights(reward: Mapping[str, float] | None) -> Weights:
+    """The defaults with `reward`'s weights in their place, read-only; an unknown term or
+    a weight that is not a finite number (a bool, Python's or numpy's, is not one) is
+    refused, by name."""
     if reward is not None and not isinstance(reward, Mapping):
         raise _core.ScenarioError(
             f"reward: must be a mapping of term to weight, got {type(reward).__name__}"
@@ -62,7 +91,9 @@ def weights(reward: Mapping[str, float] | None) -> dict[str, float]:
             x = float(v)
         except (TypeError, ValueError):
             raise _core.ScenarioError(f"reward.{k}: must be a number, got {v!r}") from None
-        if isinstance(v, bool) or not math.isfinite(x):
+        if isinstance(v, bool | np.bool_):  # (numpy's named as Python's: one message)
+            raise _core.ScenarioError(f"reward.{k}: must be a finite number, got {bool(v)!r}")
+        if not math.isfinite(x):
             raise _core.ScenarioError(f"reward.{k}: must be a finite number, got {v!r}")
         if abs(x) > MAX_WEIGHT:
             raise _core.ScenarioError(
@@ -70,7 +101,7 @@ def weights(reward: Mapping[str, float] | None) -> dict[str, float]:
                 f"reward overflow to infinity), got {v!r}"
             )
         out[k] = x
-    return out
+    return Weights(out)
 
 
 def check_reward_fn(fn: Any) -> RewardFn | None:

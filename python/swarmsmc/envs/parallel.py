@@ -74,6 +74,9 @@ class SwarmParallelEnv(Remade, OneCopy, ParallelEnv):
         act = spaces.Box(-1.0, 1.0, (dim,), np.float32)
         self.observation_spaces = {a: obs for a in self.possible_agents}
         self.action_spaces = {a: act for a in self.possible_agents}
+        #: What :meth:`state` returns: every agent's observation, flattened (N · obs_dim),
+        #: within the observations' own bounds.
+        self.state_space = spaces.Box(-b, b, (n * d,), np.float32)
         self.agents: list[str] = []
         self._rng = np.random.default_rng()
         self._obs = np.zeros((n, d), np.float32)
@@ -139,5 +142,6 @@ class SwarmParallelEnv(Remade, OneCopy, ParallelEnv):
         return observations, rewards, terminations, truncations, infos
 
     def state(self) -> np.ndarray:
-        """Every UAV's observation, stacked (N × obs_dim; zeros for failed UAVs)."""
+        """Every UAV's observation, stacked (N × obs_dim, float32; zeros for failed UAVs
+        and before the first reset), in :attr:`state_space`."""
         return self._obs.reshape(-1).copy()

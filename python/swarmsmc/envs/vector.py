@@ -50,11 +50,15 @@ class SwarmVectorEnv(Remade, VectorEnv):
     threads the copies are spread over (default: the machine's cores); results do not
     depend on it. Made by ``gymnasium.make_vec("swarmsmc/Swarm-v0", num_envs=K, ...)``.
 
-    `copy` (default True, as Gymnasium's ``SyncVectorEnv``): each step returns new
-    arrays. With ``copy=False`` the observations, rewards and flags are the env's own
-    buffers, written in place by the next step (no allocation per step; copy what you
-    keep). Either way the core writes them straight into those arrays, the in-swarm
-    flag included.
+    `copy` (default True, as Gymnasium's ``SyncVectorEnv``): each step and reset returns
+    new arrays. With ``copy=False`` the observations, rewards, terminated and truncated
+    flags that step and reset return, and the step info's ``agent_rewards``,
+    ``collided`` and ``reward_terms``, are the env's own buffers (or views of them),
+    written in place by the next step or reset (no new arrays for them per step; copy
+    what you keep; the safety filter's counts are new arrays either way). It can be set
+    at any time, and the next step or reset honours it, as in ``SyncVectorEnv``. With
+    ``"accel"`` actions and no ``reward_fn`` the core writes straight into those
+    buffers, the in-swarm flag included.
     """
 
     metadata = {
@@ -74,12 +78,10 @@ class SwarmVectorEnv(Remade, VectorEnv):
         **options: Any,
     ):
         self.control = check_control(control)
-        if not isinstance(copy, bool):
-            raise _core.ScenarioError(f"copy: must be True or False, got {copy!r}")
-        self.copy = copy
         self._remember(
             scenario, num_envs, control, threads, render_mode=render_mode, copy=copy, **options
         )
+        self.copy = copy
         self.render_mode = check_render_mode(render_mode)
         self._batch, self._cfg, self._meta, self.options = make_batch(
             scenario, num_envs, threads=threads, **options
@@ -95,8 +97,10 @@ class SwarmVectorEnv(Remade, VectorEnv):
         self.observation_space = batch_space(obs, self.num_envs)
         self.action_space = batch_space(act, self.num_envs)
         self._rngs = [np.random.default_rng() for _ in range(self.num_envs)]
-        # With copy=False, the arrays every step writes into (and returns).
-        self._out = None if copy else step_buffers(self._batch)
+        # With copy=False, the arrays every step writes into (and returns): the core's
+        # step buffers, then the rewards, terminated and truncated (made when first used).
+        self._out: tuple[np.ndarray, ...] | None = None
+        self._flags: tuple[np.ndarray, ...] | None = None
         self._ended = np.zeros(self.num_envs, bool)
         self._needs_reset = True
         self._renderer: Renderer | None = None
@@ -105,10 +109,39 @@ class SwarmVectorEnv(Remade, VectorEnv):
     def threads(self) -> int:
         return self._batch.threads
 
+    @property
+    def copy(self) -> bool:
+        """Whether step and reset return new arrays (True) or the env's own buffers."""
+        return self._copy
+
+    @copy.setter
+    def copy(self, value: bool) -> None:
+        if not isinstance(value, bool):
+            raise _core.ScenarioError(f"copy: must be True or False, got {value!r}")
+        self._copy = value
+        self._made[1]["copy"] = value  # (a pickled env is made with the setting in force)
+
+    def _buffers(self) -> tuple[np.ndarray, ...]:
+        """The env's own step buffers (``copy=False``), made when first needed."""
+        if self._out is None:
+            k = self.num_envs
+            self._out = step_buffers(self._batch)
+            self._flags = (np.empty(k), np.empty(k, bool), np.empty(k, bool))
+        return self._out
+
     def _seeds(self, seed: int | Sequence[int] | None) -> list[int | None]:
         if seed is None:
             return [None] * self.num_envs
-        if (
+        if isinstance(seed, np.ndarray) and seed.ndim > 0:
+            # One seed per copy, as a list of them (an ndarray has __index__ too: only a
+            # 0-d one is one seed); ints, so as to seed as the list's Python ints do.
+            if seed.ndim != 1 or seed.dtype.kind not in "iuO":
+                raise _core.ScenarioError(
+                    f"seed: an array of seeds must be 1-D integers, one per copy "
+                    f"({self.num_envs}), got shape {seed.shape} of dtype {seed.dtype}"
+                )
+            seed = seed.tolist()
+        elif (
             hasattr(type(seed), "__index__")
             or not isinstance(seed, Iterable)
             or isinstance(seed, str)
@@ -138,7 +171,13 @@ class SwarmVectorEnv(Remade, VectorEnv):
         self._needs_reset = False
         if self._renderer is not None:
             self._renderer.reset()
-        return swarm_obs(self._batch.observe(), self._batch.active()), {}
+        obs, active = self._batch.observe(), self._batch.active()
+        if self._copy:
+            return swarm_obs(obs, active), {}
+        out = self._buffers()[0]
+        out[..., :-1] = obs
+        out[..., -1] = active
+        return out, {}
 
     def step(self, actions: Any):
         if self._needs_reset:
@@ -147,13 +186,23 @@ class SwarmVectorEnv(Remade, VectorEnv):
         if self._ended.any():
             self._reset_copies(np.flatnonzero(self._ended).tolist())
         before = shield_before(self._batch, self.options)
-        step = step_batch(self._batch, a, self.options, self._ended, self._out)
+        out = None if self._copy else self._buffers()
+        step = step_batch(self._batch, a, self.options, self._ended, out)
+        if out is not None and step is not out:  # (a path that made its own arrays)
+            for dst, src in zip(out, step, strict=True):
+                dst[...] = src
+            step = out
         obs, rew, term, hit, ending, terms = step
-        rewards = rew.sum(axis=1)
         self._ended = ending != 0
+        if out is None:
+            rewards, terminated, truncated = rew.sum(axis=1), ending == 1, ending == 2
+        else:
+            r, t, u = self._flags
+            rewards = np.sum(rew, axis=1, out=r)
+            terminated, truncated = np.equal(ending, 1, out=t), np.equal(ending, 2, out=u)
         info = {"agent_rewards": rew, "collided": hit, "reward_terms": terms_dict(terms)}
         info.update(shield_info(self._batch, before))
-        return obs, rewards, ending == 1, ending == 2, info
+        return obs, rewards, terminated, truncated, info
 
     def render(self) -> tuple[np.ndarray, ...] | None:
         """One frame (H, W, 3) uint8 per copy (``render_mode="rgb_array"``), as
