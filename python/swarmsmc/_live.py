@@ -81,6 +81,22 @@ def merged_controller(current: dict[str, Any], settings: dict[str, Any], scenari
     return merged
 
 
+def schedule(scenario: Any, dt: float) -> list[tuple[int, int, int, str, dict[str, Any]]]:
+    """The file's scheduled changes in the order they apply (docs/runtime.md): by step,
+    failures first ([[failure]] tables, then failure events), then the other events in
+    file order; each as (step, failures first, place in the file, key, entry)."""
+    fails, events = scenario["failure"], scenario["event"]
+    queue = [
+        (step_of(f["at"], dt), 0, i, f"failure[{i}]", {**f, "kind": "failure"})
+        for i, f in enumerate(fails)
+    ]
+    queue += [
+        (step_of(e["at"], dt), int(e["kind"] != "failure"), len(fails) + i, f"event[{i}]", e)
+        for i, e in enumerate(events)
+    ]
+    return sorted(queue, key=lambda q: q[:3])
+
+
 class Stepping:
     """``step``, ``advance`` and ``run`` over a core simulator, applying the scheduled
     changes at their steps. The host has ``_core``, ``_dt``, ``_scenario``, ``_wall``,

@@ -19,9 +19,8 @@ import numpy as np
 
 from . import _core
 from ._live import CONTROLLER_KEYS as _CONTROLLER_KEYS
-from ._live import Stepping, formation_change, merged_controller, no_bools
+from ._live import Stepping, formation_change, merged_controller, no_bools, schedule
 from ._live import plain_index as _plain_index
-from ._live import step_of as _step_of
 from .errors import PlanningError, SimulatorBusy
 from .result import ARRAYS, Event, MinDistances, Result, _event_detail
 from .scenario import Scenario
@@ -188,18 +187,7 @@ class Simulator(Stepping):
         self._zones = list(self._meta["zones"])
         self._notes: list[tuple[int, Event]] = []
         self._formation = _initial_formation(scenario)
-        # Scheduled changes, in order: (step, failures first, place in the file, key, entry).
-        fails, events = scenario["failure"], scenario["event"]
-        queue = [
-            (_step_of(f["at"], self._dt), 0, i, f"failure[{i}]", {**f, "kind": "failure"})
-            for i, f in enumerate(fails)
-        ]
-        queue += [
-            (_step_of(e["at"], self._dt), int(e["kind"] != "failure"), len(fails) + i,
-             f"event[{i}]", e)
-            for i, e in enumerate(events)
-        ]  # fmt: skip
-        self._pending = sorted(queue, key=lambda q: q[:3])
+        self._pending = schedule(scenario, self._dt)
 
     def __copy__(self) -> Simulator:
         raise TypeError(

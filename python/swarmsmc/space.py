@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 
 from . import _core
-from ._live import CONTROLLER_KEYS, Stepping, step_of
+from ._live import CONTROLLER_KEYS, Stepping, schedule
 from ._safety import warn_idle_safety
 from ._space_changes import Changes
 from ._space_route import _limits, _route, plan3d, smooth_profile
@@ -200,18 +200,7 @@ class Simulator3(Changes, Stepping):
         self._controller = {k: scenario[f"controller.{k}"] for k in CONTROLLER_KEYS}
         self._paths = [np.asarray(self._meta["path"], dtype=float).reshape(-1, 3)]
         self._dt = float(self._cfg["dt"])
-        # Scheduled changes, in order: (step, failures first, place in the file, key, entry).
-        fails, events = scenario["failure"], scenario["event"]
-        queue = [
-            (step_of(f["at"], self._dt), 0, i, f"failure[{i}]", {**f, "kind": "failure"})
-            for i, f in enumerate(fails)
-        ]
-        queue += [
-            (step_of(e["at"], self._dt), int(e["kind"] != "failure"), len(fails) + i,
-             f"event[{i}]", e)
-            for i, e in enumerate(events)
-        ]  # fmt: skip
-        self._pending = sorted(queue, key=lambda q: q[:3])
+        self._pending = schedule(scenario, self._dt)
 
     def __setattr__(self, name: str, value: Any) -> None:
         if name in Simulator3.__slots__ and (not hasattr(self, name) or name == "_controller"):
