@@ -261,6 +261,29 @@ class Matrix:
         return rows
 
 
+#: What a file writes for a key whose None has a meaning (TOML has no null).
+DEFAULT_WORD = "default"
+
+
+@dataclass
+class Nullable:
+    """A number, or ``"default"``: the key's default, None (an unlimited range, every
+    step, the near-miss distance), which the API writes as None. In a table it reads as
+    None; in an event (`keep`) it stays the word, as None there means "not given"."""
+
+    number: Num
+    keep: bool = False
+    default: Any = None
+    doc: str = ""
+
+    def check(self, v: Any, path: str) -> Any:
+        if isinstance(v, str):
+            if v != DEFAULT_WORD:
+                raise Invalid(path, f'must be a number or "{DEFAULT_WORD}", got {_show(v)}')
+            return v if self.keep else None
+        return self.number.check(v, path)
+
+
 @dataclass
 class OneOf:
     """A number, or one of some strings."""

@@ -25,12 +25,14 @@ import numpy as np
 from . import _core, _limits, derived
 from ._core import ScenarioError
 from ._schema import (
+    DEFAULT_WORD,
     NOT_IN_3D,
     REQUIRED,
     Bool,
     IntChoice,
     Invalid,
     Matrix,
+    Nullable,
     Num,
     OneOf,
     Only3D,
@@ -57,21 +59,24 @@ _log = logging.getLogger("swarmsmc.scenario")
 
 #: `[sensing]`: what each UAV measures of the others and of the obstacles (docs/decentralized.md).
 SENSING_FIELDS: dict[str, Any] = {
-    "range": Num(
-        default=None, gt=0, le=1e12, doc="ft: farther UAVs and obstacles act on nothing; unlimited"
+    "range": Nullable(
+        Num(default=None, gt=0, le=1e12),
+        doc="ft: farther UAVs and obstacles act on nothing; unlimited",
     ),
     "position_noise": Num(default=0.0, ge=0, le=1e9, doc="ft, 1-sigma per axis, seeded"),
     "velocity_noise": Num(default=0.0, ge=0, le=1e9, doc="ft/s, 1-sigma per axis, seeded"),
-    "rate": Num(default=None, gt=0, doc="Hz: sampled and held in between; every step"),
+    "rate": Nullable(Num(default=None, gt=0), doc="Hz: sampled and held in between; every step"),
 }
 
 #: `[communication]`: how each UAV learns the SGC.
 COMMUNICATION_FIELDS: dict[str, Any] = {
     "sgc": Str(default="exact", choices=("exact", "consensus")),
-    "range": Num(default=None, gt=0, le=1e12, doc="ft: a link exists within it; unlimited"),
+    "range": Nullable(
+        Num(default=None, gt=0, le=1e12), doc="ft: a link exists within it; unlimited"
+    ),
     "latency": Num(default=0.0, ge=0, le=3600, doc="s: a message is read this late (whole steps)"),
     "loss": Num(default=0.0, ge=0, le=1, doc="probability that one message is lost, seeded"),
-    "rate": Num(default=None, gt=0, doc="Hz: rounds of messages; every step"),
+    "rate": Nullable(Num(default=None, gt=0), doc="Hz: rounds of messages; every step"),
     "leak": Num(default=0.2, gt=0, doc="γ of the estimator, 1/s"),
     "kp": Num(default=20.0, gt=0, doc="kP of the estimator, 1/s"),
     "ki": Num(default=10.0, ge=0, doc="kI of the estimator, 1/s"),
@@ -86,8 +91,8 @@ SAFETY_FIELDS: dict[str, Any] = {
         doc="cbf: each UAV's command is the nearest to the swarm law's that keeps every "
         "barrier h >= 0 within its limits",
     ),
-    "distance": Num(
-        default=None, ge=0, le=1e12, doc="ft kept between UAVs; default sim.near_miss_distance"
+    "distance": Nullable(
+        Num(default=None, ge=0, le=1e12), doc="ft kept between UAVs; default sim.near_miss_distance"
     ),
     "obstacle_distance": Num(
         default=0.0, ge=0, le=1e12, doc="ft kept from an obstacle's edge, moving ones included"
@@ -101,9 +106,12 @@ SAFETY_FIELDS: dict[str, Any] = {
 
 
 def _opt(spec: Any) -> Any:
-    """`spec` with no default (an event's key that is not given keeps its value)."""
+    """`spec` with no default (an event's key that is not given keeps its value); a
+    nullable key keeps the word "default" (given: back to the default)."""
     import dataclasses
 
+    if isinstance(spec, Nullable):
+        return dataclasses.replace(spec, keep=True)
     return dataclasses.replace(spec, default=None)
 
 
@@ -1001,7 +1009,7 @@ def _check_decentral(d: dict[str, Any]) -> None:
     ]
     for key, t in tables:
         r = t.get("rate")
-        if r is not None and r * dt > 1 + 1e-9:
+        if r is not None and r != DEFAULT_WORD and r * dt > 1 + 1e-9:
             raise Invalid(
                 f"{key}.rate",
                 f"{r:g} Hz is faster than the step (sim.dt = {dt:g} s allows at most "
@@ -1749,6 +1757,8 @@ def _md_kind(spec: Any) -> str:
         return " \\| ".join(f'"{c}"' for c in spec.choices) if spec.choices else "string"
     if isinstance(spec, OneOf):
         return " \\| ".join(f'"{c}"' for c in spec.choices) + " \\| number"
+    if isinstance(spec, Nullable):
+        return f'{_md_kind(spec.number)} \\| "{DEFAULT_WORD}"'
     if isinstance(spec, IntChoice):
         return " \\| ".join(str(c) for c in spec.choices)
     if isinstance(spec, Bool):

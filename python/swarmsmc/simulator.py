@@ -21,6 +21,7 @@ from . import _core
 from ._live import CONTROLLER_KEYS as _CONTROLLER_KEYS
 from ._live import Stepping, formation_change, merged_controller, no_bools, schedule
 from ._live import plain_index as _plain_index
+from ._schema import DEFAULT_WORD
 from .errors import PlanningError, SimulatorBusy
 from .result import ARRAYS, Event, MinDistances, Result, _event_detail
 from .scenario import Scenario
@@ -302,7 +303,12 @@ class Simulator(Stepping):
         while self._pending and self._pending[0][0] <= k:
             _, _, _, where, e = self._pending.pop(0)
             kind = e["kind"]
-            keys = {c: v for c, v in e.items() if c not in ("at", "kind") and v is not None}
+            # Not given: None; "default" (a file's None): the API's None.
+            keys = {
+                c: None if v == DEFAULT_WORD else v
+                for c, v in e.items()
+                if c not in ("at", "kind") and v is not None
+            }
             try:
                 if kind == "failure":
                     self.fail(e["agent"])

@@ -269,7 +269,8 @@ class Simulator3(Changes, Stepping):
         return [dict(o) for o in self._meta["obstacles"]]
 
     def _apply_due(self) -> None:
-        """The [[event]] entries due at this step, in file order."""
+        """The scheduled changes due at this step: failures first, then the [[event]]
+        entries in file order (:func:`swarmsmc._live.schedule`)."""
         k = self._core.steps_taken
         while self._pending and self._pending[0][0] <= k:
             _, _, _, where, e = self._pending.pop(0)

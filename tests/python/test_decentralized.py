@@ -918,3 +918,40 @@ def test_messages_still_in_flight_at_the_end_are_not_counted_delivered():
     assert s["sgc_isolated"] == 1.0
     text = res.summary()
     assert "0 delivered" in text and f"{s['messages_in_flight']} in flight at the end" in text
+
+
+@pytest.mark.parametrize(
+    ("kind", "key", "value"),
+    [
+        ("sensing", "range", 300.0),
+        ("sensing", "rate", 20.0),
+        ("communication", "range", 110.0),
+        ("communication", "rate", 20.0),
+        ("safety", "distance", 95.0),
+    ],
+)
+def test_a_file_event_restores_a_default_as_the_api_none_does(kind, key, value):
+    """Third hostile review: the API's None (an unlimited range, every step, the
+    near-miss distance) had no file form (TOML has no null, and range = inf is refused),
+    and the nearest finite value is not the same run. A file writes "default": the
+    event at 5 s gives the API's set_*(key=None) at 5 s bit for bit, and "default" in a
+    table is the key left out."""
+    base = sw.Scenario.builtin("decentralized").replace(
+        **{"sim.duration": 10.0, f"{kind}.{key}": value, "safety.filter": "cbf"}
+    )
+    d = base.to_dict()
+    d["event"] = [{"at": 5.0, "kind": kind, key: "default"}]
+    filed = sw.simulate(sw.Scenario.from_dict(d))
+    sim = sw.Simulator(base)
+    sim.advance(5.0)
+    getattr(sim, f"set_{kind}")(**{key: None})
+    api = sim.run()
+    for k in ("positions", "velocities", "controls", "sgc_estimates"):
+        assert np.array_equal(getattr(filed, k), getattr(api, k), equal_nan=True), k
+    assert [(e.t, e.kind) for e in filed.events] == [(e.t, e.kind) for e in api.events]
+    # The event changed the run (it is not a no-op that both sides share).
+    assert not np.array_equal(filed.positions, sw.simulate(base).positions)
+    plain = base.replace(**{f"{kind}.{key}": None})
+    assert base.replace(**{f"{kind}.{key}": "default"}) == plain
+    with pytest.raises(sw.ScenarioError, match=rf'{kind}\.{key}: must be a number or "default"'):
+        base.replace(**{f"{kind}.{key}": "unlimited"})
