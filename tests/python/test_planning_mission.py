@@ -131,3 +131,43 @@ def test_given_waypoints_are_flown_as_they_are():
     rp = plan(sc)
     assert rp.meta["source"] == "given" and rp.route is None
     np.testing.assert_array_equal(rp.waypoints[1:-1], sc["mission.waypoints"])
+
+
+def test_a_route_stays_inside_given_bounds_when_the_start_is_near_them():
+    """Third hostile review: with the start 1000 ft inside tactical's world.bounds the
+    planner widened the box by 2000 ft around start and goal anyway, and went round the
+    outer ends of the ridge walls at x < 0 (outside the world, past walls meant to close
+    it off), with no warning. The box grows only for a point outside it now: every
+    waypoint and the flown path lie within the given bounds (the oracle)."""
+    sc = sw.Scenario.builtin("tactical").replace(**{"mission.start": [1000.0, 1000.0]})
+    lo, hi = np.asarray(sc["world.bounds"], dtype=float)
+    r = plan(sc)
+    for pts in (np.asarray(r.waypoints), np.asarray(r.path)):
+        assert (pts >= lo - 1e-6).all() and (pts <= hi + 1e-6).all()
+
+
+def test_zero_clearances_still_keep_out():
+    """Third hostile review: clearance = 0 (with no half-width) made every roadmap link
+    read as touching every obstacle ("cannot reach the roadmap" with the straight line
+    7000 ft clear), and danger_clearance = 0 let the route cut through a radar's danger
+    area with no warning (3761 ft inside). Zero means no margin, not no check: the line
+    is flown, and the danger area is gone round (shapely's distance is the oracle)."""
+    from shapely.geometry import LineString
+    from swarmsmc.planning import plan_route
+
+    r = plan_route(
+        (1000, 1000), (19000, 1000), [sw.Circle((10000, 10000), 2000)],
+        bounds=[[0, 0], [20000, 20000]], clearance=0, turn_radius=500,
+    )  # fmt: skip
+    assert LineString(np.asarray(r.path)).distance(Point(10000, 10000).buffer(2000)) > 6000
+    d = {
+        "name": "zero", "sim": {"duration": 10.0},
+        "swarm": {"count": 1, "spawn": {"center": [1000.0, 10000.0], "radius": 10.0}},
+        "mission": {"start": [1000.0, 10000.0], "goal": [19000.0, 10000.0]},
+        "planner": {"clearance": 500.0, "danger_clearance": 0.0},
+        "obstacle": [{"kind": "radar", "center": [10000.0, 10000.0], "radius": 300.0,
+                      "danger_radius": 2000.0}],
+    }  # fmt: skip
+    rp = plan(sw.Scenario.from_dict(d))
+    area = Point(10000, 10000).buffer(2000, quad_segs=256)
+    assert LineString(np.asarray(rp.path)).distance(area) > 0

@@ -39,9 +39,13 @@ class Field:
         self.names = list(names) + list(soft_names)
         self.n_hard = len(hard)
         self.hard = np.arange(len(self.shapes)) < self.n_hard
-        self.need = np.where(self.hard, need_hard, need_soft).astype(float)
         #: Absolute slack of the checks, ft (round-off at the scale of the coordinates).
         self.abs_tol = 1e-9 * scale
+        # A clearance of 0 (with no half-width) still means "stay out": never below what
+        # tells a clear pass from a touch. At 0 the distances, capped at the need, read 0
+        # for every segment: every one blocked, or inside every danger area and kept.
+        need = np.where(self.hard, need_hard, need_soft).astype(float)
+        self.need = np.maximum(need, 4.0 * self.abs_tol + 1e-12)
         self._seg = SegmentField(self.shapes) if self.shapes else None
 
     def __len__(self) -> int:

@@ -176,10 +176,14 @@ def plan(
 
 
 def _bounds_with(b: np.ndarray, *pts: np.ndarray) -> np.ndarray:
-    """The world bounds grown, if need be, to hold `pts` with a 2000 ft margin (a goal
-    relocated in flight may lie outside the scenario's box)."""
+    """The world bounds, grown only where a point of `pts` lies outside them (a goal
+    relocated in flight may): that side then reaches 2000 ft beyond the point. A start
+    and goal inside the box leave it as it is, so a route never leaves a given world."""
     p = np.vstack(pts)
-    return np.array([np.minimum(b[0], p.min(0) - 2000.0), np.maximum(b[1], p.max(0) + 2000.0)])
+    lo, hi = p.min(0), p.max(0)
+    return np.array(
+        [np.where(lo < b[0], lo - 2000.0, b[0]), np.where(hi > b[1], hi + 2000.0, b[1])]
+    )
 
 
 def _timed(meta: dict, t0: float) -> dict:
