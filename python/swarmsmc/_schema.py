@@ -12,6 +12,8 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
+import numpy as np
+
 from ._core import ScenarioError
 
 REQUIRED = object()
@@ -54,6 +56,8 @@ class Num:
     def check(self, v: Any, path: str) -> Any:
         orig = v
         if self.integer:
+            if isinstance(v, np.integer):  # (np.arange's seeds are integers too)
+                v = int(v)
             if not isinstance(v, int) or isinstance(v, bool):
                 if not (isinstance(v, float) and v.is_integer()):
                     raise Invalid(path, f"must be an integer, got {_show(v)}")

@@ -370,7 +370,8 @@ def potential_field(scenario, ax=None, goal=None, resolution: int = 220, clip: f
     att_n = att / max(np.max(att), 1e-12) if goal is not None else 0.0
     obs_n = np.log1p(e / max(np.percentile(e[e > 0], 50), 1e-12)) if np.any(e > 0) else 0.0
     Z = (att_n + 0.5 * obs_n) if goal is not None else obs_n
-    Z = np.asarray(Z).reshape(X.shape)
+    # Neither a goal nor an obstacle: a flat field of zeros (a scalar until broadcast).
+    Z = np.broadcast_to(np.asarray(Z, dtype=float), (P.shape[0],)).reshape(X.shape)
     if clip is not None:
         Z = np.minimum(Z, clip)
     cs = ax.contourf(X, Y, Z, levels=40, cmap="viridis")

@@ -1264,6 +1264,20 @@ def _strip_none(d: Any) -> Any:
     return d
 
 
+def _plain(d: Any) -> Any:
+    """`d` with numpy's scalars and arrays as the Python numbers and lists they hold, as
+    TOML gives them (so that to_dict, and a saved run's JSON, hold plain values)."""
+    if isinstance(d, dict):
+        return {k: _plain(v) for k, v in d.items()}
+    if isinstance(d, np.ndarray):
+        d = d.tolist()
+    if isinstance(d, list):
+        return [_plain(v) for v in d]
+    if isinstance(d, tuple):
+        return tuple(_plain(v) for v in d)
+    return d.item() if isinstance(d, np.generic) else d
+
+
 _DOTTED = re.compile(r"([A-Za-z_][A-Za-z0-9_]*)(?:\[(\d+)\])?")
 
 
@@ -1350,7 +1364,7 @@ class Scenario:
         if not isinstance(d, Mapping):
             raise ScenarioError(f"{source}: a scenario must be a table, got {type(d).__name__}")
         try:
-            raw = copy.deepcopy(dict(d))
+            raw = _plain(copy.deepcopy(dict(d)))
         except RecursionError:
             raise ScenarioError(f"{source}: the scenario is nested too deeply") from None
         try:

@@ -313,3 +313,14 @@ def test_a_refused_reference_opens_no_figure(tracking):
     with pytest.raises(ValueError, match="reference= only applies to the Table 1 metrics"):
         plot.compare([tracking], metric="tracking_error", reference={"paper": [1.0] * 6})
     assert plt.get_fignums() == before
+
+
+@pytest.mark.parametrize("name", ["aggregation", "formation"])
+def test_the_potential_field_of_a_world_with_neither_goal_nor_obstacle_is_flat(name):
+    """Third hostile review: plot.potential_field raised "cannot reshape array of size
+    1" for the built-ins with no goal and no obstacle (the field was the scalar 0). It
+    draws the flat field: every contour value is 0."""
+    ax = plot.potential_field(sw.Scenario.builtin(name))
+    cs = [c for c in ax.collections if hasattr(c, "levels")]
+    assert cs and np.allclose(np.asarray(cs[0].get_array(), dtype=float), 0.0)
+    plt.close(ax.figure)

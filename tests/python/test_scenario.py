@@ -287,3 +287,26 @@ def test_getitem_reads_resolved_values():
     assert sc["mission.goal"] == [24000.0, 12000.0]
     with pytest.raises(KeyError):
         sc["sim.nothing"]
+
+
+def test_numpy_numbers_and_arrays_are_the_values_they_hold(tmp_path):
+    """Third hostile review: `sc.replace(**{"sim.seed": s})` over `np.arange(10)` was
+    refused ("must be an integer, got np.int64(3)") while np.float64 passed; and a
+    numpy value kept in the scenario made the saved run's JSON fail. Numpy's integer
+    scalars count as integers, arrays as lists: the same scenario as the Python values,
+    to_dict holds plain values, and the run saves and loads; numpy bools and
+    fractional floats are still refused."""
+    sc = sw.Scenario.builtin("tracking")
+    keys = {"sim.duration": 1.0, "swarm.count": None, "swarm.spawn": None}
+    a = sc.replace(**keys, **{"sim.seed": np.int64(3), "sim.record_every": np.int32(10),
+                              "swarm.positions": np.array([[0.0, 0.0], [200.0, 0.0]])})  # fmt: skip
+    b = sc.replace(**keys, **{"sim.seed": 3, "sim.record_every": 10,
+                              "swarm.positions": [[0.0, 0.0], [200.0, 0.0]]})  # fmt: skip
+    assert a == b and a.to_dict() == b.to_dict()
+    assert type(a.to_dict()["sim"]["seed"]) is int
+    assert type(a.to_dict()["swarm"]["positions"]) is list
+    path = sw.simulate(a).save(tmp_path / "a.npz")
+    assert sw.Result.load(path).scenario["sim"]["seed"] == 3
+    for bad in (np.bool_(True), np.float64(2.5)):
+        with pytest.raises(sw.ScenarioError, match="sim.seed: must be an integer"):
+            sc.replace(**{"sim.seed": bad})
