@@ -713,7 +713,8 @@ class Result:
         ncol = len(self.collisions) + int(self.stats.get("unlisted_collisions", 0))
         cd = self.stats.get("collision_distance", 1.0)
         col = (
-            f"no collision (no UAV closer than {cd:g} ft to another or inside an obstacle)"
+            f"no collision (no UAV in the swarm closer than {cd:g} ft to another or inside "
+            "an obstacle)"
             if ncol == 0
             else f"{ncol} collision episode(s)"
         )

@@ -814,6 +814,7 @@ def _cross_checks(d: dict[str, Any]) -> None:
     _check_safety(d)
     _check_within_run(d)
     _check_waypoints_clear(d)
+    _check_loiter_clear(d)
     _check_distinct_ends(d)
 
 
@@ -904,6 +905,38 @@ def _check_waypoints_clear(d: dict[str, Any]) -> None:
     for j, w in enumerate(m["waypoints"]):
         _check_goal_clear(d, w, f"mission.waypoints[{j}]")
     _check_waypoint_turns(d)
+
+
+def _check_loiter_clear(d: dict[str, Any]) -> None:
+    """A point mass's loiter orbit (mission.loiter_radius around the goal) is flown as
+    it is, unplanned: one through a fixed obstacle is refused, one closer to it than
+    planner.clearance is warned of (the route there kept the clearance)."""
+    m = d["mission"]
+    if m is None or m["arrival"] != "loiter" or m["loiter_radius"] is None:
+        return
+    if d["world"]["dimension"] != 2 or m["goal"] is None:
+        return
+    r, g = float(m["loiter_radius"]), np.asarray(m["goal"], dtype=float)
+    a = np.linspace(0.0, 2.0 * math.pi, 721)
+    orbit = g + r * np.column_stack([np.cos(a), np.sin(a)])
+    want = d["planner"]["clearance"]
+    for i, o in enumerate(d["obstacle"]):
+        if o["appear_at"] is not None or (o["velocity"] and any(o["velocity"])):
+            continue
+        gap = float(np.min(_shape(o).distance(orbit)))
+        name = o["name"] or f"obstacle[{i}]"
+        if gap <= 0.0:
+            raise Invalid(
+                "mission.loiter_radius",
+                f"the orbit of {r:g} ft around the goal passes through {name} (a fixed "
+                "obstacle); change the radius or the goal",
+            )
+        if gap < want:
+            _log.warning(
+                "mission.loiter_radius: the orbit of %g ft around the goal passes %.1f ft "
+                "from %s, closer than planner.clearance = %g ft (the orbit is not planned)",
+                r, gap, name, want,
+            )  # fmt: skip
 
 
 def _check_distinct_ends(d: dict[str, Any]) -> None:

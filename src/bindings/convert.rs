@@ -129,13 +129,13 @@ fn check_finite_rows(key: &str, xs: &[f64], ys: &[f64]) -> PyResult<()> {
             let v = if col == 0 { x } else { y };
             return Err(invalid(
                 key,
-                format!("must be finite, got {v} at [{i}, {col}]"),
+                format!("must be finite, got {v:?} at [{i}, {col}]"),
             ));
         }
         if x.abs() > MAX_COORD || y.abs() > MAX_COORD {
             return Err(invalid(
                 key,
-                format!("row {i}: [{x}, {y}] is beyond ±{MAX_COORD:e} ft"),
+                format!("row {i}: [{x:?}, {y:?}] is beyond ±{MAX_COORD:e} ft"),
             ));
         }
     }
@@ -169,7 +169,7 @@ pub(crate) fn points(obj: &Bound<'_, PyAny>, key: &str) -> PyResult<Vec<[f64; 2]
         }
         if p[0].abs() > MAX_COORD || p[1].abs() > MAX_COORD {
             let msg = format!(
-                "row {}: [{}, {}] is beyond ±{MAX_COORD:e} ft",
+                "row {}: [{:?}, {:?}] is beyond ±{MAX_COORD:e} ft",
                 out.len(),
                 p[0],
                 p[1]
@@ -206,7 +206,7 @@ pub(crate) fn points3(obj: &Bound<'_, PyAny>, key: &str) -> PyResult<Vec<[f64; 3
             return Err(invalid(
                 key,
                 format!(
-                    "row {}: {p:?} has {v}, not finite within ±{MAX_COORD:e} ft",
+                    "row {}: {p:?} has {v:?}, not finite within ±{MAX_COORD:e} ft",
                     out.len()
                 ),
             ));

@@ -96,3 +96,31 @@ def test_summary_reports_tracking_before_and_after_arrival_apart(loiter_run):
     for e, what in ((before, "on the way"), (after, "while loitering at the goal")):
         rms = float(np.sqrt(np.mean(e**2)))
         assert f"RMS {rms:.1f} ft, max {e.max():.1f} ft {what}" in text, text
+
+
+def test_an_orbit_through_a_fixed_obstacle_is_refused_and_a_close_one_warned_of(caplog):
+    """Third hostile review: the loiter orbit is flown unplanned, and one through an
+    obstacle loaded in silence (UAVs came within 33 ft of it while the route there kept
+    600 ft). An orbit crossing a fixed obstacle is refused at load, naming the key and
+    the obstacle; one closer than planner.clearance is warned of; the default radius
+    (1500 ft) is checked as a given one. The gaps are the circles' own geometry."""
+    import logging
+
+    b = sw.Scenario.builtin("tracking").to_dict()
+    m = {**b["mission"], "goal": [20000.0, 0.0], "arrival": "loiter"}
+    m.pop("waypoints", None)
+
+    def with_circle(cy, **mission):
+        ob = [{"kind": "circle", "name": "C", "center": [20000.0, cy], "radius": 400.0}]
+        return {**b, "mission": {**m, **mission}, "obstacle": ob}
+
+    for mission in ({}, {"loiter_radius": 1500.0}):
+        with pytest.raises(sw.ScenarioError, match=r"mission\.loiter_radius: .* passes through C"):
+            sw.Scenario.from_dict(with_circle(1500.0 + 300.0, **mission))  # 100 ft inside
+    with caplog.at_level(logging.WARNING, logger="swarmsmc"):
+        sw.Scenario.from_dict(with_circle(2200.0))  # its edge 300 ft beyond the orbit
+    assert any("passes 300.0 ft from C" in r.getMessage() for r in caplog.records)
+    caplog.clear()
+    with caplog.at_level(logging.WARNING, logger="swarmsmc"):
+        sw.Scenario.from_dict(with_circle(2600.0))  # 700 ft: beyond the clearance
+    assert not [r for r in caplog.records if "loiter_radius" in r.getMessage()]

@@ -855,3 +855,11 @@ def test_swarm_commanded_into_other_obstacles_never_enters(which):
     flat = traj.reshape(-1, 2)
     assert not np.any(inside(flat))
     assert obs.distance(flat).min() < RHO0
+
+
+def test_a_point_beyond_the_world_is_named_in_short_form():
+    """Third hostile review: a point out of range was printed as its full 301-digit
+    decimal expansion (Circle.distance([[1e300, 0]])). The message shows 1e300."""
+    with pytest.raises(sw.ScenarioError) as e:
+        sw.Circle((0.0, 0.0), 1.0).distance([[1e300, 0.0]])
+    assert "1e300" in str(e.value) and len(str(e.value)) < 100

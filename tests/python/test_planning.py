@@ -495,3 +495,21 @@ def test_the_planner_is_scale_free(scale):
         path_spacing=50 / s,
     )
     np.testing.assert_allclose(route.waypoints / s, ref.waypoints, atol=1e-6)
+
+
+@pytest.mark.parametrize(
+    ("name", "kw"),
+    [
+        ("tracking", {"goal": (1.0, 2.0, 3.0)}),
+        ("tracking", {"start": "here"}),
+        ("tracking", {"goal": (float("nan"), 0.0)}),
+        ("terrain", {"goal": (1.0, 2.0)}),
+    ],
+)
+def test_plan_path_names_a_point_of_the_wrong_size(name, kw):
+    """Third hostile review: plan_path(sc, goal=(1, 2, 3)) on a 2-D scenario raised
+    numpy's message about concatenation. A start or goal that is not D finite numbers
+    is a ScenarioError naming the key, in 2-D and 3-D."""
+    key = next(iter(kw))
+    with pytest.raises(sw.ScenarioError, match=rf"^{key}: must be \d finite numbers"):
+        sw.plan_path(sw.Scenario.builtin(name), **kw)

@@ -214,3 +214,21 @@ def test_a_single_uav_has_no_closest_approach_and_no_inf(name):
     text = r.summary()
     assert "none (a single UAV)" in text and "nan" not in text and text.startswith("1 UAV ")
     assert "inf" not in str(r.minima)
+
+
+def test_the_summary_does_not_claim_what_a_failed_uav_contradicts():
+    """Third hostile review: UAVs flew through a failed UAV's recorded position (0.69 ft
+    from it) while the summary said "no UAV closer than 1 ft to another". A failed UAV
+    is out of the flight (docs/runtime.md: taken to have come down), so the claim is
+    about the UAVs in the swarm, and says so."""
+    sc = sw.Scenario.builtin("tracking").replace(
+        **{"sim.duration": 4.0, "swarm.count": None, "swarm.spawn": None,
+           "swarm.positions": [[400.0, 0.0], [200.0, 0.0], [0.0, 0.0]],
+           "swarm.heading_deg": 0.0, "mission.waypoints": None,
+           "mission.start": [0.0, 0.0], "mission.goal": [20000.0, 0.0]}
+    )  # fmt: skip
+    r = sw.simulate(sw.Scenario.from_dict({**sc.to_dict(), "failure": [{"agent": 0, "at": 0.5}]}))
+    x = r.positions
+    closest = np.linalg.norm(x[:, 1:] - x[:, :1], axis=-1).min()
+    assert closest < 25.0 and not r.collisions  # flown through, as the docs say
+    assert "no collision (no UAV in the swarm closer than" in r.summary()
