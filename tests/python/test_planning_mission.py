@@ -171,3 +171,19 @@ def test_zero_clearances_still_keep_out():
     rp = plan(sw.Scenario.from_dict(d))
     area = Point(10000, 10000).buffer(2000, quad_segs=256)
     assert LineString(np.asarray(rp.path)).distance(area) > 0
+
+
+def test_formation_slots_widen_the_swarm_the_planner_keeps_clear():
+    """Third hostile review: with swarm.formation_slots the planner counted the swarm's
+    half-width from its equilibrium (135 ft) and not from the slots (618 ft), and a UAV
+    came within 202 ft of an obstacle against 600 ft of clearance. The half-width is the
+    slots' farthest distance from their centre when that is wider (numpy's, here)."""
+    slots = [[0, 0], [-300, 300], [-300, -300], [-600, 600], [-600, -600], [-900, 0]]
+    sc = sw.Scenario.builtin("tracking").replace(
+        **{"mission.waypoints": None, "swarm.potential": "lattice", "swarm.c1": None,
+           "swarm.c3": None, "swarm.formation_slots": slots}
+    )  # fmt: skip
+    s = np.asarray(slots, dtype=float)
+    want = float(np.linalg.norm(s - s.mean(axis=0), axis=1).max())
+    assert swarm_half_width(sc) == pytest.approx(want) and want > 600
+    assert plan(sc).meta["half_width"] == pytest.approx(want)

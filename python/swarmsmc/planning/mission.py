@@ -71,11 +71,18 @@ def clear_cache() -> None:
 
 
 def swarm_half_width(sc: Any) -> float:
-    """Half the swarm's width, ft: the largest UAV distance from the centre at equilibrium."""
+    """Half the swarm's width, ft: the largest UAV distance from the centre at
+    equilibrium, or from the slots' centre (the SGC they settle round) when
+    swarm.formation_slots place the UAVs wider than that."""
     try:
-        return equilibrium_half_width(sc.potential(), sc.count)
+        hw = equilibrium_half_width(sc.potential(), sc.count)
     except ScenarioError as e:
         raise ScenarioError(f"{sc.source}: {e}") from None
+    slots = sc["swarm.formation_slots"]
+    if slots is not None and len(slots) > 1:
+        s = np.asarray(slots, dtype=float)
+        hw = max(hw, float(np.hypot(*(s - s.mean(axis=0)).T).max()))
+    return hw
 
 
 def equilibrium_half_width(pot: Any, n: int) -> float:
