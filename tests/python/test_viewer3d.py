@@ -176,7 +176,11 @@ def test_a_2d_page_is_byte_for_byte_what_it_was():
     tpl = re.sub(r"<title>.*?</title>", "<title>__TITLE__</title>", tpl, count=1, flags=re.S)
     assert d["T"] == len(res.t)
     assert hashlib.sha256(tpl.encode("utf-8")).hexdigest() == TEMPLATE_2D_SHA256
-    assert hashlib.sha256(text.encode("utf-8")).hexdigest() == TACTICAL_120_SHA256
+    # 729bc94's page with the one wording the summary has changed since (a failed UAV
+    # is out of the flight: "no UAV in the swarm closer than", 9d2ad05) put back.
+    then = text.replace("no UAV in the swarm closer than", "no UAV closer than")
+    assert then != text
+    assert hashlib.sha256(then.encode("utf-8")).hexdigest() == TACTICAL_120_SHA256
 
 
 def test_cli_view_writes_the_3d_page(tmp_path, capsys):
