@@ -10,6 +10,7 @@ from typing import Any
 import numpy as np
 
 from ._core import ScenarioError
+from ._inert import warn_inert_keys
 from ._safety import warn_idle_safety
 from .physics import accel_limits
 from .scenario import Scenario
@@ -204,6 +205,7 @@ def build(sc: Scenario) -> tuple[dict[str, Any], dict[str, Any]]:
     _physics_options(cfg, pot, sw, m)
     _warn_idle_zones(sc, d)
     warn_idle_safety(sc, d)
+    warn_inert_keys(sc, d)
     meta = {
         "waypoints": waypoints,
         "path": path,

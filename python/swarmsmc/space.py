@@ -19,6 +19,7 @@ from typing import Any
 import numpy as np
 
 from . import _core
+from ._inert import warn_inert_keys
 from ._live import CONTROLLER_KEYS, Stepping, schedule
 from ._safety import warn_idle_safety
 from ._space_changes import Changes
@@ -51,6 +52,7 @@ def build3(sc: Scenario) -> tuple[dict[str, Any], dict[str, Any]]:
 
     d = sc.resolved()
     warn_idle_safety(sc, d)
+    warn_inert_keys(sc, d)
     sw, ctl, unc = d["swarm"], d["controller"], d["uncertainty"]
     n = sc.count
     x0 = np.asarray(sc.initial_positions(), dtype=float)

@@ -408,3 +408,36 @@ def test_the_dt_a_speed_refusal_suggests_is_taken(speed):
         sw.Simulator(sc).set_obstacle_velocity("T1", (speed, 0.0))
     dt = float(re.search(r"lower sim.dt to ([0-9.e+-]+) s", str(e.value)).group(1))
     sw.Simulator(sc.replace(**{"sim.dt": dt})).set_obstacle_velocity("T1", (speed, 0.0))
+
+
+@pytest.mark.parametrize(
+    ("name", "keys", "named"),
+    [
+        ("foraging", {"controller.boundary_layer": 0.1, "swarm.speed": 250.0,
+                      "uncertainty.f1.amplitude": 500.0, "planner.clearance": 50.0},
+         ["controller.boundary_layer", "swarm.speed", "uncertainty.f1.amplitude",
+          "planner.clearance"]),
+        ("tracking", {"swarm.slot_gain": 2.0, "mission.loiter_radius": 2000.0},
+         ["swarm.slot_gain", "mission.loiter_radius"]),
+    ],
+)  # fmt: skip
+def test_keys_that_change_nothing_are_named_once(caplog, name, keys, named):
+    """Third hostile review: the kinematic swarm loaded [controller], [vehicle],
+    [uncertainty] and [planner] keys (and swarm.speed, heading_deg) and flew bit for bit
+    as without them, and slot_gain without slots or loiter_radius with arrival = "stop"
+    did the same, with no word. One warning names them; the run is the same as without
+    them (the oracle: a run without the keys); the built-ins raise none."""
+    base = sw.Scenario.builtin(name).replace(**{"sim.duration": 5.0})
+    with caplog.at_level("WARNING", logger="swarmsmc"):
+        r = sw.simulate(base.replace(**keys))
+    msgs = [m for m in caplog.messages if "nothing in this run" in m]
+    assert len(msgs) == 1 and all(k in msgs[0] for k in named)
+    assert np.array_equal(r.positions, sw.simulate(base).positions)
+
+
+def test_no_builtin_gives_a_key_that_changes_nothing(caplog):
+    """The other side of the warning above: every built-in reads every key it gives."""
+    with caplog.at_level("WARNING", logger="swarmsmc"):
+        for n in sw.Scenario.builtins():
+            sw.simulate(sw.Scenario.builtin(n))
+    assert not [m for m in caplog.messages if "nothing in this run" in m]
