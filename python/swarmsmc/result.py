@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -87,7 +88,9 @@ class Event:
         return f"t={self.t:8.2f} s  {self.kind}{who}  {self.detail}"
 
 
-def _event_detail(kind: str, data: list[float], labels: list[str]) -> dict[str, Any]:
+def _event_detail(
+    kind: str, data: list[float], labels: list[str], zones: Sequence[str] = ()
+) -> dict[str, Any]:
     if kind == "popup":
         k = int(data[0])
         return {
@@ -144,14 +147,14 @@ def _event_detail(kind: str, data: list[float], labels: list[str]) -> dict[str, 
         if data[0] > 0:
             return {"engaged": True, "accel": [data[1], data[2]]}
         return {"engaged": False}
-    return _decentral_detail(kind, data)
+    return _decentral_detail(kind, data, zones)
 
 
 def _finite_or_none(v: float) -> float | None:
     return v if math.isfinite(v) else None
 
 
-def _decentral_detail(kind: str, data: list[float]) -> dict[str, Any]:
+def _decentral_detail(kind: str, data: list[float], zones: Sequence[str]) -> dict[str, Any]:
     """Details of the sensing, communication, zone, split and join events."""
     if kind == "sensing":
         return {
@@ -170,7 +173,9 @@ def _decentral_detail(kind: str, data: list[float]) -> dict[str, Any]:
         }
     if kind == "zone":
         action = ("added", "removed", "appeared", "disappeared")[int(data[1])]
-        return {"zone": int(data[0]), "action": action}
+        k = int(data[0])
+        # Named as an obstacle's event is (`zones`: the zones' labels by index).
+        return {"zone": k, "name": zones[k] if k < len(zones) else "", "action": action}
     if kind in ("split", "join"):
         return {"groups": int(data[0])}
     return _safety_detail(kind, data)

@@ -697,8 +697,9 @@ class Simulator(Stepping):
         snap = self._core.snapshot()
         r = snap.recorded()
         labels = [o["label"] for o in self._obstacles]
+        zones = [z["label"] for z in self._zones]
         core_events = [
-            Event(t, kind, agent, _event_detail(kind, data, labels))
+            Event(t, kind, agent, _event_detail(kind, data, labels, zones))
             for (t, kind, agent, data) in snap.events()
         ]
         events = []

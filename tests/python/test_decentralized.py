@@ -570,7 +570,12 @@ def test_remove_zone_stops_the_jamming():
     assert i3 == pytest.approx(i4) and i4 <= i2 + 6
     assert d4 > d3 > 0
     zones = [(e.t, e.detail) for e in sim.result().events if e.kind == "zone"]
-    assert zones == [(0.0, {"zone": k, "action": "added"}), (4.0, {"zone": k, "action": "removed"})]
+    # Named as an obstacle's events are (third review: the zone's name was missing).
+    name = "everywhere"
+    assert zones == [
+        (0.0, {"zone": k, "name": name, "action": "added"}),
+        (4.0, {"zone": k, "name": name, "action": "removed"}),
+    ]
 
 
 def test_gps_denial_raises_the_estimate_error_while_inside():
@@ -955,3 +960,18 @@ def test_a_file_event_restores_a_default_as_the_api_none_does(kind, key, value):
     assert base.replace(**{f"{kind}.{key}": "default"}) == plain
     with pytest.raises(sw.ScenarioError, match=rf'{kind}\.{key}: must be a number or "default"'):
         base.replace(**{f"{kind}.{key}": "unlimited"})
+
+
+def test_a_file_zones_events_are_named_by_its_name():
+    """Third hostile review: zone events carried the zone's index only, where obstacle
+    events carry the obstacle's name too. A file zone that appears and disappears has
+    both events named as the file names it."""
+    zone = {"kind": "circle", "center": [0.0, 0.0], "radius": 1e5, "effect": "jamming",
+            "name": "Z9", "appear_at": 1.0, "disappear_at": 2.0}  # fmt: skip
+    sc = _tracking(3.0, **{"communication.sgc": "consensus"})
+    res = sw.simulate(sw.Scenario.from_dict({**sc.to_dict(), "zone": [zone]}))
+    got = [(e.t, e.detail) for e in res.events if e.kind == "zone"]
+    assert got == [
+        (1.0, {"zone": 0, "name": "Z9", "action": "appeared"}),
+        (2.0, {"zone": 0, "name": "Z9", "action": "disappeared"}),
+    ]
