@@ -40,6 +40,31 @@ def no_bools(v: Any, what: str) -> None:
         raise _core.ScenarioError(f"{what}: a bool is not a number, got {v!r}")
 
 
+def pair(v: Any, what: str) -> tuple[float, float]:
+    """Two finite numbers (a 2-D point or vector), or a ScenarioError naming `what`."""
+    no_bools(v, what)
+    try:
+        a = np.asarray(v, dtype=float)
+    except (TypeError, ValueError):
+        raise _core.ScenarioError(f"{what}: must be a pair of numbers, got {v!r}") from None
+    if a.shape != (2,) or not np.isfinite(a).all():
+        raise _core.ScenarioError(f"{what}: must be a pair of finite numbers, got {v!r}")
+    return float(a[0]), float(a[1])
+
+
+def triple(v: Any, what: str) -> list[float]:
+    """Three finite numbers within ±1e12 (a 3-D point or vector), or a ScenarioError
+    naming `what`."""
+    no_bools(v, what)
+    try:
+        a = np.asarray(v, dtype=float) if not isinstance(v, str) else np.array([])
+    except (TypeError, ValueError):
+        a = np.array([])
+    if a.shape != (3,) or not np.isfinite(a).all() or np.abs(a).max() > 1e12:
+        raise _core.ScenarioError(f"{what}: must be 3 finite numbers [x, y, z], got {v!r}")
+    return [float(x) for x in a]
+
+
 def step_of(at: float, dt: float) -> int:
     """The first step k whose time k·dt is at or after `at` (as the core's timeline has it)."""
     eps = 1e-9 * dt

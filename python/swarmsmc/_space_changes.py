@@ -14,22 +14,13 @@ from typing import Any
 import numpy as np
 
 from . import _core
-from ._live import formation_change, merged_controller, no_bools
+from ._live import formation_change, merged_controller, triple
 from ._space_route import plan3d, planned_guidance
 from ._space_shapes import _core_obstacle, shape3_of
 from .errors import PlanningError
 from .result import Event
 
 #: The [controller] keys set_controller takes.
-
-
-def triple(v: Any, what: str) -> list[float]:
-    """Three finite numbers, or a ScenarioError naming `what`."""
-    no_bools(v, what)
-    a = np.asarray(v, dtype=float) if not isinstance(v, str) else np.array([])
-    if a.shape != (3,) or not np.isfinite(a).all() or np.abs(a).max() > 1e12:
-        raise _core.ScenarioError(f"{what}: must be 3 finite numbers [x, y, z], got {v!r}")
-    return [float(x) for x in a]
 
 
 def _footprint_table(shape: Any) -> dict[str, Any]:

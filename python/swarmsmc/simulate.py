@@ -9,8 +9,8 @@ from typing import Any
 
 import numpy as np
 
-from ._core import ScenarioError
 from ._inert import warn_inert_keys
+from ._live import pair, triple
 from ._safety import warn_idle_safety
 from .physics import accel_limits
 from .scenario import Scenario
@@ -31,7 +31,8 @@ def plan_path(
     of its horizontal route, path (M, 3))``, planned by :func:`swarmsmc.space.plan3d`.
     """
     for key, p in (("start", start), ("goal", goal)):
-        _check_point(key, p, sc.dimension)
+        if p is not None:  # (numpy's message about concatenating was all one got)
+            (pair if sc.dimension == 2 else triple)(p, key)
     if sc.dimension == 3:  # (it read [x, y, z] points as 2-D ones and refused them)
         from ._space_route import _route, plan3d, planned_guidance
 
@@ -42,20 +43,6 @@ def plan_path(
         return np.asarray(meta["waypoints"], dtype=float), np.asarray(meta["path"], dtype=float)
     wp, path, _ = _plan(sc, start, goal, obstacles)
     return wp, path
-
-
-def _check_point(key: str, p: Any, dim: int) -> None:
-    """`p` is None or `dim` finite numbers, else a ScenarioError naming `key` (numpy's
-    own message about concatenating was all one got for a 3-D goal in 2-D)."""
-    if p is None:
-        return
-    try:
-        a = np.asarray(p, dtype=float) if not isinstance(p, str | bytes) else None
-    except (TypeError, ValueError):
-        a = None
-    if a is None or a.shape != (dim,) or not np.isfinite(a).all():
-        want = "[x, y]" if dim == 2 else "[x, y, z]"
-        raise ScenarioError(f"{key}: must be {dim} finite numbers {want}, got {p!r}")
 
 
 #: A double integrator's virtual target speeds up and slows down at this fraction of

@@ -19,12 +19,13 @@ import numpy as np
 
 from . import _core
 from ._live import CONTROLLER_KEYS as _CONTROLLER_KEYS
-from ._live import Stepping, formation_change, merged_controller, no_bools, schedule
+from ._live import Stepping, formation_change, merged_controller, schedule
+from ._live import pair as _pair
 from ._live import plain_index as _plain_index
-from ._schema import DEFAULT_WORD
+from ._schema import DEFAULT_WORD, Nullable
 from .errors import PlanningError, SimulatorBusy
 from .result import ARRAYS, Event, MinDistances, Result, _event_detail
-from .scenario import Scenario
+from .scenario import COMMUNICATION_FIELDS, SAFETY_FIELDS, SENSING_FIELDS, Scenario
 from .simulate import build, resolved_safety
 
 #: pyo3's messages when a call finds the core borrowed by a call in another thread.
@@ -109,17 +110,6 @@ def _shape_kind(shape: Any) -> str:
     raise _core.ScenarioError(
         f"shape: must be a swarmsmc Circle, Polygon or Ellipse, got {type(shape).__name__}"
     )
-
-
-def _pair(v: Any, what: str) -> tuple[float, float]:
-    no_bools(v, what)
-    try:
-        a = np.asarray(v, dtype=float)
-    except (TypeError, ValueError):
-        raise _core.ScenarioError(f"{what}: must be a pair of numbers, got {v!r}") from None
-    if a.shape != (2,) or not np.isfinite(a).all():
-        raise _core.ScenarioError(f"{what}: must be a pair of finite numbers, got {v!r}")
-    return float(a[0]), float(a[1])
 
 
 class Simulator(Stepping):
@@ -486,9 +476,7 @@ class Simulator(Stepping):
             )
         if not settings:
             raise _core.ScenarioError(f"set_{table}: give at least one of {', '.join(known)}")
-        # numpy's scalars are the numbers (and booleans) they hold.
-        settings = {k: v.item() if isinstance(v, np.generic) else v for k, v in settings.items()}
-        merged = {**current, **settings}
+        merged = {**current, **settings}  # (from_dict makes numpy's values plain)
         try:
             sc = self._scenario.replace(**{f"{table}.{k}": v for k, v in merged.items()})
         except _core.ScenarioError as e:
@@ -502,7 +490,7 @@ class Simulator(Stepping):
         ``velocity_noise``, ``rate``; None restores an unlimited range or every-step
         sampling); the others keep their values. The next step takes a fresh sample."""
         self._live("set_sensing")
-        _no_nulls("set_sensing", settings, ("range", "rate"), "an unlimited range or every step")
+        _no_nulls("sensing", settings, "an unlimited range or every step")
         merged = self._decentral("sensing", self._sensing, settings)
         self._core.set_sensing(merged)
         self._sensing = merged
@@ -513,7 +501,7 @@ class Simulator(Stepping):
         their values. Switching ``sgc`` to "consensus" starts every UAV's estimator
         afresh from what it senses; messages in flight are kept."""
         self._live("set_communication")
-        _no_nulls("set_communication", settings, ("range", "rate"), "unlimited links or every step")
+        _no_nulls("communication", settings, "unlimited links or every step")
         merged = self._decentral("communication", self._communication, settings)
         self._core.set_communication(merged)
         self._communication = merged
@@ -530,7 +518,7 @@ class Simulator(Stepping):
         :meth:`command` is filtered too unless ``commanded=False``. Turning the filter
         off ends any run of infeasible steps going on."""
         self._live("set_safety")
-        _no_nulls("set_safety", settings, ("distance",), "sim.near_miss_distance")
+        _no_nulls("safety", settings, "sim.near_miss_distance")
         current = {k: v for k, v in self._safety.items()}
         merged = self._decentral("safety", current, settings)
         merged = resolved_safety(self._scenario, merged)
@@ -751,15 +739,21 @@ class Simulator(Stepping):
         )
 
 
-def _no_nulls(what: str, settings: dict[str, Any], allowed: tuple[str, ...], means: str) -> None:
-    """A ScenarioError for a None given to a key where None has no meaning (it would
-    silently restore the default)."""
+def _no_nulls(table: str, settings: dict[str, Any], means: str) -> None:
+    """A ScenarioError for a None given to a key of `table` where None has no meaning (it
+    would silently restore the default): the keys that take None are the schema's
+    nullable ones (a file writes them "default")."""
+    allowed = [k for k, spec in FIELDS[table].items() if isinstance(spec, Nullable)]
     nulls = [k for k, v in settings.items() if v is None and k not in allowed]
     if nulls:
         only = " or ".join(f"{k}=None" for k in allowed)
         raise _core.ScenarioError(
-            f"{what}: {nulls[0]}=None: give a value (only {only} has a meaning: {means})"
+            f"set_{table}: {nulls[0]}=None: give a value (only {only} has a meaning: {means})"
         )
+
+
+#: The tables that set_sensing, set_communication and set_safety change.
+FIELDS = {"sensing": SENSING_FIELDS, "communication": COMMUNICATION_FIELDS, "safety": SAFETY_FIELDS}
 
 
 def _initial_formation(sc: Scenario) -> tuple[str, Any]:

@@ -509,7 +509,7 @@ def test_the_planner_is_scale_free(scale):
 def test_plan_path_names_a_point_of_the_wrong_size(name, kw):
     """Third hostile review: plan_path(sc, goal=(1, 2, 3)) on a 2-D scenario raised
     numpy's message about concatenation. A start or goal that is not D finite numbers
-    is a ScenarioError naming the key, in 2-D and 3-D."""
+    is a ScenarioError naming the key, in 2-D and 3-D (the API's own point checks)."""
     key = next(iter(kw))
-    with pytest.raises(sw.ScenarioError, match=rf"^{key}: must be \d finite numbers"):
+    with pytest.raises(sw.ScenarioError, match=rf"^{key}: must be (a pair of|3) "):
         sw.plan_path(sw.Scenario.builtin(name), **kw)
