@@ -250,13 +250,13 @@ impl Simulator3 {
             self.record(t);
         }
         self.fly(t);
-        self.advance()
+        self.advance();
+        Ok(())
     }
 
-    fn advance(&mut self) -> Result<()> {
+    fn advance(&mut self) {
         self.k += 1;
         self.field.move_to(self.time());
-        Ok(())
     }
 
     /// The potential of the UAVs in the swarm at `t` while a formation blends (and the
@@ -629,6 +629,7 @@ impl Simulator3 {
         for (a, &i) in self.ids.iter().enumerate() {
             self.fleet.p[i] = add(x0[a], scale(dt, d[a]));
         }
-        self.advance()
+        self.advance();
+        Ok(())
     }
 }
