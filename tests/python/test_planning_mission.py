@@ -187,3 +187,11 @@ def test_formation_slots_widen_the_swarm_the_planner_keeps_clear():
     want = float(np.linalg.norm(s - s.mean(axis=0), axis=1).max())
     assert swarm_half_width(sc) == pytest.approx(want) and want > 600
     assert plan(sc).meta["half_width"] == pytest.approx(want)
+    # Flown: every UAV at every recorded frame keeps most of the clearance from every
+    # obstacle, by shapely's distance (202 ft of 600 before).
+    from shapely.geometry import MultiPoint
+
+    res = sw.simulate(sc)
+    discs = [Point(o["center"]).buffer(o["radius"], quad_segs=256) for o in sc["obstacle"]]
+    pts = MultiPoint(res.positions.reshape(-1, 2))
+    assert min(pts.distance(d) for d in discs) > 0.9 * sc["planner.clearance"]
